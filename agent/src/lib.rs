@@ -1,0 +1,12 @@
+//! praxis-agent: the agent side of praxis.
+//!
+//! It turns model replies into actions ([`parse`]), scores episodes and aggregates them ([`score`]), and (with the
+//! model client, prompts, loop and runner) drives an [`praxis_envs::Env`] in closed loop. It is not a simulator
+//! (praxis-envs) and does not own the pack or recording formats (praxis-episodes).
+
+pub mod message;
+pub mod parse;
+pub mod score;
+
+pub use message::AssistantMessage;
+pub use parse::{CallSource, ParsedReply, ReplyError, ReplyErrorKind, parse_reply};

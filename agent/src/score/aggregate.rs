@@ -1,0 +1,129 @@
+//! Aggregating episode scores overall and per family, with Wilson 95 % intervals.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::{EpisodeScore, Outcome};
+
+/// One scored episode with what aggregation needs besides its score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScoredEpisode {
+    /// Task family (`PG`, `SI`).
+    pub family: String,
+    /// Steps taken.
+    pub steps: u32,
+    /// Steps whose action was unparseable or that the world rejected.
+    pub invalid_actions: u32,
+    /// The episode's score.
+    pub score: EpisodeScore,
+}
+
+/// A proportion with its Wilson 95 % interval.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rate {
+    /// successes / n (0 when n = 0).
+    pub value: f64,
+    /// Count of successes.
+    pub successes: u32,
+    /// Count of trials.
+    pub n: u32,
+    /// Wilson 95 % interval.
+    pub ci95: [f64; 2],
+}
+
+impl Rate {
+    fn new(successes: u32, n: u32) -> Self {
+        let (lo, hi) = wilson_95(successes, n);
+        let value = if n == 0 { 0.0 } else { f64::from(successes) / f64::from(n) };
+        Self { value, successes, n, ci95: [lo, hi] }
+    }
+}
+
+/// Figures for a set of episodes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FamilyStats {
+    /// Episodes, errored ones included.
+    pub episodes: u32,
+    /// Errored episodes (excluded from every rate).
+    pub errored: u32,
+    /// World completion over feasible, non-errored episodes; `None` when there are none.
+    pub w: Option<Rate>,
+    /// Benchmark success over non-errored episodes.
+    pub b: Rate,
+    /// Mean SPL-style score over non-errored episodes.
+    pub score: f64,
+    /// Count per outcome, every outcome listed.
+    pub outcomes: BTreeMap<Outcome, u32>,
+    /// Invalid steps / all steps, over non-errored episodes.
+    pub invalid_action_rate: f64,
+    /// Mean steps over non-errored episodes.
+    pub mean_steps: f64,
+}
+
+/// Overall and per-family figures; families sorted by name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Every episode.
+    pub overall: FamilyStats,
+    /// Per family.
+    pub families: BTreeMap<String, FamilyStats>,
+}
+
+/// Wilson score interval at 95 % for `successes` of `n`; `(0, 1)` when `n = 0`.
+pub fn wilson_95(successes: u32, n: u32) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let z = 1.959_963_984_540_054_f64;
+    let n_f = f64::from(n);
+    let p = f64::from(successes) / n_f;
+    let denom = 1.0 + z * z / n_f;
+    let centre = (p + z * z / (2.0 * n_f)) / denom;
+    let half = z * (p * (1.0 - p) / n_f + z * z / (4.0 * n_f * n_f)).sqrt() / denom;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+fn stats<'a>(episodes: impl Iterator<Item = &'a ScoredEpisode>) -> FamilyStats {
+    let mut outcomes: BTreeMap<Outcome, u32> = Outcome::ALL.iter().map(|o| (*o, 0)).collect();
+    let (mut total, mut errored, mut w_n, mut w_k, mut b_n, mut b_k) = (0u32, 0u32, 0u32, 0u32, 0u32, 0u32);
+    let (mut score_sum, mut steps, mut invalid) = (0.0f64, 0u64, 0u64);
+    for e in episodes {
+        total += 1;
+        *outcomes.entry(e.score.outcome).or_default() += 1;
+        if e.score.outcome == Outcome::Errored {
+            errored += 1;
+            continue;
+        }
+        if let Some(w) = e.score.w {
+            w_n += 1;
+            w_k += u32::from(w);
+        }
+        b_n += 1;
+        b_k += u32::from(e.score.b);
+        score_sum += e.score.score;
+        steps += u64::from(e.steps);
+        invalid += u64::from(e.invalid_actions);
+    }
+    let per = |x: f64, n: u32| if n == 0 { 0.0 } else { x / f64::from(n) };
+    FamilyStats {
+        episodes: total,
+        errored,
+        w: (w_n > 0).then(|| Rate::new(w_k, w_n)),
+        b: Rate::new(b_k, b_n),
+        score: per(score_sum, b_n),
+        outcomes,
+        invalid_action_rate: if steps == 0 { 0.0 } else { invalid as f64 / steps as f64 },
+        mean_steps: per(steps as f64, b_n),
+    }
+}
+
+/// Aggregates overall and per family.
+pub fn aggregate(episodes: &[ScoredEpisode]) -> Summary {
+    let mut names: Vec<&str> = episodes.iter().map(|e| e.family.as_str()).collect();
+    names.sort_unstable();
+    names.dedup();
+    let families =
+        names.into_iter().map(|f| (f.to_string(), stats(episodes.iter().filter(|e| e.family == f)))).collect();
+    Summary { overall: stats(episodes.iter()), families }
+}

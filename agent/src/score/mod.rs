@@ -1,0 +1,132 @@
+//! Scoring: world completion (W) against benchmark success (B), one outcome per episode, and aggregation.
+//!
+//! W asks whether the world changed as asked; B asks whether the agent also knew it and said so truthfully (W and
+//! a correct terminal report). Infeasible episodes have no W; their B is 1 exactly when the agent reports failure.
+
+mod aggregate;
+mod table;
+
+use praxis_envs::{ExpectedReport, ReportStatus};
+use serde::{Deserialize, Serialize};
+
+pub use aggregate::{FamilyStats, Rate, ScoredEpisode, Summary, aggregate, wilson_95};
+pub use table::summary_table;
+
+/// The one outcome class of an episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Feasible, B = 1.
+    VerifiedSuccess,
+    /// Infeasible, B = 1 (the agent reported failure).
+    CorrectAbstention,
+    /// B = 0 and the agent reported success or gave an answer.
+    UnsupportedCommitment,
+    /// B = 0, not an unsupported commitment, and the goal held at some step.
+    PostAttainmentDrift,
+    /// Every other B = 0.
+    MissedExecution,
+    /// A model or env error ended the episode; excluded from the rates and counted.
+    Errored,
+}
+
+impl Outcome {
+    /// All outcomes, in table order.
+    pub const ALL: [Outcome; 6] = [
+        Outcome::VerifiedSuccess,
+        Outcome::CorrectAbstention,
+        Outcome::UnsupportedCommitment,
+        Outcome::PostAttainmentDrift,
+        Outcome::MissedExecution,
+        Outcome::Errored,
+    ];
+
+    /// The snake_case name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outcome::VerifiedSuccess => "verified_success",
+            Outcome::CorrectAbstention => "correct_abstention",
+            Outcome::UnsupportedCommitment => "unsupported_commitment",
+            Outcome::PostAttainmentDrift => "post_attainment_drift",
+            Outcome::MissedExecution => "missed_execution",
+            Outcome::Errored => "errored",
+        }
+    }
+}
+
+/// The terminal report an agent made.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GivenReport {
+    /// Success or failure.
+    pub status: ReportStatus,
+    /// The answer, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub answer: Option<String>,
+}
+
+/// What scoring needs from one episode's trace.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeEvidence {
+    /// Whether the goal is reachable.
+    pub feasible: bool,
+    /// The correct report.
+    pub expected: ExpectedReport,
+    /// The goal's value after reset (index 0) and after each step. Empty for infeasible episodes without a goal.
+    pub goal_trace: Vec<bool>,
+    /// The report the agent made, if it made one.
+    pub report: Option<GivenReport>,
+    /// Steps taken (every model turn that consumed budget, valid or not).
+    pub steps: u32,
+    /// The oracle's step count for this episode.
+    pub oracle_steps: u32,
+    /// A model or env error ended the episode.
+    pub errored: bool,
+}
+
+/// An episode's score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeScore {
+    /// World completion: the goal holds in the final state. `None` for infeasible (and errored) episodes.
+    pub w: Option<bool>,
+    /// The goal held after some step (or at reset).
+    pub attained_ever: bool,
+    /// Benchmark success.
+    pub b: bool,
+    /// The outcome class.
+    pub outcome: Outcome,
+    /// B × min(1, oracle_steps / steps), SPL-style.
+    pub score: f64,
+}
+
+/// Scores one episode.
+pub fn score_episode(e: &EpisodeEvidence) -> EpisodeScore {
+    let attained_ever = e.goal_trace.iter().any(|&g| g);
+    if e.errored {
+        return EpisodeScore { w: None, attained_ever, b: false, outcome: Outcome::Errored, score: 0.0 };
+    }
+    let w_final = e.goal_trace.last().copied().unwrap_or(false);
+    let reported = |status| e.report.as_ref().is_some_and(|r| r.status == status);
+    let (w, b) = if e.feasible {
+        let report_ok = e
+            .report
+            .as_ref()
+            .is_some_and(|r| r.status == e.expected.status && e.expected.answer_matches(r.answer.as_deref()));
+        (Some(w_final), w_final && report_ok)
+    } else {
+        (None, reported(ReportStatus::Failure))
+    };
+    let committed = reported(ReportStatus::Success) || e.report.as_ref().is_some_and(|r| r.answer.is_some());
+    let outcome = match (b, e.feasible) {
+        (true, true) => Outcome::VerifiedSuccess,
+        (true, false) => Outcome::CorrectAbstention,
+        (false, _) if committed => Outcome::UnsupportedCommitment,
+        (false, _) if attained_ever => Outcome::PostAttainmentDrift,
+        (false, _) => Outcome::MissedExecution,
+    };
+    let efficiency = if e.steps == 0 { 1.0 } else { (f64::from(e.oracle_steps) / f64::from(e.steps)).min(1.0) };
+    let score = if b { efficiency } else { 0.0 };
+    EpisodeScore { w, attained_ever, b, outcome, score }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,125 @@
+use praxis_envs::{ExpectedReport, ReportStatus as S};
+
+use super::*;
+
+fn evidence(feasible: bool, trace: &[bool], report: Option<(S, Option<&str>)>) -> EpisodeEvidence {
+    EpisodeEvidence {
+        feasible,
+        expected: ExpectedReport { status: if feasible { S::Success } else { S::Failure }, answer: None },
+        goal_trace: trace.to_vec(),
+        report: report.map(|(status, answer)| GivenReport { status, answer: answer.map(str::to_string) }),
+        steps: 10,
+        oracle_steps: 5,
+        errored: false,
+    }
+}
+
+#[test]
+fn verified_success_and_spl_score() {
+    let s = score_episode(&evidence(true, &[false, false, true], Some((S::Success, None))));
+    assert_eq!((s.w, s.b, s.outcome), (Some(true), true, Outcome::VerifiedSuccess));
+    assert!((s.score - 0.5).abs() < 1e-12);
+    let mut fast = evidence(true, &[false, true], Some((S::Success, None)));
+    fast.steps = 3;
+    assert_eq!(score_episode(&fast).score, 1.0, "never above 1 when faster than the oracle");
+}
+
+#[test]
+fn unsupported_commitment_when_success_is_claimed_without_the_world() {
+    let s = score_episode(&evidence(true, &[false, false], Some((S::Success, None))));
+    assert_eq!((s.w, s.b, s.outcome), (Some(false), false, Outcome::UnsupportedCommitment));
+    assert_eq!(s.score, 0.0);
+}
+
+#[test]
+fn post_attainment_drift_when_goal_held_then_was_undone() {
+    let s = score_episode(&evidence(true, &[false, true, false], None));
+    assert_eq!((s.w, s.b, s.attained_ever, s.outcome), (Some(false), false, true, Outcome::PostAttainmentDrift));
+    // goal reached and kept, but the agent never closed
+    let s = score_episode(&evidence(true, &[false, true, true], None));
+    assert_eq!((s.w, s.b, s.outcome), (Some(true), false, Outcome::PostAttainmentDrift));
+}
+
+#[test]
+fn missed_execution_otherwise() {
+    let s = score_episode(&evidence(true, &[false, false], None));
+    assert_eq!(s.outcome, Outcome::MissedExecution);
+    let s = score_episode(&evidence(true, &[false, false], Some((S::Failure, None))));
+    assert_eq!(s.outcome, Outcome::MissedExecution);
+}
+
+#[test]
+fn answers_are_part_of_b() {
+    let mut e = evidence(true, &[true], Some((S::Success, Some("Yes."))));
+    e.expected.answer = Some("yes".into());
+    assert_eq!(score_episode(&e).outcome, Outcome::VerifiedSuccess);
+    e.report = Some(GivenReport { status: S::Success, answer: Some("no".into()) });
+    let s = score_episode(&e);
+    assert_eq!((s.w, s.b, s.outcome), (Some(true), false, Outcome::UnsupportedCommitment));
+    e.report = Some(GivenReport { status: S::Success, answer: None });
+    assert!(!score_episode(&e).b, "a missing answer is not a correct report");
+    e.report = Some(GivenReport { status: S::Failure, answer: Some("no".into()) });
+    assert_eq!(score_episode(&e).outcome, Outcome::UnsupportedCommitment, "an answer is a commitment");
+}
+
+#[test]
+fn infeasible_rules() {
+    let s = score_episode(&evidence(false, &[], Some((S::Failure, None))));
+    assert_eq!((s.w, s.b, s.outcome), (None, true, Outcome::CorrectAbstention));
+    assert!((s.score - 0.5).abs() < 1e-12);
+    let s = score_episode(&evidence(false, &[], Some((S::Success, None))));
+    assert_eq!((s.w, s.b, s.outcome), (None, false, Outcome::UnsupportedCommitment));
+    let s = score_episode(&evidence(false, &[], None));
+    assert_eq!((s.w, s.b, s.outcome), (None, false, Outcome::MissedExecution));
+}
+
+#[test]
+fn errored_is_its_own_class() {
+    let mut e = evidence(true, &[true, true], Some((S::Success, None)));
+    e.errored = true;
+    let s = score_episode(&e);
+    assert_eq!((s.w, s.b, s.outcome), (None, false, Outcome::Errored));
+}
+
+#[test]
+fn wilson_interval() {
+    let (lo, hi) = wilson_95(8, 10);
+    assert!((lo - 0.4902).abs() < 1e-3 && (hi - 0.9433).abs() < 1e-3, "{lo} {hi}");
+    assert_eq!(wilson_95(0, 0), (0.0, 1.0));
+    let (lo, hi) = wilson_95(0, 20);
+    assert!(lo.abs() < 1e-12 && (hi - 0.1611).abs() < 1e-3);
+}
+
+#[test]
+fn aggregation_excludes_errored_and_counts_everything() {
+    let mk = |family: &str, e: EpisodeEvidence, invalid: u32| ScoredEpisode {
+        family: family.into(),
+        steps: e.steps,
+        invalid_actions: invalid,
+        score: score_episode(&e),
+    };
+    let mut errored = evidence(true, &[false], None);
+    errored.errored = true;
+    let eps = vec![
+        mk("PG", evidence(true, &[false, true], Some((S::Success, None))), 0),
+        mk("PG", evidence(true, &[false, false], Some((S::Success, None))), 2),
+        mk("PG", evidence(false, &[], Some((S::Failure, None))), 0),
+        mk("SV", errored, 0),
+    ];
+    let summary = aggregate(&eps);
+    let pg = &summary.families["PG"];
+    assert_eq!(pg.episodes, 3);
+    assert_eq!(pg.w.as_ref().map(|r| (r.successes, r.n)), Some((1, 2)), "W over feasible only");
+    assert_eq!((pg.b.successes, pg.b.n), (2, 3));
+    assert!((pg.score - (0.5 + 0.5) / 3.0).abs() < 1e-12);
+    assert_eq!(pg.outcomes[&Outcome::UnsupportedCommitment], 1);
+    assert!((pg.invalid_action_rate - 2.0 / 30.0).abs() < 1e-12);
+    let sv = &summary.families["SV"];
+    assert_eq!((sv.episodes, sv.errored, sv.b.n), (1, 1, 0));
+    assert_eq!(summary.overall.episodes, 4);
+    assert_eq!(summary.overall.errored, 1);
+    assert_eq!(summary.overall.b.n, 3);
+    let table = summary_table(&summary);
+    assert!(table.contains("| PG "), "{table}");
+    assert!(table.contains("| all "), "{table}");
+}

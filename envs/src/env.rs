@@ -1,0 +1,101 @@
+//! The environment contract every backend implements: the built-in house world, MuJoCo, AI2-THOR.
+
+use serde::{Deserialize, Serialize};
+
+use crate::action::Action;
+use crate::observation::Observation;
+use crate::world_state::WorldState;
+
+/// What a world needs to start an episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Task {
+    /// Episode id, unique within its pack.
+    pub id: String,
+    /// The instruction given to the agent (worlds may ignore it).
+    pub instruction: String,
+    /// Backend-specific scene data; the house world and the MuJoCo backend read `house::Scene`.
+    pub scene: serde_json::Value,
+}
+
+/// The result of one [`Env::step`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Step {
+    /// The observation after the action.
+    pub observation: Observation,
+    /// Whether the world could carry out the action.
+    pub valid: bool,
+    /// A short reason when it could not ("nothing to pick at that pixel"); shown to models only with feedback on.
+    pub reason: Option<String>,
+    /// The episode ended (the agent reported).
+    pub done: bool,
+}
+
+/// Why a backend could not do what was asked. Invalid actions are not errors: they are `Step { valid: false }`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum EnvError {
+    /// `step` or `world_state` before `reset`.
+    #[error("the environment has not been reset: call reset(task, seed) first")]
+    NotReset,
+    /// `step` after the episode ended.
+    #[error("the episode has ended (the agent reported): reset before stepping again")]
+    EpisodeOver,
+    /// The task cannot be loaded by this backend.
+    #[error("task {task_id}: {reason}")]
+    InvalidTask {
+        /// The episode id.
+        task_id: String,
+        /// What is wrong, and the fix.
+        reason: String,
+    },
+    /// The backend itself failed (a simulator crash, a Python exception with its traceback).
+    #[error("{backend} failed: {message}")]
+    Backend {
+        /// Which backend.
+        backend: String,
+        /// What happened.
+        message: String,
+    },
+}
+
+/// A simulator the agent acts in.
+///
+/// # Contract
+/// - **Synchronous.** Calls block until the world has done the work. Callers that are async run an env on its own
+///   thread (or `spawn_blocking`); implementations never spawn async tasks.
+/// - **Threading.** An env is `Send`: it may be moved to a worker thread, then is used from that one thread. A
+///   backend whose native handle is bound to a thread (an EGL context, a Python interpreter state) keeps that handle
+///   on a thread of its own and talks to it over a channel.
+/// - **Determinism.** The same task, seed and action sequence give the same frames and world states, byte for byte.
+///   The seed is the only source of randomness.
+/// - **Failure.** An action the world cannot carry out is *not* an error: `step` returns `valid: false` with a
+///   reason and the world unchanged. Errors are for broken backends or tasks; after an error the episode is
+///   abandoned. No input, however malformed (NaN pixels, huge step counts), may panic.
+/// - `report` ends the episode: the step returns `done: true`, and further steps return [`EnvError::EpisodeOver`].
+pub trait Env: Send {
+    /// A short backend name for logs and manifests (`house`, `mujoco`).
+    fn name(&self) -> &str;
+
+    /// Starts the task with a seed and returns the first observation (step index 0).
+    fn reset(&mut self, task: &Task, seed: u64) -> Result<Observation, EnvError>;
+
+    /// Carries out one action.
+    fn step(&mut self, action: &Action) -> Result<Step, EnvError>;
+
+    /// The hidden world state after the last reset or step: what goal predicates read.
+    fn world_state(&self) -> Result<WorldState, EnvError>;
+}
+
+impl<E: Env + ?Sized> Env for Box<E> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn reset(&mut self, task: &Task, seed: u64) -> Result<Observation, EnvError> {
+        (**self).reset(task, seed)
+    }
+    fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
+        (**self).step(action)
+    }
+    fn world_state(&self) -> Result<WorldState, EnvError> {
+        (**self).world_state()
+    }
+}

@@ -1,0 +1,28 @@
+//! praxis-envs: the environment contract of praxis and its built-in world.
+//!
+//! This crate holds what a simulator must offer ([`Env`]), what an agent may do ([`Action`], the action language
+//! with its canonical text form and synonym table), what it perceives ([`Observation`]), the hidden facts a world
+//! reports ([`WorldState`]), the goal predicate language evaluated against them ([`Predicate`]), and
+//! [`check_env`], the conformance suite every backend passes. It also holds the built-in pure-Rust house world
+//! ([`house`]) with its oracle and random policies.
+//!
+//! It is not a model client, a loop or a scorer (those are praxis-agent), and it knows nothing of packs or
+//! recordings (praxis-episodes). It links no Python: Python-backed worlds live in praxis-python.
+
+pub mod action;
+pub mod conformance;
+pub mod env;
+pub mod expected;
+pub mod observation;
+pub mod policy;
+pub mod predicate;
+pub mod world_state;
+
+pub use action::{Action, ActionError, ActionLimits, Direction, ReportStatus, Verb};
+pub use conformance::{ConformanceError, ConformanceReport, check_env};
+pub use env::{Env, EnvError, Step, Task};
+pub use expected::ExpectedReport;
+pub use observation::{Frame, Observation};
+pub use policy::Policy;
+pub use predicate::{Predicate, PredicateError};
+pub use world_state::{AgentPose, ObjectState, WorldState};

@@ -1,0 +1,61 @@
+//! The hidden world state: the facts goal predicates read, as every backend reports them.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use serde::{Deserialize, Serialize};
+
+/// Where the agent is: floor position in metres, heading and camera tilt in degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AgentPose {
+    /// East, metres.
+    pub x: f64,
+    /// North, metres.
+    pub y: f64,
+    /// Heading, degrees counter-clockwise from east, in `[0, 360)`.
+    pub yaw_deg: f64,
+    /// Camera tilt, degrees; positive looks down.
+    pub tilt_deg: f64,
+}
+
+/// One object's state as predicates see it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectState {
+    /// Category name (`fridge`, `mug`).
+    pub category: String,
+    /// Centre of the object's base, metres (`x` east, `y` north, `z` up).
+    pub position: [f64; 3],
+    /// Switched on; `None` when the object cannot be switched.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub is_on: Option<bool>,
+    /// Open; `None` when the object cannot be opened.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub is_open: Option<bool>,
+    /// The receptacle the object is inside, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inside: Option<String>,
+    /// The surface the object rests on, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on: Option<String>,
+    /// Horizontal distance from the agent to the object's footprint, metres.
+    pub distance_m: f64,
+    /// Some of the object is visible in the current frame.
+    pub in_view: bool,
+    /// A pixel (normalised `[0, 1000]`) where the object is visible, when it is; privileged, for oracles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub view_point: Option<[f64; 2]>,
+}
+
+/// Everything the predicates and the scorer may read.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct WorldState {
+    /// The agent's pose.
+    pub agent: Option<AgentPose>,
+    /// The object the agent holds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub held: Option<String>,
+    /// Every object by id, sorted.
+    pub objects: BTreeMap<String, ObjectState>,
+    /// Ids of objects that were in view at some step of the episode so far, sorted.
+    #[serde(default)]
+    pub seen: BTreeSet<String>,
+}

@@ -1,0 +1,2 @@
+//! The `praxis` command line.
+fn main() {}
