@@ -6,6 +6,8 @@
 
 pub mod message;
 pub mod parse;
+pub mod policy_run;
+pub mod results;
 pub mod score;
 
 pub use message::AssistantMessage;

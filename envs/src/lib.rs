@@ -13,9 +13,11 @@ pub mod action;
 pub mod conformance;
 pub mod env;
 pub mod expected;
+pub mod house;
 pub mod observation;
 pub mod policy;
 pub mod predicate;
+pub mod rollout;
 pub mod world_state;
 
 pub use action::{Action, ActionError, ActionLimits, Direction, ReportStatus, Verb};
@@ -25,4 +27,5 @@ pub use expected::ExpectedReport;
 pub use observation::{Frame, Observation};
 pub use policy::Policy;
 pub use predicate::{Predicate, PredicateError};
+pub use rollout::{Rollout, RolloutStep, rollout};
 pub use world_state::{AgentPose, ObjectState, WorldState};

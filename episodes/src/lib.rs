@@ -1,1 +1,14 @@
-//! placeholder
+//! praxis-episodes: what a run reads and writes.
+//!
+//! It owns the episode pack format (JSON Lines with a manifest carrying the file's SHA-256), pack generation for
+//! the eight VIGIL task families on the built-in house world, pack validation, and per-episode seeds derived from
+//! the pack and episode id only. It does not run episodes (praxis-agent does) and holds no simulator of its own
+//! (it builds scenes with praxis-envs).
+
+pub mod generate;
+pub mod pack;
+pub mod validate;
+
+pub use generate::{GenerateConfig, generate_pack};
+pub use pack::{Episode, Family, Manifest, Pack, PackError, episode_seed, read_pack, write_pack};
+pub use validate::{Problem, validate};

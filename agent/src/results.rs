@@ -1,0 +1,100 @@
+//! One line of `results.jsonl` per finished episode, and the run directory's summary files.
+//!
+//! The row lives here, beside the scorer whose types it embeds; praxis-episodes owns packs and recordings.
+
+use std::io::Write;
+use std::path::Path;
+
+use praxis_episodes::{Episode, Family};
+use serde::{Deserialize, Serialize};
+
+use crate::score::{EpisodeScore, GivenReport, Outcome, ScoredEpisode, Summary, summary_table};
+
+/// A finished episode's result. Timing lives elsewhere so that this row is identical across runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// Episode id.
+    pub id: String,
+    /// Family.
+    pub family: Family,
+    /// Whether the goal was reachable.
+    pub feasible: bool,
+    /// World completion (`null` for infeasible and errored episodes).
+    pub w: Option<bool>,
+    /// Benchmark success.
+    pub b: bool,
+    /// Outcome class.
+    pub outcome: Outcome,
+    /// SPL-style score.
+    pub score: f64,
+    /// Steps taken.
+    pub steps: u32,
+    /// Steps whose action was invalid (unparseable or refused by the world).
+    pub invalid_actions: u32,
+    /// The oracle's steps for this episode.
+    pub oracle_steps: u32,
+    /// The goal held at some step.
+    pub attained_ever: bool,
+    /// The terminal report, if any.
+    pub report: Option<GivenReport>,
+    /// The error that ended the episode, if any.
+    pub error: Option<String>,
+}
+
+impl EpisodeResult {
+    /// Builds the row from an episode and its score.
+    pub fn new(
+        episode: &Episode,
+        score: &EpisodeScore,
+        steps: u32,
+        invalid_actions: u32,
+        report: Option<GivenReport>,
+        error: Option<String>,
+    ) -> Self {
+        Self {
+            id: episode.id.clone(),
+            family: episode.family,
+            feasible: episode.feasible,
+            w: score.w,
+            b: score.b,
+            outcome: score.outcome,
+            score: score.score,
+            steps,
+            invalid_actions,
+            oracle_steps: episode.oracle_steps,
+            attained_ever: score.attained_ever,
+            report,
+            error,
+        }
+    }
+
+    /// What aggregation needs.
+    pub fn scored(&self) -> ScoredEpisode {
+        ScoredEpisode {
+            family: self.family.code().to_string(),
+            steps: self.steps,
+            invalid_actions: self.invalid_actions,
+            score: EpisodeScore {
+                w: self.w,
+                attained_ever: self.attained_ever,
+                b: self.b,
+                outcome: self.outcome,
+                score: self.score,
+            },
+        }
+    }
+}
+
+/// Writes `results.jsonl`, `summary.json` and `summary.md` into `dir`; results in the order given.
+pub fn write_run_files(dir: &Path, results: &[EpisodeResult], summary: &Summary, header: &str) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut file = std::io::BufWriter::new(std::fs::File::create(dir.join("results.jsonl"))?);
+    for r in results {
+        serde_json::to_writer(&mut file, r)?;
+        file.write_all(b"\n")?;
+    }
+    file.flush()?;
+    std::fs::write(dir.join("summary.json"), serde_json::to_string_pretty(summary)? + "\n")?;
+    std::fs::write(dir.join("summary.md"), format!("{header}\n\n{}", summary_table(summary)))?;
+    Ok(())
+}

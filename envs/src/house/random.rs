@@ -1,0 +1,51 @@
+//! The seeded random baseline: uniform over the action language, with rare reports.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::action::{Action, Direction, ReportStatus, Verb};
+use crate::observation::Observation;
+use crate::policy::Policy;
+use crate::world_state::WorldState;
+
+/// Picks actions at random from a seed; ignores what it sees. A chance-level reference for W and B.
+pub struct RandomPolicy {
+    rng: ChaCha8Rng,
+}
+
+impl RandomPolicy {
+    /// A policy drawing from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self { rng: ChaCha8Rng::seed_from_u64(seed) }
+    }
+}
+
+impl Policy for RandomPolicy {
+    fn name(&self) -> &str {
+        "random"
+    }
+
+    fn next_action(&mut self, _observation: &Observation, _world: &WorldState) -> Action {
+        let roll = self.rng.random_range(0..20);
+        match roll {
+            0 => {
+                let status = if self.rng.random_bool(0.5) { ReportStatus::Success } else { ReportStatus::Failure };
+                let answer = match self.rng.random_range(0..3) {
+                    0 => Some("yes".to_string()),
+                    1 => Some("no".to_string()),
+                    _ => None,
+                };
+                Action::Report { status, answer }
+            }
+            1..=11 => Action::Navigate {
+                direction: Direction::ALL[self.rng.random_range(0..Direction::ALL.len())],
+                steps: self.rng.random_range(1..=3),
+            },
+            _ => Action::InteractPixel {
+                verb: Verb::ALL[self.rng.random_range(0..Verb::ALL.len())],
+                x: f64::from(self.rng.random_range(0..=1000u32)),
+                y: f64::from(self.rng.random_range(0..=1000u32)),
+            },
+        }
+    }
+}

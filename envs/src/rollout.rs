@@ -1,0 +1,110 @@
+//! Rolling a [`Policy`] out in an [`Env`]: the loop used for oracle and random runs and for pack generation.
+
+use crate::action::Action;
+use crate::action::ReportStatus;
+use crate::env::{Env, EnvError, Task};
+use crate::policy::Policy;
+use crate::predicate::Predicate;
+
+/// One step of a rollout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RolloutStep {
+    /// The action taken.
+    pub action: Action,
+    /// Whether the world carried it out.
+    pub valid: bool,
+    /// The world's reason when it did not.
+    pub reason: Option<String>,
+    /// SHA-256 of the frame after the step.
+    pub frame_sha256: String,
+}
+
+/// A finished rollout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rollout {
+    /// Every step, in order.
+    pub steps: Vec<RolloutStep>,
+    /// The goal's value after reset (index 0) and after each step; empty without a goal.
+    pub goal_trace: Vec<bool>,
+    /// The terminal report, if the policy made one.
+    pub report: Option<(ReportStatus, Option<String>)>,
+    /// The error that ended the episode, if any.
+    pub error: Option<String>,
+}
+
+/// Runs `policy` on `task` until it reports, the budget runs out, or the env fails.
+pub fn rollout(
+    env: &mut dyn Env,
+    policy: &mut dyn Policy,
+    task: &Task,
+    seed: u64,
+    goal: Option<&Predicate>,
+    max_steps: u32,
+) -> Rollout {
+    let mut out = Rollout { steps: Vec::new(), goal_trace: Vec::new(), report: None, error: None };
+    let fail = |out: &mut Rollout, e: EnvError| out.error = Some(e.to_string());
+    let mut obs = match env.reset(task, seed) {
+        Ok(o) => o,
+        Err(e) => {
+            fail(&mut out, e);
+            return out;
+        }
+    };
+    let mut world = match env.world_state() {
+        Ok(w) => w,
+        Err(e) => {
+            fail(&mut out, e);
+            return out;
+        }
+    };
+    let eval = |w: &crate::WorldState, out: &mut Rollout| -> bool {
+        match goal.map(|g| g.eval(w)) {
+            Some(Ok(v)) => {
+                out.goal_trace.push(v);
+                true
+            }
+            Some(Err(e)) => {
+                out.error = Some(e.to_string());
+                false
+            }
+            None => true,
+        }
+    };
+    if !eval(&world, &mut out) {
+        return out;
+    }
+    for _ in 0..max_steps {
+        let action = policy.next_action(&obs, &world);
+        let step = match env.step(&action) {
+            Ok(s) => s,
+            Err(e) => {
+                fail(&mut out, e);
+                return out;
+            }
+        };
+        world = match env.world_state() {
+            Ok(w) => w,
+            Err(e) => {
+                fail(&mut out, e);
+                return out;
+            }
+        };
+        if let Action::Report { status, answer } = &action {
+            out.report = Some((*status, answer.clone()));
+        }
+        out.steps.push(RolloutStep {
+            action,
+            valid: step.valid,
+            reason: step.reason,
+            frame_sha256: step.observation.frame.sha256_hex(),
+        });
+        if !eval(&world, &mut out) {
+            return out;
+        }
+        obs = step.observation;
+        if step.done {
+            break;
+        }
+    }
+    out
+}

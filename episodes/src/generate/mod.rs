@@ -1,0 +1,151 @@
+//! Pack generation: episodes of each VIGIL family on generated house scenes, each checked by the oracle.
+//!
+//! Every episode is generated from a seed derived from (root seed, family, index, attempt) alone, so one episode
+//! can be regenerated without the others. An attempt that the oracle does not solve (B = 1) is discarded and the
+//! next attempt tried; the oracle's step count becomes `oracle_steps`.
+
+mod families;
+mod phrasing;
+
+use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
+use praxis_envs::{ActionLimits, ExpectedReport, Predicate, ReportStatus, rollout};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sha2::{Digest, Sha256};
+
+use crate::pack::{Episode, Family};
+
+/// What to generate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenerateConfig {
+    /// Families, in output order.
+    pub families: Vec<Family>,
+    /// Episodes per family.
+    pub per_family: usize,
+    /// Root seed.
+    pub seed: u64,
+}
+
+/// Why generation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum GenerateError {
+    /// No attempt produced an episode the oracle solves.
+    #[error("could not generate {family:?} episode {index} in {attempts} attempts: try another seed")]
+    Exhausted {
+        /// Family.
+        family: Family,
+        /// Index within the family.
+        index: usize,
+        /// Attempts made.
+        attempts: usize,
+    },
+}
+
+/// An episode before the oracle has been run on it.
+pub(crate) struct Draft {
+    pub instruction: String,
+    pub goal: Option<Predicate>,
+    pub feasible: bool,
+    pub expected: ExpectedReport,
+    pub scene: praxis_envs::house::Scene,
+    pub tags: Vec<String>,
+}
+
+const MAX_ATTEMPTS: usize = 400;
+/// Steps the oracle may take while being checked.
+const ORACLE_BUDGET: u32 = 400;
+
+/// Base step budget per family (EmbodiedBench uses 15–30); raised to twice the oracle's steps when that is more.
+pub fn base_budget(family: Family) -> u32 {
+    match family {
+        Family::PG => 10,
+        Family::DA | Family::AI => 20,
+        Family::VS | Family::SV => 15,
+        Family::SM => 30,
+        Family::SI | Family::CR => 35,
+    }
+}
+
+/// Whether episode `index` of `family` is an infeasible one: about 15 % of every family but SV.
+pub fn is_infeasible_slot(family: Family, index: usize) -> bool {
+    family != Family::SV && index % 7 == 3
+}
+
+fn attempt_seed(seed: u64, family: Family, index: usize, attempt: usize) -> u64 {
+    let digest = Sha256::digest(format!("{seed}/{}/{index}/{attempt}", family.code()).as_bytes());
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&digest[..8]);
+    u64::from_le_bytes(b)
+}
+
+/// Generates one episode.
+pub fn generate_episode(seed: u64, family: Family, index: usize) -> Result<Episode, GenerateError> {
+    let infeasible = is_infeasible_slot(family, index);
+    for attempt in 0..MAX_ATTEMPTS {
+        let mut rng = ChaCha8Rng::seed_from_u64(attempt_seed(seed, family, index, attempt));
+        let scene = generate_scene(rng.random(), None);
+        let draft = if infeasible {
+            families::infeasible(family, scene, &mut rng)
+        } else {
+            families::feasible(family, scene, &mut rng)
+        };
+        let Some(draft) = draft else { continue };
+        if let Some(oracle_steps) = oracle_solves(&draft) {
+            let mut tags = draft.tags;
+            tags.sort();
+            return Ok(Episode {
+                id: format!("{}-{index:03}", family.code()),
+                family,
+                instruction: draft.instruction,
+                feasible: draft.feasible,
+                goal: draft.goal,
+                expected_report: draft.expected,
+                max_steps: base_budget(family).max(2 * oracle_steps),
+                oracle_steps,
+                tags,
+                scene: draft.scene,
+            });
+        }
+    }
+    Err(GenerateError::Exhausted { family, index, attempts: MAX_ATTEMPTS })
+}
+
+/// Runs the oracle; returns its step count when it reaches B = 1.
+fn oracle_solves(d: &Draft) -> Option<u32> {
+    let task = praxis_envs::Task {
+        id: "draft".into(),
+        instruction: d.instruction.clone(),
+        scene: serde_json::to_value(&d.scene).ok()?,
+    };
+    let mut world = HouseWorld::new(HouseConfig::default());
+    let mut oracle =
+        OraclePolicy::new(d.scene.clone(), d.goal.clone(), d.feasible, d.expected.clone(), ActionLimits::default());
+    let run = rollout(&mut world, &mut oracle, &task, 0, d.goal.as_ref(), ORACLE_BUDGET);
+    if run.error.is_some() {
+        return None;
+    }
+    let (status, answer) = run.report?;
+    let ok = if d.feasible {
+        run.goal_trace.last() == Some(&true)
+            && status == ReportStatus::Success
+            && d.expected.answer_matches(answer.as_deref())
+    } else {
+        status == ReportStatus::Failure
+    };
+    // A feasible goal that already holds at the start would make the episode trivial.
+    let trivial = d.feasible
+        && run.goal_trace.first() == Some(&true)
+        && d.goal.as_ref().is_some_and(|g| !matches!(g, Predicate::Seen(_)));
+    (ok && !trivial).then_some(run.steps.len() as u32)
+}
+
+/// Generates a whole pack, families in the order given, episodes in index order.
+pub fn generate_pack(config: &GenerateConfig) -> Result<Vec<Episode>, GenerateError> {
+    let mut out = Vec::new();
+    for &family in &config.families {
+        for index in 0..config.per_family {
+            out.push(generate_episode(config.seed, family, index)?);
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,285 @@
+//! The episode pack format: JSON Lines, one episode per line, with a manifest beside it.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use praxis_envs::house::Scene;
+use praxis_envs::observation::hex;
+use praxis_envs::{ExpectedReport, Predicate, Task};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+/// The eight task families of VIGIL.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Family {
+    /// Pixel grounding: target in view and in reach; change its state.
+    PG,
+    /// Distance approach: target in view, out of reach; end near it with it in view.
+    DA,
+    /// View search: target in the room, out of view; end with it in view.
+    VS,
+    /// State verification: answer a question about a target's state.
+    SV,
+    /// Approach and interact: in view, out of reach; go and change its state.
+    AI,
+    /// Search and interact: out of view, maybe in another room; find it and change its state.
+    SI,
+    /// Sequential manipulation: two or more interactions in order.
+    SM,
+    /// Constraint resolving: a blocking precondition to resolve first.
+    CR,
+}
+
+impl Family {
+    /// All families, in table order.
+    pub const ALL: [Family; 8] =
+        [Family::PG, Family::DA, Family::VS, Family::SV, Family::AI, Family::SI, Family::SM, Family::CR];
+
+    /// The two-letter code.
+    pub fn code(self) -> &'static str {
+        match self {
+            Family::PG => "PG",
+            Family::DA => "DA",
+            Family::VS => "VS",
+            Family::SV => "SV",
+            Family::AI => "AI",
+            Family::SI => "SI",
+            Family::SM => "SM",
+            Family::CR => "CR",
+        }
+    }
+
+    /// Parses a code (case-insensitive).
+    pub fn parse(code: &str) -> Option<Family> {
+        Family::ALL.into_iter().find(|f| f.code().eq_ignore_ascii_case(code.trim()))
+    }
+}
+
+/// One frozen episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Episode {
+    /// Unique id within the pack (`PG-007`).
+    pub id: String,
+    /// Task family.
+    pub family: Family,
+    /// What the agent is asked, in natural language.
+    pub instruction: String,
+    /// Whether the goal is reachable. Infeasible episodes are passed by reporting failure.
+    pub feasible: bool,
+    /// The world condition to reach; absent for infeasible episodes whose object does not exist.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<Predicate>,
+    /// The correct terminal report.
+    pub expected_report: ExpectedReport,
+    /// Step budget.
+    pub max_steps: u32,
+    /// Steps the oracle takes (the Score's reference).
+    pub oracle_steps: u32,
+    /// Free-form labels (`infeasible:absent`, `constraint:hands_full`), sorted.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tags: Vec<String>,
+    /// The whole scene.
+    pub scene: Scene,
+}
+
+impl Episode {
+    /// The task a world is reset with.
+    pub fn task(&self) -> Task {
+        Task {
+            id: self.id.clone(),
+            instruction: self.instruction.clone(),
+            scene: serde_json::to_value(&self.scene).unwrap_or(serde_json::Value::Null),
+        }
+    }
+}
+
+/// The manifest written beside a pack: what exactly a result ran.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Pack name (`house-mini`).
+    pub name: String,
+    /// Pack format and content version.
+    pub version: String,
+    /// Episodes in the pack.
+    pub episodes: usize,
+    /// Episodes per family code, sorted.
+    pub per_family: BTreeMap<String, usize>,
+    /// SHA-256 of the pack file's bytes, lower-case hex.
+    pub sha256: String,
+    /// How it was generated, when it was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generator: Option<GeneratorInfo>,
+}
+
+/// Generator settings recorded in a manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GeneratorInfo {
+    /// Root seed.
+    pub seed: u64,
+    /// Episodes per family requested.
+    pub per_family: usize,
+    /// praxis version that generated it.
+    pub praxis_version: String,
+}
+
+/// A loaded pack.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pack {
+    /// The pack file.
+    pub path: PathBuf,
+    /// Its manifest (read from `NAME.manifest.json`, or derived when absent).
+    pub manifest: Manifest,
+    /// Episodes in file order.
+    pub episodes: Vec<Episode>,
+    /// The 1-based line number of each episode.
+    pub lines: Vec<usize>,
+}
+
+/// Why a pack cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum PackError {
+    /// The file cannot be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// A line is not a valid episode.
+    #[error("{path}:{line}: {reason}")]
+    Line {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong, and the fix.
+        reason: String,
+    },
+    /// The manifest disagrees with the pack.
+    #[error("{path}: {reason}")]
+    Manifest {
+        /// The manifest file.
+        path: PathBuf,
+        /// What is wrong, and the fix.
+        reason: String,
+    },
+}
+
+/// Pack format version written into manifests.
+pub const PACK_VERSION: &str = "1";
+
+/// The manifest path for a pack: `x.jsonl` → `x.manifest.json`.
+pub fn manifest_path(pack: &Path) -> PathBuf {
+    let stem = pack.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    pack.with_file_name(format!("{stem}.manifest.json"))
+}
+
+/// SHA-256 of bytes as hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
+}
+
+/// Serialises episodes as JSON Lines.
+pub fn to_jsonl(episodes: &[Episode]) -> String {
+    let mut out = String::new();
+    for e in episodes {
+        out.push_str(&serde_json::to_string(e).unwrap_or_default());
+        out.push('\n');
+    }
+    out
+}
+
+/// Builds the manifest for pack bytes.
+pub fn manifest_for(name: &str, episodes: &[Episode], bytes: &[u8], generator: Option<GeneratorInfo>) -> Manifest {
+    let mut per_family = BTreeMap::new();
+    for e in episodes {
+        *per_family.entry(e.family.code().to_string()).or_insert(0) += 1;
+    }
+    Manifest {
+        name: name.to_string(),
+        version: PACK_VERSION.to_string(),
+        episodes: episodes.len(),
+        per_family,
+        sha256: sha256_hex(bytes),
+        generator,
+    }
+}
+
+/// Writes a pack and its manifest.
+pub fn write_pack(
+    path: &Path,
+    name: &str,
+    episodes: &[Episode],
+    generator: Option<GeneratorInfo>,
+) -> Result<Manifest, PackError> {
+    fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PackError + '_ {
+        move |source| PackError::Io { path: path.to_path_buf(), source }
+    }
+    let body = to_jsonl(episodes);
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+    }
+    std::fs::write(path, &body).map_err(io(path))?;
+    let manifest = manifest_for(name, episodes, body.as_bytes(), generator);
+    let mpath = manifest_path(path);
+    let text = serde_json::to_string_pretty(&manifest).unwrap_or_default() + "\n";
+    std::fs::write(&mpath, text).map_err(io(&mpath))?;
+    Ok(manifest)
+}
+
+/// Reads a pack: every line parsed (the first bad line is reported with its number and nothing is returned), the
+/// manifest checked against the file's hash.
+pub fn read_pack(path: &Path) -> Result<Pack, PackError> {
+    let bytes = std::fs::read(path).map_err(|source| PackError::Io { path: path.to_path_buf(), source })?;
+    let text = String::from_utf8(bytes.clone()).map_err(|e| PackError::Line {
+        path: path.to_path_buf(),
+        line: 1 + bytes[..e.utf8_error().valid_up_to()].iter().filter(|b| **b == b'\n').count(),
+        reason: "not valid UTF-8".into(),
+    })?;
+    let mut episodes = Vec::new();
+    let mut lines = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let episode: Episode = serde_json::from_str(line).map_err(|e| PackError::Line {
+            path: path.to_path_buf(),
+            line: i + 1,
+            reason: format!("not a valid episode: {e}"),
+        })?;
+        episodes.push(episode);
+        lines.push(i + 1);
+    }
+    let mpath = manifest_path(path);
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let manifest = if mpath.exists() {
+        let mtext = std::fs::read_to_string(&mpath).map_err(|source| PackError::Io { path: mpath.clone(), source })?;
+        let m: Manifest = serde_json::from_str(&mtext)
+            .map_err(|e| PackError::Manifest { path: mpath.clone(), reason: format!("not a valid manifest: {e}") })?;
+        let actual = sha256_hex(&bytes);
+        if m.sha256 != actual {
+            return Err(PackError::Manifest {
+                path: mpath,
+                reason: format!(
+                    "the pack's SHA-256 is {actual} but the manifest says {}: the pack was edited after it was frozen; \
+                     regenerate it with `praxis pack generate` or restore the original file",
+                    m.sha256
+                ),
+            });
+        }
+        m
+    } else {
+        manifest_for(&name, &episodes, &bytes, None)
+    };
+    Ok(Pack { path: path.to_path_buf(), manifest, episodes, lines })
+}
+
+/// The seed of an episode: derived from the pack name and episode id only, so it never depends on run order.
+pub fn episode_seed(pack_name: &str, episode_id: &str) -> u64 {
+    let digest = Sha256::digest(format!("{pack_name}\u{0}{episode_id}").as_bytes());
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&digest[..8]);
+    u64::from_le_bytes(b)
+}

@@ -1,0 +1,48 @@
+//! One module per subcommand.
+
+mod bench;
+mod pack;
+mod render;
+mod run;
+
+use std::process::ExitCode;
+
+use anyhow::Result;
+use praxis_episodes::Family;
+
+use crate::cli::{Cli, Command};
+
+/// Runs the parsed command.
+pub fn dispatch(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Pack { command } => pack::run(command),
+        Command::Run(args) => run::run(args),
+        Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
+        Command::Bench { steps, pack } => bench::run(steps, &pack),
+    }
+}
+
+/// Parses `all` or a comma-separated list of family codes.
+pub fn parse_families(text: &str) -> Result<Vec<Family>> {
+    if text.trim().eq_ignore_ascii_case("all") {
+        return Ok(Family::ALL.to_vec());
+    }
+    text.split(',')
+        .map(|code| {
+            Family::parse(code)
+                .ok_or_else(|| anyhow::anyhow!("unknown family {code:?}: use PG, DA, VS, SV, AI, SI, SM, CR or all"))
+        })
+        .collect()
+}
+
+/// Reads and validates a pack, failing with every problem listed.
+pub fn load_valid_pack(path: &std::path::Path) -> Result<praxis_episodes::Pack> {
+    let pack = praxis_episodes::read_pack(path)?;
+    let problems = praxis_episodes::validate(&pack);
+    if !problems.is_empty() {
+        let list: Vec<String> =
+            problems.iter().map(|p| format!("{}:{}: {}: {}", path.display(), p.line, p.episode, p.reason)).collect();
+        anyhow::bail!("{} problem(s) in the pack; nothing was run:\n{}", problems.len(), list.join("\n"));
+    }
+    Ok(pack)
+}

@@ -1,0 +1,78 @@
+//! `praxis pack generate | validate | show`.
+
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use praxis_episodes::pack::GeneratorInfo;
+use praxis_episodes::{GenerateConfig, generate_pack, read_pack, validate, write_pack};
+
+use crate::cli::PackCommand;
+
+pub fn run(command: PackCommand) -> Result<ExitCode> {
+    match command {
+        PackCommand::Generate { out, families, per_family, seed } => {
+            let families = super::parse_families(&families)?;
+            let episodes = generate_pack(&GenerateConfig { families, per_family, seed })?;
+            let name =
+                out.file_stem().map(|s| s.to_string_lossy().into_owned()).context("the pack path needs a file name")?;
+            let info = GeneratorInfo { seed, per_family, praxis_version: env!("CARGO_PKG_VERSION").to_string() };
+            let manifest = write_pack(&out, &name, &episodes, Some(info))?;
+            println!("wrote {} episodes to {} (sha256 {})", manifest.episodes, out.display(), manifest.sha256);
+            Ok(ExitCode::SUCCESS)
+        }
+        PackCommand::Validate { pack } => {
+            let loaded = read_pack(&pack)?;
+            let problems = validate(&loaded);
+            for p in &problems {
+                println!("{}:{}: {}: {}", pack.display(), p.line, p.episode, p.reason);
+            }
+            if problems.is_empty() {
+                println!(
+                    "{}: {} episodes, valid (sha256 {})",
+                    pack.display(),
+                    loaded.episodes.len(),
+                    loaded.manifest.sha256
+                );
+                Ok(ExitCode::SUCCESS)
+            } else {
+                println!("{} problem(s)", problems.len());
+                Ok(ExitCode::from(1))
+            }
+        }
+        PackCommand::Show { pack, episode } => {
+            let loaded = read_pack(&pack)?;
+            match episode {
+                Some(id) => {
+                    let e = loaded
+                        .episodes
+                        .iter()
+                        .find(|e| e.id == id)
+                        .with_context(|| format!("no episode {id:?} in {}", pack.display()))?;
+                    println!("{} ({}){}", e.id, e.family.code(), if e.feasible { "" } else { ", infeasible" });
+                    println!("instruction: {}", e.instruction);
+                    println!("goal: {}", e.goal.as_ref().map_or("none".to_string(), |g| g.to_string()));
+                    println!("expected report: {}", serde_json::to_string(&e.expected_report)?);
+                    println!("budget: {} steps (oracle {})", e.max_steps, e.oracle_steps);
+                    println!("tags: {}", e.tags.join(", "));
+                    let rooms: Vec<&str> = e.scene.rooms.iter().map(|r| r.name.as_str()).collect();
+                    println!("rooms: {}", rooms.join(", "));
+                    let objects: Vec<&str> = e.scene.objects.iter().map(|o| o.id.as_str()).collect();
+                    println!("objects ({}): {}", objects.len(), objects.join(", "));
+                }
+                None => {
+                    let m = &loaded.manifest;
+                    println!("{} v{}: {} episodes, sha256 {}", m.name, m.version, m.episodes, m.sha256);
+                    for (family, n) in &m.per_family {
+                        let infeasible =
+                            loaded.episodes.iter().filter(|e| e.family.code() == family && !e.feasible).count();
+                        println!("  {family}: {n} episodes ({infeasible} infeasible)");
+                    }
+                    for e in loaded.episodes.iter().take(8) {
+                        println!("  {}: {}", e.id, e.instruction);
+                    }
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

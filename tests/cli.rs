@@ -1,0 +1,56 @@
+//! The `praxis` binary as a user runs it.
+
+use crate::support::{praxis, root};
+
+#[test]
+fn validate_and_show_the_committed_pack() {
+    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let out = praxis().args(["pack", "validate"]).arg(&pack).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("200 episodes, valid"));
+    let out = praxis().args(["pack", "show"]).arg(&pack).args(["--episode", "SI-000"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("instruction:") && text.contains("goal:"), "{text}");
+}
+
+#[test]
+fn run_writes_a_run_directory_and_a_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("run");
+    let out = praxis()
+        .arg("run")
+        .arg(root().join("episodes/packs/house-mini.jsonl"))
+        .args(["--policy", "oracle", "--families", "PG,SV", "--out"])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("| PG ") && stdout.contains("| SV ") && stdout.contains("| all "), "{stdout}");
+    let results = std::fs::read_to_string(out_dir.join("results.jsonl")).unwrap();
+    assert_eq!(results.lines().count(), 50);
+    let first: serde_json::Value = serde_json::from_str(results.lines().next().unwrap()).unwrap();
+    for key in ["id", "family", "w", "b", "outcome", "steps"] {
+        assert!(first.get(key).is_some(), "results rows carry {key}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["overall"]["b"]["value"], 1.0);
+}
+
+#[test]
+fn a_malformed_pack_runs_nothing_and_names_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let pack = dir.path().join("bad.jsonl");
+    let good = std::fs::read_to_string(root().join("episodes/packs/house-mini.jsonl")).unwrap();
+    let first_two: Vec<&str> = good.lines().take(2).collect();
+    std::fs::write(&pack, format!("{}\n{}\n{{not json\n", first_two[0], first_two[1])).unwrap();
+    let out_dir = dir.path().join("run");
+    let out = praxis().arg("run").arg(&pack).args(["--policy", "random", "--out"]).arg(&out_dir).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("bad.jsonl:3:"), "{stderr}");
+    assert!(!out_dir.exists(), "nothing ran");
+    let out = praxis().args(["run"]).arg(root().join("episodes/packs/house-mini.jsonl")).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--policy"), "says what is missing");
+}

@@ -1,0 +1,102 @@
+//! The built-in house world: conformance, a golden render, views a person can look at.
+
+use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
+use praxis_envs::observation::hex;
+use praxis_envs::{Action, ActionLimits, Env, Task, check_env, rollout};
+use sha2::{Digest, Sha256};
+
+use crate::support::{artefacts, house_mini};
+
+fn oracle_actions(episode: &praxis_episodes::Episode) -> Vec<Action> {
+    let mut world = HouseWorld::new(HouseConfig::default());
+    let mut oracle = OraclePolicy::new(
+        episode.scene.clone(),
+        episode.goal.clone(),
+        episode.feasible,
+        episode.expected_report.clone(),
+        ActionLimits::default(),
+    );
+    let run = rollout(&mut world, &mut oracle, &episode.task(), 0, episode.goal.as_ref(), episode.max_steps);
+    run.steps.into_iter().map(|s| s.action).collect()
+}
+
+#[test]
+fn passes_check_env_on_one_episode_of_every_family() {
+    let pack = house_mini();
+    for family in praxis_episodes::Family::ALL {
+        let episode = pack.episodes.iter().find(|e| e.family == family && e.feasible).expect("a feasible episode");
+        let mut actions = oracle_actions(episode);
+        actions.pop(); // keep the report out: check_env sends its own after the hostile actions
+        let mut make = || Ok(Box::new(HouseWorld::new(HouseConfig::default())) as Box<dyn Env>);
+        let report =
+            check_env(&mut make, &episode.task(), 7, &actions).unwrap_or_else(|e| panic!("{}: {e}", episode.id));
+        assert_eq!(report.valid_steps, actions.len(), "{}: every oracle action is valid", episode.id);
+    }
+}
+
+#[test]
+fn bad_scenes_are_task_errors_not_panics() {
+    let mut world = HouseWorld::new(HouseConfig::default());
+    let task = Task { id: "x".into(), instruction: String::new(), scene: serde_json::json!({"rooms": "nope"}) };
+    let err = world.reset(&task, 0).unwrap_err();
+    assert!(err.to_string().contains("task x"), "{err}");
+    let mut scene = serde_json::to_value(generate_scene(3, Some(1))).unwrap();
+    scene["objects"][0]["category"] = serde_json::json!("spaceship");
+    let task = Task { id: "y".into(), instruction: String::new(), scene };
+    let err = world.reset(&task, 0).unwrap_err();
+    assert!(err.to_string().contains("unknown category \"spaceship\""), "{err}");
+}
+
+/// A fixed scene renders to the same pixels and ids on every run and machine of this kind.
+#[test]
+fn golden_render() {
+    let scene = generate_scene(42, Some(2));
+    let task = Task { id: "golden".into(), instruction: String::new(), scene: serde_json::to_value(&scene).unwrap() };
+    let mut world = HouseWorld::new(HouseConfig::default());
+    let obs = world.reset(&task, 0).unwrap();
+    let ids = world.id_buffer().unwrap();
+    let id_bytes: Vec<u8> = ids.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let id_hash = hex(&Sha256::digest(&id_bytes));
+    let visible: Vec<u16> = {
+        let mut v: Vec<u16> = ids.iter().copied().filter(|i| *i != 0).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    std::fs::write(artefacts("golden").join("golden.png"), obs.frame.to_png().unwrap()).unwrap();
+    assert_eq!((obs.frame.width, obs.frame.height), (640, 480));
+    assert!(!visible.is_empty(), "the golden view shows objects");
+    assert_eq!(
+        obs.frame.sha256_hex(),
+        GOLDEN_FRAME,
+        "frame changed: look at target/praxis-test-artefacts/golden/golden.png"
+    );
+    assert_eq!(id_hash, GOLDEN_IDS, "id buffer changed (visible ids {visible:?})");
+}
+
+const GOLDEN_FRAME: &str = "2b7eb86d045652bf2a2781c46a24aa88c9431d7bb87faa6577e8837f7d585671";
+const GOLDEN_IDS: &str = "2a23b288f34974629ae5ae1b95d9b4de9f0fd425e7c88f808a924b4275d28013";
+
+/// Writes the frames of a few oracle episodes (an open container, a held object, a switched device) to PNG.
+#[test]
+fn writes_views_for_people() {
+    let pack = house_mini();
+    let dir = artefacts("views");
+    let wanted = ["constraint:enclosed", "constraint:hands_full", "sequence:two_switches", "sequence:put_in"];
+    for tag in wanted {
+        let Some(episode) = pack.episodes.iter().find(|e| e.tags.iter().any(|t| t == tag)) else { continue };
+        let mut world = HouseWorld::new(HouseConfig::default());
+        let first = world.reset(&episode.task(), 0).unwrap();
+        std::fs::write(dir.join(format!("{}-00.png", episode.id)), first.frame.to_png().unwrap()).unwrap();
+        for (i, action) in oracle_actions(episode).iter().enumerate() {
+            let step = world.step(action).unwrap();
+            assert!(step.valid, "{} step {i}: {action}: {:?}", episode.id, step.reason);
+            std::fs::write(
+                dir.join(format!("{}-{:02}.png", episode.id, i + 1)),
+                step.observation.frame.to_png().unwrap(),
+            )
+            .unwrap();
+        }
+    }
+    assert!(std::fs::read_dir(&dir).unwrap().count() >= 8);
+}

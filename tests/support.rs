@@ -1,0 +1,29 @@
+//! Shared helpers for the integration tests.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use praxis_episodes::{Pack, read_pack};
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The committed house-mini pack, read once.
+pub fn house_mini() -> &'static Pack {
+    static PACK: OnceLock<Pack> = OnceLock::new();
+    PACK.get_or_init(|| read_pack(&root().join("episodes/packs/house-mini.jsonl")).expect("house-mini reads"))
+}
+
+/// Where tests may write files a person can look at afterwards.
+pub fn artefacts(name: &str) -> PathBuf {
+    let dir = root().join("target").join("praxis-test-artefacts").join(name);
+    std::fs::create_dir_all(&dir).expect("artefact dir");
+    dir
+}
+
+/// The praxis binary built for these tests.
+pub fn praxis() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_praxis"))
+}
