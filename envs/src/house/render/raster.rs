@@ -245,12 +245,14 @@ impl Canvas {
             let row = y * self.width;
             let depth = &mut self.inv_depth[row + lo..=row + hi];
             let paints = &mut self.paint_of[row + lo..=row + hi];
-            // Branch-free and indexed from the span start, so the compiler can vectorise it.
-            for (k, (d, p)) in depth.iter_mut().zip(paints.iter_mut()).enumerate() {
-                let iz = iz0 + diz * k as f32;
-                let nearer = iz > *d;
-                *d = if nearer { iz } else { *d };
-                *p = if nearer { paint } else { *p };
+            // Branch-free and indexed from the span start (an i32 index converts to f32 in one vector
+            // instruction), so the compiler can vectorise it.
+            let n = depth.len().min(paints.len());
+            for k in 0..n {
+                let iz = iz0 + diz * (k as i32 as f32);
+                let nearer = iz > depth[k];
+                depth[k] = if nearer { iz } else { depth[k] };
+                paints[k] = if nearer { paint } else { paints[k] };
             }
         }
     }
