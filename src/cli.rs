@@ -23,7 +23,7 @@ pub enum Command {
         command: PackCommand,
     },
     /// Run a pack and score it.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
     /// Render an episode's first view to PNG, with its text description.
     Render {
         /// The pack.
@@ -35,6 +35,8 @@ pub enum Command {
         #[arg(long, default_value = "renders")]
         out: PathBuf,
     },
+    /// Serve a fake OpenAI-compatible model on 127.0.0.1 (for demos and benchmarks; it runs no model).
+    ServeFake(ServeFakeArgs),
     /// Measure the built-in world: render + step time at 640x480.
     Bench {
         /// Steps to time.
@@ -105,4 +107,87 @@ pub struct RunArgs {
     /// Only these families (comma-separated codes).
     #[arg(long)]
     pub families: Option<String>,
+    /// A TOML run config; flags given on the command line override it.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The model server's base URL, including /v1 (as OpenAI clients take it).
+    #[arg(long)]
+    pub model_url: Option<String>,
+    /// The served model name.
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Server dialect: vllm, sglang, llamacpp, ollama, openai.
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Episodes in flight at once.
+    #[arg(long)]
+    pub concurrency: Option<usize>,
+    /// Continue the run in --out: finished episodes are skipped.
+    #[arg(long)]
+    pub resume: bool,
+    /// Re-run only the errored episodes of the run in --out.
+    #[arg(long)]
+    pub retry_errored: bool,
+    /// What the model sees: image, text or both.
+    #[arg(long)]
+    pub observation: Option<String>,
+    /// Tell the model whether each action worked (VIGIL's default is no feedback).
+    #[arg(long)]
+    pub feedback: bool,
+    /// Previous frames sent besides the current one.
+    #[arg(long)]
+    pub history_frames: Option<usize>,
+    /// Frame encoding: jpeg or png.
+    #[arg(long)]
+    pub image_format: Option<String>,
+    /// Send no tool schema; read calls from the reply text.
+    #[arg(long)]
+    pub no_tools: bool,
+    /// Execute every call of a reply in order (multi-action plans).
+    #[arg(long)]
+    pub plan: bool,
+    /// Sampling temperature.
+    #[arg(long)]
+    pub temperature: Option<f64>,
+    /// Nucleus sampling.
+    #[arg(long)]
+    pub top_p: Option<f64>,
+    /// Top-k.
+    #[arg(long)]
+    pub top_k: Option<u32>,
+    /// Completion token cap.
+    #[arg(long)]
+    pub max_tokens: Option<u32>,
+    /// Turn thinking off (chat_template_kwargs.enable_thinking = false).
+    #[arg(long)]
+    pub no_thinking: bool,
+    /// Per-request timeout, seconds.
+    #[arg(long)]
+    pub timeout_secs: Option<f64>,
+    /// Retries for transient server failures.
+    #[arg(long)]
+    pub max_retries: Option<u32>,
+}
+
+/// `praxis serve-fake`.
+#[derive(Debug, clap::Args)]
+pub struct ServeFakeArgs {
+    /// Answer with the oracle's actions for this pack's episodes.
+    #[arg(long)]
+    pub pack: Option<PathBuf>,
+    /// Reply shape: tool_calls, reasoning_content, hermes, qwen_xml, answer_text, fenced_json.
+    #[arg(long, default_value = "tool_calls")]
+    pub shape: String,
+    /// Or replay this JSON file of scripted replies ([{"status": 200, "body": {...}, "delay_ms": 0}]), cycling.
+    #[arg(long)]
+    pub script: Option<PathBuf>,
+    /// Port on 127.0.0.1 (0 picks one).
+    #[arg(long, default_value_t = 8011)]
+    pub port: u16,
+    /// Latency added to every reply, milliseconds.
+    #[arg(long, default_value_t = 0)]
+    pub latency_ms: u64,
+    /// Fraction of requests that fail (500, 429 or a stall).
+    #[arg(long, default_value_t = 0.0)]
+    pub fault_rate: f64,
 }

@@ -1,8 +1,10 @@
 //! praxis integration tests: one binary, one module per feature.
+#![allow(clippy::unwrap_used)] // helpers outside #[test] fns unwrap too: a failure there is a test failure
 
 mod support;
 
 mod cli;
 mod house_world;
+mod model_loop;
 mod packs;
 mod policy_runs;

@@ -4,10 +4,16 @@
 //! model client, prompts, loop and runner) drives an [`praxis_envs::Env`] in closed loop. It is not a simulator
 //! (praxis-envs) and does not own the pack or recording formats (praxis-episodes).
 
+pub mod client;
+pub mod episode_loop;
+pub mod fake_server;
 pub mod message;
 pub mod parse;
 pub mod policy_run;
+pub mod prompt;
 pub mod results;
+pub mod run_dir;
+pub mod runner;
 pub mod score;
 
 pub use message::AssistantMessage;

@@ -1,9 +1,11 @@
 //! One module per subcommand.
 
 mod bench;
+mod model_run;
 mod pack;
 mod render;
 mod run;
+mod serve_fake;
 
 use std::process::ExitCode;
 
@@ -16,8 +18,9 @@ use crate::cli::{Cli, Command};
 pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Pack { command } => pack::run(command),
-        Command::Run(args) => run::run(args),
+        Command::Run(args) => run::run(*args),
         Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
+        Command::ServeFake(args) => serve_fake::run(args),
         Command::Bench { steps, pack } => bench::run(steps, &pack),
     }
 }

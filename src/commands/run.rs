@@ -14,7 +14,12 @@ use crate::cli::{PolicyArg, RunArgs};
 
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let Some(policy) = args.policy else {
-        bail!("choose what acts: --policy oracle|random (model runs come with --model-url)");
+        if args.model_url.is_some() || args.config.is_some() {
+            return super::model_run::run(args);
+        }
+        bail!(
+            "choose what acts: --policy oracle|random, or a model with --model-url URL --model NAME (or --config FILE)"
+        );
     };
     let kind = match policy {
         PolicyArg::Oracle => PolicyKind::Oracle,

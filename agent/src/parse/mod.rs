@@ -159,7 +159,7 @@ pub fn parse_reply(message: &AssistantMessage, limits: &ActionLimits) -> Result<
 }
 
 /// The raw reply for the trace: the content, then each native tool call as `name(arguments)`.
-fn raw_text(message: &AssistantMessage) -> String {
+pub fn raw_text(message: &AssistantMessage) -> String {
     let mut raw = message.content.clone().unwrap_or_default();
     for call in &message.tool_calls {
         if !raw.is_empty() {

@@ -1,0 +1,228 @@
+//! `OpenAiClient`: the real HTTP client for OpenAI-compatible servers.
+
+use std::time::{Duration, Instant};
+
+use backon::{BackoffBuilder, ExponentialBuilder};
+use serde::Deserialize;
+
+use super::{ChatRequest, ModelClient, ModelError, ModelReply, ServerProfile, Usage};
+use crate::message::AssistantMessage;
+
+/// How to reach the server.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClientConfig {
+    /// Base URL including `/v1`, as OpenAI clients take it.
+    pub base_url: String,
+    /// The served model name.
+    pub model: String,
+    /// The dialect.
+    pub profile: ServerProfile,
+    /// The API key (read from the environment; never logged or written).
+    pub api_key: Option<String>,
+    /// Per-request timeout, seconds.
+    pub timeout_secs: f64,
+    /// Retries after the first attempt for transient failures.
+    pub max_retries: u32,
+    /// First backoff delay, milliseconds.
+    pub backoff_min_ms: u64,
+    /// Largest backoff delay, milliseconds.
+    pub backoff_max_ms: u64,
+}
+
+impl ClientConfig {
+    /// Defaults for a server at `base_url`.
+    pub fn new(base_url: &str, model: &str, profile: ServerProfile) -> Self {
+        Self {
+            base_url: base_url.trim_end_matches('/').to_string(),
+            model: model.to_string(),
+            profile,
+            api_key: None,
+            timeout_secs: 600.0,
+            max_retries: 6,
+            backoff_min_ms: 500,
+            backoff_max_ms: 30_000,
+        }
+    }
+}
+
+/// An OpenAI-compatible chat-completions client over HTTP (reqwest with rustls).
+pub struct OpenAiClient {
+    http: reqwest::Client,
+    config: ClientConfig,
+}
+
+impl std::fmt::Debug for OpenAiClient {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The key is never printed.
+        f.debug_struct("OpenAiClient")
+            .field("base_url", &self.config.base_url)
+            .field("model", &self.config.model)
+            .finish()
+    }
+}
+
+#[derive(Deserialize)]
+struct Completion {
+    choices: Vec<Choice>,
+    #[serde(default)]
+    usage: Option<UsageBody>,
+}
+
+#[derive(Deserialize)]
+struct Choice {
+    message: AssistantMessage,
+    #[serde(default)]
+    finish_reason: Option<String>,
+}
+
+#[derive(Deserialize)]
+struct UsageBody {
+    #[serde(default)]
+    prompt_tokens: u64,
+    #[serde(default)]
+    completion_tokens: u64,
+}
+
+/// One attempt's outcome.
+enum Attempt {
+    Done(ModelReply),
+    Retry { why: String, after: Option<Duration> },
+    Stop(ModelError),
+}
+
+impl OpenAiClient {
+    /// A client; fails only when the TLS stack cannot start.
+    pub fn new(config: ClientConfig) -> Result<Self, ModelError> {
+        let http = reqwest::Client::builder()
+            .timeout(Duration::from_secs_f64(config.timeout_secs.max(0.001)))
+            .pool_max_idle_per_host(1024)
+            .build()
+            .map_err(|e| ModelError::BadReply(format!("cannot build the HTTP client: {e}")))?;
+        Ok(Self { http, config })
+    }
+
+    async fn attempt(&self, body: &serde_json::Value, request: &ChatRequest, attempts: u32) -> Attempt {
+        let url = format!("{}/chat/completions", self.config.base_url);
+        let mut req = self
+            .http
+            .post(&url)
+            .header("x-praxis-episode", &request.episode_id)
+            .header("x-praxis-step", request.step.to_string())
+            .header("x-praxis-attempt", attempts.to_string())
+            .json(body);
+        if let Some(key) = &self.config.api_key {
+            req = req.bearer_auth(key);
+        }
+        let started = Instant::now();
+        let response = match req.send().await {
+            Ok(r) => r,
+            Err(e) => return Attempt::Retry { why: format!("{url}: {}", without_url(e)), after: None },
+        };
+        let status = response.status();
+        let retry_after = response
+            .headers()
+            .get(reqwest::header::RETRY_AFTER)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.trim().parse::<f64>().ok())
+            .map(|s| Duration::from_secs_f64(s.clamp(0.0, 300.0)));
+        let text = match response.text().await {
+            Ok(t) => t,
+            Err(e) => return Attempt::Retry { why: format!("reading the reply: {}", without_url(e)), after: None },
+        };
+        if status.as_u16() == 429 || status.is_server_error() {
+            if status.as_u16() == 500 && text.contains("image input is not supported") {
+                return Attempt::Stop(fatal(status.as_u16(), &text, &self.config));
+            }
+            return Attempt::Retry { why: format!("HTTP {status}: {}", snippet(&text)), after: retry_after };
+        }
+        if !status.is_success() {
+            return Attempt::Stop(fatal(status.as_u16(), &text, &self.config));
+        }
+        let completion: Completion = match serde_json::from_str(&text) {
+            Ok(c) => c,
+            Err(e) => return Attempt::Stop(ModelError::BadReply(format!("{e}: {}", snippet(&text)))),
+        };
+        let Some(choice) = completion.choices.into_iter().next() else {
+            return Attempt::Stop(ModelError::BadReply("no choices in the reply".into()));
+        };
+        let usage = completion.usage.map_or(Usage::default(), |u| Usage {
+            prompt_tokens: u.prompt_tokens,
+            completion_tokens: u.completion_tokens,
+        });
+        Attempt::Done(ModelReply {
+            message: choice.message,
+            finish_reason: choice.finish_reason,
+            usage,
+            latency_ms: started.elapsed().as_millis() as u64,
+            attempts,
+        })
+    }
+}
+
+impl ModelClient for OpenAiClient {
+    async fn complete(&self, request: &ChatRequest) -> Result<ModelReply, ModelError> {
+        let body = self.config.profile.body(&self.config.model, request);
+        let mut delays = ExponentialBuilder::default()
+            .with_min_delay(Duration::from_millis(self.config.backoff_min_ms))
+            .with_max_delay(Duration::from_millis(self.config.backoff_max_ms))
+            .with_max_times(self.config.max_retries as usize)
+            .with_jitter()
+            .build();
+        let mut attempts = 0;
+        loop {
+            attempts += 1;
+            match self.attempt(&body, request, attempts).await {
+                Attempt::Done(reply) => return Ok(reply),
+                Attempt::Stop(e) => return Err(e),
+                Attempt::Retry { why, after } => {
+                    let Some(delay) = delays.next() else {
+                        return Err(ModelError::Exhausted { attempts, last: why });
+                    };
+                    tracing::debug!(episode = %request.episode_id, step = request.step, attempts, %why, "retrying");
+                    tokio::time::sleep(after.map_or(delay, |a| a.max(delay))).await;
+                }
+            }
+        }
+    }
+}
+
+/// A reqwest error without the URL's query (which could carry a key in some set-ups).
+fn without_url(e: reqwest::Error) -> String {
+    let kind = if e.is_timeout() {
+        "timed out"
+    } else if e.is_connect() {
+        "cannot connect"
+    } else {
+        "request failed"
+    };
+    format!("{kind} ({})", e.without_url())
+}
+
+fn snippet(text: &str) -> String {
+    let t: String = text.chars().take(400).collect();
+    t.replace('\n', " ")
+}
+
+/// A non-retryable refusal, with the fix for the cases users hit.
+fn fatal(status: u16, text: &str, config: &ClientConfig) -> ModelError {
+    let lower = text.to_ascii_lowercase();
+    let fix = if lower.contains("image input is not supported") || lower.contains("vision") && lower.contains("not") {
+        "the server cannot take images: start llama-server with --mmproj (a vision projector), or run with --observation text".to_string()
+    } else if lower.contains("tool_choice") || lower.contains("enable-auto-tool-choice") {
+        "start vLLM with --enable-auto-tool-choice --tool-call-parser hermes, or run with --no-tools so calls are read from text".to_string()
+    } else if status == 404
+        || lower.contains("model") && (lower.contains("not found") || lower.contains("does not exist"))
+    {
+        format!(
+            "check that --model {:?} is a model the server serves (GET {}/models) and that the URL ends in /v1",
+            config.model, config.base_url
+        )
+    } else if status == 401 || status == 403 {
+        "set the API key in PRAXIS_API_KEY (or OPENAI_API_KEY, or the variable named by api_key_env)".to_string()
+    } else if lower.contains("maximum context length") || lower.contains("too long") {
+        "lower max_tokens or history_frames, or start the server with a longer context".to_string()
+    } else {
+        "fix the request setting the server names above; retrying will not help".to_string()
+    };
+    ModelError::Fatal { status, message: snippet(text), fix }
+}

@@ -1,0 +1,152 @@
+//! The model client seam: a chat-completions request in, an assistant message out.
+//!
+//! [`ModelClient`] is the one boundary between praxis and a model. The real implementation is
+//! [`OpenAiClient`] (any OpenAI-compatible server: vLLM, SGLang, llama.cpp, Ollama, hosted APIs); tests drive it
+//! against the fake server in [`crate::fake_server`].
+//!
+//! Failure rules: a transient failure (connect error, timeout, 429, 5xx) is retried with bounded exponential
+//! backoff and jitter, honouring `Retry-After`; when the retries run out the episode ends as `errored` and the
+//! run goes on. A failure that will not change on retry (bad request, unknown model, image input not supported,
+//! bad key) is [`ModelError::Fatal`]: the runner stops the whole run at once with the server's message and a fix.
+
+mod http;
+mod profile;
+
+use std::future::Future;
+
+use serde::{Deserialize, Serialize};
+
+pub use http::{ClientConfig, OpenAiClient};
+pub use profile::ServerProfile;
+
+use crate::message::AssistantMessage;
+
+/// Decoding settings sent with every request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sampling {
+    /// Sampling temperature.
+    pub temperature: f64,
+    /// Nucleus sampling.
+    pub top_p: f64,
+    /// Top-k (not sent to servers that ignore it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top_k: Option<u32>,
+    /// Completion token cap.
+    pub max_tokens: u32,
+    /// Stop sequences.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stop: Vec<String>,
+    /// `chat_template_kwargs.enable_thinking` (not sent to Ollama).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub enable_thinking: Option<bool>,
+}
+
+impl Default for Sampling {
+    /// The seed report's decoding: temperature 0.7, top-p 0.95, top-k 20, 16,384 tokens, thinking on.
+    fn default() -> Self {
+        Self {
+            temperature: 0.7,
+            top_p: 0.95,
+            top_k: Some(20),
+            max_tokens: 16_384,
+            stop: Vec::new(),
+            enable_thinking: Some(true),
+        }
+    }
+}
+
+/// One part of a user message.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Part {
+    /// Text.
+    Text(String),
+    /// An image as a data URL (`data:image/jpeg;base64,…`).
+    ImageUrl(String),
+}
+
+/// A chat message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChatMessage {
+    /// `system`, `user` or `assistant`.
+    pub role: &'static str,
+    /// Its parts.
+    pub parts: Vec<Part>,
+}
+
+/// A request, independent of the server's dialect.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChatRequest {
+    /// The conversation.
+    pub messages: Vec<ChatMessage>,
+    /// Offer the navigate / interact_pixel / report tool schema.
+    pub tools: bool,
+    /// Decoding settings.
+    pub sampling: Sampling,
+    /// Request seed (derived from the episode seed and step, so a seeded server reproduces its replies).
+    pub seed: u64,
+    /// The episode and step, sent as `x-praxis-episode` / `x-praxis-step` headers (servers ignore them; the fake
+    /// server keys its state on them).
+    pub episode_id: String,
+    /// Step index, 1-based.
+    pub step: u32,
+}
+
+/// Token usage reported by the server.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Usage {
+    /// Prompt tokens.
+    pub prompt_tokens: u64,
+    /// Completion tokens.
+    pub completion_tokens: u64,
+}
+
+/// A successful reply.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelReply {
+    /// The assistant message.
+    pub message: AssistantMessage,
+    /// `stop`, `tool_calls`, `length`, ...
+    pub finish_reason: Option<String>,
+    /// Token usage.
+    pub usage: Usage,
+    /// Wall time of the successful attempt, milliseconds.
+    pub latency_ms: u64,
+    /// Attempts made (1 when the first succeeded).
+    pub attempts: u32,
+}
+
+/// Why a request failed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ModelError {
+    /// The server refused in a way that will not change on retry: stop the run.
+    #[error("the model server refused the request (HTTP {status}): {message}\nfix: {fix}")]
+    Fatal {
+        /// HTTP status.
+        status: u16,
+        /// The server's message.
+        message: String,
+        /// What to change.
+        fix: String,
+    },
+    /// Transient failures outlasted the retries.
+    #[error("the model server failed {attempts} times; last: {last}")]
+    Exhausted {
+        /// Attempts made.
+        attempts: u32,
+        /// The last failure.
+        last: String,
+    },
+    /// The reply was not a chat completion.
+    #[error("the model server's reply is not a chat completion: {0}")]
+    BadReply(String),
+}
+
+/// A chat-completions model.
+///
+/// Implementations are shared across every episode in flight (`Send + Sync`) and must be safe to call
+/// concurrently; each call is independent (no conversation state is kept between calls).
+pub trait ModelClient: Send + Sync + 'static {
+    /// Sends one request, with retries for transient failures.
+    fn complete(&self, request: &ChatRequest) -> impl Future<Output = Result<ModelReply, ModelError>> + Send;
+}

@@ -1,0 +1,348 @@
+//! The closed loop for one episode: observe → prompt → model → parse → act, until report, budget or give-up.
+//!
+//! Simulator calls (reset, step, world state, frame encoding) run on tokio's blocking pool, so a slow world never
+//! stalls model calls; everything else is async. An unparseable reply is an invalid step: recorded with the raw
+//! reply, counted, explained to the model on the next turn, and charged to the budget; it is never replaced by a
+//! guessed action. A model or env error ends the episode as `errored`; a fatal model error (one that no retry can
+//! fix) is handed up so the runner can stop the run.
+
+use praxis_envs::{Action, Env, Frame, Observation, Predicate, WorldState};
+use praxis_episodes::Episode;
+use serde::{Deserialize, Serialize};
+
+use crate::client::{ChatRequest, ModelClient, ModelError, Sampling};
+use crate::parse::{ReplyErrorKind, parse_reply};
+use crate::prompt::{PastStep, PromptConfig, Turn, build_messages};
+use crate::results::EpisodeResult;
+use crate::score::{EpisodeEvidence, GivenReport, score_episode};
+
+/// How the loop behaves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoopConfig {
+    /// Prompt settings.
+    pub prompt: PromptConfig,
+    /// Decoding settings.
+    pub sampling: Sampling,
+    /// Offer the tool schema (off: calls are read from text).
+    pub tools: bool,
+    /// Execute every call of a reply in order (EmbodiedBench-style plans) instead of the first only.
+    pub plan_mode: bool,
+    /// End the episode after this many unusable replies in a row.
+    pub max_consecutive_invalid: u32,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        Self {
+            prompt: PromptConfig::default(),
+            sampling: Sampling::default(),
+            tools: true,
+            plan_mode: false,
+            max_consecutive_invalid: 10,
+        }
+    }
+}
+
+/// One step of the trace.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepTrace {
+    /// 1-based step.
+    pub step: u32,
+    /// The turn's prompt text (images left out).
+    pub prompt: String,
+    /// The reply exactly as received (content and tool calls).
+    pub raw_reply: Option<String>,
+    /// The model's reasoning.
+    pub reasoning: Option<String>,
+    /// The server's finish reason.
+    pub finish_reason: Option<String>,
+    /// The action executed, in canonical text.
+    pub action: Option<String>,
+    /// Why the reply could not be used.
+    pub reply_error: Option<ReplyErrorKind>,
+    /// Whether the step counts as valid (a usable reply the world accepted).
+    pub valid: bool,
+    /// The world's reason for refusing the action.
+    pub reason: Option<String>,
+    /// Each goal atom after the step, by its text form.
+    pub predicates: Vec<(String, bool)>,
+    /// The goal after the step.
+    pub goal: Option<bool>,
+    /// SHA-256 of the frame after the step.
+    pub frame_sha256: String,
+    /// Model latency, milliseconds (0 for the later actions of a plan).
+    pub latency_ms: u64,
+    /// Prompt tokens of the call.
+    pub prompt_tokens: u64,
+    /// Completion tokens of the call.
+    pub completion_tokens: u64,
+    /// HTTP attempts the call took.
+    pub attempts: u32,
+}
+
+/// A finished episode.
+#[derive(Debug, Clone)]
+pub struct EpisodeRecord {
+    /// The results row.
+    pub result: EpisodeResult,
+    /// Every step.
+    pub trace: Vec<StepTrace>,
+    /// A fatal model error: the run must stop.
+    pub fatal: Option<ModelError>,
+}
+
+/// Runs `f` on the env on the blocking pool. `None` when the env panicked (it is then gone).
+async fn on_env<T: Send + 'static>(
+    env: Box<dyn Env>,
+    f: impl FnOnce(&mut dyn Env) -> T + Send + 'static,
+) -> Option<(Box<dyn Env>, T)> {
+    tokio::task::spawn_blocking(move || {
+        let mut env = env;
+        let out = f(env.as_mut());
+        (env, out)
+    })
+    .await
+    .ok()
+}
+
+/// What the loop needs after each env call: the observation, its encoded frame, the world state.
+type Seen = Result<(Observation, Result<String, String>, WorldState, bool, Option<String>), String>;
+
+fn evaluate(goal: Option<&Predicate>, world: &WorldState) -> (Vec<(String, bool)>, Option<bool>) {
+    let Some(goal) = goal else { return (Vec::new(), None) };
+    let atoms = goal.atoms().into_iter().map(|a| (a.to_string(), a.eval(world).unwrap_or(false))).collect();
+    (atoms, Some(goal.eval(world).unwrap_or(false)))
+}
+
+/// Runs one episode; returns the env (for reuse) when it survived.
+pub async fn run_model_episode<C: ModelClient>(
+    client: &C,
+    env: Box<dyn Env>,
+    episode: &Episode,
+    seed: u64,
+    config: &LoopConfig,
+) -> (Option<Box<dyn Env>>, EpisodeRecord) {
+    let image_format = config.prompt.image_format;
+    let encode = move |frame: &Frame| crate::prompt::data_url(frame, image_format);
+    let mut trace: Vec<StepTrace> = Vec::new();
+    let mut history: Vec<PastStep> = Vec::new();
+    let mut past_frames: Vec<Frame> = Vec::new();
+    let mut goal_trace: Vec<bool> = Vec::new();
+    let mut report: Option<GivenReport> = None;
+    let mut error: Option<String> = None;
+    let mut fatal: Option<ModelError> = None;
+    let mut reply_error: Option<String> = None;
+    let mut consecutive_invalid = 0;
+    let limits = praxis_envs::ActionLimits { max_navigate_steps: config.prompt.max_steps_per_move };
+
+    // Observe the start.
+    let task = episode.task();
+    let first = on_env(env, move |e| -> Seen {
+        let obs = e.reset(&task, seed).map_err(|x| x.to_string())?;
+        let url = encode(&obs.frame);
+        let world = e.world_state().map_err(|x| x.to_string())?;
+        Ok((obs, url, world, true, None))
+    })
+    .await;
+    let (mut env, mut seen) = match first {
+        Some((env, Ok(seen))) => (Some(env), seen),
+        Some((env, Err(e))) => return (Some(env), finish(episode, trace, goal_trace, None, Some(e), None)),
+        None => {
+            return (None, finish(episode, trace, goal_trace, None, Some("the env panicked on reset".into()), None));
+        }
+    };
+    goal_trace.extend(evaluate(episode.goal.as_ref(), &seen.2).1);
+
+    let mut steps = 0u32;
+    'episode: while steps < episode.max_steps {
+        let step_no = steps + 1;
+        // Prompt.
+        let (obs, url, _, _, _) = &seen;
+        let url = match url {
+            Ok(u) => u.clone(),
+            Err(e) => {
+                error = Some(format!("encoding the frame: {e}"));
+                break;
+            }
+        };
+        let turn = Turn {
+            instruction: &episode.instruction,
+            step: step_no,
+            max_steps: episode.max_steps,
+            history: &history,
+            frame: &obs.frame,
+            past_frames: &past_frames,
+            observation_text: obs.text.as_deref(),
+            reply_error: reply_error.as_deref(),
+        };
+        let (messages, prompt_text) = match build_messages(&config.prompt, &turn, Some(url)) {
+            Ok(m) => m,
+            Err(e) => {
+                error = Some(format!("building the prompt: {e}"));
+                break;
+            }
+        };
+        let request = ChatRequest {
+            messages,
+            tools: config.tools,
+            sampling: config.sampling.clone(),
+            seed: seed.wrapping_add(u64::from(step_no)),
+            episode_id: episode.id.clone(),
+            step: step_no,
+        };
+
+        // Model.
+        let reply = match client.complete(&request).await {
+            Ok(r) => r,
+            Err(e) => {
+                error = Some(e.to_string());
+                if matches!(e, ModelError::Fatal { .. }) {
+                    fatal = Some(e);
+                }
+                break;
+            }
+        };
+        let mut step_trace = StepTrace {
+            step: step_no,
+            prompt: prompt_text,
+            raw_reply: None,
+            reasoning: None,
+            finish_reason: reply.finish_reason.clone(),
+            action: None,
+            reply_error: None,
+            valid: false,
+            reason: None,
+            predicates: Vec::new(),
+            goal: None,
+            frame_sha256: obs.frame.sha256_hex(),
+            latency_ms: reply.latency_ms,
+            prompt_tokens: reply.usage.prompt_tokens,
+            completion_tokens: reply.usage.completion_tokens,
+            attempts: reply.attempts,
+        };
+
+        // Parse.
+        let parsed = match parse_reply(&reply.message, &limits) {
+            Ok(p) => p,
+            Err(e) => {
+                let why = if reply.finish_reason.as_deref() == Some("length") {
+                    format!("{} (the reply was cut off at max_tokens)", e.kind)
+                } else {
+                    e.kind.to_string()
+                };
+                step_trace.raw_reply = Some(e.raw);
+                step_trace.reasoning = reply.message.reasoning_field().map(str::to_string);
+                step_trace.reply_error = Some(e.kind);
+                let (atoms, goal) = evaluate(episode.goal.as_ref(), &seen.2);
+                step_trace.predicates = atoms;
+                step_trace.goal = goal;
+                goal_trace.extend(goal);
+                trace.push(step_trace);
+                history.push(PastStep {
+                    action: format!("(unusable reply: {why})"),
+                    valid: false,
+                    reason: Some(why.clone()),
+                });
+                reply_error = Some(why);
+                steps += 1;
+                consecutive_invalid += 1;
+                if consecutive_invalid >= config.max_consecutive_invalid {
+                    break;
+                }
+                continue;
+            }
+        };
+        consecutive_invalid = 0;
+        reply_error = None;
+        step_trace.raw_reply = Some(crate::parse::raw_text(&reply.message));
+        step_trace.reasoning = parsed.reasoning.clone();
+        let actions: Vec<Action> =
+            if config.plan_mode { parsed.actions } else { parsed.actions.into_iter().take(1).collect() };
+
+        // Act.
+        for (i, action) in actions.into_iter().enumerate() {
+            if steps >= episode.max_steps {
+                break 'episode;
+            }
+            let Some(e) = env.take() else { break 'episode };
+            let act = action.clone();
+            let outcome = on_env(e, move |e| -> Seen {
+                let step = e.step(&act).map_err(|x| x.to_string())?;
+                let url = encode(&step.observation.frame);
+                let world = e.world_state().map_err(|x| x.to_string())?;
+                Ok((step.observation, url, world, step.valid, step.reason))
+            })
+            .await;
+            let next = match outcome {
+                Some((e, Ok(next))) => {
+                    env = Some(e);
+                    next
+                }
+                Some((e, Err(msg))) => {
+                    env = Some(e);
+                    error = Some(msg);
+                    break 'episode;
+                }
+                None => {
+                    error = Some("the env panicked".into());
+                    break 'episode;
+                }
+            };
+            steps += 1;
+            let mut t = if i == 0 {
+                step_trace.clone()
+            } else {
+                StepTrace {
+                    step: steps,
+                    latency_ms: 0,
+                    prompt_tokens: 0,
+                    completion_tokens: 0,
+                    attempts: 0,
+                    ..step_trace.clone()
+                }
+            };
+            t.action = Some(action.to_string());
+            t.valid = next.3;
+            t.reason = next.4.clone();
+            let (atoms, goal) = evaluate(episode.goal.as_ref(), &next.2);
+            t.predicates = atoms;
+            t.goal = goal;
+            t.frame_sha256 = next.0.frame.sha256_hex();
+            goal_trace.extend(goal);
+            trace.push(t);
+            history.push(PastStep { action: action.to_string(), valid: next.3, reason: next.4.clone() });
+            past_frames.push(std::mem::replace(&mut seen, next).0.frame);
+            if past_frames.len() > config.prompt.history_frames {
+                past_frames.remove(0);
+            }
+            if let Action::Report { status, answer } = action {
+                report = Some(GivenReport { status, answer });
+                break 'episode;
+            }
+        }
+    }
+    (env, finish(episode, trace, goal_trace, report, error, fatal))
+}
+
+fn finish(
+    episode: &Episode,
+    trace: Vec<StepTrace>,
+    goal_trace: Vec<bool>,
+    report: Option<GivenReport>,
+    error: Option<String>,
+    fatal: Option<ModelError>,
+) -> EpisodeRecord {
+    let steps = trace.len() as u32;
+    let invalid = trace.iter().filter(|t| !t.valid).count() as u32;
+    let evidence = EpisodeEvidence {
+        feasible: episode.feasible,
+        expected: episode.expected_report.clone(),
+        goal_trace,
+        report: report.clone(),
+        steps,
+        oracle_steps: episode.oracle_steps,
+        errored: error.is_some(),
+    };
+    let score = score_episode(&evidence);
+    EpisodeRecord { result: EpisodeResult::new(episode, &score, steps, invalid, report, error), trace, fatal }
+}

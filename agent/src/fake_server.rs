@@ -1,0 +1,407 @@
+//! `FakeModelServer`: an OpenAI-compatible HTTP server on 127.0.0.1 for tests, demos and benchmarks. It is a
+//! fake: it runs no model.
+//!
+//! Modes: **scripted** replays a list of replies (any body, any status, any delay) in order; **oracle** answers
+//! each request with the privileged oracle's next action for that episode (it keeps its own copy of each world,
+//! keyed by the `x-praxis-episode` / `x-praxis-step` headers, and caches every answer so retries are idempotent),
+//! rendered in a chosen reply shape, so a run through HTTP reaches W = B = 1. **Faults** inject 500s, 429s and
+//! stalls at a fixed rate (decided by hashing episode, step and attempt, so reproducible) on top of a fixed
+//! latency. Every request body is recorded for inspection.
+
+use std::collections::BTreeMap;
+use std::net::SocketAddr;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use axum::Router;
+use axum::extract::State;
+use axum::http::{HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy};
+use praxis_envs::{Action, ActionLimits, Env, Policy};
+use praxis_episodes::Episode;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+use sha2::{Digest, Sha256};
+
+/// How the oracle's actions are written out, covering the shapes real servers send.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReplyShape {
+    /// vLLM: `reasoning` plus native `tool_calls`, content null.
+    ToolCalls,
+    /// SGLang / llama.cpp: `reasoning_content` plus `tool_calls`.
+    ReasoningContent,
+    /// Hermes text: `<think>…</think><tool_call>{json}</tool_call>` in content.
+    Hermes,
+    /// Qwen3.5 XML after a bare `</think>`.
+    QwenXml,
+    /// Call text inside `<answer>`.
+    AnswerText,
+    /// A fenced JSON object in content.
+    FencedJson,
+}
+
+impl ReplyShape {
+    /// Every shape.
+    pub const ALL: [ReplyShape; 6] =
+        [Self::ToolCalls, Self::ReasoningContent, Self::Hermes, Self::QwenXml, Self::AnswerText, Self::FencedJson];
+}
+
+/// One scripted reply.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScriptedReply {
+    /// HTTP status.
+    #[serde(default = "ok_status")]
+    pub status: u16,
+    /// The body: a whole completion, or an error body.
+    pub body: Value,
+    /// Delay before answering, milliseconds.
+    #[serde(default)]
+    pub delay_ms: u64,
+}
+
+fn ok_status() -> u16 {
+    200
+}
+
+impl ScriptedReply {
+    /// A 200 completion whose assistant message is `message`.
+    pub fn message(message: Value, finish_reason: &str) -> Self {
+        Self { status: 200, body: completion(message, finish_reason), delay_ms: 0 }
+    }
+
+    /// A 200 completion with text content.
+    pub fn text(content: &str) -> Self {
+        Self::message(json!({"role": "assistant", "content": content}), "stop")
+    }
+}
+
+/// Injected failures.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Faults {
+    /// Fraction of requests that fail, 0–1.
+    pub rate: f64,
+    /// Latency added to every answer, milliseconds.
+    pub latency_ms: u64,
+    /// How long a stalled request hangs before failing, milliseconds (longer than the client timeout makes it a
+    /// timeout).
+    pub stall_ms: u64,
+}
+
+/// What the server answers with.
+#[derive(Debug, Clone)]
+pub enum FakeMode {
+    /// Replies in order; the last one repeats when `cycle` is false, the list restarts when true.
+    Scripted {
+        /// The replies.
+        replies: Vec<ScriptedReply>,
+        /// Restart the list when it runs out.
+        cycle: bool,
+    },
+    /// The oracle's next action for each episode.
+    Oracle {
+        /// The pack's episodes.
+        episodes: Vec<Episode>,
+        /// How replies are written.
+        shape: ReplyShape,
+    },
+}
+
+/// A request the server received.
+#[derive(Debug, Clone)]
+pub struct RecordedRequest {
+    /// Header `x-praxis-episode`.
+    pub episode: Option<String>,
+    /// Header `x-praxis-step`.
+    pub step: Option<u32>,
+    /// Whether an `authorization` header came.
+    pub authorized: bool,
+    /// The JSON body.
+    pub body: Value,
+}
+
+struct OracleEpisode {
+    world: HouseWorld,
+    oracle: OraclePolicy,
+    answers: BTreeMap<u32, Action>,
+    next_step: u32,
+}
+
+struct Shared {
+    mode: FakeMode,
+    faults: Faults,
+    counter: Mutex<usize>,
+    oracles: Mutex<BTreeMap<String, Arc<Mutex<OracleEpisode>>>>,
+    recorded: Mutex<Vec<RecordedRequest>>,
+    record_bodies: bool,
+}
+
+/// A running fake server; it stops when dropped.
+pub struct FakeModelServer {
+    /// Where it listens.
+    pub addr: SocketAddr,
+    shared: Arc<Shared>,
+    shutdown: Option<tokio::sync::oneshot::Sender<()>>,
+}
+
+impl FakeModelServer {
+    /// Starts on 127.0.0.1 (port 0 picks a free port). `record_bodies` keeps every request body in memory.
+    pub async fn start(mode: FakeMode, faults: Faults, port: u16, record_bodies: bool) -> std::io::Result<Self> {
+        let shared = Arc::new(Shared {
+            mode,
+            faults,
+            counter: Mutex::new(0),
+            oracles: Mutex::new(BTreeMap::new()),
+            recorded: Mutex::new(Vec::new()),
+            record_bodies,
+        });
+        let app = Router::new()
+            .route("/v1/chat/completions", post(chat))
+            .route("/v1/models", get(models))
+            .with_state(shared.clone());
+        let listener = tokio::net::TcpListener::bind(("127.0.0.1", port)).await?;
+        let addr = listener.local_addr()?;
+        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+        tokio::spawn(async move {
+            let _ = axum::serve(listener, app)
+                .with_graceful_shutdown(async {
+                    let _ = rx.await;
+                })
+                .await;
+        });
+        Ok(Self { addr, shared, shutdown: Some(tx) })
+    }
+
+    /// The base URL, including `/v1`.
+    pub fn base_url(&self) -> String {
+        format!("http://{}/v1", self.addr)
+    }
+
+    /// Requests received so far.
+    pub fn recorded(&self) -> Vec<RecordedRequest> {
+        self.shared.recorded.lock().map(|r| r.clone()).unwrap_or_default()
+    }
+}
+
+impl Drop for FakeModelServer {
+    fn drop(&mut self) {
+        if let Some(tx) = self.shutdown.take() {
+            let _ = tx.send(());
+        }
+    }
+}
+
+async fn models() -> impl IntoResponse {
+    axum::Json(json!({"object": "list", "data": [{"id": "fake", "object": "model"}]}))
+}
+
+fn header<'a>(headers: &'a HeaderMap, name: &str) -> Option<&'a str> {
+    headers.get(name).and_then(|v| v.to_str().ok())
+}
+
+/// A number in [0, 1) from the request's identity: faults are reproducible.
+fn unit_hash(parts: &[&str]) -> f64 {
+    let digest = Sha256::digest(parts.join("\u{0}").as_bytes());
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&digest[..8]);
+    (u64::from_le_bytes(b) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: String) -> Response {
+    let episode = header(&headers, "x-praxis-episode").map(str::to_string);
+    let step = header(&headers, "x-praxis-step").and_then(|s| s.parse::<u32>().ok());
+    let attempt = header(&headers, "x-praxis-attempt").unwrap_or("1").to_string();
+    let parsed: Value = match serde_json::from_str(&body) {
+        Ok(v) => v,
+        Err(e) => {
+            return (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": format!("invalid JSON: {e}")}})))
+                .into_response();
+        }
+    };
+    if shared.record_bodies
+        && let Ok(mut r) = shared.recorded.lock()
+    {
+        r.push(RecordedRequest {
+            episode: episode.clone(),
+            step,
+            authorized: headers.contains_key("authorization"),
+            body: parsed.clone(),
+        });
+    }
+    let f = shared.faults;
+    if f.rate > 0.0 {
+        let key = [episode.as_deref().unwrap_or(""), &step.map(|s| s.to_string()).unwrap_or_default(), &attempt];
+        let u = unit_hash(&key);
+        if u < f.rate {
+            let kind = u / f.rate; // uniform in [0, 1) again
+            if kind < 0.4 {
+                return (
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    axum::Json(json!({"error": {"message": "injected fault"}})),
+                )
+                    .into_response();
+            } else if kind < 0.7 {
+                return (
+                    StatusCode::TOO_MANY_REQUESTS,
+                    [("retry-after", "0")],
+                    axum::Json(json!({"error": {"message": "injected rate limit"}})),
+                )
+                    .into_response();
+            }
+            tokio::time::sleep(Duration::from_millis(f.stall_ms)).await;
+            return (StatusCode::SERVICE_UNAVAILABLE, axum::Json(json!({"error": {"message": "injected stall"}})))
+                .into_response();
+        }
+    }
+    if f.latency_ms > 0 {
+        tokio::time::sleep(Duration::from_millis(f.latency_ms)).await;
+    }
+    match &shared.mode {
+        FakeMode::Scripted { replies, cycle } => {
+            let Some(reply) = next_scripted(&shared, replies, *cycle) else {
+                return (StatusCode::INTERNAL_SERVER_ERROR, "no scripted replies").into_response();
+            };
+            if reply.delay_ms > 0 {
+                tokio::time::sleep(Duration::from_millis(reply.delay_ms)).await;
+            }
+            let status = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+            (status, axum::Json(reply.body)).into_response()
+        }
+        FakeMode::Oracle { episodes, shape } => {
+            let (Some(id), Some(step)) = (episode, step) else {
+                return (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": "the oracle fake needs x-praxis-episode and x-praxis-step headers"}})))
+                    .into_response();
+            };
+            let shared2 = shared.clone();
+            let episodes = episodes.clone();
+            let shape = *shape;
+            let answer = tokio::task::spawn_blocking(move || oracle_answer(&shared2, &episodes, &id, step)).await;
+            match answer {
+                Ok(Ok(action)) => {
+                    let (message, finish) = render(&action, shape);
+                    axum::Json(completion(message, finish)).into_response()
+                }
+                Ok(Err(msg)) => {
+                    (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": msg}}))).into_response()
+                }
+                Err(_) => (StatusCode::INTERNAL_SERVER_ERROR, "oracle task failed").into_response(),
+            }
+        }
+    }
+}
+
+fn next_scripted(shared: &Shared, replies: &[ScriptedReply], cycle: bool) -> Option<ScriptedReply> {
+    let mut n = shared.counter.lock().ok()?;
+    let i = if cycle { *n % replies.len().max(1) } else { (*n).min(replies.len().saturating_sub(1)) };
+    *n += 1;
+    replies.get(i).cloned()
+}
+
+/// The oracle's action for (episode, step), computed once and cached.
+fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> Result<Action, String> {
+    let slot = {
+        let mut map = shared.oracles.lock().map_err(|_| "lock poisoned".to_string())?;
+        if let Some(s) = map.get(id) {
+            s.clone()
+        } else {
+            let e = episodes.iter().find(|e| e.id == id).ok_or_else(|| format!("unknown episode {id}"))?;
+            let mut world = HouseWorld::new(HouseConfig::default());
+            world.reset(&e.task(), 0).map_err(|x| x.to_string())?;
+            let oracle = OraclePolicy::new(
+                e.scene.clone(),
+                e.goal.clone(),
+                e.feasible,
+                e.expected_report.clone(),
+                ActionLimits::default(),
+            );
+            let s = Arc::new(Mutex::new(OracleEpisode { world, oracle, answers: BTreeMap::new(), next_step: 1 }));
+            map.insert(id.to_string(), s.clone());
+            s
+        }
+    };
+    let mut ep = slot.lock().map_err(|_| "lock poisoned".to_string())?;
+    while ep.next_step <= step {
+        let state = ep.world.world_state().map_err(|x| x.to_string())?;
+        let obs = praxis_envs::Observation {
+            frame: praxis_envs::Frame::black(1, 1),
+            text: None,
+            step_index: ep.next_step - 1,
+        };
+        let action = ep.oracle.next_action(&obs, &state);
+        let step_result = ep.world.step(&action);
+        let n = ep.next_step;
+        ep.answers.insert(n, action);
+        ep.next_step += 1;
+        if step_result.is_err() {
+            break;
+        }
+    }
+    ep.answers.get(&step).cloned().ok_or_else(|| format!("no oracle answer for {id} step {step}"))
+}
+
+fn completion(message: Value, finish_reason: &str) -> Value {
+    json!({
+        "id": "chatcmpl-fake",
+        "object": "chat.completion",
+        "model": "fake",
+        "choices": [{"index": 0, "message": message, "finish_reason": finish_reason}],
+        "usage": {"prompt_tokens": 1000, "completion_tokens": 40, "total_tokens": 1040}
+    })
+}
+
+fn arguments(action: &Action) -> Value {
+    match action {
+        Action::Navigate { direction, steps } => json!({"direction": direction.as_str(), "steps": steps}),
+        Action::InteractPixel { verb, x, y } => json!({"verb": verb.as_str(), "x": x, "y": y}),
+        Action::Report { status, answer } => match answer {
+            Some(a) => json!({"status": status.as_str(), "answer": a}),
+            None => json!({"status": status.as_str()}),
+        },
+    }
+}
+
+/// Writes an action as an assistant message in `shape`.
+pub fn render(action: &Action, shape: ReplyShape) -> (Value, &'static str) {
+    let name = action.function_name();
+    let args = arguments(action);
+    let thought = format!("The next step is {action}.");
+    let call = json!({"id": "call_0", "type": "function", "function": {"name": name, "arguments": args.to_string()}});
+    match shape {
+        ReplyShape::ToolCalls => {
+            (json!({"role": "assistant", "content": null, "reasoning": thought, "tool_calls": [call]}), "tool_calls")
+        }
+        ReplyShape::ReasoningContent => (
+            json!({"role": "assistant", "content": "", "reasoning_content": thought, "tool_calls": [call]}),
+            "tool_calls",
+        ),
+        ReplyShape::Hermes => {
+            let text = format!(
+                "<think>{thought}</think>\n<tool_call>\n{}\n</tool_call>",
+                json!({"name": name, "arguments": args})
+            );
+            (json!({"role": "assistant", "content": text}), "stop")
+        }
+        ReplyShape::QwenXml => {
+            let mut params = String::new();
+            if let Some(map) = args.as_object() {
+                for (k, v) in map {
+                    let v = v.as_str().map_or_else(|| v.to_string(), str::to_string);
+                    params.push_str(&format!("<parameter={k}>\n{v}\n</parameter>\n"));
+                }
+            }
+            let text =
+                format!("{thought}\n</think>\n\n<tool_call>\n<function={name}>\n{params}</function>\n</tool_call>");
+            (json!({"role": "assistant", "content": text}), "stop")
+        }
+        ReplyShape::AnswerText => (
+            json!({"role": "assistant", "content": format!("<think>{thought}</think>\n<answer>{action}</answer>")}),
+            "stop",
+        ),
+        ReplyShape::FencedJson => {
+            let text = format!("Here is my action.\n```json\n{}\n```", json!({"name": name, "arguments": args}));
+            (json!({"role": "assistant", "content": text}), "stop")
+        }
+    }
+}

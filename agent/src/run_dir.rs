@@ -1,0 +1,254 @@
+//! The run directory: manifest, results.jsonl (appended and flushed per finished episode), usage, traces.
+//!
+//! Crash safety: a row is written with one `write` and flushed when its episode finishes, so a killed run loses
+//! at most the episodes in flight; `--resume` repairs a torn last line and skips every finished episode. When the
+//! run completes, results.jsonl is rewritten in pack order (through a temporary file and a rename), so the same
+//! inputs give the same bytes at any concurrency.
+
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::episode_loop::StepTrace;
+use crate::results::EpisodeResult;
+
+/// What a run was made with. Never holds the API key.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunManifest {
+    /// praxis version.
+    pub praxis_version: String,
+    /// Git revision of the praxis checkout, when known.
+    pub git_revision: Option<String>,
+    /// Pack name.
+    pub pack: String,
+    /// Pack SHA-256.
+    pub pack_sha256: String,
+    /// Prompt template version.
+    pub prompt_version: String,
+    /// Prompt templates' SHA-256.
+    pub prompt_sha256: String,
+    /// Environment backend.
+    pub env: String,
+    /// Model name.
+    pub model: String,
+    /// Server base URL.
+    pub base_url: String,
+    /// Server dialect.
+    pub profile: String,
+    /// Loop, prompt and decoding settings.
+    pub settings: crate::episode_loop::LoopConfig,
+    /// Episode ids selected for this run, in pack order.
+    pub episodes: Vec<String>,
+}
+
+/// Per-episode model usage (kept out of results.jsonl, whose bytes must not depend on timing).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UsageRow {
+    /// Episode id.
+    pub id: String,
+    /// Model calls.
+    pub requests: u32,
+    /// HTTP attempts (retries included).
+    pub attempts: u32,
+    /// Prompt tokens.
+    pub prompt_tokens: u64,
+    /// Completion tokens.
+    pub completion_tokens: u64,
+    /// Sum of call latencies, milliseconds.
+    pub latency_ms_total: u64,
+    /// Each call's latency, milliseconds.
+    pub latencies_ms: Vec<u64>,
+}
+
+impl UsageRow {
+    /// Usage of one episode's trace.
+    pub fn of(id: &str, trace: &[StepTrace]) -> Self {
+        let calls: Vec<&StepTrace> = trace.iter().filter(|t| t.attempts > 0).collect();
+        Self {
+            id: id.to_string(),
+            requests: calls.len() as u32,
+            attempts: calls.iter().map(|t| t.attempts).sum(),
+            prompt_tokens: calls.iter().map(|t| t.prompt_tokens).sum(),
+            completion_tokens: calls.iter().map(|t| t.completion_tokens).sum(),
+            latency_ms_total: calls.iter().map(|t| t.latency_ms).sum(),
+            latencies_ms: calls.iter().map(|t| t.latency_ms).collect(),
+        }
+    }
+}
+
+/// Why the run directory cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum RunDirError {
+    /// File system trouble.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The directory holds another run.
+    #[error("{0}")]
+    Conflict(String),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunDirError + '_ {
+    move |source| RunDirError::Io { path: path.to_path_buf(), source }
+}
+
+/// An open run directory.
+pub struct RunDir {
+    /// Its path.
+    pub path: PathBuf,
+    results: File,
+    usage: File,
+}
+
+/// What was already done in a resumed directory.
+#[derive(Debug, Default)]
+pub struct Existing {
+    /// Finished episodes by id.
+    pub results: BTreeMap<String, EpisodeResult>,
+    /// Their usage by id.
+    pub usage: BTreeMap<String, UsageRow>,
+    /// Whether a torn last line was cut off.
+    pub repaired: bool,
+}
+
+/// Reads JSON lines, cutting a torn last line (no trailing newline, or not valid JSON) off the file.
+fn read_rows<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<(Vec<T>, bool), RunDirError> {
+    if !path.exists() {
+        return Ok((Vec::new(), false));
+    }
+    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    let mut rows = Vec::new();
+    let mut good_len = 0;
+    let mut repaired = false;
+    for line in text.split_inclusive('\n') {
+        let complete = line.ends_with('\n');
+        match serde_json::from_str::<T>(line.trim_end()) {
+            Ok(row) if complete => {
+                rows.push(row);
+                good_len += line.len();
+            }
+            _ if line.trim().is_empty() && complete => good_len += line.len(),
+            _ => {
+                repaired = true;
+                break;
+            }
+        }
+    }
+    if repaired {
+        let f = OpenOptions::new().write(true).open(path).map_err(io(path))?;
+        f.set_len(good_len as u64).map_err(io(path))?;
+    }
+    Ok((rows, repaired))
+}
+
+fn write_rows<T: Serialize>(path: &Path, rows: impl Iterator<Item = T>) -> Result<(), RunDirError> {
+    let tmp = path.with_extension("jsonl.tmp");
+    let mut out = String::new();
+    for r in rows {
+        out.push_str(&serde_json::to_string(&r).unwrap_or_default());
+        out.push('\n');
+    }
+    std::fs::write(&tmp, out).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+impl RunDir {
+    /// Opens (or creates) a run directory. An existing one is only reused with `resume`, and only when its
+    /// manifest equals `manifest`. With `retry_errored`, errored rows are dropped so they run again.
+    pub fn open(
+        path: &Path,
+        manifest: &RunManifest,
+        resume: bool,
+        retry_errored: bool,
+    ) -> Result<(Self, Existing), RunDirError> {
+        let mpath = path.join("manifest.json");
+        let mut existing = Existing::default();
+        if mpath.exists() {
+            if !resume {
+                return Err(RunDirError::Conflict(format!(
+                    "{} already holds a run: pass --resume to continue it, or choose another --out",
+                    path.display()
+                )));
+            }
+            let text = std::fs::read_to_string(&mpath).map_err(io(&mpath))?;
+            let old: RunManifest = serde_json::from_str(&text)
+                .map_err(|e| RunDirError::Conflict(format!("{}: not a praxis run manifest: {e}", mpath.display())))?;
+            if &old != manifest {
+                let a = serde_json::to_value(&old).unwrap_or_default();
+                let b = serde_json::to_value(manifest).unwrap_or_default();
+                let differing: Vec<String> = a
+                    .as_object()
+                    .map(|m| m.keys().filter(|k| a.get(*k) != b.get(*k)).cloned().collect())
+                    .unwrap_or_default();
+                return Err(RunDirError::Conflict(format!(
+                    "cannot resume {}: the run was made with different settings ({}); use the same pack, model and \
+                     settings, or start a new run with another --out",
+                    path.display(),
+                    differing.join(", ")
+                )));
+            }
+            let (rows, repaired) = read_rows::<EpisodeResult>(&path.join("results.jsonl"))?;
+            let (usage, repaired_usage) = read_rows::<UsageRow>(&path.join("usage.jsonl"))?;
+            existing.repaired = repaired || repaired_usage;
+            for r in rows {
+                existing.results.insert(r.id.clone(), r);
+            }
+            for u in usage {
+                existing.usage.insert(u.id.clone(), u);
+            }
+            if retry_errored {
+                existing.results.retain(|_, r| r.error.is_none());
+                let keep: Vec<EpisodeResult> = existing.results.values().cloned().collect();
+                write_rows(&path.join("results.jsonl"), keep.into_iter())?;
+            }
+        } else {
+            std::fs::create_dir_all(path.join("traces")).map_err(io(path))?;
+            let text = serde_json::to_string_pretty(manifest).unwrap_or_default() + "\n";
+            std::fs::write(&mpath, text).map_err(io(&mpath))?;
+        }
+        std::fs::create_dir_all(path.join("traces")).map_err(io(path))?;
+        let open = |name: &str| {
+            let p = path.join(name);
+            OpenOptions::new().create(true).append(true).open(&p).map_err(io(&p))
+        };
+        let results = open("results.jsonl")?;
+        let usage = open("usage.jsonl")?;
+        Ok((Self { path: path.to_path_buf(), results, usage }, existing))
+    }
+
+    /// Records a finished episode: its trace file first, then its results row (one write, flushed).
+    pub fn record(&mut self, result: &EpisodeResult, usage: &UsageRow, trace: &[StepTrace]) -> Result<(), RunDirError> {
+        let tpath = self.path.join("traces").join(format!("{}.jsonl", result.id));
+        write_rows(&tpath, trace.iter())?;
+        let mut line = serde_json::to_string(usage).unwrap_or_default();
+        line.push('\n');
+        self.usage.write_all(line.as_bytes()).map_err(io(&self.path))?;
+        let mut line = serde_json::to_string(result).unwrap_or_default();
+        line.push('\n');
+        self.results.write_all(line.as_bytes()).map_err(io(&self.path))?;
+        self.results.flush().map_err(io(&self.path))?;
+        Ok(())
+    }
+
+    /// Rewrites results.jsonl and usage.jsonl in the order of `ids`.
+    pub fn finalise(&self, ids: &[String]) -> Result<(Vec<EpisodeResult>, Vec<UsageRow>), RunDirError> {
+        let (rows, _) = read_rows::<EpisodeResult>(&self.path.join("results.jsonl"))?;
+        let (usage, _) = read_rows::<UsageRow>(&self.path.join("usage.jsonl"))?;
+        let by_id: BTreeMap<&str, &EpisodeResult> = rows.iter().map(|r| (r.id.as_str(), r)).collect();
+        let usage_by_id: BTreeMap<&str, &UsageRow> = usage.iter().map(|r| (r.id.as_str(), r)).collect();
+        let ordered: Vec<EpisodeResult> =
+            ids.iter().filter_map(|id| by_id.get(id.as_str()).map(|r| (*r).clone())).collect();
+        let ordered_usage: Vec<UsageRow> =
+            ids.iter().filter_map(|id| usage_by_id.get(id.as_str()).map(|r| (*r).clone())).collect();
+        write_rows(&self.path.join("results.jsonl"), ordered.iter())?;
+        write_rows(&self.path.join("usage.jsonl"), ordered_usage.iter())?;
+        Ok((ordered, ordered_usage))
+    }
+}

@@ -1,0 +1,197 @@
+//! The runner: many episodes in flight against one model server, results written as each finishes.
+//!
+//! Up to `concurrency` episodes run at once, each with its own world; simulator work goes to the blocking pool
+//! (see [`crate::episode_loop`]), so the async threads only wait on HTTP. Each episode's seed comes from the pack
+//! name and episode id alone, so results do not depend on concurrency or order. A fatal model error stops the
+//! run at once; everything finished so far is already on disk and `--resume` continues from there.
+
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use praxis_envs::Env;
+use praxis_envs::house::{HouseConfig, HouseWorld};
+use praxis_episodes::{Episode, episode_seed};
+use tokio::sync::Semaphore;
+use tokio::task::JoinSet;
+
+use crate::client::{ModelClient, ModelError};
+use crate::episode_loop::{LoopConfig, run_model_episode};
+use crate::results::EpisodeResult;
+use crate::run_dir::{RunDir, RunDirError, RunManifest, UsageRow};
+
+/// How a run goes.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Episodes in flight at once.
+    pub concurrency: usize,
+    /// Continue an existing run directory.
+    pub resume: bool,
+    /// Re-run only the errored episodes of an existing run.
+    pub retry_errored: bool,
+    /// Show a progress bar (only drawn when stderr is a terminal).
+    pub progress: bool,
+}
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The run directory cannot be used.
+    #[error(transparent)]
+    Dir(#[from] RunDirError),
+    /// The model server refused in a way retries cannot fix.
+    #[error("{error}\n{done} finished episode(s) are saved in {dir}; fix the problem, then rerun with --resume")]
+    Fatal {
+        /// The server's refusal.
+        error: ModelError,
+        /// Episodes finished.
+        done: usize,
+        /// The run directory.
+        dir: String,
+    },
+}
+
+/// A finished run.
+#[derive(Debug)]
+pub struct RunReport {
+    /// Results in pack order.
+    pub results: Vec<EpisodeResult>,
+    /// Usage in pack order.
+    pub usage: Vec<UsageRow>,
+    /// Episodes skipped because they were already done.
+    pub skipped: usize,
+    /// Wall time of this invocation, seconds.
+    pub wall_secs: f64,
+    /// Steps taken in this invocation.
+    pub steps: u64,
+}
+
+fn progress_bar(total: usize, enabled: bool) -> ProgressBar {
+    let target = if enabled && std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let bar = ProgressBar::with_draw_target(Some(total as u64), target);
+    if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} episodes  {msg}  eta {eta}") {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// Runs `episodes` with `client` on the built-in house world, writing into `dir`.
+pub async fn run_pack<C: ModelClient>(
+    client: Arc<C>,
+    pack_name: &str,
+    episodes: &[Episode],
+    manifest: &RunManifest,
+    loop_config: &LoopConfig,
+    dir: &Path,
+    options: &RunOptions,
+) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    let (mut run_dir, existing) =
+        RunDir::open(dir, manifest, options.resume || options.retry_errored, options.retry_errored)?;
+    if existing.repaired {
+        tracing::warn!("repaired a torn last line in {}", dir.display());
+    }
+    let todo: Vec<Episode> = episodes.iter().filter(|e| !existing.results.contains_key(&e.id)).cloned().collect();
+    let skipped = episodes.len() - todo.len();
+    let bar = progress_bar(episodes.len(), options.progress);
+    bar.set_position(skipped as u64);
+
+    let limit = Arc::new(Semaphore::new(options.concurrency.max(1)));
+    let config = Arc::new(loop_config.clone());
+    let mut tasks = JoinSet::new();
+    for episode in todo {
+        let (client, limit, config) = (client.clone(), limit.clone(), config.clone());
+        let seed = episode_seed(pack_name, &episode.id);
+        tasks.spawn(async move {
+            let _permit = limit.acquire_owned().await.ok();
+            let env: Box<dyn Env> = Box::new(HouseWorld::new(HouseConfig::default()));
+            let (_, record) = run_model_episode(client.as_ref(), env, &episode, seed, &config).await;
+            record
+        });
+    }
+
+    let (mut done, mut b_sum, mut w_sum, mut w_n, mut steps) = (skipped, 0usize, 0usize, 0usize, 0u64);
+    let mut fatal = None;
+    while let Some(joined) = tasks.join_next().await {
+        let Ok(record) = joined else { continue };
+        if let Some(e) = record.fatal {
+            fatal = Some(e);
+            tasks.abort_all();
+            break;
+        }
+        let usage = UsageRow::of(&record.result.id, &record.trace);
+        run_dir.record(&record.result, &usage, &record.trace)?;
+        done += 1;
+        steps += u64::from(record.result.steps);
+        b_sum += usize::from(record.result.b);
+        if let Some(w) = record.result.w {
+            w_n += 1;
+            w_sum += usize::from(w);
+        }
+        let secs = started.elapsed().as_secs_f64().max(1e-9);
+        bar.set_position(done as u64);
+        bar.set_message(format!(
+            "W {:.2}  B {:.2}  {:.1} steps/s",
+            if w_n == 0 { 0.0 } else { w_sum as f64 / w_n as f64 },
+            b_sum as f64 / (done - skipped).max(1) as f64,
+            steps as f64 / secs
+        ));
+    }
+    bar.finish_and_clear();
+    if let Some(error) = fatal {
+        return Err(RunError::Fatal { error, done, dir: dir.display().to_string() });
+    }
+    let ids: Vec<String> = episodes.iter().map(|e| e.id.clone()).collect();
+    let (results, usage) = run_dir.finalise(&ids)?;
+    Ok(RunReport { results, usage, skipped, wall_secs: started.elapsed().as_secs_f64(), steps })
+}
+
+/// Token and latency figures of a run, for summary files.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct UsageSummary {
+    /// Model calls.
+    pub requests: u64,
+    /// HTTP attempts.
+    pub attempts: u64,
+    /// Prompt tokens.
+    pub prompt_tokens: u64,
+    /// Completion tokens.
+    pub completion_tokens: u64,
+    /// Median call latency, milliseconds.
+    pub latency_p50_ms: u64,
+    /// 90th percentile latency, milliseconds.
+    pub latency_p90_ms: u64,
+}
+
+/// Sums usage rows.
+pub fn usage_summary(rows: &[UsageRow]) -> UsageSummary {
+    let mut lat: Vec<u64> = rows.iter().flat_map(|r| r.latencies_ms.iter().copied()).collect();
+    lat.sort_unstable();
+    let pct = |p: f64| if lat.is_empty() { 0 } else { lat[((lat.len() - 1) as f64 * p) as usize] };
+    UsageSummary {
+        requests: rows.iter().map(|r| u64::from(r.requests)).sum(),
+        attempts: rows.iter().map(|r| u64::from(r.attempts)).sum(),
+        prompt_tokens: rows.iter().map(|r| r.prompt_tokens).sum(),
+        completion_tokens: rows.iter().map(|r| r.completion_tokens).sum(),
+        latency_p50_ms: pct(0.5),
+        latency_p90_ms: pct(0.9),
+    }
+}
+
+/// Per-family B counts, for quick checks.
+pub fn b_by_family(results: &[EpisodeResult]) -> BTreeMap<String, (usize, usize)> {
+    let mut out: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+    for r in results {
+        let e = out.entry(r.family.code().to_string()).or_default();
+        e.0 += usize::from(r.b);
+        e.1 += 1;
+    }
+    out
+}

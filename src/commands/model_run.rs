@@ -1,0 +1,200 @@
+//! `praxis run PACK --model-url URL --model NAME`: a pack against a model server.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use anyhow::{Context, Result, bail};
+use praxis_agent::client::{ClientConfig, OpenAiClient, Sampling, ServerProfile};
+use praxis_agent::episode_loop::LoopConfig;
+use praxis_agent::prompt::{ImageFormat, ObservationMode, PROMPT_VERSION, PromptConfig, prompt_sha256};
+use praxis_agent::run_dir::RunManifest;
+use praxis_agent::runner::{RunOptions, run_pack, usage_summary};
+use praxis_agent::score::{aggregate, summary_table};
+use serde::Deserialize;
+
+use crate::cli::RunArgs;
+
+/// The TOML run config: every field optional; command-line flags override it.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunConfigFile {
+    model_url: Option<String>,
+    model: Option<String>,
+    profile: Option<String>,
+    /// Name of the environment variable holding the API key (default PRAXIS_API_KEY, then OPENAI_API_KEY).
+    api_key_env: Option<String>,
+    concurrency: Option<usize>,
+    out: Option<PathBuf>,
+    families: Option<String>,
+    timeout_secs: Option<f64>,
+    max_retries: Option<u32>,
+    observation: Option<ObservationMode>,
+    feedback: Option<bool>,
+    history_frames: Option<usize>,
+    image_format: Option<ImageFormat>,
+    tools: Option<bool>,
+    plan_mode: Option<bool>,
+    max_consecutive_invalid: Option<u32>,
+    sampling: Option<Sampling>,
+}
+
+fn api_key(env_name: Option<&str>) -> Option<String> {
+    let names: Vec<&str> = match env_name {
+        Some(n) => vec![n],
+        None => vec!["PRAXIS_API_KEY", "OPENAI_API_KEY"],
+    };
+    names.into_iter().find_map(|n| std::env::var(n).ok().filter(|v| !v.is_empty()))
+}
+
+pub fn run(args: RunArgs) -> Result<ExitCode> {
+    let file: RunConfigFile = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            toml::from_str(&text).with_context(|| format!("{}: not a valid run config", path.display()))?
+        }
+        None => RunConfigFile::default(),
+    };
+    let Some(base_url) = args.model_url.clone().or(file.model_url.clone()) else {
+        bail!("no model server: pass --model-url http://HOST:PORT/v1 (or model_url in --config)");
+    };
+    let Some(model) = args.model.clone().or(file.model.clone()) else {
+        bail!("no model name: pass --model NAME, the name the server serves (GET {base_url}/models lists them)");
+    };
+    let profile_name = args.profile.clone().or(file.profile.clone()).unwrap_or_else(|| "vllm".into());
+    let profile = ServerProfile::parse(&profile_name)
+        .with_context(|| format!("unknown --profile {profile_name:?}: use vllm, sglang, llamacpp, ollama or openai"))?;
+
+    let mut sampling = file.sampling.clone().unwrap_or_default();
+    if let Some(t) = args.temperature {
+        sampling.temperature = t;
+    }
+    if let Some(p) = args.top_p {
+        sampling.top_p = p;
+    }
+    if let Some(k) = args.top_k {
+        sampling.top_k = Some(k);
+    }
+    if let Some(m) = args.max_tokens {
+        sampling.max_tokens = m;
+    }
+    if args.no_thinking {
+        sampling.enable_thinking = Some(false);
+    }
+    let observation = match &args.observation {
+        Some(o) => serde_json::from_value(serde_json::Value::String(o.clone()))
+            .with_context(|| format!("unknown --observation {o:?}: use image, text or both"))?,
+        None => file.observation.unwrap_or(ObservationMode::Image),
+    };
+    let image_format = match &args.image_format {
+        Some(f) => serde_json::from_value(serde_json::Value::String(f.clone()))
+            .with_context(|| format!("unknown --image-format {f:?}: use jpeg or png"))?,
+        None => file.image_format.unwrap_or(ImageFormat::Jpeg),
+    };
+    let loop_config = LoopConfig {
+        prompt: PromptConfig {
+            observation,
+            history_frames: args.history_frames.or(file.history_frames).unwrap_or(0),
+            feedback: args.feedback || file.feedback.unwrap_or(false),
+            image_format,
+            max_steps_per_move: 5,
+        },
+        sampling,
+        tools: !args.no_tools && file.tools.unwrap_or(true),
+        plan_mode: args.plan || file.plan_mode.unwrap_or(false),
+        max_consecutive_invalid: file.max_consecutive_invalid.unwrap_or(10),
+    };
+
+    let pack = super::load_valid_pack(&args.pack)?;
+    let mut episodes = pack.episodes.clone();
+    if let Some(families) = args.families.as_ref().or(file.families.as_ref()) {
+        let keep = super::parse_families(families)?;
+        episodes.retain(|e| keep.contains(&e.family));
+    }
+    let name = pack.manifest.name.clone();
+    let out = args.out.clone().or(file.out.clone()).unwrap_or_else(|| {
+        let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+        let safe: String =
+            model.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect();
+        PathBuf::from("runs").join(format!("{name}-{safe}-{secs}"))
+    });
+    let manifest = RunManifest {
+        praxis_version: env!("CARGO_PKG_VERSION").to_string(),
+        git_revision: Some(env!("PRAXIS_GIT_REVISION").to_string()).filter(|s| !s.is_empty()),
+        pack: name.clone(),
+        pack_sha256: pack.manifest.sha256.clone(),
+        prompt_version: PROMPT_VERSION.to_string(),
+        prompt_sha256: prompt_sha256(),
+        env: "house".into(),
+        model: model.clone(),
+        base_url: base_url.clone(),
+        profile: profile.as_str().to_string(),
+        settings: loop_config.clone(),
+        episodes: episodes.iter().map(|e| e.id.clone()).collect(),
+    };
+    let mut client_config = ClientConfig::new(&base_url, &model, profile);
+    client_config.api_key = api_key(file.api_key_env.as_deref());
+    if let Some(t) = args.timeout_secs.or(file.timeout_secs) {
+        client_config.timeout_secs = t;
+    }
+    if let Some(r) = args.max_retries.or(file.max_retries) {
+        client_config.max_retries = r;
+    }
+    let options = RunOptions {
+        concurrency: args.concurrency.or(file.concurrency).unwrap_or(16),
+        resume: args.resume,
+        retry_errored: args.retry_errored,
+        progress: true,
+    };
+
+    let runtime = tokio::runtime::Runtime::new()?;
+    let report = runtime.block_on(async {
+        let client = Arc::new(OpenAiClient::new(client_config)?);
+        run_pack(client, &name, &episodes, &manifest, &loop_config, &out, &options).await.map_err(anyhow::Error::from)
+    })?;
+
+    let scored: Vec<_> = report.results.iter().map(|r| r.scored()).collect();
+    let summary = aggregate(&scored);
+    let usage = usage_summary(&report.usage);
+    let header = format!(
+        "# {name} ({} episodes, sha256 {}), model {model} via {} ({})\n\nprompt {PROMPT_VERSION} ({}), requests {}, \
+         attempts {}, prompt tokens {}, completion tokens {}, latency p50 {} ms, p90 {} ms",
+        report.results.len(),
+        pack.manifest.sha256,
+        base_url,
+        profile.as_str(),
+        &manifest.prompt_sha256[..12],
+        usage.requests,
+        usage.attempts,
+        usage.prompt_tokens,
+        usage.completion_tokens,
+        usage.latency_p50_ms,
+        usage.latency_p90_ms
+    );
+    write_run_files_keep_results(&out, &summary, &header, &usage)?;
+    println!("{header}\n\n{}", summary_table(&summary));
+    println!(
+        "{} episodes ({} already done) in {:.1} s, {:.1} steps/s; run directory {}",
+        report.results.len(),
+        report.skipped,
+        report.wall_secs,
+        report.steps as f64 / report.wall_secs.max(1e-9),
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Summary files beside the runner's results.jsonl (which it has already written in pack order).
+fn write_run_files_keep_results(
+    out: &std::path::Path,
+    summary: &praxis_agent::score::Summary,
+    header: &str,
+    usage: &praxis_agent::runner::UsageSummary,
+) -> Result<()> {
+    std::fs::write(
+        out.join("summary.json"),
+        serde_json::to_string_pretty(&serde_json::json!({"scores": summary, "usage": usage}))? + "\n",
+    )?;
+    std::fs::write(out.join("summary.md"), format!("{header}\n\n{}", summary_table(summary)))?;
+    Ok(())
+}

@@ -1,0 +1,36 @@
+//! `praxis serve-fake`: the fake model server, until Ctrl-C.
+
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
+
+use crate::cli::ServeFakeArgs;
+
+pub fn run(args: ServeFakeArgs) -> Result<ExitCode> {
+    let mode = match (&args.pack, &args.script) {
+        (Some(pack), None) => {
+            let loaded = praxis_episodes::read_pack(pack)?;
+            let shape: ReplyShape = serde_json::from_value(serde_json::Value::String(args.shape.clone()))
+                .with_context(|| format!("unknown --shape {:?}: use tool_calls, reasoning_content, hermes, qwen_xml, answer_text or fenced_json", args.shape))?;
+            FakeMode::Oracle { episodes: loaded.episodes, shape }
+        }
+        (None, Some(script)) => {
+            let text = std::fs::read_to_string(script).with_context(|| format!("reading {}", script.display()))?;
+            let replies: Vec<ScriptedReply> = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a list of scripted replies", script.display()))?;
+            FakeMode::Scripted { replies, cycle: true }
+        }
+        _ => bail!("give exactly one of --pack (oracle answers) or --script (scripted replies)"),
+    };
+    let faults = Faults { rate: args.fault_rate, latency_ms: args.latency_ms, stall_ms: 2_000 };
+    let runtime = tokio::runtime::Runtime::new()?;
+    runtime.block_on(async {
+        let server =
+            FakeModelServer::start(mode, faults, args.port, false).await.context("starting the fake server")?;
+        eprintln!("FakeModelServer (no model) listening on {} ; stop with Ctrl-C", server.base_url());
+        tokio::signal::ctrl_c().await.ok();
+        Ok::<_, anyhow::Error>(())
+    })?;
+    Ok(ExitCode::SUCCESS)
+}

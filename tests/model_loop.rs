@@ -1,0 +1,333 @@
+//! The model in the loop, over real HTTP against the fake server: reply shapes, determinism across
+//! concurrency, faults, resume, request bodies, bad replies and fatal errors.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
+use praxis_agent::episode_loop::LoopConfig;
+use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
+use praxis_agent::prompt::{ImageFormat, PROMPT_VERSION, prompt_sha256};
+use praxis_agent::run_dir::RunManifest;
+use praxis_agent::runner::{RunError, RunOptions, run_pack};
+use praxis_agent::score::Outcome;
+use praxis_episodes::{Episode, Family};
+
+use crate::support::{house_mini, praxis, root};
+
+fn subset(per_family: usize) -> Vec<Episode> {
+    let mut out = Vec::new();
+    for f in Family::ALL {
+        out.extend(house_mini().episodes.iter().filter(|e| e.family == f).take(per_family).cloned());
+    }
+    out
+}
+
+fn manifest(episodes: &[Episode], base_url: &str, config: &LoopConfig) -> RunManifest {
+    RunManifest {
+        praxis_version: "test".into(),
+        git_revision: None,
+        pack: "house-mini".into(),
+        pack_sha256: house_mini().manifest.sha256.clone(),
+        prompt_version: PROMPT_VERSION.into(),
+        prompt_sha256: prompt_sha256(),
+        env: "house".into(),
+        model: "fake".into(),
+        base_url: base_url.into(),
+        profile: "vllm".into(),
+        settings: config.clone(),
+        episodes: episodes.iter().map(|e| e.id.clone()).collect(),
+    }
+}
+
+fn client(server: &FakeModelServer, profile: ServerProfile) -> Arc<OpenAiClient> {
+    let mut c = ClientConfig::new(&server.base_url(), "fake", profile);
+    c.backoff_min_ms = 1;
+    c.backoff_max_ms = 5;
+    c.max_retries = 8;
+    c.timeout_secs = 1.0;
+    Arc::new(OpenAiClient::new(c).unwrap())
+}
+
+fn options(concurrency: usize) -> RunOptions {
+    RunOptions { concurrency, resume: false, retry_errored: false, progress: false }
+}
+
+async fn oracle_run(
+    episodes: &[Episode],
+    shape: ReplyShape,
+    faults: Faults,
+    concurrency: usize,
+    dir: &Path,
+) -> Vec<praxis_agent::results::EpisodeResult> {
+    let server = FakeModelServer::start(FakeMode::Oracle { episodes: episodes.to_vec(), shape }, faults, 0, false)
+        .await
+        .unwrap();
+    let config = LoopConfig::default();
+    let m = manifest(episodes, "fake", &config);
+    let report =
+        run_pack(client(&server, ServerProfile::Vllm), "house-mini", episodes, &m, &config, dir, &options(concurrency))
+            .await
+            .unwrap();
+    report.results
+}
+
+fn assert_all_solved(results: &[praxis_agent::results::EpisodeResult], what: &str) {
+    for r in results {
+        let want = if r.feasible { Outcome::VerifiedSuccess } else { Outcome::CorrectAbstention };
+        assert_eq!(r.outcome, want, "{what}: {} {r:?}", r.id);
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn house_mini_through_http_is_solved_in_every_reply_shape() {
+    let dir = tempfile::tempdir().unwrap();
+    let all = house_mini().episodes.clone();
+    let results = oracle_run(&all, ReplyShape::ToolCalls, Faults::default(), 16, &dir.path().join("tool_calls")).await;
+    assert_eq!(results.len(), 200);
+    assert_all_solved(&results, "tool_calls");
+    let some = subset(2);
+    for shape in ReplyShape::ALL.into_iter().skip(1) {
+        let results = oracle_run(&some, shape, Faults::default(), 8, &dir.path().join(format!("{shape:?}"))).await;
+        assert_eq!(results.len(), some.len());
+        assert_all_solved(&results, &format!("{shape:?}"));
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn results_are_byte_identical_at_any_concurrency_and_under_faults() {
+    let dir = tempfile::tempdir().unwrap();
+    let some = subset(5);
+    oracle_run(&some, ReplyShape::Hermes, Faults::default(), 1, &dir.path().join("c1")).await;
+    oracle_run(&some, ReplyShape::Hermes, Faults::default(), 16, &dir.path().join("c16")).await;
+    let faults = Faults { rate: 0.2, latency_ms: 0, stall_ms: 1_500 };
+    let faulty = oracle_run(&some, ReplyShape::Hermes, faults, 16, &dir.path().join("faults")).await;
+    let read = |d: &str| std::fs::read(dir.path().join(d).join("results.jsonl")).unwrap();
+    assert_eq!(read("c1"), read("c16"), "concurrency 1 and 16 give the same bytes");
+    assert_eq!(read("c1"), read("faults"), "20 % injected 5xx/429/timeouts change nothing");
+    assert!(faulty.iter().all(|r| r.error.is_none()));
+    let usage = std::fs::read_to_string(dir.path().join("faults").join("usage.jsonl")).unwrap();
+    let attempts: u64 = usage
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["attempts"].as_u64().unwrap())
+        .sum();
+    let requests: u64 = usage
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["requests"].as_u64().unwrap())
+        .sum();
+    assert!(attempts > requests, "faults were injected and retried ({attempts} attempts for {requests} requests)");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn request_bodies_carry_exact_frames_and_each_profiles_fields() {
+    let episodes = subset(1)[..1].to_vec();
+    for profile in [ServerProfile::Vllm, ServerProfile::Ollama, ServerProfile::Llamacpp, ServerProfile::Openai] {
+        let server = FakeModelServer::start(
+            FakeMode::Oracle { episodes: episodes.clone(), shape: ReplyShape::ToolCalls },
+            Faults::default(),
+            0,
+            true,
+        )
+        .await
+        .unwrap();
+        let mut config = LoopConfig::default();
+        config.prompt.image_format = ImageFormat::Png;
+        let dir = tempfile::tempdir().unwrap();
+        let m = manifest(&episodes, "fake", &config);
+        run_pack(client(&server, profile), "house-mini", &episodes, &m, &config, dir.path(), &options(1))
+            .await
+            .unwrap();
+        let recorded = server.recorded();
+        let body = &recorded[0].body;
+        // The image is the exact first frame.
+        let url = body["messages"][1]["content"][0]["image_url"]["url"].as_str().unwrap();
+        let b64 = url.strip_prefix("data:image/png;base64,").expect("a PNG data URL");
+        use base64::Engine;
+        let bytes = base64::engine::general_purpose::STANDARD.decode(b64).unwrap();
+        let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        let mut reader = decoder.read_info().unwrap();
+        let mut pixels = vec![0; reader.output_buffer_size()];
+        reader.next_frame(&mut pixels).unwrap();
+        let mut world = praxis_envs::house::HouseWorld::new(Default::default());
+        let obs = praxis_envs::Env::reset(&mut world, &episodes[0].task(), 0).unwrap();
+        assert_eq!(pixels, obs.frame.rgb, "{profile:?}: the data URL decodes to the frame the world rendered");
+        assert_eq!(body["temperature"], 0.7);
+        assert_eq!(body["top_p"], 0.95);
+        assert_eq!(body["max_tokens"], 16_384);
+        assert!(body["seed"].is_u64());
+        assert!(body["tools"].is_array());
+        match profile {
+            ServerProfile::Vllm => {
+                assert_eq!(body["top_k"], 20);
+                assert_eq!(body["chat_template_kwargs"]["enable_thinking"], true);
+                assert!(
+                    body.get("tool_choice").is_none(),
+                    "vLLM rejects tool_choice without --enable-auto-tool-choice"
+                );
+            }
+            ServerProfile::Ollama => {
+                assert!(
+                    body.get("top_k").is_none()
+                        && body.get("tool_choice").is_none()
+                        && body.get("chat_template_kwargs").is_none()
+                );
+            }
+            ServerProfile::Llamacpp => assert_eq!(body["tool_choice"], "auto"),
+            _ => assert!(body.get("top_k").is_none()),
+        }
+        assert_eq!(recorded[0].episode.as_deref(), Some(episodes[0].id.as_str()));
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn garbled_replies_are_invalid_steps_never_random_actions() {
+    let episode = subset(1)[0].clone();
+    let replies = vec![
+        ScriptedReply::text("I am not sure what to do."),
+        ScriptedReply::text("interact_pixel(smash, 10, 10)"),
+        ScriptedReply::message(serde_json::json!({"role": "assistant", "content": "<think>long thought"}), "length"),
+        ScriptedReply::text("navigate(turn_left, 1)"),
+        ScriptedReply::text("nothing"),
+    ];
+    let server =
+        FakeModelServer::start(FakeMode::Scripted { replies, cycle: false }, Faults::default(), 0, true).await.unwrap();
+    let config = LoopConfig { max_consecutive_invalid: 4, ..LoopConfig::default() };
+    let dir = tempfile::tempdir().unwrap();
+    let m = manifest(std::slice::from_ref(&episode), "fake", &config);
+    let report = run_pack(
+        client(&server, ServerProfile::Vllm),
+        "house-mini",
+        std::slice::from_ref(&episode),
+        &m,
+        &config,
+        dir.path(),
+        &options(1),
+    )
+    .await
+    .unwrap();
+    let r = &report.results[0];
+    assert_eq!((r.steps, r.invalid_actions), (8, 7), "3 invalid, 1 valid, then 4 invalid in a row end it: {r:?}");
+    assert_eq!(r.outcome, Outcome::MissedExecution);
+    let trace = std::fs::read_to_string(dir.path().join("traces").join(format!("{}.jsonl", episode.id))).unwrap();
+    let steps: Vec<serde_json::Value> = trace.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(steps[0]["reply_error"]["kind"], "no_call");
+    assert_eq!(steps[0]["raw_reply"], "I am not sure what to do.");
+    assert_eq!(steps[1]["reply_error"]["kind"], "unknown_value");
+    assert!(steps[2]["action"].is_null() && steps[3]["action"] == "navigate(turn_left, 1)");
+    // The model is told why on the next turn, including a cut-off reply.
+    let prompts: Vec<String> = server.recorded().iter().map(|r| r.body["messages"][1]["content"].to_string()).collect();
+    assert!(prompts[1].contains("could not be used: no function call found"), "{}", prompts[1]);
+    assert!(prompts[3].contains("cut off at max_tokens"), "{}", prompts[3]);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_refusal_that_retries_cannot_fix_stops_the_run_with_the_fix() {
+    let episodes = subset(2);
+    let replies = vec![ScriptedReply {
+        status: 400,
+        body: serde_json::json!({"error": {"message": "\"auto\" tool choice requires --enable-auto-tool-choice and --tool-call-parser to be set"}}),
+        delay_ms: 0,
+    }];
+    let server =
+        FakeModelServer::start(FakeMode::Scripted { replies, cycle: true }, Faults::default(), 0, true).await.unwrap();
+    let config = LoopConfig::default();
+    let dir = tempfile::tempdir().unwrap();
+    let m = manifest(&episodes, "fake", &config);
+    let err =
+        run_pack(client(&server, ServerProfile::Vllm), "house-mini", &episodes, &m, &config, dir.path(), &options(4))
+            .await
+            .unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, RunError::Fatal { .. }), "{text}");
+    assert!(
+        text.contains("HTTP 400") && text.contains("--enable-auto-tool-choice") && text.contains("--resume"),
+        "{text}"
+    );
+    assert!(
+        server.recorded().len() <= 8,
+        "stopped at once, not after every episode failed ({} requests)",
+        server.recorded().len()
+    );
+}
+
+/// Kills a real `praxis run` mid-way, resumes it, and checks every episode appears exactly once with the same
+/// results as an uninterrupted run; the API key never reaches a file.
+#[test]
+fn kill_then_resume_loses_nothing_and_writes_no_secret() {
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let episodes = subset(4);
+    let server = runtime
+        .block_on(FakeModelServer::start(
+            FakeMode::Oracle { episodes: house_mini().episodes.clone(), shape: ReplyShape::AnswerText },
+            Faults { rate: 0.0, latency_ms: 30, stall_ms: 0 },
+            0,
+            true,
+        ))
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let secret = "sk-praxis-test-secret-0042";
+    let run = |extra: &[&str]| {
+        let mut cmd = praxis();
+        cmd.arg("run")
+            .arg(root().join("episodes/packs/house-mini.jsonl"))
+            .args([
+                "--model-url",
+                &server.base_url(),
+                "--model",
+                "fake",
+                "--families",
+                "PG,DA,SM",
+                "--concurrency",
+                "4",
+                "--out",
+            ])
+            .arg(&out)
+            .args(extra)
+            .env("PRAXIS_API_KEY", secret);
+        cmd
+    };
+    let mut child = run(&[]).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let results = out.join("results.jsonl");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while std::fs::read_to_string(&results).map(|t| t.lines().count()).unwrap_or(0) < 10 {
+        assert!(std::time::Instant::now() < deadline, "the run made no progress");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = std::fs::read_to_string(&results).unwrap().lines().count();
+    assert!(before < 75, "killed before the end ({before} of 75)");
+    // Without --resume the directory is refused.
+    let refused = run(&[]).output().unwrap();
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--resume"));
+    let resumed = run(&["--resume"]).output().unwrap();
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    let text = std::fs::read_to_string(&results).unwrap();
+    let ids: Vec<String> = text
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].as_str().unwrap().to_string())
+        .collect();
+    let mut unique = ids.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(ids.len(), 75, "PG, DA and SM: 75 episodes");
+    assert_eq!(unique.len(), 75, "each exactly once");
+    assert!(text.lines().all(|l| l.contains("\"b\":true")), "all solved after resume");
+    let _ = episodes;
+    // The key went to the server and nowhere else.
+    assert!(server.recorded().iter().all(|r| r.authorized));
+    for entry in walk(&out) {
+        let bytes = std::fs::read(&entry).unwrap();
+        assert!(!String::from_utf8_lossy(&bytes).contains(secret), "{} holds the API key", entry.display());
+    }
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() { out.extend(walk(&p)) } else { out.push(p) }
+    }
+    out
+}
