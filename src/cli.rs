@@ -45,6 +45,12 @@ pub enum Command {
         /// The pack whose scenes are stepped.
         #[arg(long, default_value = "episodes/packs/house-mini.jsonl")]
         pack: PathBuf,
+        /// Instead, measure whole model runs against the fake server at these concurrencies (comma-separated).
+        #[arg(long)]
+        model_concurrency: Option<String>,
+        /// The fake server's fixed latency for --model-concurrency, milliseconds.
+        #[arg(long, default_value_t = 200)]
+        latency_ms: u64,
     },
 }
 

@@ -67,14 +67,14 @@ fn golden_render() {
     assert_eq!((obs.frame.width, obs.frame.height), (640, 480));
     assert!(!visible.is_empty(), "the golden view shows objects");
     assert_eq!(
-        obs.frame.sha256_hex(),
+        obs.frame.blake3_hex(),
         GOLDEN_FRAME,
         "frame changed: look at target/praxis-test-artefacts/golden/golden.png"
     );
     assert_eq!(id_hash, GOLDEN_IDS, "id buffer changed (visible ids {visible:?})");
 }
 
-const GOLDEN_FRAME: &str = "2b7eb86d045652bf2a2781c46a24aa88c9431d7bb87faa6577e8837f7d585671";
+const GOLDEN_FRAME: &str = "ccae097b3033c404d61b329ac82f5b97df0d7f526bf072ac799ffba5922a2622";
 const GOLDEN_IDS: &str = "2a23b288f34974629ae5ae1b95d9b4de9f0fd425e7c88f808a924b4275d28013";
 
 /// Writes the frames of a few oracle episodes (an open container, a held object, a switched device) to PNG.

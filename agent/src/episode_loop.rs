@@ -68,8 +68,8 @@ pub struct StepTrace {
     pub predicates: Vec<(String, bool)>,
     /// The goal after the step.
     pub goal: Option<bool>,
-    /// SHA-256 of the frame after the step.
-    pub frame_sha256: String,
+    /// BLAKE3 of the frame after the step.
+    pub frame_blake3: String,
     /// Model latency, milliseconds (0 for the later actions of a plan).
     pub latency_ms: u64,
     /// Prompt tokens of the call.
@@ -105,8 +105,30 @@ async fn on_env<T: Send + 'static>(
     .ok()
 }
 
-/// What the loop needs after each env call: the observation, its encoded frame, the world state.
-type Seen = Result<(Observation, Result<String, String>, WorldState, bool, Option<String>), String>;
+/// What the loop needs after each env call, computed on the blocking pool.
+struct Seen {
+    obs: Observation,
+    /// The frame as a data URL (or why it could not be encoded).
+    url: Result<String, String>,
+    /// BLAKE3 of the frame.
+    frame_blake3: String,
+    world: WorldState,
+    valid: bool,
+    reason: Option<String>,
+}
+
+fn observe(
+    e: &mut dyn Env,
+    obs: Observation,
+    valid: bool,
+    reason: Option<String>,
+    format: crate::prompt::ImageFormat,
+) -> Result<Seen, String> {
+    let url = crate::prompt::data_url(&obs.frame, format);
+    let frame_blake3 = obs.frame.blake3_hex();
+    let world = e.world_state().map_err(|x| x.to_string())?;
+    Ok(Seen { obs, url, frame_blake3, world, valid, reason })
+}
 
 fn evaluate(goal: Option<&Predicate>, world: &WorldState) -> (Vec<(String, bool)>, Option<bool>) {
     let Some(goal) = goal else { return (Vec::new(), None) };
@@ -123,7 +145,6 @@ pub async fn run_model_episode<C: ModelClient>(
     config: &LoopConfig,
 ) -> (Option<Box<dyn Env>>, EpisodeRecord) {
     let image_format = config.prompt.image_format;
-    let encode = move |frame: &Frame| crate::prompt::data_url(frame, image_format);
     let mut trace: Vec<StepTrace> = Vec::new();
     let mut history: Vec<PastStep> = Vec::new();
     let mut past_frames: Vec<Frame> = Vec::new();
@@ -137,11 +158,9 @@ pub async fn run_model_episode<C: ModelClient>(
 
     // Observe the start.
     let task = episode.task();
-    let first = on_env(env, move |e| -> Seen {
+    let first = on_env(env, move |e| {
         let obs = e.reset(&task, seed).map_err(|x| x.to_string())?;
-        let url = encode(&obs.frame);
-        let world = e.world_state().map_err(|x| x.to_string())?;
-        Ok((obs, url, world, true, None))
+        observe(e, obs, true, None, image_format)
     })
     .await;
     let (mut env, mut seen) = match first {
@@ -151,14 +170,14 @@ pub async fn run_model_episode<C: ModelClient>(
             return (None, finish(episode, trace, goal_trace, None, Some("the env panicked on reset".into()), None));
         }
     };
-    goal_trace.extend(evaluate(episode.goal.as_ref(), &seen.2).1);
+    goal_trace.extend(evaluate(episode.goal.as_ref(), &seen.world).1);
 
     let mut steps = 0u32;
     'episode: while steps < episode.max_steps {
         let step_no = steps + 1;
         // Prompt.
-        let (obs, url, _, _, _) = &seen;
-        let url = match url {
+        let obs = &seen.obs;
+        let url = match &seen.url {
             Ok(u) => u.clone(),
             Err(e) => {
                 error = Some(format!("encoding the frame: {e}"));
@@ -214,7 +233,7 @@ pub async fn run_model_episode<C: ModelClient>(
             reason: None,
             predicates: Vec::new(),
             goal: None,
-            frame_sha256: obs.frame.sha256_hex(),
+            frame_blake3: seen.frame_blake3.clone(),
             latency_ms: reply.latency_ms,
             prompt_tokens: reply.usage.prompt_tokens,
             completion_tokens: reply.usage.completion_tokens,
@@ -233,7 +252,7 @@ pub async fn run_model_episode<C: ModelClient>(
                 step_trace.raw_reply = Some(e.raw);
                 step_trace.reasoning = reply.message.reasoning_field().map(str::to_string);
                 step_trace.reply_error = Some(e.kind);
-                let (atoms, goal) = evaluate(episode.goal.as_ref(), &seen.2);
+                let (atoms, goal) = evaluate(episode.goal.as_ref(), &seen.world);
                 step_trace.predicates = atoms;
                 step_trace.goal = goal;
                 goal_trace.extend(goal);
@@ -266,11 +285,9 @@ pub async fn run_model_episode<C: ModelClient>(
             }
             let Some(e) = env.take() else { break 'episode };
             let act = action.clone();
-            let outcome = on_env(e, move |e| -> Seen {
+            let outcome = on_env(e, move |e| {
                 let step = e.step(&act).map_err(|x| x.to_string())?;
-                let url = encode(&step.observation.frame);
-                let world = e.world_state().map_err(|x| x.to_string())?;
-                Ok((step.observation, url, world, step.valid, step.reason))
+                observe(e, step.observation, step.valid, step.reason, image_format)
             })
             .await;
             let next = match outcome {
@@ -302,16 +319,16 @@ pub async fn run_model_episode<C: ModelClient>(
                 }
             };
             t.action = Some(action.to_string());
-            t.valid = next.3;
-            t.reason = next.4.clone();
-            let (atoms, goal) = evaluate(episode.goal.as_ref(), &next.2);
+            t.valid = next.valid;
+            t.reason = next.reason.clone();
+            let (atoms, goal) = evaluate(episode.goal.as_ref(), &next.world);
             t.predicates = atoms;
             t.goal = goal;
-            t.frame_sha256 = next.0.frame.sha256_hex();
+            t.frame_blake3 = next.frame_blake3.clone();
             goal_trace.extend(goal);
             trace.push(t);
-            history.push(PastStep { action: action.to_string(), valid: next.3, reason: next.4.clone() });
-            past_frames.push(std::mem::replace(&mut seen, next).0.frame);
+            history.push(PastStep { action: action.to_string(), valid: next.valid, reason: next.reason.clone() });
+            past_frames.push(std::mem::replace(&mut seen, next).obs.frame);
             if past_frames.len() > config.prompt.history_frames {
                 past_frames.remove(0);
             }

@@ -40,7 +40,7 @@ pub enum ObservationMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ImageFormat {
-    /// JPEG, quality 90 (small; what most servers expect).
+    /// JPEG, quality 85, 4:2:0 (small; what most servers expect).
     Jpeg,
     /// PNG (lossless).
     Png,
@@ -111,7 +111,9 @@ pub fn data_url(frame: &Frame, format: ImageFormat) -> Result<String, String> {
         ImageFormat::Png => ("image/png", frame.to_png().map_err(|e| e.to_string())?),
         ImageFormat::Jpeg => {
             let mut out = Vec::new();
-            let encoder = jpeg_encoder::Encoder::new(&mut out, 90);
+            // 4:2:0 chroma (as cameras and most JPEGs) halves the colour work; quality 85 keeps 8 px labels legible.
+            let mut encoder = jpeg_encoder::Encoder::new(&mut out, 85);
+            encoder.set_sampling_factor(jpeg_encoder::SamplingFactor::F_2_2);
             let (w, h) = (
                 u16::try_from(frame.width).map_err(|e| e.to_string())?,
                 u16::try_from(frame.height).map_err(|e| e.to_string())?,

@@ -127,11 +127,11 @@ fn run(
 ) -> Result<Vec<(String, bool, String)>, ConformanceError> {
     let obs = guard("reset", || env.reset(task, seed))?;
     check_observation(&obs, 0)?;
-    let mut trace = vec![(obs.frame.sha256_hex(), true, check_state(env, 0)?)];
+    let mut trace = vec![(obs.frame.blake3_hex(), true, check_state(env, 0)?)];
     for (i, action) in actions.iter().enumerate() {
         let step = guard(&format!("step {} ({action})", i + 1), || env.step(action))?;
         check_observation(&step.observation, i + 1)?;
-        trace.push((step.observation.frame.sha256_hex(), step.valid, check_state(env, i + 1)?));
+        trace.push((step.observation.frame.blake3_hex(), step.valid, check_state(env, i + 1)?));
         if step.done {
             break;
         }
@@ -208,7 +208,7 @@ pub fn check_env(
     let valid_steps = first.iter().skip(1).filter(|t| t.1).count();
 
     let again = guard("second reset", || a.reset(task, seed))?;
-    if again.frame.sha256_hex() != first[0].0 {
+    if again.frame.blake3_hex() != first[0].0 {
         return Err(ConformanceError::Nondeterministic { step: 0, what: "frame after a second reset".into() });
     }
 

@@ -1,7 +1,6 @@
 //! What the agent perceives after each step: an RGB frame, optional text, the step index.
 
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 /// A packed RGB8 image, row-major from the top-left pixel.
 #[derive(Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -17,7 +16,7 @@ pub struct Frame {
 
 impl std::fmt::Debug for Frame {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Frame({}x{}, sha256 {})", self.width, self.height, &self.sha256_hex()[..12])
+        write!(f, "Frame({}x{}, blake3 {})", self.width, self.height, &self.blake3_hex()[..12])
     }
 }
 
@@ -27,13 +26,14 @@ impl Frame {
         Self { width, height, rgb: vec![0; width as usize * height as usize * 3] }
     }
 
-    /// SHA-256 over width, height and pixels, lower-case hex: the identity of what the agent saw.
-    pub fn sha256_hex(&self) -> String {
-        let mut hasher = Sha256::new();
-        hasher.update(self.width.to_le_bytes());
-        hasher.update(self.height.to_le_bytes());
+    /// BLAKE3 over width, height and pixels, lower-case hex: the identity of what the agent saw. BLAKE3 rather
+    /// than SHA-256 because it is hashed every step and is several times faster on a 640x480 frame.
+    pub fn blake3_hex(&self) -> String {
+        let mut hasher = blake3::Hasher::new();
+        hasher.update(&self.width.to_le_bytes());
+        hasher.update(&self.height.to_le_bytes());
         hasher.update(&self.rgb);
-        hex(&hasher.finalize())
+        hex(hasher.finalize().as_bytes())
     }
 
     /// The pixel at `(x, y)`, if inside the frame.

@@ -15,8 +15,8 @@ pub struct RolloutStep {
     pub valid: bool,
     /// The world's reason when it did not.
     pub reason: Option<String>,
-    /// SHA-256 of the frame after the step.
-    pub frame_sha256: String,
+    /// BLAKE3 of the frame after the step.
+    pub frame_blake3: String,
 }
 
 /// A finished rollout.
@@ -96,7 +96,7 @@ pub fn rollout(
             action,
             valid: step.valid,
             reason: step.reason,
-            frame_sha256: step.observation.frame.sha256_hex(),
+            frame_blake3: step.observation.frame.blake3_hex(),
         });
         if !eval(&world, &mut out) {
             return out;

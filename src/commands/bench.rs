@@ -49,3 +49,92 @@ pub fn run(steps: usize, pack: &Path) -> Result<ExitCode> {
     );
     Ok(ExitCode::SUCCESS)
 }
+
+/// Process CPU time (user + system), seconds, from /proc/self/stat (Linux).
+fn cpu_secs() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let after = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0) // USER_HZ is 100 on Linux
+}
+
+/// Whole runs against the fake server (scripted `navigate(turn_left, 1)`, so every step renders a new frame and
+/// encodes it as JPEG) at each concurrency; 3 waves of C episodes of 20 steps each.
+pub fn run_model(levels: &str, latency_ms: u64, pack: &Path) -> Result<ExitCode> {
+    use std::sync::Arc;
+
+    use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
+    use praxis_agent::episode_loop::LoopConfig;
+    use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
+    use praxis_agent::run_dir::RunManifest;
+    use praxis_agent::runner::{RunOptions, run_pack};
+
+    let loaded = read_pack(pack)?;
+    let levels: Vec<usize> = levels.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()?;
+    let runtime = tokio::runtime::Runtime::new()?;
+    println!("| C | episodes | steps | wall s | steps/s | ideal C/L | ratio | CPU ms/step |");
+    println!("|--:|--:|--:|--:|--:|--:|--:|--:|");
+    for c in levels {
+        let episodes: Vec<_> = (0..3 * c)
+            .map(|i| {
+                let mut e = loaded.episodes[i % loaded.episodes.len()].clone();
+                e.id = format!("{}-b{i}", e.id);
+                e.max_steps = 20;
+                e
+            })
+            .collect();
+        let dir = tempfile_dir()?;
+        let (steps, wall, cpu) = runtime.block_on(async {
+            let replies = vec![ScriptedReply::text("navigate(turn_left, 1)")];
+            let server = FakeModelServer::start(
+                FakeMode::Scripted { replies, cycle: true },
+                Faults { rate: 0.0, latency_ms, stall_ms: 0 },
+                0,
+                false,
+            )
+            .await?;
+            let mut cc = ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm);
+            cc.timeout_secs = 60.0;
+            let client = Arc::new(OpenAiClient::new(cc)?);
+            let config = LoopConfig::default();
+            let manifest = RunManifest {
+                praxis_version: env!("CARGO_PKG_VERSION").into(),
+                git_revision: None,
+                pack: "bench".into(),
+                pack_sha256: String::new(),
+                prompt_version: String::new(),
+                prompt_sha256: String::new(),
+                env: "house".into(),
+                model: "fake".into(),
+                base_url: server.base_url(),
+                profile: "vllm".into(),
+                settings: config.clone(),
+                episodes: Vec::new(),
+            };
+            let options = RunOptions { concurrency: c, resume: false, retry_errored: false, progress: false };
+            let cpu0 = cpu_secs().unwrap_or(0.0);
+            let t = Instant::now();
+            let report = run_pack(client, "bench", &episodes, &manifest, &config, &dir, &options).await?;
+            let wall = t.elapsed().as_secs_f64();
+            Ok::<_, anyhow::Error>((report.steps, wall, cpu_secs().unwrap_or(0.0) - cpu0))
+        })?;
+        let _ = std::fs::remove_dir_all(&dir);
+        let rate = steps as f64 / wall;
+        let ideal = c as f64 * 1000.0 / latency_ms.max(1) as f64;
+        println!(
+            "| {c} | {} | {steps} | {wall:.1} | {rate:.1} | {ideal:.1} | {:.3} | {:.2} |",
+            episodes.len(),
+            rate / ideal,
+            cpu * 1000.0 / steps.max(1) as f64
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn tempfile_dir() -> Result<std::path::PathBuf> {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    let dir = std::env::temp_dir().join(format!("praxis-bench-{}-{secs}", std::process::id()));
+    Ok(dir)
+}

@@ -21,7 +21,10 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Run(args) => run::run(*args),
         Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
         Command::ServeFake(args) => serve_fake::run(args),
-        Command::Bench { steps, pack } => bench::run(steps, &pack),
+        Command::Bench { steps, pack, model_concurrency: None, .. } => bench::run(steps, &pack),
+        Command::Bench { pack, model_concurrency: Some(levels), latency_ms, .. } => {
+            bench::run_model(&levels, latency_ms, &pack)
+        }
     }
 }
 
