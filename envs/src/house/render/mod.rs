@@ -48,6 +48,8 @@ pub struct Rendered {
     pub ids: Vec<u16>,
     /// Coverage per object index, after overlays.
     pub coverage: Vec<Coverage>,
+    /// A visible pixel per object index (see [`Rendered::view_point`]).
+    view_points: Vec<Option<[u32; 2]>>,
     /// Buffers kept between frames so that rendering allocates nothing in the steady state.
     canvas: Canvas,
     faces: Vec<Face>,
@@ -66,29 +68,50 @@ impl Rendered {
         }
     }
 
-    /// A pixel showing object `index`: the one nearest its visible centroid.
+    /// A pixel showing object `index`: the one nearest its visible centroid (computed once per render).
     pub fn view_point(&self, index: usize) -> Option<[u32; 2]> {
-        let c = self.coverage.get(index).filter(|c| c.pixels >= MIN_VISIBLE_PIXELS)?;
-        let [cx, cy] = c.centroid();
-        let want = index as u16 + 1;
-        let w = self.frame.width as usize;
-        let (px, py) = (cx as u32, cy as u32);
-        if self.ids.get(py as usize * w + px as usize) == Some(&want) {
-            return Some([px, py]);
-        }
-        let mut best: Option<([u32; 2], f64)> = None;
-        for y in c.bbox[1]..=c.bbox[3] {
-            for x in c.bbox[0]..=c.bbox[2] {
-                if self.ids[y as usize * w + x as usize] == want {
-                    let d = (f64::from(x) - cx).powi(2) + (f64::from(y) - cy).powi(2);
-                    if best.is_none_or(|(_, bd)| d < bd) {
-                        best = Some(([x, y], d));
-                    }
-                }
+        self.view_points.get(index).copied().flatten()
+    }
+}
+
+/// The object pixel nearest the centroid of its coverage: rows are searched outwards from the centroid's row,
+/// and within a row outwards from its column, stopping once no nearer pixel can exist.
+fn nearest_pixel(ids: &[u16], width: usize, c: &Coverage, index: usize) -> Option<[u32; 2]> {
+    if c.pixels < MIN_VISIBLE_PIXELS {
+        return None;
+    }
+    let want = index as u16 + 1;
+    let [cx, cy] = c.centroid();
+    let (x0, x1) = (c.bbox[0] as i64, c.bbox[2] as i64);
+    let (y0, y1) = (c.bbox[1] as i64, c.bbox[3] as i64);
+    let (icx, icy) = ((cx as i64).clamp(x0, x1), (cy as i64).clamp(y0, y1));
+    let mut best: Option<([u32; 2], f64)> = None;
+    for dy in 0..=(y1 - y0) {
+        if let Some((_, bd)) = best {
+            if (dy as f64 - 1.0).max(0.0).powi(2) > bd {
+                break;
             }
         }
-        best.map(|(p, _)| p)
+        for y in [icy - dy, icy + dy] {
+            if y < y0 || y > y1 || (dy == 0 && y != icy) {
+                continue;
+            }
+            let row = &ids[y as usize * width..(y as usize + 1) * width];
+            // Nearest matching column on each side of the centroid's column.
+            let left = (x0..=icx).rev().find(|&x| row[x as usize] == want);
+            let right = (icx..=x1).find(|&x| row[x as usize] == want);
+            for x in [left, right].into_iter().flatten() {
+                let d = (x as f64 - cx).powi(2) + (y as f64 - cy).powi(2);
+                if best.is_none_or(|(_, bd)| d < bd) {
+                    best = Some(([x as u32, y as u32], d));
+                }
+            }
+            if dy == 0 {
+                break;
+            }
+        }
     }
+    best.map(|(p, _)| p)
 }
 
 /// The light's direction (from surfaces towards the light).
@@ -170,6 +193,7 @@ pub fn render(
         frame: Frame::black(1, 1),
         ids: Vec::new(),
         coverage: Vec::new(),
+        view_points: Vec::new(),
         canvas: Canvas::new(1, 1, BACKGROUND),
         faces: Vec::new(),
         order: Vec::new(),
@@ -283,4 +307,7 @@ pub fn render_into(
     out.frame.height = h as u32;
     std::mem::swap(&mut out.frame.rgb, &mut canvas.rgb);
     std::mem::swap(&mut out.ids, &mut canvas.ids);
+    let (ids, coverage) = (&out.ids, &out.coverage);
+    out.view_points.clear();
+    out.view_points.extend(coverage.iter().enumerate().map(|(i, c)| nearest_pixel(ids, w, c, i)));
 }

@@ -1,0 +1,41 @@
+//! Times rendering at several resolutions to split per-face from per-pixel cost:
+//! `cargo run --release -p praxis-envs --example resolution`.
+use std::time::Instant;
+
+use praxis_envs::house::render::{RenderConfig, render, render_into};
+use praxis_envs::house::generate_scene;
+
+fn main() {
+    let scenes: Vec<_> = (0..20).map(|s| generate_scene(s, None)).collect();
+    for (w, h) in [(64, 48), (320, 240), (640, 480)] {
+        let config = RenderConfig { width: w, height: h, hfov_deg: 90.0 };
+        let mut view = render(&scenes[0], [0.0, 0.0], 0, 0, None, &config);
+        let t = Instant::now();
+        let mut n = 0;
+        for scene in &scenes {
+            for yaw in 0..12 {
+                render_into(&mut view, scene, [scene.agent.x, scene.agent.y], yaw, 0, None, &config);
+                std::hint::black_box(&view);
+                n += 1;
+            }
+        }
+        println!("{w}x{h}: {:.0} us per frame (buffers reused)", t.elapsed().as_secs_f64() * 1e6 / n as f64);
+    }
+    use praxis_envs::{Action, Direction, Env, Task};
+    let mut world = praxis_envs::house::HouseWorld::new(Default::default());
+    let (mut t_step, mut t_state, mut n) = (0.0, 0.0, 0);
+    for scene in &scenes {
+        let task = Task { id: "t".into(), instruction: String::new(), scene: serde_json::to_value(scene).unwrap() };
+        world.reset(&task, 0).unwrap();
+        for _ in 0..12 {
+            let t = Instant::now();
+            std::hint::black_box(world.step(&Action::Navigate { direction: Direction::TurnLeft, steps: 1 }).unwrap());
+            t_step += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            std::hint::black_box(world.world_state().unwrap());
+            t_state += t.elapsed().as_secs_f64();
+            n += 1;
+        }
+    }
+    println!("world step {:.0} us, world_state {:.0} us", t_step * 1e6 / n as f64, t_state * 1e6 / n as f64);
+}
