@@ -1,5 +1,5 @@
 //! Times rendering at several resolutions to split per-face from per-pixel cost:
-//! `cargo run --release -p praxis-envs --example resolution`.
+//! `cargo run --release -p praxis-envs --example render_cost`.
 use std::time::Instant;
 
 use praxis_envs::house::render::{RenderConfig, render, render_into};
