@@ -35,6 +35,24 @@ pub enum Command {
         #[arg(long, default_value = "renders")]
         out: PathBuf,
     },
+    /// Recompute every episode's W, B, outcome and Score from the MCAP recordings alone; exit 1 on any disagreement
+    /// with results.jsonl.
+    Rescore {
+        /// The run directory.
+        run_dir: PathBuf,
+    },
+    /// Check a recorded episode: with --resim, replay its actions in a fresh world and compare every frame and
+    /// predicate.
+    Replay {
+        /// The episode's MCAP file.
+        recording: PathBuf,
+        /// Re-simulate and compare.
+        #[arg(long)]
+        resim: bool,
+        /// Re-simulate and write each step's frame to this folder as PNG, with the click drawn on it.
+        #[arg(long)]
+        png: Option<PathBuf>,
+    },
     /// Serve a fake OpenAI-compatible model on 127.0.0.1 (for demos and benchmarks; it runs no model).
     ServeFake(ServeFakeArgs),
     /// Measure the built-in world: render + step time at 640x480.
@@ -51,6 +69,9 @@ pub enum Command {
         /// The fake server's fixed latency for --model-concurrency, milliseconds.
         #[arg(long, default_value_t = 200)]
         latency_ms: u64,
+        /// Record every episode as MCAP during --model-concurrency runs (to measure the recording's cost).
+        #[arg(long)]
+        record_mcap: bool,
     },
 }
 
@@ -173,6 +194,9 @@ pub struct RunArgs {
     /// Retries for transient server failures.
     #[arg(long)]
     pub max_retries: Option<u32>,
+    /// What to record per episode: none or mcap (default mcap; files in OUT/episodes/).
+    #[arg(long)]
+    pub record: Option<String>,
 }
 
 /// `praxis serve-fake`.

@@ -8,3 +8,4 @@ mod house_world;
 mod model_loop;
 mod packs;
 mod policy_runs;
+mod recordings;

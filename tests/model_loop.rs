@@ -50,7 +50,7 @@ fn client(server: &FakeModelServer, profile: ServerProfile) -> Arc<OpenAiClient>
 }
 
 fn options(concurrency: usize) -> RunOptions {
-    RunOptions { concurrency, resume: false, retry_errored: false, progress: false }
+    RunOptions { concurrency, resume: false, retry_errored: false, progress: false, record_mcap: false }
 }
 
 async fn oracle_run(
@@ -60,15 +60,23 @@ async fn oracle_run(
     concurrency: usize,
     dir: &Path,
 ) -> Vec<praxis_agent::results::EpisodeResult> {
+    oracle_run_with(episodes, shape, faults, &options(concurrency), &LoopConfig::default(), dir).await
+}
+
+async fn oracle_run_with(
+    episodes: &[Episode],
+    shape: ReplyShape,
+    faults: Faults,
+    options: &RunOptions,
+    config: &LoopConfig,
+    dir: &Path,
+) -> Vec<praxis_agent::results::EpisodeResult> {
     let server = FakeModelServer::start(FakeMode::Oracle { episodes: episodes.to_vec(), shape }, faults, 0, false)
         .await
         .unwrap();
-    let config = LoopConfig::default();
-    let m = manifest(episodes, "fake", &config);
+    let m = manifest(episodes, "fake", config);
     let report =
-        run_pack(client(&server, ServerProfile::Vllm), "house-mini", episodes, &m, &config, dir, &options(concurrency))
-            .await
-            .unwrap();
+        run_pack(client(&server, ServerProfile::Vllm), "house-mini", episodes, &m, config, dir, options).await.unwrap();
     report.results
 }
 
@@ -83,9 +91,20 @@ fn assert_all_solved(results: &[praxis_agent::results::EpisodeResult], what: &st
 async fn house_mini_through_http_is_solved_in_every_reply_shape() {
     let dir = tempfile::tempdir().unwrap();
     let all = house_mini().episodes.clone();
-    let results = oracle_run(&all, ReplyShape::ToolCalls, Faults::default(), 16, &dir.path().join("tool_calls")).await;
+    let recorded = RunOptions { record_mcap: true, ..options(16) };
+    let run_dir = dir.path().join("tool_calls");
+    let results =
+        oracle_run_with(&all, ReplyShape::ToolCalls, Faults::default(), &recorded, &LoopConfig::default(), &run_dir)
+            .await;
     assert_eq!(results.len(), 200);
     assert_all_solved(&results, "tool_calls");
+    // The recordings alone give the same scores, and replaying them in a fresh world reproduces every frame.
+    for r in &results {
+        let rec = praxis_episodes::read_recording(&run_dir.join("episodes").join(format!("{}.mcap", r.id))).unwrap();
+        let score = praxis_agent::replay::rescore(&rec).expect("a finished recording");
+        assert_eq!((score.w, score.b, score.outcome, score.score), (r.w, r.b, r.outcome, r.score), "{}", r.id);
+        assert_eq!(praxis_agent::replay::resimulate(&rec), Ok(r.steps), "{}", r.id);
+    }
     let some = subset(2);
     for shape in ReplyShape::ALL.into_iter().skip(1) {
         let results = oracle_run(&some, shape, Faults::default(), 8, &dir.path().join(format!("{shape:?}"))).await;

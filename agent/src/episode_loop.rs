@@ -8,6 +8,7 @@
 
 use praxis_envs::{Action, Env, Frame, Observation, Predicate, WorldState};
 use praxis_episodes::Episode;
+use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary};
 use serde::{Deserialize, Serialize};
 
 use crate::client::{ChatRequest, ModelClient, ModelError, Sampling};
@@ -108,8 +109,8 @@ async fn on_env<T: Send + 'static>(
 /// What the loop needs after each env call, computed on the blocking pool.
 struct Seen {
     obs: Observation,
-    /// The frame as a data URL (or why it could not be encoded).
-    url: Result<String, String>,
+    /// The frame encoded for the model (or why it could not be encoded).
+    encoded: Result<crate::prompt::EncodedFrame, String>,
     /// BLAKE3 of the frame.
     frame_blake3: String,
     world: WorldState,
@@ -124,16 +125,62 @@ fn observe(
     reason: Option<String>,
     format: crate::prompt::ImageFormat,
 ) -> Result<Seen, String> {
-    let url = crate::prompt::data_url(&obs.frame, format);
+    let encoded = crate::prompt::encode_frame(&obs.frame, format);
     let frame_blake3 = obs.frame.blake3_hex();
     let world = e.world_state().map_err(|x| x.to_string())?;
-    Ok(Seen { obs, url, frame_blake3, world, valid, reason })
+    Ok(Seen { obs, encoded, frame_blake3, world, valid, reason })
 }
 
 fn evaluate(goal: Option<&Predicate>, world: &WorldState) -> (Vec<(String, bool)>, Option<bool>) {
     let Some(goal) = goal else { return (Vec::new(), None) };
     let atoms = goal.atoms().into_iter().map(|a| (a.to_string(), a.eval(world).unwrap_or(false))).collect();
     (atoms, Some(goal.eval(world).unwrap_or(false)))
+}
+
+/// Where an episode is recorded, with what the header needs.
+pub struct Recorder {
+    /// The sink (an MCAP file).
+    pub sink: Box<dyn RecordingSink>,
+    /// Pack name.
+    pub pack: String,
+    /// Pack SHA-256.
+    pub pack_sha256: String,
+}
+
+impl Recorder {
+    /// Writes through the sink; on the first failure reports it once and stops recording (the episode goes on).
+    fn send(
+        slot: &mut Option<Recorder>,
+        id: &str,
+        f: impl FnOnce(&mut dyn RecordingSink) -> Result<(), praxis_episodes::record::RecordError>,
+    ) {
+        if let Some(r) = slot.as_mut()
+            && let Err(e) = f(r.sink.as_mut())
+        {
+            tracing::warn!(episode = id, "recording stopped: {e}");
+            *slot = None;
+        }
+    }
+}
+
+fn recorded_step(t: &StepTrace, action: Option<&Action>, images: u32) -> RecordedStep {
+    RecordedStep {
+        step: t.step,
+        action: action.cloned(),
+        valid: t.valid,
+        reason: t.reason.clone(),
+        predicates: t.predicates.clone(),
+        goal: t.goal,
+        frame_blake3: t.frame_blake3.clone(),
+        model: (t.attempts > 0).then(|| ModelExchange {
+            request_text: t.prompt.clone(),
+            images,
+            raw_reply: t.raw_reply.clone(),
+            reasoning: t.reasoning.clone(),
+            finish_reason: t.finish_reason.clone(),
+            reply_error: t.reply_error.as_ref().map(|k| k.to_string()),
+        }),
+    }
 }
 
 /// Runs one episode; returns the env (for reuse) when it survived.
@@ -143,7 +190,13 @@ pub async fn run_model_episode<C: ModelClient>(
     episode: &Episode,
     seed: u64,
     config: &LoopConfig,
+    mut recorder: Option<Recorder>,
 ) -> (Option<Box<dyn Env>>, EpisodeRecord) {
+    let images_per_request = if config.prompt.observation == crate::prompt::ObservationMode::Text {
+        0
+    } else {
+        1 + config.prompt.history_frames as u32
+    };
     let image_format = config.prompt.image_format;
     let mut trace: Vec<StepTrace> = Vec::new();
     let mut history: Vec<PastStep> = Vec::new();
@@ -170,15 +223,29 @@ pub async fn run_model_episode<C: ModelClient>(
             return (None, finish(episode, trace, goal_trace, None, Some("the env panicked on reset".into()), None));
         }
     };
-    goal_trace.extend(evaluate(episode.goal.as_ref(), &seen.world).1);
+    let (atoms0, goal0) = evaluate(episode.goal.as_ref(), &seen.world);
+    goal_trace.extend(goal0);
+    if let Some(r) = recorder.as_ref() {
+        let header = EpisodeHeader {
+            pack: r.pack.clone(),
+            pack_sha256: r.pack_sha256.clone(),
+            seed,
+            frame_blake3: seen.frame_blake3.clone(),
+            predicates: atoms0,
+            goal: goal0,
+            episode: episode.clone(),
+        };
+        let (bytes, format) = seen.encoded.as_ref().map_or((&[][..], "jpeg"), |e| (e.bytes.as_slice(), e.format()));
+        Recorder::send(&mut recorder, &episode.id, |s| s.header(&header, bytes, format));
+    }
 
     let mut steps = 0u32;
     'episode: while steps < episode.max_steps {
         let step_no = steps + 1;
         // Prompt.
         let obs = &seen.obs;
-        let url = match &seen.url {
-            Ok(u) => u.clone(),
+        let url = match &seen.encoded {
+            Ok(e) => e.data_url(),
             Err(e) => {
                 error = Some(format!("encoding the frame: {e}"));
                 break;
@@ -326,6 +393,9 @@ pub async fn run_model_episode<C: ModelClient>(
             t.goal = goal;
             t.frame_blake3 = next.frame_blake3.clone();
             goal_trace.extend(goal);
+            let (bytes, format) = next.encoded.as_ref().map_or((&[][..], "jpeg"), |e| (e.bytes.as_slice(), e.format()));
+            let rec = recorded_step(&t, Some(&action), if i == 0 { images_per_request } else { 0 });
+            Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
             trace.push(t);
             history.push(PastStep { action: action.to_string(), valid: next.valid, reason: next.reason.clone() });
             past_frames.push(std::mem::replace(&mut seen, next).obs.frame);
@@ -338,7 +408,17 @@ pub async fn run_model_episode<C: ModelClient>(
             }
         }
     }
-    (env, finish(episode, trace, goal_trace, report, error, fatal))
+    let record = finish(episode, trace, goal_trace, report, error, fatal);
+    let r = &record.result;
+    let summary = RecordingSummary {
+        w: r.w,
+        b: r.b,
+        outcome: r.outcome.as_str().to_string(),
+        score: r.score,
+        error: r.error.clone(),
+    };
+    Recorder::send(&mut recorder, &episode.id, |s| s.finish(&summary));
+    (env, record)
 }
 
 fn finish(

@@ -106,7 +106,34 @@ pub struct Turn<'a> {
 
 /// Encodes a frame as a data URL.
 pub fn data_url(frame: &Frame, format: ImageFormat) -> Result<String, String> {
-    use base64::Engine;
+    let encoded = encode_frame(frame, format)?;
+    Ok(encoded.data_url())
+}
+
+/// A frame encoded for the model (and the recording).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EncodedFrame {
+    /// `image/jpeg` or `image/png`.
+    pub mime: &'static str,
+    /// The file bytes.
+    pub bytes: Vec<u8>,
+}
+
+impl EncodedFrame {
+    /// As a `data:` URL.
+    pub fn data_url(&self) -> String {
+        use base64::Engine;
+        format!("data:{};base64,{}", self.mime, base64::engine::general_purpose::STANDARD.encode(&self.bytes))
+    }
+
+    /// `jpeg` or `png`, as Foxglove's CompressedImage names formats.
+    pub fn format(&self) -> &'static str {
+        if self.mime == "image/png" { "png" } else { "jpeg" }
+    }
+}
+
+/// Encodes a frame as JPEG or PNG.
+pub fn encode_frame(frame: &Frame, format: ImageFormat) -> Result<EncodedFrame, String> {
     let (mime, bytes) = match format {
         ImageFormat::Png => ("image/png", frame.to_png().map_err(|e| e.to_string())?),
         ImageFormat::Jpeg => {
@@ -122,7 +149,7 @@ pub fn data_url(frame: &Frame, format: ImageFormat) -> Result<String, String> {
             ("image/jpeg", out)
         }
     };
-    Ok(format!("data:{mime};base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes)))
+    Ok(EncodedFrame { mime, bytes })
 }
 
 fn fill(template: &str, vars: &[(&str, String)]) -> String {

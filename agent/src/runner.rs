@@ -19,9 +19,10 @@ use tokio::sync::Semaphore;
 use tokio::task::JoinSet;
 
 use crate::client::{ModelClient, ModelError};
-use crate::episode_loop::{LoopConfig, run_model_episode};
+use crate::episode_loop::{LoopConfig, Recorder, run_model_episode};
 use crate::results::EpisodeResult;
 use crate::run_dir::{RunDir, RunDirError, RunManifest, UsageRow};
+use praxis_episodes::McapRecorder;
 
 /// How a run goes.
 #[derive(Debug, Clone)]
@@ -34,6 +35,8 @@ pub struct RunOptions {
     pub retry_errored: bool,
     /// Show a progress bar (only drawn when stderr is a terminal).
     pub progress: bool,
+    /// Record each episode as `episodes/ID.mcap` in the run directory.
+    pub record_mcap: bool,
 }
 
 /// Why a run stopped early.
@@ -104,15 +107,29 @@ pub async fn run_pack<C: ModelClient>(
     bar.set_position(skipped as u64);
 
     let limit = Arc::new(Semaphore::new(options.concurrency.max(1)));
+    let recordings = dir.join("episodes");
+    if options.record_mcap {
+        std::fs::create_dir_all(&recordings).map_err(|source| RunDirError::Io { path: recordings.clone(), source })?;
+    }
     let config = Arc::new(loop_config.clone());
     let mut tasks = JoinSet::new();
     for episode in todo {
         let (client, limit, config) = (client.clone(), limit.clone(), config.clone());
         let seed = episode_seed(pack_name, &episode.id);
+        let mcap_path = options.record_mcap.then(|| recordings.join(format!("{}.mcap", episode.id)));
+        let (pack, pack_sha256) = (pack_name.to_string(), manifest.pack_sha256.clone());
         tasks.spawn(async move {
             let _permit = limit.acquire_owned().await.ok();
             let env: Box<dyn Env> = Box::new(HouseWorld::new(HouseConfig::default()));
-            let (_, record) = run_model_episode(client.as_ref(), env, &episode, seed, &config).await;
+            let recorder = match mcap_path.as_deref().map(McapRecorder::create) {
+                Some(Ok(sink)) => Some(Recorder { sink: Box::new(sink), pack, pack_sha256 }),
+                Some(Err(e)) => {
+                    tracing::warn!(episode = %episode.id, "not recording: {e}");
+                    None
+                }
+                None => None,
+            };
+            let (_, record) = run_model_episode(client.as_ref(), env, &episode, seed, &config, recorder).await;
             record
         });
     }

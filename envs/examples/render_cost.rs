@@ -1,9 +1,10 @@
+#![allow(clippy::unwrap_used)] // a measuring script: any failure should stop it loudly
 //! Times rendering at several resolutions to split per-face from per-pixel cost:
 //! `cargo run --release -p praxis-envs --example render_cost`.
 use std::time::Instant;
 
-use praxis_envs::house::render::{RenderConfig, render, render_into};
 use praxis_envs::house::generate_scene;
+use praxis_envs::house::render::{RenderConfig, render, render_into};
 
 fn main() {
     let scenes: Vec<_> = (0..20).map(|s| generate_scene(s, None)).collect();

@@ -7,8 +7,10 @@
 
 pub mod generate;
 pub mod pack;
+pub mod record;
 pub mod validate;
 
 pub use generate::{GenerateConfig, generate_pack};
 pub use pack::{Episode, Family, Manifest, Pack, PackError, episode_seed, read_pack, write_pack};
+pub use record::{McapRecorder, Recording, RecordingSink, read_recording};
 pub use validate::{Problem, validate};

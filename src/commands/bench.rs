@@ -62,7 +62,7 @@ fn cpu_secs() -> Option<f64> {
 
 /// Whole runs against the fake server (scripted `navigate(turn_left, 1)`, so every step renders a new frame and
 /// encodes it as JPEG) at each concurrency; 3 waves of C episodes of 20 steps each.
-pub fn run_model(levels: &str, latency_ms: u64, pack: &Path) -> Result<ExitCode> {
+pub fn run_model(levels: &str, latency_ms: u64, pack: &Path, record_mcap: bool) -> Result<ExitCode> {
     use std::sync::Arc;
 
     use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
@@ -113,7 +113,8 @@ pub fn run_model(levels: &str, latency_ms: u64, pack: &Path) -> Result<ExitCode>
                 settings: config.clone(),
                 episodes: Vec::new(),
             };
-            let options = RunOptions { concurrency: c, resume: false, retry_errored: false, progress: false };
+            let options =
+                RunOptions { concurrency: c, resume: false, retry_errored: false, progress: false, record_mcap };
             let cpu0 = cpu_secs().unwrap_or(0.0);
             let t = Instant::now();
             let report = run_pack(client, "bench", &episodes, &manifest, &config, &dir, &options).await?;

@@ -4,6 +4,7 @@ mod bench;
 mod model_run;
 mod pack;
 mod render;
+mod replay;
 mod run;
 mod serve_fake;
 
@@ -21,9 +22,11 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Run(args) => run::run(*args),
         Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
         Command::ServeFake(args) => serve_fake::run(args),
+        Command::Rescore { run_dir } => replay::rescore(&run_dir),
+        Command::Replay { recording, resim, png } => replay::replay(&recording, resim, png.as_deref()),
         Command::Bench { steps, pack, model_concurrency: None, .. } => bench::run(steps, &pack),
-        Command::Bench { pack, model_concurrency: Some(levels), latency_ms, .. } => {
-            bench::run_model(&levels, latency_ms, &pack)
+        Command::Bench { pack, model_concurrency: Some(levels), latency_ms, record_mcap, .. } => {
+            bench::run_model(&levels, latency_ms, &pack, record_mcap)
         }
     }
 }

@@ -140,11 +140,16 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     if let Some(r) = args.max_retries.or(file.max_retries) {
         client_config.max_retries = r;
     }
+    let record = args.record.clone().unwrap_or_else(|| "mcap".into());
+    if record != "none" && record != "mcap" {
+        bail!("unknown --record {record:?}: use none or mcap");
+    }
     let options = RunOptions {
         concurrency: args.concurrency.or(file.concurrency).unwrap_or(16),
         resume: args.resume,
         retry_errored: args.retry_errored,
         progress: true,
+        record_mcap: record == "mcap",
     };
 
     let runtime = tokio::runtime::Runtime::new()?;

@@ -87,10 +87,10 @@ fn nearest_pixel(ids: &[u16], width: usize, c: &Coverage, index: usize) -> Optio
     let (icx, icy) = ((cx as i64).clamp(x0, x1), (cy as i64).clamp(y0, y1));
     let mut best: Option<([u32; 2], f64)> = None;
     for dy in 0..=(y1 - y0) {
-        if let Some((_, bd)) = best {
-            if (dy as f64 - 1.0).max(0.0).powi(2) > bd {
-                break;
-            }
+        if let Some((_, bd)) = best
+            && (dy as f64 - 1.0).max(0.0).powi(2) > bd
+        {
+            break;
         }
         for y in [icy - dy, icy + dy] {
             if y < y0 || y > y1 || (dy == 0 && y != icy) {

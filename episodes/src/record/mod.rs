@@ -1,0 +1,61 @@
+//! Episode recordings: one MCAP file per episode, written as the episode runs, read back as typed values.
+//!
+//! [`RecordingSink`] is the seam the loop writes through; [`McapRecorder`] is the real sink. Channels (JSON
+//! messages, each with a JSON Schema; the camera as `foxglove.CompressedImage` so Foxglove shows it):
+//! `/episode/header` (the whole episode: pack, id, family, instruction, goal, expected report, scene, seed),
+//! `/camera/image`, `/agent/action`, `/model/request`, `/model/reply`, `/world/predicates`, `/episode/summary`.
+//! Log times are the step index in seconds, so a recording's bytes do not depend on the wall clock. The file
+//! is flushed (its chunk closed) after every step, so a killed run leaves a file readable up to its last step.
+
+mod mcap_file;
+mod types;
+
+pub use mcap_file::{McapRecorder, read_recording};
+pub use types::{EpisodeHeader, ModelExchange, RecordedStep, Recording, RecordingSummary};
+
+/// Why a recording cannot be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// File system trouble.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The MCAP layer failed.
+    #[error("{path}: MCAP: {message}")]
+    Mcap {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// A message does not match its schema.
+    #[error("{path}: message on {topic} at step {step}: {message}")]
+    Message {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The channel.
+        topic: String,
+        /// Step (log time in seconds).
+        step: u64,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Where a running episode's record goes.
+///
+/// Called from the episode's own task, in order: `header` once, then `step` per step, then `finish`. An error
+/// ends recording for that episode (the loop reports it once and goes on without the recording); it never ends
+/// the episode.
+pub trait RecordingSink: Send {
+    /// The episode header, before the first step, with the first view encoded as `format` (`jpeg` or `png`).
+    fn header(&mut self, header: &EpisodeHeader, frame: &[u8], format: &str) -> Result<(), RecordError>;
+    /// One step, with the frame after it (already encoded).
+    fn step(&mut self, step: &RecordedStep, frame: &[u8], format: &str) -> Result<(), RecordError>;
+    /// The summary; closes the file.
+    fn finish(&mut self, summary: &RecordingSummary) -> Result<(), RecordError>;
+}

@@ -1,0 +1,91 @@
+//! What a recording holds, as typed values.
+
+use praxis_envs::Action;
+use serde::{Deserialize, Serialize};
+
+use crate::pack::Episode;
+
+/// The episode header: enough to re-simulate without the pack.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeHeader {
+    /// Pack name.
+    pub pack: String,
+    /// Pack SHA-256.
+    pub pack_sha256: String,
+    /// The episode's seed.
+    pub seed: u64,
+    /// BLAKE3 of the first frame.
+    pub frame_blake3: String,
+    /// The goal's atoms and value after reset.
+    pub predicates: Vec<(String, bool)>,
+    /// The goal after reset.
+    pub goal: Option<bool>,
+    /// The whole episode (id, family, instruction, goal, expected report, budget, scene).
+    pub episode: Episode,
+}
+
+/// The model call behind a step, when there was one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelExchange {
+    /// The prompt text (images are referenced as `image:N`, never inlined).
+    pub request_text: String,
+    /// Images sent with the request (count).
+    pub images: u32,
+    /// The raw reply.
+    pub raw_reply: Option<String>,
+    /// The model's reasoning.
+    pub reasoning: Option<String>,
+    /// The server's finish reason.
+    pub finish_reason: Option<String>,
+    /// Why the reply could not be used.
+    pub reply_error: Option<String>,
+}
+
+/// One recorded step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordedStep {
+    /// 1-based step.
+    pub step: u32,
+    /// The action executed (absent for an unusable reply).
+    pub action: Option<Action>,
+    /// Whether the step was valid.
+    pub valid: bool,
+    /// The world's reason for refusing it.
+    pub reason: Option<String>,
+    /// Goal atoms after the step.
+    pub predicates: Vec<(String, bool)>,
+    /// The goal after the step.
+    pub goal: Option<bool>,
+    /// BLAKE3 of the frame the model saw after the step.
+    pub frame_blake3: String,
+    /// The model call, if the step had one.
+    pub model: Option<ModelExchange>,
+}
+
+/// The end of a recording.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordingSummary {
+    /// World completion.
+    pub w: Option<bool>,
+    /// Benchmark success.
+    pub b: bool,
+    /// Outcome class name.
+    pub outcome: String,
+    /// Score.
+    pub score: f64,
+    /// The error that ended the episode, if any.
+    pub error: Option<String>,
+}
+
+/// A recording read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    /// The header.
+    pub header: EpisodeHeader,
+    /// Every step, in order.
+    pub steps: Vec<RecordedStep>,
+    /// The summary, absent when the run died mid-episode.
+    pub summary: Option<RecordingSummary>,
+    /// The frames as stored (JPEG or PNG), the first view first.
+    pub frames: Vec<Vec<u8>>,
+}

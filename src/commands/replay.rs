@@ -1,0 +1,105 @@
+//! `praxis rescore RUN_DIR` and `praxis replay EPISODE.mcap [--resim]`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use praxis_agent::replay::{rescore as rescore_one, resimulate};
+use praxis_agent::results::EpisodeResult;
+use praxis_episodes::read_recording;
+
+pub fn rescore(run_dir: &Path) -> Result<ExitCode> {
+    let results_path = run_dir.join("results.jsonl");
+    let text = std::fs::read_to_string(&results_path).with_context(|| format!("reading {}", results_path.display()))?;
+    let mut rows = BTreeMap::new();
+    for (i, line) in text.lines().enumerate() {
+        let r: EpisodeResult = serde_json::from_str(line)
+            .with_context(|| format!("{}:{}: not a results row", results_path.display(), i + 1))?;
+        rows.insert(r.id.clone(), r);
+    }
+    let dir = run_dir.join("episodes");
+    if !dir.is_dir() {
+        bail!("{} has no episodes/ recordings: the run was made with --record none", run_dir.display());
+    }
+    let mut files: Vec<_> = std::fs::read_dir(&dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    files.sort();
+    let (mut agree, mut disagree, mut incomplete) = (0, 0, 0);
+    for f in &files {
+        let rec = read_recording(f)?;
+        let id = &rec.header.episode.id;
+        let Some(score) = rescore_one(&rec) else {
+            incomplete += 1;
+            println!("{id}: recording cut off before its end (the run was interrupted)");
+            continue;
+        };
+        match rows.get(id) {
+            Some(r) if r.w == score.w && r.b == score.b && r.outcome == score.outcome && r.score == score.score => {
+                agree += 1
+            }
+            Some(r) => {
+                disagree += 1;
+                println!(
+                    "{id}: results.jsonl says W {:?} B {} {} {:.3}; the recording gives W {:?} B {} {} {:.3}",
+                    r.w,
+                    r.b,
+                    r.outcome.as_str(),
+                    r.score,
+                    score.w,
+                    score.b,
+                    score.outcome.as_str(),
+                    score.score
+                );
+            }
+            None => {
+                disagree += 1;
+                println!("{id}: recorded but missing from results.jsonl");
+            }
+        }
+    }
+    println!("{agree} agree, {disagree} disagree, {incomplete} incomplete, of {} recordings", files.len());
+    Ok(if disagree == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+pub fn replay(path: &Path, resim: bool, png: Option<&Path>) -> Result<ExitCode> {
+    let rec = read_recording(path)?;
+    if let Some(dir) = png {
+        let written = praxis_agent::replay::write_overlay_pngs(&rec, dir)?;
+        println!("wrote {written} PNG frames to {}", dir.display());
+    }
+    let e = &rec.header.episode;
+    println!("{} ({}): {}", e.id, e.family.code(), e.instruction);
+    println!(
+        "{} steps recorded, {} frames; summary: {}",
+        rec.steps.len(),
+        rec.frames.len(),
+        rec.summary.as_ref().map_or("none (cut off)".to_string(), |s| format!("W {:?} B {} {}", s.w, s.b, s.outcome))
+    );
+    if !resim && png.is_none() {
+        for s in &rec.steps {
+            println!(
+                "  {:>3} {} {}",
+                s.step,
+                s.action.as_ref().map_or("(unusable reply)".to_string(), |a| a.to_string()),
+                if s.valid { "" } else { "[invalid]" }
+            );
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !resim {
+        return Ok(ExitCode::SUCCESS);
+    }
+    match resimulate(&rec) {
+        Ok(n) => {
+            println!("re-simulation matches the recording: {n} steps, every frame hash and predicate");
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(m) => {
+            println!("re-simulation differs from the recording at {m}");
+            Ok(ExitCode::from(1))
+        }
+    }
+}

@@ -1,0 +1,162 @@
+//! MCAP recordings: every channel read back, exact frames, crash tolerance, rescore and re-simulation.
+
+use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
+use praxis_agent::episode_loop::LoopConfig;
+use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
+use praxis_agent::prompt::ImageFormat;
+use praxis_agent::replay::resimulate;
+use praxis_agent::run_dir::RunManifest;
+use praxis_agent::runner::{RunOptions, run_pack};
+use praxis_envs::{Action, Direction, Env};
+use praxis_episodes::record::RecordingSink;
+use praxis_episodes::{McapRecorder, read_recording};
+
+use crate::support::{house_mini, praxis};
+
+/// Records a few episodes (PNG frames, so they compare exactly) into `dir` and returns their ids.
+fn record(dir: &std::path::Path) -> Vec<String> {
+    let episodes: Vec<_> = ["SM-000", "CR-002", "SV-001", "PG-003"]
+        .iter()
+        .map(|id| house_mini().episodes.iter().find(|e| &e.id == id).unwrap().clone())
+        .collect();
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    runtime.block_on(async {
+        let server = FakeModelServer::start(
+            FakeMode::Oracle { episodes: episodes.clone(), shape: ReplyShape::QwenXml },
+            Faults::default(),
+            0,
+            false,
+        )
+        .await
+        .unwrap();
+        let mut config = LoopConfig::default();
+        config.prompt.image_format = ImageFormat::Png;
+        let manifest = RunManifest {
+            praxis_version: "test".into(),
+            git_revision: None,
+            pack: "house-mini".into(),
+            pack_sha256: house_mini().manifest.sha256.clone(),
+            prompt_version: String::new(),
+            prompt_sha256: String::new(),
+            env: "house".into(),
+            model: "fake".into(),
+            base_url: server.base_url(),
+            profile: "vllm".into(),
+            settings: config.clone(),
+            episodes: episodes.iter().map(|e| e.id.clone()).collect(),
+        };
+        let client = std::sync::Arc::new(
+            OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap(),
+        );
+        let options =
+            RunOptions { concurrency: 4, resume: false, retry_errored: false, progress: false, record_mcap: true };
+        run_pack(client, "house-mini", &episodes, &manifest, &config, dir, &options).await.unwrap();
+    });
+    episodes.iter().map(|e| e.id.clone()).collect()
+}
+
+#[test]
+fn recordings_read_back_with_every_channel_and_exact_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    for id in record(dir.path()) {
+        let path = dir.path().join("episodes").join(format!("{id}.mcap"));
+        let rec = read_recording(&path).unwrap();
+        assert_eq!(rec.header.episode.id, id);
+        assert_eq!(rec.header.pack_sha256, house_mini().manifest.sha256);
+        assert!(rec.summary.as_ref().is_some_and(|s| s.b), "{id}");
+        assert_eq!(rec.frames.len(), rec.steps.len() + 1, "a frame after reset and after every step");
+        // Replaying the actions in a fresh world gives exactly the recorded frames.
+        let mut world = praxis_envs::house::HouseWorld::new(Default::default());
+        let obs = world.reset(&rec.header.episode.task(), rec.header.seed).unwrap();
+        assert_eq!(decode_png(&rec.frames[0]), obs.frame.rgb, "{id}: first frame");
+        for (s, bytes) in rec.steps.iter().zip(&rec.frames[1..]) {
+            let step = world.step(s.action.as_ref().unwrap()).unwrap();
+            assert_eq!(decode_png(bytes), step.observation.frame.rgb, "{id} step {}", s.step);
+            let m = s.model.as_ref().expect("every step here had a model call");
+            assert!(
+                m.request_text.contains("Task:") && m.raw_reply.as_deref().is_some_and(|r| r.contains("<function="))
+            );
+            assert!(!s.predicates.is_empty());
+        }
+        // The channels are the documented ones.
+        let bytes = std::fs::read(&path).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let mut topics: Vec<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
+        topics.sort();
+        assert_eq!(
+            topics,
+            [
+                "/agent/action",
+                "/camera/image",
+                "/episode/header",
+                "/episode/summary",
+                "/model/reply",
+                "/model/request",
+                "/world/predicates"
+            ]
+        );
+        let image = summary.channels.values().find(|c| c.topic == "/camera/image").unwrap();
+        assert_eq!(image.schema.as_ref().unwrap().name, "foxglove.CompressedImage");
+        // Frames with the clicks drawn on them, for a person to look at.
+        let out = crate::support::artefacts("replay-overlay").join(&id);
+        let written = praxis_agent::replay::write_overlay_pngs(&rec, &out).unwrap();
+        assert_eq!(written, rec.steps.len() + 1);
+    }
+}
+
+fn decode_png(bytes: &[u8]) -> Vec<u8> {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes.to_vec())).read_info().unwrap();
+    let mut out = vec![0; reader.output_buffer_size()];
+    reader.next_frame(&mut out).unwrap();
+    out
+}
+
+#[test]
+fn a_file_cut_short_reads_up_to_its_last_full_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let id = &record(dir.path())[0];
+    let path = dir.path().join("episodes").join(format!("{id}.mcap"));
+    let full = read_recording(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
+    let partial = read_recording(&cut).unwrap();
+    assert!(partial.summary.is_none());
+    assert!(
+        !partial.steps.is_empty() && partial.steps.len() < full.steps.len(),
+        "{} of {}",
+        partial.steps.len(),
+        full.steps.len()
+    );
+    assert_eq!(partial.steps[..], full.steps[..partial.steps.len()]);
+    assert_eq!(praxis_agent::replay::rescore(&partial), None, "an interrupted episode is not scored");
+}
+
+#[test]
+fn resim_names_the_first_step_that_differs() {
+    let dir = tempfile::tempdir().unwrap();
+    let id = &record(dir.path())[0];
+    let path = dir.path().join("episodes").join(format!("{id}.mcap"));
+    let rec = read_recording(&path).unwrap();
+    assert_eq!(resimulate(&rec), Ok(rec.steps.len() as u32));
+    // Corrupt the third recorded action and write the recording out again.
+    let mut bad = rec.clone();
+    bad.steps[2].action = Some(Action::Navigate { direction: Direction::Backward, steps: 1 });
+    let bad_path = dir.path().join("corrupt.mcap");
+    let mut sink = McapRecorder::create(&bad_path).unwrap();
+    sink.header(&bad.header, &bad.frames[0], "png").unwrap();
+    for (s, f) in bad.steps.iter().zip(&bad.frames[1..]) {
+        sink.step(s, f, "png").unwrap();
+    }
+    sink.finish(bad.summary.as_ref().unwrap()).unwrap();
+    let out = praxis().args(["replay", "--resim"]).arg(&bad_path).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("step 3:"), "{text}");
+    let ok = praxis().args(["replay", "--resim"]).arg(&path).output().unwrap();
+    assert!(ok.status.success() && String::from_utf8_lossy(&ok.stdout).contains("matches the recording"));
+    // Rescoring the run directory agrees with results.jsonl.
+    let rescored = praxis().arg("rescore").arg(dir.path()).output().unwrap();
+    assert!(rescored.status.success(), "{}", String::from_utf8_lossy(&rescored.stdout));
+    assert!(String::from_utf8_lossy(&rescored.stdout).contains("4 agree, 0 disagree"));
+}
