@@ -7,7 +7,7 @@ use std::sync::Arc;
 use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
 use praxis_agent::episode_loop::LoopConfig;
 use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
-use praxis_agent::prompt::{ImageFormat, PROMPT_VERSION, prompt_sha256};
+use praxis_agent::prompt::ImageFormat;
 use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunError, RunOptions, run_pack};
 use praxis_agent::score::Outcome;
@@ -24,20 +24,7 @@ fn subset(per_family: usize) -> Vec<Episode> {
 }
 
 fn manifest(episodes: &[Episode], base_url: &str, config: &LoopConfig) -> RunManifest {
-    RunManifest {
-        praxis_version: "test".into(),
-        git_revision: None,
-        pack: "house-mini".into(),
-        pack_sha256: house_mini().manifest.sha256.clone(),
-        prompt_version: PROMPT_VERSION.into(),
-        prompt_sha256: prompt_sha256(),
-        env: "house".into(),
-        model: "fake".into(),
-        base_url: base_url.into(),
-        profile: "vllm".into(),
-        settings: config.clone(),
-        episodes: episodes.iter().map(|e| e.id.clone()).collect(),
-    }
+    RunManifest::new(&house_mini().manifest, "fake", base_url, ServerProfile::Vllm, config, episodes)
 }
 
 fn client(server: &FakeModelServer, profile: ServerProfile) -> Arc<OpenAiClient> {
@@ -241,7 +228,7 @@ async fn garbled_replies_are_invalid_steps_never_random_actions() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_refusal_that_retries_cannot_fix_stops_the_run_with_the_fix() {
-    let episodes = subset(2);
+    let episodes = subset(4);
     let replies = vec![ScriptedReply {
         status: 400,
         body: serde_json::json!({"error": {"message": "\"auto\" tool choice requires --enable-auto-tool-choice and --tool-call-parser to be set"}}),
@@ -262,10 +249,11 @@ async fn a_refusal_that_retries_cannot_fix_stops_the_run_with_the_fix() {
         text.contains("HTTP 400") && text.contains("--enable-auto-tool-choice") && text.contains("--resume"),
         "{text}"
     );
+    let sent = server.recorded().len();
     assert!(
-        server.recorded().len() <= 8,
-        "stopped at once, not after every episode failed ({} requests)",
-        server.recorded().len()
+        sent < episodes.len(),
+        "stopped at once, not after every episode failed ({sent} requests for {} episodes)",
+        episodes.len()
     );
 }
 

@@ -31,20 +31,14 @@ fn record(dir: &std::path::Path) -> Vec<String> {
         .unwrap();
         let mut config = LoopConfig::default();
         config.prompt.image_format = ImageFormat::Png;
-        let manifest = RunManifest {
-            praxis_version: "test".into(),
-            git_revision: None,
-            pack: "house-mini".into(),
-            pack_sha256: house_mini().manifest.sha256.clone(),
-            prompt_version: String::new(),
-            prompt_sha256: String::new(),
-            env: "house".into(),
-            model: "fake".into(),
-            base_url: server.base_url(),
-            profile: "vllm".into(),
-            settings: config.clone(),
-            episodes: episodes.iter().map(|e| e.id.clone()).collect(),
-        };
+        let manifest = RunManifest::new(
+            &house_mini().manifest,
+            "fake",
+            &server.base_url(),
+            ServerProfile::Vllm,
+            &config,
+            &episodes,
+        );
         let client = std::sync::Arc::new(
             OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap(),
         );

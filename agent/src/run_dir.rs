@@ -44,6 +44,33 @@ pub struct RunManifest {
     pub episodes: Vec<String>,
 }
 
+impl RunManifest {
+    /// A manifest for this praxis build on the built-in house world (the CLI fills in the git revision).
+    pub fn new(
+        pack: &praxis_episodes::Manifest,
+        model: &str,
+        base_url: &str,
+        profile: crate::client::ServerProfile,
+        settings: &crate::episode_loop::LoopConfig,
+        episodes: &[praxis_episodes::Episode],
+    ) -> Self {
+        Self {
+            praxis_version: env!("CARGO_PKG_VERSION").to_string(),
+            git_revision: None,
+            pack: pack.name.clone(),
+            pack_sha256: pack.sha256.clone(),
+            prompt_version: crate::prompt::PROMPT_VERSION.to_string(),
+            prompt_sha256: crate::prompt::prompt_sha256(),
+            env: "house".into(),
+            model: model.to_string(),
+            base_url: base_url.to_string(),
+            profile: profile.as_str().to_string(),
+            settings: settings.clone(),
+            episodes: episodes.iter().map(|e| e.id.clone()).collect(),
+        }
+    }
+}
+
 /// Per-episode model usage (kept out of results.jsonl, whose bytes must not depend on timing).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UsageRow {

@@ -137,7 +137,14 @@ pub async fn run_pack<C: ModelClient>(
     let (mut done, mut b_sum, mut w_sum, mut w_n, mut steps) = (skipped, 0usize, 0usize, 0usize, 0u64);
     let mut fatal = None;
     while let Some(joined) = tasks.join_next().await {
-        let Ok(record) = joined else { continue };
+        let record = match joined {
+            Ok(record) => record,
+            Err(e) => {
+                // A panicked episode task writes no row, so --resume runs it again.
+                tracing::error!("an episode task failed and was not recorded: {e}");
+                continue;
+            }
+        };
         if let Some(e) = record.fatal {
             fatal = Some(e);
             tasks.abort_all();

@@ -10,12 +10,18 @@ fn main() {
     let scenes: Vec<_> = (0..20).map(|s| generate_scene(s, None)).collect();
     for (w, h) in [(64, 48), (320, 240), (640, 480)] {
         let config = RenderConfig { width: w, height: h, hfov_deg: 90.0 };
-        let mut view = render(&scenes[0], [0.0, 0.0], 0, 0, None, &config);
+        let pose = |scene: &praxis_envs::house::Scene, yaw| praxis_envs::house::GridPose {
+            x: scene.agent.x,
+            y: scene.agent.y,
+            yaw,
+            tilt: 0,
+        };
+        let mut view = render(&scenes[0], &pose(&scenes[0], 0), None, &config);
         let t = Instant::now();
         let mut n = 0;
         for scene in &scenes {
             for yaw in 0..12 {
-                render_into(&mut view, scene, [scene.agent.x, scene.agent.y], yaw, 0, None, &config);
+                render_into(&mut view, scene, &pose(scene, yaw), None, &config);
                 std::hint::black_box(&view);
                 n += 1;
             }

@@ -99,20 +99,8 @@ pub fn run_model(levels: &str, latency_ms: u64, pack: &Path, record_mcap: bool) 
             cc.timeout_secs = 60.0;
             let client = Arc::new(OpenAiClient::new(cc)?);
             let config = LoopConfig::default();
-            let manifest = RunManifest {
-                praxis_version: env!("CARGO_PKG_VERSION").into(),
-                git_revision: None,
-                pack: "bench".into(),
-                pack_sha256: String::new(),
-                prompt_version: String::new(),
-                prompt_sha256: String::new(),
-                env: "house".into(),
-                model: "fake".into(),
-                base_url: server.base_url(),
-                profile: "vllm".into(),
-                settings: config.clone(),
-                episodes: Vec::new(),
-            };
+            let manifest =
+                RunManifest::new(&loaded.manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
             let options =
                 RunOptions { concurrency: c, resume: false, retry_errored: false, progress: false, record_mcap };
             let cpu0 = cpu_secs().unwrap_or(0.0);

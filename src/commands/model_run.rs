@@ -7,7 +7,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use praxis_agent::client::{ClientConfig, OpenAiClient, Sampling, ServerProfile};
 use praxis_agent::episode_loop::LoopConfig;
-use praxis_agent::prompt::{ImageFormat, ObservationMode, PROMPT_VERSION, PromptConfig, prompt_sha256};
+use praxis_agent::prompt::{ImageFormat, ObservationMode, PROMPT_VERSION, PromptConfig};
 use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunOptions, run_pack, usage_summary};
 use praxis_agent::score::{aggregate, summary_table};
@@ -118,20 +118,8 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             model.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect();
         PathBuf::from("runs").join(format!("{name}-{safe}-{secs}"))
     });
-    let manifest = RunManifest {
-        praxis_version: env!("CARGO_PKG_VERSION").to_string(),
-        git_revision: Some(env!("PRAXIS_GIT_REVISION").to_string()).filter(|s| !s.is_empty()),
-        pack: name.clone(),
-        pack_sha256: pack.manifest.sha256.clone(),
-        prompt_version: PROMPT_VERSION.to_string(),
-        prompt_sha256: prompt_sha256(),
-        env: "house".into(),
-        model: model.clone(),
-        base_url: base_url.clone(),
-        profile: profile.as_str().to_string(),
-        settings: loop_config.clone(),
-        episodes: episodes.iter().map(|e| e.id.clone()).collect(),
-    };
+    let mut manifest = RunManifest::new(&pack.manifest, &model, &base_url, profile, &loop_config, &episodes);
+    manifest.git_revision = Some(env!("PRAXIS_GIT_REVISION").to_string()).filter(|s| !s.is_empty());
     let mut client_config = ClientConfig::new(&base_url, &model, profile);
     client_config.api_key = api_key(file.api_key_env.as_deref());
     if let Some(t) = args.timeout_secs.or(file.timeout_secs) {

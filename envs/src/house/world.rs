@@ -86,15 +86,7 @@ impl HouseWorld {
 
 impl Episode {
     fn rerender(&mut self, config: &RenderConfig) {
-        render_into(
-            &mut self.view,
-            &self.scene,
-            [self.pose.x, self.pose.y],
-            self.pose.yaw,
-            self.pose.tilt,
-            self.held.as_deref(),
-            config,
-        );
+        render_into(&mut self.view, &self.scene, &self.pose, self.held.as_deref(), config);
         for (i, c) in self.view.coverage.iter().enumerate() {
             if c.pixels >= MIN_VISIBLE_PIXELS {
                 self.seen.insert(self.scene.objects[i].id.clone());
@@ -228,7 +220,7 @@ impl Env for HouseWorld {
             o.support = None;
         }
         let pose = GridPose { x: start.x, y: start.y, yaw: start.yaw_steps % 12, tilt: start.tilt_steps.clamp(-1, 2) };
-        let view = render(&scene, [pose.x, pose.y], pose.yaw, pose.tilt, start.held.as_deref(), &self.config.render);
+        let view = render(&scene, &pose, start.held.as_deref(), &self.config.render);
         let mut episode = Episode { scene, pose, held: start.held, step: 0, over: false, seen: BTreeSet::new(), view };
         episode.rerender(&self.config.render);
         let obs = self.observe(&episode);

@@ -340,11 +340,11 @@ pub(crate) fn feasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng) -
                 (phrase(p::PICK, rng, &xn, "", ""), Predicate::Holding(x), success(None))
             }
             _ => {
-                let (x, c) = enclose_an_item(&mut scene, rng)?;
+                // The instruction names only the item: finding its container is the agent's job.
+                let (x, _container) = enclose_an_item(&mut scene, rng)?;
                 random_start(&mut scene, rng);
                 tags.push("constraint:enclosed".to_string());
                 let xn = name_of(&scene, scene.object(&x)?);
-                let _ = c;
                 (phrase(p::FIND_PICK, rng, &xn, "", ""), Predicate::Holding(x), success(None))
             }
         },

@@ -15,6 +15,7 @@ use glam::Vec3;
 use crate::house::geometry::heading;
 use crate::house::physics::CAMERA_HEIGHT_M;
 use crate::house::scene::Scene;
+use crate::house::world::GridPose;
 use crate::observation::Frame;
 use camera::Camera;
 pub use raster::Coverage;
@@ -180,15 +181,8 @@ fn face_distance(face: &Face, eye: Vec3) -> f32 {
     eye.clamp(min, max).distance_squared(eye)
 }
 
-/// Renders the scene from a pose: floor position, heading in 30° steps, tilt in 30° steps (positive down).
-pub fn render(
-    scene: &Scene,
-    eye: [f64; 2],
-    yaw_steps: u32,
-    tilt_steps: i32,
-    held: Option<&str>,
-    config: &RenderConfig,
-) -> Rendered {
+/// Renders the scene from the agent's pose.
+pub fn render(scene: &Scene, pose: &GridPose, held: Option<&str>, config: &RenderConfig) -> Rendered {
     let mut out = Rendered {
         frame: Frame::black(1, 1),
         ids: Vec::new(),
@@ -200,22 +194,15 @@ pub fn render(
         parts: Vec::new(),
         quads: Vec::new(),
     };
-    render_into(&mut out, scene, eye, yaw_steps, tilt_steps, held, config);
+    render_into(&mut out, scene, pose, held, config);
     out
 }
 
 const BACKGROUND: [u8; 3] = [45, 45, 50];
 
 /// [`render`] into an earlier view, reusing its buffers.
-pub fn render_into(
-    out: &mut Rendered,
-    scene: &Scene,
-    eye: [f64; 2],
-    yaw_steps: u32,
-    tilt_steps: i32,
-    held: Option<&str>,
-    config: &RenderConfig,
-) {
+pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Option<&str>, config: &RenderConfig) {
+    let (eye, yaw_steps, tilt_steps) = ([pose.x, pose.y], pose.yaw, pose.tilt);
     let (w, h) = (config.width.max(1) as usize, config.height.max(1) as usize);
     let canvas = &mut out.canvas;
     canvas.reset(w, h, BACKGROUND);
