@@ -154,3 +154,43 @@ fn resim_names_the_first_step_that_differs() {
     assert!(rescored.status.success(), "{}", String::from_utf8_lossy(&rescored.stdout));
     assert!(String::from_utf8_lossy(&rescored.stdout).contains("4 agree, 0 disagree"));
 }
+
+/// The project's Python (the .venv scripts/setup.sh makes, or PRAXIS_VENV).
+fn project_python() -> Option<std::path::PathBuf> {
+    let venv = std::env::var_os("PRAXIS_VENV")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| crate::support::root().join(".venv"));
+    let python = venv.join("bin").join("python");
+    python.exists().then_some(python)
+}
+
+#[test]
+fn the_python_mcap_package_reads_every_channel() {
+    let Some(python) = project_python() else {
+        assert!(std::env::var_os("CI").is_none(), "CI must have the .venv from scripts/setup.sh");
+        eprintln!("skipped: no .venv (run scripts/setup.sh)");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for id in record(dir.path()) {
+        let path = dir.path().join("episodes").join(format!("{id}.mcap"));
+        let rec = read_recording(&path).unwrap();
+        let out = std::process::Command::new(&python)
+            .arg(crate::support::root().join("scripts/read_mcap.py"))
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let n = rec.steps.len() as u64;
+        let counts = &v["counts"];
+        assert_eq!(counts["/episode/header"], 1);
+        assert_eq!(counts["/episode/summary"], 1);
+        assert_eq!(counts["/camera/image"], n + 1, "{id}");
+        assert_eq!(counts["/world/predicates"], n + 1, "{id}");
+        assert_eq!(counts["/agent/action"], n, "{id}");
+        assert_eq!(counts["/model/request"], n, "{id}");
+        assert_eq!(counts["/model/reply"], n, "{id}");
+        assert_eq!(v["schemas"]["/camera/image"], "foxglove.CompressedImage");
+    }
+}
