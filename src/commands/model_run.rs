@@ -164,7 +164,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         usage.latency_p50_ms,
         usage.latency_p90_ms
     );
-    write_run_files_keep_results(&out, &summary, &header, &usage)?;
+    write_summaries(&out, &summary, &header, &usage)?;
     println!("{header}\n\n{}", summary_table(&summary));
     println!(
         "{} episodes ({} already done) in {:.1} s, {:.1} steps/s; run directory {}",
@@ -178,16 +178,18 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
 }
 
 /// Summary files beside the runner's results.jsonl (which it has already written in pack order).
-fn write_run_files_keep_results(
+fn write_summaries(
     out: &std::path::Path,
     summary: &praxis_agent::score::Summary,
     header: &str,
     usage: &praxis_agent::runner::UsageSummary,
 ) -> Result<()> {
-    std::fs::write(
-        out.join("summary.json"),
-        serde_json::to_string_pretty(&serde_json::json!({"scores": summary, "usage": usage}))? + "\n",
-    )?;
+    // The same shape as a policy run's summary.json, plus the model's usage.
+    let mut json = serde_json::to_value(summary)?;
+    if let Some(map) = json.as_object_mut() {
+        map.insert("usage".into(), serde_json::to_value(usage)?);
+    }
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&json)? + "\n")?;
     std::fs::write(out.join("summary.md"), format!("{header}\n\n{}", summary_table(summary)))?;
     Ok(())
 }
