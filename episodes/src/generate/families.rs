@@ -113,30 +113,16 @@ fn object_mut<'a>(scene: &'a mut Scene, id: &str) -> Option<&'a mut SceneObject>
     scene.objects.iter_mut().find(|o| o.id == id)
 }
 
+/// Ids of the objects not hidden in a closed receptacle whose category passes `test`, in scene order.
+fn visible_with(scene: &Scene, test: fn(&Category) -> bool) -> Vec<String> {
+    scene.objects.iter().filter(|o| !enclosed(scene, o) && cat(o).is_some_and(test)).map(|o| o.id.clone()).collect()
+}
+
 /// Picks a change and its target among what the scene offers, and sets the target's state so the change is needed.
 fn choose_change(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<(Change, String)> {
-    let visible = |o: &&SceneObject| !enclosed(scene, o);
-    let toggles: Vec<String> = scene
-        .objects
-        .iter()
-        .filter(visible)
-        .filter(|o| cat(o).is_some_and(|c| c.toggleable))
-        .map(|o| o.id.clone())
-        .collect();
-    let opens: Vec<String> = scene
-        .objects
-        .iter()
-        .filter(visible)
-        .filter(|o| cat(o).is_some_and(|c| c.openable))
-        .map(|o| o.id.clone())
-        .collect();
-    let picks: Vec<String> = scene
-        .objects
-        .iter()
-        .filter(visible)
-        .filter(|o| cat(o).is_some_and(|c| c.pickable))
-        .map(|o| o.id.clone())
-        .collect();
+    let toggles = visible_with(scene, |c| c.toggleable);
+    let opens = visible_with(scene, |c| c.openable);
+    let picks = visible_with(scene, |c| c.pickable);
     let mut kinds = Vec::new();
     if !toggles.is_empty() {
         kinds.push(0);
@@ -288,12 +274,7 @@ pub(crate) fn feasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng) -
                 };
                 (phrase(if inside { p::PUT_IN } else { p::PUT_ON }, rng, "", &xn, &yn), goal, success(None))
             } else {
-                let mut toggles: Vec<String> = scene
-                    .objects
-                    .iter()
-                    .filter(|o| !enclosed(&scene, o) && cat(o).is_some_and(|c| c.toggleable))
-                    .map(|o| o.id.clone())
-                    .collect();
+                let mut toggles = visible_with(&scene, |c| c.toggleable);
                 toggles.shuffle(rng);
                 if toggles.len() < 2 {
                     return None;
@@ -321,12 +302,7 @@ pub(crate) fn feasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng) -
                 (phrase(p::PUT_IN, rng, "", &xn, &cn), Predicate::Inside { object: x, receptacle: c }, success(None))
             }
             1 => {
-                let mut picks: Vec<String> = scene
-                    .objects
-                    .iter()
-                    .filter(|o| !enclosed(&scene, o) && cat(o).is_some_and(|c| c.pickable))
-                    .map(|o| o.id.clone())
-                    .collect();
+                let mut picks = visible_with(&scene, |c| c.pickable);
                 picks.shuffle(rng);
                 if picks.len() < 2 {
                     return None;
