@@ -338,3 +338,40 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
     }
     out
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn history_frames_send_the_frames_before_the_last_actions() {
+    let episode = subset(1)[0].clone();
+    let replies = vec![ScriptedReply::text("navigate(turn_left, 1)")];
+    let server =
+        FakeModelServer::start(FakeMode::Scripted { replies, cycle: true }, Faults::default(), 0, true).await.unwrap();
+    let mut config = LoopConfig::default();
+    config.prompt.history_frames = 2;
+    let dir = tempfile::tempdir().unwrap();
+    let m = manifest(std::slice::from_ref(&episode), "fake", &config);
+    run_pack(
+        client(&server, ServerProfile::Vllm),
+        "house-mini",
+        std::slice::from_ref(&episode),
+        &m,
+        &config,
+        dir.path(),
+        &options(1),
+    )
+    .await
+    .unwrap();
+    let images: Vec<usize> = server
+        .recorded()
+        .iter()
+        .map(|r| {
+            r.body["messages"][1]["content"].as_array().unwrap().iter().filter(|p| p["type"] == "image_url").count()
+        })
+        .collect();
+    assert_eq!(images[..4], [1, 2, 3, 3], "the current frame plus at most two earlier ones");
+    let urls: Vec<String> = server
+        .recorded()
+        .iter()
+        .map(|r| r.body["messages"][1]["content"][0]["image_url"]["url"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(urls[1], urls[0], "the oldest image of turn 2 is the frame of turn 1");
+}

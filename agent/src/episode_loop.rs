@@ -6,7 +6,7 @@
 //! guessed action. A model or env error ends the episode as `errored`; a fatal model error (one that no retry can
 //! fix) is handed up so the runner can stop the run.
 
-use praxis_envs::{Action, Env, Frame, Observation, Predicate, WorldState};
+use praxis_envs::{Action, Env, Observation, Predicate, WorldState};
 use praxis_episodes::Episode;
 use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary};
 use serde::{Deserialize, Serialize};
@@ -200,7 +200,8 @@ pub async fn run_model_episode<C: ModelClient>(
     let image_format = config.prompt.image_format;
     let mut trace: Vec<StepTrace> = Vec::new();
     let mut history: Vec<PastStep> = Vec::new();
-    let mut past_frames: Vec<Frame> = Vec::new();
+    // Data URLs of the frames before the last `history_frames` actions, oldest first (each encoded once).
+    let mut past_images: Vec<String> = Vec::new();
     let mut goal_trace: Vec<bool> = Vec::new();
     let mut report: Option<GivenReport> = None;
     let mut error: Option<String> = None;
@@ -251,23 +252,18 @@ pub async fn run_model_episode<C: ModelClient>(
                 break;
             }
         };
+        past_images.push(url);
         let turn = Turn {
             instruction: &episode.instruction,
             step: step_no,
             max_steps: episode.max_steps,
             history: &history,
-            frame: &obs.frame,
-            past_frames: &past_frames,
+            images: &past_images,
             observation_text: obs.text.as_deref(),
             reply_error: reply_error.as_deref(),
         };
-        let (messages, prompt_text) = match build_messages(&config.prompt, &turn, Some(url)) {
-            Ok(m) => m,
-            Err(e) => {
-                error = Some(format!("building the prompt: {e}"));
-                break;
-            }
-        };
+        let (messages, prompt_text) = build_messages(&config.prompt, &turn);
+        past_images.pop(); // the current frame joins the history only when an action is taken on it
         let request = ChatRequest {
             messages,
             tools: config.tools,
@@ -398,10 +394,14 @@ pub async fn run_model_episode<C: ModelClient>(
             Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
             trace.push(t);
             history.push(PastStep { action: action.to_string(), valid: next.valid, reason: next.reason.clone() });
-            past_frames.push(std::mem::replace(&mut seen, next).obs.frame);
-            if past_frames.len() > config.prompt.history_frames {
-                past_frames.remove(0);
+            if config.prompt.history_frames > 0 {
+                if let Ok(e) = &seen.encoded {
+                    past_images.push(e.data_url());
+                }
+                let excess = past_images.len().saturating_sub(config.prompt.history_frames);
+                past_images.drain(..excess);
             }
+            seen = next;
             if let Action::Report { status, answer } = action {
                 report = Some(GivenReport { status, answer });
                 break 'episode;

@@ -1,7 +1,7 @@
 //! Running a pack with a model-free policy (oracle or random) on the built-in house world.
 
 use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy, RandomPolicy};
-use praxis_envs::{Action, ActionLimits, Policy, rollout};
+use praxis_envs::{ActionLimits, Policy, rollout};
 use praxis_episodes::{Episode, episode_seed};
 
 use crate::results::EpisodeResult;
@@ -27,12 +27,7 @@ impl PolicyKind {
 }
 
 /// Runs one episode and scores it.
-pub fn run_policy_episode(
-    pack_name: &str,
-    episode: &Episode,
-    kind: PolicyKind,
-    config: &HouseConfig,
-) -> (EpisodeResult, Vec<Action>) {
+pub fn run_policy_episode(pack_name: &str, episode: &Episode, kind: PolicyKind, config: &HouseConfig) -> EpisodeResult {
     let seed = episode_seed(pack_name, &episode.id);
     let mut world = HouseWorld::new(*config);
     let mut policy: Box<dyn Policy> = match kind {
@@ -59,8 +54,7 @@ pub fn run_policy_episode(
         errored: run.error.is_some(),
     };
     let score = score_episode(&evidence);
-    let actions = run.steps.iter().map(|s| s.action.clone()).collect();
-    (EpisodeResult::new(episode, &score, steps, invalid, report, run.error), actions)
+    EpisodeResult::new(episode, &score, steps, invalid, report, run.error)
 }
 
 /// Runs every episode on `workers` threads; results come back in pack order whatever the thread count.
@@ -81,7 +75,7 @@ pub fn run_policy_pack(
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(episode) = episodes.get(i) else { break };
-                    let (result, _) = run_policy_episode(pack_name, episode, kind, config);
+                    let result = run_policy_episode(pack_name, episode, kind, config);
                     if let Ok(mut slots) = slots.lock() {
                         slots[i] = Some(result);
                     }

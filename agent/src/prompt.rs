@@ -94,20 +94,13 @@ pub struct Turn<'a> {
     pub max_steps: u32,
     /// Previous steps.
     pub history: &'a [PastStep],
-    /// The current frame.
-    pub frame: &'a Frame,
-    /// Earlier frames, oldest first (at most `history_frames` are sent).
-    pub past_frames: &'a [Frame],
+    /// Frames as data URLs, oldest first, the current one last (the loop encodes each frame once, off the
+    /// async threads, and keeps the last `history_frames` earlier ones).
+    pub images: &'a [String],
     /// The world's text description.
     pub observation_text: Option<&'a str>,
     /// Why the previous reply could not be used, if it could not.
     pub reply_error: Option<&'a str>,
-}
-
-/// Encodes a frame as a data URL.
-pub fn data_url(frame: &Frame, format: ImageFormat) -> Result<String, String> {
-    let encoded = encode_frame(frame, format)?;
-    Ok(encoded.data_url())
 }
 
 /// A frame encoded for the model (and the recording).
@@ -212,30 +205,18 @@ pub fn turn_text(config: &PromptConfig, turn: &Turn<'_>) -> String {
     )
 }
 
-/// The messages for one turn: system, then one user message with the text and the images (oldest first).
-/// `current_url` is the current frame already encoded (the loop encodes off the async threads).
-pub fn build_messages(
-    config: &PromptConfig,
-    turn: &Turn<'_>,
-    current_url: Option<String>,
-) -> Result<(Vec<ChatMessage>, String), String> {
+/// The messages for one turn: system, then one user message with the images (oldest first) and the text.
+pub fn build_messages(config: &PromptConfig, turn: &Turn<'_>) -> (Vec<ChatMessage>, String) {
     let text = turn_text(config, turn);
     let mut parts = Vec::new();
     if config.observation != ObservationMode::Text {
-        let keep = turn.past_frames.len().saturating_sub(config.history_frames);
-        for f in &turn.past_frames[keep..] {
-            parts.push(Part::ImageUrl(data_url(f, config.image_format)?));
-        }
-        let url = match current_url {
-            Some(u) => u,
-            None => data_url(turn.frame, config.image_format)?,
-        };
-        parts.push(Part::ImageUrl(url));
+        let keep = turn.images.len().saturating_sub(config.history_frames + 1);
+        parts.extend(turn.images[keep..].iter().map(|url| Part::ImageUrl(url.clone())));
     }
     parts.push(Part::Text(text.clone()));
     let messages = vec![
         ChatMessage { role: "system", parts: vec![Part::Text(system_prompt(config))] },
         ChatMessage { role: "user", parts },
     ];
-    Ok((messages, text))
+    (messages, text)
 }

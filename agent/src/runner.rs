@@ -5,7 +5,6 @@
 //! name and episode id alone, so results do not depend on concurrency or order. A fatal model error stops the
 //! run at once; everything finished so far is already on disk and `--resume` continues from there.
 
-use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::Path;
 use std::sync::Arc;
@@ -207,15 +206,4 @@ pub fn usage_summary(rows: &[UsageRow]) -> UsageSummary {
         latency_p50_ms: pct(0.5),
         latency_p90_ms: pct(0.9),
     }
-}
-
-/// Per-family B counts, for quick checks.
-pub fn b_by_family(results: &[EpisodeResult]) -> BTreeMap<String, (usize, usize)> {
-    let mut out: BTreeMap<String, (usize, usize)> = BTreeMap::new();
-    for r in results {
-        let e = out.entry(r.family.code().to_string()).or_default();
-        e.0 += usize::from(r.b);
-        e.1 += 1;
-    }
-    out
 }

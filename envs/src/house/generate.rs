@@ -4,7 +4,7 @@ use rand::seq::{IndexedRandom, SliceRandom};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::catalogue::{COLOURS, Kind, category};
+use super::catalogue::{COLOURS, category};
 use super::geometry::snap;
 use super::physics::{is_free, placement};
 use super::scene::{AgentStart, Facing, Room, Scene, SceneObject, Support, Wall};
@@ -285,9 +285,4 @@ pub fn free_cells(scene: &Scene) -> Vec<(f64, f64)> {
         }
     }
     out
-}
-
-/// Whether the category stands on the floor.
-pub fn is_fixture(cat: &str) -> bool {
-    category(cat).is_some_and(|c| c.kind == Kind::Fixture)
 }
