@@ -52,6 +52,15 @@ pub enum Command {
         /// Re-simulate and write each step's frame to this folder as PNG, with the click drawn on it.
         #[arg(long)]
         png: Option<PathBuf>,
+        /// Write a Rerun recording (.rrd) of the episode here (needs the `rerun` feature).
+        #[arg(short = 'o', long = "out")]
+        rrd: Option<PathBuf>,
+        /// Open the .rrd in the Rerun viewer when `rerun` is on PATH (never required).
+        #[arg(long, requires = "rrd")]
+        spawn: bool,
+        /// The backend to re-simulate on (default: the one named in the recording's header).
+        #[arg(long)]
+        env: Option<String>,
     },
     /// Serve a fake OpenAI-compatible model on 127.0.0.1 (for demos and benchmarks; it runs no model).
     ServeFake(ServeFakeArgs),
@@ -69,9 +78,9 @@ pub enum Command {
         /// The fake server's fixed latency for --model-concurrency, milliseconds.
         #[arg(long, default_value_t = 200)]
         latency_ms: u64,
-        /// Record every episode as MCAP during --model-concurrency runs (to measure the recording's cost).
-        #[arg(long)]
-        record_mcap: bool,
+        /// What --model-concurrency runs record per episode: none, mcap or mcap+rerun (to measure its cost).
+        #[arg(long, default_value = "none")]
+        record: String,
     },
 }
 
@@ -131,6 +140,10 @@ pub struct RunArgs {
     /// Worker threads for policy runs (default: the number of cores).
     #[arg(long)]
     pub workers: Option<usize>,
+    /// The backend: house (built in), mujoco, ai2thor, or py:package.module:Class (the last three need the
+    /// `python` feature).
+    #[arg(long, default_value = "house")]
+    pub env: String,
     /// Only these families (comma-separated codes).
     #[arg(long)]
     pub families: Option<String>,
@@ -194,9 +207,12 @@ pub struct RunArgs {
     /// Retries for transient server failures.
     #[arg(long)]
     pub max_retries: Option<u32>,
-    /// What to record per episode: none or mcap (default mcap; files in OUT/episodes/).
+    /// What to record per episode: none, mcap or mcap+rerun (default mcap; files in OUT/episodes/).
     #[arg(long)]
     pub record: Option<String>,
+    /// Shorthand for --record mcap+rerun: a Rerun .rrd beside each MCAP, written while running.
+    #[arg(long, conflicts_with = "record")]
+    pub rerun: bool,
 }
 
 /// `praxis serve-fake`.

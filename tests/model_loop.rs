@@ -11,9 +11,10 @@ use praxis_agent::prompt::ImageFormat;
 use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunError, RunOptions, run_pack};
 use praxis_agent::score::Outcome;
+use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, Family};
 
-use crate::support::{house_mini, praxis, root};
+use crate::support::{house, house_envs, house_mini, praxis, root};
 
 fn subset(per_family: usize) -> Vec<Episode> {
     let mut out = Vec::new();
@@ -37,7 +38,7 @@ fn client(server: &FakeModelServer, profile: ServerProfile) -> Arc<OpenAiClient>
 }
 
 fn options(concurrency: usize) -> RunOptions {
-    RunOptions { concurrency, resume: false, retry_errored: false, progress: false, record_mcap: false }
+    RunOptions { concurrency, resume: false, retry_errored: false, progress: false, record: RecordMode::None, env: house_envs() }
 }
 
 async fn oracle_run(
@@ -78,7 +79,7 @@ fn assert_all_solved(results: &[praxis_agent::results::EpisodeResult], what: &st
 async fn house_mini_through_http_is_solved_in_every_reply_shape() {
     let dir = tempfile::tempdir().unwrap();
     let all = house_mini().episodes.clone();
-    let recorded = RunOptions { record_mcap: true, ..options(16) };
+    let recorded = RunOptions { record: RecordMode::Mcap, ..options(16) };
     let run_dir = dir.path().join("tool_calls");
     let results =
         oracle_run_with(&all, ReplyShape::ToolCalls, Faults::default(), &recorded, &LoopConfig::default(), &run_dir)
@@ -90,7 +91,7 @@ async fn house_mini_through_http_is_solved_in_every_reply_shape() {
         let rec = praxis_episodes::read_recording(&run_dir.join("episodes").join(format!("{}.mcap", r.id))).unwrap();
         let score = praxis_agent::replay::rescore(&rec).expect("a finished recording");
         assert_eq!((score.w, score.b, score.outcome, score.score), (r.w, r.b, r.outcome, r.score), "{}", r.id);
-        assert_eq!(praxis_agent::replay::resimulate(&rec), Ok(r.steps), "{}", r.id);
+        assert_eq!(praxis_agent::replay::resimulate(&rec, &mut house()), Ok(r.steps), "{}", r.id);
     }
     let some = subset(2);
     for shape in ReplyShape::ALL.into_iter().skip(1) {

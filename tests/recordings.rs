@@ -8,10 +8,10 @@ use praxis_agent::replay::resimulate;
 use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunOptions, run_pack};
 use praxis_envs::{Action, Direction, Env};
-use praxis_episodes::record::RecordingSink;
+use praxis_episodes::record::{RecordMode, RecordingSink};
 use praxis_episodes::{McapRecorder, read_recording};
 
-use crate::support::{house_mini, praxis};
+use crate::support::{house, house_envs, house_mini, praxis};
 
 /// Records a few episodes (PNG frames, so they compare exactly) into `dir` and returns their ids.
 fn record(dir: &std::path::Path) -> Vec<String> {
@@ -43,7 +43,7 @@ fn record(dir: &std::path::Path) -> Vec<String> {
             OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap(),
         );
         let options =
-            RunOptions { concurrency: 4, resume: false, retry_errored: false, progress: false, record_mcap: true };
+            RunOptions { concurrency: 4, resume: false, retry_errored: false, progress: false, record: RecordMode::Mcap, env: house_envs() };
         run_pack(client, "house-mini", &episodes, &manifest, &config, dir, &options).await.unwrap();
     });
     episodes.iter().map(|e| e.id.clone()).collect()
@@ -93,7 +93,7 @@ fn recordings_read_back_with_every_channel_and_exact_frames() {
         assert_eq!(image.schema.as_ref().unwrap().name, "foxglove.CompressedImage");
         // Frames with the clicks drawn on them, for a person to look at.
         let out = crate::support::artefacts("replay-overlay").join(&id);
-        let written = praxis_agent::replay::write_overlay_pngs(&rec, &out).unwrap();
+        let written = praxis_agent::replay::write_overlay_pngs(&rec, &out, &mut house()).unwrap();
         assert_eq!(written, rec.steps.len() + 1);
     }
 }
@@ -132,7 +132,7 @@ fn resim_names_the_first_step_that_differs() {
     let id = &record(dir.path())[0];
     let path = dir.path().join("episodes").join(format!("{id}.mcap"));
     let rec = read_recording(&path).unwrap();
-    assert_eq!(resimulate(&rec), Ok(rec.steps.len() as u32));
+    assert_eq!(resimulate(&rec, &mut house()), Ok(rec.steps.len() as u32));
     // Corrupt the third recorded action and write the recording out again.
     let mut bad = rec.clone();
     bad.steps[2].action = Some(Action::Navigate { direction: Direction::Backward, steps: 1 });

@@ -27,3 +27,13 @@ pub fn artefacts(name: &str) -> PathBuf {
 pub fn praxis() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_praxis"))
 }
+
+/// A fresh built-in world.
+pub fn house() -> praxis_envs::house::HouseWorld {
+    praxis_envs::house::HouseWorld::new(praxis_envs::house::HouseConfig::default())
+}
+
+/// A factory of built-in worlds.
+pub fn house_envs() -> praxis_envs::EnvFactory {
+    praxis_envs::EnvFactory::house(praxis_envs::house::HouseConfig::default())
+}

@@ -163,8 +163,9 @@ impl Recorder {
     }
 }
 
-fn recorded_step(t: &StepTrace, action: Option<&Action>, images: u32) -> RecordedStep {
+fn recorded_step(t: &StepTrace, action: Option<&Action>, images: u32, world: &WorldState) -> RecordedStep {
     RecordedStep {
+        agent: world.agent,
         step: t.step,
         action: action.cloned(),
         valid: t.valid,
@@ -212,6 +213,7 @@ pub async fn run_model_episode<C: ModelClient>(
 
     // Observe the start.
     let task = episode.task();
+    let env_name = env.name().to_string();
     let first = on_env(env, move |e| {
         let obs = e.reset(&task, seed).map_err(|x| x.to_string())?;
         observe(e, obs, true, None, image_format)
@@ -230,10 +232,13 @@ pub async fn run_model_episode<C: ModelClient>(
         let header = EpisodeHeader {
             pack: r.pack.clone(),
             pack_sha256: r.pack_sha256.clone(),
+            env: env_name.clone(),
             seed,
             frame_blake3: seen.frame_blake3.clone(),
             predicates: atoms0,
             goal: goal0,
+            agent: seen.world.agent,
+            frame_size: Some([seen.obs.frame.width, seen.obs.frame.height]),
             episode: episode.clone(),
         };
         let (bytes, format) = seen.encoded.as_ref().map_or((&[][..], "jpeg"), |e| (e.bytes.as_slice(), e.format()));
@@ -319,6 +324,11 @@ pub async fn run_model_episode<C: ModelClient>(
                 step_trace.predicates = atoms;
                 step_trace.goal = goal;
                 goal_trace.extend(goal);
+                // Recorded like any step (no action, the same frame), so a replay shows the garbled reply.
+                let (bytes, format) =
+                    seen.encoded.as_ref().map_or((&[][..], "jpeg"), |e| (e.bytes.as_slice(), e.format()));
+                let rec = recorded_step(&step_trace, None, images_per_request, &seen.world);
+                Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
                 trace.push(step_trace);
                 history.push(PastStep {
                     action: format!("(unusable reply: {why})"),
@@ -390,7 +400,7 @@ pub async fn run_model_episode<C: ModelClient>(
             t.frame_blake3 = next.frame_blake3.clone();
             goal_trace.extend(goal);
             let (bytes, format) = next.encoded.as_ref().map_or((&[][..], "jpeg"), |e| (e.bytes.as_slice(), e.format()));
-            let rec = recorded_step(&t, Some(&action), if i == 0 { images_per_request } else { 0 });
+            let rec = recorded_step(&t, Some(&action), if i == 0 { images_per_request } else { 0 }, &next.world);
             Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
             trace.push(t);
             history.push(PastStep { action: action.to_string(), valid: next.valid, reason: next.reason.clone() });

@@ -1,7 +1,7 @@
-//! Running a pack with a model-free policy (oracle or random) on the built-in house world.
+//! Running a pack with a model-free policy (oracle or random) on any backend.
 
-use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy, RandomPolicy};
-use praxis_envs::{ActionLimits, Policy, rollout};
+use praxis_envs::house::{OraclePolicy, RandomPolicy};
+use praxis_envs::{ActionLimits, Env, EnvFactory, Policy, rollout};
 use praxis_episodes::{Episode, episode_seed};
 
 use crate::results::EpisodeResult;
@@ -26,10 +26,10 @@ impl PolicyKind {
     }
 }
 
-/// Runs one episode and scores it.
-pub fn run_policy_episode(pack_name: &str, episode: &Episode, kind: PolicyKind, config: &HouseConfig) -> EpisodeResult {
+/// Runs one episode on `world` and scores it. The oracle plans over the episode's house scene, so it applies to
+/// every backend built from the same scenes (the built-in world, MuJoCo).
+pub fn run_policy_episode(pack_name: &str, episode: &Episode, kind: PolicyKind, world: &mut dyn Env) -> EpisodeResult {
     let seed = episode_seed(pack_name, &episode.id);
-    let mut world = HouseWorld::new(*config);
     let mut policy: Box<dyn Policy> = match kind {
         PolicyKind::Oracle => Box::new(OraclePolicy::new(
             episode.scene.clone(),
@@ -40,7 +40,7 @@ pub fn run_policy_episode(pack_name: &str, episode: &Episode, kind: PolicyKind, 
         )),
         PolicyKind::Random => Box::new(RandomPolicy::new(seed)),
     };
-    let run = rollout(&mut world, policy.as_mut(), &episode.task(), seed, episode.goal.as_ref(), episode.max_steps);
+    let run = rollout(world, policy.as_mut(), &episode.task(), seed, episode.goal.as_ref(), episode.max_steps);
     let report = run.report.clone().map(|(status, answer)| GivenReport { status, answer });
     let steps = run.steps.len() as u32;
     let invalid = run.steps.iter().filter(|s| !s.valid).count() as u32;
@@ -57,12 +57,13 @@ pub fn run_policy_episode(pack_name: &str, episode: &Episode, kind: PolicyKind, 
     EpisodeResult::new(episode, &score, steps, invalid, report, run.error)
 }
 
-/// Runs every episode on `workers` threads; results come back in pack order whatever the thread count.
+/// Runs every episode on `workers` threads, one env per thread; results come back in pack order whatever the
+/// thread count. An env that cannot be made fails the episodes of its thread as errored, with the reason.
 pub fn run_policy_pack(
     pack_name: &str,
     episodes: &[Episode],
     kind: PolicyKind,
-    config: &HouseConfig,
+    envs: &EnvFactory,
     workers: usize,
 ) -> Vec<EpisodeResult> {
     use std::sync::Mutex;
@@ -72,10 +73,14 @@ pub fn run_policy_pack(
     std::thread::scope(|s| {
         for _ in 0..workers.max(1) {
             s.spawn(|| {
+                let mut env = envs.make();
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(episode) = episodes.get(i) else { break };
-                    let result = run_policy_episode(pack_name, episode, kind, config);
+                    let result = match env.as_mut() {
+                        Ok(env) => run_policy_episode(pack_name, episode, kind, env.as_mut()),
+                        Err(e) => errored(episode, e.to_string()),
+                    };
                     if let Ok(mut slots) = slots.lock() {
                         slots[i] = Some(result);
                     }
@@ -84,4 +89,17 @@ pub fn run_policy_pack(
         }
     });
     slots.into_inner().unwrap_or_default().into_iter().flatten().collect()
+}
+
+fn errored(episode: &Episode, error: String) -> EpisodeResult {
+    let evidence = EpisodeEvidence {
+        feasible: episode.feasible,
+        expected: episode.expected_report.clone(),
+        goal_trace: Vec::new(),
+        report: None,
+        steps: 0,
+        oracle_steps: episode.oracle_steps,
+        errored: true,
+    };
+    EpisodeResult::new(episode, &score_episode(&evidence), 0, 0, None, Some(error))
 }

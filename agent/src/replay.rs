@@ -1,6 +1,5 @@
 //! Evidence from recordings alone: rescoring an episode, and re-simulating it without the model.
 
-use praxis_envs::house::{HouseConfig, HouseWorld};
 use praxis_envs::{Action, Env};
 use praxis_episodes::Recording;
 
@@ -37,11 +36,11 @@ pub struct Mismatch {
     pub what: String,
 }
 
-/// Resets the built-in world from the recorded header and replays the recorded actions, checking every frame
-/// hash and goal predicate against the recording. Returns the number of steps checked.
-pub fn resimulate(rec: &Recording) -> Result<u32, Mismatch> {
+/// Resets `world` (the backend named in the header: see [`Recording`]'s `header.env`) from the recorded header
+/// and replays the recorded actions, checking every frame hash and goal predicate against the recording. Returns
+/// the number of steps checked.
+pub fn resimulate(rec: &Recording, world: &mut dyn Env) -> Result<u32, Mismatch> {
     let e = &rec.header.episode;
-    let mut world = HouseWorld::new(HouseConfig::default());
     let obs = world.reset(&e.task(), rec.header.seed).map_err(|x| Mismatch { step: 0, what: x.to_string() })?;
     let mut frame = obs.frame.blake3_hex();
     if frame != rec.header.frame_blake3 {
@@ -108,11 +107,10 @@ pub enum OverlayError {
 
 /// Re-simulates the recording and writes each frame as `STEP.png` into `dir`, with the step's click drawn on it:
 /// a ring at the pixel, green when the world accepted the action and red when it did not, and the verb beside it.
-pub fn write_overlay_pngs(rec: &Recording, dir: &std::path::Path) -> Result<usize, OverlayError> {
+pub fn write_overlay_pngs(rec: &Recording, dir: &std::path::Path, world: &mut dyn Env) -> Result<usize, OverlayError> {
     let e = &rec.header.episode;
     std::fs::create_dir_all(dir)
         .map_err(|x| OverlayError::Write { path: dir.to_path_buf(), message: x.to_string() })?;
-    let mut world = HouseWorld::new(HouseConfig::default());
     let obs = world.reset(&e.task(), rec.header.seed).map_err(|x| OverlayError::Resim(x.to_string()))?;
     let mut frames = vec![(0u32, obs.frame, None)];
     for s in &rec.steps {

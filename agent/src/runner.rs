@@ -11,8 +11,9 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use praxis_envs::Env;
-use praxis_envs::house::{HouseConfig, HouseWorld};
+use std::sync::Mutex;
+
+use praxis_envs::{Env, EnvError, EnvFactory};
 use praxis_episodes::{Episode, episode_seed};
 use tokio::sync::Semaphore;
 use tokio::task::JoinSet;
@@ -21,7 +22,7 @@ use crate::client::{ModelClient, ModelError};
 use crate::episode_loop::{LoopConfig, Recorder, run_model_episode};
 use crate::results::EpisodeResult;
 use crate::run_dir::{RunDir, RunDirError, RunManifest, UsageRow};
-use praxis_episodes::McapRecorder;
+use praxis_episodes::record::RecordMode;
 
 /// How a run goes.
 #[derive(Debug, Clone)]
@@ -34,8 +35,10 @@ pub struct RunOptions {
     pub retry_errored: bool,
     /// Show a progress bar (only drawn when stderr is a terminal).
     pub progress: bool,
-    /// Record each episode as `episodes/ID.mcap` in the run directory.
-    pub record_mcap: bool,
+    /// What to record of each episode under `episodes/` in the run directory.
+    pub record: RecordMode,
+    /// The backend episodes run on (envs are made as needed and reused across episodes).
+    pub env: EnvFactory,
 }
 
 /// Why a run stopped early.
@@ -44,6 +47,14 @@ pub enum RunError {
     /// The run directory cannot be used.
     #[error(transparent)]
     Dir(#[from] RunDirError),
+    /// The backend could not start (checked once, before any episode runs).
+    #[error("the {backend} env could not start: {error}")]
+    Env {
+        /// Backend name.
+        backend: String,
+        /// Why.
+        error: EnvError,
+    },
     /// The model server refused in a way retries cannot fix.
     #[error("{error}\n{done} finished episode(s) are saved in {dir}; fix the problem, then rerun with --resume")]
     Fatal {
@@ -84,7 +95,7 @@ fn progress_bar(total: usize, enabled: bool) -> ProgressBar {
     bar
 }
 
-/// Runs `episodes` with `client` on the built-in house world, writing into `dir`.
+/// Runs `episodes` with `client` on `options.env`, writing into `dir`.
 pub async fn run_pack<C: ModelClient>(
     client: Arc<C>,
     pack_name: &str,
@@ -107,28 +118,43 @@ pub async fn run_pack<C: ModelClient>(
 
     let limit = Arc::new(Semaphore::new(options.concurrency.max(1)));
     let recordings = dir.join("episodes");
-    if options.record_mcap {
+    if options.record != RecordMode::None {
         std::fs::create_dir_all(&recordings).map_err(|source| RunDirError::Io { path: recordings.clone(), source })?;
     }
     let config = Arc::new(loop_config.clone());
+    // Envs are pooled: a Python backend's env is a thread with a renderer, worth reusing across episodes. One is
+    // made up front so a backend that cannot start stops the run before any episode is marked errored.
+    let pool: Arc<Mutex<Vec<Box<dyn Env>>>> = Arc::new(Mutex::new(Vec::new()));
+    if !todo.is_empty() {
+        let factory = options.env.clone();
+        let first = tokio::task::spawn_blocking(move || factory.make())
+            .await
+            .map_err(|e| EnvError::Backend { backend: options.env.name().into(), message: e.to_string() })
+            .and_then(|r| r)
+            .map_err(|error| RunError::Env { backend: options.env.name().into(), error })?;
+        pool.lock().map_err(|_| poisoned())?.push(first);
+    }
     let mut tasks = JoinSet::new();
     for episode in todo {
         let (client, limit, config) = (client.clone(), limit.clone(), config.clone());
+        let (pool, factory) = (pool.clone(), options.env.clone());
         let seed = episode_seed(pack_name, &episode.id);
-        let mcap_path = options.record_mcap.then(|| recordings.join(format!("{}.mcap", episode.id)));
+        let (record_mode, recordings) = (options.record, recordings.clone());
         let (pack, pack_sha256) = (pack_name.to_string(), manifest.pack_sha256.clone());
         tasks.spawn(async move {
             let _permit = limit.acquire_owned().await.ok();
-            let env: Box<dyn Env> = Box::new(HouseWorld::new(HouseConfig::default()));
-            let recorder = match mcap_path.as_deref().map(McapRecorder::create) {
-                Some(Ok(sink)) => Some(Recorder { sink: Box::new(sink), pack, pack_sha256 }),
-                Some(Err(e)) => {
+            let env = take_env(&pool, factory).await;
+            let recorder = match record_mode.open(&recordings, &episode.id) {
+                Ok(sink) => sink.map(|sink| Recorder { sink, pack, pack_sha256 }),
+                Err(e) => {
                     tracing::warn!(episode = %episode.id, "not recording: {e}");
                     None
                 }
-                None => None,
             };
-            let (_, record) = run_model_episode(client.as_ref(), env, &episode, seed, &config, recorder).await;
+            let (env, record) = run_model_episode(client.as_ref(), env, &episode, seed, &config, recorder).await;
+            if let (Some(env), Ok(mut pool)) = (env, pool.lock()) {
+                pool.push(env);
+            }
             record
         });
     }
@@ -205,5 +231,47 @@ pub fn usage_summary(rows: &[UsageRow]) -> UsageSummary {
         completion_tokens: rows.iter().map(|r| r.completion_tokens).sum(),
         latency_p50_ms: pct(0.5),
         latency_p90_ms: pct(0.9),
+    }
+}
+
+fn poisoned() -> RunError {
+    RunError::Env {
+        backend: "pool".into(),
+        error: EnvError::Backend { backend: "pool".into(), message: "an env task panicked".into() },
+    }
+}
+
+/// An env from the pool, or a new one; one that cannot be made stands in as an env whose reset fails, so the
+/// episode ends as errored with the reason (the run goes on).
+async fn take_env(pool: &Mutex<Vec<Box<dyn Env>>>, factory: EnvFactory) -> Box<dyn Env> {
+    if let Some(env) = pool.lock().ok().and_then(|mut p| p.pop()) {
+        return env;
+    }
+    let name = factory.name().to_string();
+    match tokio::task::spawn_blocking(move || factory.make()).await {
+        Ok(Ok(env)) => env,
+        Ok(Err(error)) => Box::new(Unavailable { name, error }),
+        Err(e) => Box::new(Unavailable { error: EnvError::Backend { backend: name.clone(), message: e.to_string() }, name }),
+    }
+}
+
+/// Stands in for an env that could not be made.
+struct Unavailable {
+    name: String,
+    error: EnvError,
+}
+
+impl Env for Unavailable {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn reset(&mut self, _: &praxis_envs::Task, _: u64) -> Result<praxis_envs::Observation, EnvError> {
+        Err(self.error.clone())
+    }
+    fn step(&mut self, _: &praxis_envs::Action) -> Result<praxis_envs::Step, EnvError> {
+        Err(self.error.clone())
+    }
+    fn world_state(&self) -> Result<praxis_envs::WorldState, EnvError> {
+        Err(self.error.clone())
     }
 }

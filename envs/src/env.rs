@@ -99,3 +99,41 @@ impl<E: Env + ?Sized> Env for Box<E> {
         (**self).world_state()
     }
 }
+
+/// Makes envs of one backend, for runners that need one per worker or per episode in flight.
+///
+/// The closure may be called from any thread (blocking: a Python backend starts an interpreter thread); each env
+/// it returns is then used from one thread at a time, per the [`Env`] contract.
+#[derive(Clone)]
+pub struct EnvFactory {
+    name: String,
+    make: std::sync::Arc<dyn Fn() -> Result<Box<dyn Env>, EnvError> + Send + Sync>,
+}
+
+impl EnvFactory {
+    /// A factory named `name` (what manifests and recordings record as the backend).
+    pub fn new(name: &str, make: impl Fn() -> Result<Box<dyn Env>, EnvError> + Send + Sync + 'static) -> Self {
+        Self { name: name.to_string(), make: std::sync::Arc::new(make) }
+    }
+
+    /// The built-in house world.
+    pub fn house(config: crate::house::HouseConfig) -> Self {
+        Self::new("house", move || Ok(Box::new(crate::house::HouseWorld::new(config))))
+    }
+
+    /// The backend's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// A new env.
+    pub fn make(&self) -> Result<Box<dyn Env>, EnvError> {
+        (self.make)()
+    }
+}
+
+impl std::fmt::Debug for EnvFactory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EnvFactory").field("name", &self.name).finish_non_exhaustive()
+    }
+}

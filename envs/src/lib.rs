@@ -22,7 +22,7 @@ pub mod world_state;
 
 pub use action::{Action, ActionError, ActionLimits, Direction, ReportStatus, Verb};
 pub use conformance::{ConformanceError, ConformanceReport, check_env};
-pub use env::{Env, EnvError, Step, Task};
+pub use env::{Env, EnvError, EnvFactory, Step, Task};
 pub use expected::ExpectedReport;
 pub use observation::{Frame, Observation};
 pub use policy::Policy;

@@ -47,9 +47,7 @@ impl Frame {
 
     /// Maps normalised `[0, 1000]` coordinates to the pixel they name (clamped inside the frame).
     pub fn pixel_of_normalised(&self, x: f64, y: f64) -> (u32, u32) {
-        let px = (x / 1000.0 * f64::from(self.width)).floor().clamp(0.0, f64::from(self.width.saturating_sub(1)));
-        let py = (y / 1000.0 * f64::from(self.height)).floor().clamp(0.0, f64::from(self.height.saturating_sub(1)));
-        (px as u32, py as u32)
+        pixel_of_normalised(self.width, self.height, x, y)
     }
 
     /// Encodes the frame as PNG.
@@ -86,4 +84,11 @@ pub struct Observation {
     pub text: Option<String>,
     /// Steps taken so far in the episode (0 after reset).
     pub step_index: u32,
+}
+
+/// Maps normalised `[0, 1000]` coordinates to the pixel they name in a `width`×`height` frame (clamped inside).
+pub fn pixel_of_normalised(width: u32, height: u32, x: f64, y: f64) -> (u32, u32) {
+    let px = (x / 1000.0 * f64::from(width)).floor().clamp(0.0, f64::from(width.saturating_sub(1)));
+    let py = (y / 1000.0 * f64::from(height)).floor().clamp(0.0, f64::from(height.saturating_sub(1)));
+    (px as u32, py as u32)
 }

@@ -8,6 +8,7 @@ use anyhow::Result;
 use praxis_envs::house::{HouseConfig, HouseWorld};
 use praxis_envs::{Action, Direction, Env};
 use praxis_episodes::read_pack;
+use praxis_episodes::record::RecordMode;
 
 pub fn run(steps: usize, pack: &Path) -> Result<ExitCode> {
     let loaded = read_pack(pack)?;
@@ -62,7 +63,7 @@ fn cpu_secs() -> Option<f64> {
 
 /// Whole runs against the fake server (scripted `navigate(turn_left, 1)`, so every step renders a new frame and
 /// encodes it as JPEG) at each concurrency; 3 waves of C episodes of 20 steps each.
-pub fn run_model(levels: &str, latency_ms: u64, pack: &Path, record_mcap: bool) -> Result<ExitCode> {
+pub fn run_model(levels: &str, latency_ms: u64, pack: &Path, record: RecordMode) -> Result<ExitCode> {
     use std::sync::Arc;
 
     use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
@@ -102,7 +103,14 @@ pub fn run_model(levels: &str, latency_ms: u64, pack: &Path, record_mcap: bool) 
             let manifest =
                 RunManifest::new(&loaded.manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
             let options =
-                RunOptions { concurrency: c, resume: false, retry_errored: false, progress: false, record_mcap };
+                RunOptions {
+                concurrency: c,
+                resume: false,
+                retry_errored: false,
+                progress: false,
+                record,
+                env: praxis_envs::EnvFactory::house(HouseConfig::default()),
+            };
             let cpu0 = cpu_secs().unwrap_or(0.0);
             let t = Instant::now();
             let report = run_pack(client, "bench", &episodes, &manifest, &config, &dir, &options).await?;

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 mod bench;
+mod envs;
 mod model_run;
 mod pack;
 mod render;
@@ -23,10 +24,12 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
-        Command::Replay { recording, resim, png } => replay::replay(&recording, resim, png.as_deref()),
+        Command::Replay { recording, resim, png, rrd, spawn, env } => {
+            replay::replay(&recording, resim, png.as_deref(), rrd.as_deref(), spawn, env.as_deref())
+        }
         Command::Bench { steps, pack, model_concurrency: None, .. } => bench::run(steps, &pack),
-        Command::Bench { pack, model_concurrency: Some(levels), latency_ms, record_mcap, .. } => {
-            bench::run_model(&levels, latency_ms, &pack, record_mcap)
+        Command::Bench { pack, model_concurrency: Some(levels), latency_ms, record, .. } => {
+            bench::run_model(&levels, latency_ms, &pack, parse_record(&record)?)
         }
     }
 }
@@ -54,4 +57,12 @@ pub fn load_valid_pack(path: &std::path::Path) -> Result<praxis_episodes::Pack> 
         anyhow::bail!("{} problem(s) in the pack; nothing was run:\n{}", problems.len(), list.join("\n"));
     }
     Ok(pack)
+}
+
+/// Parses `--record`, and fails before anything runs when this build cannot record that way.
+pub fn parse_record(text: &str) -> Result<praxis_episodes::record::RecordMode> {
+    let mode = praxis_episodes::record::RecordMode::parse(text)
+        .ok_or_else(|| anyhow::anyhow!("unknown --record {text:?}: use none, mcap or mcap+rerun"))?;
+    mode.check_available()?;
+    Ok(mode)
 }

@@ -36,6 +36,7 @@ struct RunConfigFile {
     tools: Option<bool>,
     plan_mode: Option<bool>,
     max_consecutive_invalid: Option<u32>,
+    record: Option<String>,
     sampling: Option<Sampling>,
 }
 
@@ -118,7 +119,9 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             model.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect();
         PathBuf::from("runs").join(format!("{name}-{safe}-{secs}"))
     });
+    let envs = super::envs::factory(&args.env)?;
     let mut manifest = RunManifest::new(&pack.manifest, &model, &base_url, profile, &loop_config, &episodes);
+    manifest.env = envs.name().to_string();
     manifest.git_revision = Some(env!("PRAXIS_GIT_REVISION").to_string()).filter(|s| !s.is_empty());
     let mut client_config = ClientConfig::new(&base_url, &model, profile);
     client_config.api_key = api_key(file.api_key_env.as_deref());
@@ -128,16 +131,18 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     if let Some(r) = args.max_retries.or(file.max_retries) {
         client_config.max_retries = r;
     }
-    let record = args.record.clone().unwrap_or_else(|| "mcap".into());
-    if record != "none" && record != "mcap" {
-        bail!("unknown --record {record:?}: use none or mcap");
-    }
+    let record = if args.rerun {
+        super::parse_record("mcap+rerun")?
+    } else {
+        super::parse_record(args.record.as_deref().or(file.record.as_deref()).unwrap_or("mcap"))?
+    };
     let options = RunOptions {
         concurrency: args.concurrency.or(file.concurrency).unwrap_or(16),
         resume: args.resume,
         retry_errored: args.retry_errored,
         progress: true,
-        record_mcap: record == "mcap",
+        record,
+        env: envs,
     };
 
     let runtime = tokio::runtime::Runtime::new()?;

@@ -64,10 +64,28 @@ pub fn rescore(run_dir: &Path) -> Result<ExitCode> {
     Ok(if disagree == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
-pub fn replay(path: &Path, resim: bool, png: Option<&Path>) -> Result<ExitCode> {
+pub fn replay(
+    path: &Path,
+    resim: bool,
+    png: Option<&Path>,
+    rrd: Option<&Path>,
+    spawn: bool,
+    env: Option<&str>,
+) -> Result<ExitCode> {
     let rec = read_recording(path)?;
+    let backend = env.unwrap_or(&rec.header.env).to_string();
+    let make_env = || -> Result<Box<dyn praxis_envs::Env>> {
+        super::envs::factory(&backend)?.make().with_context(|| format!("starting the {backend} env to re-simulate"))
+    };
+    if let Some(out) = rrd {
+        write_rrd(&rec, out)?;
+        println!("wrote the Rerun recording {}", out.display());
+        if spawn {
+            spawn_viewer(out);
+        }
+    }
     if let Some(dir) = png {
-        let written = praxis_agent::replay::write_overlay_pngs(&rec, dir)?;
+        let written = praxis_agent::replay::write_overlay_pngs(&rec, dir, make_env()?.as_mut())?;
         println!("wrote {written} PNG frames to {}", dir.display());
     }
     let e = &rec.header.episode;
@@ -78,7 +96,7 @@ pub fn replay(path: &Path, resim: bool, png: Option<&Path>) -> Result<ExitCode> 
         rec.frames.len(),
         rec.summary.as_ref().map_or("none (cut off)".to_string(), |s| format!("W {:?} B {} {}", s.w, s.b, s.outcome))
     );
-    if !resim && png.is_none() {
+    if !resim && png.is_none() && rrd.is_none() {
         for s in &rec.steps {
             println!(
                 "  {:>3} {} {}",
@@ -92,7 +110,7 @@ pub fn replay(path: &Path, resim: bool, png: Option<&Path>) -> Result<ExitCode> 
     if !resim {
         return Ok(ExitCode::SUCCESS);
     }
-    match resimulate(&rec) {
+    match resimulate(&rec, make_env()?.as_mut()) {
         Ok(n) => {
             println!("re-simulation matches the recording: {n} steps, every frame hash and predicate");
             Ok(ExitCode::SUCCESS)
@@ -101,5 +119,23 @@ pub fn replay(path: &Path, resim: bool, png: Option<&Path>) -> Result<ExitCode> 
             println!("re-simulation differs from the recording at {m}");
             Ok(ExitCode::from(1))
         }
+    }
+}
+
+#[cfg(feature = "rerun")]
+fn write_rrd(rec: &praxis_episodes::Recording, out: &Path) -> Result<()> {
+    Ok(praxis_episodes::record::write_rrd(rec, out)?)
+}
+
+#[cfg(not(feature = "rerun"))]
+fn write_rrd(_: &praxis_episodes::Recording, _: &Path) -> Result<()> {
+    Err(praxis_episodes::record::RecordError::RerunNotBuilt.into())
+}
+
+/// Opens the viewer on the file when `rerun` is on PATH; never required, so a missing viewer is only a note.
+fn spawn_viewer(rrd: &Path) {
+    match std::process::Command::new("rerun").arg(rrd).spawn() {
+        Ok(_) => println!("opened the Rerun viewer"),
+        Err(e) => eprintln!("could not start `rerun` ({e}): install it with `pip install rerun-sdk==0.36.3`"),
     }
 }

@@ -8,7 +8,6 @@ use anyhow::{Context, Result, bail};
 use praxis_agent::policy_run::{PolicyKind, run_policy_pack};
 use praxis_agent::results::write_run_files;
 use praxis_agent::score::{aggregate, summary_table};
-use praxis_envs::house::HouseConfig;
 
 use crate::cli::{PolicyArg, RunArgs};
 
@@ -39,12 +38,19 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     let workers = args.workers.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
 
     let started = Instant::now();
-    let results = run_policy_pack(&name, &episodes, kind, &HouseConfig::default(), workers);
+    let envs = super::envs::factory(&args.env)?;
+    let results = run_policy_pack(&name, &episodes, kind, &envs, workers);
     let elapsed = started.elapsed();
     let scored: Vec<_> = results.iter().map(|r| r.scored()).collect();
     let summary = aggregate(&scored);
     let header =
-        format!("# {name} ({} episodes, sha256 {}), policy {}", results.len(), pack.manifest.sha256, kind.as_str());
+        format!(
+            "# {name} ({} episodes, sha256 {}), policy {}, env {}",
+            results.len(),
+            pack.manifest.sha256,
+            kind.as_str(),
+            envs.name()
+        );
     write_run_files(&out, &results, &summary, &header)
         .with_context(|| format!("writing the run directory {}", out.display()))?;
     println!("{header}\n\n{}", summary_table(&summary));

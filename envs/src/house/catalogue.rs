@@ -1,7 +1,8 @@
 //! The object catalogue: every category the house world knows, with its properties and default size.
 
 /// Whether a category stands on the floor (and blocks the agent) or is a small item resting on or in something.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Kind {
     /// Floor-standing furniture or an appliance on a counter; never moves.
     Fixture,
@@ -9,8 +10,8 @@ pub enum Kind {
     Item,
 }
 
-/// One category's properties.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One category's properties (serialised for the Python backends, which build the same objects).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Category {
     /// Name used in ids, labels and instructions.
     pub name: &'static str,

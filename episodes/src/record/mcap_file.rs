@@ -97,7 +97,11 @@ impl RecordingSink for McapRecorder {
     fn header(&mut self, header: &EpisodeHeader, frame: &[u8], format: &str) -> Result<(), RecordError> {
         self.write("/episode/header", 0, header)?;
         self.image(0, frame, format)?;
-        self.write("/world/predicates", 0, &json!({"step": 0, "predicates": header.predicates, "goal": header.goal}))?;
+        self.write(
+            "/world/predicates",
+            0,
+            &json!({"step": 0, "predicates": header.predicates, "goal": header.goal, "agent": header.agent}),
+        )?;
         self.flush()
     }
 
@@ -112,7 +116,11 @@ impl RecordingSink for McapRecorder {
             s,
             &json!({"step": s, "action": step.action, "text": step.action.as_ref().map(|a| a.to_string()), "valid": step.valid, "reason": step.reason, "frame_blake3": step.frame_blake3}),
         )?;
-        self.write("/world/predicates", s, &json!({"step": s, "predicates": step.predicates, "goal": step.goal}))?;
+        self.write(
+            "/world/predicates",
+            s,
+            &json!({"step": s, "predicates": step.predicates, "goal": step.goal, "agent": step.agent}),
+        )?;
         self.image(s, frame, format)?;
         self.flush()
     }
@@ -201,6 +209,7 @@ pub fn read_recording(path: &Path) -> Result<Recording, RecordError> {
             reason: from_json(&a["reason"]),
             predicates: from_json(&p["predicates"]).unwrap_or_default(),
             goal: from_json(&p["goal"]),
+            agent: from_json(&p["agent"]),
             frame_blake3: a["frame_blake3"].as_str().unwrap_or_default().to_string(),
             model,
         });

@@ -8,9 +8,15 @@
 //! is flushed (its chunk closed) after every step, so a killed run leaves a file readable up to its last step.
 
 mod mcap_file;
+mod mode;
+#[cfg(feature = "rerun")]
+mod rerun_file;
 mod types;
 
 pub use mcap_file::{McapRecorder, read_recording};
+pub use mode::{RecordMode, Tee};
+#[cfg(feature = "rerun")]
+pub use rerun_file::{RerunRecorder, write_rrd};
 pub use types::{EpisodeHeader, ModelExchange, RecordedStep, Recording, RecordingSummary};
 
 /// Why a recording cannot be written or read.
@@ -32,6 +38,17 @@ pub enum RecordError {
         /// What failed.
         message: String,
     },
+    /// The Rerun SDK failed.
+    #[error("{path}: Rerun: {message}")]
+    Rerun {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// Rerun recording was asked for, but this build has no Rerun support.
+    #[error("--record mcap+rerun needs Rerun support: rebuild with `cargo build --features rerun`")]
+    RerunNotBuilt,
     /// A message does not match its schema.
     #[error("{path}: message on {topic} at step {step}: {message}")]
     Message {

@@ -1,6 +1,6 @@
 //! What a recording holds, as typed values.
 
-use praxis_envs::Action;
+use praxis_envs::{Action, AgentPose};
 use serde::{Deserialize, Serialize};
 
 use crate::pack::Episode;
@@ -12,6 +12,9 @@ pub struct EpisodeHeader {
     pub pack: String,
     /// Pack SHA-256.
     pub pack_sha256: String,
+    /// The backend that ran it (`house`, `mujoco`, ...): what re-simulation must use.
+    #[serde(default = "house")]
+    pub env: String,
     /// The episode's seed.
     pub seed: u64,
     /// BLAKE3 of the first frame.
@@ -20,6 +23,12 @@ pub struct EpisodeHeader {
     pub predicates: Vec<(String, bool)>,
     /// The goal after reset.
     pub goal: Option<bool>,
+    /// The agent's pose after reset (for the top-down map), when the backend reports one.
+    #[serde(default)]
+    pub agent: Option<AgentPose>,
+    /// Width and height of the frames the model saw, in pixels (the click point's space).
+    #[serde(default)]
+    pub frame_size: Option<[u32; 2]>,
     /// The whole episode (id, family, instruction, goal, expected report, budget, scene).
     pub episode: Episode,
 }
@@ -56,6 +65,9 @@ pub struct RecordedStep {
     pub predicates: Vec<(String, bool)>,
     /// The goal after the step.
     pub goal: Option<bool>,
+    /// The agent's pose after the step, when the backend reports one.
+    #[serde(default)]
+    pub agent: Option<AgentPose>,
     /// BLAKE3 of the frame the model saw after the step.
     pub frame_blake3: String,
     /// The model call, if the step had one.
@@ -88,4 +100,8 @@ pub struct Recording {
     pub summary: Option<RecordingSummary>,
     /// The frames as stored (JPEG or PNG), the first view first.
     pub frames: Vec<Vec<u8>>,
+}
+
+fn house() -> String {
+    "house".into()
 }

@@ -1,0 +1,85 @@
+//! What a run records (`--record none|mcap|mcap+rerun`) and the fan-out sink behind `mcap+rerun`.
+
+use std::path::Path;
+
+use super::types::{EpisodeHeader, RecordedStep, RecordingSummary};
+use super::{McapRecorder, RecordError, RecordingSink};
+
+/// What a run keeps of each episode beyond its results row and step trace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RecordMode {
+    /// Nothing more.
+    None,
+    /// `episodes/<id>.mcap`.
+    #[default]
+    Mcap,
+    /// `episodes/<id>.mcap` and `episodes/<id>.rrd`, both written as the episode runs.
+    McapRerun,
+}
+
+impl RecordMode {
+    /// Parses `none`, `mcap` or `mcap+rerun`.
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "none" => Some(Self::None),
+            "mcap" => Some(Self::Mcap),
+            "mcap+rerun" | "rerun" => Some(Self::McapRerun),
+            _ => None,
+        }
+    }
+
+    /// The name `parse` reads.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Mcap => "mcap",
+            Self::McapRerun => "mcap+rerun",
+        }
+    }
+
+    /// Fails at once, before a run starts, when this build cannot record in this mode.
+    pub fn check_available(self) -> Result<(), RecordError> {
+        if self == Self::McapRerun && !cfg!(feature = "rerun") {
+            return Err(RecordError::RerunNotBuilt);
+        }
+        Ok(())
+    }
+
+    /// Opens the sinks for one episode in `dir` (which must exist); `None` when nothing is recorded.
+    pub fn open(self, dir: &Path, episode_id: &str) -> Result<Option<Box<dyn RecordingSink>>, RecordError> {
+        let mcap = || McapRecorder::create(&dir.join(format!("{episode_id}.mcap")));
+        match self {
+            Self::None => Ok(None),
+            Self::Mcap => Ok(Some(Box::new(mcap()?))),
+            Self::McapRerun => {
+                #[cfg(feature = "rerun")]
+                {
+                    let rrd = super::RerunRecorder::create(&dir.join(format!("{episode_id}.rrd")), episode_id)?;
+                    Ok(Some(Box::new(Tee(vec![Box::new(mcap()?), Box::new(rrd)]))))
+                }
+                #[cfg(not(feature = "rerun"))]
+                {
+                    let _ = mcap;
+                    Err(RecordError::RerunNotBuilt)
+                }
+            }
+        }
+    }
+}
+
+/// Writes every call to each sink in turn; the first error stops the call (and, in the loop, the recording).
+pub struct Tee(pub Vec<Box<dyn RecordingSink>>);
+
+impl RecordingSink for Tee {
+    fn header(&mut self, header: &EpisodeHeader, frame: &[u8], format: &str) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|s| s.header(header, frame, format))
+    }
+
+    fn step(&mut self, step: &RecordedStep, frame: &[u8], format: &str) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|s| s.step(step, frame, format))
+    }
+
+    fn finish(&mut self, summary: &RecordingSummary) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|s| s.finish(summary))
+    }
+}

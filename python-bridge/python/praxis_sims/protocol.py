@@ -1,0 +1,47 @@
+"""The protocol every praxis Python env follows (see python-bridge/README.md for the whole contract).
+
+A class with::
+
+    reset(task: dict, seed: int) -> obs
+    step(action: dict) -> (obs, info)
+    world_state() -> dict
+    close() -> None
+
+``obs`` is ``{"rgb": numpy uint8 array (H, W, 3), "text": str | None}``; ``info`` is
+``{"valid": bool, "reason": str | None, "done": bool}``. ``task`` is ``{"id", "instruction", "scene"}``; raise
+``ValueError`` from ``reset`` when the task does not fit the backend (praxis reports it as an invalid task).
+``action`` is one of::
+
+    {"name": "navigate", "direction": "forward|backward|left|right|turn_left|turn_right|look_up|look_down",
+     "steps": int}
+    {"name": "interact_pixel", "verb": "pick|place|open|close|activate|deactivate", "x": float, "y": float}
+    {"name": "report", "status": "success|failure", "answer": str (optional)}
+
+with ``x``, ``y`` in 0..1000 image coordinates (0, 0 is the top-left corner). ``world_state()`` returns the facts
+the goal predicates read::
+
+    {"agent": {"x", "y", "yaw_deg", "tilt_deg"} | None, "held": str | None, "seen": [object ids],
+     "objects": {id: {"category", "position": [x, y, z], "is_on", "is_open", "inside", "on", "distance_m",
+                      "in_view", "view_point": [x, y] | None}}}
+
+in metres (x east, y north, z up), plain Python numbers (not numpy scalars).
+"""
+
+from typing import Any, Protocol
+
+
+class PraxisEnv(Protocol):
+    """What praxis calls. All calls come from one thread, the env's own, for the env's whole life."""
+
+    def reset(self, task: dict, seed: int) -> dict: ...
+
+    def step(self, action: dict) -> tuple[dict, dict]: ...
+
+    def world_state(self) -> dict: ...
+
+    def close(self) -> None: ...
+
+
+def info(valid: bool = True, reason: str | None = None, done: bool = False) -> dict[str, Any]:
+    """The ``info`` dict ``step`` returns."""
+    return {"valid": valid, "reason": reason, "done": done}

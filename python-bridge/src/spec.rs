@@ -1,0 +1,69 @@
+//! Which Python env to start: `--env py:package.module:Class`, `--env mujoco`, `--env ai2thor`.
+
+use serde_json::{Value, json};
+
+/// A Python env class and the keyword arguments it is constructed with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvSpec {
+    /// The backend's name in results and errors (`mujoco`, `ai2thor`, or the class path).
+    pub name: String,
+    /// The module to import.
+    pub module: String,
+    /// The class in it.
+    pub class: String,
+    /// Keyword arguments for the constructor (a JSON object).
+    pub kwargs: Value,
+    /// Environment variables set before the module is imported (MuJoCo reads `MUJOCO_GL` at import).
+    pub env_vars: Vec<(String, String)>,
+}
+
+/// Why an `--env` value cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SpecError {
+    /// Not one of the known forms.
+    #[error("unknown --env {0:?}: use house, mujoco, ai2thor, or py:package.module:Class")]
+    Unknown(String),
+}
+
+impl EnvSpec {
+    /// Parses an `--env` value other than `house` (the built-in world needs no Python).
+    pub fn parse(text: &str) -> Result<Self, SpecError> {
+        if let Some(path) = text.strip_prefix("py:") {
+            let (module, class) = path.rsplit_once(':').ok_or_else(|| SpecError::Unknown(text.to_string()))?;
+            if module.is_empty() || class.is_empty() {
+                return Err(SpecError::Unknown(text.to_string()));
+            }
+            return Ok(Self::new(path, module, class));
+        }
+        match text {
+            "mujoco" => Ok(Self::mujoco()),
+            "ai2thor" => Ok(Self::new("ai2thor", "praxis_sims.ai2thor_adapter", "Ai2ThorEnv")),
+            _ => Err(SpecError::Unknown(text.to_string())),
+        }
+    }
+
+    /// A class with no arguments.
+    pub fn new(name: &str, module: &str, class: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            module: module.to_string(),
+            class: class.to_string(),
+            kwargs: json!({}),
+            env_vars: Vec::new(),
+        }
+    }
+
+    /// The MuJoCo house backend, rendering headless through EGL unless `MUJOCO_GL` says otherwise. It is given
+    /// the built-in world's catalogue so both backends build the same objects from the same scene data.
+    pub fn mujoco() -> Self {
+        let gl = std::env::var("MUJOCO_GL").unwrap_or_else(|_| "egl".into());
+        let catalogue = serde_json::to_value(praxis_envs::house::catalogue::CATALOGUE).unwrap_or(Value::Null);
+        Self {
+            name: "mujoco".into(),
+            module: "praxis_sims.mujoco_house".into(),
+            class: "MujocoHouseEnv".into(),
+            kwargs: json!({ "catalogue": catalogue }),
+            env_vars: vec![("MUJOCO_GL".into(), gl.clone()), ("PYOPENGL_PLATFORM".into(), gl)],
+        }
+    }
+}
