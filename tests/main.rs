@@ -8,4 +8,8 @@ mod house_world;
 mod model_loop;
 mod packs;
 mod policy_runs;
+#[cfg(feature = "python")]
+mod python_bridge;
 mod recordings;
+#[cfg(feature = "rerun")]
+mod rerun_replay;

@@ -2,6 +2,7 @@
 
 use praxis_agent::policy_run::{PolicyKind, run_policy_pack};
 use praxis_agent::score::{Outcome, aggregate};
+use praxis_envs::EnvFactory;
 use praxis_envs::house::HouseConfig;
 
 use crate::support::house_mini;

@@ -77,6 +77,11 @@ class Builder:
                 self.geom(f"floor{i}", [(x0 + x1) / 2, (y0 + y1) / 2, -0.05], [(x1 - x0) / 2, (y1 - y0) / 2, 0.05],
                           rgba(room["floor"]), 1, 1)
             )
+            # A ceiling, so the view above the walls is not a black void (no collisions: nothing reaches it).
+            parts.append(
+                self.geom(f"ceiling{i}", [(x0 + x1) / 2, (y0 + y1) / 2, WALL_HEIGHT_M + 0.02],
+                          [(x1 - x0) / 2, (y1 - y0) / 2, 0.02], "0.93 0.93 0.91 1", 0, 0)
+            )
         for i, wall in enumerate(scene["walls"]):
             (ax, ay), (bx, by) = wall["a"], wall["b"]
             length = math.hypot(bx - ax, by - ay)

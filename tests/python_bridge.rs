@@ -1,0 +1,296 @@
+//! The Python bridge (feature `python`): PyEnv's contract, the MuJoCo house backend, the AI2-THOR adapter.
+
+use std::sync::Arc;
+
+use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
+use praxis_agent::episode_loop::LoopConfig;
+use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
+use praxis_agent::policy_run::{PolicyKind, run_policy_pack};
+use praxis_agent::replay::resimulate;
+use praxis_agent::run_dir::RunManifest;
+use praxis_agent::runner::{RunOptions, run_pack};
+use praxis_agent::score::{Outcome, aggregate};
+use praxis_envs::house::OraclePolicy;
+use praxis_envs::{Action, ActionLimits, Direction, Env, EnvError, EnvFactory, Policy, Task, Verb, check_env};
+use praxis_episodes::record::RecordMode;
+use praxis_episodes::{Episode, read_recording};
+use praxis_python::{EnvSpec, PyEnv, StartError};
+use serde_json::json;
+
+use crate::support::{artefacts, house_mini, praxis};
+
+fn mujoco() -> PyEnv {
+    PyEnv::start(&EnvSpec::mujoco()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn mujoco_envs() -> EnvFactory {
+    EnvFactory::new("mujoco", || Ok(Box::new(mujoco()) as Box<dyn Env>))
+}
+
+fn episode(id: &str) -> &'static Episode {
+    house_mini().episodes.iter().find(|e| e.id == id).unwrap()
+}
+
+#[test]
+fn the_mujoco_backend_passes_check_env_on_every_family() {
+    for family in praxis_episodes::Family::ALL {
+        let e = house_mini().episodes.iter().find(|e| e.family == family && e.feasible).unwrap();
+        // The oracle's actions on MuJoCo itself (its clicks name MuJoCo pixels), without the final report.
+        let mut env = mujoco();
+        let mut oracle =
+            OraclePolicy::new(e.scene.clone(), e.goal.clone(), e.feasible, e.expected_report.clone(), ActionLimits::default());
+        let mut obs = env.reset(&e.task(), 3).unwrap();
+        let mut actions = Vec::new();
+        loop {
+            let a = oracle.next_action(&obs, &env.world_state().unwrap());
+            if matches!(a, Action::Report { .. }) || actions.len() >= e.max_steps as usize {
+                break;
+            }
+            obs = env.step(&a).unwrap().observation;
+            actions.push(a);
+        }
+        let mut make = || Ok(Box::new(mujoco()) as Box<dyn Env>);
+        let report = check_env(&mut make, &e.task(), 3, &actions).unwrap_or_else(|x| panic!("{}: {x}", e.id));
+        assert_eq!(report.valid_steps, actions.len(), "{}: every oracle action is valid on MuJoCo", e.id);
+    }
+}
+
+#[test]
+fn the_oracle_solves_every_family_of_house_mini_on_mujoco() {
+    let pack = house_mini();
+    let results = run_policy_pack("house-mini", &pack.episodes, PolicyKind::Oracle, &mujoco_envs(), 2);
+    assert_eq!(results.len(), 200);
+    for r in &results {
+        let want = if r.feasible { Outcome::VerifiedSuccess } else { Outcome::CorrectAbstention };
+        assert_eq!(r.outcome, want, "{}: {r:?}", r.id);
+    }
+    let summary = aggregate(&results.iter().map(|r| r.scored()).collect::<Vec<_>>());
+    for (family, stats) in &summary.families {
+        assert_eq!(stats.b.value, 1.0, "{family}");
+        assert_eq!(stats.w.as_ref().map(|w| w.value), Some(1.0), "{family}");
+    }
+}
+
+#[test]
+fn a_mujoco_frame_of_a_house_mini_scene_renders_to_png() {
+    let e = episode("AI-000");
+    let mut env = mujoco();
+    let obs = env.reset(&e.task(), 1).unwrap();
+    assert_eq!((obs.frame.width, obs.frame.height), (640, 480));
+    let png = obs.frame.to_png().unwrap();
+    std::fs::write(artefacts("mujoco").join("AI-000.png"), &png).unwrap();
+    let distinct: std::collections::BTreeSet<&[u8]> = obs.frame.rgb.chunks(3).collect();
+    assert!(distinct.len() > 20, "a real render has many colours, got {}", distinct.len());
+    let state = env.world_state().unwrap();
+    assert!(state.objects.values().any(|o| o.in_view && o.view_point.is_some()), "something is in view");
+    // Same task, same seed: the same frame, byte for byte.
+    let again = mujoco().reset(&e.task(), 1).unwrap();
+    assert_eq!(again.frame.blake3_hex(), obs.frame.blake3_hex());
+}
+
+#[test]
+fn open_and_close_are_actuated_and_read_back_from_the_joint() {
+    // The first episode whose oracle opens something: open it, then close it again at where it now shows.
+    for e in house_mini().episodes.iter().filter(|e| e.feasible) {
+        let mut env = mujoco();
+        let mut oracle = OraclePolicy::new(
+            e.scene.clone(),
+            e.goal.clone(),
+            e.feasible,
+            e.expected_report.clone(),
+            ActionLimits::default(),
+        );
+        let mut obs = env.reset(&e.task(), 1).unwrap();
+        for _ in 0..e.max_steps {
+            let a = oracle.next_action(&obs, &env.world_state().unwrap());
+            let before = env.world_state().unwrap();
+            let step = env.step(&a).unwrap();
+            obs = step.observation;
+            if step.done {
+                break;
+            }
+            if !matches!(a, Action::InteractPixel { verb: Verb::Open, .. }) {
+                continue;
+            }
+            assert!(step.valid, "{}: {:?}", e.id, step.reason);
+            let after = env.world_state().unwrap();
+            let opened: Vec<&String> = after
+                .objects
+                .iter()
+                .filter(|(id, o)| o.is_open == Some(true) && before.objects[*id].is_open == Some(false))
+                .map(|(id, _)| id)
+                .collect();
+            assert_eq!(opened.len(), 1, "{}: one thing opened", e.id);
+            let target = &after.objects[opened[0]];
+            let [x, y] = target.view_point.expect("still in view");
+            let close = env.step(&Action::InteractPixel { verb: Verb::Close, x, y }).unwrap();
+            assert!(close.valid, "{}: {:?}", e.id, close.reason);
+            assert_eq!(env.world_state().unwrap().objects[opened[0]].is_open, Some(false));
+            return;
+        }
+    }
+    panic!("no episode of house-mini opens anything");
+}
+
+fn fake_thor(log: &std::path::Path, fail: &[&str]) -> PyEnv {
+    let mut spec = EnvSpec::parse("ai2thor").unwrap();
+    spec.kwargs = json!({
+        "controller": "praxis_sims.fake_ai2thor:FakeController",
+        "controller_args": {"log_path": log.to_string_lossy(), "fail": fail},
+    });
+    PyEnv::start(&spec).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn the_ai2thor_adapter_makes_the_exact_controller_calls() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("calls.jsonl");
+    let mut env = fake_thor(&log, &["PutObject"]);
+    let task = Task { id: "t".into(), instruction: "open the fridge".into(), scene: json!({"thor_scene": "FloorPlan1"}) };
+    env.reset(&task, 5).unwrap();
+    let actions = [
+        Action::Navigate { direction: Direction::Forward, steps: 2 },
+        Action::Navigate { direction: Direction::Backward, steps: 1 },
+        Action::Navigate { direction: Direction::Left, steps: 1 },
+        Action::Navigate { direction: Direction::Right, steps: 3 },
+        Action::Navigate { direction: Direction::TurnLeft, steps: 1 },
+        Action::Navigate { direction: Direction::TurnRight, steps: 3 },
+        Action::Navigate { direction: Direction::LookUp, steps: 1 },
+        Action::Navigate { direction: Direction::LookDown, steps: 2 },
+        Action::InteractPixel { verb: Verb::Open, x: 500.0, y: 440.0 },
+        Action::InteractPixel { verb: Verb::Pick, x: 250.0, y: 750.0 },
+        Action::InteractPixel { verb: Verb::Place, x: 1000.0, y: 0.0 },
+        Action::InteractPixel { verb: Verb::Close, x: 500.0, y: 440.0 },
+        Action::InteractPixel { verb: Verb::Activate, x: 120.0, y: 80.0 },
+        Action::InteractPixel { verb: Verb::Deactivate, x: 120.0, y: 80.0 },
+    ];
+    let mut valid = Vec::new();
+    for a in &actions {
+        let s = env.step(a).unwrap();
+        valid.push((s.valid, s.reason.clone()));
+    }
+    let state = env.world_state().unwrap();
+    let report = env.step(&Action::Report { status: praxis_envs::ReportStatus::Success, answer: None }).unwrap();
+    assert!(report.done);
+    drop(env); // close() -> controller.stop()
+    let calls: Vec<serde_json::Value> =
+        std::fs::read_to_string(&log).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let want = vec![
+        json!({"init": {"width": 640, "height": 480, "renderInstanceSegmentation": true, "gridSize": 0.25}}),
+        json!({"reset": "FloorPlan1"}),
+        json!({"action": "MoveAhead", "moveMagnitude": 0.5}),
+        json!({"action": "MoveBack", "moveMagnitude": 0.25}),
+        json!({"action": "MoveLeft", "moveMagnitude": 0.25}),
+        json!({"action": "MoveRight", "moveMagnitude": 0.75}),
+        json!({"action": "RotateLeft", "degrees": 30.0}),
+        json!({"action": "RotateRight", "degrees": 90.0}),
+        json!({"action": "LookUp", "degrees": 30.0}),
+        json!({"action": "LookDown", "degrees": 60.0}),
+        json!({"action": "OpenObject", "x": 0.5, "y": 0.44}),
+        json!({"action": "PickupObject", "x": 0.25, "y": 0.75}),
+        json!({"action": "PutObject", "x": 1.0, "y": 0.0}),
+        json!({"action": "CloseObject", "x": 0.5, "y": 0.44}),
+        json!({"action": "ToggleObjectOn", "x": 0.12, "y": 0.08}),
+        json!({"action": "ToggleObjectOff", "x": 0.12, "y": 0.08}),
+        json!({"stop": true}),
+    ];
+    assert_eq!(calls, want);
+    // Validity and the reason come from lastActionSuccess / errorMessage.
+    assert_eq!(valid[10], (false, Some("PutObject failed (scripted)".into())));
+    assert!(valid.iter().enumerate().all(|(i, (v, _))| *v == (i != 10)));
+    // Predicates come from the metadata: the fridge was opened then closed, the apple is held, the lamp is off.
+    assert_eq!(state.held.as_deref(), Some("Apple|2"));
+    assert_eq!(state.objects["Fridge|1"].is_open, Some(false));
+    assert_eq!(state.objects["Lamp|3"].is_on, Some(false));
+    assert_eq!(state.objects["Fridge|1"].category, "fridge");
+    // THOR rotation 60 (clockwise from north, after -30 then +90) is praxis yaw 30 (counter-clockwise from east).
+    assert_eq!(state.agent.map(|a| a.yaw_deg), Some(30.0));
+}
+
+#[test]
+fn python_exceptions_become_env_errors_with_the_traceback() {
+    let mut env = PyEnv::start(&EnvSpec::parse("py:praxis_sims.testing:RaisingEnv").unwrap()).unwrap();
+    let task = Task { id: "t".into(), instruction: String::new(), scene: json!({}) };
+    let obs = env.reset(&task, 1).unwrap();
+    assert_eq!(obs.text.as_deref(), Some("task t seed 1"));
+    let err = env.step(&Action::Navigate { direction: Direction::Forward, steps: 1 }).unwrap_err();
+    let EnvError::Backend { message, .. } = &err else { panic!("{err:?}") };
+    assert!(message.contains("Traceback") && message.contains("RuntimeError: the simulator fell over on navigate"), "{message}");
+    // The env survives an exception: the Python object is still there.
+    assert!(env.world_state().is_ok());
+}
+
+#[test]
+fn frames_as_lists_are_converted_and_bad_frames_are_named() {
+    let mut env = PyEnv::start(&EnvSpec::parse("py:praxis_sims.testing:ListFrameEnv").unwrap()).unwrap();
+    let task = Task { id: "t".into(), instruction: String::new(), scene: json!({}) };
+    let obs = env.reset(&task, 1).unwrap();
+    assert_eq!((obs.frame.width, obs.frame.height, obs.frame.rgb.clone()), (2, 1, vec![1, 2, 3, 4, 5, 6]));
+    assert_eq!(env.step(&Action::Navigate { direction: Direction::Forward, steps: 1 }).unwrap().observation.frame.width, 640);
+}
+
+#[test]
+fn start_up_failures_are_errors_with_the_fix_never_hangs() {
+    let Err(e) = PyEnv::start(&EnvSpec::parse("py:no_such_module_here:Env").unwrap()) else { panic!("started") };
+    let text = e.to_string();
+    assert!(matches!(e, StartError::Python { .. }), "{text}");
+    assert!(text.contains("No module named 'no_such_module_here'") && text.contains("scripts/setup.sh"), "{text}");
+    let Err(e) = PyEnv::start(&EnvSpec::parse("py:praxis_sims.testing:Missing").unwrap()) else { panic!("started") };
+    assert!(e.to_string().contains("has no class Missing"), "{e}");
+    // Through the CLI: the run stops before any episode with the reason.
+    let out = praxis()
+        .args(["run", "episodes/packs/house-mini.jsonl", "--policy", "oracle", "--env", "py:nope.nope:Env", "--families", "PG"])
+        .arg("--out")
+        .arg(tempfile::tempdir().unwrap().path())
+        .current_dir(crate::support::root())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("ERR") || !out.status.success(), "{stdout}");
+}
+
+#[test]
+fn a_model_run_on_mujoco_is_recorded_and_resimulated() {
+    let episodes: Vec<Episode> = ["PG-000", "AI-001"].iter().map(|id| episode(id).clone()).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let report = runtime.block_on(async {
+        let replies = vec![
+            ScriptedReply::text("navigate(turn_left, 1)"),
+            ScriptedReply::text("navigate(forward, 1)"),
+            ScriptedReply::text("interact_pixel(activate, 500, 500)"),
+            ScriptedReply::text("report(failure)"),
+        ];
+        let server =
+            FakeModelServer::start(FakeMode::Scripted { replies, cycle: true }, Faults::default(), 0, false).await.unwrap();
+        let mut c = ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm);
+        c.timeout_secs = 30.0;
+        let config = LoopConfig::default();
+        let mut manifest =
+            RunManifest::new(&house_mini().manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
+        manifest.env = "mujoco".into();
+        let options = RunOptions {
+            concurrency: 1, // the script is one sequence across episodes: one at a time, each gets all four replies
+            resume: false,
+            retry_errored: false,
+            progress: false,
+            record: RecordMode::Mcap,
+            env: mujoco_envs(),
+        };
+        let client = Arc::new(OpenAiClient::new(c).unwrap());
+        run_pack(client, "house-mini", &episodes, &manifest, &config, dir.path(), &options).await.unwrap()
+    });
+    for r in &report.results {
+        assert_eq!(r.steps, 4, "{r:?}");
+        assert!(r.error.is_none(), "{r:?}");
+        let path = dir.path().join("episodes").join(format!("{}.mcap", r.id));
+        let rec = read_recording(&path).unwrap();
+        assert_eq!(rec.header.env, "mujoco");
+        assert_eq!(rec.steps.len(), 4);
+        assert_eq!(resimulate(&rec, &mut mujoco()), Ok(4), "{}", r.id);
+        // And through the CLI, which starts the backend the header names.
+        let out = praxis().arg("replay").arg(&path).arg("--resim").output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success() && stdout.contains("matches the recording: 4 steps"), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    }
+}

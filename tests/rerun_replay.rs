@@ -1,0 +1,142 @@
+//! Rerun recordings (feature `rerun`): written while running and from MCAP, verified by the real Rerun tool.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
+use praxis_agent::episode_loop::LoopConfig;
+use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
+use praxis_agent::run_dir::RunManifest;
+use praxis_agent::runner::{RunOptions, run_pack};
+use praxis_episodes::record::RecordMode;
+
+use crate::support::{house_envs, house_mini, praxis, root};
+
+/// Entity paths a praxis .rrd must hold (the README and the viewer layout name them).
+const ENTITIES: &[&str] = &[
+    "/camera/image",
+    "/camera/click",
+    "/agent/action",
+    "/model/reasoning",
+    "/model/reply",
+    "/predicates/goal",
+    "/map/rooms",
+    "/map/walls",
+    "/map/objects",
+    "/map/agent",
+    "/map/heading",
+    "/map/path",
+    "/episode/instruction",
+    "/episode/summary",
+];
+
+fn rerun_cli() -> Option<PathBuf> {
+    let cli = root().join(".venv/bin/rerun");
+    if cli.exists() {
+        return Some(cli);
+    }
+    assert!(std::env::var_os("CI").is_none(), "CI must have rerun-sdk in .venv: run scripts/setup.sh");
+    eprintln!("skipping the Rerun tool checks: no .venv/bin/rerun (run scripts/setup.sh)");
+    None
+}
+
+fn verify(cli: &Path, rrd: &Path) {
+    let out = std::process::Command::new(cli).args(["rrd", "verify"]).arg(rrd).output().unwrap();
+    assert!(out.status.success(), "rrd verify {}: {}", rrd.display(), String::from_utf8_lossy(&out.stderr));
+    let out = std::process::Command::new(cli).args(["rrd", "print"]).arg(rrd).output().unwrap();
+    assert!(out.status.success(), "rrd print: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for entity in ENTITIES {
+        assert!(text.contains(&format!(" - {entity} - ")), "{} lacks {entity}:\n{text}", rrd.display());
+    }
+}
+
+#[test]
+fn runs_write_rrd_beside_mcap_and_replay_converts_mcap_to_rrd() {
+    let episodes: Vec<_> = ["SM-000", "AI-001"]
+        .iter()
+        .map(|id| house_mini().episodes.iter().find(|e| &e.id == id).unwrap().clone())
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    runtime.block_on(async {
+        let server = FakeModelServer::start(
+            FakeMode::Oracle { episodes: episodes.clone(), shape: ReplyShape::ReasoningContent },
+            Faults::default(),
+            0,
+            false,
+        )
+        .await
+        .unwrap();
+        let config = LoopConfig::default();
+        let manifest =
+            RunManifest::new(&house_mini().manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
+        let options = RunOptions {
+            concurrency: 2,
+            resume: false,
+            retry_errored: false,
+            progress: false,
+            record: RecordMode::McapRerun,
+            env: house_envs(),
+        };
+        let client = Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());
+        let report = run_pack(client, "house-mini", &episodes, &manifest, &config, dir.path(), &options).await.unwrap();
+        assert!(report.results.iter().all(|r| r.b), "{:?}", report.results);
+    });
+    let cli = rerun_cli();
+    for e in &episodes {
+        let live = dir.path().join("episodes").join(format!("{}.rrd", e.id));
+        assert!(std::fs::metadata(&live).unwrap().len() > 10_000, "{} written while running", live.display());
+        let mcap = dir.path().join("episodes").join(format!("{}.mcap", e.id));
+        let replayed = dir.path().join(format!("{}-replay.rrd", e.id));
+        let out = praxis().arg("replay").arg(&mcap).arg("-o").arg(&replayed).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        if let Some(cli) = &cli {
+            verify(cli, &live);
+            verify(cli, &replayed);
+        }
+    }
+}
+
+#[test]
+fn spawn_without_a_viewer_is_only_a_note() {
+    let dir = tempfile::tempdir().unwrap();
+    let episodes = vec![house_mini().episodes[0].clone()];
+    // A one-episode MCAP from a policy-free model run is enough: reuse the CLI end to end.
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let mcap = runtime.block_on(async {
+        let server = FakeModelServer::start(
+            FakeMode::Oracle { episodes: episodes.clone(), shape: ReplyShape::ToolCalls },
+            Faults::default(),
+            0,
+            false,
+        )
+        .await
+        .unwrap();
+        let config = LoopConfig::default();
+        let manifest =
+            RunManifest::new(&house_mini().manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
+        let options = RunOptions {
+            concurrency: 1,
+            resume: false,
+            retry_errored: false,
+            progress: false,
+            record: RecordMode::Mcap,
+            env: house_envs(),
+        };
+        let client = Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());
+        run_pack(client, "house-mini", &episodes, &manifest, &config, dir.path(), &options).await.unwrap();
+        dir.path().join("episodes").join(format!("{}.mcap", episodes[0].id))
+    });
+    let out = praxis()
+        .arg("replay")
+        .arg(&mcap)
+        .arg("-o")
+        .arg(dir.path().join("x.rrd"))
+        .arg("--spawn")
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("pip install rerun-sdk==0.36.3"));
+}
