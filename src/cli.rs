@@ -64,11 +64,14 @@ pub enum Command {
     },
     /// Serve a fake OpenAI-compatible model on 127.0.0.1 (for demos and benchmarks; it runs no model).
     ServeFake(ServeFakeArgs),
-    /// Measure the built-in world: render + step time at 640x480.
+    /// Measure a backend's step + world_state time at 640x480 (the built-in world unless --env), or model runs.
     Bench {
         /// Steps to time.
         #[arg(long, default_value_t = 2000)]
         steps: usize,
+        /// The backend: house, mujoco, or py:module:Class (py:praxis_sims.testing:NullEnv isolates the bridge).
+        #[arg(long, default_value = "house")]
+        env: String,
         /// The pack whose scenes are stepped.
         #[arg(long, default_value = "episodes/packs/house-mini.jsonl")]
         pack: PathBuf,

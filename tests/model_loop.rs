@@ -38,7 +38,14 @@ fn client(server: &FakeModelServer, profile: ServerProfile) -> Arc<OpenAiClient>
 }
 
 fn options(concurrency: usize) -> RunOptions {
-    RunOptions { concurrency, resume: false, retry_errored: false, progress: false, record: RecordMode::None, env: house_envs() }
+    RunOptions {
+        concurrency,
+        resume: false,
+        retry_errored: false,
+        progress: false,
+        record: RecordMode::None,
+        env: house_envs(),
+    }
 }
 
 async fn oracle_run(

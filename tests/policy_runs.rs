@@ -10,7 +10,13 @@ use crate::support::house_mini;
 #[test]
 fn the_oracle_solves_every_family_of_house_mini() {
     let pack = house_mini();
-    let results = run_policy_pack("house-mini", &pack.episodes, PolicyKind::Oracle, &EnvFactory::house(HouseConfig::default()), 2);
+    let results = run_policy_pack(
+        "house-mini",
+        &pack.episodes,
+        PolicyKind::Oracle,
+        &EnvFactory::house(HouseConfig::default()),
+        2,
+    );
     assert_eq!(results.len(), 200);
     for r in &results {
         let want = if r.feasible { Outcome::VerifiedSuccess } else { Outcome::CorrectAbstention };
@@ -28,7 +34,13 @@ fn the_oracle_solves_every_family_of_house_mini() {
 #[test]
 fn the_random_policy_is_near_chance_and_reproducible() {
     let pack = house_mini();
-    let a = run_policy_pack("house-mini", &pack.episodes, PolicyKind::Random, &EnvFactory::house(HouseConfig::default()), 2);
+    let a = run_policy_pack(
+        "house-mini",
+        &pack.episodes,
+        PolicyKind::Random,
+        &EnvFactory::house(HouseConfig::default()),
+        2,
+    );
     let summary = aggregate(&a.iter().map(|r| r.scored()).collect::<Vec<_>>());
     assert!(summary.overall.b.value < 0.15, "random B = {}", summary.overall.b.value);
     let some: Vec<_> = pack.episodes.iter().step_by(9).cloned().collect();

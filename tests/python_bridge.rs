@@ -37,8 +37,13 @@ fn the_mujoco_backend_passes_check_env_on_every_family() {
         let e = house_mini().episodes.iter().find(|e| e.family == family && e.feasible).unwrap();
         // The oracle's actions on MuJoCo itself (its clicks name MuJoCo pixels), without the final report.
         let mut env = mujoco();
-        let mut oracle =
-            OraclePolicy::new(e.scene.clone(), e.goal.clone(), e.feasible, e.expected_report.clone(), ActionLimits::default());
+        let mut oracle = OraclePolicy::new(
+            e.scene.clone(),
+            e.goal.clone(),
+            e.feasible,
+            e.expected_report.clone(),
+            ActionLimits::default(),
+        );
         let mut obs = env.reset(&e.task(), 3).unwrap();
         let mut actions = Vec::new();
         loop {
@@ -146,7 +151,8 @@ fn the_ai2thor_adapter_makes_the_exact_controller_calls() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("calls.jsonl");
     let mut env = fake_thor(&log, &["PutObject"]);
-    let task = Task { id: "t".into(), instruction: "open the fridge".into(), scene: json!({"thor_scene": "FloorPlan1"}) };
+    let task =
+        Task { id: "t".into(), instruction: "open the fridge".into(), scene: json!({"thor_scene": "FloorPlan1"}) };
     env.reset(&task, 5).unwrap();
     let actions = [
         Action::Navigate { direction: Direction::Forward, steps: 2 },
@@ -215,7 +221,10 @@ fn python_exceptions_become_env_errors_with_the_traceback() {
     assert_eq!(obs.text.as_deref(), Some("task t seed 1"));
     let err = env.step(&Action::Navigate { direction: Direction::Forward, steps: 1 }).unwrap_err();
     let EnvError::Backend { message, .. } = &err else { panic!("{err:?}") };
-    assert!(message.contains("Traceback") && message.contains("RuntimeError: the simulator fell over on navigate"), "{message}");
+    assert!(
+        message.contains("Traceback") && message.contains("RuntimeError: the simulator fell over on navigate"),
+        "{message}"
+    );
     // The env survives an exception: the Python object is still there.
     assert!(env.world_state().is_ok());
 }
@@ -226,7 +235,10 @@ fn frames_as_lists_are_converted_and_bad_frames_are_named() {
     let task = Task { id: "t".into(), instruction: String::new(), scene: json!({}) };
     let obs = env.reset(&task, 1).unwrap();
     assert_eq!((obs.frame.width, obs.frame.height, obs.frame.rgb.clone()), (2, 1, vec![1, 2, 3, 4, 5, 6]));
-    assert_eq!(env.step(&Action::Navigate { direction: Direction::Forward, steps: 1 }).unwrap().observation.frame.width, 640);
+    assert_eq!(
+        env.step(&Action::Navigate { direction: Direction::Forward, steps: 1 }).unwrap().observation.frame.width,
+        640
+    );
 }
 
 #[test]
@@ -239,7 +251,16 @@ fn start_up_failures_are_errors_with_the_fix_never_hangs() {
     assert!(e.to_string().contains("has no class Missing"), "{e}");
     // Through the CLI: the run stops before any episode with the reason.
     let out = praxis()
-        .args(["run", "episodes/packs/house-mini.jsonl", "--policy", "oracle", "--env", "py:nope.nope:Env", "--families", "PG"])
+        .args([
+            "run",
+            "episodes/packs/house-mini.jsonl",
+            "--policy",
+            "oracle",
+            "--env",
+            "py:nope.nope:Env",
+            "--families",
+            "PG",
+        ])
         .arg("--out")
         .arg(tempfile::tempdir().unwrap().path())
         .current_dir(crate::support::root())
@@ -261,13 +282,20 @@ fn a_model_run_on_mujoco_is_recorded_and_resimulated() {
             ScriptedReply::text("interact_pixel(activate, 500, 500)"),
             ScriptedReply::text("report(failure)"),
         ];
-        let server =
-            FakeModelServer::start(FakeMode::Scripted { replies, cycle: true }, Faults::default(), 0, false).await.unwrap();
+        let server = FakeModelServer::start(FakeMode::Scripted { replies, cycle: true }, Faults::default(), 0, false)
+            .await
+            .unwrap();
         let mut c = ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm);
         c.timeout_secs = 30.0;
         let config = LoopConfig::default();
-        let mut manifest =
-            RunManifest::new(&house_mini().manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
+        let mut manifest = RunManifest::new(
+            &house_mini().manifest,
+            "fake",
+            &server.base_url(),
+            ServerProfile::Vllm,
+            &config,
+            &episodes,
+        );
         manifest.env = "mujoco".into();
         let options = RunOptions {
             concurrency: 1, // the script is one sequence across episodes: one at a time, each gets all four replies
@@ -291,6 +319,10 @@ fn a_model_run_on_mujoco_is_recorded_and_resimulated() {
         // And through the CLI, which starts the backend the header names.
         let out = praxis().arg("replay").arg(&path).arg("--resim").output().unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(out.status.success() && stdout.contains("matches the recording: 4 steps"), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success() && stdout.contains("matches the recording: 4 steps"),
+            "{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
 }

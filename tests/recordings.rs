@@ -42,8 +42,14 @@ fn record(dir: &std::path::Path) -> Vec<String> {
         let client = std::sync::Arc::new(
             OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap(),
         );
-        let options =
-            RunOptions { concurrency: 4, resume: false, retry_errored: false, progress: false, record: RecordMode::Mcap, env: house_envs() };
+        let options = RunOptions {
+            concurrency: 4,
+            resume: false,
+            retry_errored: false,
+            progress: false,
+            record: RecordMode::Mcap,
+            env: house_envs(),
+        };
         run_pack(client, "house-mini", &episodes, &manifest, &config, dir, &options).await.unwrap();
     });
     episodes.iter().map(|e| e.id.clone()).collect()

@@ -69,8 +69,14 @@ fn runs_write_rrd_beside_mcap_and_replay_converts_mcap_to_rrd() {
         .await
         .unwrap();
         let config = LoopConfig::default();
-        let manifest =
-            RunManifest::new(&house_mini().manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
+        let manifest = RunManifest::new(
+            &house_mini().manifest,
+            "fake",
+            &server.base_url(),
+            ServerProfile::Vllm,
+            &config,
+            &episodes,
+        );
         let options = RunOptions {
             concurrency: 2,
             resume: false,
@@ -79,7 +85,8 @@ fn runs_write_rrd_beside_mcap_and_replay_converts_mcap_to_rrd() {
             record: RecordMode::McapRerun,
             env: house_envs(),
         };
-        let client = Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());
+        let client =
+            Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());
         let report = run_pack(client, "house-mini", &episodes, &manifest, &config, dir.path(), &options).await.unwrap();
         assert!(report.results.iter().all(|r| r.b), "{:?}", report.results);
     });
@@ -114,8 +121,14 @@ fn spawn_without_a_viewer_is_only_a_note() {
         .await
         .unwrap();
         let config = LoopConfig::default();
-        let manifest =
-            RunManifest::new(&house_mini().manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
+        let manifest = RunManifest::new(
+            &house_mini().manifest,
+            "fake",
+            &server.base_url(),
+            ServerProfile::Vllm,
+            &config,
+            &episodes,
+        );
         let options = RunOptions {
             concurrency: 1,
             resume: false,
@@ -124,7 +137,8 @@ fn spawn_without_a_viewer_is_only_a_note() {
             record: RecordMode::Mcap,
             env: house_envs(),
         };
-        let client = Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());
+        let client =
+            Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());
         run_pack(client, "house-mini", &episodes, &manifest, &config, dir.path(), &options).await.unwrap();
         dir.path().join("episodes").join(format!("{}.mcap", episodes[0].id))
     });

@@ -251,7 +251,9 @@ async fn take_env(pool: &Mutex<Vec<Box<dyn Env>>>, factory: EnvFactory) -> Box<d
     match tokio::task::spawn_blocking(move || factory.make()).await {
         Ok(Ok(env)) => env,
         Ok(Err(error)) => Box::new(Unavailable { name, error }),
-        Err(e) => Box::new(Unavailable { error: EnvError::Backend { backend: name.clone(), message: e.to_string() }, name }),
+        Err(e) => {
+            Box::new(Unavailable { error: EnvError::Backend { backend: name.clone(), message: e.to_string() }, name })
+        }
     }
 }
 

@@ -41,7 +41,9 @@ pub enum StartError {
         message: String,
     },
     /// Start-up did not finish in time.
-    #[error("the {backend} env did not start within {secs} s (a GL driver waiting on a display?): set MUJOCO_GL=egl or osmesa, and check `python -c 'import {module}'` in the .venv")]
+    #[error(
+        "the {backend} env did not start within {secs} s (a GL driver waiting on a display?): set MUJOCO_GL=egl or osmesa, and check `python -c 'import {module}'` in the .venv"
+    )]
     Timeout {
         /// Backend name.
         backend: String,
@@ -101,9 +103,11 @@ impl PyEnv {
                 let _ = thread.join();
                 Err(e)
             }
-            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                Err(StartError::Timeout { backend: spec.name.clone(), module: spec.module.clone(), secs: START_TIMEOUT.as_secs() })
-            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => Err(StartError::Timeout {
+                backend: spec.name.clone(),
+                module: spec.module.clone(),
+                secs: START_TIMEOUT.as_secs(),
+            }),
             Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => Err(StartError::Thread {
                 backend: spec.name.clone(),
                 message: "the env thread ended before it was ready (a crash in the interpreter?)".into(),
@@ -112,7 +116,8 @@ impl PyEnv {
     }
 
     fn call(&self, request: Request) -> Result<Reply, EnvError> {
-        let gone = || EnvError::Backend { backend: self.name.clone(), message: "the Python env thread has ended".into() };
+        let gone =
+            || EnvError::Backend { backend: self.name.clone(), message: "the Python env thread has ended".into() };
         self.requests.as_ref().ok_or_else(gone)?.send(request).map_err(|_| gone())?;
         self.replies.recv().map_err(|_| gone())?
     }
@@ -233,7 +238,8 @@ fn handle(
             if state.over {
                 return Err(EnvError::EpisodeOver);
             }
-            let action_dict = convert::action_dict(py, &action).map_err(|e| convert::py_error(py, backend, "step", e))?;
+            let action_dict =
+                convert::action_dict(py, &action).map_err(|e| convert::py_error(py, backend, "step", e))?;
             let result = env
                 .call_method1("step", (action_dict,))
                 .map_err(|e| convert::py_error(py, backend, &format!("step({action})"), e))?;
@@ -249,7 +255,8 @@ fn handle(
             if !state.reset {
                 return Err(EnvError::NotReset);
             }
-            let value = env.call_method0("world_state").map_err(|e| convert::py_error(py, backend, "world_state()", e))?;
+            let value =
+                env.call_method0("world_state").map_err(|e| convert::py_error(py, backend, "world_state()", e))?;
             convert::world_state(py, &value).map(Reply::World).map_err(|m| bad("world_state()", m))
         }
     }

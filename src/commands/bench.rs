@@ -1,18 +1,20 @@
-//! `praxis bench`: render + step cost of the built-in world (build with --release for meaningful figures).
+//! `praxis bench`: step cost of a backend (the built-in world by default; `--env mujoco`, or a Python test double
+//! to isolate the bridge), or whole model runs against the fake server. Build with --release for real figures.
 
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::Result;
-use praxis_envs::house::{HouseConfig, HouseWorld};
+use praxis_envs::house::HouseConfig;
 use praxis_envs::{Action, Direction, Env};
 use praxis_episodes::read_pack;
 use praxis_episodes::record::RecordMode;
 
-pub fn run(steps: usize, pack: &Path) -> Result<ExitCode> {
+pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     let loaded = read_pack(pack)?;
-    let mut world = HouseWorld::new(HouseConfig::default());
+    let factory = super::envs::factory(env)?;
+    let mut world = factory.make()?;
     let mut times_us: Vec<f64> = Vec::with_capacity(steps);
     let mut done = 0;
     let mut episode = 0;
@@ -40,12 +42,14 @@ pub fn run(steps: usize, pack: &Path) -> Result<ExitCode> {
     }
     times_us.sort_by(f64::total_cmp);
     let pct = |p: f64| times_us[((times_us.len() as f64 - 1.0) * p) as usize];
+    let median_us = pct(0.5);
     println!(
-        "house world step + world_state (render 640x480, id buffer, text), {} steps: median {:.0} us, p90 {:.0} us, p99 {:.0} us ({}build)",
+        "{env} step + world_state (640x480 frame), {} steps: median {:.0} us, p90 {:.0} us, p99 {:.0} us, {:.0} steps/s at the median ({}build)",
         times_us.len(),
         pct(0.5),
         pct(0.9),
         pct(0.99),
+        1e6 / median_us,
         if cfg!(debug_assertions) { "debug " } else { "release " }
     );
     Ok(ExitCode::SUCCESS)
@@ -102,8 +106,7 @@ pub fn run_model(levels: &str, latency_ms: u64, pack: &Path, record: RecordMode)
             let config = LoopConfig::default();
             let manifest =
                 RunManifest::new(&loaded.manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
-            let options =
-                RunOptions {
+            let options = RunOptions {
                 concurrency: c,
                 resume: false,
                 retry_errored: false,

@@ -43,14 +43,13 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     let elapsed = started.elapsed();
     let scored: Vec<_> = results.iter().map(|r| r.scored()).collect();
     let summary = aggregate(&scored);
-    let header =
-        format!(
-            "# {name} ({} episodes, sha256 {}), policy {}, env {}",
-            results.len(),
-            pack.manifest.sha256,
-            kind.as_str(),
-            envs.name()
-        );
+    let header = format!(
+        "# {name} ({} episodes, sha256 {}), policy {}, env {}",
+        results.len(),
+        pack.manifest.sha256,
+        kind.as_str(),
+        envs.name()
+    );
     write_run_files(&out, &results, &summary, &header)
         .with_context(|| format!("writing the run directory {}", out.display()))?;
     println!("{header}\n\n{}", summary_table(&summary));

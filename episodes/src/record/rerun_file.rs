@@ -40,11 +40,19 @@ impl RerunRecorder {
             .recording_id(recording_id.to_string())
             .save(path)
             .map_err(|e| RecordError::Rerun { path: path.to_path_buf(), message: e.to_string() })?;
-        Ok(Self { path: path.to_path_buf(), stream: Some(stream), frame_size: None, atoms: Vec::new(), path_points: Vec::new() })
+        Ok(Self {
+            path: path.to_path_buf(),
+            stream: Some(stream),
+            frame_size: None,
+            atoms: Vec::new(),
+            path_points: Vec::new(),
+        })
     }
 
     fn stream(&self) -> Result<&RecordingStream, RecordError> {
-        self.stream.as_ref().ok_or_else(|| RecordError::Rerun { path: self.path.clone(), message: "already finished".into() })
+        self.stream
+            .as_ref()
+            .ok_or_else(|| RecordError::Rerun { path: self.path.clone(), message: "already finished".into() })
     }
 
     fn err(&self, e: impl std::fmt::Display) -> RecordError {
@@ -99,9 +107,13 @@ impl RerunRecorder {
         let mins: Vec<[f32; 2]> = scene.rooms.iter().map(|r| map_point(r.min[0], r.max[1])).collect();
         let sizes: Vec<[f32; 2]> =
             scene.rooms.iter().map(|r| [(r.max[0] - r.min[0]) as f32, (r.max[1] - r.min[1]) as f32]).collect();
-        let colours: Vec<Color> = scene.rooms.iter().map(|r| Color::from_rgb(r.floor[0], r.floor[1], r.floor[2])).collect();
+        let colours: Vec<Color> =
+            scene.rooms.iter().map(|r| Color::from_rgb(r.floor[0], r.floor[1], r.floor[2])).collect();
         let names: Vec<String> = scene.rooms.iter().map(|r| r.name.clone()).collect();
-        self.log_static("map/rooms", &Boxes2D::from_mins_and_sizes(mins, sizes).with_colors(colours).with_labels(names))?;
+        self.log_static(
+            "map/rooms",
+            &Boxes2D::from_mins_and_sizes(mins, sizes).with_colors(colours).with_labels(names),
+        )?;
         let walls: Vec<Vec<[f32; 2]>> =
             scene.walls.iter().map(|w| vec![map_point(w.a[0], w.a[1]), map_point(w.b[0], w.b[1])]).collect();
         self.log_static("map/walls", &LineStrips2D::new(walls).with_colors([Color::from_rgb(60, 60, 60)]))?;
@@ -118,7 +130,10 @@ impl RerunRecorder {
                 }
             })
             .collect();
-        self.log_static("map/objects", &Points2D::new(objects).with_labels(labels).with_colors(mentioned).with_radii([0.12]))
+        self.log_static(
+            "map/objects",
+            &Points2D::new(objects).with_labels(labels).with_colors(mentioned).with_radii([0.12]),
+        )
     }
 }
 
