@@ -84,6 +84,9 @@ pub enum Command {
         /// What --model-concurrency runs record per episode: none, mcap or mcap+rerun (to measure its cost).
         #[arg(long, default_value = "none")]
         record: String,
+        /// Run the fake server as a child process, so the CPU per step measured is the runtime's alone.
+        #[arg(long)]
+        external_fake: bool,
     },
 }
 
@@ -213,6 +216,10 @@ pub struct RunArgs {
     /// What to record per episode: none, mcap or mcap+rerun (default mcap; files in OUT/episodes/).
     #[arg(long)]
     pub record: Option<String>,
+    /// Keep recorded frames smaller than the model's: SCALE:QUALITY, e.g. 2:70 (half size, JPEG 70). The hash
+    /// recorded is still of the frame the model saw.
+    #[arg(long)]
+    pub log_frames: Option<String>,
     /// Shorthand for --record mcap+rerun: a Rerun .rrd beside each MCAP, written while running.
     #[arg(long, conflicts_with = "record")]
     pub rerun: bool,

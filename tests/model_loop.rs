@@ -45,6 +45,7 @@ fn options(concurrency: usize) -> RunOptions {
         progress: false,
         record: RecordMode::None,
         env: house_envs(),
+        log_frames: None,
     }
 }
 

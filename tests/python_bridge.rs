@@ -304,6 +304,7 @@ fn a_model_run_on_mujoco_is_recorded_and_resimulated() {
             progress: false,
             record: RecordMode::Mcap,
             env: mujoco_envs(),
+            log_frames: None,
         };
         let client = Arc::new(OpenAiClient::new(c).unwrap());
         run_pack(client, "house-mini", &episodes, &manifest, &config, dir.path(), &options).await.unwrap()

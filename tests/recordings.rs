@@ -1,7 +1,7 @@
 //! MCAP recordings: every channel read back, exact frames, crash tolerance, rescore and re-simulation.
 
 use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
-use praxis_agent::episode_loop::LoopConfig;
+use praxis_agent::episode_loop::{LogFrames, LoopConfig};
 use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 use praxis_agent::prompt::ImageFormat;
 use praxis_agent::replay::resimulate;
@@ -15,6 +15,10 @@ use crate::support::{house, house_envs, house_mini, praxis};
 
 /// Records a few episodes (PNG frames, so they compare exactly) into `dir` and returns their ids.
 fn record(dir: &std::path::Path) -> Vec<String> {
+    record_with(dir, None)
+}
+
+fn record_with(dir: &std::path::Path, log_frames: Option<LogFrames>) -> Vec<String> {
     let episodes: Vec<_> = ["SM-000", "CR-002", "SV-001", "PG-003"]
         .iter()
         .map(|id| house_mini().episodes.iter().find(|e| &e.id == id).unwrap().clone())
@@ -49,6 +53,7 @@ fn record(dir: &std::path::Path) -> Vec<String> {
             progress: false,
             record: RecordMode::Mcap,
             env: house_envs(),
+            log_frames,
         };
         run_pack(client, "house-mini", &episodes, &manifest, &config, dir, &options).await.unwrap();
     });
@@ -109,6 +114,28 @@ fn decode_png(bytes: &[u8]) -> Vec<u8> {
     let mut out = vec![0; reader.output_buffer_size()];
     reader.next_frame(&mut out).unwrap();
     out
+}
+
+/// Width and height from a JPEG's start-of-frame marker.
+fn jpeg_size(bytes: &[u8]) -> (u16, u16) {
+    let at = bytes.windows(2).position(|w| w == [0xFF, 0xC0]).expect("a baseline JPEG");
+    let h = u16::from_be_bytes([bytes[at + 5], bytes[at + 6]]);
+    let w = u16::from_be_bytes([bytes[at + 7], bytes[at + 8]]);
+    (w, h)
+}
+
+#[test]
+fn log_frames_can_be_smaller_but_the_hash_is_of_what_the_model_saw() {
+    let dir = tempfile::tempdir().unwrap();
+    for id in record_with(dir.path(), Some(LogFrames { scale: 2, jpeg_quality: 60 })) {
+        let rec = read_recording(&dir.path().join("episodes").join(format!("{id}.mcap"))).unwrap();
+        assert_eq!(rec.header.frame_size, Some([640, 480]), "the model's frame size");
+        for frame in &rec.frames {
+            assert_eq!(jpeg_size(frame), (320, 240), "{id}: logged at half size");
+        }
+        // Hashes are of the model's frames: re-simulation still matches every step.
+        assert_eq!(resimulate(&rec, &mut house()), Ok(rec.steps.len() as u32), "{id}");
+    }
 }
 
 #[test]

@@ -84,6 +84,7 @@ fn runs_write_rrd_beside_mcap_and_replay_converts_mcap_to_rrd() {
             progress: false,
             record: RecordMode::McapRerun,
             env: house_envs(),
+            log_frames: None,
         };
         let client =
             Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());
@@ -136,6 +137,7 @@ fn spawn_without_a_viewer_is_only_a_note() {
             progress: false,
             record: RecordMode::Mcap,
             env: house_envs(),
+            log_frames: None,
         };
         let client =
             Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());

@@ -111,6 +111,8 @@ struct Seen {
     obs: Observation,
     /// The frame encoded for the model (or why it could not be encoded).
     encoded: Result<crate::prompt::EncodedFrame, String>,
+    /// The frame encoded for the log, when it is kept differently from the model's copy.
+    logged: Option<Result<crate::prompt::EncodedFrame, String>>,
     /// BLAKE3 of the frame.
     frame_blake3: String,
     world: WorldState,
@@ -124,11 +126,31 @@ fn observe(
     valid: bool,
     reason: Option<String>,
     format: crate::prompt::ImageFormat,
+    log: Option<LogFrames>,
 ) -> Result<Seen, String> {
     let encoded = crate::prompt::encode_frame(&obs.frame, format);
+    let logged = log.map(|l| crate::prompt::encode_log_frame(&obs.frame, l.scale, l.jpeg_quality));
     let frame_blake3 = obs.frame.blake3_hex();
     let world = e.world_state().map_err(|x| x.to_string())?;
-    Ok(Seen { obs, encoded, frame_blake3, world, valid, reason })
+    Ok(Seen { obs, encoded, logged, frame_blake3, world, valid, reason })
+}
+
+impl Seen {
+    /// The frame as the log keeps it: the model's bytes, or the smaller copy `LogFrames` asks for.
+    fn log_bytes(&self) -> (&[u8], &'static str) {
+        let pick = self.logged.as_ref().unwrap_or(&self.encoded);
+        pick.as_ref().map_or((&[][..], "jpeg"), |e| (e.bytes.as_slice(), e.format()))
+    }
+}
+
+/// How recordings keep frames when not as the model saw them: downscaled by `scale` (1, 2, 4: a box filter) and
+/// JPEG-encoded at `jpeg_quality`. The frame hash recorded is always of the frame the model saw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LogFrames {
+    /// Divide width and height by this.
+    pub scale: u32,
+    /// JPEG quality, 1 to 100.
+    pub jpeg_quality: u8,
 }
 
 fn evaluate(goal: Option<&Predicate>, world: &WorldState) -> (Vec<(String, bool)>, Option<bool>) {
@@ -145,6 +167,8 @@ pub struct Recorder {
     pub pack: String,
     /// Pack SHA-256.
     pub pack_sha256: String,
+    /// Frames for the log as the model saw them (`None`), or smaller.
+    pub log_frames: Option<LogFrames>,
 }
 
 impl Recorder {
@@ -199,6 +223,7 @@ pub async fn run_model_episode<C: ModelClient>(
         1 + config.prompt.history_frames as u32
     };
     let image_format = config.prompt.image_format;
+    let log_frames = recorder.as_ref().and_then(|r| r.log_frames);
     let mut trace: Vec<StepTrace> = Vec::new();
     let mut history: Vec<PastStep> = Vec::new();
     // Data URLs of the frames before the last `history_frames` actions, oldest first (each encoded once).
@@ -216,7 +241,7 @@ pub async fn run_model_episode<C: ModelClient>(
     let env_name = env.name().to_string();
     let first = on_env(env, move |e| {
         let obs = e.reset(&task, seed).map_err(|x| x.to_string())?;
-        observe(e, obs, true, None, image_format)
+        observe(e, obs, true, None, image_format, log_frames)
     })
     .await;
     let (mut env, mut seen) = match first {
@@ -241,7 +266,7 @@ pub async fn run_model_episode<C: ModelClient>(
             frame_size: Some([seen.obs.frame.width, seen.obs.frame.height]),
             episode: episode.clone(),
         };
-        let (bytes, format) = seen.encoded.as_ref().map_or((&[][..], "jpeg"), |e| (e.bytes.as_slice(), e.format()));
+        let (bytes, format) = seen.log_bytes();
         Recorder::send(&mut recorder, &episode.id, |s| s.header(&header, bytes, format));
     }
 
@@ -325,8 +350,7 @@ pub async fn run_model_episode<C: ModelClient>(
                 step_trace.goal = goal;
                 goal_trace.extend(goal);
                 // Recorded like any step (no action, the same frame), so a replay shows the garbled reply.
-                let (bytes, format) =
-                    seen.encoded.as_ref().map_or((&[][..], "jpeg"), |e| (e.bytes.as_slice(), e.format()));
+                let (bytes, format) = seen.log_bytes();
                 let rec = recorded_step(&step_trace, None, images_per_request, &seen.world);
                 Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
                 trace.push(step_trace);
@@ -360,7 +384,7 @@ pub async fn run_model_episode<C: ModelClient>(
             let act = action.clone();
             let outcome = on_env(e, move |e| {
                 let step = e.step(&act).map_err(|x| x.to_string())?;
-                observe(e, step.observation, step.valid, step.reason, image_format)
+                observe(e, step.observation, step.valid, step.reason, image_format, log_frames)
             })
             .await;
             let next = match outcome {
@@ -399,7 +423,7 @@ pub async fn run_model_episode<C: ModelClient>(
             t.goal = goal;
             t.frame_blake3 = next.frame_blake3.clone();
             goal_trace.extend(goal);
-            let (bytes, format) = next.encoded.as_ref().map_or((&[][..], "jpeg"), |e| (e.bytes.as_slice(), e.format()));
+            let (bytes, format) = next.log_bytes();
             let rec = recorded_step(&t, Some(&action), if i == 0 { images_per_request } else { 0 }, &next.world);
             Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
             trace.push(t);

@@ -127,22 +127,50 @@ impl EncodedFrame {
 
 /// Encodes a frame as JPEG or PNG.
 pub fn encode_frame(frame: &Frame, format: ImageFormat) -> Result<EncodedFrame, String> {
-    let (mime, bytes) = match format {
-        ImageFormat::Png => ("image/png", frame.to_png().map_err(|e| e.to_string())?),
-        ImageFormat::Jpeg => {
-            let mut out = Vec::new();
-            // 4:2:0 chroma (as cameras and most JPEGs) halves the colour work; quality 85 keeps 8 px labels legible.
-            let mut encoder = jpeg_encoder::Encoder::new(&mut out, 85);
-            encoder.set_sampling_factor(jpeg_encoder::SamplingFactor::F_2_2);
-            let (w, h) = (
-                u16::try_from(frame.width).map_err(|e| e.to_string())?,
-                u16::try_from(frame.height).map_err(|e| e.to_string())?,
-            );
-            encoder.encode(&frame.rgb, w, h, jpeg_encoder::ColorType::Rgb).map_err(|e| e.to_string())?;
-            ("image/jpeg", out)
+    match format {
+        ImageFormat::Png => Ok(EncodedFrame { mime: "image/png", bytes: frame.to_png().map_err(|e| e.to_string())? }),
+        // Quality 85 keeps 8 px labels legible.
+        ImageFormat::Jpeg => encode_jpeg(frame, 85),
+    }
+}
+
+/// A frame for the log only: downscaled by `scale` (a box filter; 1 keeps the size), then JPEG at `quality`.
+pub fn encode_log_frame(frame: &Frame, scale: u32, quality: u8) -> Result<EncodedFrame, String> {
+    let scale = scale.max(1);
+    if scale == 1 {
+        return encode_jpeg(frame, quality);
+    }
+    let (w, h) = (frame.width / scale, frame.height / scale);
+    let mut rgb = Vec::with_capacity((w * h * 3) as usize);
+    let n = scale * scale;
+    for y in 0..h {
+        for x in 0..w {
+            let mut sum = [0u32; 3];
+            for dy in 0..scale {
+                let row = ((y * scale + dy) * frame.width + x * scale) as usize * 3;
+                for px in frame.rgb[row..row + scale as usize * 3].chunks_exact(3) {
+                    sum[0] += u32::from(px[0]);
+                    sum[1] += u32::from(px[1]);
+                    sum[2] += u32::from(px[2]);
+                }
+            }
+            rgb.extend(sum.map(|s| ((s + n / 2) / n) as u8));
         }
-    };
-    Ok(EncodedFrame { mime, bytes })
+    }
+    encode_jpeg(&Frame { width: w, height: h, rgb }, quality)
+}
+
+fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
+    let mut out = Vec::new();
+    // 4:2:0 chroma (as cameras and most JPEGs) halves the colour work.
+    let mut encoder = jpeg_encoder::Encoder::new(&mut out, quality.clamp(1, 100));
+    encoder.set_sampling_factor(jpeg_encoder::SamplingFactor::F_2_2);
+    let (w, h) = (
+        u16::try_from(frame.width).map_err(|e| e.to_string())?,
+        u16::try_from(frame.height).map_err(|e| e.to_string())?,
+    );
+    encoder.encode(&frame.rgb, w, h, jpeg_encoder::ColorType::Rgb).map_err(|e| e.to_string())?;
+    Ok(EncodedFrame { mime: "image/jpeg", bytes: out })
 }
 
 fn fill(template: &str, vars: &[(&str, String)]) -> String {

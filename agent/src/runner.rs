@@ -39,6 +39,8 @@ pub struct RunOptions {
     pub record: RecordMode,
     /// The backend episodes run on (envs are made as needed and reused across episodes).
     pub env: EnvFactory,
+    /// Frames in recordings: as the model saw them (`None`), or downscaled and re-encoded.
+    pub log_frames: Option<crate::episode_loop::LogFrames>,
 }
 
 /// Why a run stopped early.
@@ -139,13 +141,13 @@ pub async fn run_pack<C: ModelClient>(
         let (client, limit, config) = (client.clone(), limit.clone(), config.clone());
         let (pool, factory) = (pool.clone(), options.env.clone());
         let seed = episode_seed(pack_name, &episode.id);
-        let (record_mode, recordings) = (options.record, recordings.clone());
+        let (record_mode, recordings, log_frames) = (options.record, recordings.clone(), options.log_frames);
         let (pack, pack_sha256) = (pack_name.to_string(), manifest.pack_sha256.clone());
         tasks.spawn(async move {
             let _permit = limit.acquire_owned().await.ok();
             let env = take_env(&pool, factory).await;
             let recorder = match record_mode.open(&recordings, &episode.id) {
-                Ok(sink) => sink.map(|sink| Recorder { sink, pack, pack_sha256 }),
+                Ok(sink) => sink.map(|sink| Recorder { sink, pack, pack_sha256, log_frames }),
                 Err(e) => {
                     tracing::warn!(episode = %episode.id, "not recording: {e}");
                     None

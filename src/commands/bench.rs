@@ -67,7 +67,13 @@ fn cpu_secs() -> Option<f64> {
 
 /// Whole runs against the fake server (scripted `navigate(turn_left, 1)`, so every step renders a new frame and
 /// encodes it as JPEG) at each concurrency; 3 waves of C episodes of 20 steps each.
-pub fn run_model(levels: &str, latency_ms: u64, pack: &Path, record: RecordMode) -> Result<ExitCode> {
+pub fn run_model(
+    levels: &str,
+    latency_ms: u64,
+    pack: &Path,
+    record: RecordMode,
+    external_fake: bool,
+) -> Result<ExitCode> {
     use std::sync::Arc;
 
     use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
@@ -93,19 +99,28 @@ pub fn run_model(levels: &str, latency_ms: u64, pack: &Path, record: RecordMode)
         let dir = tempfile_dir()?;
         let (steps, wall, cpu) = runtime.block_on(async {
             let replies = vec![ScriptedReply::text("navigate(turn_left, 1)")];
-            let server = FakeModelServer::start(
-                FakeMode::Scripted { replies, cycle: true },
-                Faults { rate: 0.0, latency_ms, stall_ms: 0 },
-                0,
-                false,
-            )
-            .await?;
-            let mut cc = ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm);
+            // Out of process, the fake server's CPU is not billed to the runtime measured here.
+            let (_server, _child, base_url) = if external_fake {
+                let child = ExternalFake::start(&replies, latency_ms)?;
+                let url = child.base_url.clone();
+                (None, Some(child), url)
+            } else {
+                let server = FakeModelServer::start(
+                    FakeMode::Scripted { replies, cycle: true },
+                    Faults { rate: 0.0, latency_ms, stall_ms: 0 },
+                    0,
+                    false,
+                )
+                .await?;
+                let url = server.base_url();
+                (Some(server), None, url)
+            };
+            let mut cc = ClientConfig::new(&base_url, "fake", ServerProfile::Vllm);
             cc.timeout_secs = 60.0;
             let client = Arc::new(OpenAiClient::new(cc)?);
             let config = LoopConfig::default();
             let manifest =
-                RunManifest::new(&loaded.manifest, "fake", &server.base_url(), ServerProfile::Vllm, &config, &episodes);
+                RunManifest::new(&loaded.manifest, "fake", &base_url, ServerProfile::Vllm, &config, &episodes);
             let options = RunOptions {
                 concurrency: c,
                 resume: false,
@@ -113,6 +128,7 @@ pub fn run_model(levels: &str, latency_ms: u64, pack: &Path, record: RecordMode)
                 progress: false,
                 record,
                 env: praxis_envs::EnvFactory::house(HouseConfig::default()),
+                log_frames: None,
             };
             let cpu0 = cpu_secs().unwrap_or(0.0);
             let t = Instant::now();
@@ -137,4 +153,40 @@ fn tempfile_dir() -> Result<std::path::PathBuf> {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
     let dir = std::env::temp_dir().join(format!("praxis-bench-{}-{secs}", std::process::id()));
     Ok(dir)
+}
+
+/// `praxis serve-fake` as a child process (killed on drop), replaying `replies` with a fixed latency.
+struct ExternalFake {
+    child: std::process::Child,
+    base_url: String,
+    _script: std::path::PathBuf,
+}
+
+impl ExternalFake {
+    fn start(replies: &[praxis_agent::fake_server::ScriptedReply], latency_ms: u64) -> Result<Self> {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+        let script = tempfile_dir()?.with_extension("json");
+        std::fs::write(&script, serde_json::to_vec(replies)?)?;
+        let child = std::process::Command::new(std::env::current_exe()?)
+            .args(["serve-fake", "--port", &port.to_string(), "--latency-ms", &latency_ms.to_string(), "--script"])
+            .arg(&script)
+            .stderr(std::process::Stdio::null())
+            .spawn()?;
+        let fake = Self { child, base_url: format!("http://127.0.0.1:{port}/v1"), _script: script };
+        for _ in 0..200 {
+            if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+                return Ok(fake);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(25));
+        }
+        anyhow::bail!("the out-of-process fake server did not start on port {port}")
+    }
+}
+
+impl Drop for ExternalFake {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_file(&self._script);
+    }
 }

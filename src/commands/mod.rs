@@ -28,8 +28,8 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
             replay::replay(&recording, resim, png.as_deref(), rrd.as_deref(), spawn, env.as_deref())
         }
         Command::Bench { steps, pack, env, model_concurrency: None, .. } => bench::run(steps, &pack, &env),
-        Command::Bench { pack, model_concurrency: Some(levels), latency_ms, record, .. } => {
-            bench::run_model(&levels, latency_ms, &pack, parse_record(&record)?)
+        Command::Bench { pack, model_concurrency: Some(levels), latency_ms, record, external_fake, .. } => {
+            bench::run_model(&levels, latency_ms, &pack, parse_record(&record)?, external_fake)
         }
     }
 }

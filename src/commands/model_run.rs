@@ -37,6 +37,7 @@ struct RunConfigFile {
     plan_mode: Option<bool>,
     max_consecutive_invalid: Option<u32>,
     record: Option<String>,
+    log_frames: Option<String>,
     sampling: Option<Sampling>,
 }
 
@@ -143,6 +144,10 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         progress: true,
         record,
         env: envs,
+        log_frames: match args.log_frames.as_deref().or(file.log_frames.as_deref()) {
+            Some(text) => Some(parse_log_frames(text)?),
+            None => None,
+        },
     };
 
     let runtime = tokio::runtime::Runtime::new()?;
@@ -197,4 +202,18 @@ fn write_summaries(
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&json)? + "\n")?;
     std::fs::write(out.join("summary.md"), format!("{header}\n\n{}", summary_table(summary)))?;
     Ok(())
+}
+
+/// `--log-frames SCALE:QUALITY`, e.g. `2:70` (half size, JPEG quality 70).
+fn parse_log_frames(text: &str) -> Result<praxis_agent::episode_loop::LogFrames> {
+    let bad = || {
+        anyhow::anyhow!("--log-frames {text:?}: use SCALE:QUALITY with SCALE 1, 2 or 4 and QUALITY 1-100 (e.g. 2:70)")
+    };
+    let (scale, quality) = text.split_once(':').ok_or_else(bad)?;
+    let scale: u32 = scale.trim().parse().map_err(|_| bad())?;
+    let jpeg_quality: u8 = quality.trim().parse().map_err(|_| bad())?;
+    if ![1, 2, 4].contains(&scale) || !(1..=100).contains(&jpeg_quality) {
+        return Err(bad());
+    }
+    Ok(praxis_agent::episode_loop::LogFrames { scale, jpeg_quality })
 }
