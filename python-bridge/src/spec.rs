@@ -67,3 +67,33 @@ impl EnvSpec {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn class_paths_and_named_backends_parse() {
+        let s = EnvSpec::parse("py:my_sim.envs:HouseEnv").unwrap();
+        assert_eq!(
+            (s.module.as_str(), s.class.as_str(), s.name.as_str()),
+            ("my_sim.envs", "HouseEnv", "my_sim.envs:HouseEnv")
+        );
+        let m = EnvSpec::parse("mujoco").unwrap();
+        assert_eq!((m.module.as_str(), m.class.as_str()), ("praxis_sims.mujoco_house", "MujocoHouseEnv"));
+        assert!(m.env_vars.iter().any(|(k, _)| k == "MUJOCO_GL"), "MUJOCO_GL is set before import");
+        assert_eq!(
+            m.kwargs["catalogue"].as_array().map(Vec::len),
+            Some(praxis_envs::house::catalogue::CATALOGUE.len())
+        );
+        assert_eq!(EnvSpec::parse("ai2thor").unwrap().class, "Ai2ThorEnv");
+    }
+
+    #[test]
+    fn malformed_specs_name_the_accepted_forms() {
+        for bad in ["py:", "py:module", "py::Class", "py:module:", "thor", ""] {
+            let e = EnvSpec::parse(bad).unwrap_err();
+            assert!(e.to_string().contains("py:package.module:Class"), "{bad}: {e}");
+        }
+    }
+}

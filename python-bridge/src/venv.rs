@@ -38,3 +38,24 @@ pub fn bundled_python_dir() -> PathBuf {
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("python"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_venv_layout_yields_its_site_packages() {
+        let dir = tempfile::tempdir().unwrap();
+        let site = dir.path().join("lib/python3.11/site-packages");
+        std::fs::create_dir_all(&site).unwrap();
+        assert_eq!(site_packages_in(dir.path()), Some(site.canonicalize().unwrap()));
+        assert_eq!(site_packages_in(&dir.path().join("missing")), None);
+    }
+
+    #[test]
+    fn the_bundled_package_is_where_the_crate_keeps_it() {
+        if std::env::var_os("PRAXIS_PYTHON_DIR").is_none() {
+            assert!(bundled_python_dir().join("praxis_sims/__init__.py").is_file());
+        }
+    }
+}
