@@ -36,8 +36,16 @@ pub struct RerunRecorder {
 impl RerunRecorder {
     /// Creates the file. The recording id is `recording_id` (the episode id), so reruns of an episode line up.
     pub fn create(path: &Path, recording_id: &str) -> Result<Self, RecordError> {
+        // A long flush tick: the SDK's default (200 ms) makes each of hundreds of concurrent streams cut many tiny
+        // chunks, which cost ~2 ms of CPU per step at 64 episodes in flight; 5 s cuts that to ~0.3 ms. The MCAP is
+        // the crash-safe log; a killed run loses at most the last 5 s of its .rrd files. RERUN_FLUSH_* overrides.
+        let batching = rerun::log::ChunkBatcherConfig {
+            flush_tick: std::time::Duration::from_secs(5),
+            ..rerun::log::ChunkBatcherConfig::DEFAULT
+        };
         let stream = RecordingStreamBuilder::new("praxis")
             .recording_id(recording_id.to_string())
+            .batcher_config(batching)
             .save(path)
             .map_err(|e| RecordError::Rerun { path: path.to_path_buf(), message: e.to_string() })?;
         Ok(Self {
