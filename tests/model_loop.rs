@@ -38,15 +38,7 @@ fn client(server: &FakeModelServer, profile: ServerProfile) -> Arc<OpenAiClient>
 }
 
 fn options(concurrency: usize) -> RunOptions {
-    RunOptions {
-        concurrency,
-        resume: false,
-        retry_errored: false,
-        progress: false,
-        record: RecordMode::None,
-        env: house_envs(),
-        log_frames: None,
-    }
+    RunOptions { concurrency, ..RunOptions::new(house_envs()) }
 }
 
 async fn oracle_run(

@@ -1,23 +1,19 @@
 //! The Python bridge (feature `python`): PyEnv's contract, the MuJoCo house backend, the AI2-THOR adapter.
 
-use std::sync::Arc;
-
-use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
 use praxis_agent::episode_loop::LoopConfig;
 use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 use praxis_agent::policy_run::{PolicyKind, run_policy_pack};
 use praxis_agent::replay::resimulate;
-use praxis_agent::run_dir::RunManifest;
-use praxis_agent::runner::{RunOptions, run_pack};
+use praxis_agent::runner::RunOptions;
 use praxis_agent::score::{Outcome, aggregate};
 use praxis_envs::house::OraclePolicy;
-use praxis_envs::{Action, ActionLimits, Direction, Env, EnvError, EnvFactory, Policy, Task, Verb, check_env};
+use praxis_envs::{Action, ActionLimits, Direction, Env, EnvError, EnvFactory, Policy, Task, Verb, check_env, rollout};
 use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, read_recording};
 use praxis_python::{EnvSpec, PyEnv, StartError};
 use serde_json::json;
 
-use crate::support::{artefacts, house_mini, praxis};
+use crate::support::{artefacts, house_mini, praxis, run_on_fake};
 
 fn mujoco() -> PyEnv {
     PyEnv::start(&EnvSpec::mujoco()).unwrap_or_else(|e| panic!("{e}"))
@@ -25,6 +21,10 @@ fn mujoco() -> PyEnv {
 
 fn mujoco_envs() -> EnvFactory {
     EnvFactory::new("mujoco", || Ok(Box::new(mujoco()) as Box<dyn Env>))
+}
+
+fn oracle(e: &Episode) -> OraclePolicy {
+    OraclePolicy::new(e.scene.clone(), e.goal.clone(), e.feasible, e.expected_report.clone(), ActionLimits::default())
 }
 
 fn episode(id: &str) -> &'static Episode {
@@ -36,23 +36,10 @@ fn the_mujoco_backend_passes_check_env_on_every_family() {
     for family in praxis_episodes::Family::ALL {
         let e = house_mini().episodes.iter().find(|e| e.family == family && e.feasible).unwrap();
         // The oracle's actions on MuJoCo itself (its clicks name MuJoCo pixels), without the final report.
-        let mut env = mujoco();
-        let mut oracle = OraclePolicy::new(
-            e.scene.clone(),
-            e.goal.clone(),
-            e.feasible,
-            e.expected_report.clone(),
-            ActionLimits::default(),
-        );
-        let mut obs = env.reset(&e.task(), 3).unwrap();
-        let mut actions = Vec::new();
-        loop {
-            let a = oracle.next_action(&obs, &env.world_state().unwrap());
-            if matches!(a, Action::Report { .. }) || actions.len() >= e.max_steps as usize {
-                break;
-            }
-            obs = env.step(&a).unwrap().observation;
-            actions.push(a);
+        let run = rollout(&mut mujoco(), &mut oracle(e), &e.task(), 3, e.goal.as_ref(), e.max_steps);
+        let mut actions: Vec<Action> = run.steps.into_iter().map(|s| s.action).collect();
+        if matches!(actions.last(), Some(Action::Report { .. })) {
+            actions.pop(); // check_env sends its own report after the hostile actions
         }
         let mut make = || Ok(Box::new(mujoco()) as Box<dyn Env>);
         let report = check_env(&mut make, &e.task(), 3, &actions).unwrap_or_else(|x| panic!("{}: {x}", e.id));
@@ -98,13 +85,7 @@ fn open_and_close_are_actuated_and_read_back_from_the_joint() {
     // The first episode whose oracle opens something: open it, then close it again at where it now shows.
     for e in house_mini().episodes.iter().filter(|e| e.feasible) {
         let mut env = mujoco();
-        let mut oracle = OraclePolicy::new(
-            e.scene.clone(),
-            e.goal.clone(),
-            e.feasible,
-            e.expected_report.clone(),
-            ActionLimits::default(),
-        );
+        let mut oracle = oracle(e);
         let mut obs = env.reset(&e.task(), 1).unwrap();
         for _ in 0..e.max_steps {
             let a = oracle.next_action(&obs, &env.world_state().unwrap());
@@ -285,29 +266,9 @@ fn a_model_run_on_mujoco_is_recorded_and_resimulated() {
         let server = FakeModelServer::start(FakeMode::Scripted { replies, cycle: true }, Faults::default(), 0, false)
             .await
             .unwrap();
-        let mut c = ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm);
-        c.timeout_secs = 30.0;
-        let config = LoopConfig::default();
-        let mut manifest = RunManifest::new(
-            &house_mini().manifest,
-            "fake",
-            &server.base_url(),
-            ServerProfile::Vllm,
-            &config,
-            &episodes,
-        );
-        manifest.env = "mujoco".into();
-        let options = RunOptions {
-            concurrency: 1, // the script is one sequence across episodes: one at a time, each gets all four replies
-            resume: false,
-            retry_errored: false,
-            progress: false,
-            record: RecordMode::Mcap,
-            env: mujoco_envs(),
-            log_frames: None,
-        };
-        let client = Arc::new(OpenAiClient::new(c).unwrap());
-        run_pack(client, "house-mini", &episodes, &manifest, &config, dir.path(), &options).await.unwrap()
+        // One at a time: the script is one sequence across episodes, so each gets all four replies.
+        let options = RunOptions { record: RecordMode::Mcap, ..RunOptions::new(mujoco_envs()) };
+        run_on_fake(&server.base_url(), &episodes, &LoopConfig::default(), dir.path(), &options).await
     });
     for r in &report.results {
         assert_eq!(r.steps, 4, "{r:?}");

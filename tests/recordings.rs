@@ -1,17 +1,15 @@
 //! MCAP recordings: every channel read back, exact frames, crash tolerance, rescore and re-simulation.
 
-use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
 use praxis_agent::episode_loop::{LogFrames, LoopConfig};
 use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 use praxis_agent::prompt::ImageFormat;
 use praxis_agent::replay::resimulate;
-use praxis_agent::run_dir::RunManifest;
-use praxis_agent::runner::{RunOptions, run_pack};
+use praxis_agent::runner::RunOptions;
 use praxis_envs::{Action, Direction, Env};
 use praxis_episodes::record::{RecordMode, RecordingSink};
 use praxis_episodes::{McapRecorder, read_recording};
 
-use crate::support::{house, house_envs, house_mini, praxis};
+use crate::support::{house, house_envs, house_mini, praxis, run_on_fake};
 
 /// Records a few episodes (PNG frames, so they compare exactly) into `dir` and returns their ids.
 fn record(dir: &std::path::Path) -> Vec<String> {
@@ -35,27 +33,9 @@ fn record_with(dir: &std::path::Path, log_frames: Option<LogFrames>) -> Vec<Stri
         .unwrap();
         let mut config = LoopConfig::default();
         config.prompt.image_format = ImageFormat::Png;
-        let manifest = RunManifest::new(
-            &house_mini().manifest,
-            "fake",
-            &server.base_url(),
-            ServerProfile::Vllm,
-            &config,
-            &episodes,
-        );
-        let client = std::sync::Arc::new(
-            OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap(),
-        );
-        let options = RunOptions {
-            concurrency: 4,
-            resume: false,
-            retry_errored: false,
-            progress: false,
-            record: RecordMode::Mcap,
-            env: house_envs(),
-            log_frames,
-        };
-        run_pack(client, "house-mini", &episodes, &manifest, &config, dir, &options).await.unwrap();
+        let options =
+            RunOptions { concurrency: 4, record: RecordMode::Mcap, log_frames, ..RunOptions::new(house_envs()) };
+        run_on_fake(&server.base_url(), &episodes, &config, dir, &options).await;
     });
     episodes.iter().map(|e| e.id.clone()).collect()
 }

@@ -1,16 +1,13 @@
 //! Rerun recordings (feature `rerun`): written while running and from MCAP, verified by the real Rerun tool.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
 use praxis_agent::episode_loop::LoopConfig;
 use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
-use praxis_agent::run_dir::RunManifest;
-use praxis_agent::runner::{RunOptions, run_pack};
+use praxis_agent::runner::RunOptions;
 use praxis_episodes::record::RecordMode;
 
-use crate::support::{house_envs, house_mini, praxis, root};
+use crate::support::{house_envs, house_mini, praxis, root, run_on_fake};
 
 /// Entity paths a praxis .rrd must hold (the README and the viewer layout name them).
 const ENTITIES: &[&str] = &[
@@ -68,27 +65,8 @@ fn runs_write_rrd_beside_mcap_and_replay_converts_mcap_to_rrd() {
         )
         .await
         .unwrap();
-        let config = LoopConfig::default();
-        let manifest = RunManifest::new(
-            &house_mini().manifest,
-            "fake",
-            &server.base_url(),
-            ServerProfile::Vllm,
-            &config,
-            &episodes,
-        );
-        let options = RunOptions {
-            concurrency: 2,
-            resume: false,
-            retry_errored: false,
-            progress: false,
-            record: RecordMode::McapRerun,
-            env: house_envs(),
-            log_frames: None,
-        };
-        let client =
-            Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());
-        let report = run_pack(client, "house-mini", &episodes, &manifest, &config, dir.path(), &options).await.unwrap();
+        let options = RunOptions { concurrency: 2, record: RecordMode::McapRerun, ..RunOptions::new(house_envs()) };
+        let report = run_on_fake(&server.base_url(), &episodes, &LoopConfig::default(), dir.path(), &options).await;
         assert!(report.results.iter().all(|r| r.b), "{:?}", report.results);
     });
     let cli = rerun_cli();
@@ -121,27 +99,8 @@ fn spawn_without_a_viewer_is_only_a_note() {
         )
         .await
         .unwrap();
-        let config = LoopConfig::default();
-        let manifest = RunManifest::new(
-            &house_mini().manifest,
-            "fake",
-            &server.base_url(),
-            ServerProfile::Vllm,
-            &config,
-            &episodes,
-        );
-        let options = RunOptions {
-            concurrency: 1,
-            resume: false,
-            retry_errored: false,
-            progress: false,
-            record: RecordMode::Mcap,
-            env: house_envs(),
-            log_frames: None,
-        };
-        let client =
-            Arc::new(OpenAiClient::new(ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm)).unwrap());
-        run_pack(client, "house-mini", &episodes, &manifest, &config, dir.path(), &options).await.unwrap();
+        let options = RunOptions { record: RecordMode::Mcap, ..RunOptions::new(house_envs()) };
+        run_on_fake(&server.base_url(), &episodes, &LoopConfig::default(), dir.path(), &options).await;
         dir.path().join("episodes").join(format!("{}.mcap", episodes[0].id))
     });
     let out = praxis()

@@ -37,3 +37,27 @@ pub fn house() -> praxis_envs::house::HouseWorld {
 pub fn house_envs() -> praxis_envs::EnvFactory {
     praxis_envs::EnvFactory::house(praxis_envs::house::HouseConfig::default())
 }
+
+/// Runs `episodes` of house-mini against a fake model server at `base_url` into `dir`, with `config` and `options`
+/// (the manifest names `options.env`'s backend).
+pub async fn run_on_fake(
+    base_url: &str,
+    episodes: &[praxis_episodes::Episode],
+    config: &praxis_agent::episode_loop::LoopConfig,
+    dir: &std::path::Path,
+    options: &praxis_agent::runner::RunOptions,
+) -> praxis_agent::runner::RunReport {
+    use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
+    let mut manifest = praxis_agent::run_dir::RunManifest::new(
+        &house_mini().manifest,
+        "fake",
+        base_url,
+        ServerProfile::Vllm,
+        config,
+        episodes,
+    );
+    manifest.env = options.env.name().to_string();
+    let client =
+        std::sync::Arc::new(OpenAiClient::new(ClientConfig::new(base_url, "fake", ServerProfile::Vllm)).unwrap());
+    praxis_agent::runner::run_pack(client, "house-mini", episodes, &manifest, config, dir, options).await.unwrap()
+}

@@ -43,6 +43,21 @@ pub struct RunOptions {
     pub log_frames: Option<crate::episode_loop::LogFrames>,
 }
 
+impl RunOptions {
+    /// One episode at a time on `env`: a fresh run, no progress bar, nothing recorded, frames logged as sent.
+    pub fn new(env: EnvFactory) -> Self {
+        Self {
+            concurrency: 1,
+            resume: false,
+            retry_errored: false,
+            progress: false,
+            record: RecordMode::None,
+            env,
+            log_frames: None,
+        }
+    }
+}
+
 /// Why a run stopped early.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {

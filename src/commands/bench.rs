@@ -123,12 +123,8 @@ pub fn run_model(
                 RunManifest::new(&loaded.manifest, "fake", &base_url, ServerProfile::Vllm, &config, &episodes);
             let options = RunOptions {
                 concurrency: c,
-                resume: false,
-                retry_errored: false,
-                progress: false,
                 record,
-                env: praxis_envs::EnvFactory::house(HouseConfig::default()),
-                log_frames: None,
+                ..RunOptions::new(praxis_envs::EnvFactory::house(HouseConfig::default()))
             };
             let cpu0 = cpu_secs().unwrap_or(0.0);
             let t = Instant::now();
@@ -159,7 +155,7 @@ fn tempfile_dir() -> Result<std::path::PathBuf> {
 struct ExternalFake {
     child: std::process::Child,
     base_url: String,
-    _script: std::path::PathBuf,
+    script: std::path::PathBuf,
 }
 
 impl ExternalFake {
@@ -172,7 +168,7 @@ impl ExternalFake {
             .arg(&script)
             .stderr(std::process::Stdio::null())
             .spawn()?;
-        let fake = Self { child, base_url: format!("http://127.0.0.1:{port}/v1"), _script: script };
+        let fake = Self { child, base_url: format!("http://127.0.0.1:{port}/v1"), script };
         for _ in 0..200 {
             if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
                 return Ok(fake);
@@ -187,6 +183,6 @@ impl Drop for ExternalFake {
     fn drop(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
-        let _ = std::fs::remove_file(&self._script);
+        let _ = std::fs::remove_file(&self.script);
     }
 }

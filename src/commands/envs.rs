@@ -18,10 +18,10 @@ fn python_factory(spec: &str) -> Result<EnvFactory> {
     use praxis_python::{EnvSpec, PyEnv};
     let parsed = EnvSpec::parse(spec)?;
     let name = parsed.name.clone();
-    Ok(EnvFactory::new(&name.clone(), move || {
+    Ok(EnvFactory::new(&name, move || {
         PyEnv::start(&parsed)
             .map(|e| Box::new(e) as Box<dyn Env>)
-            .map_err(|e| EnvError::Backend { backend: name.clone(), message: e.to_string() })
+            .map_err(|e| EnvError::Backend { backend: parsed.name.clone(), message: e.to_string() })
     }))
 }
 

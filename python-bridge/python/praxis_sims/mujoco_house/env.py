@@ -62,6 +62,8 @@ class MujocoHouseEnv:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.options = mujoco.MjvOption()
         self.options.geomgroup[HIDDEN_GROUP] = 0
+        # Pixel coordinates of the flattened frame, made once rather than per render.
+        self.pixel_ys, self.pixel_xs = np.divmod(np.arange(width * height), width)
 
     # --- protocol -------------------------------------------------------------------------------------------
 
@@ -463,7 +465,7 @@ class MujocoHouseEnv:
         n = len(self.objects)
         counts = np.bincount(flat + 1, minlength=n + 1)[1:]
         points = {}
-        ys, xs = np.divmod(np.arange(flat.size), self.width)
+        ys, xs = self.pixel_ys, self.pixel_xs
         for i in np.nonzero(counts >= MIN_VISIBLE_PIXELS)[0]:
             mask = flat == i
             px, py = xs[mask], ys[mask]
