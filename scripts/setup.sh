@@ -1,20 +1,21 @@
 #!/usr/bin/env bash
 # One-time set-up for praxis on a fresh Debian machine. Idempotent: safe to run again.
 # - Rust crates (the built-in world needs nothing else);
-# - the Debian libraries MuJoCo's headless rendering needs (EGL through Mesa, OSMesa as the fallback);
+# - the Debian libraries MuJoCo's headless rendering needs (EGL through Mesa, OSMesa as the fallback), and cmake
+#   and nasm, which build the bundled libjpeg-turbo of `--features turbojpeg`;
 # - a Python virtual environment in .venv with the pinned packages of scripts/requirements.txt (MuJoCo, the
 #   Rerun CLI, the mcap reader), which the embedded interpreter of `--features python` finds.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo >/dev/null || { echo "setup: cargo not found: install Rust from https://rustup.rs" >&2; exit 1; }
 cargo fetch --locked
-GL_PACKAGES="libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri libosmesa6"
+PACKAGES="libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri libosmesa6 cmake nasm"
 missing=""
-for p in $GL_PACKAGES; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
+for p in $PACKAGES; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then
     SUDO=""
     [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-    echo "setup: installing$missing (MuJoCo renders headless through them)"
+    echo "setup: installing$missing (MuJoCo renders headless through the GL ones; libjpeg-turbo builds with cmake, nasm)"
     $SUDO apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends $missing >/dev/null
 fi

@@ -110,9 +110,9 @@ async fn on_env<T: Send + 'static>(
 struct Seen {
     obs: Observation,
     /// The frame encoded for the model (or why it could not be encoded).
-    encoded: Result<crate::prompt::EncodedFrame, String>,
+    encoded: Result<crate::frame_encode::EncodedFrame, String>,
     /// The frame encoded for the log, when it is kept differently from the model's copy.
-    logged: Option<Result<crate::prompt::EncodedFrame, String>>,
+    logged: Option<Result<crate::frame_encode::EncodedFrame, String>>,
     /// BLAKE3 of the frame.
     frame_blake3: String,
     world: WorldState,
@@ -125,11 +125,11 @@ fn observe(
     obs: Observation,
     valid: bool,
     reason: Option<String>,
-    format: crate::prompt::ImageFormat,
+    format: crate::frame_encode::ImageFormat,
     log: Option<LogFrames>,
 ) -> Result<Seen, String> {
-    let encoded = crate::prompt::encode_frame(&obs.frame, format);
-    let logged = log.map(|l| crate::prompt::encode_log_frame(&obs.frame, l.scale, l.jpeg_quality));
+    let encoded = crate::frame_encode::encode_frame(&obs.frame, format);
+    let logged = log.map(|l| crate::frame_encode::encode_log_frame(&obs.frame, l.scale, l.jpeg_quality));
     let frame_blake3 = obs.frame.blake3_hex();
     let world = e.world_state().map_err(|x| x.to_string())?;
     Ok(Seen { obs, encoded, logged, frame_blake3, world, valid, reason })

@@ -7,6 +7,7 @@
 pub mod client;
 pub mod episode_loop;
 pub mod fake_server;
+pub mod frame_encode;
 pub mod message;
 pub mod overlay;
 pub mod parse;

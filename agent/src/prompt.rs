@@ -3,12 +3,12 @@
 //! The templates live in `agent/prompts/` and are compiled in; their SHA-256 (over both files) is recorded in
 //! every run manifest, so a result always names the exact prompt it was produced with.
 
-use praxis_envs::Frame;
 use praxis_envs::observation::hex;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::client::{ChatMessage, Part};
+pub use crate::frame_encode::ImageFormat;
 
 /// The template version: bump when the templates change meaning.
 pub const PROMPT_VERSION: &str = "house-v1";
@@ -34,16 +34,6 @@ pub enum ObservationMode {
     Text,
     /// Both.
     Both,
-}
-
-/// How frames are encoded into data URLs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ImageFormat {
-    /// JPEG, quality 85, 4:2:0 (small; what most servers expect).
-    Jpeg,
-    /// PNG (lossless).
-    Png,
 }
 
 /// Prompt settings.
@@ -101,76 +91,6 @@ pub struct Turn<'a> {
     pub observation_text: Option<&'a str>,
     /// Why the previous reply could not be used, if it could not.
     pub reply_error: Option<&'a str>,
-}
-
-/// A frame encoded for the model (and the recording).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct EncodedFrame {
-    /// `image/jpeg` or `image/png`.
-    pub mime: &'static str,
-    /// The file bytes.
-    pub bytes: Vec<u8>,
-}
-
-impl EncodedFrame {
-    /// As a `data:` URL.
-    pub fn data_url(&self) -> String {
-        use base64::Engine;
-        format!("data:{};base64,{}", self.mime, base64::engine::general_purpose::STANDARD.encode(&self.bytes))
-    }
-
-    /// `jpeg` or `png`, as Foxglove's CompressedImage names formats.
-    pub fn format(&self) -> &'static str {
-        if self.mime == "image/png" { "png" } else { "jpeg" }
-    }
-}
-
-/// Encodes a frame as JPEG or PNG.
-pub fn encode_frame(frame: &Frame, format: ImageFormat) -> Result<EncodedFrame, String> {
-    match format {
-        ImageFormat::Png => Ok(EncodedFrame { mime: "image/png", bytes: frame.to_png().map_err(|e| e.to_string())? }),
-        // Quality 85 keeps 8 px labels legible.
-        ImageFormat::Jpeg => encode_jpeg(frame, 85),
-    }
-}
-
-/// A frame for the log only: downscaled by `scale` (a box filter; 1 keeps the size), then JPEG at `quality`.
-pub fn encode_log_frame(frame: &Frame, scale: u32, quality: u8) -> Result<EncodedFrame, String> {
-    let scale = scale.max(1);
-    if scale == 1 {
-        return encode_jpeg(frame, quality);
-    }
-    let (w, h) = (frame.width / scale, frame.height / scale);
-    let mut rgb = Vec::with_capacity((w * h * 3) as usize);
-    let n = scale * scale;
-    for y in 0..h {
-        for x in 0..w {
-            let mut sum = [0u32; 3];
-            for dy in 0..scale {
-                let row = ((y * scale + dy) * frame.width + x * scale) as usize * 3;
-                for px in frame.rgb[row..row + scale as usize * 3].chunks_exact(3) {
-                    sum[0] += u32::from(px[0]);
-                    sum[1] += u32::from(px[1]);
-                    sum[2] += u32::from(px[2]);
-                }
-            }
-            rgb.extend(sum.map(|s| ((s + n / 2) / n) as u8));
-        }
-    }
-    encode_jpeg(&Frame { width: w, height: h, rgb }, quality)
-}
-
-fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
-    let mut out = Vec::new();
-    // 4:2:0 chroma (as cameras and most JPEGs) halves the colour work.
-    let mut encoder = jpeg_encoder::Encoder::new(&mut out, quality.clamp(1, 100));
-    encoder.set_sampling_factor(jpeg_encoder::SamplingFactor::F_2_2);
-    let (w, h) = (
-        u16::try_from(frame.width).map_err(|e| e.to_string())?,
-        u16::try_from(frame.height).map_err(|e| e.to_string())?,
-    );
-    encoder.encode(&frame.rgb, w, h, jpeg_encoder::ColorType::Rgb).map_err(|e| e.to_string())?;
-    Ok(EncodedFrame { mime: "image/jpeg", bytes: out })
 }
 
 fn fill(template: &str, vars: &[(&str, String)]) -> String {

@@ -40,6 +40,8 @@ pub struct RunManifest {
     pub profile: String,
     /// Loop, prompt and decoding settings.
     pub settings: crate::episode_loop::LoopConfig,
+    /// The JPEG encoder of this build: encoders give the model different bytes for the same frame.
+    pub jpeg_encoder: String,
     /// Episode ids selected for this run, in pack order.
     pub episodes: Vec<String>,
 }
@@ -66,6 +68,7 @@ impl RunManifest {
             base_url: base_url.to_string(),
             profile: profile.as_str().to_string(),
             settings: settings.clone(),
+            jpeg_encoder: crate::frame_encode::jpeg_encoder_name().to_string(),
             episodes: episodes.iter().map(|e| e.id.clone()).collect(),
         }
     }

@@ -1,9 +1,11 @@
 //! A z-buffered triangle rasteriser writing colour and an object-id buffer together.
 
-/// Colour, inverse depth and object id per pixel.
+/// Colour and object id per pixel, rasterised in bands of rows.
 ///
-/// Rasterising is deferred: triangles write only inverse depth and a paint index; [`Canvas::resolve`] then
-/// computes each pixel's colour and id once. With geometry drawn near to far, most hidden pixels cost one compare.
+/// Rasterising is deferred: `fill_triangle` only sets a triangle up; [`Canvas::resolve`] then draws the frame one
+/// band of [`BAND_ROWS`] rows at a time (every triangle overlapping the band, in submission order), so the band's
+/// depth and paint buffers stay in the core's cache while every triangle is tested against them, and then computes
+/// each pixel's colour and id once. With geometry drawn near to far, most hidden pixels cost one compare.
 pub struct Canvas {
     /// Width in pixels.
     pub width: usize,
@@ -11,14 +13,35 @@ pub struct Canvas {
     pub height: usize,
     /// RGB8, row-major (filled by `resolve`).
     pub rgb: Vec<u8>,
-    /// 1 / depth (larger is nearer); 0 where nothing was drawn.
-    pub inv_depth: Vec<f32>,
     /// Object index + 1 per pixel; 0 for walls, floors and empty space (filled by `resolve`).
     pub ids: Vec<u16>,
-    /// Paint index + 1 per pixel, 0 for background.
-    paint_of: Vec<u16>,
+    /// The band's 1 / depth per pixel (larger is nearer); 0 where nothing was drawn.
+    band_depth: Vec<f32>,
+    /// The band's paint index + 1 per pixel, 0 for background (u32, the width of a depth, so the span loop
+    /// vectorises).
+    band_paint: Vec<u32>,
+    triangles: Vec<Triangle>,
     paints: Vec<Paint>,
     background: [u8; 3],
+}
+
+/// Rows per band: 16 x 640 pixels of depth and paint are 80 KiB, within a core's L2 with room to spare.
+pub const BAND_ROWS: usize = 16;
+
+/// A triangle set up for rasterising: counter-clockwise, with its pixel bounds and edge and depth slopes.
+#[derive(Debug, Clone, Copy)]
+struct Triangle {
+    v: [ScreenVertex; 3],
+    min_x: f32,
+    max_x: f32,
+    min_y: usize,
+    max_y: usize,
+    inv_area: f32,
+    /// d(edge function)/dx of the edges (b, c), (c, a), (a, b).
+    steps: [f32; 3],
+    /// d(1/depth)/dx.
+    diz: f32,
+    paint: u32,
 }
 
 /// What one object covers in the id buffer.
@@ -110,9 +133,10 @@ impl Canvas {
             width: 0,
             height: 0,
             rgb: Vec::new(),
-            inv_depth: Vec::new(),
             ids: Vec::new(),
-            paint_of: Vec::new(),
+            band_depth: Vec::new(),
+            band_paint: Vec::new(),
+            triangles: Vec::new(),
             paints: Vec::new(),
             background,
         };
@@ -129,10 +153,9 @@ impl Canvas {
         self.background = background;
         self.rgb.resize(n * 3, 0);
         self.ids.resize(n, 0);
-        self.inv_depth.clear();
-        self.inv_depth.resize(n, 0.0);
-        self.paint_of.clear();
-        self.paint_of.resize(n, 0);
+        self.band_depth.resize(width * BAND_ROWS, 0.0);
+        self.band_paint.resize(width * BAND_ROWS, 0);
+        self.triangles.clear();
         self.paints.clear();
     }
 
@@ -145,8 +168,8 @@ impl Canvas {
         Some(self.paints.len() as u16)
     }
 
-    /// Computes colours and ids from the paints, and counts what each object covers into `coverage` (indexed by
-    /// object id - 1).
+    /// Draws the triangles, then computes colours and ids from the paints, and counts what each object covers
+    /// into `coverage` (indexed by object id - 1).
     pub fn resolve(&mut self, coverage: &mut [Coverage]) {
         let mut rgb_of: Vec<[u8; 3]> = Vec::with_capacity(self.paints.len() + 1);
         rgb_of.push(self.background);
@@ -155,46 +178,46 @@ impl Canvas {
         id_of.push(0);
         id_of.extend(self.paints.iter().map(|p| p.id));
         let w = self.width;
-        // Runs of one paint along a row are written and counted at once: objects are mostly contiguous.
-        for (y, ((paints, ids), rgb)) in self
-            .paint_of
-            .chunks_exact(w)
-            .zip(self.ids.chunks_exact_mut(w))
-            .zip(self.rgb.chunks_exact_mut(w * 3))
-            .enumerate()
-        {
-            let mut x = 0;
-            while x < w {
-                let p = paints[x];
-                let mut end = x + 1;
-                while end < w && paints[end] == p {
-                    end += 1;
+        for y0 in (0..self.height).step_by(BAND_ROWS) {
+            let rows = BAND_ROWS.min(self.height - y0);
+            let depth = &mut self.band_depth[..rows * w];
+            let paints = &mut self.band_paint[..rows * w];
+            depth.fill(0.0);
+            paints.fill(0);
+            for t in &self.triangles {
+                if t.max_y >= y0 && t.min_y < y0 + rows {
+                    rasterise(t, y0, rows, w, depth, paints);
                 }
-                let colour = rgb_of[usize::from(p)];
-                for px in rgb[x * 3..end * 3].chunks_exact_mut(3) {
-                    px[0] = colour[0];
-                    px[1] = colour[1];
-                    px[2] = colour[2];
+            }
+            // Runs of one paint along a row are written and counted at once: objects are mostly contiguous.
+            let ids = &mut self.ids[y0 * w..(y0 + rows) * w];
+            let rgb = &mut self.rgb[y0 * w * 3..(y0 + rows) * w * 3];
+            for (r, ((paints, ids), rgb)) in
+                paints.chunks_exact(w).zip(ids.chunks_exact_mut(w)).zip(rgb.chunks_exact_mut(w * 3)).enumerate()
+            {
+                let y = (y0 + r) as u32;
+                let mut x = 0;
+                while x < w {
+                    let p = paints[x];
+                    let end = run_end(paints, x);
+                    fill_rgb(&mut rgb[x * 3..end * 3], rgb_of[p as usize]);
+                    let id = id_of[p as usize];
+                    ids[x..end].fill(id);
+                    if id != 0
+                        && let Some(c) = coverage.get_mut(usize::from(id) - 1)
+                    {
+                        c.add_run(x as u32, end as u32 - 1, y);
+                    }
+                    x = end;
                 }
-                let id = id_of[usize::from(p)];
-                ids[x..end].fill(id);
-                if id != 0
-                    && let Some(c) = coverage.get_mut(usize::from(id) - 1)
-                {
-                    c.add_run(x as u32, end as u32 - 1, y as u32);
-                }
-                x = end;
             }
         }
     }
 
-    /// Fills a triangle with depth test; pixel centres inside or on an edge are covered.
-    ///
-    /// Each row's covered span is solved from the three edge functions, so the inner loop only interpolates depth
-    /// and writes: no per-pixel inside tests.
+    /// Queues a triangle, drawn with depth test by [`Canvas::resolve`]; pixel centres inside or on an edge are
+    /// covered.
     pub fn fill_triangle(&mut self, v: [ScreenVertex; 3], paint: u16) {
         let [mut a, mut b, c] = v;
-        let edge = |p: ScreenVertex, q: ScreenVertex, x: f32, y: f32| (q.x - p.x) * (y - p.y) - (q.y - p.y) * (x - p.x);
         let mut area = edge(a, b, c.x, c.y);
         if area.abs() < 1e-6 || !area.is_finite() {
             return;
@@ -212,49 +235,134 @@ impl Canvas {
         }
         let inv_area = 1.0 / area;
         // Edge functions are linear in x: w(x) = w(x0) + step * (x - x0).
-        let edges = [(b, c), (c, a), (a, b)];
-        let steps = edges.map(|(p, q)| -(q.y - p.y));
+        let steps = [(b, c), (c, a), (a, b)].map(|(p, q)| -(q.y - p.y));
         // Inverse depth is linear in screen space too.
         let diz = (steps[0] * a.inv_z + steps[1] * b.inv_z + steps[2] * c.inv_z) * inv_area;
-        for y in (min_y as usize)..=(max_y as usize) {
-            let py = y as f32 + 0.5;
-            let x0 = min_x + 0.5;
-            let w0 = edges.map(|(p, q)| edge(p, q, x0, py));
-            // Solve each edge for the covered x range on this row.
-            let (mut lo, mut hi) = (min_x, max_x);
-            let mut empty = false;
-            for k in 0..3 {
-                let (w, s) = (w0[k], steps[k]);
-                if s > 0.0 {
-                    lo = lo.max(min_x + ceil(-w / s));
-                } else if s < 0.0 {
-                    hi = hi.min(min_x + floor(w / -s));
-                } else if w < 0.0 {
-                    empty = true;
-                }
-            }
-            if empty || hi < lo {
-                continue;
-            }
-            let (lo, hi) = (lo as usize, hi as usize);
-            let t = (lo as f32) - min_x;
-            let iz0 = ((w0[0] + steps[0] * t) * a.inv_z
-                + (w0[1] + steps[1] * t) * b.inv_z
-                + (w0[2] + steps[2] * t) * c.inv_z)
-                * inv_area;
-            let row = y * self.width;
-            let depth = &mut self.inv_depth[row + lo..=row + hi];
-            let paints = &mut self.paint_of[row + lo..=row + hi];
-            // Branch-free and indexed from the span start (an i32 index converts to f32 in one vector
-            // instruction), so the compiler can vectorise it.
-            let n = depth.len().min(paints.len());
-            for k in 0..n {
-                let iz = iz0 + diz * (k as i32 as f32);
-                let nearer = iz > depth[k];
-                depth[k] = if nearer { iz } else { depth[k] };
-                paints[k] = if nearer { paint } else { paints[k] };
+        self.triangles.push(Triangle {
+            v: [a, b, c],
+            min_x,
+            max_x,
+            min_y: min_y as usize,
+            max_y: max_y as usize,
+            inv_area,
+            steps,
+            diz,
+            paint: u32::from(paint),
+        });
+    }
+}
+
+/// The edge function of (p, q) at (x, y): positive on the inside of a counter-clockwise triangle.
+fn edge(p: ScreenVertex, q: ScreenVertex, x: f32, y: f32) -> f32 {
+    (q.x - p.x) * (y - p.y) - (q.y - p.y) * (x - p.x)
+}
+
+/// Draws the rows of `t` within the band of `rows` rows from `y0` into the band's buffers.
+///
+/// Each row's covered span is solved from the three edge functions, so the inner loop only interpolates depth
+/// and writes: no per-pixel inside tests.
+fn rasterise(t: &Triangle, y0: usize, rows: usize, w: usize, depth: &mut [f32], paints: &mut [u32]) {
+    let [a, b, c] = t.v;
+    let edges = [(b, c), (c, a), (a, b)];
+    let (min_x, max_x, steps) = (t.min_x, t.max_x, t.steps);
+    for y in t.min_y.max(y0)..=t.max_y.min(y0 + rows - 1) {
+        let py = y as f32 + 0.5;
+        let x0 = min_x + 0.5;
+        let w0 = edges.map(|(p, q)| edge(p, q, x0, py));
+        // Solve each edge for the covered x range on this row.
+        let (mut lo, mut hi) = (min_x, max_x);
+        let mut empty = false;
+        for k in 0..3 {
+            let (wk, s) = (w0[k], steps[k]);
+            if s > 0.0 {
+                lo = lo.max(min_x + ceil(-wk / s));
+            } else if s < 0.0 {
+                hi = hi.min(min_x + floor(wk / -s));
+            } else if wk < 0.0 {
+                empty = true;
             }
         }
+        if empty || hi < lo {
+            continue;
+        }
+        let (lo, hi) = (lo as usize, hi as usize);
+        let x = (lo as f32) - min_x;
+        let iz0 =
+            ((w0[0] + steps[0] * x) * a.inv_z + (w0[1] + steps[1] * x) * b.inv_z + (w0[2] + steps[2] * x) * c.inv_z)
+                * t.inv_area;
+        let row = (y - y0) * w;
+        depth_test_span(&mut depth[row + lo..=row + hi], &mut paints[row + lo..=row + hi], iz0, t.diz, t.paint);
+    }
+}
+
+/// The end (exclusive) of the run of equal paints starting at `x`: eight at a time while whole chunks match (a
+/// fixed-size compare the compiler vectorises), then one by one.
+fn run_end(paints: &[u32], x: usize) -> usize {
+    let p = paints[x];
+    let mut end = x + 1;
+    while let Some(chunk) = paints.get(end..end + 8) {
+        if chunk.iter().fold(true, |all, &q| all & (q == p)) {
+            end += 8;
+        } else {
+            break;
+        }
+    }
+    while end < paints.len() && paints[end] == p {
+        end += 1;
+    }
+    end
+}
+
+/// Fills an RGB8 run with one colour. Short runs (floor-tile edges, labels) pixel by pixel; long ones (walls,
+/// near tiles) by writing 16 pixels, then doubling the filled part with `memcpy`.
+fn fill_rgb(run: &mut [u8], colour: [u8; 3]) {
+    if run.len() <= 48 {
+        for px in run.chunks_exact_mut(3) {
+            px.copy_from_slice(&colour);
+        }
+        return;
+    }
+    for px in run[..48].chunks_exact_mut(3) {
+        px.copy_from_slice(&colour);
+    }
+    let mut filled = 48;
+    while filled < run.len() {
+        let n = filled.min(run.len() - filled);
+        run.copy_within(..n, filled);
+        filled += n;
+    }
+}
+
+/// Lane offsets 0..8 of one chunk of a span.
+const LANES: [f32; 8] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+
+/// The depth test and write along one row span: pixel `k` has inverse depth `iz0 + diz * k`.
+///
+/// Chunks of eight, branch-free, with depth and paint of the same width, so LLVM vectorises it on the baseline
+/// target (this loop is most of a frame's cost). `base + LANES[j]` is the exact integer `k` (spans are far
+/// shorter than 2^24), so every pixel gets the same depth as `iz0 + diz * k` would give it.
+fn depth_test_span(depth: &mut [f32], paints: &mut [u32], iz0: f32, diz: f32, paint: u32) {
+    let n = depth.len().min(paints.len());
+    let (depth, paints) = (&mut depth[..n], &mut paints[..n]);
+    let mut depth_chunks = depth.chunks_exact_mut(8);
+    let mut paint_chunks = paints.chunks_exact_mut(8);
+    let mut k0 = 0usize;
+    for (d, p) in (&mut depth_chunks).zip(&mut paint_chunks) {
+        let base = k0 as f32;
+        // Selects written as bit masks: LLVM turns `if` selects here into branches, masks into vector code.
+        for j in 0..8 {
+            let iz = iz0 + diz * (base + LANES[j]);
+            let mask = 0u32.wrapping_sub(u32::from(iz > d[j]));
+            d[j] = f32::from_bits((iz.to_bits() & mask) | (d[j].to_bits() & !mask));
+            p[j] = (paint & mask) | (p[j] & !mask);
+        }
+        k0 += 8;
+    }
+    for (j, (d, p)) in depth_chunks.into_remainder().iter_mut().zip(paint_chunks.into_remainder()).enumerate() {
+        let iz = iz0 + diz * ((k0 + j) as f32);
+        let nearer = iz > *d;
+        *d = if nearer { iz } else { *d };
+        *p = if nearer { paint } else { *p };
     }
 }
 
