@@ -15,7 +15,7 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     let loaded = read_pack(pack)?;
     let factory = super::envs::factory(env)?;
     let mut world = factory.make()?;
-    let mut times_us: Vec<f64> = Vec::with_capacity(steps);
+    let mut parts = Parts::default();
     let mut done = 0;
     let mut episode = 0;
     while done < steps {
@@ -32,27 +32,85 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
             let t = Instant::now();
             let step = world.step(&action)?;
             let _state = world.world_state()?;
-            times_us.push(t.elapsed().as_secs_f64() * 1e6);
-            std::hint::black_box(step.observation);
+            parts.env_us.push(micros(t));
+            parts.time_model_side(&step.observation.frame, &e.instruction);
             done += 1;
             if done >= steps {
                 break;
             }
         }
     }
-    times_us.sort_by(f64::total_cmp);
-    let pct = |p: f64| times_us[((times_us.len() as f64 - 1.0) * p) as usize];
-    let median_us = pct(0.5);
     println!(
-        "{env} step + world_state (640x480 frame), {} steps: median {:.0} us, p90 {:.0} us, p99 {:.0} us, {:.0} steps/s at the median ({}build)",
-        times_us.len(),
-        pct(0.5),
-        pct(0.9),
-        pct(0.99),
-        1e6 / median_us,
-        if cfg!(debug_assertions) { "debug " } else { "release " }
+        "{env}, {} steps of a 640x480 frame ({}build, JPEG by {}); medians, us:",
+        parts.env_us.len(),
+        if cfg!(debug_assertions) { "debug " } else { "release " },
+        praxis_agent::frame_encode::jpeg_encoder_name()
     );
+    let rows = [
+        ("env step + world_state", &mut parts.env_us),
+        ("JPEG q85 4:2:0", &mut parts.jpeg_us),
+        ("BLAKE3 of the frame", &mut parts.hash_us),
+        ("data URL (base64)", &mut parts.url_us),
+        ("request body (JSON)", &mut parts.body_us),
+    ];
+    let mut total = 0.0;
+    for (name, times) in rows {
+        times.sort_by(f64::total_cmp);
+        let pct = |p: f64| times[((times.len() as f64 - 1.0) * p) as usize];
+        total += pct(0.5);
+        println!("  {name:<24} median {:>6.0}  p90 {:>6.0}  p99 {:>6.0}", pct(0.5), pct(0.9), pct(0.99));
+    }
+    println!("  {:<24} {:>13.0}  ({:.0} steps/s of env alone at its median)", "sum of medians", total, {
+        let env = &parts.env_us;
+        1e6 / env[env.len() / 2]
+    });
     Ok(ExitCode::SUCCESS)
+}
+
+fn micros(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e6
+}
+
+/// Per-step times of what the model loop does with each frame besides stepping the env.
+#[derive(Default)]
+struct Parts {
+    env_us: Vec<f64>,
+    jpeg_us: Vec<f64>,
+    hash_us: Vec<f64>,
+    url_us: Vec<f64>,
+    body_us: Vec<f64>,
+}
+
+impl Parts {
+    fn time_model_side(&mut self, frame: &praxis_envs::Frame, instruction: &str) {
+        use praxis_agent::client::{ChatMessage, ChatRequest, Part, Sampling, ServerProfile};
+        use praxis_agent::frame_encode::{ImageFormat, encode_frame};
+        let t = Instant::now();
+        let encoded = encode_frame(frame, ImageFormat::Jpeg);
+        self.jpeg_us.push(micros(t));
+        let t = Instant::now();
+        std::hint::black_box(frame.blake3_hex());
+        self.hash_us.push(micros(t));
+        let Ok(encoded) = encoded else { return };
+        let t = Instant::now();
+        let url = encoded.data_url();
+        self.url_us.push(micros(t));
+        let request = ChatRequest {
+            messages: vec![ChatMessage {
+                role: "user",
+                parts: vec![Part::ImageUrl(url), Part::Text(instruction.into())],
+            }],
+            tools: true,
+            sampling: Sampling::default(),
+            seed: 0,
+            episode_id: String::new(),
+            step: 1,
+        };
+        let t = Instant::now();
+        let body = ServerProfile::Vllm.body("bench", &request);
+        std::hint::black_box(serde_json::to_vec(&body).map(|b| b.len()).unwrap_or(0));
+        self.body_us.push(micros(t));
+    }
 }
 
 /// Process CPU time (user + system), seconds, from /proc/self/stat (Linux).
