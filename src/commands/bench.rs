@@ -115,7 +115,12 @@ impl Parts {
 
 /// Process CPU time (user + system), seconds, from /proc/self/stat (Linux).
 fn cpu_secs() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    cpu_secs_of("self")
+}
+
+/// CPU time of process `pid` ("self" or a number), seconds.
+fn cpu_secs_of(pid: &str) -> Option<f64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
     let after = stat.rsplit_once(')')?.1;
     let fields: Vec<&str> = after.split_whitespace().collect();
     let utime: f64 = fields.get(11)?.parse().ok()?;
@@ -143,8 +148,12 @@ pub fn run_model(
     let loaded = read_pack(pack)?;
     let levels: Vec<usize> = levels.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()?;
     let runtime = tokio::runtime::Runtime::new()?;
-    println!("| C | episodes | steps | wall s | steps/s | ideal C/L | ratio | CPU ms/step |");
-    println!("|--:|--:|--:|--:|--:|--:|--:|--:|");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "| C | episodes | steps | wall s | steps/s | ideal C/L | ratio | CPU ms/step | fake server CPU ms/step | \
+         ratio bound on {cores} cores |"
+    );
+    println!("|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|");
     for c in levels {
         let episodes: Vec<_> = (0..3 * c)
             .map(|i| {
@@ -155,7 +164,7 @@ pub fn run_model(
             })
             .collect();
         let dir = tempfile_dir()?;
-        let (steps, wall, cpu) = runtime.block_on(async {
+        let (steps, wall, cpu, server_cpu) = runtime.block_on(async {
             let replies = vec![ScriptedReply::text("navigate(turn_left, 1)")];
             // Out of process, the fake server's CPU is not billed to the runtime measured here.
             let (_server, _child, base_url) = if external_fake {
@@ -184,20 +193,32 @@ pub fn run_model(
                 record,
                 ..RunOptions::new(praxis_envs::EnvFactory::house(HouseConfig::default()))
             };
-            let cpu0 = cpu_secs().unwrap_or(0.0);
+            let server_pid = _child.as_ref().map(|c| c.child.id().to_string());
+            let server_cpu = || server_pid.as_deref().and_then(cpu_secs_of);
+            let (cpu0, server0) = (cpu_secs().unwrap_or(0.0), server_cpu());
             let t = Instant::now();
             let report = run_pack(client, "bench", &episodes, &manifest, &config, &dir, &options).await?;
             let wall = t.elapsed().as_secs_f64();
-            Ok::<_, anyhow::Error>((report.steps, wall, cpu_secs().unwrap_or(0.0) - cpu0))
+            let server = server0.zip(server_cpu()).map(|(a, b)| b - a);
+            Ok::<_, anyhow::Error>((report.steps, wall, cpu_secs().unwrap_or(0.0) - cpu0, server))
         })?;
         let _ = std::fs::remove_dir_all(&dir);
         let rate = steps as f64 / wall;
         let ideal = c as f64 * 1000.0 / latency_ms.max(1) as f64;
+        let per_step_ms = |secs: f64| secs * 1000.0 / steps.max(1) as f64;
+        // With every core busy, steps/s cannot exceed cores / (CPU per step, runtime and server together).
+        let (server_ms, bound) = match server_cpu {
+            Some(s) => {
+                let bound = cores as f64 * 1000.0 / (per_step_ms(cpu) + per_step_ms(s)) / ideal;
+                (format!("{:.2}", per_step_ms(s)), format!("{:.2}", bound.min(1.0)))
+            }
+            None => ("(in process)".to_string(), "-".to_string()),
+        };
         println!(
-            "| {c} | {} | {steps} | {wall:.1} | {rate:.1} | {ideal:.1} | {:.3} | {:.2} |",
+            "| {c} | {} | {steps} | {wall:.1} | {rate:.1} | {ideal:.1} | {:.3} | {:.2} | {server_ms} | {bound} |",
             episodes.len(),
             rate / ideal,
-            cpu * 1000.0 / steps.max(1) as f64
+            per_step_ms(cpu)
         );
     }
     Ok(ExitCode::SUCCESS)
