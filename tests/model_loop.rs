@@ -376,3 +376,35 @@ async fn history_frames_send_the_frames_before_the_last_actions() {
         .collect();
     assert_eq!(urls[1], urls[0], "the oldest image of turn 2 is the frame of turn 1");
 }
+
+/// A run made by a build with another JPEG encoder (the model saw other bytes) is not resumed: the error names
+/// the encoders and the feature that picks them.
+#[tokio::test]
+async fn resume_refuses_a_run_made_with_another_jpeg_encoder() {
+    let episodes = subset(1);
+    let dir = tempfile::tempdir().unwrap();
+    let config = LoopConfig::default();
+    let mut old = manifest(&episodes, "http://127.0.0.1:9/v1", &config);
+    old.jpeg_encoder = "another encoder".into();
+    std::fs::write(dir.path().join("manifest.json"), serde_json::to_vec(&old).unwrap()).unwrap();
+    let server = FakeModelServer::start(
+        FakeMode::Scripted { replies: vec![ScriptedReply::text("report(success)")], cycle: true },
+        Faults::default(),
+        0,
+        false,
+    )
+    .await
+    .unwrap();
+    let current = manifest(&episodes, "http://127.0.0.1:9/v1", &config);
+    let options = RunOptions { resume: true, ..options(1) };
+    let client = client(&server, ServerProfile::Vllm);
+    let err = match run_pack(client, "fake", &episodes, &current, &config, dir.path(), &options).await {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a run made with another JPEG encoder was resumed"),
+    };
+    assert!(err.contains("jpeg_encoder") && err.contains("another encoder"), "{err}");
+    assert!(
+        err.contains(praxis_agent::frame_encode::jpeg_encoder_name()) && err.contains("--features turbojpeg"),
+        "{err}"
+    );
+}

@@ -40,7 +40,9 @@ pub struct RunManifest {
     pub profile: String,
     /// Loop, prompt and decoding settings.
     pub settings: crate::episode_loop::LoopConfig,
-    /// The JPEG encoder of this build: encoders give the model different bytes for the same frame.
+    /// The JPEG encoder of this build: encoders give the model different bytes for the same frame, so a run is
+    /// resumed only by a build with the same one (empty in manifests written before it was recorded).
+    #[serde(default)]
     pub jpeg_encoder: String,
     /// Episode ids selected for this run, in pack order.
     pub episodes: Vec<String>,
@@ -219,9 +221,18 @@ impl RunDir {
                     .unwrap_or_default();
                 return Err(RunDirError::Conflict(format!(
                     "cannot resume {}: the run was made with different settings ({}); use the same pack, model and \
-                     settings, or start a new run with another --out",
+                     settings{}, or start a new run with another --out",
                     path.display(),
-                    differing.join(", ")
+                    differing.join(", "),
+                    if differing.iter().any(|d| d == "jpeg_encoder") {
+                        format!(
+                            " and a build with the same JPEG encoder (the run used {:?}, this build has {:?}: build \
+                             with or without --features turbojpeg to match)",
+                            old.jpeg_encoder, manifest.jpeg_encoder
+                        )
+                    } else {
+                        String::new()
+                    }
                 )));
             }
             let (rows, repaired) = read_rows::<EpisodeResult>(&path.join("results.jsonl"))?;

@@ -12,7 +12,9 @@ use praxis_episodes::read_pack;
 use praxis_episodes::record::RecordMode;
 
 pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
+    anyhow::ensure!(steps > 0, "--steps must be at least 1");
     let loaded = read_pack(pack)?;
+    anyhow::ensure!(!loaded.episodes.is_empty(), "{} holds no episodes to step", pack.display());
     let factory = super::envs::factory(env)?;
     let mut world = factory.make()?;
     let mut parts = Parts::default();
@@ -21,7 +23,9 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     while done < steps {
         let e = &loaded.episodes[episode % loaded.episodes.len()];
         episode += 1;
+        let t = Instant::now();
         world.reset(&e.task(), 0)?;
+        parts.reset_us.push(micros(t));
         // Turns always change the view, so every timed step renders a new frame (the worst case a model sees).
         for i in 0..24 {
             let action = if i % 4 == 3 {
@@ -55,6 +59,10 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     ];
     let mut total = 0.0;
     for (name, times) in rows {
+        if times.is_empty() {
+            println!("  {name:<24} (no frames to time)");
+            continue;
+        }
         times.sort_by(f64::total_cmp);
         let pct = |p: f64| times[((times.len() as f64 - 1.0) * p) as usize];
         total += pct(0.5);
@@ -64,6 +72,9 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
         let env = &parts.env_us;
         1e6 / env[env.len() / 2]
     });
+    parts.reset_us.sort_by(f64::total_cmp);
+    let reset = parts.reset_us.get(parts.reset_us.len() / 2).copied().unwrap_or(0.0);
+    println!("  {:<24} median {reset:>6.0}  (once per episode, not in the sum)", "env reset");
     Ok(ExitCode::SUCCESS)
 }
 
@@ -74,6 +85,7 @@ fn micros(t: Instant) -> f64 {
 /// Per-step times of what the model loop does with each frame besides stepping the env.
 #[derive(Default)]
 struct Parts {
+    reset_us: Vec<f64>,
     env_us: Vec<f64>,
     jpeg_us: Vec<f64>,
     hash_us: Vec<f64>,
@@ -146,6 +158,7 @@ pub fn run_model(
     use praxis_agent::runner::{RunOptions, run_pack};
 
     let loaded = read_pack(pack)?;
+    anyhow::ensure!(!loaded.episodes.is_empty(), "{} holds no episodes to run", pack.display());
     let levels: Vec<usize> = levels.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()?;
     let runtime = tokio::runtime::Runtime::new()?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
