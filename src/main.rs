@@ -6,6 +6,7 @@ mod commands;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
+    quiet_on_closed_stdout();
     let cli = cli::Cli::parse();
     match commands::dispatch(cli) {
         Ok(code) => code,
@@ -14,4 +15,24 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::from(2)
         }
     }
+}
+
+/// `praxis bench | head` closes stdout early: `println!` then panics with a broken pipe. Exit quietly instead,
+/// as a command killed by SIGPIPE would (status 141); everything a run has finished is already on disk. Rust ignores
+/// SIGPIPE so that sockets report EPIPE as errors, which the model client and Python backends rely on, so the
+/// signal itself is left alone.
+fn quiet_on_closed_stdout() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
 }

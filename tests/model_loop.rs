@@ -157,7 +157,7 @@ async fn request_bodies_carry_exact_frames_and_each_profiles_fields() {
         reader.next_frame(&mut pixels).unwrap();
         let mut world = praxis_envs::house::HouseWorld::new(Default::default());
         let obs = praxis_envs::Env::reset(&mut world, &episodes[0].task(), 0).unwrap();
-        assert_eq!(pixels, obs.frame.rgb, "{profile:?}: the data URL decodes to the frame the world rendered");
+        assert_eq!(pixels, *obs.frame.rgb, "{profile:?}: the data URL decodes to the frame the world rendered");
         assert_eq!(body["temperature"], 0.7);
         assert_eq!(body["top_p"], 0.95);
         assert_eq!(body["max_tokens"], 16_384);

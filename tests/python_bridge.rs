@@ -215,7 +215,7 @@ fn frames_as_lists_are_converted_and_bad_frames_are_named() {
     let mut env = PyEnv::start(&EnvSpec::parse("py:praxis_sims.testing:ListFrameEnv").unwrap()).unwrap();
     let task = Task { id: "t".into(), instruction: String::new(), scene: json!({}) };
     let obs = env.reset(&task, 1).unwrap();
-    assert_eq!((obs.frame.width, obs.frame.height, obs.frame.rgb.clone()), (2, 1, vec![1, 2, 3, 4, 5, 6]));
+    assert_eq!((obs.frame.width, obs.frame.height, obs.frame.rgb.to_vec()), (2, 1, vec![1, 2, 3, 4, 5, 6]));
     assert_eq!(
         env.step(&Action::Navigate { direction: Direction::Forward, steps: 1 }).unwrap().observation.frame.width,
         640

@@ -53,10 +53,10 @@ fn recordings_read_back_with_every_channel_and_exact_frames() {
         // Replaying the actions in a fresh world gives exactly the recorded frames.
         let mut world = praxis_envs::house::HouseWorld::new(Default::default());
         let obs = world.reset(&rec.header.episode.task(), rec.header.seed).unwrap();
-        assert_eq!(decode_png(&rec.frames[0]), obs.frame.rgb, "{id}: first frame");
+        assert_eq!(decode_png(&rec.frames[0]), *obs.frame.rgb, "{id}: first frame");
         for (s, bytes) in rec.steps.iter().zip(&rec.frames[1..]) {
             let step = world.step(s.action.as_ref().unwrap()).unwrap();
-            assert_eq!(decode_png(bytes), step.observation.frame.rgb, "{id} step {}", s.step);
+            assert_eq!(decode_png(bytes), *step.observation.frame.rgb, "{id} step {}", s.step);
             let m = s.model.as_ref().expect("every step here had a model call");
             assert!(
                 m.request_text.contains("Task:") && m.raw_reply.as_deref().is_some_and(|r| r.contains("<function="))

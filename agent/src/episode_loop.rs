@@ -106,9 +106,13 @@ async fn on_env<T: Send + 'static>(
     .ok()
 }
 
-/// What the loop needs after each env call, computed on the blocking pool.
+/// What the loop needs after each env call, computed on the blocking pool. The frame itself is not kept: once
+/// encoded and hashed it is dropped there, so a rendering env can reuse its buffer for the next frame.
 struct Seen {
-    obs: Observation,
+    /// Width and height of the frame.
+    frame_size: [u32; 2],
+    /// The world's text description.
+    text: Option<String>,
     /// The frame encoded for the model (or why it could not be encoded).
     encoded: Result<crate::frame_encode::EncodedFrame, String>,
     /// The frame encoded for the log, when it is kept differently from the model's copy.
@@ -132,7 +136,8 @@ fn observe(
     let logged = log.map(|l| crate::frame_encode::encode_log_frame(&obs.frame, l.scale, l.jpeg_quality));
     let frame_blake3 = obs.frame.blake3_hex();
     let world = e.world_state().map_err(|x| x.to_string())?;
-    Ok(Seen { obs, encoded, logged, frame_blake3, world, valid, reason })
+    let frame_size = [obs.frame.width, obs.frame.height];
+    Ok(Seen { frame_size, text: obs.text, encoded, logged, frame_blake3, world, valid, reason })
 }
 
 impl Seen {
@@ -263,7 +268,7 @@ pub async fn run_model_episode<C: ModelClient>(
             predicates: atoms0,
             goal: goal0,
             agent: seen.world.agent,
-            frame_size: Some([seen.obs.frame.width, seen.obs.frame.height]),
+            frame_size: Some(seen.frame_size),
             episode: episode.clone(),
         };
         let (bytes, format) = seen.log_bytes();
@@ -274,7 +279,6 @@ pub async fn run_model_episode<C: ModelClient>(
     'episode: while steps < episode.max_steps {
         let step_no = steps + 1;
         // Prompt.
-        let obs = &seen.obs;
         let url = match &seen.encoded {
             Ok(e) => e.data_url(),
             Err(e) => {
@@ -289,7 +293,7 @@ pub async fn run_model_episode<C: ModelClient>(
             max_steps: episode.max_steps,
             history: &history,
             images: &past_images,
-            observation_text: obs.text.as_deref(),
+            observation_text: seen.text.as_deref(),
             reply_error: reply_error.as_deref(),
         };
         let (messages, prompt_text) = build_messages(&config.prompt, &turn);

@@ -71,7 +71,7 @@ pub fn encode_log_frame(frame: &Frame, scale: u32, quality: u8) -> Result<Encode
             rgb.extend(sum.map(|s| ((s + n / 2) / n) as u8));
         }
     }
-    encode_jpeg(&Frame { width: w, height: h, rgb }, quality)
+    encode_jpeg(&Frame { width: w, height: h, rgb: rgb.into() }, quality)
 }
 
 /// The JPEG encoder this build uses, as the run manifest records it.
@@ -146,15 +146,15 @@ mod tests {
                 rgb.extend(px);
             }
         }
-        let frame = Frame { width: w, height: h, rgb };
+        let frame = Frame { width: w, height: h, rgb: rgb.into() };
         let encoded = encode_jpeg(&frame, 85).unwrap();
         assert_eq!(&encoded.bytes[..2], &[0xFF, 0xD8], "starts with SOI");
         assert_eq!(encoded.format(), "jpeg");
         let pixels = zune_jpeg::JpegDecoder::new(std::io::Cursor::new(&encoded.bytes)).decode().unwrap();
         assert_eq!(pixels.len(), frame.rgb.len());
         // 4:2:0 smears colour across the red/blue edge; away from edges the frame must come back nearly exact.
-        let mean =
-            pixels.iter().zip(&frame.rgb).map(|(a, b)| f64::from(a.abs_diff(*b))).sum::<f64>() / pixels.len() as f64;
+        let mean = pixels.iter().zip(frame.rgb.iter()).map(|(a, b)| f64::from(a.abs_diff(*b))).sum::<f64>()
+            / pixels.len() as f64;
         assert!(mean < 4.0, "{}: mean channel error {mean:.2}", jpeg_encoder_name());
         for (x, y) in [(8usize, 4usize), (40, 24), (32, 44)] {
             let i = (y * w as usize + x) * 3;

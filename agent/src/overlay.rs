@@ -8,7 +8,7 @@ fn put(frame: &mut Frame, x: i64, y: i64, rgb: [u8; 3]) {
         return;
     }
     let i = (y as usize * frame.width as usize + x as usize) * 3;
-    frame.rgb[i..i + 3].copy_from_slice(&rgb);
+    std::sync::Arc::make_mut(&mut frame.rgb)[i..i + 3].copy_from_slice(&rgb);
 }
 
 /// A ring at the normalised pixel `(x, y)` (0–1000), green when the world accepted the action and red when it did

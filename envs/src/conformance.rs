@@ -273,7 +273,7 @@ mod tests {
             if self.flaw == Some("nondeterministic") {
                 shade = shade.wrapping_add(self.calls as u8);
             }
-            frame.rgb.iter_mut().for_each(|b| *b = shade);
+            std::sync::Arc::make_mut(&mut frame.rgb).iter_mut().for_each(|b| *b = shade);
             Observation { frame, text: None, step_index: self.step }
         }
     }

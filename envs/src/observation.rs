@@ -1,5 +1,7 @@
 //! What the agent perceives after each step: an RGB frame, optional text, the step index.
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 /// A packed RGB8 image, row-major from the top-left pixel.
@@ -9,9 +11,10 @@ pub struct Frame {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// `width * height * 3` bytes.
+    /// `width * height * 3` bytes, shared: an observation hands out the env's own frame without copying it, and
+    /// an env that renders (the built-in world) reuses the buffer once every observer has dropped it.
     #[serde(skip)]
-    pub rgb: Vec<u8>,
+    pub rgb: Arc<Vec<u8>>,
 }
 
 impl std::fmt::Debug for Frame {
@@ -23,7 +26,7 @@ impl std::fmt::Debug for Frame {
 impl Frame {
     /// A black frame.
     pub fn black(width: u32, height: u32) -> Self {
-        Self { width, height, rgb: vec![0; width as usize * height as usize * 3] }
+        Self { width, height, rgb: Arc::new(vec![0; width as usize * height as usize * 3]) }
     }
 
     /// BLAKE3 over width, height and pixels, lower-case hex: the identity of what the agent saw. BLAKE3 rather

@@ -10,6 +10,8 @@ mod model;
 mod overlay;
 mod raster;
 
+use std::sync::Arc;
+
 use glam::Vec3;
 
 use crate::house::geometry::heading;
@@ -205,6 +207,8 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     let (eye, yaw_steps, tilt_steps) = ([pose.x, pose.y], pose.yaw, pose.tilt);
     let (w, h) = (config.width.max(1) as usize, config.height.max(1) as usize);
     let canvas = &mut out.canvas;
+    // Render into the previous frame's buffer when no observation holds it any more (else into a new one).
+    canvas.rgb = Arc::try_unwrap(std::mem::take(&mut out.frame.rgb)).unwrap_or_default();
     canvas.reset(w, h, BACKGROUND);
     let eye3 = Vec3::new(eye[0] as f32, eye[1] as f32, CAMERA_HEIGHT_M as f32);
     let cam = Camera::new(eye3, heading(yaw_steps), f64::from(tilt_steps) * 30.0, w as u32, h as u32, config.hfov_deg);
@@ -292,7 +296,7 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     // Hand the finished pixels to the view and keep the previous frame's buffers for the next render.
     out.frame.width = w as u32;
     out.frame.height = h as u32;
-    std::mem::swap(&mut out.frame.rgb, &mut canvas.rgb);
+    out.frame.rgb = Arc::new(std::mem::take(&mut canvas.rgb));
     std::mem::swap(&mut out.ids, &mut canvas.ids);
     let (ids, coverage) = (&out.ids, &out.coverage);
     out.view_points.clear();
