@@ -207,8 +207,10 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     let (eye, yaw_steps, tilt_steps) = ([pose.x, pose.y], pose.yaw, pose.tilt);
     let (w, h) = (config.width.max(1) as usize, config.height.max(1) as usize);
     let canvas = &mut out.canvas;
-    // Render into the previous frame's buffer when no observation holds it any more (else into a new one).
+    // Render into the previous frame's buffers (its pixels only when no observation holds them any more): one
+    // frame and one id buffer per env, which matters with hundreds of envs in flight sharing the caches.
     canvas.rgb = Arc::try_unwrap(std::mem::take(&mut out.frame.rgb)).unwrap_or_default();
+    canvas.ids = std::mem::take(&mut out.ids);
     canvas.reset(w, h, BACKGROUND);
     let eye3 = Vec3::new(eye[0] as f32, eye[1] as f32, CAMERA_HEIGHT_M as f32);
     let cam = Camera::new(eye3, heading(yaw_steps), f64::from(tilt_steps) * 30.0, w as u32, h as u32, config.hfov_deg);
@@ -293,12 +295,37 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     {
         overlay::held(canvas, cov, &o.category.replace('_', " "), o.rgb());
     }
-    // Hand the finished pixels to the view and keep the previous frame's buffers for the next render.
+    // Hand the finished pixels and ids to the view; the next render takes the buffers back.
     out.frame.width = w as u32;
     out.frame.height = h as u32;
     out.frame.rgb = Arc::new(std::mem::take(&mut canvas.rgb));
-    std::mem::swap(&mut out.ids, &mut canvas.ids);
+    out.ids = std::mem::take(&mut canvas.ids);
     let (ids, coverage) = (&out.ids, &out.coverage);
     out.view_points.clear();
     out.view_points.extend(coverage.iter().enumerate().map(|(i, c)| nearest_pixel(ids, w, c, i)));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::house::generate_scene;
+
+    #[test]
+    fn buffers_no_one_holds_are_rendered_into_again_and_held_frames_are_left_alone() {
+        let scene = generate_scene(3, None);
+        let pose = GridPose { x: scene.agent.x, y: scene.agent.y, yaw: 0, tilt: 0 };
+        let config = RenderConfig::default();
+        let mut view = render(&scene, &pose, None, &config);
+        let (pixels, ids) = (view.frame.rgb.as_ptr(), view.ids.as_ptr());
+        render_into(&mut view, &scene, &GridPose { yaw: 1, ..pose }, None, &config);
+        assert_eq!(view.frame.rgb.as_ptr(), pixels, "the frame buffer is reused");
+        assert_eq!(view.ids.as_ptr(), ids, "the id buffer is reused");
+        // An observer that keeps its frame gets to keep it unchanged; the next render goes elsewhere.
+        let held = view.frame.clone();
+        let copy = held.rgb.to_vec();
+        render_into(&mut view, &scene, &GridPose { yaw: 2, ..pose }, None, &config);
+        assert_ne!(view.frame.rgb.as_ptr(), held.rgb.as_ptr());
+        assert_eq!(*held.rgb, copy);
+        assert_ne!(*view.frame.rgb, copy, "a turned view differs");
+    }
 }
