@@ -59,23 +59,26 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     ];
     let mut total = 0.0;
     for (name, times) in rows {
-        if times.is_empty() {
+        let (Some(median), Some(p90), Some(p99)) =
+            (percentile(times, 0.5), percentile(times, 0.9), percentile(times, 0.99))
+        else {
             println!("  {name:<24} (no frames to time)");
             continue;
-        }
-        times.sort_by(f64::total_cmp);
-        let pct = |p: f64| times[((times.len() as f64 - 1.0) * p) as usize];
-        total += pct(0.5);
-        println!("  {name:<24} median {:>6.0}  p90 {:>6.0}  p99 {:>6.0}", pct(0.5), pct(0.9), pct(0.99));
+        };
+        total += median;
+        println!("  {name:<24} median {median:>6.0}  p90 {p90:>6.0}  p99 {p99:>6.0}");
     }
-    println!("  {:<24} {:>13.0}  ({:.0} steps/s of env alone at its median)", "sum of medians", total, {
-        let env = &parts.env_us;
-        1e6 / env[env.len() / 2]
-    });
-    parts.reset_us.sort_by(f64::total_cmp);
-    let reset = parts.reset_us.get(parts.reset_us.len() / 2).copied().unwrap_or(0.0);
+    let env_median = percentile(&mut parts.env_us, 0.5).unwrap_or(f64::NAN);
+    println!("  {:<24} {total:>13.0}  ({:.0} steps/s of env alone at its median)", "sum of medians", 1e6 / env_median);
+    let reset = percentile(&mut parts.reset_us, 0.5).unwrap_or(0.0);
     println!("  {:<24} median {reset:>6.0}  (once per episode, not in the sum)", "env reset");
     Ok(ExitCode::SUCCESS)
+}
+
+/// The `p` quantile of `times` (sorted in place), nearest rank below; `None` when empty.
+fn percentile(times: &mut [f64], p: f64) -> Option<f64> {
+    times.sort_by(f64::total_cmp);
+    times.get(((times.len().max(1) - 1) as f64 * p) as usize).copied()
 }
 
 fn micros(t: Instant) -> f64 {
@@ -180,7 +183,7 @@ pub fn run_model(
         let (steps, wall, cpu, server_cpu) = runtime.block_on(async {
             let replies = vec![ScriptedReply::text("navigate(turn_left, 1)")];
             // Out of process, the fake server's CPU is not billed to the runtime measured here.
-            let (_server, _child, base_url) = if external_fake {
+            let (_in_process, external, base_url) = if external_fake {
                 let child = ExternalFake::start(&replies, latency_ms)?;
                 let url = child.base_url.clone();
                 (None, Some(child), url)
@@ -206,7 +209,7 @@ pub fn run_model(
                 record,
                 ..RunOptions::new(praxis_envs::EnvFactory::house(HouseConfig::default()))
             };
-            let server_pid = _child.as_ref().map(|c| c.child.id().to_string());
+            let server_pid = external.as_ref().map(|c| c.child.id().to_string());
             let server_cpu = || server_pid.as_deref().and_then(cpu_secs_of);
             let (cpu0, server0) = (cpu_secs().unwrap_or(0.0), server_cpu());
             let t = Instant::now();

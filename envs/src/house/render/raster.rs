@@ -349,21 +349,23 @@ fn depth_test_span(depth: &mut [f32], paints: &mut [u32], iz0: f32, diz: f32, pa
     let mut k0 = 0usize;
     for (d, p) in (&mut depth_chunks).zip(&mut paint_chunks) {
         let base = k0 as f32;
-        // Selects written as bit masks: LLVM turns `if` selects here into branches, masks into vector code.
         for j in 0..8 {
-            let iz = iz0 + diz * (base + LANES[j]);
-            let mask = 0u32.wrapping_sub(u32::from(iz > d[j]));
-            d[j] = f32::from_bits((iz.to_bits() & mask) | (d[j].to_bits() & !mask));
-            p[j] = (paint & mask) | (p[j] & !mask);
+            keep_nearer(iz0 + diz * (base + LANES[j]), &mut d[j], &mut p[j], paint);
         }
         k0 += 8;
     }
     for (j, (d, p)) in depth_chunks.into_remainder().iter_mut().zip(paint_chunks.into_remainder()).enumerate() {
-        let iz = iz0 + diz * ((k0 + j) as f32);
-        let nearer = iz > *d;
-        *d = if nearer { iz } else { *d };
-        *p = if nearer { paint } else { *p };
+        keep_nearer(iz0 + diz * ((k0 + j) as f32), d, p, paint);
     }
+}
+
+/// One pixel's depth test and write. The selects are bit masks: LLVM turns `if` selects here into branches,
+/// masks into vector code.
+#[inline(always)]
+fn keep_nearer(iz: f32, depth: &mut f32, paint_of: &mut u32, paint: u32) {
+    let mask = 0u32.wrapping_sub(u32::from(iz > *depth));
+    *depth = f32::from_bits((iz.to_bits() & mask) | (depth.to_bits() & !mask));
+    *paint_of = (paint & mask) | (*paint_of & !mask);
 }
 
 #[cfg(test)]
