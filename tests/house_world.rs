@@ -74,6 +74,23 @@ fn golden_render() {
     assert_eq!(id_hash, GOLDEN_IDS, "id buffer changed (visible ids {visible:?})");
 }
 
+/// A reset renders into the last episode's buffers: a world that ran another scene first gives the golden pixels
+/// and ids too (a stale pixel or id left from the earlier scene would change the hashes).
+#[test]
+fn a_reset_after_another_episode_renders_the_golden_view() {
+    let mut world = HouseWorld::new(HouseConfig::default());
+    let other = generate_scene(7, Some(3));
+    let task = Task { id: "other".into(), instruction: String::new(), scene: serde_json::to_value(&other).unwrap() };
+    world.reset(&task, 0).unwrap();
+    world.step(&Action::Navigate { direction: praxis_envs::Direction::TurnLeft, steps: 1 }).unwrap();
+    let scene = generate_scene(42, Some(2));
+    let task = Task { id: "golden".into(), instruction: String::new(), scene: serde_json::to_value(&scene).unwrap() };
+    let obs = world.reset(&task, 0).unwrap();
+    assert_eq!(obs.frame.blake3_hex(), GOLDEN_FRAME);
+    let id_bytes: Vec<u8> = world.id_buffer().unwrap().iter().flat_map(|v| v.to_le_bytes()).collect();
+    assert_eq!(hex(&Sha256::digest(&id_bytes)), GOLDEN_IDS);
+}
+
 const GOLDEN_FRAME: &str = "ccae097b3033c404d61b329ac82f5b97df0d7f526bf072ac799ffba5922a2622";
 const GOLDEN_IDS: &str = "2a23b288f34974629ae5ae1b95d9b4de9f0fd425e7c88f808a924b4275d28013";
 

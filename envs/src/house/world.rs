@@ -13,7 +13,7 @@ use crate::world_state::{AgentPose, ObjectState, WorldState};
 use super::describe::describe;
 use super::geometry::{heading, snap};
 use super::physics::{INTERACTION_RANGE_M, distance_to, interaction_blocker, is_free, placement};
-use super::render::{MIN_VISIBLE_PIXELS, RenderConfig, Rendered, render, render_into};
+use super::render::{MIN_VISIBLE_PIXELS, RenderConfig, Rendered, render_into};
 use super::scene::{Scene, Support};
 
 /// Settings of the built-in world.
@@ -220,7 +220,9 @@ impl Env for HouseWorld {
             o.support = None;
         }
         let pose = GridPose { x: start.x, y: start.y, yaw: start.yaw_steps % 12, tilt: start.tilt_steps.clamp(-1, 2) };
-        let view = render(&scene, &pose, start.held.as_deref(), &self.config.render);
+        // The last episode's view is rendered into again: its buffers are the frame's size already, so a reset
+        // renders once and allocates (and page-faults) nothing, as a step does.
+        let view = self.episode.take().map_or_else(Rendered::empty, |e| e.view);
         let mut episode = Episode { scene, pose, held: start.held, step: 0, over: false, seen: BTreeSet::new(), view };
         episode.rerender(&self.config.render);
         let obs = self.observe(&episode);

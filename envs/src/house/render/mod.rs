@@ -62,6 +62,21 @@ pub struct Rendered {
 }
 
 impl Rendered {
+    /// A 1×1 view with no buffers yet, for [`render_into`] to grow on its first frame.
+    pub fn empty() -> Self {
+        Self {
+            frame: Frame::black(1, 1),
+            ids: Vec::new(),
+            coverage: Vec::new(),
+            view_points: Vec::new(),
+            canvas: Canvas::new(1, 1, BACKGROUND),
+            faces: Vec::new(),
+            order: Vec::new(),
+            parts: Vec::new(),
+            quads: Vec::new(),
+        }
+    }
+
     /// The object index at a pixel.
     pub fn object_at(&self, x: u32, y: u32) -> Option<usize> {
         let i = y as usize * self.frame.width as usize + x as usize;
@@ -185,17 +200,7 @@ fn face_distance(face: &Face, eye: Vec3) -> f32 {
 
 /// Renders the scene from the agent's pose.
 pub fn render(scene: &Scene, pose: &GridPose, held: Option<&str>, config: &RenderConfig) -> Rendered {
-    let mut out = Rendered {
-        frame: Frame::black(1, 1),
-        ids: Vec::new(),
-        coverage: Vec::new(),
-        view_points: Vec::new(),
-        canvas: Canvas::new(1, 1, BACKGROUND),
-        faces: Vec::new(),
-        order: Vec::new(),
-        parts: Vec::new(),
-        quads: Vec::new(),
-    };
+    let mut out = Rendered::empty();
     render_into(&mut out, scene, pose, held, config);
     out
 }

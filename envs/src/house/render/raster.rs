@@ -257,42 +257,63 @@ fn edge(p: ScreenVertex, q: ScreenVertex, x: f32, y: f32) -> f32 {
     (q.x - p.x) * (y - p.y) - (q.y - p.y) * (x - p.x)
 }
 
+/// Rows whose spans are solved together: the same per-row arithmetic in lanes, which LLVM vectorises.
+const ROW_LANES: usize = 4;
+
 /// Draws the rows of `t` within the band of `rows` rows from `y0` into the band's buffers.
 ///
 /// Each row's covered span is solved from the three edge functions, so the inner loop only interpolates depth
-/// and writes: no per-pixel inside tests.
+/// and writes: no per-pixel inside tests. The spans are solved [`ROW_LANES`] rows at a time, each lane doing
+/// exactly the scalar operations of one row (so every row gets the span and depth it would get alone).
 fn rasterise(t: &Triangle, y0: usize, rows: usize, w: usize, depth: &mut [f32], paints: &mut [u32]) {
+    let (first, last) = (t.min_y.max(y0), t.max_y.min(y0 + rows - 1));
+    let mut y = first;
+    while y <= last {
+        let spans = row_spans(t, y);
+        for (j, &(lo, hi, iz0)) in spans.iter().enumerate().take(last + 1 - y) {
+            if hi < lo {
+                continue;
+            }
+            let (lo, hi) = (lo as usize, hi as usize);
+            let row = (y + j - y0) * w;
+            depth_test_span(&mut depth[row + lo..=row + hi], &mut paints[row + lo..=row + hi], iz0, t.diz, t.paint);
+        }
+        y += ROW_LANES;
+    }
+}
+
+/// The covered span (first and last pixel, empty when last < first) and the inverse depth at its first pixel, for
+/// the rows `y..y + ROW_LANES` of `t` (rows past the triangle come out empty or are ignored by the caller).
+fn row_spans(t: &Triangle, y: usize) -> [(f32, f32, f32); ROW_LANES] {
     let [a, b, c] = t.v;
     let edges = [(b, c), (c, a), (a, b)];
     let (min_x, max_x, steps) = (t.min_x, t.max_x, t.steps);
-    for y in t.min_y.max(y0)..=t.max_y.min(y0 + rows - 1) {
-        let py = y as f32 + 0.5;
-        let x0 = min_x + 0.5;
-        let w0 = edges.map(|(p, q)| edge(p, q, x0, py));
-        // Solve each edge for the covered x range on this row.
-        let (mut lo, mut hi) = (min_x, max_x);
-        let mut empty = false;
-        for k in 0..3 {
-            let (wk, s) = (w0[k], steps[k]);
+    let x0 = min_x + 0.5;
+    let py: [f32; ROW_LANES] = std::array::from_fn(|j| (y + j) as f32 + 0.5);
+    let w0: [[f32; ROW_LANES]; 3] = edges.map(|(p, q)| py.map(|py| edge(p, q, x0, py)));
+    let mut lo = [min_x; ROW_LANES];
+    let mut hi = [max_x; ROW_LANES];
+    for k in 0..3 {
+        let s = steps[k];
+        for j in 0..ROW_LANES {
+            let wk = w0[k][j];
             if s > 0.0 {
-                lo = lo.max(min_x + ceil(-wk / s));
+                lo[j] = lo[j].max(min_x + ceil(-wk / s));
             } else if s < 0.0 {
-                hi = hi.min(min_x + floor(wk / -s));
+                hi[j] = hi[j].min(min_x + floor(wk / -s));
             } else if wk < 0.0 {
-                empty = true;
+                hi[j] = -1.0; // on the wrong side of a horizontal edge: nothing on this row
             }
         }
-        if empty || hi < lo {
-            continue;
-        }
-        let (lo, hi) = (lo as usize, hi as usize);
-        let x = (lo as f32) - min_x;
-        let iz0 =
-            ((w0[0] + steps[0] * x) * a.inv_z + (w0[1] + steps[1] * x) * b.inv_z + (w0[2] + steps[2] * x) * c.inv_z)
-                * t.inv_area;
-        let row = (y - y0) * w;
-        depth_test_span(&mut depth[row + lo..=row + hi], &mut paints[row + lo..=row + hi], iz0, t.diz, t.paint);
     }
+    std::array::from_fn(|j| {
+        let x = lo[j] - min_x;
+        let iz0 = ((w0[0][j] + steps[0] * x) * a.inv_z
+            + (w0[1][j] + steps[1] * x) * b.inv_z
+            + (w0[2][j] + steps[2] * x) * c.inv_z)
+            * t.inv_area;
+        (lo[j], hi[j], iz0)
+    })
 }
 
 /// The end (exclusive) of the run of equal paints starting at `x`: eight at a time while whole chunks match (a
