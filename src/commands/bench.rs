@@ -7,7 +7,10 @@ use std::time::Instant;
 
 use anyhow::Result;
 use praxis_envs::house::HouseConfig;
-use praxis_envs::{Action, Direction, Env};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use praxis_envs::{Action, Direction, Env, EnvError};
 use praxis_episodes::read_pack;
 use praxis_episodes::record::RecordMode;
 
@@ -128,6 +131,54 @@ impl Parts {
     }
 }
 
+/// An env that adds the CPU time its calling thread spends in `reset`, `step` and `world_state` to a shared
+/// counter, so a whole run's CPU can be split into the env's part and the runtime's (prompting, encoding, HTTP).
+struct CpuTimedEnv {
+    inner: Box<dyn Env>,
+    cpu_ns: Arc<AtomicU64>,
+}
+
+impl CpuTimedEnv {
+    /// A factory of `inner`'s envs, each adding to `cpu_ns`.
+    fn factory(inner: praxis_envs::EnvFactory, cpu_ns: Arc<AtomicU64>) -> praxis_envs::EnvFactory {
+        let name = inner.name().to_string();
+        praxis_envs::EnvFactory::new(&name, move || {
+            Ok(Box::new(CpuTimedEnv { inner: inner.make()?, cpu_ns: cpu_ns.clone() }) as Box<dyn Env>)
+        })
+    }
+
+    fn timed<T>(cpu_ns: &AtomicU64, f: impl FnOnce() -> T) -> T {
+        let start = thread_cpu_ns();
+        let out = f();
+        cpu_ns.fetch_add(thread_cpu_ns().saturating_sub(start), Ordering::Relaxed);
+        out
+    }
+}
+
+impl Env for CpuTimedEnv {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    fn reset(&mut self, task: &praxis_envs::Task, seed: u64) -> Result<praxis_envs::Observation, EnvError> {
+        Self::timed(&self.cpu_ns, || self.inner.reset(task, seed))
+    }
+
+    fn step(&mut self, action: &Action) -> Result<praxis_envs::Step, EnvError> {
+        Self::timed(&self.cpu_ns, || self.inner.step(action))
+    }
+
+    fn world_state(&self) -> Result<praxis_envs::WorldState, EnvError> {
+        Self::timed(&self.cpu_ns, || self.inner.world_state())
+    }
+}
+
+/// The calling thread's CPU time, nanoseconds.
+fn thread_cpu_ns() -> u64 {
+    let t = rustix::time::clock_gettime(rustix::time::ClockId::ThreadCPUTime);
+    (t.tv_sec as u64).saturating_mul(1_000_000_000).saturating_add(t.tv_nsec as u64)
+}
+
 /// Process CPU time (user + system), seconds, from /proc/self/stat (Linux).
 fn cpu_secs() -> Option<f64> {
     cpu_secs_of("self")
@@ -152,8 +203,6 @@ pub fn run_model(
     record: RecordMode,
     external_fake: bool,
 ) -> Result<ExitCode> {
-    use std::sync::Arc;
-
     use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
     use praxis_agent::episode_loop::LoopConfig;
     use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
@@ -166,10 +215,10 @@ pub fn run_model(
     let runtime = tokio::runtime::Runtime::new()?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
-        "| C | episodes | steps | wall s | steps/s | ideal C/L | ratio | CPU ms/step | fake server CPU ms/step | \
-         ratio bound on {cores} cores |"
+        "| C | episodes | steps | wall s | steps/s | ideal C/L | ratio | CPU ms/step | of which env | of which runtime | \
+         fake server CPU ms/step | ratio bound on {cores} cores |"
     );
-    println!("|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|");
+    println!("|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|");
     for c in levels {
         let episodes: Vec<_> = (0..3 * c)
             .map(|i| {
@@ -180,6 +229,7 @@ pub fn run_model(
             })
             .collect();
         let dir = tempfile_dir()?;
+        let env_cpu_ns = Arc::new(AtomicU64::new(0));
         let (steps, wall, cpu, server_cpu) = runtime.block_on(async {
             let replies = vec![ScriptedReply::text("navigate(turn_left, 1)")];
             // Out of process, the fake server's CPU is not billed to the runtime measured here.
@@ -207,7 +257,10 @@ pub fn run_model(
             let options = RunOptions {
                 concurrency: c,
                 record,
-                ..RunOptions::new(praxis_envs::EnvFactory::house(HouseConfig::default()))
+                ..RunOptions::new(CpuTimedEnv::factory(
+                    praxis_envs::EnvFactory::house(HouseConfig::default()),
+                    env_cpu_ns.clone(),
+                ))
             };
             let server_pid = external.as_ref().map(|c| c.child.id().to_string());
             let server_cpu = || server_pid.as_deref().and_then(cpu_secs_of);
@@ -230,11 +283,16 @@ pub fn run_model(
             }
             None => ("(in process)".to_string(), "-".to_string()),
         };
+        // The env's share: its reset, step and world_state calls (rendering), timed on the threads that ran them.
+        let env_cpu = env_cpu_ns.load(Ordering::Relaxed) as f64 / 1e9;
         println!(
-            "| {c} | {} | {steps} | {wall:.1} | {rate:.1} | {ideal:.1} | {:.3} | {:.2} | {server_ms} | {bound} |",
+            "| {c} | {} | {steps} | {wall:.1} | {rate:.1} | {ideal:.1} | {:.3} | {:.2} | {:.2} | {:.2} | {server_ms} | \
+             {bound} |",
             episodes.len(),
             rate / ideal,
-            per_step_ms(cpu)
+            per_step_ms(cpu),
+            per_step_ms(env_cpu),
+            per_step_ms(cpu - env_cpu)
         );
     }
     Ok(ExitCode::SUCCESS)
