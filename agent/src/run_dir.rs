@@ -219,20 +219,21 @@ impl RunDir {
                     .as_object()
                     .map(|m| m.keys().filter(|k| a.get(*k) != b.get(*k)).cloned().collect())
                     .unwrap_or_default();
+                // The encoder is not a setting a flag changes but the build: say which build matches.
+                let encoder_hint = if old.jpeg_encoder == manifest.jpeg_encoder {
+                    String::new()
+                } else {
+                    format!(
+                        " and a build with the same JPEG encoder (the run used {:?}, this build has {:?}: build with \
+                         or without --features turbojpeg to match)",
+                        old.jpeg_encoder, manifest.jpeg_encoder
+                    )
+                };
                 return Err(RunDirError::Conflict(format!(
                     "cannot resume {}: the run was made with different settings ({}); use the same pack, model and \
-                     settings{}, or start a new run with another --out",
+                     settings{encoder_hint}, or start a new run with another --out",
                     path.display(),
                     differing.join(", "),
-                    if differing.iter().any(|d| d == "jpeg_encoder") {
-                        format!(
-                            " and a build with the same JPEG encoder (the run used {:?}, this build has {:?}: build \
-                             with or without --features turbojpeg to match)",
-                            old.jpeg_encoder, manifest.jpeg_encoder
-                        )
-                    } else {
-                        String::new()
-                    }
                 )));
             }
             let (rows, repaired) = read_rows::<EpisodeResult>(&path.join("results.jsonl"))?;

@@ -3,13 +3,12 @@
 
 use std::path::Path;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use anyhow::Result;
 use praxis_envs::house::HouseConfig;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use praxis_envs::{Action, Direction, Env, EnvError};
 use praxis_episodes::read_pack;
 use praxis_episodes::record::RecordMode;
@@ -175,16 +174,21 @@ impl Env for CpuTimedEnv {
 
 /// The calling thread's CPU time, nanoseconds.
 fn thread_cpu_ns() -> u64 {
-    let t = rustix::time::clock_gettime(rustix::time::ClockId::ThreadCPUTime);
+    clock_ns(rustix::time::ClockId::ThreadCPUTime)
+}
+
+/// This process's CPU time (user + system, every thread), seconds: the same clock family as [`thread_cpu_ns`],
+/// so the env's share can be taken from it.
+fn cpu_secs() -> Option<f64> {
+    Some(clock_ns(rustix::time::ClockId::ProcessCPUTime) as f64 / 1e9)
+}
+
+fn clock_ns(clock: rustix::time::ClockId) -> u64 {
+    let t = rustix::time::clock_gettime(clock);
     (t.tv_sec as u64).saturating_mul(1_000_000_000).saturating_add(t.tv_nsec as u64)
 }
 
-/// Process CPU time (user + system), seconds, from /proc/self/stat (Linux).
-fn cpu_secs() -> Option<f64> {
-    cpu_secs_of("self")
-}
-
-/// CPU time of process `pid` ("self" or a number), seconds.
+/// CPU time of another process (the out-of-process fake server), seconds, from /proc/PID/stat (Linux).
 fn cpu_secs_of(pid: &str) -> Option<f64> {
     let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
     let after = stat.rsplit_once(')')?.1;
