@@ -71,7 +71,7 @@ pub fn encode_log_frame(frame: &Frame, scale: u32, quality: u8) -> Result<Encode
             rgb.extend(sum.map(|s| ((s + n / 2) / n) as u8));
         }
     }
-    encode_jpeg(&Frame { width: w, height: h, rgb: rgb.into() }, quality)
+    encode_jpeg(&Frame::new(w, h, rgb), quality)
 }
 
 /// The JPEG encoder this build uses, as the run manifest records it.
@@ -146,7 +146,7 @@ mod tests {
                 rgb.extend(px);
             }
         }
-        let frame = Frame { width: w, height: h, rgb: rgb.into() };
+        let frame = Frame::new(w, h, rgb);
         let encoded = encode_jpeg(&frame, 85).unwrap();
         assert_eq!(&encoded.bytes[..2], &[0xFF, 0xD8], "starts with SOI");
         assert_eq!(encoded.format(), "jpeg");

@@ -27,6 +27,19 @@ fn main() {
             }
         }
         println!("{w}x{h}: {:.0} us per frame (buffers reused)", t.elapsed().as_secs_f64() * 1e6 / n as f64);
+        // As a run with many episodes in flight renders: each frame into another view's buffers, cold in cache.
+        let mut views: Vec<_> = (0..64).map(|_| render(&scenes[0], &pose(&scenes[0], 0), None, &config)).collect();
+        let t = Instant::now();
+        let mut n = 0;
+        for scene in &scenes {
+            for yaw in 0..12 {
+                let view = &mut views[n % 64];
+                render_into(view, scene, &pose(scene, yaw), None, &config);
+                std::hint::black_box(&view);
+                n += 1;
+            }
+        }
+        println!("{w}x{h}: {:.0} us per frame (64 views in turn)", t.elapsed().as_secs_f64() * 1e6 / n as f64);
     }
     use praxis_envs::{Action, Direction, Env, Task};
     let mut world = praxis_envs::house::HouseWorld::new(Default::default());

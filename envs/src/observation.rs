@@ -24,9 +24,14 @@ impl std::fmt::Debug for Frame {
 }
 
 impl Frame {
+    /// A frame of `width * height * 3` RGB8 bytes.
+    pub fn new(width: u32, height: u32, rgb: Vec<u8>) -> Self {
+        Self { width, height, rgb: Arc::new(rgb) }
+    }
+
     /// A black frame.
     pub fn black(width: u32, height: u32) -> Self {
-        Self { width, height, rgb: Arc::new(vec![0; width as usize * height as usize * 3]) }
+        Self::new(width, height, vec![0; width as usize * height as usize * 3])
     }
 
     /// BLAKE3 over width, height and pixels, lower-case hex: the identity of what the agent saw. BLAKE3 rather

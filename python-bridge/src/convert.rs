@@ -66,7 +66,7 @@ pub fn observation(obs: &Bound<'_, PyAny>, step_index: u32) -> Result<Observatio
         Some(t) if !t.is_none() => Some(t.extract::<String>().map_err(|_| "obs[\"text\"] must be a str or None")?),
         _ => None,
     };
-    Ok(Observation { frame: Frame { width, height, rgb: rgb.into() }, text, step_index })
+    Ok(Observation { frame: Frame::new(width, height, rgb), text, step_index })
 }
 
 /// Reads `step`'s `(obs, info)`, where `info = {"valid": bool, "reason": str | None, "done": bool}`.

@@ -1,13 +1,14 @@
 //! `HouseWorld`: the built-in world as an [`Env`].
 
 use std::collections::BTreeSet;
+use std::sync::{Arc, Weak};
 
 use crate::action::{
     Action, ActionLimits, Direction, MOVE_STEP_METRES, PIXEL_COORD_MAX, ReportStatus, TILT_MAX_DEGREES,
     TILT_MIN_DEGREES, Verb,
 };
 use crate::env::{Env, EnvError, Step, Task};
-use crate::observation::Observation;
+use crate::observation::{Frame, Observation};
 use crate::world_state::{AgentPose, ObjectState, WorldState};
 
 use super::describe::describe;
@@ -46,6 +47,27 @@ struct Episode {
     over: bool,
     seen: BTreeSet<String>,
     view: Rendered,
+    /// The last frame handed out, held weakly so that its buffers return to the render pool once the observer
+    /// drops it; an unchanged step returns it again while it lives and renders the view again after.
+    handed_out: Option<WeakFrame>,
+}
+
+/// A frame held without keeping its buffers.
+struct WeakFrame {
+    width: u32,
+    height: u32,
+    rgb: Weak<Vec<u8>>,
+}
+
+impl WeakFrame {
+    fn of(frame: &Frame) -> Self {
+        Self { width: frame.width, height: frame.height, rgb: Arc::downgrade(&frame.rgb) }
+    }
+
+    /// The frame, if its buffer has not been taken back by the pool.
+    fn upgrade(&self) -> Option<Frame> {
+        Some(Frame { width: self.width, height: self.height, rgb: self.rgb.upgrade()? })
+    }
 }
 
 /// The built-in pure-Rust house world: deterministic, no I/O, renders on the calling thread.
@@ -74,18 +96,34 @@ impl HouseWorld {
     pub fn id_buffer(&self) -> Option<&[u16]> {
         self.episode.as_ref().map(|e| e.view.ids.as_slice())
     }
-
-    fn observe(&self, e: &Episode) -> Observation {
-        Observation {
-            frame: e.view.frame.clone(),
-            text: Some(describe(&e.scene, &e.view, e.pose, e.held.as_deref())),
-            step_index: e.step,
-        }
-    }
 }
 
 impl Episode {
+    /// What the agent sees now. The frame is handed over, not kept (see `handed_out`).
+    fn observe(&mut self, config: &RenderConfig) -> Observation {
+        let frame = match self.handed_out.as_ref().and_then(WeakFrame::upgrade) {
+            Some(frame) => frame,
+            None => {
+                if self.view.frame.rgb.is_empty() {
+                    // Unchanged since the last observation, whose buffers have gone to another view: the same
+                    // state renders the same pixels.
+                    self.rerender(config);
+                }
+                let (w, h) = (self.view.frame.width, self.view.frame.height);
+                let frame = std::mem::replace(&mut self.view.frame, Frame::new(w, h, Vec::new()));
+                self.handed_out = Some(WeakFrame::of(&frame));
+                frame
+            }
+        };
+        Observation {
+            frame,
+            text: Some(describe(&self.scene, &self.view, self.pose, self.held.as_deref())),
+            step_index: self.step,
+        }
+    }
+
     fn rerender(&mut self, config: &RenderConfig) {
+        self.handed_out = None;
         render_into(&mut self.view, &self.scene, &self.pose, self.held.as_deref(), config);
         for (i, c) in self.view.coverage.iter().enumerate() {
             if c.pixels >= MIN_VISIBLE_PIXELS {
@@ -220,12 +258,21 @@ impl Env for HouseWorld {
             o.support = None;
         }
         let pose = GridPose { x: start.x, y: start.y, yaw: start.yaw_steps % 12, tilt: start.tilt_steps.clamp(-1, 2) };
-        // The last episode's view is rendered into again: its buffers are the frame's size already, so a reset
-        // renders once and allocates (and page-faults) nothing, as a step does.
+        // The last episode's view is rendered into again: its id and band buffers are the frame's size already
+        // (the pixels come from the render pool), so a reset renders once and allocates nothing, as a step does.
         let view = self.episode.take().map_or_else(Rendered::empty, |e| e.view);
-        let mut episode = Episode { scene, pose, held: start.held, step: 0, over: false, seen: BTreeSet::new(), view };
+        let mut episode = Episode {
+            scene,
+            pose,
+            held: start.held,
+            step: 0,
+            over: false,
+            seen: BTreeSet::new(),
+            view,
+            handed_out: None,
+        };
         episode.rerender(&self.config.render);
-        let obs = self.observe(&episode);
+        let obs = episode.observe(&self.config.render);
         self.episode = Some(episode);
         Ok(obs)
     }
@@ -242,8 +289,7 @@ impl Env for HouseWorld {
             e.rerender(&config.render);
         }
         let done = e.over;
-        let e = self.episode.as_ref().ok_or(EnvError::NotReset)?;
-        Ok(Step { observation: self.observe(e), valid, reason, done })
+        Ok(Step { observation: e.observe(&config.render), valid, reason, done })
     }
 
     fn world_state(&self) -> Result<WorldState, EnvError> {
@@ -286,5 +332,42 @@ impl Env for HouseWorld {
             objects,
             seen: e.seen.clone(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::action::Verb;
+    use crate::house::generate_scene;
+    use crate::house::render::pool;
+
+    /// The world hands its frame out rather than keeping it (the buffer returns to the render pool once the
+    /// observer drops it), so a step that changes nothing must give the same frame, held or not.
+    #[test]
+    fn an_unchanged_step_gives_the_same_frame_held_or_dropped() {
+        let mut world = HouseWorld::new(HouseConfig::default());
+        let scene = serde_json::to_value(generate_scene(42, Some(2))).unwrap();
+        let first = world.reset(&Task { id: "t".into(), instruction: String::new(), scene }, 0).unwrap().frame;
+        let pick_nothing = Action::InteractPixel { verb: Verb::Pick, x: 0.0, y: 0.0 };
+        let held = world.step(&pick_nothing).unwrap();
+        assert!(!held.valid, "nothing to pick in the top-left corner");
+        assert!(Arc::ptr_eq(&held.observation.frame.rgb, &first.rgb), "held: the same buffer comes back");
+        let (hash, weak) = (first.blake3_hex(), Arc::downgrade(&first.rgb));
+        drop((first, held));
+        // Take free buffers out of the pool until that one is among them (or another thread took it first):
+        // either way it has been taken, as a view rendering next would, and the world's weak copy is dead.
+        let mut taken = Vec::new();
+        while weak.upgrade().is_some() {
+            let buffer = pool::FRAMES.take(Vec::new());
+            if buffer.is_empty() {
+                break;
+            }
+            taken.push(buffer);
+        }
+        assert!(weak.upgrade().is_none());
+        let again = world.step(&pick_nothing).unwrap();
+        assert!(!again.valid);
+        assert_eq!(again.observation.frame.blake3_hex(), hash, "rendered again, the same pixels");
     }
 }

@@ -8,6 +8,7 @@
 mod camera;
 mod model;
 mod overlay;
+pub(crate) mod pool;
 mod raster;
 
 use std::sync::Arc;
@@ -212,9 +213,10 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     let (eye, yaw_steps, tilt_steps) = ([pose.x, pose.y], pose.yaw, pose.tilt);
     let (w, h) = (config.width.max(1) as usize, config.height.max(1) as usize);
     let canvas = &mut out.canvas;
-    // Render into the previous frame's buffers (its pixels only when no observation holds them any more): one
-    // frame and one id buffer per env, which matters with hundreds of envs in flight sharing the caches.
-    canvas.rgb = Arc::try_unwrap(std::mem::take(&mut out.frame.rgb)).unwrap_or_default();
+    // Pixels go into the buffer most recently freed by any view (still in cache: see `pool`), or else into this
+    // view's last one if no one holds it any more; the id buffer stays this view's own, as clicks read it later.
+    let last = std::mem::replace(&mut out.frame, Frame::black(0, 0));
+    canvas.rgb = pool::FRAMES.take(Arc::try_unwrap(last.rgb).unwrap_or_default());
     canvas.ids = std::mem::take(&mut out.ids);
     canvas.reset(w, h, BACKGROUND);
     let eye3 = Vec3::new(eye[0] as f32, eye[1] as f32, CAMERA_HEIGHT_M as f32);
@@ -303,7 +305,7 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     // Hand the finished pixels and ids to the view; the next render takes the buffers back.
     out.frame.width = w as u32;
     out.frame.height = h as u32;
-    out.frame.rgb = Arc::new(std::mem::take(&mut canvas.rgb));
+    out.frame.rgb = pool::FRAMES.give(std::mem::take(&mut canvas.rgb));
     out.ids = std::mem::take(&mut canvas.ids);
     let (ids, coverage) = (&out.ids, &out.coverage);
     out.view_points.clear();
@@ -316,16 +318,16 @@ mod tests {
     use crate::house::generate_scene;
 
     #[test]
-    fn buffers_no_one_holds_are_rendered_into_again_and_held_frames_are_left_alone() {
+    fn the_id_buffer_is_reused_and_held_frames_are_left_alone() {
         let scene = generate_scene(3, None);
         let pose = GridPose { x: scene.agent.x, y: scene.agent.y, yaw: 0, tilt: 0 };
         let config = RenderConfig::default();
         let mut view = render(&scene, &pose, None, &config);
-        let (pixels, ids) = (view.frame.rgb.as_ptr(), view.ids.as_ptr());
+        let ids = view.ids.as_ptr();
         render_into(&mut view, &scene, &GridPose { yaw: 1, ..pose }, None, &config);
-        assert_eq!(view.frame.rgb.as_ptr(), pixels, "the frame buffer is reused");
         assert_eq!(view.ids.as_ptr(), ids, "the id buffer is reused");
-        // An observer that keeps its frame gets to keep it unchanged; the next render goes elsewhere.
+        // An observer that keeps its frame gets to keep it unchanged; the next render goes elsewhere. (Which
+        // free buffer it goes to is the pool's business, tested there: other tests render at the same time.)
         let held = view.frame.clone();
         let copy = held.rgb.to_vec();
         render_into(&mut view, &scene, &GridPose { yaw: 2, ..pose }, None, &config);
