@@ -6,6 +6,8 @@
 //! guessed action. A model or env error ends the episode as `errored`; a fatal model error (one that no retry can
 //! fix) is handed up so the runner can stop the run.
 
+use std::sync::Arc;
+
 use praxis_envs::{Action, Env, Observation, Predicate, WorldState};
 use praxis_episodes::Episode;
 use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary};
@@ -232,7 +234,7 @@ pub async fn run_model_episode<C: ModelClient>(
     let mut trace: Vec<StepTrace> = Vec::new();
     let mut history: Vec<PastStep> = Vec::new();
     // Data URLs of the frames before the last `history_frames` actions, oldest first (each encoded once).
-    let mut past_images: Vec<String> = Vec::new();
+    let mut past_images: Vec<Arc<String>> = Vec::new();
     let mut goal_trace: Vec<bool> = Vec::new();
     let mut report: Option<GivenReport> = None;
     let mut error: Option<String> = None;
@@ -280,13 +282,13 @@ pub async fn run_model_episode<C: ModelClient>(
         let step_no = steps + 1;
         // Prompt.
         let url = match &seen.encoded {
-            Ok(e) => e.data_url(),
+            Ok(e) => Arc::new(e.data_url()),
             Err(e) => {
                 error = Some(format!("encoding the frame: {e}"));
                 break;
             }
         };
-        past_images.push(url);
+        past_images.push(Arc::clone(&url));
         let turn = Turn {
             instruction: &episode.instruction,
             step: step_no,
@@ -433,8 +435,12 @@ pub async fn run_model_episode<C: ModelClient>(
             trace.push(t);
             history.push(PastStep { action: action.to_string(), valid: next.valid, reason: next.reason.clone() });
             if config.prompt.history_frames > 0 {
-                if let Ok(e) = &seen.encoded {
-                    past_images.push(e.data_url());
+                // The frame this action was taken on: the prompt's for the first action of a reply, a later one
+                // for the rest of a plan.
+                match (i, &seen.encoded) {
+                    (0, _) => past_images.push(Arc::clone(&url)),
+                    (_, Ok(e)) => past_images.push(Arc::new(e.data_url())),
+                    (_, Err(_)) => {}
                 }
                 let excess = past_images.len().saturating_sub(config.prompt.history_frames);
                 past_images.drain(..excess);

@@ -209,25 +209,33 @@ fn unit_hash(parts: &[&str]) -> f64 {
     (u64::from_le_bytes(b) >> 11) as f64 / (1u64 << 53) as f64
 }
 
-async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: String) -> Response {
+async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum::body::Bytes) -> Response {
     let episode = header(&headers, "x-praxis-episode").map(str::to_string);
     let step = header(&headers, "x-praxis-step").and_then(|s| s.parse::<u32>().ok());
     let attempt = header(&headers, "x-praxis-attempt").unwrap_or("1").to_string();
-    let parsed: Value = match serde_json::from_str(&body) {
+    // The body is always checked to be JSON, but built into a value only when it is recorded: the replies do not
+    // depend on it, and a frame's data URL is ~80 KB to copy and free per request, CPU the benchmark's fake would
+    // take from the runtime it measures.
+    let parsed = if shared.record_bodies {
+        serde_json::from_slice::<Value>(&body).map(Some)
+    } else {
+        serde_json::from_slice::<serde::de::IgnoredAny>(&body).map(|_| None)
+    };
+    let parsed = match parsed {
         Ok(v) => v,
         Err(e) => {
             return (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": format!("invalid JSON: {e}")}})))
                 .into_response();
         }
     };
-    if shared.record_bodies
+    if let Some(body) = parsed
         && let Ok(mut r) = shared.recorded.lock()
     {
         r.push(RecordedRequest {
             episode: episode.clone(),
             step,
             authorized: headers.contains_key("authorization"),
-            body: parsed.clone(),
+            body,
         });
     }
     let f = shared.faults;

@@ -30,7 +30,14 @@ impl EncodedFrame {
     /// As a `data:` URL.
     pub fn data_url(&self) -> String {
         use base64::Engine;
-        format!("data:{};base64,{}", self.mime, base64::engine::general_purpose::STANDARD.encode(&self.bytes))
+        // Written in place: `format!` around `encode` would allocate and copy the ~80 KB twice.
+        let mut url =
+            String::with_capacity(19 + self.mime.len() + base64::encoded_len(self.bytes.len(), true).unwrap_or(0));
+        url.push_str("data:");
+        url.push_str(self.mime);
+        url.push_str(";base64,");
+        base64::engine::general_purpose::STANDARD.encode_string(&self.bytes, &mut url);
+        url
     }
 
     /// `jpeg` or `png`, as Foxglove's CompressedImage names formats.
@@ -100,6 +107,10 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
     thread_local! {
         // One compressor per blocking-pool thread: its set-up and buffers are reused frame after frame.
         static COMPRESSOR: RefCell<Option<turbojpeg::Compressor>> = const { RefCell::new(None) };
+        // And one output buffer of libjpeg-turbo's worst-case size, written from the start each frame (only the
+        // pages a frame reaches are ever touched): left to itself, libjpeg-turbo grows its own buffer from
+        // 4 KB by doubling, a malloc and copy each time, and the crate then copies the result out again.
+        static OUTPUT: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
     }
     let (width, height) = (frame.width as usize, frame.height as usize);
     if frame.rgb.len() != width * height * 3 {
@@ -120,14 +131,50 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
         };
         compressor.set_quality(i32::from(quality.clamp(1, 100))).map_err(|e| e.to_string())?;
         compressor.set_subsamp(turbojpeg::Subsamp::Sub2x2).map_err(|e| e.to_string())?;
-        let bytes = compressor.compress_to_vec(image).map_err(|e| e.to_string())?;
-        Ok(EncodedFrame { mime: "image/jpeg", bytes })
+        OUTPUT.with(|out| {
+            let mut out = out.borrow_mut();
+            let worst =
+                turbojpeg::compressed_buf_len(width, height, turbojpeg::Subsamp::Sub2x2).map_err(|e| e.to_string())?;
+            if out.len() < worst {
+                *out = vec![0; worst];
+            }
+            let len = compressor.compress_to_slice(image, &mut out).map_err(|e| e.to_string())?;
+            Ok(EncodedFrame { mime: "image/jpeg", bytes: out[..len].to_vec() })
+        })
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(feature = "turbojpeg")]
+    #[test]
+    fn the_reused_output_buffer_gives_the_bytes_libjpeg_turbo_allocates_itself() {
+        use praxis_envs::house::render::render;
+        use praxis_envs::house::{GridPose, RenderConfig, generate_scene};
+        let config = RenderConfig::default();
+        let (first, second) = [(3, 0), (8, 5)]
+            .map(|(seed, yaw)| {
+                let scene = generate_scene(seed, None);
+                render(&scene, &GridPose { x: scene.agent.x, y: scene.agent.y, yaw, tilt: 0 }, None, &config).frame
+            })
+            .into();
+        // Twice each, in turn, so each is also written over the other's leftovers.
+        for frame in [&first, &second, &first, &second] {
+            let mut c = turbojpeg::Compressor::new().unwrap();
+            c.set_quality(85).unwrap();
+            c.set_subsamp(turbojpeg::Subsamp::Sub2x2).unwrap();
+            let image = turbojpeg::Image {
+                pixels: frame.rgb.as_slice(),
+                width: 640,
+                pitch: 640 * 3,
+                height: 480,
+                format: turbojpeg::PixelFormat::RGB,
+            };
+            assert_eq!(encode_jpeg(frame, 85).unwrap().bytes, c.compress_to_vec(image).unwrap());
+        }
+    }
 
     #[test]
     fn jpeg_round_trips_close_to_the_frame() {

@@ -86,7 +86,7 @@ pub struct Turn<'a> {
     pub history: &'a [PastStep],
     /// Frames as data URLs, oldest first, the current one last (the loop encodes each frame once, off the
     /// async threads, and keeps the last `history_frames` earlier ones).
-    pub images: &'a [String],
+    pub images: &'a [std::sync::Arc<String>],
     /// The world's text description.
     pub observation_text: Option<&'a str>,
     /// Why the previous reply could not be used, if it could not.
@@ -159,7 +159,7 @@ pub fn build_messages(config: &PromptConfig, turn: &Turn<'_>) -> (Vec<ChatMessag
     let mut parts = Vec::new();
     if config.observation != ObservationMode::Text {
         let keep = turn.images.len().saturating_sub(config.history_frames + 1);
-        parts.extend(turn.images[keep..].iter().map(|url| Part::ImageUrl(url.clone())));
+        parts.extend(turn.images[keep..].iter().map(|url| Part::ImageUrl(std::sync::Arc::clone(url))));
     }
     parts.push(Part::Text(text.clone()));
     let messages = vec![

@@ -115,7 +115,7 @@ impl Parts {
         let request = ChatRequest {
             messages: vec![ChatMessage {
                 role: "user",
-                parts: vec![Part::ImageUrl(url), Part::Text(instruction.into())],
+                parts: vec![Part::ImageUrl(url.into()), Part::Text(instruction.into())],
             }],
             tools: true,
             sampling: Sampling::default(),
@@ -124,8 +124,7 @@ impl Parts {
             step: 1,
         };
         let t = Instant::now();
-        let body = ServerProfile::Vllm.body("bench", &request);
-        std::hint::black_box(serde_json::to_vec(&body).map(|b| b.len()).unwrap_or(0));
+        std::hint::black_box(ServerProfile::Vllm.body_bytes("bench", &request).map(|b| b.len()).unwrap_or(0));
         self.body_us.push(micros(t));
     }
 }

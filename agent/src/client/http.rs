@@ -101,7 +101,7 @@ impl OpenAiClient {
         Ok(Self { http, config })
     }
 
-    async fn attempt(&self, body: &serde_json::Value, request: &ChatRequest, attempts: u32) -> Attempt {
+    async fn attempt(&self, body: &bytes::Bytes, request: &ChatRequest, attempts: u32) -> Attempt {
         let url = format!("{}/chat/completions", self.config.base_url);
         let mut req = self
             .http
@@ -109,7 +109,8 @@ impl OpenAiClient {
             .header("x-praxis-episode", &request.episode_id)
             .header("x-praxis-step", request.step.to_string())
             .header("x-praxis-attempt", attempts.to_string())
-            .json(body);
+            .header(reqwest::header::CONTENT_TYPE, "application/json")
+            .body(body.clone());
         if let Some(key) = &self.config.api_key {
             req = req.bearer_auth(key);
         }
@@ -161,7 +162,11 @@ impl OpenAiClient {
 
 impl ModelClient for OpenAiClient {
     async fn complete(&self, request: &ChatRequest) -> Result<ModelReply, ModelError> {
-        let body = self.config.profile.body(&self.config.model, request);
+        // Serialised once; every attempt sends the same bytes.
+        let body = match self.config.profile.body_bytes(&self.config.model, request) {
+            Ok(b) => bytes::Bytes::from(b),
+            Err(e) => return Err(ModelError::Request(e.to_string())),
+        };
         let mut delays = ExponentialBuilder::default()
             .with_min_delay(Duration::from_millis(self.config.backoff_min_ms))
             .with_max_delay(Duration::from_millis(self.config.backoff_max_ms))

@@ -61,8 +61,9 @@ impl Default for Sampling {
 pub enum Part {
     /// Text.
     Text(String),
-    /// An image as a data URL (`data:image/jpeg;base64,…`).
-    ImageUrl(String),
+    /// An image as a data URL (`data:image/jpeg;base64,…`), shared: a frame's URL is ~80 KB and goes into the
+    /// request of its own turn and of the next `history_frames` turns without being copied.
+    ImageUrl(std::sync::Arc<String>),
 }
 
 /// A chat message.
@@ -140,6 +141,9 @@ pub enum ModelError {
     /// The reply was not a chat completion.
     #[error("the model server's reply is not a chat completion: {0}")]
     BadReply(String),
+    /// The request could not be written as JSON (a bug in praxis, not in the server or the pack).
+    #[error("cannot serialise the chat request: {0}")]
+    Request(String),
 }
 
 /// A chat-completions model.

@@ -45,64 +45,127 @@ impl ServerProfile {
         }
     }
 
-    /// The JSON body for `POST {base}/chat/completions`.
+    /// The JSON body for `POST {base}/chat/completions`, as a value (for tests and tools that inspect it).
     pub fn body(self, model: &str, request: &ChatRequest) -> Value {
-        let messages: Vec<Value> = request
+        serde_json::to_value(self.body_of(model, request)).unwrap_or(Value::Null)
+    }
+
+    /// The JSON body for `POST {base}/chat/completions`, serialised straight from the request. No `Value` tree is
+    /// built: each frame's data URL (~80 KB) is written into the body once instead of being copied into a tree,
+    /// out again, and freed, on every step.
+    pub fn body_bytes(self, model: &str, request: &ChatRequest) -> Result<Vec<u8>, serde_json::Error> {
+        let images: usize = request
             .messages
             .iter()
-            .map(|m| {
-                let only_text = m.parts.iter().all(|p| matches!(p, Part::Text(_)));
-                let content = if only_text {
-                    let text: Vec<&str> = m
-                        .parts
-                        .iter()
-                        .filter_map(|p| if let Part::Text(t) = p { Some(t.as_str()) } else { None })
-                        .collect();
-                    Value::String(text.join("\n"))
-                } else {
-                    Value::Array(
-                        m.parts
-                            .iter()
-                            .map(|p| match p {
-                                Part::Text(t) => json!({"type": "text", "text": t}),
-                                Part::ImageUrl(url) => json!({"type": "image_url", "image_url": {"url": url}}),
-                            })
-                            .collect(),
-                    )
-                };
-                json!({"role": m.role, "content": content})
-            })
-            .collect();
+            .flat_map(|m| &m.parts)
+            .map(|p| if let Part::ImageUrl(u) = p { u.len() } else { 0 })
+            .sum();
+        // The URLs dominate; 16 KiB covers the prompt text and the tool schema, so the buffer rarely regrows.
+        let mut out = Vec::with_capacity(images + 16 * 1024);
+        serde_json::to_writer(&mut out, &self.body_of(model, request))?;
+        Ok(out)
+    }
+
+    /// What each dialect is sent.
+    fn body_of<'a>(self, model: &'a str, request: &'a ChatRequest) -> Body<'a> {
         let s = &request.sampling;
-        let mut obj = serde_json::Map::new();
-        obj.insert("model".into(), json!(model));
-        obj.insert("messages".into(), Value::Array(messages));
-        obj.insert("temperature".into(), json!(s.temperature));
-        obj.insert("top_p".into(), json!(s.top_p));
-        obj.insert("max_tokens".into(), json!(s.max_tokens));
-        obj.insert("seed".into(), json!(request.seed));
-        if !s.stop.is_empty() {
-            obj.insert("stop".into(), json!(s.stop));
+        let extras = matches!(self, Self::Vllm | Self::Sglang | Self::Llamacpp);
+        Body {
+            chat_template_kwargs: s
+                .enable_thinking
+                .filter(|_| extras)
+                .map(|enable_thinking| TemplateKwargs { enable_thinking }),
+            max_tokens: s.max_tokens,
+            messages: request.messages.iter().map(|m| Message { role: m.role, content: Content(&m.parts) }).collect(),
+            model,
+            seed: request.seed,
+            stop: (!s.stop.is_empty()).then_some(s.stop.as_slice()),
+            temperature: s.temperature,
+            tool_choice: (request.tools && self == Self::Llamacpp).then_some("auto"),
+            tools: request.tools.then(|| &*TOOL_SCHEMA),
+            top_k: s.top_k.filter(|_| extras),
+            top_p: s.top_p,
         }
-        if let Some(k) = s.top_k
-            && matches!(self, Self::Vllm | Self::Sglang | Self::Llamacpp)
-        {
-            obj.insert("top_k".into(), json!(k));
-        }
-        if let Some(thinking) = s.enable_thinking
-            && matches!(self, Self::Vllm | Self::Sglang | Self::Llamacpp)
-        {
-            obj.insert("chat_template_kwargs".into(), json!({"enable_thinking": thinking}));
-        }
-        if request.tools {
-            obj.insert("tools".into(), tool_schema());
-            if self == Self::Llamacpp {
-                obj.insert("tool_choice".into(), json!("auto"));
-            }
-        }
-        Value::Object(obj)
     }
 }
+
+/// The request body. Fields are in alphabetical order, as `serde_json`'s map writes keys, so the bytes are those
+/// of the same body built as a `Value`.
+#[derive(Serialize)]
+struct Body<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    chat_template_kwargs: Option<TemplateKwargs>,
+    max_tokens: u32,
+    messages: Vec<Message<'a>>,
+    model: &'a str,
+    seed: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stop: Option<&'a [String]>,
+    temperature: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tool_choice: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tools: Option<&'static Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    top_k: Option<u32>,
+    top_p: f64,
+}
+
+#[derive(Serialize)]
+struct TemplateKwargs {
+    enable_thinking: bool,
+}
+
+#[derive(Serialize)]
+struct Message<'a> {
+    content: Content<'a>,
+    role: &'a str,
+}
+
+/// A message's content: one string when it is all text (joined by newlines), else a list of typed parts.
+struct Content<'a>(&'a [Part]);
+
+impl Serialize for Content<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        let texts = || self.0.iter().filter_map(|p| if let Part::Text(t) = p { Some(t.as_str()) } else { None });
+        if self.0.iter().all(|p| matches!(p, Part::Text(_))) {
+            return serializer.serialize_str(&texts().collect::<Vec<_>>().join("\n"));
+        }
+        let mut seq = serializer.serialize_seq(Some(self.0.len()))?;
+        for part in self.0 {
+            match part {
+                Part::Text(text) => seq.serialize_element(&TextPart { text, kind: "text" })?,
+                Part::ImageUrl(url) => {
+                    seq.serialize_element(&ImagePart { image_url: ImageUrl { url }, kind: "image_url" })?
+                }
+            }
+        }
+        seq.end()
+    }
+}
+
+#[derive(Serialize)]
+struct TextPart<'a> {
+    text: &'a str,
+    #[serde(rename = "type")]
+    kind: &'static str,
+}
+
+#[derive(Serialize)]
+struct ImagePart<'a> {
+    image_url: ImageUrl<'a>,
+    #[serde(rename = "type")]
+    kind: &'static str,
+}
+
+#[derive(Serialize)]
+struct ImageUrl<'a> {
+    url: &'a str,
+}
+
+/// Built once: the schema is the same for every request.
+static TOOL_SCHEMA: std::sync::LazyLock<Value> = std::sync::LazyLock::new(tool_schema);
 
 /// The tool schema for the action language.
 pub fn tool_schema() -> Value {
@@ -133,4 +196,79 @@ pub fn tool_schema() -> Value {
             }, "required": ["status"]}
         }}
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::client::{ChatMessage, Sampling};
+
+    fn request(tools: bool, stop: Vec<String>) -> ChatRequest {
+        ChatRequest {
+            messages: vec![
+                ChatMessage { role: "system", parts: vec![Part::Text("act".into()), Part::Text("well".into())] },
+                ChatMessage {
+                    role: "user",
+                    parts: vec![
+                        Part::ImageUrl(std::sync::Arc::new("data:image/jpeg;base64,AAAA".into())),
+                        Part::Text("go \"on\"".into()),
+                    ],
+                },
+            ],
+            tools,
+            sampling: Sampling { stop, ..Sampling::default() },
+            seed: 7,
+            episode_id: "e".into(),
+            step: 1,
+        }
+    }
+
+    #[test]
+    fn the_body_is_written_as_the_same_body_built_as_a_value_would_be() {
+        // The body as a JSON value per dialect, written the way serde_json writes a map (keys sorted): the bytes
+        // sent must be exactly these.
+        let messages = json!([
+            {"role": "system", "content": "act\nwell"},
+            {"role": "user", "content": [
+                {"type": "image_url", "image_url": {"url": "data:image/jpeg;base64,AAAA"}},
+                {"type": "text", "text": "go \"on\""}
+            ]}
+        ]);
+        let common = |tools: bool, stop: bool| {
+            let mut v = json!({"model": "m", "messages": messages, "temperature": 0.7, "top_p": 0.95,
+                "max_tokens": 16_384, "seed": 7});
+            if stop {
+                v["stop"] = json!(["</s>"]);
+            }
+            if tools {
+                v["tools"] = tool_schema();
+            }
+            v
+        };
+        for profile in [
+            ServerProfile::Vllm,
+            ServerProfile::Sglang,
+            ServerProfile::Llamacpp,
+            ServerProfile::Ollama,
+            ServerProfile::Openai,
+        ] {
+            for (tools, stop) in [(true, false), (false, true)] {
+                let mut want = common(tools, stop);
+                if matches!(profile, ServerProfile::Vllm | ServerProfile::Sglang | ServerProfile::Llamacpp) {
+                    want["top_k"] = json!(20);
+                    want["chat_template_kwargs"] = json!({"enable_thinking": true});
+                }
+                if tools && profile == ServerProfile::Llamacpp {
+                    want["tool_choice"] = json!("auto");
+                }
+                let stop = if stop { vec!["</s>".to_string()] } else { Vec::new() };
+                let got = profile.body_bytes("m", &request(tools, stop)).unwrap();
+                assert_eq!(
+                    String::from_utf8(got).unwrap(),
+                    serde_json::to_string(&want).unwrap(),
+                    "{profile:?}, tools {tools}"
+                );
+            }
+        }
+    }
 }
