@@ -93,8 +93,8 @@ impl HouseWorld {
     }
 
     /// The object-id buffer of the current view: scene object index + 1 per pixel, 0 for none.
-    pub fn id_buffer(&self) -> Option<&[u16]> {
-        self.episode.as_ref().map(|e| e.view.ids.as_slice())
+    pub fn id_buffer(&self) -> Option<Vec<u16>> {
+        self.episode.as_ref().map(|e| e.view.ids.to_dense())
     }
 }
 

@@ -6,6 +6,7 @@
 //! be clicked.
 
 mod camera;
+mod id_runs;
 mod model;
 mod overlay;
 pub(crate) mod pool;
@@ -21,6 +22,7 @@ use crate::house::scene::Scene;
 use crate::house::world::GridPose;
 use crate::observation::Frame;
 use camera::Camera;
+pub use id_runs::IdRuns;
 pub use raster::Coverage;
 use raster::{Canvas, Paint};
 
@@ -48,8 +50,8 @@ pub const MIN_VISIBLE_PIXELS: u32 = 12;
 pub struct Rendered {
     /// The RGB image.
     pub frame: Frame,
-    /// Object index + 1 per pixel (index into `Scene::objects`), 0 for none.
-    pub ids: Vec<u16>,
+    /// Object index + 1 per pixel (index into `Scene::objects`), 0 for none, as runs per row.
+    pub ids: IdRuns,
     /// Coverage per object index, after overlays.
     pub coverage: Vec<Coverage>,
     /// A visible pixel per object index (see [`Rendered::view_point`]).
@@ -67,7 +69,7 @@ impl Rendered {
     pub fn empty() -> Self {
         Self {
             frame: Frame::black(1, 1),
-            ids: Vec::new(),
+            ids: IdRuns::default(),
             coverage: Vec::new(),
             view_points: Vec::new(),
             canvas: Canvas::new(1, 1, BACKGROUND),
@@ -80,10 +82,9 @@ impl Rendered {
 
     /// The object index at a pixel.
     pub fn object_at(&self, x: u32, y: u32) -> Option<usize> {
-        let i = y as usize * self.frame.width as usize + x as usize;
-        match self.ids.get(i) {
-            Some(0) | None => None,
-            Some(id) => Some(usize::from(*id) - 1),
+        match self.ids.get(x as usize, y as usize) {
+            0 => None,
+            id => Some(usize::from(id) - 1),
         }
     }
 
@@ -217,7 +218,7 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     // view's last one if no one holds it any more; the id buffer stays this view's own, as clicks read it later.
     let last = std::mem::replace(&mut out.frame, Frame::black(0, 0));
     canvas.rgb = pool::FRAMES.take(Arc::try_unwrap(last.rgb).unwrap_or_default());
-    canvas.ids = std::mem::take(&mut out.ids);
+    canvas.ids = pool::IDS.take(Vec::new());
     canvas.reset(w, h, BACKGROUND);
     let eye3 = Vec3::new(eye[0] as f32, eye[1] as f32, CAMERA_HEIGHT_M as f32);
     let cam = Camera::new(eye3, heading(yaw_steps), f64::from(tilt_steps) * 30.0, w as u32, h as u32, config.hfov_deg);
@@ -306,10 +307,11 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     out.frame.width = w as u32;
     out.frame.height = h as u32;
     out.frame.rgb = pool::FRAMES.give(std::mem::take(&mut canvas.rgb));
-    out.ids = std::mem::take(&mut canvas.ids);
-    let (ids, coverage) = (&out.ids, &out.coverage);
+    let ids = std::mem::take(&mut canvas.ids);
     out.view_points.clear();
-    out.view_points.extend(coverage.iter().enumerate().map(|(i, c)| nearest_pixel(ids, w, c, i)));
+    out.view_points.extend(out.coverage.iter().enumerate().map(|(i, c)| nearest_pixel(&ids, w, c, i)));
+    out.ids.fill_from(&ids, w);
+    drop(pool::IDS.give(ids));
 }
 
 #[cfg(test)]
@@ -318,14 +320,12 @@ mod tests {
     use crate::house::generate_scene;
 
     #[test]
-    fn the_id_buffer_is_reused_and_held_frames_are_left_alone() {
+    fn held_frames_are_left_alone() {
         let scene = generate_scene(3, None);
         let pose = GridPose { x: scene.agent.x, y: scene.agent.y, yaw: 0, tilt: 0 };
         let config = RenderConfig::default();
         let mut view = render(&scene, &pose, None, &config);
-        let ids = view.ids.as_ptr();
         render_into(&mut view, &scene, &GridPose { yaw: 1, ..pose }, None, &config);
-        assert_eq!(view.ids.as_ptr(), ids, "the id buffer is reused");
         // An observer that keeps its frame gets to keep it unchanged; the next render goes elsewhere. (Which
         // free buffer it goes to is the pool's business, tested there: other tests render at the same time.)
         let held = view.frame.clone();
@@ -334,5 +334,24 @@ mod tests {
         assert_ne!(view.frame.rgb.as_ptr(), held.rgb.as_ptr());
         assert_eq!(*held.rgb, copy);
         assert_ne!(*view.frame.rgb, copy, "a turned view differs");
+    }
+
+    #[test]
+    fn the_object_at_each_pixel_comes_from_the_runs_as_from_the_dense_buffer() {
+        let scene = generate_scene(5, None);
+        let view = render(
+            &scene,
+            &GridPose { x: scene.agent.x, y: scene.agent.y, yaw: 3, tilt: 0 },
+            None,
+            &RenderConfig::default(),
+        );
+        let dense = view.ids.to_dense();
+        assert_eq!(dense.len(), 640 * 480);
+        assert!(dense.iter().any(|&id| id != 0), "some object is in view");
+        for (i, &id) in dense.iter().enumerate() {
+            let want = (id != 0).then(|| usize::from(id) - 1);
+            assert_eq!(view.object_at((i % 640) as u32, (i / 640) as u32), want, "pixel {i}");
+        }
+        assert_eq!(view.object_at(640, 0), None);
     }
 }

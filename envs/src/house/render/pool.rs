@@ -20,14 +20,17 @@ use std::sync::{Arc, Mutex};
 const MAX_KEPT: usize = 64;
 
 /// The pool every house view takes its RGB buffer from.
-pub static FRAMES: BufferPool = BufferPool::new();
+pub static FRAMES: BufferPool<u8> = BufferPool::new();
+/// The pool of dense id buffers frames are rendered with; a view keeps only its runs (`IdRuns`), so these are
+/// free again as soon as the frame is done.
+pub static IDS: BufferPool<u16> = BufferPool::new();
 
-/// Byte buffers, each either free (held by the pool alone) or held by observers too; most recently given last.
-pub struct BufferPool {
-    kept: Mutex<Vec<Arc<Vec<u8>>>>,
+/// Buffers, each either free (held by the pool alone) or held by observers too; most recently given last.
+pub struct BufferPool<T> {
+    kept: Mutex<Vec<Arc<Vec<T>>>>,
 }
 
-impl BufferPool {
+impl<T> BufferPool<T> {
     /// An empty pool.
     pub const fn new() -> Self {
         Self { kept: Mutex::new(Vec::new()) }
@@ -36,7 +39,7 @@ impl BufferPool {
     /// A buffer no one else holds, the most recently given first, as its contents (the caller resizes and
     /// writes it, then hands it back with [`BufferPool::give`]); `own`, the caller's previous buffer, when none
     /// is free (callers that keep their frames, such as tests holding many views).
-    pub fn take(&self, own: Vec<u8>) -> Vec<u8> {
+    pub fn take(&self, own: Vec<T>) -> Vec<T> {
         let Ok(mut kept) = self.kept.lock() else { return own };
         // Weak references do not hold a buffer: their holder (a world keeping its last frame in case the next
         // step changes nothing) finds it gone and renders again.
@@ -46,7 +49,7 @@ impl BufferPool {
 
     /// Wraps a written buffer for observers and keeps a reference, so it returns to [`BufferPool::take`] once
     /// they drop it.
-    pub fn give(&self, buffer: Vec<u8>) -> Arc<Vec<u8>> {
+    pub fn give(&self, buffer: Vec<T>) -> Arc<Vec<T>> {
         let shared = Arc::new(buffer);
         if let Ok(mut kept) = self.kept.lock() {
             if kept.len() >= MAX_KEPT {
@@ -65,7 +68,7 @@ mod tests {
 
     #[test]
     fn a_dropped_buffer_is_handed_out_again_and_a_held_one_is_not() {
-        let pool = BufferPool::new();
+        let pool = BufferPool::<u8>::new();
         let held = pool.give(vec![1; 4096]);
         let dropped = pool.give(vec![2; 4096]);
         let dropped_at = dropped.as_ptr();
