@@ -4,6 +4,8 @@
 //! cache); what a view needs afterwards, the object under a clicked pixel, is read from these runs. A 640x480 view holds a few thousand runs (tens of KB) instead of a 600 KB buffer per env that each frame
 //! would write cold.
 
+use super::raster::run_end;
+
 /// Runs of equal ids, row by row.
 #[derive(Debug, Clone, Default)]
 pub struct IdRuns {
@@ -59,24 +61,6 @@ impl IdRuns {
         }
         out
     }
-}
-
-/// The end (exclusive) of the run of equal ids starting at `x`: sixteen at a time while whole chunks match (a
-/// fixed-size compare the compiler vectorises), then one by one.
-fn run_end(row: &[u16], x: usize) -> usize {
-    let id = row[x];
-    let mut end = x + 1;
-    while let Some(chunk) = row.get(end..end + 16) {
-        if chunk.iter().fold(true, |all, &q| all & (q == id)) {
-            end += 16;
-        } else {
-            break;
-        }
-    }
-    while end < row.len() && row[end] == id {
-        end += 1;
-    }
-    end
 }
 
 #[cfg(test)]

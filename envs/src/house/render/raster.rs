@@ -316,19 +316,19 @@ fn row_spans(t: &Triangle, y: usize) -> [(f32, f32, f32); ROW_LANES] {
     })
 }
 
-/// The end (exclusive) of the run of equal paints starting at `x`: eight at a time while whole chunks match (a
-/// fixed-size compare the compiler vectorises), then one by one.
-fn run_end(paints: &[u32], x: usize) -> usize {
-    let p = paints[x];
+/// The end (exclusive) of the run of equal values (paints, ids) starting at `x`: eight at a time while whole
+/// chunks match (a fixed-size compare the compiler vectorises), then one by one.
+pub(super) fn run_end<T: Copy + PartialEq>(values: &[T], x: usize) -> usize {
+    let p = values[x];
     let mut end = x + 1;
-    while let Some(chunk) = paints.get(end..end + 8) {
+    while let Some(chunk) = values.get(end..end + 8) {
         if chunk.iter().fold(true, |all, &q| all & (q == p)) {
             end += 8;
         } else {
             break;
         }
     }
-    while end < paints.len() && paints[end] == p {
+    while end < values.len() && values[end] == p {
         end += 1;
     }
     end
