@@ -45,11 +45,6 @@ impl ServerProfile {
         }
     }
 
-    /// The JSON body for `POST {base}/chat/completions`, as a value (for tests and tools that inspect it).
-    pub fn body(self, model: &str, request: &ChatRequest) -> Value {
-        serde_json::to_value(self.body_of(model, request)).unwrap_or(Value::Null)
-    }
-
     /// The JSON body for `POST {base}/chat/completions`, serialised straight from the request. No `Value` tree is
     /// built: each frame's data URL (~80 KB) is written into the body once instead of being copied into a tree,
     /// out again, and freed, on every step.
@@ -128,9 +123,10 @@ struct Content<'a>(&'a [Part]);
 impl Serialize for Content<'_> {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeSeq;
-        let texts = || self.0.iter().filter_map(|p| if let Part::Text(t) = p { Some(t.as_str()) } else { None });
         if self.0.iter().all(|p| matches!(p, Part::Text(_))) {
-            return serializer.serialize_str(&texts().collect::<Vec<_>>().join("\n"));
+            let texts: Vec<&str> =
+                self.0.iter().filter_map(|p| if let Part::Text(t) = p { Some(t.as_str()) } else { None }).collect();
+            return serializer.serialize_str(&texts.join("\n"));
         }
         let mut seq = serializer.serialize_seq(Some(self.0.len()))?;
         for part in self.0 {

@@ -104,9 +104,9 @@ impl Episode {
         let frame = match self.handed_out.as_ref().and_then(WeakFrame::upgrade) {
             Some(frame) => frame,
             None => {
-                if self.view.frame.rgb.is_empty() {
-                    // Unchanged since the last observation, whose buffers have gone to another view: the same
-                    // state renders the same pixels.
+                if self.handed_out.is_some() {
+                    // Unchanged since the last observation, whose buffer has gone to another view: the same state
+                    // renders the same pixels.
                     self.rerender(config);
                 }
                 let (w, h) = (self.view.frame.width, self.view.frame.height);
@@ -258,8 +258,9 @@ impl Env for HouseWorld {
             o.support = None;
         }
         let pose = GridPose { x: start.x, y: start.y, yaw: start.yaw_steps % 12, tilt: start.tilt_steps.clamp(-1, 2) };
-        // The last episode's view is rendered into again: its id and band buffers are the frame's size already
-        // (the pixels come from the render pool), so a reset renders once and allocates nothing, as a step does.
+        // The last episode's view is rendered into again: its band buffers and run lists are the frame's size
+        // already (pixels and dense ids come from the render pool), so a reset renders once and allocates nothing,
+        // as a step does.
         let view = self.episode.take().map_or_else(Rendered::empty, |e| e.view);
         let mut episode = Episode {
             scene,

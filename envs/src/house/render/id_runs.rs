@@ -1,8 +1,9 @@
 //! The object-id buffer as a view keeps it between steps: runs of one id per row.
 //!
 //! Rendering writes ids per pixel into a dense buffer from the render pool (the one most recently freed, still in
-//! cache); what a view needs afterwards, the object under a clicked pixel, is read from these runs. A 640x480 view holds a few thousand runs (tens of KB) instead of a 600 KB buffer per env that each frame
-//! would write cold.
+//! cache); what a view needs afterwards, the object under a clicked pixel, is read from these runs. A 640x480
+//! view holds a few thousand runs (tens of KB) instead of a 600 KB buffer per env that each frame would write
+//! cold.
 
 use super::raster::run_end;
 

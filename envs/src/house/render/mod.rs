@@ -214,8 +214,8 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     let (eye, yaw_steps, tilt_steps) = ([pose.x, pose.y], pose.yaw, pose.tilt);
     let (w, h) = (config.width.max(1) as usize, config.height.max(1) as usize);
     let canvas = &mut out.canvas;
-    // Pixels go into the buffer most recently freed by any view (still in cache: see `pool`), or else into this
-    // view's last one if no one holds it any more; the id buffer stays this view's own, as clicks read it later.
+    // Pixels and ids go into the buffers most recently freed by any view (still in cache: see `pool`); pixels fall
+    // back to this view's last buffer if no one holds it any more. The view keeps only the ids' runs.
     let last = std::mem::replace(&mut out.frame, Frame::black(0, 0));
     canvas.rgb = pool::FRAMES.take(Arc::try_unwrap(last.rgb).unwrap_or_default());
     canvas.ids = pool::IDS.take(Vec::new());
@@ -303,7 +303,8 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     {
         overlay::held(canvas, cov, &o.category.replace('_', " "), o.rgb());
     }
-    // Hand the finished pixels and ids to the view; the next render takes the buffers back.
+    // Hand the finished pixels to the view (the pool gets them back once observers drop them) and keep the ids as
+    // runs; the dense ids go straight back to the pool.
     out.frame.width = w as u32;
     out.frame.height = h as u32;
     out.frame.rgb = pool::FRAMES.give(std::mem::take(&mut canvas.rgb));
@@ -311,7 +312,7 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     out.view_points.clear();
     out.view_points.extend(out.coverage.iter().enumerate().map(|(i, c)| nearest_pixel(&ids, w, c, i)));
     out.ids.fill_from(&ids, w);
-    drop(pool::IDS.give(ids));
+    pool::IDS.put(ids);
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! Frame buffers shared by every view in the process, handed out most recently used first.
+//! Pixel and id buffers shared by every view in the process, handed out most recently used first.
 //!
 //! With hundreds of episodes in flight, a buffer per env means each render writes 0.9 MB of pixels that have
 //! left the cache since that env's last step (`render_cost`: 64 views rendered in turn cost ~24 % more per frame
@@ -45,6 +45,11 @@ impl<T> BufferPool<T> {
         // step changes nothing) finds it gone and renders again.
         let free = kept.iter().rposition(|b| Arc::strong_count(b) == 1);
         free.map(|i| kept.remove(i)).and_then(|b| Arc::try_unwrap(b).ok()).unwrap_or(own)
+    }
+
+    /// Returns a buffer no one needs any more, free for the next [`BufferPool::take`].
+    pub fn put(&self, buffer: Vec<T>) {
+        drop(self.give(buffer));
     }
 
     /// Wraps a written buffer for observers and keeps a reference, so it returns to [`BufferPool::take`] once
