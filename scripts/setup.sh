@@ -2,7 +2,7 @@
 # One-time set-up for praxis on a fresh Debian machine. Idempotent: safe to run again.
 # - Rust crates (the built-in world needs nothing else);
 # - the Debian libraries MuJoCo's headless rendering needs (EGL through Mesa, OSMesa as the fallback), and cmake
-#   and nasm, which build the bundled libjpeg-turbo of `--features turbojpeg`;
+#   and nasm, which build the bundled libjpeg-turbo that `--features turbojpeg` tests the JPEG encoder against;
 # - a Python virtual environment in .venv with the pinned packages of scripts/requirements.txt (MuJoCo, the
 #   Rerun CLI, the mcap reader), which the embedded interpreter of `--features python` finds.
 set -euo pipefail

@@ -378,10 +378,31 @@ async fn history_frames_send_the_frames_before_the_last_actions() {
 }
 
 /// A run made by a build with another JPEG encoder (the model saw other bytes) is not resumed: the error names
-/// the encoders and the feature that picks them.
+/// the encoders and the build to use. One made with libjpeg-turbo itself, which wrote the bytes this build
+/// writes, is resumed.
 #[tokio::test]
 async fn resume_refuses_a_run_made_with_another_jpeg_encoder() {
     let episodes = subset(1);
+    {
+        let dir = tempfile::tempdir().unwrap();
+        let config = LoopConfig::default();
+        let mut old = manifest(&episodes, "http://127.0.0.1:9/v1", &config);
+        old.jpeg_encoder = "libjpeg-turbo 3".into();
+        std::fs::write(dir.path().join("manifest.json"), serde_json::to_vec(&old).unwrap()).unwrap();
+        let server = FakeModelServer::start(
+            FakeMode::Scripted { replies: vec![ScriptedReply::text("report(success)")], cycle: true },
+            Faults::default(),
+            0,
+            false,
+        )
+        .await
+        .unwrap();
+        let current = manifest(&episodes, "http://127.0.0.1:9/v1", &config);
+        let options = RunOptions { resume: true, ..options(1) };
+        let client = client(&server, ServerProfile::Vllm);
+        let done = run_pack(client, "fake", &episodes, &current, &config, dir.path(), &options).await;
+        assert!(done.is_ok(), "a libjpeg-turbo run resumes: {:?}", done.err().map(|e| e.to_string()));
+    }
     let dir = tempfile::tempdir().unwrap();
     let config = LoopConfig::default();
     let mut old = manifest(&episodes, "http://127.0.0.1:9/v1", &config);
@@ -404,7 +425,7 @@ async fn resume_refuses_a_run_made_with_another_jpeg_encoder() {
     };
     assert!(err.contains("jpeg_encoder") && err.contains("another encoder"), "{err}");
     assert!(
-        err.contains(praxis_agent::frame_encode::jpeg_encoder_name()) && err.contains("--features turbojpeg"),
+        err.contains(praxis_agent::frame_encode::jpeg_encoder_name()) && err.contains("the praxis build that started"),
         "{err}"
     );
 }

@@ -1,8 +1,11 @@
-//! Frames to image bytes: JPEG (libjpeg-turbo with the `turbojpeg` feature, else the pure-Rust jpeg-encoder) or
-//! PNG, for the model's data URLs and for recordings.
+//! Frames to image bytes: JPEG or PNG, for the model's data URLs and for recordings.
 //!
-//! Runs on tokio's blocking pool, once per frame. The two JPEG encoders give different bytes for the same frame,
-//! so the run manifest names the one used ([`jpeg_encoder_name`]) and a resumed run must use the same.
+//! Runs on tokio's blocking pool, once per frame. JPEG is [`flat_jpeg`], pure Rust in every build, which writes
+//! exactly the bytes libjpeg-turbo 3 writes at the same settings (the `turbojpeg` feature's tests hold the two
+//! side by side) and skips the work a flat-coloured block does not need. The run manifest names the encoder
+//! ([`jpeg_encoder_name`]), because what the model was sent is part of a run's settings.
+
+mod flat_jpeg;
 
 use praxis_envs::Frame;
 use serde::{Deserialize, Serialize};
@@ -81,28 +84,49 @@ pub fn encode_log_frame(frame: &Frame, scale: u32, quality: u8) -> Result<Encode
     encode_jpeg(&Frame::new(w, h, rgb), quality)
 }
 
-/// The JPEG encoder this build uses, as the run manifest records it.
+/// The JPEG encoder, as the run manifest records it.
 pub fn jpeg_encoder_name() -> &'static str {
-    if cfg!(feature = "turbojpeg") { "libjpeg-turbo 3" } else { "jpeg-encoder 0.7" }
+    "libjpeg-turbo 3 bytes (praxis flat_jpeg)"
 }
 
-/// Encodes RGB8 as baseline JPEG with 4:2:0 chroma (as cameras and most JPEGs; it halves the colour work).
-#[cfg(not(feature = "turbojpeg"))]
+/// Whether a run made with JPEG encoder `recorded` sent the model the bytes this build sends: the same encoder,
+/// or libjpeg-turbo 3 itself (which builds with the `turbojpeg` feature used before `flat_jpeg` wrote its bytes).
+pub fn same_jpeg_bytes(recorded: &str) -> bool {
+    recorded == jpeg_encoder_name() || recorded == "libjpeg-turbo 3"
+}
+
+/// Encodes RGB8 as baseline JPEG with 4:2:0 chroma (as cameras and most JPEGs; it halves the colour work): the
+/// bytes libjpeg-turbo 3 writes at `quality`. Built with the `turbojpeg` feature, frames with few flat blocks
+/// (MuJoCo's, AI2-THOR's) go to libjpeg-turbo itself, whose SIMD code is about 4x faster on them; the bytes are
+/// the same either way.
 pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
-    let mut out = Vec::new();
-    let mut encoder = jpeg_encoder::Encoder::new(&mut out, quality.clamp(1, 100));
-    encoder.set_sampling_factor(jpeg_encoder::SamplingFactor::F_2_2);
-    let (w, h) = (
-        u16::try_from(frame.width).map_err(|e| e.to_string())?,
-        u16::try_from(frame.height).map_err(|e| e.to_string())?,
-    );
-    encoder.encode(&frame.rgb, w, h, jpeg_encoder::ColorType::Rgb).map_err(|e| e.to_string())?;
-    Ok(EncodedFrame { mime: "image/jpeg", bytes: out })
+    use std::cell::RefCell;
+    thread_local! {
+        // One output buffer per blocking-pool thread, grown to the largest frame yet: the result is copied out.
+        static OUTPUT: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+    }
+    let (width, height) = (frame.width as usize, frame.height as usize);
+    if width == 0 || height == 0 || width > 65_535 || height > 65_535 {
+        return Err(format!("a JPEG is 1 to 65535 pixels a side, not {width}x{height}"));
+    }
+    if frame.rgb.len() != width * height * 3 {
+        return Err(format!("frame of {width}x{height} has {} bytes, not {}", frame.rgb.len(), width * height * 3));
+    }
+    // Break-even is near half the blocks flat (measured with the encode_cost example).
+    #[cfg(feature = "turbojpeg")]
+    if flat_jpeg::flat_share(&frame.rgb, width, height) < 0.5 {
+        return encode_with_libjpeg_turbo(frame, quality);
+    }
+    OUTPUT.with(|out| {
+        let mut out = out.borrow_mut();
+        flat_jpeg::encode(&frame.rgb, width, height, quality, &mut out);
+        Ok(EncodedFrame { mime: "image/jpeg", bytes: out.to_vec() })
+    })
 }
 
-/// Encodes RGB8 as baseline JPEG with 4:2:0 chroma, through libjpeg-turbo.
+/// The same bytes through libjpeg-turbo, whose SIMD code is the faster on smooth images.
 #[cfg(feature = "turbojpeg")]
-pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
+fn encode_with_libjpeg_turbo(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
     use std::cell::RefCell;
     thread_local! {
         // One compressor per blocking-pool thread: its set-up and buffers are reused frame after frame.
@@ -113,9 +137,6 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
         static OUTPUT: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
     }
     let (width, height) = (frame.width as usize, frame.height as usize);
-    if frame.rgb.len() != width * height * 3 {
-        return Err(format!("frame of {width}x{height} has {} bytes, not {}", frame.rgb.len(), width * height * 3));
-    }
     let image = turbojpeg::Image {
         pixels: frame.rgb.as_slice(),
         width,
@@ -148,31 +169,114 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
 mod tests {
     use super::*;
 
-    #[cfg(feature = "turbojpeg")]
-    #[test]
-    fn the_reused_output_buffer_gives_the_bytes_libjpeg_turbo_allocates_itself() {
+    /// A rendered house frame at 640x480.
+    fn house_frame(seed: u64, yaw: u32) -> Frame {
         use praxis_envs::house::render::render;
         use praxis_envs::house::{GridPose, RenderConfig, generate_scene};
-        let config = RenderConfig::default();
-        let (first, second) = [(3, 0), (8, 5)]
-            .map(|(seed, yaw)| {
-                let scene = generate_scene(seed, None);
-                render(&scene, &GridPose { x: scene.agent.x, y: scene.agent.y, yaw, tilt: 0 }, None, &config).frame
-            })
-            .into();
-        // Twice each, in turn, so each is also written over the other's leftovers.
-        for frame in [&first, &second, &first, &second] {
-            let mut c = turbojpeg::Compressor::new().unwrap();
-            c.set_quality(85).unwrap();
-            c.set_subsamp(turbojpeg::Subsamp::Sub2x2).unwrap();
-            let image = turbojpeg::Image {
-                pixels: frame.rgb.as_slice(),
-                width: 640,
-                pitch: 640 * 3,
-                height: 480,
-                format: turbojpeg::PixelFormat::RGB,
-            };
-            assert_eq!(encode_jpeg(frame, 85).unwrap().bytes, c.compress_to_vec(image).unwrap());
+        let scene = generate_scene(seed, None);
+        render(&scene, &GridPose { x: scene.agent.x, y: scene.agent.y, yaw, tilt: 0 }, None, &RenderConfig::default())
+            .frame
+    }
+
+    #[test]
+    fn the_jpeg_bytes_of_a_house_frame_are_pinned() {
+        // libjpeg-turbo 3's bytes for this frame at quality 85, 4:2:0 (the `turbojpeg` tests check that it is).
+        use sha2::Digest;
+        let bytes = encode_jpeg(&house_frame(3, 0), 85).unwrap().bytes;
+        let hex: String = sha2::Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!((bytes.len(), hex.as_str()), (PINNED_LEN, PINNED_SHA256));
+    }
+
+    #[cfg(feature = "turbojpeg")]
+    #[test]
+    fn the_pinned_jpeg_bytes_are_libjpeg_turbos() {
+        use sha2::Digest;
+        let frame = house_frame(3, 0);
+        let theirs = libjpeg_turbo(&frame.rgb, 640, 480, 85);
+        let hex: String = sha2::Sha256::digest(&theirs).iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!((theirs.len(), hex.as_str()), (PINNED_LEN, PINNED_SHA256));
+    }
+
+    const PINNED_LEN: usize = 18_925;
+    const PINNED_SHA256: &str = "bd5910ee415842b5810a2f48a8150e7966355fa3f9915bec9bbb0443109608d3";
+
+    /// libjpeg-turbo's bytes for an RGB8 image, quality `quality`, 4:2:0.
+    #[cfg(feature = "turbojpeg")]
+    fn libjpeg_turbo(rgb: &[u8], width: usize, height: usize, quality: u8) -> Vec<u8> {
+        let mut c = turbojpeg::Compressor::new().unwrap();
+        c.set_quality(i32::from(quality)).unwrap();
+        c.set_subsamp(turbojpeg::Subsamp::Sub2x2).unwrap();
+        let image =
+            turbojpeg::Image { pixels: rgb, width, pitch: width * 3, height, format: turbojpeg::PixelFormat::RGB };
+        c.compress_to_vec(image).unwrap()
+    }
+
+    #[cfg(feature = "turbojpeg")]
+    #[test]
+    fn the_flat_encoder_writes_libjpeg_turbos_bytes_for_house_frames() {
+        use praxis_envs::house::render::render;
+        use praxis_envs::house::{GridPose, RenderConfig, generate_scene};
+        for (seed, (w, h)) in
+            (0..12).zip([(640, 480), (320, 240), (97, 61), (640, 480), (33, 18), (1, 1)].iter().cycle())
+        {
+            let config = RenderConfig { width: *w, height: *h, hfov_deg: 90.0 };
+            let scene = generate_scene(seed, None);
+            for yaw in [0, 5] {
+                let frame =
+                    render(&scene, &GridPose { x: scene.agent.x, y: scene.agent.y, yaw, tilt: 0 }, None, &config).frame;
+                for quality in [85, 50, 97] {
+                    let mut ours = Vec::new();
+                    flat_jpeg::encode(&frame.rgb, *w as usize, *h as usize, quality, &mut ours);
+                    let theirs = libjpeg_turbo(&frame.rgb, *w as usize, *h as usize, quality);
+                    assert!(
+                        ours == theirs,
+                        "seed {seed} yaw {yaw} {w}x{h} q{quality}: {} vs {} bytes, first difference at {:?}",
+                        ours.len(),
+                        theirs.len(),
+                        ours.iter().zip(&theirs).position(|(a, b)| a != b)
+                    );
+                }
+            }
+        }
+    }
+
+    #[cfg(feature = "turbojpeg")]
+    #[test]
+    fn the_flat_encoder_writes_libjpeg_turbos_bytes_for_noise_gradients_and_edges() {
+        // Noise gives large coefficients and every run length; gradients, long zero runs; sizes, every padding.
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 33) as u32
+        };
+        for case in 0..60 {
+            let (w, h) = (1 + next() as usize % 70, 1 + next() as usize % 50);
+            let kind = case % 3;
+            let rgb: Vec<u8> = (0..w * h * 3)
+                .map(|i| match kind {
+                    0 => next() as u8,
+                    1 => ((i / 3 % w) * 255 / w + (i % 3) * 40) as u8,
+                    _ => {
+                        if (i / 3 / w / 5 + i / 3 % w / 7) % 2 == 0 {
+                            250
+                        } else {
+                            (i % 3 * 100) as u8
+                        }
+                    }
+                })
+                .collect();
+            for quality in [1, 30, 85, 100] {
+                let mut ours = Vec::new();
+                flat_jpeg::encode(&rgb, w, h, quality, &mut ours);
+                let theirs = libjpeg_turbo(&rgb, w, h, quality);
+                assert!(
+                    ours == theirs,
+                    "case {case} {w}x{h} q{quality}: {} vs {} bytes, first difference at {:?}",
+                    ours.len(),
+                    theirs.len(),
+                    ours.iter().zip(&theirs).position(|(a, b)| a != b)
+                );
+            }
         }
     }
 

@@ -210,8 +210,12 @@ impl RunDir {
                 )));
             }
             let text = std::fs::read_to_string(&mpath).map_err(io(&mpath))?;
-            let old: RunManifest = serde_json::from_str(&text)
+            let mut old: RunManifest = serde_json::from_str(&text)
                 .map_err(|e| RunDirError::Conflict(format!("{}: not a praxis run manifest: {e}", mpath.display())))?;
+            // An encoder that wrote the same bytes under another name (libjpeg-turbo itself) is the same setting.
+            if crate::frame_encode::same_jpeg_bytes(&old.jpeg_encoder) {
+                old.jpeg_encoder.clone_from(&manifest.jpeg_encoder);
+            }
             if &old != manifest {
                 let a = serde_json::to_value(&old).unwrap_or_default();
                 let b = serde_json::to_value(manifest).unwrap_or_default();
@@ -224,8 +228,8 @@ impl RunDir {
                     String::new()
                 } else {
                     format!(
-                        " and a build with the same JPEG encoder (the run used {:?}, this build has {:?}: build with \
-                         or without --features turbojpeg to match)",
+                        " and a build with the same JPEG encoder (the run used {:?}, this build has {:?}: resume \
+                         with the praxis build that started the run)",
                         old.jpeg_encoder, manifest.jpeg_encoder
                     )
                 };
