@@ -36,6 +36,8 @@ fn main() {
         #[cfg(feature = "turbojpeg")]
         theirs.push(per_frame_us(&frames, |f| std::hint::black_box(libjpeg_turbo(f)).truncate(0)));
     }
+    // Under callgrind (NO_CPU_CLOCK) only the house frames count.
+    let timed = std::env::var_os("NO_CPU_CLOCK").is_none();
     // A smooth-shaded frame (as MuJoCo's are): no block is one colour (with `turbojpeg`, libjpeg-turbo takes it).
     let smooth = Frame::new(
         640,
@@ -48,7 +50,7 @@ fn main() {
             })
             .collect(),
     );
-    let smooth_ours = per_frame_us(std::slice::from_ref(&smooth), |f| drop(encode_jpeg(f, 85).unwrap()));
+    let smooth_ours = per_frame_us(&[smooth.clone()][..usize::from(timed)], |f| drop(encode_jpeg(f, 85).unwrap()));
     #[cfg(feature = "turbojpeg")]
     println!(
         "smooth 640x480 frame: {smooth_ours:.0} us here, {:.0} us libjpeg-turbo",
@@ -56,6 +58,19 @@ fn main() {
     );
     #[cfg(not(feature = "turbojpeg"))]
     println!("smooth 640x480 frame: {smooth_ours:.0} us");
+    // Warm, as a frame just rendered is: each frame encoded once untimed, then timed.
+    let (mut warm_ours, mut warm_theirs) = (0.0, 0.0);
+    for frame in frames.iter().filter(|_| timed) {
+        drop(encode_jpeg(frame, 85).unwrap());
+        warm_ours += per_frame_us(std::slice::from_ref(frame), |f| drop(encode_jpeg(f, 85).unwrap()));
+        #[cfg(feature = "turbojpeg")]
+        {
+            drop(libjpeg_turbo(frame));
+            warm_theirs += per_frame_us(std::slice::from_ref(frame), |f| drop(libjpeg_turbo(f)));
+        }
+    }
+    let n = frames.len() as f64;
+    println!("in cache: {:.0} us here, {:.0} us libjpeg-turbo (0 without turbojpeg)", warm_ours / n, warm_theirs / n);
     let n = frames.len();
     println!(
         "{n} frames of 640x480, {} bytes on average, {} passes; CPU us per frame:",

@@ -163,14 +163,26 @@ impl Tables {
 }
 
 /// Entropy-coded bits, with a 0x00 stuffed after every 0xFF byte. Bits gather in a 64-bit word and leave 32
-/// at a time, as four bytes at once unless one of them is 0xFF.
+/// at a time, as four bytes at once unless one of them is 0xFF, into a staging array that goes to `out` after
+/// each MCU: with no call on the way (a `Vec` push may grow), the word and count stay in registers.
 struct BitWriter<'a> {
     out: &'a mut Vec<u8>,
+    stage: [u8; STAGE_BYTES],
+    staged: usize,
     acc: u64,
     bits: u32,
 }
 
+/// Room for one MCU's worst case (six blocks of 64 codes of at most 27 bits, every byte stuffed: 2,592 bytes)
+/// on top of what is already staged when it is flushed.
+const STAGE_BYTES: usize = 8192;
+const MCU_WORST_BYTES: usize = 2600;
+
 impl BitWriter<'_> {
+    fn new(out: &mut Vec<u8>) -> BitWriter<'_> {
+        BitWriter { out, stage: [0; STAGE_BYTES], staged: 0, acc: 0, bits: 0 }
+    }
+
     /// Appends the low `len` bits of `value` (`len` at most 27: a code and its value bits together).
     #[inline(always)]
     fn put(&mut self, value: u32, len: u32) {
@@ -182,7 +194,8 @@ impl BitWriter<'_> {
             // A zero byte in !word is a 0xFF byte in word.
             let inverted = !word;
             if (inverted.wrapping_sub(0x0101_0101) & !inverted & 0x8080_8080) == 0 {
-                self.out.extend_from_slice(&word.to_be_bytes());
+                self.stage[self.staged..self.staged + 4].copy_from_slice(&word.to_be_bytes());
+                self.staged += 4;
             } else {
                 for byte in word.to_be_bytes() {
                     self.push(byte);
@@ -192,9 +205,19 @@ impl BitWriter<'_> {
     }
 
     fn push(&mut self, byte: u8) {
-        self.out.push(byte);
+        self.stage[self.staged] = byte;
+        self.staged += 1;
         if byte == 0xFF {
-            self.out.push(0);
+            self.stage[self.staged] = 0;
+            self.staged += 1;
+        }
+    }
+
+    /// Moves the staged bytes to `out` when another MCU might not fit.
+    fn end_mcu(&mut self) {
+        if self.staged > STAGE_BYTES - MCU_WORST_BYTES {
+            self.out.extend_from_slice(&self.stage[..self.staged]);
+            self.staged = 0;
         }
     }
 
@@ -207,6 +230,8 @@ impl BitWriter<'_> {
             self.bits -= 8;
             self.push((self.acc >> self.bits) as u8);
         }
+        self.out.extend_from_slice(&self.stage[..self.staged]);
+        self.staged = 0;
     }
 }
 
@@ -357,11 +382,22 @@ struct Mcu {
     cr: [i32; 64],
 }
 
-/// Whether two 16-pixel rows are equal: compared as words, branch-free (a slice or array compare here is a call
-/// to `memcmp`, which cost more than the compare).
-fn same(a: &[u8; 48], b: &[u8; 48]) -> bool {
-    let word = |s: &[u8]| u64::from_ne_bytes(s.try_into().unwrap_or_default());
-    a.chunks_exact(8).zip(b.chunks_exact(8)).fold(0, |diff, (x, y)| diff | (word(x) ^ word(y))) == 0
+/// A 16-pixel row of one colour, as six words: the colour's bytes repeat every 24 bytes, so three words repeat.
+fn flat_row(colour: [u8; 3]) -> [u64; 6] {
+    let mut bytes = [0u8; 24];
+    for px in bytes.chunks_exact_mut(3) {
+        px.copy_from_slice(&colour);
+    }
+    let word = |i: usize| u64::from_ne_bytes(std::array::from_fn(|k| bytes[i * 8 + k]));
+    let [a, b, c] = [word(0), word(1), word(2)];
+    [a, b, c, a, b, c]
+}
+
+/// Whether a 16-pixel row (48 bytes) equals `want`: compared as words, branch-free (a slice or array compare here
+/// is a call to `memcmp`, which costs more than the compare).
+fn row_is(row: &[u8], want: &[u64; 6]) -> bool {
+    let word = |i: usize| u64::from_ne_bytes(std::array::from_fn(|k| row[i * 8 + k]));
+    (0..6).fold(0, |diff, i| diff | (word(i) ^ want[i])) == 0
 }
 
 /// The image being encoded.
@@ -384,17 +420,11 @@ impl Image<'_> {
             return None;
         }
         let stride = self.width * 3;
-        let row = |r: usize| -> Option<&[u8; 48]> { self.rgb[(y0 + r) * stride + x0 * 3..][..48].try_into().ok() };
-        let first = row(0)?;
-        let colour = [first[0], first[1], first[2]];
-        let mut pattern = [0u8; 48];
-        for px in pattern.chunks_exact_mut(3) {
-            px.copy_from_slice(&colour);
-        }
-        if !same(first, &pattern) {
-            return None;
-        }
-        (1..16).all(|r| row(r).is_some_and(|row| same(row, first))).then_some(colour)
+        let at = y0 * stride + x0 * 3;
+        let colour = [self.rgb[at], self.rgb[at + 1], self.rgb[at + 2]];
+        let want = flat_row(colour);
+        // Row by row, so a block with an edge stops at the first row that shows it.
+        (0..16).all(|r| row_is(&self.rgb[at + r * stride..][..48], &want)).then_some(colour)
     }
 
     /// The MCU's samples, padded past the image's right and bottom edges as libjpeg pads them: full-resolution
@@ -407,26 +437,33 @@ impl Image<'_> {
         let chroma_rows = self.height.div_ceil(2);
         let inside = x0 + 16 <= self.width && y0 + 16 <= self.height;
         let stride = self.width * 3;
-        let mut padded = [0u8; 48];
+        // One byte past the 16 pixels, so every pixel reads as a 4-byte word.
+        let mut padded = [0u8; 49];
         for (r, (cb_row, cr_row)) in cb_full.iter_mut().zip(cr_full.iter_mut()).enumerate() {
-            let row: &[u8] = if inside {
-                &self.rgb[(y0 + r) * stride + x0 * 3..][..48]
+            let at = (y0 + r) * stride + x0 * 3;
+            let row: &[u8] = if inside && at + 49 <= self.rgb.len() {
+                &self.rgb[at..at + 49]
             } else {
                 for (c, px) in padded.chunks_exact_mut(3).enumerate() {
                     px.copy_from_slice(&self.pixel(x0 + c, y0 + r));
                 }
                 &padded
             };
-            let mut last = ([0u8; 3], [0i32; 3]);
-            for (c, p) in row.chunks_exact(3).enumerate() {
-                let p = [p[0], p[1], p[2]];
-                // Faces are flat: most pixels repeat their left neighbour's colour.
-                if c == 0 || p != last.0 {
-                    last = (p, ycc(p));
+            let word = |c: usize| u32::from_le_bytes([row[3 * c], row[3 * c + 1], row[3 * c + 2], row[3 * c + 3]]);
+            let (mut last, mut ycc_last) = (u32::MAX, [0i32; 3]);
+            for (half, luma) in out.luma[(r / 8) * 2..(r / 8) * 2 + 2].iter_mut().enumerate() {
+                for c in half * 8..half * 8 + 8 {
+                    // Faces are flat: most pixels repeat their left neighbour's colour.
+                    let p = word(c) & 0x00FF_FFFF;
+                    if p != last {
+                        last = p;
+                        let [red, green, blue, _] = p.to_le_bytes();
+                        ycc_last = ycc([red, green, blue]);
+                    }
+                    let [y, cb, cr] = ycc_last;
+                    luma[(r % 8) * 8 + c % 8] = y;
+                    (cb_row[c], cr_row[c]) = (cb, cr);
                 }
-                let [y, cb, cr] = last.1;
-                out.luma[(r / 8) * 2 + c / 8][(r % 8) * 8 + c % 8] = y;
-                (cb_row[c], cr_row[c]) = (cb, cr);
             }
         }
         for (full, block) in [(&cb_full, &mut out.cb), (&cr_full, &mut out.cr)] {
@@ -468,12 +505,13 @@ pub(crate) fn encode(rgb: &[u8], width: usize, height: usize, quality: u8, out: 
     let (mcus_x, mcus_y) = (width.div_ceil(16), height.div_ceil(16));
     // Luma blocks that exist: past them, libjpeg writes dummy blocks that repeat a neighbour's DC.
     let (luma_cols, luma_rows) = (width.div_ceil(8), height.div_ceil(8));
-    let mut bits = BitWriter { out, acc: 0, bits: 0 };
+    let mut bits = BitWriter::new(out);
     let mut last_dc = [0i32; 3];
     let mut mcu = Mcu { luma: [[0; 64]; 4], cb: [0; 64], cr: [0; 64] };
     let [luma_div, chroma_div] = &tables.divisors;
     for my in 0..mcus_y {
         for mx in 0..mcus_x {
+            bits.end_mcu();
             if let Some(colour) = image.flat_mcu(mx, my) {
                 let [y, cb, cr] = ycc(colour);
                 let dc = flat_dc(y, luma_div);
