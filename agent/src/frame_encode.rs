@@ -96,9 +96,9 @@ pub fn same_jpeg_bytes(recorded: &str) -> bool {
 }
 
 /// Encodes RGB8 as baseline JPEG with 4:2:0 chroma (as cameras and most JPEGs; it halves the colour work): the
-/// bytes libjpeg-turbo 3 writes at `quality`. Built with the `turbojpeg` feature, frames with few flat blocks
-/// (MuJoCo's, AI2-THOR's) go to libjpeg-turbo itself, whose SIMD code is about 4x faster on them; the bytes are
-/// the same either way.
+/// bytes libjpeg-turbo 3 writes at `quality`. Built with the `turbojpeg` feature, frames with fewer flat blocks
+/// (MuJoCo's, AI2-THOR's, and house views full of near objects) go to libjpeg-turbo itself, whose SIMD code is
+/// faster on them (about 4x on smooth-shaded frames); the bytes are the same either way.
 pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
     use std::cell::RefCell;
     thread_local! {
@@ -112,9 +112,11 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
     if frame.rgb.len() != width * height * 3 {
         return Err(format!("frame of {width}x{height} has {} bytes, not {}", frame.rgb.len(), width * height * 3));
     }
-    // Break-even is near half the blocks flat (measured with the encode_cost example).
+    // Break-even is near three quarters of the blocks flat: measured on 720 frames of house-mini's episodes, by
+    // tenths of flat share, flat_jpeg took 1.41x libjpeg-turbo's CPU time at 0.46-0.61 flat, 1.02x at 0.72-0.76,
+    // 0.93x at 0.76-0.79 and 0.24x at 0.97-1.
     #[cfg(feature = "turbojpeg")]
-    if flat_jpeg::flat_share(&frame.rgb, width, height) < 0.5 {
+    if flat_jpeg::flat_share(&frame.rgb, width, height) < 0.75 {
         return encode_with_libjpeg_turbo(frame, quality);
     }
     OUTPUT.with(|out| {
