@@ -37,40 +37,9 @@ fn main() {
         theirs.push(per_frame_us(&frames, |f| std::hint::black_box(libjpeg_turbo(f)).truncate(0)));
     }
     // Under callgrind (NO_CPU_CLOCK) only the house frames count.
-    let timed = std::env::var_os("NO_CPU_CLOCK").is_none();
-    // A smooth-shaded frame (as MuJoCo's are): no block is one colour (with `turbojpeg`, libjpeg-turbo takes it).
-    let smooth = Frame::new(
-        640,
-        480,
-        (0..640 * 480)
-            .flat_map(|i| {
-                let (x, y) = ((i % 640) as f32, (i / 640) as f32);
-                let shade = 0.5 + 0.25 * (x / 37.0).sin() * (y / 53.0).cos();
-                [(200.0 * shade) as u8, (120.0 * shade + y / 8.0) as u8, (60.0 + x / 6.0) as u8]
-            })
-            .collect(),
-    );
-    let smooth_ours = per_frame_us(&[smooth.clone()][..usize::from(timed)], |f| drop(encode_jpeg(f, 85).unwrap()));
-    #[cfg(feature = "turbojpeg")]
-    println!(
-        "smooth 640x480 frame: {smooth_ours:.0} us here, {:.0} us libjpeg-turbo",
-        per_frame_us(&[smooth], |f| drop(libjpeg_turbo(f)))
-    );
-    #[cfg(not(feature = "turbojpeg"))]
-    println!("smooth 640x480 frame: {smooth_ours:.0} us");
-    // Warm, as a frame just rendered is: each frame encoded once untimed, then timed.
-    let (mut warm_ours, mut warm_theirs) = (0.0, 0.0);
-    for frame in frames.iter().filter(|_| timed) {
-        drop(encode_jpeg(frame, 85).unwrap());
-        warm_ours += per_frame_us(std::slice::from_ref(frame), |f| drop(encode_jpeg(f, 85).unwrap()));
-        #[cfg(feature = "turbojpeg")]
-        {
-            drop(libjpeg_turbo(frame));
-            warm_theirs += per_frame_us(std::slice::from_ref(frame), |f| drop(libjpeg_turbo(f)));
-        }
+    if std::env::var_os("NO_CPU_CLOCK").is_none() {
+        smooth_frame();
     }
-    let n = frames.len() as f64;
-    println!("in cache: {:.0} us here, {:.0} us libjpeg-turbo (0 without turbojpeg)", warm_ours / n, warm_theirs / n);
     let n = frames.len();
     println!(
         "{n} frames of 640x480, {} bytes on average, {} passes; CPU us per frame:",
@@ -82,6 +51,31 @@ fn main() {
         report("libjpeg-turbo 3 (turbojpeg crate)", &mut theirs);
         println!("ratio of medians: {:.2}", median(&ours) / median(&theirs));
     }
+}
+
+/// A smooth-shaded frame (as MuJoCo's are), where no block is one colour: what it costs without `turbojpeg`, and
+/// that with it libjpeg-turbo takes such a frame.
+fn smooth_frame() {
+    let smooth = Frame::new(
+        640,
+        480,
+        (0..640 * 480)
+            .flat_map(|i| {
+                let (x, y) = ((i % 640) as f32, (i / 640) as f32);
+                let shade = 0.5 + 0.25 * (x / 37.0).sin() * (y / 53.0).cos();
+                [(200.0 * shade) as u8, (120.0 * shade + y / 8.0) as u8, (60.0 + x / 6.0) as u8]
+            })
+            .collect(),
+    );
+    let frames = vec![smooth; 5];
+    let ours = per_frame_us(&frames, |f| drop(encode_jpeg(f, 85).unwrap()));
+    #[cfg(feature = "turbojpeg")]
+    println!(
+        "smooth 640x480 frame: {ours:.0} us, {:.0} us libjpeg-turbo",
+        per_frame_us(&frames, |f| drop(libjpeg_turbo(f)))
+    );
+    #[cfg(not(feature = "turbojpeg"))]
+    println!("smooth 640x480 frame: {ours:.0} us");
 }
 
 fn report(name: &str, us: &mut [f64]) {

@@ -483,6 +483,7 @@ impl Image<'_> {
 
 /// The share of sampled 16x16 blocks (every fourth of every other row of blocks) that hold one colour: about 0.8
 /// for the house world, 0 for a smooth-shaded render. Costs about 1/8 of a frame's flat tests.
+#[cfg(any(test, feature = "turbojpeg"))]
 pub(crate) fn flat_share(rgb: &[u8], width: usize, height: usize) -> f64 {
     let image = Image { rgb, width, height };
     let (mut flat, mut sampled) = (0u32, 0u32);
