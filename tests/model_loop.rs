@@ -383,30 +383,25 @@ async fn history_frames_send_the_frames_before_the_last_actions() {
 #[tokio::test]
 async fn resume_refuses_a_run_made_with_another_jpeg_encoder() {
     let episodes = subset(1);
-    {
-        let dir = tempfile::tempdir().unwrap();
-        let config = LoopConfig::default();
-        let mut old = manifest(&episodes, "http://127.0.0.1:9/v1", &config);
-        old.jpeg_encoder = "libjpeg-turbo 3".into();
-        std::fs::write(dir.path().join("manifest.json"), serde_json::to_vec(&old).unwrap()).unwrap();
-        let server = FakeModelServer::start(
-            FakeMode::Scripted { replies: vec![ScriptedReply::text("report(success)")], cycle: true },
-            Faults::default(),
-            0,
-            false,
-        )
-        .await
-        .unwrap();
-        let current = manifest(&episodes, "http://127.0.0.1:9/v1", &config);
-        let options = RunOptions { resume: true, ..options(1) };
-        let client = client(&server, ServerProfile::Vllm);
-        let done = run_pack(client, "fake", &episodes, &current, &config, dir.path(), &options).await;
-        assert!(done.is_ok(), "a libjpeg-turbo run resumes: {:?}", done.err().map(|e| e.to_string()));
-    }
+    let done = resume_run_made_with(&episodes, "libjpeg-turbo 3").await;
+    assert!(done.is_ok(), "a libjpeg-turbo run resumes: {:?}", done.err());
+    let err = match resume_run_made_with(&episodes, "another encoder").await {
+        Err(e) => e,
+        Ok(()) => panic!("a run made with another JPEG encoder was resumed"),
+    };
+    assert!(err.contains("jpeg_encoder") && err.contains("another encoder"), "{err}");
+    assert!(
+        err.contains(praxis_agent::frame_encode::jpeg_encoder_name()) && err.contains("the praxis build that started"),
+        "{err}"
+    );
+}
+
+/// Resumes a one-episode-per-family run whose manifest says it was made with JPEG encoder `encoder`.
+async fn resume_run_made_with(episodes: &[Episode], encoder: &str) -> Result<(), String> {
     let dir = tempfile::tempdir().unwrap();
     let config = LoopConfig::default();
-    let mut old = manifest(&episodes, "http://127.0.0.1:9/v1", &config);
-    old.jpeg_encoder = "another encoder".into();
+    let mut old = manifest(episodes, "http://127.0.0.1:9/v1", &config);
+    old.jpeg_encoder = encoder.into();
     std::fs::write(dir.path().join("manifest.json"), serde_json::to_vec(&old).unwrap()).unwrap();
     let server = FakeModelServer::start(
         FakeMode::Scripted { replies: vec![ScriptedReply::text("report(success)")], cycle: true },
@@ -416,16 +411,11 @@ async fn resume_refuses_a_run_made_with_another_jpeg_encoder() {
     )
     .await
     .unwrap();
-    let current = manifest(&episodes, "http://127.0.0.1:9/v1", &config);
+    let current = manifest(episodes, "http://127.0.0.1:9/v1", &config);
     let options = RunOptions { resume: true, ..options(1) };
     let client = client(&server, ServerProfile::Vllm);
-    let err = match run_pack(client, "fake", &episodes, &current, &config, dir.path(), &options).await {
-        Err(e) => e.to_string(),
-        Ok(_) => panic!("a run made with another JPEG encoder was resumed"),
-    };
-    assert!(err.contains("jpeg_encoder") && err.contains("another encoder"), "{err}");
-    assert!(
-        err.contains(praxis_agent::frame_encode::jpeg_encoder_name()) && err.contains("the praxis build that started"),
-        "{err}"
-    );
+    run_pack(client, "fake", episodes, &current, &config, dir.path(), &options)
+        .await
+        .map(drop)
+        .map_err(|e| e.to_string())
 }

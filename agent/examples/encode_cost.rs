@@ -97,23 +97,7 @@ fn per_frame_us(frames: &[Frame], mut encode: impl FnMut(&Frame)) -> f64 {
 
 #[cfg(feature = "turbojpeg")]
 fn libjpeg_turbo(frame: &Frame) -> Vec<u8> {
-    thread_local! {
-        static COMPRESSOR: std::cell::RefCell<turbojpeg::Compressor> = std::cell::RefCell::new({
-            let mut c = turbojpeg::Compressor::new().unwrap();
-            c.set_quality(85).unwrap();
-            c.set_subsamp(turbojpeg::Subsamp::Sub2x2).unwrap();
-            c
-        });
-    }
-    let (width, height) = (frame.width as usize, frame.height as usize);
-    let image = turbojpeg::Image {
-        pixels: frame.rgb.as_slice(),
-        width,
-        pitch: width * 3,
-        height,
-        format: turbojpeg::PixelFormat::RGB,
-    };
-    COMPRESSOR.with(|c| c.borrow_mut().compress_to_vec(image).unwrap())
+    praxis_agent::frame_encode::encode_with_libjpeg_turbo(frame, 85).unwrap().bytes
 }
 
 /// This thread's CPU time (0 with `NO_CPU_CLOCK` set: rustix's vDSO lookup fails under valgrind, where

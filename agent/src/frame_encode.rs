@@ -126,9 +126,10 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
     })
 }
 
-/// The same bytes through libjpeg-turbo, whose SIMD code is the faster on smooth images.
+/// The same bytes through libjpeg-turbo itself, whose SIMD code is the faster on smooth images (and the reference
+/// `flat_jpeg` is tested against).
 #[cfg(feature = "turbojpeg")]
-fn encode_with_libjpeg_turbo(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
+pub fn encode_with_libjpeg_turbo(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
     use std::cell::RefCell;
     thread_local! {
         // One compressor per blocking-pool thread: its set-up and buffers are reused frame after frame.
@@ -194,7 +195,7 @@ mod tests {
     fn the_pinned_jpeg_bytes_are_libjpeg_turbos() {
         use sha2::Digest;
         let frame = house_frame(3, 0);
-        let theirs = libjpeg_turbo(&frame.rgb, 640, 480, 85);
+        let theirs = encode_with_libjpeg_turbo(&frame, 85).unwrap().bytes;
         let hex: String = sha2::Sha256::digest(&theirs).iter().map(|b| format!("{b:02x}")).collect();
         assert_eq!((theirs.len(), hex.as_str()), (PINNED_LEN, PINNED_SHA256));
     }
@@ -202,15 +203,20 @@ mod tests {
     const PINNED_LEN: usize = 18_925;
     const PINNED_SHA256: &str = "bd5910ee415842b5810a2f48a8150e7966355fa3f9915bec9bbb0443109608d3";
 
-    /// libjpeg-turbo's bytes for an RGB8 image, quality `quality`, 4:2:0.
+    /// Asserts that `flat_jpeg` writes libjpeg-turbo's bytes for an RGB8 image at `quality`; `what` names the case.
     #[cfg(feature = "turbojpeg")]
-    fn libjpeg_turbo(rgb: &[u8], width: usize, height: usize, quality: u8) -> Vec<u8> {
-        let mut c = turbojpeg::Compressor::new().unwrap();
-        c.set_quality(i32::from(quality)).unwrap();
-        c.set_subsamp(turbojpeg::Subsamp::Sub2x2).unwrap();
-        let image =
-            turbojpeg::Image { pixels: rgb, width, pitch: width * 3, height, format: turbojpeg::PixelFormat::RGB };
-        c.compress_to_vec(image).unwrap()
+    fn assert_libjpeg_turbos_bytes(rgb: &[u8], width: usize, height: usize, quality: u8, what: &str) {
+        let mut ours = Vec::new();
+        flat_jpeg::encode(rgb, width, height, quality, &mut ours);
+        let frame = Frame::new(width as u32, height as u32, rgb.to_vec());
+        let theirs = encode_with_libjpeg_turbo(&frame, quality).unwrap().bytes;
+        assert!(
+            ours == theirs,
+            "{what} {width}x{height} q{quality}: {} vs {} bytes, first difference at {:?}",
+            ours.len(),
+            theirs.len(),
+            ours.iter().zip(&theirs).position(|(a, b)| a != b)
+        );
     }
 
     #[cfg(feature = "turbojpeg")]
@@ -227,16 +233,8 @@ mod tests {
                 let frame =
                     render(&scene, &GridPose { x: scene.agent.x, y: scene.agent.y, yaw, tilt: 0 }, None, &config).frame;
                 for quality in [85, 50, 97] {
-                    let mut ours = Vec::new();
-                    flat_jpeg::encode(&frame.rgb, *w as usize, *h as usize, quality, &mut ours);
-                    let theirs = libjpeg_turbo(&frame.rgb, *w as usize, *h as usize, quality);
-                    assert!(
-                        ours == theirs,
-                        "seed {seed} yaw {yaw} {w}x{h} q{quality}: {} vs {} bytes, first difference at {:?}",
-                        ours.len(),
-                        theirs.len(),
-                        ours.iter().zip(&theirs).position(|(a, b)| a != b)
-                    );
+                    let what = format!("seed {seed} yaw {yaw}");
+                    assert_libjpeg_turbos_bytes(&frame.rgb, *w as usize, *h as usize, quality, &what);
                 }
             }
         }
@@ -268,16 +266,7 @@ mod tests {
                 })
                 .collect();
             for quality in [1, 30, 85, 100] {
-                let mut ours = Vec::new();
-                flat_jpeg::encode(&rgb, w, h, quality, &mut ours);
-                let theirs = libjpeg_turbo(&rgb, w, h, quality);
-                assert!(
-                    ours == theirs,
-                    "case {case} {w}x{h} q{quality}: {} vs {} bytes, first difference at {:?}",
-                    ours.len(),
-                    theirs.len(),
-                    ours.iter().zip(&theirs).position(|(a, b)| a != b)
-                );
+                assert_libjpeg_turbos_bytes(&rgb, w, h, quality, &format!("case {case}"));
             }
         }
     }
