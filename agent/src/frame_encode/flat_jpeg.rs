@@ -2,14 +2,15 @@
 //! same RGB8 image at the same quality with 4:2:0 chroma, its default (accurate integer) DCT and the standard
 //! Huffman tables.
 //!
-//! Why a second encoder: the house world draws flat-coloured faces, and about 80 % of the 16x16 blocks of its
+//! Why praxis has its own encoder: the house world draws flat-coloured faces, and about 80 % of the 16x16 blocks of its
 //! frames hold one colour. libjpeg-turbo converts, downsamples and transforms every block all the same; here a
 //! block of one colour is converted once and written as its DC term alone, which is exactly what the full
 //! arithmetic would give (a constant block's DCT has no AC terms). Every other step is libjpeg-turbo's integer
 //! arithmetic (jccolor.c, jcsample.c, jfdctint.c, jcdctmgr.c, jchuff.c), edges included, so the bytes are the
 //! same; a test holds the two side by side on many frames and sizes.
 
-/// The scaled quantisation tables, natural order: luma, chroma.
+/// The tables for one quality: quantisation (natural order) and its divisors, and the Huffman codes; index 0 is
+/// luma, 1 chroma.
 struct Tables {
     quant: [[u16; 64]; 2],
     divisors: [Divisors; 2],
@@ -67,6 +68,7 @@ impl Divisors {
     }
 }
 
+/// One coefficient, by the reciprocal form above.
 #[inline(always)]
 fn quantise_one(x: i16, recip: u16, corr: u16, scale: u16) -> i16 {
     let t = x.unsigned_abs().wrapping_add(corr);
@@ -97,6 +99,7 @@ impl<const N: usize> Huffman<N> {
     }
 }
 
+/// The row-major index of each zigzag position (libjpeg's `jpeg_natural_order`).
 const NATURAL_ORDER: [usize; 64] = [
     0, 1, 8, 16, 9, 2, 3, 10, 17, 24, 32, 25, 18, 11, 4, 5, 12, 19, 26, 33, 40, 48, 41, 34, 27, 20, 13, 6, 7, 14, 21,
     28, 35, 42, 49, 56, 57, 50, 43, 36, 29, 22, 15, 23, 30, 37, 44, 51, 58, 59, 52, 45, 38, 31, 39, 46, 53, 60, 61, 54,
@@ -174,7 +177,7 @@ struct BitWriter<'a> {
 }
 
 /// Room for one MCU's worst case (six blocks of 64 codes of at most 27 bits, every byte stuffed: 2,592 bytes)
-/// on top of what is already staged when it is flushed.
+/// and the final flush's at most 8, on top of what may stay staged.
 const STAGE_BYTES: usize = 8192;
 const MCU_WORST_BYTES: usize = 2600;
 
