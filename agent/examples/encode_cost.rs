@@ -83,8 +83,8 @@ fn report(name: &str, us: &mut [f64]) {
     println!("  {name}: median {:.0}, min {:.0}, max {:.0}", median(us), us[0], us[us.len() - 1]);
 }
 
-fn median(sorted: &[f64]) -> f64 {
-    let mut v = sorted.to_vec();
+fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }

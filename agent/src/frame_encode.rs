@@ -105,13 +105,7 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
         // One output buffer per blocking-pool thread, grown to the largest frame yet: the result is copied out.
         static OUTPUT: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
     }
-    let (width, height) = (frame.width as usize, frame.height as usize);
-    if width == 0 || height == 0 || width > 65_535 || height > 65_535 {
-        return Err(format!("a JPEG is 1 to 65535 pixels a side, not {width}x{height}"));
-    }
-    if frame.rgb.len() != width * height * 3 {
-        return Err(format!("frame of {width}x{height} has {} bytes, not {}", frame.rgb.len(), width * height * 3));
-    }
+    let (width, height) = jpeg_size(frame)?;
     // Break-even is near three quarters of the blocks flat: measured on 720 frames of house-mini's episodes, by
     // tenths of flat share, flat_jpeg took 1.41x libjpeg-turbo's CPU time at 0.46-0.61 flat, 1.02x at 0.72-0.76,
     // 0.93x at 0.76-0.79 and 0.24x at 0.97-1.
@@ -124,6 +118,18 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, String> {
         flat_jpeg::encode(&frame.rgb, width, height, quality, &mut out);
         Ok(EncodedFrame { mime: "image/jpeg", bytes: out.to_vec() })
     })
+}
+
+/// The frame's width and height, checked for a JPEG: 1 to 65535 pixels a side, three bytes a pixel.
+fn jpeg_size(frame: &Frame) -> Result<(usize, usize), String> {
+    let (width, height) = (frame.width as usize, frame.height as usize);
+    if width == 0 || height == 0 || width > 65_535 || height > 65_535 {
+        return Err(format!("a JPEG is 1 to 65535 pixels a side, not {width}x{height}"));
+    }
+    if frame.rgb.len() != width * height * 3 {
+        return Err(format!("frame of {width}x{height} has {} bytes, not {}", frame.rgb.len(), width * height * 3));
+    }
+    Ok((width, height))
 }
 
 /// The same bytes through libjpeg-turbo itself, whose SIMD code is the faster on smooth images (and the reference
@@ -139,7 +145,7 @@ pub fn encode_with_libjpeg_turbo(frame: &Frame, quality: u8) -> Result<EncodedFr
         // 4 KB by doubling, a malloc and copy each time, and the crate then copies the result out again.
         static OUTPUT: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
     }
-    let (width, height) = (frame.width as usize, frame.height as usize);
+    let (width, height) = jpeg_size(frame)?;
     let image = turbojpeg::Image {
         pixels: frame.rgb.as_slice(),
         width,

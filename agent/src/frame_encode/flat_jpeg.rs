@@ -502,6 +502,8 @@ pub(crate) fn flat_share(rgb: &[u8], width: usize, height: usize) -> f64 {
 /// Writes the JPEG file for an RGB8 image (`rgb.len() == width * height * 3`, both sides at least 1 and at most
 /// 65535) into `out`, which is cleared first.
 pub(crate) fn encode(rgb: &[u8], width: usize, height: usize, quality: u8, out: &mut Vec<u8>) {
+    // Built per frame on purpose: a few thousand instructions of a frame's ~4.4 M, and tables kept per thread and
+    // used by reference measured slower (callgrind, encode_cost: 4.43-4.57 M against 4.36 M per frame).
     let tables = Tables::new(quality);
     out.clear();
     write_headers(out, width, height, &tables);
