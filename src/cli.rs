@@ -213,6 +213,10 @@ pub struct RunArgs {
     /// Retries for transient server failures.
     #[arg(long)]
     pub max_retries: Option<u32>,
+    /// Stop the run after this many episodes in a row end errored, as when the server goes down (default 8; 0:
+    /// never). What finished is kept; --retry-errored continues.
+    #[arg(long)]
+    pub stop_after_errored: Option<u32>,
     /// What to record per episode: none, mcap or mcap+rerun (default mcap; files in OUT/episodes/).
     #[arg(long)]
     pub record: Option<String>,

@@ -7,6 +7,7 @@ use clap::Parser;
 
 fn main() -> std::process::ExitCode {
     quiet_on_closed_stdout();
+    log_to_stderr();
     let cli = cli::Cli::parse();
     match commands::dispatch(cli) {
         Ok(code) => code,
@@ -15,6 +16,21 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::from(2)
         }
     }
+}
+
+/// The libraries' warnings (a repaired results file, a recording that stopped) go to stderr; `PRAXIS_LOG` takes
+/// tracing's filter syntax for more (`PRAXIS_LOG=praxis_agent=debug` shows each retry).
+fn log_to_stderr() {
+    use std::io::IsTerminal;
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_env("PRAXIS_LOG").unwrap_or_else(|_| EnvFilter::new("warn"));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .without_time()
+        .with_target(false)
+        .init();
 }
 
 /// `praxis bench | head` closes stdout early: `println!` then panics with a broken pipe. Exit quietly instead,

@@ -13,3 +13,4 @@ mod python_bridge;
 mod recordings;
 #[cfg(feature = "rerun")]
 mod rerun_replay;
+mod server_outages;

@@ -4,6 +4,11 @@
 //! (see [`crate::episode_loop`]), so the async threads only wait on HTTP. Each episode's seed comes from the pack
 //! name and episode id alone, so results do not depend on concurrency or order. A fatal model error stops the
 //! run at once; everything finished so far is already on disk and `--resume` continues from there.
+//!
+//! Two checks keep an outage from being scored as a run: before any episode starts, the model server is asked
+//! whether it answers ([`ModelClient::check`]) and one env is made; and once `stop_after_errored` episodes in a
+//! row end errored (a server that went down mid-run fails every episode the same way after its retries), the run
+//! stops. The errored rows are kept, episodes still in flight are not written, and `--retry-errored` continues.
 
 use std::io::IsTerminal;
 use std::path::Path;
@@ -41,10 +46,16 @@ pub struct RunOptions {
     pub env: EnvFactory,
     /// Frames in recordings: as the model saw them (`None`), or downscaled and re-encoded.
     pub log_frames: Option<crate::episode_loop::LogFrames>,
+    /// Stop the run once this many episodes in a row have ended errored; 0 never stops.
+    pub stop_after_errored: u32,
 }
 
+/// [`RunOptions::stop_after_errored`]'s default: more than a few unlucky episodes, fewer than a pack's worth.
+pub const STOP_AFTER_ERRORED: u32 = 8;
+
 impl RunOptions {
-    /// One episode at a time on `env`: a fresh run, no progress bar, nothing recorded, frames logged as sent.
+    /// One episode at a time on `env`: a fresh run, no progress bar, nothing recorded, frames logged as sent,
+    /// stopping after [`STOP_AFTER_ERRORED`] errored episodes in a row.
     pub fn new(env: EnvFactory) -> Self {
         Self {
             concurrency: 1,
@@ -54,6 +65,7 @@ impl RunOptions {
             record: RecordMode::None,
             env,
             log_frames: None,
+            stop_after_errored: STOP_AFTER_ERRORED,
         }
     }
 }
@@ -71,6 +83,26 @@ pub enum RunError {
         backend: String,
         /// Why.
         error: EnvError,
+    },
+    /// The model server did not pass the check made before any episode started.
+    #[error("{0}\nno episode was started")]
+    Server(ModelError),
+    /// Episodes kept ending errored: the server (or the backend) has stopped working.
+    #[error(
+        "{in_a_row} episodes in a row ended errored; the last: {last}\n{done} finished episode(s) are saved in \
+         {dir}, {errored} of them errored; once the cause is fixed, rerun with --retry-errored"
+    )]
+    ErroredInARow {
+        /// The streak that stopped the run.
+        in_a_row: u32,
+        /// The last episode's error.
+        last: String,
+        /// Episodes finished, errored ones included.
+        done: usize,
+        /// Errored episodes written by this invocation.
+        errored: usize,
+        /// The run directory.
+        dir: String,
     },
     /// The model server refused in a way retries cannot fix.
     #[error("{error}\n{done} finished episode(s) are saved in {dir}; fix the problem, then rerun with --resume")]
@@ -123,6 +155,21 @@ pub async fn run_pack<C: ModelClient>(
     options: &RunOptions,
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
+    // Envs are pooled: a Python backend's env is a thread with a renderer, worth reusing across episodes. One is
+    // made up front, and the server checked, before the run directory is: a backend that cannot start or a server
+    // that does not answer stops the run with no episode marked errored and nothing on disk, so the same command
+    // works once the cause is fixed.
+    let pool: Arc<Mutex<Vec<Box<dyn Env>>>> = Arc::new(Mutex::new(Vec::new()));
+    if !episodes.is_empty() {
+        let factory = options.env.clone();
+        let first = tokio::task::spawn_blocking(move || factory.make())
+            .await
+            .map_err(|e| EnvError::Backend { backend: options.env.name().into(), message: e.to_string() })
+            .and_then(|r| r)
+            .map_err(|error| RunError::Env { backend: options.env.name().into(), error })?;
+        pool.lock().map_err(|_| poisoned())?.push(first);
+        client.check().await.map_err(RunError::Server)?;
+    }
     let (mut run_dir, existing) =
         RunDir::open(dir, manifest, options.resume || options.retry_errored, options.retry_errored)?;
     if existing.repaired {
@@ -139,18 +186,6 @@ pub async fn run_pack<C: ModelClient>(
         std::fs::create_dir_all(&recordings).map_err(|source| RunDirError::Io { path: recordings.clone(), source })?;
     }
     let config = Arc::new(loop_config.clone());
-    // Envs are pooled: a Python backend's env is a thread with a renderer, worth reusing across episodes. One is
-    // made up front so a backend that cannot start stops the run before any episode is marked errored.
-    let pool: Arc<Mutex<Vec<Box<dyn Env>>>> = Arc::new(Mutex::new(Vec::new()));
-    if !todo.is_empty() {
-        let factory = options.env.clone();
-        let first = tokio::task::spawn_blocking(move || factory.make())
-            .await
-            .map_err(|e| EnvError::Backend { backend: options.env.name().into(), message: e.to_string() })
-            .and_then(|r| r)
-            .map_err(|error| RunError::Env { backend: options.env.name().into(), error })?;
-        pool.lock().map_err(|_| poisoned())?.push(first);
-    }
     let mut tasks = JoinSet::new();
     for episode in todo {
         let (client, limit, config) = (client.clone(), limit.clone(), config.clone());
@@ -177,10 +212,14 @@ pub async fn run_pack<C: ModelClient>(
     }
 
     let (mut done, mut b_sum, mut w_sum, mut w_n, mut steps) = (skipped, 0usize, 0usize, 0usize, 0u64);
-    let mut fatal = None;
+    let (mut errored, mut in_a_row) = (0usize, 0u32);
+    // Why the run is stopping. Once set, the rest are aborted, but episodes that finished meanwhile are still
+    // written: their work is done and --resume would only repeat it.
+    let mut stop: Option<Stop> = None;
     while let Some(joined) = tasks.join_next().await {
         let record = match joined {
             Ok(record) => record,
+            Err(e) if e.is_cancelled() => continue,
             Err(e) => {
                 // A panicked episode task writes no row, so --resume runs it again.
                 tracing::error!("an episode task failed and was not recorded: {e}");
@@ -188,13 +227,27 @@ pub async fn run_pack<C: ModelClient>(
             }
         };
         if let Some(e) = record.fatal {
-            fatal = Some(e);
-            tasks.abort_all();
-            break;
+            // The episode the refusal hit is not written either: --resume runs it again.
+            if stop.is_none() {
+                stop = Some(Stop::Fatal(e));
+                tasks.abort_all();
+            }
+            continue;
         }
         let usage = UsageRow::of(&record.result.id, &record.trace);
         run_dir.record(&record.result, &usage, &record.trace)?;
         done += 1;
+        match &record.result.error {
+            Some(error) => {
+                errored += 1;
+                in_a_row += 1;
+                if in_a_row == options.stop_after_errored && stop.is_none() {
+                    stop = Some(Stop::ErroredInARow { in_a_row, last: error.clone() });
+                    tasks.abort_all();
+                }
+            }
+            None => in_a_row = 0,
+        }
         steps += u64::from(record.result.steps);
         b_sum += usize::from(record.result.b);
         if let Some(w) = record.result.w {
@@ -211,12 +264,23 @@ pub async fn run_pack<C: ModelClient>(
         ));
     }
     bar.finish_and_clear();
-    if let Some(error) = fatal {
-        return Err(RunError::Fatal { error, done, dir: dir.display().to_string() });
+    let dir_text = dir.display().to_string();
+    match stop {
+        Some(Stop::Fatal(error)) => return Err(RunError::Fatal { error, done, dir: dir_text }),
+        Some(Stop::ErroredInARow { in_a_row, last }) => {
+            return Err(RunError::ErroredInARow { in_a_row, last, done, errored, dir: dir_text });
+        }
+        None => {}
     }
     let ids: Vec<String> = episodes.iter().map(|e| e.id.clone()).collect();
     let (results, usage) = run_dir.finalise(&ids)?;
     Ok(RunReport { results, usage, skipped, wall_secs: started.elapsed().as_secs_f64(), steps })
+}
+
+/// Why [`run_pack`] is stopping early.
+enum Stop {
+    Fatal(ModelError),
+    ErroredInARow { in_a_row: u32, last: String },
 }
 
 /// Token and latency figures of a run, for summary files.

@@ -9,7 +9,7 @@ use praxis_agent::client::{ClientConfig, OpenAiClient, Sampling, ServerProfile};
 use praxis_agent::episode_loop::LoopConfig;
 use praxis_agent::prompt::{ImageFormat, ObservationMode, PROMPT_VERSION, PromptConfig};
 use praxis_agent::run_dir::RunManifest;
-use praxis_agent::runner::{RunOptions, run_pack, usage_summary};
+use praxis_agent::runner::{RunOptions, STOP_AFTER_ERRORED, run_pack, usage_summary};
 use praxis_agent::score::{aggregate, summary_table};
 use serde::Deserialize;
 
@@ -29,6 +29,7 @@ struct RunConfigFile {
     families: Option<String>,
     timeout_secs: Option<f64>,
     max_retries: Option<u32>,
+    stop_after_errored: Option<u32>,
     observation: Option<ObservationMode>,
     feedback: Option<bool>,
     history_frames: Option<usize>,
@@ -148,6 +149,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             Some(text) => Some(parse_log_frames(text)?),
             None => None,
         },
+        stop_after_errored: args.stop_after_errored.or(file.stop_after_errored).unwrap_or(STOP_AFTER_ERRORED),
     };
 
     let runtime = tokio::runtime::Runtime::new()?;
@@ -184,6 +186,16 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         report.steps as f64 / report.wall_secs.max(1e-9),
         out.display()
     );
+    let errored = report.results.iter().filter(|r| r.error.is_some()).count();
+    if errored > 0 {
+        // Scripts must not take a run with server or backend failures for a finished one.
+        eprintln!(
+            "{errored} episode(s) errored (server or backend failures, left out of W and B): once the cause is fixed, \
+             rerun with --retry-errored --out {}",
+            out.display()
+        );
+        return Ok(ExitCode::from(3));
+    }
     Ok(ExitCode::SUCCESS)
 }
 

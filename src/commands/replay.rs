@@ -43,12 +43,12 @@ pub fn rescore(run_dir: &Path) -> Result<ExitCode> {
             Some(r) => {
                 disagree += 1;
                 println!(
-                    "{id}: results.jsonl says W {:?} B {} {} {:.3}; the recording gives W {:?} B {} {} {:.3}",
-                    r.w,
+                    "{id}: results.jsonl says W {} B {} {} {:.3}; the recording gives W {} B {} {} {:.3}",
+                    w_text(r.w),
                     r.b,
                     r.outcome.as_str(),
                     r.score,
-                    score.w,
+                    w_text(score.w),
                     score.b,
                     score.outcome.as_str(),
                     score.score
@@ -94,7 +94,12 @@ pub fn replay(
         "{} steps recorded, {} frames; summary: {}",
         rec.steps.len(),
         rec.frames.len(),
-        rec.summary.as_ref().map_or("none (cut off)".to_string(), |s| format!("W {:?} B {} {}", s.w, s.b, s.outcome))
+        rec.summary.as_ref().map_or("none (cut off)".to_string(), |s| format!(
+            "W {} B {} {}",
+            w_text(s.w),
+            s.b,
+            s.outcome
+        ))
     );
     if !resim && png.is_none() && rrd.is_none() {
         for s in &rec.steps {
@@ -138,4 +143,9 @@ fn spawn_viewer(rrd: &Path) {
         Ok(_) => println!("opened the Rerun viewer"),
         Err(e) => eprintln!("could not start `rerun` ({e}): install it with `pip install rerun-sdk==0.36.3`"),
     }
+}
+
+/// W as a person reads it: it is undefined for an infeasible episode, where only the report is scored.
+fn w_text(w: Option<bool>) -> String {
+    w.map_or("n/a (infeasible)".to_string(), |w| w.to_string())
 }

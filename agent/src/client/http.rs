@@ -160,19 +160,102 @@ impl OpenAiClient {
     }
 }
 
+/// `GET /models`'s reply; only the ids are read.
+#[derive(Deserialize)]
+struct ModelList {
+    data: Vec<ModelEntry>,
+}
+
+#[derive(Deserialize)]
+struct ModelEntry {
+    id: String,
+}
+
+/// Why one `GET /models` gave no list.
+enum ListFailure {
+    Retry(String),
+    Stop(ModelError),
+}
+
+impl OpenAiClient {
+    fn backoff(&self) -> impl Iterator<Item = Duration> + use<> {
+        ExponentialBuilder::default()
+            .with_min_delay(Duration::from_millis(self.config.backoff_min_ms))
+            .with_max_delay(Duration::from_millis(self.config.backoff_max_ms))
+            .with_max_times(self.config.max_retries as usize)
+            .with_jitter()
+            .build()
+    }
+
+    /// One `GET /models`: `Ok(Some(ids))`, `Ok(None)` when the server has no usable list, or why not.
+    async fn list_models(&self, url: &str) -> Result<Option<Vec<String>>, ListFailure> {
+        let mut req = self.http.get(url);
+        if let Some(key) = &self.config.api_key {
+            req = req.bearer_auth(key);
+        }
+        let response = req.send().await.map_err(|e| ListFailure::Retry(without_url(e)))?;
+        let status = response.status();
+        let text =
+            response.text().await.map_err(|e| ListFailure::Retry(format!("reading the reply: {}", without_url(e))))?;
+        if status.as_u16() == 429 || status.is_server_error() {
+            return Err(ListFailure::Retry(format!("HTTP {status}: {}", snippet(&text))));
+        }
+        if status.as_u16() == 401 || status.as_u16() == 403 {
+            return Err(ListFailure::Stop(fatal(status.as_u16(), &text, &self.config)));
+        }
+        // Some servers and proxies have no model list (404, 405, another shape): the first request will tell.
+        Ok(status.is_success().then(|| serde_json::from_str::<ModelList>(&text).ok()).flatten().map(|list| {
+            let mut ids: Vec<String> = list.data.into_iter().map(|m| m.id).collect();
+            ids.sort();
+            ids
+        }))
+    }
+}
+
 impl ModelClient for OpenAiClient {
+    async fn check(&self) -> Result<(), ModelError> {
+        let url = format!("{}/models", self.config.base_url);
+        let mut delays = self.backoff();
+        let mut attempts = 0;
+        let listed = loop {
+            attempts += 1;
+            match self.list_models(&url).await {
+                Ok(listed) => break listed,
+                Err(ListFailure::Stop(e)) => return Err(e),
+                Err(ListFailure::Retry(why)) => {
+                    let Some(delay) = delays.next() else {
+                        return Err(ModelError::Unreachable { url, attempts, last: why });
+                    };
+                    if attempts == 1 {
+                        // The retries can take a minute: say what is being waited for.
+                        tracing::warn!("the model server at {url} did not answer ({why}); retrying");
+                    }
+                    tokio::time::sleep(delay).await;
+                }
+            }
+        };
+        // Not an error: Ollama lists `name:latest` and takes `name`, and proxies take aliases they do not list.
+        if let Some(ids) = listed
+            && !ids.iter().any(|id| id == &self.config.model)
+        {
+            tracing::warn!(
+                "the server at {} lists the models [{}], not --model {:?}; if it does not serve that name, the \
+                 first request will stop the run",
+                self.config.base_url,
+                ids.join(", "),
+                self.config.model
+            );
+        }
+        Ok(())
+    }
+
     async fn complete(&self, request: &ChatRequest) -> Result<ModelReply, ModelError> {
         // Serialised once; every attempt sends the same bytes.
         let body = match self.config.profile.body_bytes(&self.config.model, request) {
             Ok(b) => bytes::Bytes::from(b),
             Err(e) => return Err(ModelError::Request(e.to_string())),
         };
-        let mut delays = ExponentialBuilder::default()
-            .with_min_delay(Duration::from_millis(self.config.backoff_min_ms))
-            .with_max_delay(Duration::from_millis(self.config.backoff_max_ms))
-            .with_max_times(self.config.max_retries as usize)
-            .with_jitter()
-            .build();
+        let mut delays = self.backoff();
         let mut attempts = 0;
         loop {
             attempts += 1;

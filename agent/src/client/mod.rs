@@ -8,6 +8,9 @@
 //! backoff and jitter, honouring `Retry-After`; when the retries run out the episode ends as `errored` and the
 //! run goes on. A failure that will not change on retry (bad request, unknown model, image input not supported,
 //! bad key) is [`ModelError::Fatal`]: the runner stops the whole run at once with the server's message and a fix.
+//! Before any episode starts, [`ModelClient::check`] asks the server for its model list with the same retries, so
+//! a server that is down or a wrong URL stops the run at once ([`ModelError::Unreachable`]) instead of turning
+//! every episode into an errored one.
 
 mod http;
 mod profile;
@@ -138,6 +141,19 @@ pub enum ModelError {
         /// The last failure.
         last: String,
     },
+    /// The server did not answer the check made before the run, within the retries.
+    #[error(
+        "cannot reach the model server at {url} ({attempts} attempts; last: {last})\nfix: start the server, or \
+         check --model-url: it is the base URL, ending in /v1 (e.g. http://localhost:8000/v1)"
+    )]
+    Unreachable {
+        /// The URL asked.
+        url: String,
+        /// Attempts made.
+        attempts: u32,
+        /// The last failure.
+        last: String,
+    },
     /// The reply was not a chat completion.
     #[error("the model server's reply is not a chat completion: {0}")]
     BadReply(String),
@@ -153,4 +169,13 @@ pub enum ModelError {
 pub trait ModelClient: Send + Sync + 'static {
     /// Sends one request, with retries for transient failures.
     fn complete(&self, request: &ChatRequest) -> impl Future<Output = Result<ModelReply, ModelError>> + Send;
+
+    /// Checks, once before a run, that the server answers; the runner calls it before any episode starts.
+    ///
+    /// `Err` only for what would fail every request ([`ModelError::Unreachable`], or [`ModelError::Fatal`] for a
+    /// refused key); anything doubtful (no model list, the model not listed) is logged and the run goes on, since
+    /// the first request then tells for sure. Clients with nothing to check keep this default.
+    fn check(&self) -> impl Future<Output = Result<(), ModelError>> + Send {
+        std::future::ready(Ok(()))
+    }
 }

@@ -5,12 +5,16 @@ use std::fmt::Write;
 use super::{FamilyStats, Outcome, Summary};
 
 fn row(name: &str, s: &FamilyStats) -> String {
+    // With every episode errored there is nothing to rate: n/a, not a zero that reads as the model's.
+    let rated = s.b.n > 0;
     let w = s.w.as_ref().map_or_else(|| "n/a".to_string(), |r| format!("{:.3}", r.value));
-    let mut line = format!("| {name:<4} | {:>3} | {w:>5} | {:>5.3} | {:>5.3} |", s.episodes, s.b.value, s.score);
+    let or_na = |v: f64, digits: usize| if rated { format!("{v:.digits$}") } else { "n/a".to_string() };
+    let (b, score) = (or_na(s.b.value, 3), or_na(s.score, 3));
+    let mut line = format!("| {name:<4} | {:>3} | {w:>5} | {b:>5} | {score:>5} |", s.episodes);
     for o in Outcome::ALL {
         let _ = write!(line, " {:>4} |", s.outcomes.get(&o).copied().unwrap_or(0));
     }
-    let _ = write!(line, " {:>6.3} | {:>5.1} |", s.invalid_action_rate, s.mean_steps);
+    let _ = write!(line, " {:>6} | {:>5} |", or_na(s.invalid_action_rate, 3), or_na(s.mean_steps, 1));
     line
 }
 
@@ -36,7 +40,14 @@ pub fn summary_table(summary: &Summary) -> String {
             writeln!(out, "\nW = {:.3} [{:.3}, {:.3}] over {} feasible episodes", w.value, w.ci95[0], w.ci95[1], w.n);
     }
     let b = &summary.overall.b;
-    let _ =
-        writeln!(out, "B = {:.3} [{:.3}, {:.3}] over {} episodes (Wilson 95 %)", b.value, b.ci95[0], b.ci95[1], b.n);
+    if b.n == 0 {
+        let _ = writeln!(out, "B = n/a: no episode finished without an error");
+    } else {
+        let _ = writeln!(
+            out,
+            "B = {:.3} [{:.3}, {:.3}] over {} episodes (Wilson 95 %)",
+            b.value, b.ci95[0], b.ci95[1], b.n
+        );
+    }
     out
 }

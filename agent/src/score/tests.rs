@@ -122,4 +122,8 @@ fn aggregation_excludes_errored_and_counts_everything() {
     let table = summary_table(&summary);
     assert!(table.contains("| PG "), "{table}");
     assert!(table.contains("| all "), "{table}");
+    assert!(
+        table.contains("| SV   |   1 |   n/a |   n/a |   n/a |"),
+        "a family with only errored episodes is not rated 0: {table}"
+    );
 }

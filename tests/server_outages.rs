@@ -1,0 +1,170 @@
+//! A model server that is down, or goes down mid-run: the run stops instead of scoring the outage, keeps what
+//! finished, and `--retry-errored` completes it to the bytes of a run without the outage.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use praxis_agent::client::{
+    ChatRequest, ClientConfig, ModelClient, ModelError, ModelReply, OpenAiClient, ServerProfile,
+};
+use praxis_agent::episode_loop::LoopConfig;
+use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
+use praxis_agent::run_dir::RunManifest;
+use praxis_agent::runner::{RunError, RunOptions, run_pack};
+use praxis_episodes::{Episode, Family};
+
+use crate::support::{house_envs, house_mini, praxis, root};
+
+fn two_per_family() -> Vec<Episode> {
+    let mut out = Vec::new();
+    for f in Family::ALL {
+        out.extend(house_mini().episodes.iter().filter(|e| e.family == f).take(2).cloned());
+    }
+    out
+}
+
+fn quick_config(base_url: &str) -> ClientConfig {
+    let mut c = ClientConfig::new(base_url, "fake", ServerProfile::Vllm);
+    c.backoff_min_ms = 1;
+    c.backoff_max_ms = 5;
+    c.max_retries = 2;
+    c.timeout_secs = 5.0;
+    c
+}
+
+async fn oracle_server() -> FakeModelServer {
+    let mode = FakeMode::Oracle { episodes: house_mini().episodes.clone(), shape: ReplyShape::Hermes };
+    FakeModelServer::start(mode, Faults::default(), 0, false).await.unwrap()
+}
+
+fn manifest(episodes: &[Episode]) -> RunManifest {
+    RunManifest::new(&house_mini().manifest, "fake", "fake", ServerProfile::Vllm, &LoopConfig::default(), episodes)
+}
+
+/// Answers through a real client for its first `healthy` calls, then fails every call the way a server that
+/// went down fails once the retries run out. A fake outage, over a real server.
+struct OutageAfter {
+    inner: OpenAiClient,
+    healthy: u32,
+    calls: AtomicU32,
+}
+
+impl ModelClient for OutageAfter {
+    async fn complete(&self, request: &ChatRequest) -> Result<ModelReply, ModelError> {
+        if self.calls.fetch_add(1, Ordering::SeqCst) < self.healthy {
+            return self.inner.complete(request).await;
+        }
+        Err(ModelError::Exhausted { attempts: 3, last: "cannot connect (the fake outage)".into() })
+    }
+}
+
+fn lines(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_server_that_does_not_answer_stops_the_run_before_anything_is_written() {
+    // A port nobody listens on: bound, then let go.
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let client = Arc::new(OpenAiClient::new(quick_config(&format!("http://127.0.0.1:{port}/v1"))).unwrap());
+    let episodes = two_per_family();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let options = RunOptions { concurrency: 4, ..RunOptions::new(house_envs()) };
+    let err = run_pack(client, "house-mini", &episodes, &manifest(&episodes), &LoopConfig::default(), &out, &options)
+        .await
+        .unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, RunError::Server(ModelError::Unreachable { attempts: 3, .. })), "{text}");
+    assert!(text.contains(&format!("127.0.0.1:{port}/v1/models")) && text.contains("--model-url"), "{text}");
+    assert!(!out.exists(), "nothing is written, so the same command works once the server is up");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_bytes() {
+    let episodes = two_per_family();
+    let m = manifest(&episodes);
+    let config = LoopConfig::default();
+    let dir = tempfile::tempdir().unwrap();
+    let options = RunOptions { concurrency: 4, stop_after_errored: 3, ..RunOptions::new(house_envs()) };
+
+    let server = oracle_server().await;
+    let clean = dir.path().join("clean");
+    let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
+    run_pack(healthy, "house-mini", &episodes, &m, &config, &clean, &options).await.unwrap();
+
+    let server = oracle_server().await;
+    let out = dir.path().join("outage");
+    let dying = Arc::new(OutageAfter {
+        inner: OpenAiClient::new(quick_config(&server.base_url())).unwrap(),
+        healthy: 24,
+        calls: AtomicU32::new(0),
+    });
+    let err = run_pack(dying, "house-mini", &episodes, &m, &config, &out, &options).await.unwrap_err();
+    let text = err.to_string();
+    let RunError::ErroredInARow { in_a_row, done, errored, .. } = err else { panic!("{text}") };
+    assert_eq!(in_a_row, 3, "{text}");
+    assert!(text.contains("fake outage") && text.contains("--retry-errored"), "{text}");
+    let written = lines(&out.join("results.jsonl"));
+    assert_eq!(written.len(), done, "{text}");
+    assert!(done < episodes.len(), "stopped before the end: {done} of {}", episodes.len());
+    let errored_rows = written.iter().filter(|r| r["outcome"] == "errored").count();
+    assert_eq!(errored_rows, errored, "{text}");
+    assert!(errored_rows >= 3, "{text}");
+    assert!(
+        written.iter().filter(|r| r["outcome"] != "errored").all(|r| r["b"] == true),
+        "what finished before the outage is kept as it finished"
+    );
+
+    let server = oracle_server().await;
+    let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
+    let retry = RunOptions { retry_errored: true, ..options.clone() };
+    run_pack(healthy, "house-mini", &episodes, &m, &config, &out, &retry).await.unwrap();
+    assert_eq!(
+        std::fs::read(out.join("results.jsonl")).unwrap(),
+        std::fs::read(clean.join("results.jsonl")).unwrap(),
+        "after --retry-errored the results are those of a run without the outage"
+    );
+}
+
+/// The CLI's side: a run with errored episodes exits 3 with the way on; one that keeps erroring stops after
+/// `--stop-after-errored` episodes with exit 2.
+#[test]
+fn errored_runs_exit_nonzero_and_say_how_to_continue() {
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let unavailable = ScriptedReply {
+        status: 503,
+        body: serde_json::json!({"error": {"message": "the engine is restarting"}}),
+        delay_ms: 20, // so that the run is still going when the eighth error stops it
+    };
+    let mode = FakeMode::Scripted { replies: vec![unavailable], cycle: true };
+    let server = runtime.block_on(FakeModelServer::start(mode, Faults::default(), 0, false)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let run = |out: &str, extra: &[&str]| {
+        praxis()
+            .arg("run")
+            .arg(root().join("episodes/packs/house-mini.jsonl"))
+            .args(["--model-url", &server.base_url(), "--model", "fake", "--families", "SV", "--record", "none"])
+            .args(["--max-retries", "0", "--concurrency", "1", "--out"])
+            .arg(dir.path().join(out))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+
+    let every = run("every", &["--stop-after-errored", "0"]);
+    let stderr = String::from_utf8_lossy(&every.stderr);
+    assert_eq!(every.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("25 episode(s) errored") && stderr.contains("--retry-errored"), "{stderr}");
+    let stdout = String::from_utf8_lossy(&every.stdout);
+    assert!(stdout.contains("B = n/a"), "an all-errored run rates nothing: {stdout}");
+    assert_eq!(lines(&dir.path().join("every/results.jsonl")).len(), 25);
+
+    let stopped = run("stopped", &[]);
+    let stderr = String::from_utf8_lossy(&stopped.stderr);
+    assert_eq!(stopped.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("8 episodes in a row ended errored") && stderr.contains("HTTP 503"), "{stderr}");
+    let written = lines(&dir.path().join("stopped/results.jsonl")).len();
+    assert!((8..25).contains(&written), "stopped at the eighth, keeping any that finished meanwhile: {written}");
+}
