@@ -331,6 +331,58 @@ fn kill_then_resume_loses_nothing_and_writes_no_secret() {
     }
 }
 
+/// Ctrl-C stops a run at once with exit 130 and the way on; --resume then finishes it to the bytes of a run
+/// that was never stopped.
+#[test]
+fn ctrl_c_stops_the_run_and_resume_finishes_it() {
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let mode = FakeMode::Oracle { episodes: house_mini().episodes.clone(), shape: ReplyShape::Hermes };
+    let faults = Faults { rate: 0.0, latency_ms: 30, stall_ms: 0 };
+    let server = runtime.block_on(FakeModelServer::start(mode, faults, 0, false)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let run = |out: &str| {
+        let mut cmd = praxis();
+        cmd.arg("run")
+            .arg(root().join("episodes/packs/house-mini.jsonl"))
+            .args(["--model-url", &server.base_url(), "--model", "fake", "--families", "PG,SV", "--record", "none"])
+            .args(["--concurrency", "4", "--out"])
+            .arg(dir.path().join(out));
+        cmd
+    };
+    let clean = run("clean").output().unwrap();
+    assert!(clean.status.success(), "{}", String::from_utf8_lossy(&clean.stderr));
+
+    let results = dir.path().join("stopped/results.jsonl");
+    let child =
+        run("stopped").stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while std::fs::read_to_string(&results).map(|t| t.lines().count()).unwrap_or(0) < 5 {
+        assert!(std::time::Instant::now() < deadline, "the run made no progress");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let sent = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let stopped = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&stopped.stderr);
+    assert_eq!(stopped.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted") && stderr.contains("--resume"), "{stderr}");
+    let kept = std::fs::read_to_string(&results).unwrap().lines().count();
+    assert!(kept < 50, "stopped before the end ({kept} of 50)");
+
+    let resumed = run("stopped").arg("--resume").output().unwrap();
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    let read = |run: &str, file: &str| std::fs::read_to_string(dir.path().join(run).join(file)).unwrap();
+    assert!(
+        read("stopped", "results.jsonl") == read("clean", "results.jsonl"),
+        "stopped and resumed gives the results of an uninterrupted run"
+    );
+    // Usage rows hold latencies, which differ run to run: one row per episode, in the same order.
+    let ids = |text: String| -> Vec<String> {
+        text.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].to_string()).collect()
+    };
+    assert_eq!(ids(read("stopped", "usage.jsonl")), ids(read("clean", "usage.jsonl")));
+}
+
 fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
     let mut out = Vec::new();
     for e in std::fs::read_dir(dir).unwrap() {

@@ -276,6 +276,8 @@ impl RunDir {
         let mut line = serde_json::to_string(usage).unwrap_or_default();
         line.push('\n');
         self.usage.write_all(line.as_bytes()).map_err(io(&self.path))?;
+        // Usage first: a result row on disk always has its usage row, whenever the process dies.
+        self.usage.flush().map_err(io(&self.path))?;
         let mut line = serde_json::to_string(result).unwrap_or_default();
         line.push('\n');
         self.results.write_all(line.as_bytes()).map_err(io(&self.path))?;

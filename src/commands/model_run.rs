@@ -153,10 +153,22 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     };
 
     let runtime = tokio::runtime::Runtime::new()?;
-    let report = runtime.block_on(async {
+    let finished = runtime.block_on(async {
         let client = Arc::new(OpenAiClient::new(client_config)?);
-        run_pack(client, &name, &episodes, &manifest, &loop_config, &out, &options).await.map_err(anyhow::Error::from)
+        // Ctrl-C drops the run between two writes (each finished episode is written and flushed at once), so
+        // what finished is on disk and the episodes in flight run again on --resume.
+        tokio::select! {
+            report = run_pack(client, &name, &episodes, &manifest, &loop_config, &out, &options) => {
+                report.map(Some).map_err(anyhow::Error::from)
+            }
+            Ok(()) = tokio::signal::ctrl_c() => Ok(None),
+        }
     })?;
+    let Some(report) = finished else {
+        runtime.shutdown_background();
+        eprintln!("interrupted: every finished episode is saved in {}; continue with --resume", out.display());
+        return Ok(ExitCode::from(130));
+    };
 
     let scored: Vec<_> = report.results.iter().map(|r| r.scored()).collect();
     let summary = aggregate(&scored);
