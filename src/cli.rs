@@ -41,6 +41,17 @@ pub enum Command {
         /// The run directory.
         run_dir: PathBuf,
     },
+    /// Compare two runs of the same pack episode by episode (two checkpoints, prompts or servers): per family, W and
+    /// B of each, B − A, and an exact McNemar test on the episodes where they disagree.
+    Compare {
+        /// Run A: a run directory (or its results.jsonl).
+        a: PathBuf,
+        /// Run B: a run directory (or its results.jsonl).
+        b: PathBuf,
+        /// Print the comparison as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Check a recorded episode: with --resim, replay its actions in a fresh world and compare every frame and
     /// predicate.
     Replay {

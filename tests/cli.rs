@@ -54,3 +54,54 @@ fn a_malformed_pack_runs_nothing_and_names_the_line() {
     let out = praxis().args(["run"]).arg(root().join("episodes/packs/house-mini.jsonl")).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("--policy"), "says what is missing");
 }
+
+#[test]
+fn compare_pairs_two_runs_of_a_pack_and_refuses_two_packs() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |pack: &std::path::Path, policy: &str, out: &str| {
+        let out_dir = dir.path().join(out);
+        let done = praxis()
+            .arg("run")
+            .arg(pack)
+            .args(["--policy", policy, "--families", "PG,SV", "--out"])
+            .arg(&out_dir)
+            .output()
+            .unwrap();
+        assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+        out_dir
+    };
+    let mini = root().join("episodes/packs/house-mini.jsonl");
+    let (oracle, random) = (run(&mini, "oracle", "oracle"), run(&mini, "random", "random"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(oracle.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["pack"]["name"], "house-mini", "summary.json names its pack");
+
+    let table = praxis().arg("compare").arg(&oracle).arg(&random).output().unwrap();
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(table.status.success(), "{}", String::from_utf8_lossy(&table.stderr));
+    assert!(
+        text.contains("50 episodes paired, 0 errored in either run") && text.contains("| all  |    50 |"),
+        "{text}"
+    );
+    let json = praxis().arg("compare").arg(&oracle).arg(random.join("results.jsonl")).arg("--json").output().unwrap();
+    let c: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let b = &c["overall"]["b"];
+    assert_eq!((b["pairs"].as_u64(), b["a"].as_u64()), (Some(50), Some(50)), "{c}");
+    assert!(b["b"].as_u64().unwrap() < 25 && b["p_value"].as_f64().unwrap() < 1e-6, "{c}");
+    let same = praxis().arg("compare").arg(&oracle).arg(&oracle).arg("--json").output().unwrap();
+    let c: serde_json::Value = serde_json::from_slice(&same.stdout).unwrap();
+    assert_eq!(c["overall"]["b"]["p_value"], 1.0, "a run against itself: no discordant episode");
+
+    let other = dir.path().join("other.jsonl");
+    let made = praxis()
+        .args(["pack", "generate", "--families", "PG,SV", "--per-family", "4", "--seed", "7", "--out"])
+        .arg(&other)
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let elsewhere = run(&other, "oracle", "other");
+    let refused = praxis().arg("compare").arg(&oracle).arg(&elsewhere).output().unwrap();
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("different packs"), "{stderr}");
+}

@@ -5,6 +5,7 @@
 //! (praxis-envs) and does not own the pack or recording formats (praxis-episodes).
 
 pub mod client;
+pub mod compare;
 pub mod episode_loop;
 pub mod fake_server;
 pub mod frame_encode;

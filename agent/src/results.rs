@@ -85,8 +85,40 @@ impl EpisodeResult {
     }
 }
 
+/// The pack a run was of, as `summary.json` names it (so that `praxis compare` can tell two packs apart).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PackId {
+    /// The pack's name.
+    pub name: String,
+    /// SHA-256 of the pack file.
+    pub sha256: String,
+}
+
+/// `summary.json`'s text: the summary's fields, `pack`, and `extra` ones (a model run's usage); keys sorted.
+pub fn summary_json(
+    pack: &PackId,
+    summary: &Summary,
+    extra: &[(&str, serde_json::Value)],
+) -> serde_json::Result<String> {
+    let mut json = serde_json::Map::new();
+    json.insert("pack".into(), serde_json::to_value(pack)?);
+    if let serde_json::Value::Object(fields) = serde_json::to_value(summary)? {
+        json.extend(fields);
+    }
+    for (k, v) in extra {
+        json.insert((*k).to_string(), v.clone());
+    }
+    Ok(serde_json::to_string_pretty(&json)? + "\n")
+}
+
 /// Writes `results.jsonl`, `summary.json` and `summary.md` into `dir`; results in the order given.
-pub fn write_run_files(dir: &Path, results: &[EpisodeResult], summary: &Summary, header: &str) -> std::io::Result<()> {
+pub fn write_run_files(
+    dir: &Path,
+    results: &[EpisodeResult],
+    summary: &Summary,
+    header: &str,
+    pack: &PackId,
+) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let mut file = std::io::BufWriter::new(std::fs::File::create(dir.join("results.jsonl"))?);
     for r in results {
@@ -94,7 +126,7 @@ pub fn write_run_files(dir: &Path, results: &[EpisodeResult], summary: &Summary,
         file.write_all(b"\n")?;
     }
     file.flush()?;
-    std::fs::write(dir.join("summary.json"), serde_json::to_string_pretty(summary)? + "\n")?;
+    std::fs::write(dir.join("summary.json"), summary_json(pack, summary, &[])?)?;
     std::fs::write(dir.join("summary.md"), format!("{header}\n\n{}", summary_table(summary)))?;
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 mod bench;
+mod compare;
 mod envs;
 mod model_run;
 mod pack;
@@ -24,6 +25,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
+        Command::Compare { a, b, json } => compare::run(&a, &b, json),
         Command::Replay { recording, resim, png, rrd, spawn, env } => {
             replay::replay(&recording, resim, png.as_deref(), rrd.as_deref(), spawn, env.as_deref())
         }

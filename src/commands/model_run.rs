@@ -8,6 +8,7 @@ use anyhow::{Context, Result, bail};
 use praxis_agent::client::{ClientConfig, OpenAiClient, Sampling, ServerProfile};
 use praxis_agent::episode_loop::LoopConfig;
 use praxis_agent::prompt::{ImageFormat, ObservationMode, PROMPT_VERSION, PromptConfig};
+use praxis_agent::results::{PackId, summary_json};
 use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunOptions, STOP_AFTER_ERRORED, run_pack, usage_summary};
 use praxis_agent::score::{aggregate, summary_table};
@@ -188,7 +189,8 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         usage.latency_p50_ms,
         usage.latency_p90_ms
     );
-    write_summaries(&out, &summary, &header, &usage)?;
+    let pack_id = PackId { name: name.clone(), sha256: pack.manifest.sha256.clone() };
+    write_summaries(&out, &pack_id, &summary, &header, &usage)?;
     println!("{header}\n\n{}", summary_table(&summary));
     println!(
         "{} episodes ({} already done) in {:.1} s, {:.1} steps/s; run directory {}",
@@ -214,16 +216,14 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
 /// Summary files beside the runner's results.jsonl (which it has already written in pack order).
 fn write_summaries(
     out: &std::path::Path,
+    pack: &PackId,
     summary: &praxis_agent::score::Summary,
     header: &str,
     usage: &praxis_agent::runner::UsageSummary,
 ) -> Result<()> {
     // The same shape as a policy run's summary.json, plus the model's usage.
-    let mut json = serde_json::to_value(summary)?;
-    if let Some(map) = json.as_object_mut() {
-        map.insert("usage".into(), serde_json::to_value(usage)?);
-    }
-    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&json)? + "\n")?;
+    let json = summary_json(pack, summary, &[("usage", serde_json::to_value(usage)?)])?;
+    std::fs::write(out.join("summary.json"), json)?;
     std::fs::write(out.join("summary.md"), format!("{header}\n\n{}", summary_table(summary)))?;
     Ok(())
 }

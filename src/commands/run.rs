@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use praxis_agent::policy_run::{PolicyKind, run_policy_pack};
-use praxis_agent::results::write_run_files;
+use praxis_agent::results::{PackId, write_run_files};
 use praxis_agent::score::{aggregate, summary_table};
 
 use crate::cli::{PolicyArg, RunArgs};
@@ -50,7 +50,8 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         kind.as_str(),
         envs.name()
     );
-    write_run_files(&out, &results, &summary, &header)
+    let pack_id = PackId { name: name.clone(), sha256: pack.manifest.sha256.clone() };
+    write_run_files(&out, &results, &summary, &header, &pack_id)
         .with_context(|| format!("writing the run directory {}", out.display()))?;
     println!("{header}\n\n{}", summary_table(&summary));
     println!(
