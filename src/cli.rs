@@ -51,6 +51,9 @@ pub enum Command {
         /// Print the comparison as JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// Also list, per family, the episodes whose B differs between the runs (the ones worth replaying).
+        #[arg(long)]
+        episodes: bool,
     },
     /// Check a recorded episode: with --resim, replay its actions in a fresh world and compare every frame and
     /// predicate.

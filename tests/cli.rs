@@ -83,6 +83,9 @@ fn compare_pairs_two_runs_of_a_pack_and_refuses_two_packs() {
         text.contains("50 episodes paired, 0 errored in either run") && text.contains("| all  |    50 |"),
         "{text}"
     );
+    let listed = praxis().arg("compare").arg(&oracle).arg(&random).arg("--episodes").output().unwrap();
+    let text = String::from_utf8_lossy(&listed.stdout);
+    assert!(text.contains("PG B run 1 only (") && text.contains(" PG-000"), "the episodes to replay: {text}");
     let json = praxis().arg("compare").arg(&oracle).arg(random.join("results.jsonl")).arg("--json").output().unwrap();
     let c: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
     let b = &c["overall"]["b"];

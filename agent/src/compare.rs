@@ -28,15 +28,25 @@ pub struct PairedRate {
     pub b_only: u32,
     /// Exact two-sided McNemar p-value of `a_only` against `b_only`.
     pub p_value: f64,
+    /// The `a_only` episodes' ids, sorted: the ones to replay to see what run 2 lost.
+    pub a_only_ids: Vec<String>,
+    /// The `b_only` episodes' ids, sorted.
+    pub b_only_ids: Vec<String>,
 }
 
 impl PairedRate {
-    fn add(&mut self, a: bool, b: bool) {
+    fn add(&mut self, id: &str, a: bool, b: bool) {
         self.pairs += 1;
         self.a += u32::from(a);
         self.b += u32::from(b);
-        self.a_only += u32::from(a && !b);
-        self.b_only += u32::from(b && !a);
+        if a && !b {
+            self.a_only += 1;
+            self.a_only_ids.push(id.to_string());
+        }
+        if b && !a {
+            self.b_only += 1;
+            self.b_only_ids.push(id.to_string());
+        }
     }
 
     fn finish(mut self) -> Self {
@@ -45,7 +55,16 @@ impl PairedRate {
     }
 
     fn empty() -> Self {
-        Self { pairs: 0, a: 0, b: 0, a_only: 0, b_only: 0, p_value: 1.0 }
+        Self {
+            pairs: 0,
+            a: 0,
+            b: 0,
+            a_only: 0,
+            b_only: 0,
+            p_value: 1.0,
+            a_only_ids: Vec::new(),
+            b_only_ids: Vec::new(),
+        }
     }
 
     /// Run 1's rate (0 with no pairs).
@@ -127,9 +146,9 @@ pub fn compare(a: &[EpisodeResult], b: &[EpisodeResult]) -> Result<Comparison, C
         }
         let family = families.entry(ra.family.code().to_string()).or_insert_with(empty);
         for stats in [&mut overall, family] {
-            stats.b.add(ra.b, rb.b);
+            stats.b.add(id, ra.b, rb.b);
             if let (Some(wa), Some(wb)) = (ra.w, rb.w) {
-                stats.w.add(wa, wb);
+                stats.w.add(id, wa, wb);
             }
         }
     }
@@ -172,6 +191,22 @@ pub fn mcnemar_exact(a_only: u32, b_only: u32) -> f64 {
     (2.0 * tail).min(1.0)
 }
 
+/// The episodes one run succeeded on (B) and the other did not, per family: the ones worth replaying.
+pub fn discordant_list(c: &Comparison) -> String {
+    let mut out = String::new();
+    for (name, s) in &c.families {
+        for (which, ids) in [("run 1 only", &s.b.a_only_ids), ("run 2 only", &s.b.b_only_ids)] {
+            if !ids.is_empty() {
+                let _ = writeln!(out, "{name} B {which} ({}): {}", ids.len(), ids.join(" "));
+            }
+        }
+    }
+    if out.is_empty() {
+        out.push_str("no episode where the runs' B differs\n");
+    }
+    out
+}
+
 /// A Markdown table of the comparison: per family, W and B of each run, run 2 − run 1, the discordant counts
 /// and p. Runs are numbered, not lettered, so that "B" only ever means benchmark success.
 pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
@@ -200,9 +235,8 @@ pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
         out.push('\n');
     }
     out.push_str(
-        "\nΔ = run 2 − run 1. W is over feasible episodes. 1/2 only: episodes run 1 succeeded on and run 2 did not, \
-         and the other way round; p: exact two-sided McNemar test on those, per row, not corrected for the number \
-         of rows.\n",
+        "\nΔ = run 2 − run 1. W is over feasible episodes. 1/2 only: episodes run 1 succeeded on and run 2 did not,\n\
+         and the other way round; p: exact two-sided McNemar test on those, per row, not corrected for the rows.\n",
     );
     out
 }
@@ -273,6 +307,11 @@ mod tests {
         assert_eq!(c.only_in_b, vec!["SV-3".to_string()]);
         assert!(c.only_in_a.is_empty());
         assert_eq!(c.families["PG"].b.a_only, 1);
+        assert_eq!(c.overall.b.a_only_ids, vec!["PG-1".to_string(), "SV-0".to_string()]);
+        assert_eq!(
+            discordant_list(&c),
+            "PG B run 1 only (1): PG-1\nSV B run 1 only (1): SV-0\nSV B run 2 only (1): SV-1\n"
+        );
         let table = comparison_table(&c, "ckpt-1", "ckpt-2");
         assert!(
             table.contains("4 episodes paired, 1 errored in either run, 0 in run 1 only, 1 in run 2 only"),

@@ -4,10 +4,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use praxis_agent::compare::{compare, comparison_table};
+use praxis_agent::compare::{compare, comparison_table, discordant_list};
 use praxis_agent::results::EpisodeResult;
 
-pub fn run(a: &Path, b: &Path, json: bool) -> Result<ExitCode> {
+pub fn run(a: &Path, b: &Path, json: bool, episodes: bool) -> Result<ExitCode> {
     let (dir_a, rows_a) = read_run(a)?;
     let (dir_b, rows_b) = read_run(b)?;
     // Runs name their pack's hash (summary files from before praxis wrote it do not): then only the episodes'
@@ -27,6 +27,9 @@ pub fn run(a: &Path, b: &Path, json: bool) -> Result<ExitCode> {
         println!("{}", serde_json::to_string_pretty(&comparison)?);
     } else {
         print!("{}", comparison_table(&comparison, &dir_a.display().to_string(), &dir_b.display().to_string()));
+        if episodes {
+            print!("\n{}", discordant_list(&comparison));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

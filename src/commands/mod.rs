@@ -25,7 +25,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
-        Command::Compare { a, b, json } => compare::run(&a, &b, json),
+        Command::Compare { a, b, json, episodes } => compare::run(&a, &b, json, episodes),
         Command::Replay { recording, resim, png, rrd, spawn, env } => {
             replay::replay(&recording, resim, png.as_deref(), rrd.as_deref(), spawn, env.as_deref())
         }

@@ -189,7 +189,10 @@ impl OpenAiClient {
 
     /// One `GET /models`: `Ok(Some(ids))`, `Ok(None)` when the server has no usable list, or why not.
     async fn list_models(&self, url: &str) -> Result<Option<Vec<String>>, ListFailure> {
-        let mut req = self.http.get(url);
+        // A model list is instant on every server; a generation timeout (600 s by default) would let a hung server
+        // hold the run for an hour before it says so.
+        let timeout = Duration::from_secs_f64(self.config.timeout_secs.clamp(0.001, 30.0));
+        let mut req = self.http.get(url).timeout(timeout);
         if let Some(key) = &self.config.api_key {
             req = req.bearer_auth(key);
         }
