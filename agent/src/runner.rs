@@ -256,11 +256,14 @@ pub async fn run_pack<C: ModelClient>(
         }
         let secs = started.elapsed().as_secs_f64().max(1e-9);
         bar.set_position(done as u64);
+        // Errored episodes are out of W and B here as in the table, and counted where a person watching sees them.
+        let rated = done - skipped - errored;
         bar.set_message(format!(
-            "W {:.2}  B {:.2}  {:.1} steps/s",
+            "W {:.2}  B {:.2}  {:.1} steps/s{}",
             if w_n == 0 { 0.0 } else { w_sum as f64 / w_n as f64 },
-            b_sum as f64 / (done - skipped).max(1) as f64,
-            steps as f64 / secs
+            b_sum as f64 / rated.max(1) as f64,
+            steps as f64 / secs,
+            if errored == 0 { String::new() } else { format!("  errored {errored}") }
         ));
     }
     bar.finish_and_clear();
