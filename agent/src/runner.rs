@@ -99,7 +99,7 @@ pub enum RunError {
         last: String,
         /// Episodes finished, errored ones included.
         done: usize,
-        /// Errored episodes written by this invocation.
+        /// Errored episodes among them.
         errored: usize,
         /// The run directory.
         dir: String,
@@ -213,6 +213,8 @@ pub async fn run_pack<C: ModelClient>(
 
     let (mut done, mut b_sum, mut w_sum, mut w_n, mut steps) = (skipped, 0usize, 0usize, 0usize, 0u64);
     let (mut errored, mut in_a_row) = (0usize, 0u32);
+    // Errored rows already in the directory (a plain --resume keeps them) count in the stop message's total.
+    let errored_before = existing.results.values().filter(|r| r.error.is_some()).count();
     // Why the run is stopping. Once set, the rest are aborted, but episodes that finished meanwhile are still
     // written: their work is done and --resume would only repeat it.
     let mut stop: Option<Stop> = None;
@@ -257,7 +259,7 @@ pub async fn run_pack<C: ModelClient>(
         let secs = started.elapsed().as_secs_f64().max(1e-9);
         bar.set_position(done as u64);
         // Errored episodes are out of W and B here as in the table, and counted where a person watching sees them.
-        let rated = done - skipped - errored;
+        let rated = (done - skipped).saturating_sub(errored);
         bar.set_message(format!(
             "W {:.2}  B {:.2}  {:.1} steps/s{}",
             if w_n == 0 { 0.0 } else { w_sum as f64 / w_n as f64 },
@@ -271,6 +273,7 @@ pub async fn run_pack<C: ModelClient>(
     match stop {
         Some(Stop::Fatal(error)) => return Err(RunError::Fatal { error, done, dir: dir_text }),
         Some(Stop::ErroredInARow { in_a_row, last }) => {
+            let errored = errored_before + errored;
             return Err(RunError::ErroredInARow { in_a_row, last, done, errored, dir: dir_text });
         }
         None => {}
