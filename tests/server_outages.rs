@@ -141,11 +141,11 @@ fn errored_runs_exit_nonzero_and_say_how_to_continue() {
     let mode = FakeMode::Scripted { replies: vec![unavailable], cycle: true };
     let server = runtime.block_on(FakeModelServer::start(mode, Faults::default(), 0, false)).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let run = |out: &str, extra: &[&str]| {
+    let run_as = |model: &str, out: &str, extra: &[&str]| {
         praxis()
             .arg("run")
             .arg(root().join("episodes/packs/house-mini.jsonl"))
-            .args(["--model-url", &server.base_url(), "--model", "fake", "--families", "SV", "--record", "none"])
+            .args(["--model-url", &server.base_url(), "--model", model, "--families", "SV", "--record", "none"])
             .args(["--max-retries", "0", "--concurrency", "1", "--out"])
             .arg(dir.path().join(out))
             .args(extra)
@@ -153,6 +153,7 @@ fn errored_runs_exit_nonzero_and_say_how_to_continue() {
             .unwrap()
     };
 
+    let run = |out: &str, extra: &[&str]| run_as("fake", out, extra);
     let every = run("every", &["--stop-after-errored", "0"]);
     let stderr = String::from_utf8_lossy(&every.stderr);
     assert_eq!(every.status.code(), Some(3), "{stderr}");
@@ -167,4 +168,10 @@ fn errored_runs_exit_nonzero_and_say_how_to_continue() {
     assert!(stderr.contains("8 episodes in a row ended errored") && stderr.contains("HTTP 503"), "{stderr}");
     let written = lines(&dir.path().join("stopped/results.jsonl")).len();
     assert!((8..25).contains(&written), "stopped at the eighth, keeping any that finished meanwhile: {written}");
+
+    // A model the server does not list is warned about before the run, not refused: servers take names they do
+    // not list (Ollama's `name` for `name:latest`, a proxy's aliases).
+    let unlisted = run_as("qwen-typo", "unlisted", &["--stop-after-errored", "1"]);
+    let stderr = String::from_utf8_lossy(&unlisted.stderr);
+    assert!(stderr.contains("lists the models [fake], not --model \"qwen-typo\""), "{stderr}");
 }

@@ -241,11 +241,13 @@ impl ModelClient for OpenAiClient {
         if let Some(ids) = listed
             && !ids.iter().any(|id| id == &self.config.model)
         {
+            // Hosted routers list hundreds: name a few.
+            let shown = ids.iter().take(10).map(String::as_str).collect::<Vec<_>>().join(", ");
+            let more = if ids.len() > 10 { format!(" and {} more", ids.len() - 10) } else { String::new() };
             tracing::warn!(
-                "the server at {} lists the models [{}], not --model {:?}; if it does not serve that name, the \
-                 first request will stop the run",
+                "the server at {} lists the models [{shown}]{more}, not --model {:?}; if it does not serve that \
+                 name, the first request will stop the run",
                 self.config.base_url,
-                ids.join(", "),
                 self.config.model
             );
         }
