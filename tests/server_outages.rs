@@ -3,7 +3,7 @@
 
 use std::path::Path;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 use praxis_agent::client::{
     ChatRequest, ClientConfig, ModelClient, ModelError, ModelReply, OpenAiClient, ServerProfile,
@@ -59,6 +59,40 @@ impl ModelClient for OutageAfter {
     }
 }
 
+/// Like [`OutageAfter`], but the outage shows in [`ModelClient::check`] too, and ends after `down_for_checks`
+/// checks: a server that went down and was restarted.
+struct RestartedAfter {
+    inner: OpenAiClient,
+    healthy: u32,
+    down_for_checks: u32,
+    calls: AtomicU32,
+    checks_while_down: AtomicU32,
+    down: AtomicBool,
+}
+
+impl ModelClient for RestartedAfter {
+    async fn complete(&self, request: &ChatRequest) -> Result<ModelReply, ModelError> {
+        if self.calls.fetch_add(1, Ordering::SeqCst) == self.healthy {
+            self.down.store(true, Ordering::SeqCst);
+        }
+        if self.down.load(Ordering::SeqCst) {
+            return Err(ModelError::Exhausted { attempts: 3, last: "cannot connect (the fake restart)".into() });
+        }
+        self.inner.complete(request).await
+    }
+
+    async fn check(&self) -> Result<(), ModelError> {
+        if !self.down.load(Ordering::SeqCst) {
+            return Ok(());
+        }
+        if self.checks_while_down.fetch_add(1, Ordering::SeqCst) + 1 >= self.down_for_checks {
+            self.down.store(false, Ordering::SeqCst);
+            return Ok(());
+        }
+        Err(ModelError::Unreachable { url: "fake".into(), attempts: 3, last: "cannot connect".into() })
+    }
+}
+
 fn lines(path: &Path) -> Vec<serde_json::Value> {
     std::fs::read_to_string(path).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
@@ -101,7 +135,9 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
         healthy: 24,
         calls: AtomicU32::new(0),
     });
-    let err = run_pack(dying, "house-mini", &episodes, &m, &config, &out, &options).await.unwrap_err();
+    // The server still answers its check, so waiting for it would not help: the run stops all the same.
+    let waiting = RunOptions { wait_for_server_secs: 600, ..options.clone() };
+    let err = run_pack(dying, "house-mini", &episodes, &m, &config, &out, &waiting).await.unwrap_err();
     let text = err.to_string();
     let RunError::ErroredInARow { in_a_row, done, errored, .. } = err else { panic!("{text}") };
     assert_eq!(in_a_row, 3, "{text}");
@@ -125,6 +161,40 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
         std::fs::read(out.join("results.jsonl")).unwrap(),
         std::fs::read(clean.join("results.jsonl")).unwrap(),
         "after --retry-errored the results are those of a run without the outage"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn wait_for_server_rides_out_a_restart_to_the_same_bytes() {
+    let episodes = two_per_family();
+    let m = manifest(&episodes);
+    let config = LoopConfig::default();
+    let dir = tempfile::tempdir().unwrap();
+    let options = RunOptions { concurrency: 4, stop_after_errored: 3, ..RunOptions::new(house_envs()) };
+
+    let server = oracle_server().await;
+    let clean = dir.path().join("clean");
+    let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
+    run_pack(healthy, "house-mini", &episodes, &m, &config, &clean, &options).await.unwrap();
+
+    let server = oracle_server().await;
+    let out = dir.path().join("restarted");
+    let restarted = Arc::new(RestartedAfter {
+        inner: OpenAiClient::new(quick_config(&server.base_url())).unwrap(),
+        healthy: 24,
+        down_for_checks: 3,
+        calls: AtomicU32::new(0),
+        checks_while_down: AtomicU32::new(0),
+        down: AtomicBool::new(false),
+    });
+    let waiting = RunOptions { wait_for_server_secs: 2, ..options.clone() };
+    let report = run_pack(restarted.clone(), "house-mini", &episodes, &m, &config, &out, &waiting).await.unwrap();
+    assert!(restarted.checks_while_down.load(Ordering::SeqCst) >= 3, "the outage happened and was waited out");
+    assert_eq!(report.results.len(), episodes.len());
+    assert_eq!(
+        std::fs::read(out.join("results.jsonl")).unwrap(),
+        std::fs::read(clean.join("results.jsonl")).unwrap(),
+        "one invocation, an outage in the middle, and the results of a run without it"
     );
 }
 

@@ -13,7 +13,7 @@
 use std::io::IsTerminal;
 use std::path::Path;
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::sync::Mutex;
@@ -48,6 +48,9 @@ pub struct RunOptions {
     pub log_frames: Option<crate::episode_loop::LogFrames>,
     /// Stop the run once this many episodes in a row have ended errored; 0 never stops.
     pub stop_after_errored: u32,
+    /// When such a streak comes with a server that does not answer, wait this long for it to answer again, then
+    /// re-run the errored episodes and go on; 0 stops at once.
+    pub wait_for_server_secs: u64,
 }
 
 /// [`RunOptions::stop_after_errored`]'s default: more than a few unlucky episodes, fewer than a pack's worth.
@@ -55,7 +58,7 @@ pub const STOP_AFTER_ERRORED: u32 = 8;
 
 impl RunOptions {
     /// One episode at a time on `env`: a fresh run, no progress bar, nothing recorded, frames logged as sent,
-    /// stopping after [`STOP_AFTER_ERRORED`] errored episodes in a row.
+    /// stopping after [`STOP_AFTER_ERRORED`] errored episodes in a row without waiting for the server.
     pub fn new(env: EnvFactory) -> Self {
         Self {
             concurrency: 1,
@@ -66,6 +69,7 @@ impl RunOptions {
             env,
             log_frames: None,
             stop_after_errored: STOP_AFTER_ERRORED,
+            wait_for_server_secs: 0,
         }
     }
 }
@@ -145,6 +149,11 @@ fn progress_bar(total: usize, enabled: bool) -> ProgressBar {
 }
 
 /// Runs `episodes` with `client` on `options.env`, writing into `dir`.
+///
+/// With `wait_for_server_secs`, an outage is waited out: when episodes stop on a streak of errors and the server
+/// does not answer [`ModelClient::check`], the server is asked again every few seconds; once it answers, the run
+/// continues as `--retry-errored` would (the errored episodes run again, then the rest). A streak while the server
+/// answers is not an outage the check can see, and stops the run as without waiting.
 pub async fn run_pack<C: ModelClient>(
     client: Arc<C>,
     pack_name: &str,
@@ -154,6 +163,76 @@ pub async fn run_pack<C: ModelClient>(
     dir: &Path,
     options: &RunOptions,
 ) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    let (mut options, mut first_skipped, mut earlier_steps) = (options.clone(), None, 0u64);
+    loop {
+        match run_round(client.clone(), pack_name, episodes, manifest, loop_config, dir, &options).await? {
+            Round::Finished(mut report) => {
+                report.skipped = first_skipped.unwrap_or(report.skipped);
+                report.steps += earlier_steps;
+                report.wall_secs = started.elapsed().as_secs_f64();
+                return Ok(report);
+            }
+            Round::Outage { error, skipped, steps } => {
+                first_skipped.get_or_insert(skipped);
+                earlier_steps += steps;
+                wait_for_server(client.as_ref(), options.wait_for_server_secs, error).await?;
+                options.resume = true;
+                options.retry_errored = true;
+            }
+        }
+    }
+}
+
+/// Returns once the server answers again, or `error` when it answered at once (the streak was not an outage)
+/// or did not within `wait_secs`.
+async fn wait_for_server<C: ModelClient>(client: &C, wait_secs: u64, error: RunError) -> Result<(), RunError> {
+    if wait_secs == 0 || client.check().await.is_ok() {
+        return Err(error);
+    }
+    let waited = Instant::now();
+    let budget = Duration::from_secs(wait_secs);
+    // A few seconds between checks (each check retries on its own); short budgets poll faster.
+    let poll = (budget / 10).clamp(Duration::from_millis(10), Duration::from_secs(5));
+    if let RunError::ErroredInARow { in_a_row, last, .. } = &error {
+        tracing::warn!(
+            "{in_a_row} episodes in a row ended errored (the last: {last}) and the model server does not answer: \
+             waiting up to {wait_secs} s for it (--wait-for-server)"
+        );
+    }
+    loop {
+        if waited.elapsed() >= budget {
+            return Err(error);
+        }
+        tokio::time::sleep(poll).await;
+        if client.check().await.is_ok() {
+            let secs = waited.elapsed().as_secs();
+            tracing::warn!("the model server answers again after {secs} s: re-running the errored episodes");
+            return Ok(());
+        }
+    }
+}
+
+/// How one pass over the episodes left ended.
+enum Round {
+    Finished(RunReport),
+    /// Stopped on a streak of errored episodes ([`RunError::ErroredInARow`]).
+    Outage {
+        error: RunError,
+        skipped: usize,
+        steps: u64,
+    },
+}
+
+async fn run_round<C: ModelClient>(
+    client: Arc<C>,
+    pack_name: &str,
+    episodes: &[Episode],
+    manifest: &RunManifest,
+    loop_config: &LoopConfig,
+    dir: &Path,
+    options: &RunOptions,
+) -> Result<Round, RunError> {
     let started = Instant::now();
     // Envs are pooled: a Python backend's env is a thread with a renderer, worth reusing across episodes. One is
     // made up front, and the server checked, before the run directory is: a backend that cannot start or a server
@@ -274,13 +353,14 @@ pub async fn run_pack<C: ModelClient>(
         Some(Stop::Fatal(error)) => return Err(RunError::Fatal { error, done, dir: dir_text }),
         Some(Stop::ErroredInARow { in_a_row, last }) => {
             let errored = errored_before + errored;
-            return Err(RunError::ErroredInARow { in_a_row, last, done, errored, dir: dir_text });
+            let error = RunError::ErroredInARow { in_a_row, last, done, errored, dir: dir_text };
+            return Ok(Round::Outage { error, skipped, steps });
         }
         None => {}
     }
     let ids: Vec<String> = episodes.iter().map(|e| e.id.clone()).collect();
     let (results, usage) = run_dir.finalise(&ids)?;
-    Ok(RunReport { results, usage, skipped, wall_secs: started.elapsed().as_secs_f64(), steps })
+    Ok(Round::Finished(RunReport { results, usage, skipped, wall_secs: started.elapsed().as_secs_f64(), steps }))
 }
 
 /// Why [`run_pack`] is stopping early.

@@ -49,6 +49,8 @@ impl ClientConfig {
 pub struct OpenAiClient {
     http: reqwest::Client,
     config: ClientConfig,
+    /// Whether "did not answer" was said: once is enough while the runner waits for the server.
+    warned_unanswered: std::sync::atomic::AtomicBool,
 }
 
 impl std::fmt::Debug for OpenAiClient {
@@ -98,7 +100,7 @@ impl OpenAiClient {
             .pool_max_idle_per_host(1024)
             .build()
             .map_err(|e| ModelError::BadReply(format!("cannot build the HTTP client: {e}")))?;
-        Ok(Self { http, config })
+        Ok(Self { http, config, warned_unanswered: std::sync::atomic::AtomicBool::new(false) })
     }
 
     async fn attempt(&self, body: &bytes::Bytes, request: &ChatRequest, attempts: u32) -> Attempt {
@@ -229,7 +231,7 @@ impl ModelClient for OpenAiClient {
                     let Some(delay) = delays.next() else {
                         return Err(ModelError::Unreachable { url, attempts, last: why });
                     };
-                    if attempts == 1 {
+                    if attempts == 1 && !self.warned_unanswered.swap(true, std::sync::atomic::Ordering::Relaxed) {
                         // The retries can take a minute: say what is being waited for.
                         tracing::warn!("the model server at {url} did not answer ({why}); retrying");
                     }
