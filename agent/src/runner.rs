@@ -8,7 +8,8 @@
 //! Two checks keep an outage from being scored as a run: before any episode starts, the model server is asked
 //! whether it answers ([`ModelClient::check`]) and one env is made; and once `stop_after_errored` episodes in a
 //! row end errored (a server that went down mid-run fails every episode the same way after its retries), the run
-//! stops. The errored rows are kept, episodes still in flight are not written, and `--retry-errored` continues.
+//! stops. The errored rows are kept, episodes still in flight are not written, and `--retry-errored` continues
+//! (or, with `wait_for_server_secs`, the same invocation waits for the server and continues that way itself).
 
 use std::io::IsTerminal;
 use std::path::Path;
