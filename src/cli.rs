@@ -231,8 +231,8 @@ pub struct RunArgs {
     /// never). What finished is kept; --retry-errored continues.
     #[arg(long)]
     pub stop_after_errored: Option<u32>,
-    /// When such a stop comes with a server that does not answer, wait up to this many seconds for it, then re-run
-    /// the errored episodes and go on (default 0: stop at once). For unattended runs whose server is restarted.
+    /// When such a stop comes with a server that does not answer, wait for it (up to this many seconds in all), then
+    /// re-run the errored episodes and go on (default 0: stop at once). For unattended runs whose server restarts.
     #[arg(long, value_name = "SECS")]
     pub wait_for_server: Option<u64>,
     /// What to record per episode: none, mcap or mcap+rerun (default mcap; files in OUT/episodes/).

@@ -49,8 +49,8 @@ pub struct RunOptions {
     pub log_frames: Option<crate::episode_loop::LogFrames>,
     /// Stop the run once this many episodes in a row have ended errored; 0 never stops.
     pub stop_after_errored: u32,
-    /// When such a streak comes with a server that does not answer, wait this long for it to answer again, then
-    /// re-run the errored episodes and go on; 0 stops at once.
+    /// When such a streak comes with a server that does not answer, wait for it to answer again, then re-run the
+    /// errored episodes and go on, waiting this long in all; 0 stops at once.
     pub wait_for_server_secs: u64,
 }
 
@@ -166,6 +166,7 @@ pub async fn run_pack<C: ModelClient>(
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let (mut options, mut first_skipped, mut earlier_steps) = (options.clone(), None, 0u64);
+    let mut wait_left_secs = options.wait_for_server_secs;
     loop {
         match run_round(client.clone(), pack_name, episodes, manifest, loop_config, dir, &options).await? {
             Round::Finished(mut report) => {
@@ -177,7 +178,10 @@ pub async fn run_pack<C: ModelClient>(
             Round::Outage { error, skipped, steps } => {
                 first_skipped.get_or_insert(skipped);
                 earlier_steps += steps;
-                wait_for_server(client.as_ref(), options.wait_for_server_secs, error).await?;
+                // The budget is for the whole invocation, so a server that keeps falling over ends the run.
+                let waited = Instant::now();
+                wait_for_server(client.as_ref(), wait_left_secs, error).await?;
+                wait_left_secs = wait_left_secs.saturating_sub(waited.elapsed().as_secs().max(1));
                 options.resume = true;
                 options.retry_errored = true;
             }
