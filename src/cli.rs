@@ -234,7 +234,7 @@ pub struct RunArgs {
     /// When such a stop comes with a server that does not answer, wait for it (up to this many seconds in all), then
     /// re-run the errored episodes and go on (default 0: stop at once). For unattended runs whose server restarts.
     #[arg(long, value_name = "SECS")]
-    pub wait_for_server: Option<u64>,
+    pub wait_for_server_secs: Option<u64>,
     /// What to record per episode: none, mcap or mcap+rerun (default mcap; files in OUT/episodes/).
     #[arg(long)]
     pub record: Option<String>,

@@ -202,7 +202,7 @@ async fn wait_for_server<C: ModelClient>(client: &C, wait_secs: u64, error: RunE
     if let RunError::ErroredInARow { in_a_row, last, .. } = &error {
         tracing::warn!(
             "{in_a_row} episodes in a row ended errored (the last: {last}) and the model server does not answer: \
-             waiting up to {wait_secs} s for it (--wait-for-server)"
+             waiting up to {wait_secs} s for it (--wait-for-server-secs)"
         );
     }
     loop {

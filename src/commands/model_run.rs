@@ -152,7 +152,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             None => None,
         },
         stop_after_errored: args.stop_after_errored.or(file.stop_after_errored).unwrap_or(STOP_AFTER_ERRORED),
-        wait_for_server_secs: args.wait_for_server.or(file.wait_for_server_secs).unwrap_or(0),
+        wait_for_server_secs: args.wait_for_server_secs.or(file.wait_for_server_secs).unwrap_or(0),
     };
 
     let runtime = tokio::runtime::Runtime::new()?;
