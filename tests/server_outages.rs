@@ -228,6 +228,10 @@ fn errored_runs_exit_nonzero_and_say_how_to_continue() {
     let stderr = String::from_utf8_lossy(&every.stderr);
     assert_eq!(every.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("25 episode(s) errored") && stderr.contains("--retry-errored"), "{stderr}");
+    assert!(
+        stderr.contains("25/25 episodes  W n/a  B n/a") && stderr.contains("errored 25"),
+        "progress in a log: {stderr}"
+    );
     let stdout = String::from_utf8_lossy(&every.stdout);
     assert!(stdout.contains("B = n/a"), "an all-errored run rates nothing: {stdout}");
     assert_eq!(lines(&dir.path().join("every/results.jsonl")).len(), 25);

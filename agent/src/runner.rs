@@ -263,6 +263,8 @@ async fn run_round<C: ModelClient>(
     let skipped = episodes.len() - todo.len();
     let bar = progress_bar(episodes.len(), options.progress);
     bar.set_position(skipped as u64);
+    let log_progress = options.progress && !std::io::stderr().is_terminal();
+    let log_every = (episodes.len() / 10).max(1);
 
     let limit = Arc::new(Semaphore::new(options.concurrency.max(1)));
     let recordings = dir.join("episodes");
@@ -344,13 +346,19 @@ async fn run_round<C: ModelClient>(
         bar.set_position(done as u64);
         // Errored episodes are out of W and B here as in the table, and counted where a person watching sees them.
         let rated = (done - skipped).saturating_sub(errored);
-        bar.set_message(format!(
-            "W {:.2}  B {:.2}  {:.1} steps/s{}",
-            if w_n == 0 { 0.0 } else { w_sum as f64 / w_n as f64 },
-            b_sum as f64 / rated.max(1) as f64,
+        let rate = |k: usize, n: usize| if n == 0 { "n/a".to_string() } else { format!("{:.2}", k as f64 / n as f64) };
+        let message = format!(
+            "W {}  B {}  {:.1} steps/s{}",
+            rate(w_sum, w_n),
+            rate(b_sum, rated),
             steps as f64 / secs,
             if errored == 0 { String::new() } else { format!("  errored {errored}") }
-        ));
+        );
+        // Without a terminal (a log file, a batch job) the bar is hidden: a line per tenth of the pack instead.
+        if log_progress && ((done - skipped) % log_every == 0 || done == episodes.len()) {
+            eprintln!("{done}/{} episodes  {message}", episodes.len());
+        }
+        bar.set_message(message);
     }
     bar.finish_and_clear();
     let dir_text = dir.display().to_string();
