@@ -355,7 +355,7 @@ async fn run_round<C: ModelClient>(
             if errored == 0 { String::new() } else { format!("  errored {errored}") }
         );
         // Without a terminal (a log file, a batch job) the bar is hidden: a line per tenth of the pack instead.
-        if log_progress && ((done - skipped) % log_every == 0 || done == episodes.len()) {
+        if log_progress && ((done - skipped).is_multiple_of(log_every) || done == episodes.len()) {
             eprintln!("{done}/{} episodes  {message}", episodes.len());
         }
         bar.set_message(message);
