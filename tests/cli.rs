@@ -95,6 +95,14 @@ fn compare_pairs_two_runs_of_a_pack_and_refuses_two_packs() {
     let c: serde_json::Value = serde_json::from_slice(&same.stdout).unwrap();
     assert_eq!(c["overall"]["b"]["p_value"], 1.0, "a run against itself: no discordant episode");
 
+    // A run still going can end in a half-written row: it is left out, not an error.
+    let text = std::fs::read_to_string(random.join("results.jsonl")).unwrap();
+    std::fs::write(random.join("results.jsonl"), &text[..text.len() - 30]).unwrap();
+    let torn = praxis().arg("compare").arg(&oracle).arg(&random).output().unwrap();
+    let stdout = String::from_utf8_lossy(&torn.stdout);
+    assert!(torn.status.success() && stdout.contains("49 episodes paired"), "{stdout}");
+    assert!(String::from_utf8_lossy(&torn.stderr).contains("results.jsonl:50: a row still being written"));
+
     let other = dir.path().join("other.jsonl");
     let made = praxis()
         .args(["pack", "generate", "--families", "PG,SV", "--per-family", "4", "--seed", "7", "--out"])

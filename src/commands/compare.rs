@@ -43,19 +43,18 @@ fn read_run(path: &Path) -> Result<(PathBuf, Vec<EpisodeResult>)> {
     };
     let text = std::fs::read_to_string(&file)
         .with_context(|| format!("reading {}: give a run directory or its results.jsonl", file.display()))?;
-    let rows = text
-        .lines()
-        .enumerate()
-        .map(|(i, line)| {
-            serde_json::from_str(line).with_context(|| {
-                format!(
-                    "{}:{}: not a results row (a run cut off mid-write is repaired by --resume)",
-                    file.display(),
-                    i + 1
-                )
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let mut rows = Vec::new();
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    for (i, line) in lines.iter().enumerate() {
+        match serde_json::from_str(line.trim_end()) {
+            Ok(row) => rows.push(row),
+            // A run still going (or killed) can end in a half-written row: it is not a finished episode yet.
+            Err(_) if i + 1 == lines.len() && !line.ends_with('\n') => {
+                eprintln!("note: {}:{}: a row still being written is left out", file.display(), i + 1);
+            }
+            Err(e) => bail!("{}:{}: not a results row: {e}", file.display(), i + 1),
+        }
+    }
     Ok((dir, rows))
 }
 
