@@ -93,6 +93,27 @@ impl ModelClient for RestartedAfter {
     }
 }
 
+/// What both outage tests start from: two episodes per family, run without faults into `dir/clean`.
+struct Baseline {
+    episodes: Vec<Episode>,
+    manifest: RunManifest,
+    config: LoopConfig,
+    options: RunOptions,
+    dir: tempfile::TempDir,
+}
+
+async fn baseline() -> Baseline {
+    let episodes = two_per_family();
+    let manifest = manifest(&episodes);
+    let (config, dir) = (LoopConfig::default(), tempfile::tempdir().unwrap());
+    let options = RunOptions { concurrency: 4, stop_after_errored: 3, ..RunOptions::new(house_envs()) };
+    let server = oracle_server().await;
+    let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
+    let clean = dir.path().join("clean");
+    run_pack(healthy, "house-mini", &episodes, &manifest, &config, &clean, &options).await.unwrap();
+    Baseline { episodes, manifest, config, options, dir }
+}
+
 fn lines(path: &Path) -> Vec<serde_json::Value> {
     std::fs::read_to_string(path).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
@@ -117,19 +138,12 @@ async fn a_server_that_does_not_answer_stops_the_run_before_anything_is_written(
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_bytes() {
-    let episodes = two_per_family();
-    let m = manifest(&episodes);
-    let config = LoopConfig::default();
-    let dir = tempfile::tempdir().unwrap();
-    let options = RunOptions { concurrency: 4, stop_after_errored: 3, ..RunOptions::new(house_envs()) };
+    let base = baseline().await;
+    let (episodes, m, config, options) = (&base.episodes, &base.manifest, &base.config, &base.options);
+    let (dir, clean) = (base.dir.path(), base.dir.path().join("clean"));
 
     let server = oracle_server().await;
-    let clean = dir.path().join("clean");
-    let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
-    run_pack(healthy, "house-mini", &episodes, &m, &config, &clean, &options).await.unwrap();
-
-    let server = oracle_server().await;
-    let out = dir.path().join("outage");
+    let out = dir.join("outage");
     let dying = Arc::new(OutageAfter {
         inner: OpenAiClient::new(quick_config(&server.base_url())).unwrap(),
         healthy: 24,
@@ -137,7 +151,7 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
     });
     // The server still answers its check, so waiting for it would not help: the run stops all the same.
     let waiting = RunOptions { wait_for_server_secs: 600, ..options.clone() };
-    let err = run_pack(dying, "house-mini", &episodes, &m, &config, &out, &waiting).await.unwrap_err();
+    let err = run_pack(dying, "house-mini", episodes, m, config, &out, &waiting).await.unwrap_err();
     let text = err.to_string();
     let RunError::ErroredInARow { in_a_row, done, errored, .. } = err else { panic!("{text}") };
     assert_eq!(in_a_row, 3, "{text}");
@@ -156,7 +170,7 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
     let server = oracle_server().await;
     let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
     let retry = RunOptions { retry_errored: true, ..options.clone() };
-    run_pack(healthy, "house-mini", &episodes, &m, &config, &out, &retry).await.unwrap();
+    run_pack(healthy, "house-mini", episodes, m, config, &out, &retry).await.unwrap();
     assert_eq!(
         std::fs::read(out.join("results.jsonl")).unwrap(),
         std::fs::read(clean.join("results.jsonl")).unwrap(),
@@ -166,19 +180,12 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn wait_for_server_rides_out_a_restart_to_the_same_bytes() {
-    let episodes = two_per_family();
-    let m = manifest(&episodes);
-    let config = LoopConfig::default();
-    let dir = tempfile::tempdir().unwrap();
-    let options = RunOptions { concurrency: 4, stop_after_errored: 3, ..RunOptions::new(house_envs()) };
+    let base = baseline().await;
+    let (episodes, m, config, options) = (&base.episodes, &base.manifest, &base.config, &base.options);
+    let (dir, clean) = (base.dir.path(), base.dir.path().join("clean"));
 
     let server = oracle_server().await;
-    let clean = dir.path().join("clean");
-    let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
-    run_pack(healthy, "house-mini", &episodes, &m, &config, &clean, &options).await.unwrap();
-
-    let server = oracle_server().await;
-    let out = dir.path().join("restarted");
+    let out = dir.join("restarted");
     let restarted = Arc::new(RestartedAfter {
         inner: OpenAiClient::new(quick_config(&server.base_url())).unwrap(),
         healthy: 24,
@@ -188,7 +195,7 @@ async fn wait_for_server_rides_out_a_restart_to_the_same_bytes() {
         down: AtomicBool::new(false),
     });
     let waiting = RunOptions { wait_for_server_secs: 2, ..options.clone() };
-    let report = run_pack(restarted.clone(), "house-mini", &episodes, &m, &config, &out, &waiting).await.unwrap();
+    let report = run_pack(restarted.clone(), "house-mini", episodes, m, config, &out, &waiting).await.unwrap();
     assert!(restarted.checks_while_down.load(Ordering::SeqCst) >= 3, "the outage happened and was waited out");
     assert_eq!(report.results.len(), episodes.len());
     assert_eq!(
