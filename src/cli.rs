@@ -41,6 +41,11 @@ pub enum Command {
         /// The run directory.
         run_dir: PathBuf,
     },
+    /// Print a run's per-family table from its results.jsonl: a run still going, stopped or finished.
+    Summary {
+        /// The run directory (or its results.jsonl).
+        run_dir: PathBuf,
+    },
     /// Compare two runs of the same pack episode by episode (two checkpoints, prompts or servers): per family, W and
     /// B of each, B − A, and an exact McNemar test on the episodes where they disagree.
     Compare {

@@ -36,6 +36,12 @@ fn run_writes_a_run_directory_and_a_table() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["overall"]["b"]["value"], 1.0);
+    // `praxis summary` prints the same table from results.jsonl alone (as for a run still going).
+    let again = praxis().arg("summary").arg(&out_dir).output().unwrap();
+    let text = String::from_utf8_lossy(&again.stdout);
+    let md = std::fs::read_to_string(out_dir.join("summary.md")).unwrap();
+    let table = md.split_once("\n\n").unwrap().1;
+    assert!(again.status.success() && text.contains("50 episode(s) finished") && text.contains(table), "{text}");
 }
 
 #[test]

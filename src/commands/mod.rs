@@ -8,7 +8,9 @@ mod pack;
 mod render;
 mod replay;
 mod run;
+mod run_files;
 mod serve_fake;
+mod summary;
 
 use std::process::ExitCode;
 
@@ -25,6 +27,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
+        Command::Summary { run_dir } => summary::run(&run_dir),
         Command::Compare { a, b, json, episodes } => compare::run(&a, &b, json, episodes),
         Command::Replay { recording, resim, png, rrd, spawn, env } => {
             replay::replay(&recording, resim, png.as_deref(), rrd.as_deref(), spawn, env.as_deref())

@@ -1,0 +1,21 @@
+//! `praxis summary RUN_DIR`: a run's table from its results.jsonl, also while it runs or after it stopped.
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use praxis_agent::score::{aggregate, summary_table};
+
+use super::run_files::{planned_episodes, read_run};
+
+pub fn run(path: &Path) -> Result<ExitCode> {
+    let (dir, rows) = read_run(path)?;
+    let of = planned_episodes(&dir)?.map_or_else(String::new, |n| format!(" of {n}"));
+    let scored: Vec<_> = rows.iter().map(|r| r.scored()).collect();
+    println!("# {}: {} episode(s) finished{of}\n\n{}", dir.display(), rows.len(), summary_table(&aggregate(&scored)));
+    let errored = rows.iter().filter(|r| r.error.is_some()).count();
+    if errored > 0 {
+        eprintln!("{errored} episode(s) errored: rerun with --retry-errored --out {} to run them again", dir.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
