@@ -165,10 +165,26 @@ pub async fn run_pack<C: ModelClient>(
     options: &RunOptions,
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
+    // Envs are pooled across episodes and rounds: a Python backend's env is a thread with a renderer, worth
+    // reusing. One is made up front, and the server checked, before the run directory is: a backend that cannot
+    // start or a server that does not answer stops the run with no episode marked errored and nothing on disk, so
+    // the same command works once the cause is fixed.
+    let pool: EnvPool = Arc::new(Mutex::new(Vec::new()));
+    if !episodes.is_empty() {
+        let factory = options.env.clone();
+        let first = tokio::task::spawn_blocking(move || factory.make())
+            .await
+            .map_err(|e| EnvError::Backend { backend: options.env.name().into(), message: e.to_string() })
+            .and_then(|r| r)
+            .map_err(|error| RunError::Env { backend: options.env.name().into(), error })?;
+        pool.lock().map_err(|_| poisoned())?.push(first);
+        client.check().await.map_err(RunError::Server)?;
+    }
+    let run = RunInputs { client, pack_name, episodes, manifest, loop_config, dir, pool };
     let (mut options, mut first_skipped, mut earlier_steps) = (options.clone(), None, 0u64);
     let mut wait_left_secs = options.wait_for_server_secs;
     loop {
-        match run_round(client.clone(), pack_name, episodes, manifest, loop_config, dir, &options).await? {
+        match run_round(&run, &options).await? {
             Round::Finished(mut report) => {
                 report.skipped = first_skipped.unwrap_or(report.skipped);
                 report.steps += earlier_steps;
@@ -180,7 +196,7 @@ pub async fn run_pack<C: ModelClient>(
                 earlier_steps += steps;
                 // The budget is for the whole invocation, so a server that keeps falling over ends the run.
                 let waited = Instant::now();
-                wait_for_server(client.as_ref(), wait_left_secs, error).await?;
+                wait_for_server(run.client.as_ref(), wait_left_secs, error).await?;
                 wait_left_secs = wait_left_secs.saturating_sub(waited.elapsed().as_secs().max(1));
                 options.resume = true;
                 options.retry_errored = true;
@@ -229,31 +245,24 @@ enum Round {
     },
 }
 
-async fn run_round<C: ModelClient>(
+/// What every round of a run shares.
+struct RunInputs<'a, C> {
     client: Arc<C>,
-    pack_name: &str,
-    episodes: &[Episode],
-    manifest: &RunManifest,
-    loop_config: &LoopConfig,
-    dir: &Path,
-    options: &RunOptions,
-) -> Result<Round, RunError> {
+    pack_name: &'a str,
+    episodes: &'a [Episode],
+    manifest: &'a RunManifest,
+    loop_config: &'a LoopConfig,
+    dir: &'a Path,
+    pool: EnvPool,
+}
+
+/// Envs not in use, for the next episode to take.
+type EnvPool = Arc<Mutex<Vec<Box<dyn Env>>>>;
+
+async fn run_round<C: ModelClient>(run: &RunInputs<'_, C>, options: &RunOptions) -> Result<Round, RunError> {
     let started = Instant::now();
-    // Envs are pooled: a Python backend's env is a thread with a renderer, worth reusing across episodes. One is
-    // made up front, and the server checked, before the run directory is: a backend that cannot start or a server
-    // that does not answer stops the run with no episode marked errored and nothing on disk, so the same command
-    // works once the cause is fixed.
-    let pool: Arc<Mutex<Vec<Box<dyn Env>>>> = Arc::new(Mutex::new(Vec::new()));
-    if !episodes.is_empty() {
-        let factory = options.env.clone();
-        let first = tokio::task::spawn_blocking(move || factory.make())
-            .await
-            .map_err(|e| EnvError::Backend { backend: options.env.name().into(), message: e.to_string() })
-            .and_then(|r| r)
-            .map_err(|error| RunError::Env { backend: options.env.name().into(), error })?;
-        pool.lock().map_err(|_| poisoned())?.push(first);
-        client.check().await.map_err(RunError::Server)?;
-    }
+    let (client, pool) = (&run.client, &run.pool);
+    let (pack_name, episodes, manifest, dir) = (run.pack_name, run.episodes, run.manifest, run.dir);
     let (mut run_dir, existing) =
         RunDir::open(dir, manifest, options.resume || options.retry_errored, options.retry_errored)?;
     if existing.repaired {
@@ -271,7 +280,7 @@ async fn run_round<C: ModelClient>(
     if options.record != RecordMode::None {
         std::fs::create_dir_all(&recordings).map_err(|source| RunDirError::Io { path: recordings.clone(), source })?;
     }
-    let config = Arc::new(loop_config.clone());
+    let config = Arc::new(run.loop_config.clone());
     let mut tasks = JoinSet::new();
     for episode in todo {
         let (client, limit, config) = (client.clone(), limit.clone(), config.clone());
