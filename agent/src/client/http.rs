@@ -86,10 +86,16 @@ struct UsageBody {
 }
 
 /// One attempt's outcome.
-enum Attempt {
-    Done(ModelReply),
+enum Attempt<T> {
+    Done(T),
     Retry { why: String, after: Option<Duration> },
     Stop(ModelError),
+}
+
+/// Why [`OpenAiClient::with_retries`] gave up.
+enum GaveUp {
+    Stopped(ModelError),
+    Exhausted { attempts: u32, last: String },
 }
 
 impl OpenAiClient {
@@ -103,7 +109,7 @@ impl OpenAiClient {
         Ok(Self { http, config, warned_unanswered: std::sync::atomic::AtomicBool::new(false) })
     }
 
-    async fn attempt(&self, body: &bytes::Bytes, request: &ChatRequest, attempts: u32) -> Attempt {
+    async fn attempt(&self, body: &bytes::Bytes, request: &ChatRequest, attempts: u32) -> Attempt<ModelReply> {
         let url = format!("{}/chat/completions", self.config.base_url);
         let mut req = self
             .http
@@ -173,12 +179,6 @@ struct ModelEntry {
     id: String,
 }
 
-/// Why one `GET /models` gave no list.
-enum ListFailure {
-    Retry(String),
-    Stop(ModelError),
-}
-
 impl OpenAiClient {
     fn backoff(&self) -> impl Iterator<Item = Duration> + use<> {
         ExponentialBuilder::default()
@@ -189,8 +189,33 @@ impl OpenAiClient {
             .build()
     }
 
+    /// Runs `once` (given the attempt number) until it is done or stops, sleeping the configured backoff, and at
+    /// least any `Retry-After`, between tries; `on_retry` hears of each failure that is retried.
+    async fn with_retries<T, F: Future<Output = Attempt<T>>>(
+        &self,
+        mut once: impl FnMut(u32) -> F,
+        mut on_retry: impl FnMut(u32, &str),
+    ) -> Result<T, GaveUp> {
+        let mut delays = self.backoff();
+        let mut attempts = 0;
+        loop {
+            attempts += 1;
+            match once(attempts).await {
+                Attempt::Done(value) => return Ok(value),
+                Attempt::Stop(e) => return Err(GaveUp::Stopped(e)),
+                Attempt::Retry { why, after } => {
+                    let Some(delay) = delays.next() else {
+                        return Err(GaveUp::Exhausted { attempts, last: why });
+                    };
+                    on_retry(attempts, &why);
+                    tokio::time::sleep(after.map_or(delay, |a| a.max(delay))).await;
+                }
+            }
+        }
+    }
+
     /// One `GET /models`: `Ok(Some(ids))`, `Ok(None)` when the server has no usable list, or why not.
-    async fn list_models(&self, url: &str) -> Result<Option<Vec<String>>, ListFailure> {
+    async fn list_models(&self, url: &str) -> Attempt<Option<Vec<String>>> {
         // A model list is instant on every server; a generation timeout (600 s by default) would let a hung server
         // hold the run for an hour before it says so.
         let timeout = Duration::from_secs_f64(self.config.timeout_secs.clamp(0.001, 30.0));
@@ -198,46 +223,45 @@ impl OpenAiClient {
         if let Some(key) = &self.config.api_key {
             req = req.bearer_auth(key);
         }
-        let response = req.send().await.map_err(|e| ListFailure::Retry(without_url(e)))?;
+        let response = match req.send().await {
+            Ok(r) => r,
+            Err(e) => return Attempt::Retry { why: without_url(e), after: None },
+        };
         let status = response.status();
-        let text =
-            response.text().await.map_err(|e| ListFailure::Retry(format!("reading the reply: {}", without_url(e))))?;
+        let text = match response.text().await {
+            Ok(t) => t,
+            Err(e) => return Attempt::Retry { why: format!("reading the reply: {}", without_url(e)), after: None },
+        };
         if status.as_u16() == 429 || status.is_server_error() {
-            return Err(ListFailure::Retry(format!("HTTP {status}: {}", snippet(&text))));
+            return Attempt::Retry { why: format!("HTTP {status}: {}", snippet(&text)), after: None };
         }
         if status.as_u16() == 401 || status.as_u16() == 403 {
-            return Err(ListFailure::Stop(fatal(status.as_u16(), &text, &self.config)));
+            return Attempt::Stop(fatal(status.as_u16(), &text, &self.config));
         }
         // Some servers and proxies have no model list (404, 405, another shape): the first request will tell.
-        Ok(status.is_success().then(|| serde_json::from_str::<ModelList>(&text).ok()).flatten().map(|list| {
-            let mut ids: Vec<String> = list.data.into_iter().map(|m| m.id).collect();
-            ids.sort();
-            ids
-        }))
+        Attempt::Done(status.is_success().then(|| serde_json::from_str::<ModelList>(&text).ok()).flatten().map(
+            |list| {
+                let mut ids: Vec<String> = list.data.into_iter().map(|m| m.id).collect();
+                ids.sort();
+                ids
+            },
+        ))
     }
 }
 
 impl ModelClient for OpenAiClient {
     async fn check(&self) -> Result<(), ModelError> {
         let url = format!("{}/models", self.config.base_url);
-        let mut delays = self.backoff();
-        let mut attempts = 0;
-        let listed = loop {
-            attempts += 1;
-            match self.list_models(&url).await {
-                Ok(listed) => break listed,
-                Err(ListFailure::Stop(e)) => return Err(e),
-                Err(ListFailure::Retry(why)) => {
-                    let Some(delay) = delays.next() else {
-                        return Err(ModelError::Unreachable { url, attempts, last: why });
-                    };
-                    if attempts == 1 && !self.warned_unanswered.swap(true, std::sync::atomic::Ordering::Relaxed) {
-                        // The retries can take a minute: say what is being waited for.
-                        tracing::warn!("the model server at {url} did not answer ({why}); retrying");
-                    }
-                    tokio::time::sleep(delay).await;
-                }
+        let warn_once = |_: u32, why: &str| {
+            if !self.warned_unanswered.swap(true, std::sync::atomic::Ordering::Relaxed) {
+                // The retries can take a minute: say what is being waited for.
+                tracing::warn!("the model server at {url} did not answer ({why}); retrying");
             }
+        };
+        let listed = match self.with_retries(|_| self.list_models(&url), warn_once).await {
+            Ok(listed) => listed,
+            Err(GaveUp::Stopped(e)) => return Err(e),
+            Err(GaveUp::Exhausted { attempts, last }) => return Err(ModelError::Unreachable { url, attempts, last }),
         };
         // Not an error: Ollama lists `name:latest` and takes `name`, and proxies take aliases they do not list.
         if let Some(ids) = listed
@@ -262,21 +286,13 @@ impl ModelClient for OpenAiClient {
             Ok(b) => bytes::Bytes::from(b),
             Err(e) => return Err(ModelError::Request(e.to_string())),
         };
-        let mut delays = self.backoff();
-        let mut attempts = 0;
-        loop {
-            attempts += 1;
-            match self.attempt(&body, request, attempts).await {
-                Attempt::Done(reply) => return Ok(reply),
-                Attempt::Stop(e) => return Err(e),
-                Attempt::Retry { why, after } => {
-                    let Some(delay) = delays.next() else {
-                        return Err(ModelError::Exhausted { attempts, last: why });
-                    };
-                    tracing::debug!(episode = %request.episode_id, step = request.step, attempts, %why, "retrying");
-                    tokio::time::sleep(after.map_or(delay, |a| a.max(delay))).await;
-                }
-            }
+        let log = |attempts: u32, why: &str| {
+            tracing::debug!(episode = %request.episode_id, step = request.step, attempts, %why, "retrying");
+        };
+        match self.with_retries(|attempts| self.attempt(&body, request, attempts), log).await {
+            Ok(reply) => Ok(reply),
+            Err(GaveUp::Stopped(e)) => Err(e),
+            Err(GaveUp::Exhausted { attempts, last }) => Err(ModelError::Exhausted { attempts, last }),
         }
     }
 }
