@@ -125,6 +125,16 @@ pub enum RunDirError {
     /// The directory holds another run.
     #[error("{0}")]
     Conflict(String),
+    /// A line of results.jsonl that is not a row, before its last line.
+    #[error("{}:{line}: not a results row: {why}", path.display())]
+    BadRow {
+        /// The file.
+        path: PathBuf,
+        /// Its 1-based line.
+        line: usize,
+        /// What the JSON parser said.
+        why: String,
+    },
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunDirError + '_ {
@@ -150,34 +160,69 @@ pub struct Existing {
     pub repaired: bool,
 }
 
+/// JSON lines up to the first that is not a whole row (no trailing newline, or not valid JSON): the rows, the
+/// bytes they take, and the 1-based number of the line that stopped them, if one did. Blank lines are skipped.
+struct ParsedRows<T> {
+    rows: Vec<T>,
+    good_len: usize,
+    stopped_at: Option<(usize, String)>,
+}
+
+fn parse_rows<T: for<'de> Deserialize<'de>>(text: &str) -> ParsedRows<T> {
+    let mut parsed = ParsedRows { rows: Vec::new(), good_len: 0, stopped_at: None };
+    for (i, line) in text.split_inclusive('\n').enumerate() {
+        let complete = line.ends_with('\n');
+        match serde_json::from_str::<T>(line.trim_end()) {
+            Ok(row) if complete => parsed.rows.push(row),
+            _ if line.trim().is_empty() && complete => {}
+            Ok(_) => {
+                parsed.stopped_at = Some((i + 1, "no newline at its end".into()));
+                break;
+            }
+            Err(e) => {
+                parsed.stopped_at = Some((i + 1, e.to_string()));
+                break;
+            }
+        }
+        parsed.good_len += line.len();
+    }
+    parsed
+}
+
 /// Reads JSON lines, cutting a torn last line (no trailing newline, or not valid JSON) off the file.
 fn read_rows<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<(Vec<T>, bool), RunDirError> {
     if !path.exists() {
         return Ok((Vec::new(), false));
     }
     let text = std::fs::read_to_string(path).map_err(io(path))?;
-    let mut rows = Vec::new();
-    let mut good_len = 0;
-    let mut repaired = false;
-    for line in text.split_inclusive('\n') {
-        let complete = line.ends_with('\n');
-        match serde_json::from_str::<T>(line.trim_end()) {
-            Ok(row) if complete => {
-                rows.push(row);
-                good_len += line.len();
-            }
-            _ if line.trim().is_empty() && complete => good_len += line.len(),
-            _ => {
-                repaired = true;
-                break;
-            }
-        }
-    }
+    let parsed = parse_rows(&text);
+    let repaired = parsed.stopped_at.is_some();
     if repaired {
         let f = OpenOptions::new().write(true).open(path).map_err(io(path))?;
-        f.set_len(good_len as u64).map_err(io(path))?;
+        f.set_len(parsed.good_len as u64).map_err(io(path))?;
     }
-    Ok((rows, repaired))
+    Ok((parsed.rows, repaired))
+}
+
+/// Reads a results.jsonl without changing it, as a run still being written may be read: a half-written last line
+/// is left out (its line number is returned), any other line that is not a row is an error naming it.
+pub fn read_results(path: &Path) -> Result<(Vec<EpisodeResult>, Option<usize>), RunDirError> {
+    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    let parsed = parse_rows(&text);
+    let mut rows = parsed.rows;
+    let Some((line, why)) = parsed.stopped_at else { return Ok((rows, None)) };
+    let rest = &text[parsed.good_len..];
+    if rest.contains('\n') {
+        return Err(RunDirError::BadRow { path: path.to_path_buf(), line, why });
+    }
+    // The last line, without its newline: a whole row (a file written by hand) or one being written.
+    match serde_json::from_str(rest.trim_end()) {
+        Ok(row) => {
+            rows.push(row);
+            Ok((rows, None))
+        }
+        Err(_) => Ok((rows, Some(line))),
+    }
 }
 
 fn write_rows<T: Serialize>(path: &Path, rows: impl Iterator<Item = T>) -> Result<(), RunDirError> {

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use praxis_agent::results::EpisodeResult;
+use praxis_agent::run_dir::read_results;
 
 /// A run directory, or a results.jsonl in one, and its rows.
 pub fn read_run(path: &Path) -> Result<(PathBuf, Vec<EpisodeResult>)> {
@@ -12,19 +13,12 @@ pub fn read_run(path: &Path) -> Result<(PathBuf, Vec<EpisodeResult>)> {
     } else {
         (path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf), path.to_path_buf())
     };
-    let text = std::fs::read_to_string(&file)
-        .with_context(|| format!("reading {}: give a run directory or its results.jsonl", file.display()))?;
-    let mut rows = Vec::new();
-    let lines: Vec<&str> = text.split_inclusive('\n').collect();
-    for (i, line) in lines.iter().enumerate() {
-        match serde_json::from_str(line.trim_end()) {
-            Ok(row) => rows.push(row),
-            // A run still going (or killed) can end in a half-written row: it is not a finished episode yet.
-            Err(_) if i + 1 == lines.len() && !line.ends_with('\n') => {
-                eprintln!("note: {}:{}: a row still being written is left out", file.display(), i + 1);
-            }
-            Err(e) => bail!("{}:{}: not a results row: {e}", file.display(), i + 1),
-        }
+    if !file.exists() {
+        bail!("{} not found: give a run directory or its results.jsonl", file.display());
+    }
+    let (rows, being_written) = read_results(&file)?;
+    if let Some(line) = being_written {
+        eprintln!("note: {}:{line}: a row still being written is left out", file.display());
     }
     Ok((dir, rows))
 }
@@ -32,14 +26,7 @@ pub fn read_run(path: &Path) -> Result<(PathBuf, Vec<EpisodeResult>)> {
 /// The run's pack hash: from manifest.json (a model run, also while unfinished) or summary.json (any finished run).
 pub fn pack_sha256(dir: &Path) -> Result<Option<String>> {
     for (file, pointer) in [("manifest.json", "/pack_sha256"), ("summary.json", "/pack/sha256")] {
-        let path = dir.join(file);
-        if !path.exists() {
-            continue;
-        }
-        let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-        let json: serde_json::Value =
-            serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-        if let Some(sha) = json.pointer(pointer).and_then(|v| v.as_str()) {
+        if let Some(sha) = json_field(dir, file, pointer)?.as_ref().and_then(|v| v.as_str()) {
             return Ok(Some(sha.to_string()));
         }
     }
@@ -48,12 +35,17 @@ pub fn pack_sha256(dir: &Path) -> Result<Option<String>> {
 
 /// How many episodes the run is of, from manifest.json (model runs); `None` without one.
 pub fn planned_episodes(dir: &Path) -> Result<Option<usize>> {
-    let path = dir.join("manifest.json");
+    Ok(json_field(dir, "manifest.json", "/episodes")?.as_ref().and_then(|e| e.as_array()).map(Vec::len))
+}
+
+/// The value at `pointer` in the JSON file `dir/file`; `None` when there is no such file or field.
+fn json_field(dir: &Path, file: &str, pointer: &str) -> Result<Option<serde_json::Value>> {
+    let path = dir.join(file);
     if !path.exists() {
         return Ok(None);
     }
     let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let json: serde_json::Value =
+    let mut json: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-    Ok(json.get("episodes").and_then(|e| e.as_array()).map(Vec::len))
+    Ok(json.pointer_mut(pointer).map(serde_json::Value::take))
 }
