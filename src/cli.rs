@@ -2,7 +2,12 @@
 
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
+use praxis_agent::actor::PolicyKind;
+use praxis_agent::client::ServerProfile;
+use praxis_agent::prompt::{ImageFormat, ObservationMode};
+use praxis_episodes::record::RecordMode;
+use serde::Serialize;
 
 /// Run a vision-language model as an embodied agent in closed loop, and score what it did.
 #[derive(Debug, Parser)]
@@ -100,9 +105,9 @@ pub enum Command {
         /// The fake server's fixed latency for --model-concurrency, milliseconds.
         #[arg(long, default_value_t = 200)]
         latency_ms: u64,
-        /// What --model-concurrency runs record per episode: none, mcap or mcap+rerun (to measure its cost).
-        #[arg(long, default_value = "none")]
-        record: String,
+        /// What --model-concurrency runs record per episode (to measure its cost).
+        #[arg(long, value_enum, default_value = "none")]
+        record: praxis_episodes::record::RecordMode,
         /// Run the fake server as a child process, so the CPU per step measured is the runtime's alone.
         #[arg(long)]
         external_fake: bool,
@@ -142,96 +147,66 @@ pub enum PackCommand {
     },
 }
 
-/// Built-in policies.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PolicyArg {
-    /// The privileged planner.
-    Oracle,
-    /// Seeded random actions.
-    Random,
-}
-
-/// `praxis run`.
+/// `praxis run`: what to run and how. Every setting is also a key of the `--config` file (see
+/// [`crate::config::RunConfig`]); flags given here override the file.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// The pack file.
     pub pack: PathBuf,
-    /// A built-in policy instead of a model.
-    #[arg(long, value_enum)]
-    pub policy: Option<PolicyArg>,
-    /// The run directory (default: runs/PACK-POLICY-UNIXTIME).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Worker threads for policy runs (default: the number of cores).
-    #[arg(long)]
-    pub workers: Option<usize>,
-    /// The backend: house (built in), mujoco, ai2thor, or py:package.module:Class (the last three need the
-    /// `python` feature).
-    #[arg(long, default_value = "house")]
-    pub env: String,
-    /// Only these families (comma-separated codes).
-    #[arg(long)]
-    pub families: Option<String>,
     /// A TOML run config; flags given on the command line override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Continue the run in --out: finished episodes are skipped (refused for a run made with other settings).
+    #[arg(long)]
+    pub resume: bool,
+    /// Re-run only the errored episodes of the run in --out.
+    #[arg(long)]
+    pub retry_errored: bool,
+    /// The settings.
+    #[command(flatten)]
+    pub settings: RunFlags,
+}
+
+/// The flags of `praxis run` that are run settings, named as [`crate::config::RunConfig`]'s fields. Each is
+/// `None` (or `false`) when not given, so that only what was given overrides the config file.
+#[derive(Debug, clap::Args, Serialize)]
+pub struct RunFlags {
+    /// A built-in policy instead of a model.
+    #[arg(long, value_enum)]
+    pub policy: Option<PolicyKind>,
     /// The model server's base URL, including /v1 (as OpenAI clients take it).
     #[arg(long)]
     pub model_url: Option<String>,
     /// The served model name.
     #[arg(long)]
     pub model: Option<String>,
-    /// Server dialect: vllm, sglang, llamacpp, ollama, openai.
+    /// Server dialect.
+    #[arg(long, value_enum)]
+    pub profile: Option<ServerProfile>,
+    /// The backend: house (built in), mujoco, ai2thor, or py:package.module:Class (the last three need the
+    /// `python` feature). Default house.
     #[arg(long)]
-    pub profile: Option<String>,
-    /// Episodes in flight at once.
+    pub env: Option<String>,
+    /// Only these families (comma-separated codes).
     #[arg(long)]
+    pub families: Option<String>,
+    /// The run directory (default: runs/PACK-ACTOR-UNIXTIME).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Episodes in flight at once (default 16 with a model, the number of cores with a policy).
+    #[arg(long, visible_alias = "workers")]
     pub concurrency: Option<usize>,
-    /// Continue the run in --out: finished episodes are skipped.
+    /// What to record per episode (default mcap; files in OUT/episodes/).
+    #[arg(long, value_enum)]
+    pub record: Option<RecordMode>,
+    /// Shorthand for --record mcap+rerun: a Rerun .rrd beside each MCAP, written while running.
+    #[arg(long, conflicts_with = "record")]
+    #[serde(skip)]
+    pub rerun: bool,
+    /// Keep recorded frames smaller than the model's: SCALE:QUALITY, e.g. 2:70 (half size, JPEG 70). The hash
+    /// recorded is still of the frame the model saw.
     #[arg(long)]
-    pub resume: bool,
-    /// Re-run only the errored episodes of the run in --out.
-    #[arg(long)]
-    pub retry_errored: bool,
-    /// What the model sees: image, text or both.
-    #[arg(long)]
-    pub observation: Option<String>,
-    /// Tell the model whether each action worked (VIGIL's default is no feedback).
-    #[arg(long)]
-    pub feedback: bool,
-    /// Previous frames sent besides the current one.
-    #[arg(long)]
-    pub history_frames: Option<usize>,
-    /// Frame encoding: jpeg or png.
-    #[arg(long)]
-    pub image_format: Option<String>,
-    /// Send no tool schema; read calls from the reply text.
-    #[arg(long)]
-    pub no_tools: bool,
-    /// Execute every call of a reply in order (multi-action plans).
-    #[arg(long)]
-    pub plan: bool,
-    /// Sampling temperature.
-    #[arg(long)]
-    pub temperature: Option<f64>,
-    /// Nucleus sampling.
-    #[arg(long)]
-    pub top_p: Option<f64>,
-    /// Top-k.
-    #[arg(long)]
-    pub top_k: Option<u32>,
-    /// Completion token cap.
-    #[arg(long)]
-    pub max_tokens: Option<u32>,
-    /// Turn thinking off (chat_template_kwargs.enable_thinking = false).
-    #[arg(long)]
-    pub no_thinking: bool,
-    /// Per-request timeout, seconds.
-    #[arg(long)]
-    pub timeout_secs: Option<f64>,
-    /// Retries for transient server failures.
-    #[arg(long)]
-    pub max_retries: Option<u32>,
+    pub log_frames: Option<String>,
     /// Stop the run after this many episodes in a row end errored, as when the server goes down (default 8; 0:
     /// never). What finished is kept; --retry-errored continues.
     #[arg(long)]
@@ -240,16 +215,96 @@ pub struct RunArgs {
     /// re-run the errored episodes and go on (default 0: stop at once). For unattended runs whose server restarts.
     #[arg(long, value_name = "SECS")]
     pub wait_for_server_secs: Option<u64>,
-    /// What to record per episode: none, mcap or mcap+rerun (default mcap; files in OUT/episodes/).
+    /// Per-request timeout, seconds (default 600).
     #[arg(long)]
-    pub record: Option<String>,
-    /// Keep recorded frames smaller than the model's: SCALE:QUALITY, e.g. 2:70 (half size, JPEG 70). The hash
-    /// recorded is still of the frame the model saw.
+    pub timeout_secs: Option<f64>,
+    /// Retries for transient server failures (default 6).
     #[arg(long)]
-    pub log_frames: Option<String>,
-    /// Shorthand for --record mcap+rerun: a Rerun .rrd beside each MCAP, written while running.
-    #[arg(long, conflicts_with = "record")]
-    pub rerun: bool,
+    pub max_retries: Option<u32>,
+    /// What the model sees (default image).
+    #[arg(long, value_enum)]
+    pub observation: Option<ObservationMode>,
+    /// Tell the model whether each action worked (VIGIL's default is no feedback).
+    #[arg(long, overrides_with = "no_feedback")]
+    #[serde(skip)]
+    pub feedback: bool,
+    /// Do not tell the model whether each action worked (the default).
+    #[arg(long)]
+    #[serde(skip)]
+    pub no_feedback: bool,
+    /// Previous frames sent besides the current one (default 0).
+    #[arg(long)]
+    pub history_frames: Option<usize>,
+    /// Frame encoding for the model (default jpeg).
+    #[arg(long, value_enum)]
+    pub image_format: Option<ImageFormat>,
+    /// Offer the tool schema (the default).
+    #[arg(long, overrides_with = "no_tools")]
+    #[serde(skip)]
+    pub tools: bool,
+    /// Send no tool schema; read calls from the reply text.
+    #[arg(long)]
+    #[serde(skip)]
+    pub no_tools: bool,
+    /// Execute every call of a reply in order (multi-action plans).
+    #[arg(long, overrides_with = "no_plan")]
+    #[serde(skip)]
+    pub plan: bool,
+    /// Execute only the first call of a reply (the default).
+    #[arg(long)]
+    #[serde(skip)]
+    pub no_plan: bool,
+    /// End an episode after this many unusable replies in a row (default 10).
+    #[arg(long)]
+    pub max_consecutive_invalid: Option<u32>,
+    /// Decoding.
+    #[command(flatten)]
+    pub sampling: SamplingFlags,
+}
+
+/// Decoding flags, as the config's `[sampling]` table.
+#[derive(Debug, clap::Args, Serialize)]
+pub struct SamplingFlags {
+    /// Sampling temperature (default 0.7).
+    #[arg(long)]
+    pub temperature: Option<f64>,
+    /// Nucleus sampling (default 0.95).
+    #[arg(long)]
+    pub top_p: Option<f64>,
+    /// Top-k (default 20).
+    #[arg(long)]
+    pub top_k: Option<u32>,
+    /// Completion token cap (default 16384).
+    #[arg(long)]
+    pub max_tokens: Option<u32>,
+    /// Thinking on: chat_template_kwargs.enable_thinking = true (the default).
+    #[arg(long, overrides_with = "no_thinking")]
+    #[serde(skip)]
+    pub thinking: bool,
+    /// Thinking off: chat_template_kwargs.enable_thinking = false.
+    #[arg(long)]
+    #[serde(skip)]
+    pub no_thinking: bool,
+}
+
+impl RunFlags {
+    /// The flags given, as a JSON object shaped like the run config (flags not given are `null`).
+    pub fn overrides(&self) -> serde_json::Result<serde_json::Value> {
+        let mut v = serde_json::to_value(self)?;
+        let either = |yes: bool, no: bool| match (yes, no) {
+            (true, _) => serde_json::Value::Bool(true),
+            (_, true) => serde_json::Value::Bool(false),
+            _ => serde_json::Value::Null,
+        };
+        v["feedback"] = either(self.feedback, self.no_feedback);
+        v["tools"] = either(self.tools, self.no_tools);
+        v["plan_mode"] = either(self.plan, self.no_plan);
+        v["sampling"]["enable_thinking"] = either(self.sampling.thinking, self.sampling.no_thinking);
+        if self.rerun {
+            v["record"] = serde_json::to_value(RecordMode::McapRerun)?;
+        }
+        Ok(v)
+    }
 }
 
 /// `praxis serve-fake`.

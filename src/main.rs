@@ -2,6 +2,7 @@
 
 mod cli;
 mod commands;
+mod config;
 
 use clap::Parser;
 

@@ -5,11 +5,11 @@ use std::path::Path;
 use std::sync::Arc;
 
 use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
-use praxis_agent::episode_loop::LoopConfig;
-use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
+use praxis_agent::actor::ModelSettings;
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 use praxis_agent::prompt::ImageFormat;
 use praxis_agent::run_dir::RunManifest;
-use praxis_agent::runner::{RunError, RunOptions, run_pack};
+use praxis_agent::runner::{RunError, RunOptions};
 use praxis_agent::score::Outcome;
 use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, Family};
@@ -24,8 +24,8 @@ fn subset(per_family: usize) -> Vec<Episode> {
     out
 }
 
-fn manifest(episodes: &[Episode], base_url: &str, config: &LoopConfig) -> RunManifest {
-    RunManifest::new(&house_mini().manifest, "fake", base_url, ServerProfile::Vllm, config, episodes)
+fn manifest(episodes: &[Episode], base_url: &str, config: &ModelSettings) -> RunManifest {
+    RunManifest::for_model(&house_mini().manifest, "fake", base_url, ServerProfile::Vllm, config, episodes)
 }
 
 fn client(server: &FakeModelServer, profile: ServerProfile) -> Arc<OpenAiClient> {
@@ -48,7 +48,7 @@ async fn oracle_run(
     concurrency: usize,
     dir: &Path,
 ) -> Vec<praxis_agent::results::EpisodeResult> {
-    oracle_run_with(episodes, shape, faults, &options(concurrency), &LoopConfig::default(), dir).await
+    oracle_run_with(episodes, shape, faults, &options(concurrency), &ModelSettings::default(), dir).await
 }
 
 async fn oracle_run_with(
@@ -56,7 +56,7 @@ async fn oracle_run_with(
     shape: ReplyShape,
     faults: Faults,
     options: &RunOptions,
-    config: &LoopConfig,
+    config: &ModelSettings,
     dir: &Path,
 ) -> Vec<praxis_agent::results::EpisodeResult> {
     let server = FakeModelServer::start(FakeMode::Oracle { episodes: episodes.to_vec(), shape }, faults, 0, false)
@@ -64,7 +64,7 @@ async fn oracle_run_with(
         .unwrap();
     let m = manifest(episodes, "fake", config);
     let report =
-        run_pack(client(&server, ServerProfile::Vllm), "house-mini", episodes, &m, config, dir, options).await.unwrap();
+        crate::support::run_model(client(&server, ServerProfile::Vllm), "house-mini", episodes, &m, config, dir, options).await.unwrap();
     report.results
 }
 
@@ -82,7 +82,7 @@ async fn house_mini_through_http_is_solved_in_every_reply_shape() {
     let recorded = RunOptions { record: RecordMode::Mcap, ..options(16) };
     let run_dir = dir.path().join("tool_calls");
     let results =
-        oracle_run_with(&all, ReplyShape::ToolCalls, Faults::default(), &recorded, &LoopConfig::default(), &run_dir)
+        oracle_run_with(&all, ReplyShape::ToolCalls, Faults::default(), &recorded, &ModelSettings::default(), &run_dir)
             .await;
     assert_eq!(results.len(), 200);
     assert_all_solved(&results, "tool_calls");
@@ -90,7 +90,7 @@ async fn house_mini_through_http_is_solved_in_every_reply_shape() {
     for r in &results {
         let rec = praxis_episodes::read_recording(&run_dir.join("episodes").join(format!("{}.mcap", r.id))).unwrap();
         let score = praxis_agent::replay::rescore(&rec).expect("a finished recording");
-        assert_eq!((score.w, score.b, score.outcome, score.score), (r.w, r.b, r.outcome, r.score), "{}", r.id);
+        assert_eq!((score.w, score.b, score.outcome, score.spl_b), (r.w, r.b, r.outcome, r.spl_b), "{}", r.id);
         assert_eq!(praxis_agent::replay::resimulate(&rec, &mut house()), Ok(r.steps), "{}", r.id);
     }
     let some = subset(2);
@@ -137,11 +137,11 @@ async fn request_bodies_carry_exact_frames_and_each_profiles_fields() {
         )
         .await
         .unwrap();
-        let mut config = LoopConfig::default();
+        let mut config = ModelSettings::default();
         config.prompt.image_format = ImageFormat::Png;
         let dir = tempfile::tempdir().unwrap();
         let m = manifest(&episodes, "fake", &config);
-        run_pack(client(&server, profile), "house-mini", &episodes, &m, &config, dir.path(), &options(1))
+        crate::support::run_model(client(&server, profile), "house-mini", &episodes, &m, &config, dir.path(), &options(1))
             .await
             .unwrap();
         let recorded = server.recorded();
@@ -198,10 +198,10 @@ async fn garbled_replies_are_invalid_steps_never_random_actions() {
     ];
     let server =
         FakeModelServer::start(FakeMode::Scripted { replies, cycle: false }, Faults::default(), 0, true).await.unwrap();
-    let config = LoopConfig { max_consecutive_invalid: 4, ..LoopConfig::default() };
+    let config = ModelSettings { max_consecutive_invalid: 4, ..ModelSettings::default() };
     let dir = tempfile::tempdir().unwrap();
     let m = manifest(std::slice::from_ref(&episode), "fake", &config);
-    let report = run_pack(
+    let report = crate::support::run_model(
         client(&server, ServerProfile::Vllm),
         "house-mini",
         std::slice::from_ref(&episode),
@@ -237,11 +237,11 @@ async fn a_refusal_that_retries_cannot_fix_stops_the_run_with_the_fix() {
     }];
     let server =
         FakeModelServer::start(FakeMode::Scripted { replies, cycle: true }, Faults::default(), 0, true).await.unwrap();
-    let config = LoopConfig::default();
+    let config = ModelSettings::default();
     let dir = tempfile::tempdir().unwrap();
     let m = manifest(&episodes, "fake", &config);
     let err =
-        run_pack(client(&server, ServerProfile::Vllm), "house-mini", &episodes, &m, &config, dir.path(), &options(4))
+        crate::support::run_model(client(&server, ServerProfile::Vllm), "house-mini", &episodes, &m, &config, dir.path(), &options(4))
             .await
             .unwrap_err();
     let text = err.to_string();
@@ -398,11 +398,11 @@ async fn history_frames_send_the_frames_before_the_last_actions() {
     let replies = vec![ScriptedReply::text("navigate(turn_left, 1)")];
     let server =
         FakeModelServer::start(FakeMode::Scripted { replies, cycle: true }, Faults::default(), 0, true).await.unwrap();
-    let mut config = LoopConfig::default();
+    let mut config = ModelSettings::default();
     config.prompt.history_frames = 2;
     let dir = tempfile::tempdir().unwrap();
     let m = manifest(std::slice::from_ref(&episode), "fake", &config);
-    run_pack(
+    crate::support::run_model(
         client(&server, ServerProfile::Vllm),
         "house-mini",
         std::slice::from_ref(&episode),
@@ -443,7 +443,7 @@ async fn resume_refuses_a_run_made_with_another_jpeg_encoder() {
     };
     assert!(err.contains("jpeg_encoder") && err.contains("another encoder"), "{err}");
     assert!(
-        err.contains(praxis_agent::frame_encode::jpeg_encoder_name()) && err.contains("the praxis build that started"),
+        err.contains(praxis_frames::jpeg_encoder_name()) && err.contains("the praxis build that started"),
         "{err}"
     );
 }
@@ -451,7 +451,7 @@ async fn resume_refuses_a_run_made_with_another_jpeg_encoder() {
 /// Resumes a one-episode-per-family run whose manifest says it was made with JPEG encoder `encoder`.
 async fn resume_run_made_with(episodes: &[Episode], encoder: &str) -> Result<(), String> {
     let dir = tempfile::tempdir().unwrap();
-    let config = LoopConfig::default();
+    let config = ModelSettings::default();
     let mut old = manifest(episodes, "http://127.0.0.1:9/v1", &config);
     old.jpeg_encoder = encoder.into();
     std::fs::write(dir.path().join("manifest.json"), serde_json::to_vec(&old).unwrap()).unwrap();
@@ -466,7 +466,7 @@ async fn resume_run_made_with(episodes: &[Episode], encoder: &str) -> Result<(),
     let current = manifest(episodes, "http://127.0.0.1:9/v1", &config);
     let options = RunOptions { resume: true, ..options(1) };
     let client = client(&server, ServerProfile::Vllm);
-    run_pack(client, "fake", episodes, &current, &config, dir.path(), &options)
+    crate::support::run_model(client, "fake", episodes, &current, &config, dir.path(), &options)
         .await
         .map(drop)
         .map_err(|e| e.to_string())

@@ -1,8 +1,8 @@
 //! The Python bridge (feature `python`): PyEnv's contract, the MuJoCo house backend, the AI2-THOR adapter.
 
-use praxis_agent::episode_loop::LoopConfig;
-use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
-use praxis_agent::policy_run::{PolicyKind, run_policy_pack};
+use praxis_agent::actor::ModelSettings;
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
+use praxis_agent::actor::PolicyKind;
 use praxis_agent::replay::resimulate;
 use praxis_agent::runner::RunOptions;
 use praxis_agent::score::{Outcome, aggregate};
@@ -50,7 +50,10 @@ fn the_mujoco_backend_passes_check_env_on_every_family() {
 #[test]
 fn the_oracle_solves_every_family_of_house_mini_on_mujoco() {
     let pack = house_mini();
-    let results = run_policy_pack("house-mini", &pack.episodes, PolicyKind::Oracle, &mujoco_envs(), 2);
+    let dir = tempfile::tempdir().unwrap();
+    let results =
+        crate::support::run_policy(PolicyKind::Oracle, &pack.episodes, 2, RecordMode::None, mujoco_envs(), dir.path())
+            .results;
     assert_eq!(results.len(), 200);
     for r in &results {
         let want = if r.feasible { Outcome::VerifiedSuccess } else { Outcome::CorrectAbstention };
@@ -86,12 +89,11 @@ fn open_and_close_are_actuated_and_read_back_from_the_joint() {
     for e in house_mini().episodes.iter().filter(|e| e.feasible) {
         let mut env = mujoco();
         let mut oracle = oracle(e);
-        let mut obs = env.reset(&e.task(), 1).unwrap();
+        env.reset(&e.task(), 1).unwrap();
         for _ in 0..e.max_steps {
-            let a = oracle.next_action(&obs, &env.world_state().unwrap());
+            let a = oracle.next_action(&env.world_state().unwrap());
             let before = env.world_state().unwrap();
             let step = env.step(&a).unwrap();
-            obs = step.observation;
             if step.done {
                 break;
             }
@@ -268,7 +270,7 @@ fn a_model_run_on_mujoco_is_recorded_and_resimulated() {
             .unwrap();
         // One at a time: the script is one sequence across episodes, so each gets all four replies.
         let options = RunOptions { record: RecordMode::Mcap, ..RunOptions::new(mujoco_envs()) };
-        run_on_fake(&server.base_url(), &episodes, &LoopConfig::default(), dir.path(), &options).await
+        run_on_fake(&server.base_url(), &episodes, &ModelSettings::default(), dir.path(), &options).await
     });
     for r in &report.results {
         assert_eq!(r.steps, 4, "{r:?}");

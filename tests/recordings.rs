@@ -1,7 +1,8 @@
 //! MCAP recordings: every channel read back, exact frames, crash tolerance, rescore and re-simulation.
 
-use praxis_agent::episode_loop::{LogFrames, LoopConfig};
-use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
+use praxis_agent::actor::ModelSettings;
+use praxis_agent::episode_loop::LogFrames;
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 use praxis_agent::prompt::ImageFormat;
 use praxis_agent::replay::resimulate;
 use praxis_agent::runner::RunOptions;
@@ -31,7 +32,7 @@ fn record_with(dir: &std::path::Path, log_frames: Option<LogFrames>) -> Vec<Stri
         )
         .await
         .unwrap();
-        let mut config = LoopConfig::default();
+        let mut config = ModelSettings::default();
         config.prompt.image_format = ImageFormat::Png;
         let options =
             RunOptions { concurrency: 4, record: RecordMode::Mcap, log_frames, ..RunOptions::new(house_envs()) };

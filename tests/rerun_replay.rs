@@ -2,8 +2,8 @@
 
 use std::path::{Path, PathBuf};
 
-use praxis_agent::episode_loop::LoopConfig;
-use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
+use praxis_agent::actor::ModelSettings;
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 use praxis_agent::runner::RunOptions;
 use praxis_episodes::record::RecordMode;
 
@@ -66,7 +66,7 @@ fn runs_write_rrd_beside_mcap_and_replay_converts_mcap_to_rrd() {
         .await
         .unwrap();
         let options = RunOptions { concurrency: 2, record: RecordMode::McapRerun, ..RunOptions::new(house_envs()) };
-        let report = run_on_fake(&server.base_url(), &episodes, &LoopConfig::default(), dir.path(), &options).await;
+        let report = run_on_fake(&server.base_url(), &episodes, &ModelSettings::default(), dir.path(), &options).await;
         assert!(report.results.iter().all(|r| r.b), "{:?}", report.results);
     });
     let cli = rerun_cli();
@@ -100,7 +100,7 @@ fn spawn_without_a_viewer_is_only_a_note() {
         .await
         .unwrap();
         let options = RunOptions { record: RecordMode::Mcap, ..RunOptions::new(house_envs()) };
-        run_on_fake(&server.base_url(), &episodes, &LoopConfig::default(), dir.path(), &options).await;
+        run_on_fake(&server.base_url(), &episodes, &ModelSettings::default(), dir.path(), &options).await;
         dir.path().join("episodes").join(format!("{}.mcap", episodes[0].id))
     });
     let out = praxis()

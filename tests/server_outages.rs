@@ -8,10 +8,10 @@ use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use praxis_agent::client::{
     ChatRequest, ClientConfig, ModelClient, ModelError, ModelReply, OpenAiClient, ServerProfile,
 };
-use praxis_agent::episode_loop::LoopConfig;
-use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
+use praxis_agent::actor::ModelSettings;
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 use praxis_agent::run_dir::RunManifest;
-use praxis_agent::runner::{RunError, RunOptions, run_pack};
+use praxis_agent::runner::{RunError, RunOptions};
 use praxis_episodes::{Episode, Family};
 
 use crate::support::{house_envs, house_mini, praxis, root};
@@ -39,7 +39,7 @@ async fn oracle_server() -> FakeModelServer {
 }
 
 fn manifest(episodes: &[Episode]) -> RunManifest {
-    RunManifest::new(&house_mini().manifest, "fake", "fake", ServerProfile::Vllm, &LoopConfig::default(), episodes)
+    RunManifest::for_model(&house_mini().manifest, "fake", "fake", ServerProfile::Vllm, &ModelSettings::default(), episodes)
 }
 
 /// Answers through a real client for its first `healthy` calls, then fails every call the way a server that
@@ -97,7 +97,7 @@ impl ModelClient for RestartedAfter {
 struct Baseline {
     episodes: Vec<Episode>,
     manifest: RunManifest,
-    config: LoopConfig,
+    config: ModelSettings,
     options: RunOptions,
     dir: tempfile::TempDir,
 }
@@ -105,12 +105,12 @@ struct Baseline {
 async fn baseline() -> Baseline {
     let episodes = two_per_family();
     let manifest = manifest(&episodes);
-    let (config, dir) = (LoopConfig::default(), tempfile::tempdir().unwrap());
+    let (config, dir) = (ModelSettings::default(), tempfile::tempdir().unwrap());
     let options = RunOptions { concurrency: 4, stop_after_errored: 3, ..RunOptions::new(house_envs()) };
     let server = oracle_server().await;
     let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
     let clean = dir.path().join("clean");
-    run_pack(healthy, "house-mini", &episodes, &manifest, &config, &clean, &options).await.unwrap();
+    crate::support::run_model(healthy, "house-mini", &episodes, &manifest, &config, &clean, &options).await.unwrap();
     Baseline { episodes, manifest, config, options, dir }
 }
 
@@ -127,7 +127,7 @@ async fn a_server_that_does_not_answer_stops_the_run_before_anything_is_written(
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let options = RunOptions { concurrency: 4, ..RunOptions::new(house_envs()) };
-    let err = run_pack(client, "house-mini", &episodes, &manifest(&episodes), &LoopConfig::default(), &out, &options)
+    let err = crate::support::run_model(client, "house-mini", &episodes, &manifest(&episodes), &ModelSettings::default(), &out, &options)
         .await
         .unwrap_err();
     let text = err.to_string();
@@ -151,7 +151,7 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
     });
     // The server still answers its check, so waiting for it would not help: the run stops all the same.
     let waiting = RunOptions { wait_for_server_secs: 600, ..options.clone() };
-    let err = run_pack(dying, "house-mini", episodes, m, config, &out, &waiting).await.unwrap_err();
+    let err = crate::support::run_model(dying, "house-mini", episodes, m, config, &out, &waiting).await.unwrap_err();
     let text = err.to_string();
     let RunError::ErroredInARow { in_a_row, done, errored, .. } = err else { panic!("{text}") };
     assert_eq!(in_a_row, 3, "{text}");
@@ -170,7 +170,7 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
     let server = oracle_server().await;
     let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
     let retry = RunOptions { retry_errored: true, ..options.clone() };
-    run_pack(healthy, "house-mini", episodes, m, config, &out, &retry).await.unwrap();
+    crate::support::run_model(healthy, "house-mini", episodes, m, config, &out, &retry).await.unwrap();
     assert_eq!(
         std::fs::read(out.join("results.jsonl")).unwrap(),
         std::fs::read(clean.join("results.jsonl")).unwrap(),
@@ -195,7 +195,7 @@ async fn wait_for_server_rides_out_a_restart_to_the_same_bytes() {
         down: AtomicBool::new(false),
     });
     let waiting = RunOptions { wait_for_server_secs: 2, ..options.clone() };
-    let report = run_pack(restarted.clone(), "house-mini", episodes, m, config, &out, &waiting).await.unwrap();
+    let report = crate::support::run_model(restarted.clone(), "house-mini", episodes, m, config, &out, &waiting).await.unwrap();
     assert!(restarted.checks_while_down.load(Ordering::SeqCst) >= 3, "the outage happened and was waited out");
     assert_eq!(report.results.len(), episodes.len());
     assert_eq!(

@@ -38,17 +38,63 @@ pub fn house_envs() -> praxis_envs::EnvFactory {
     praxis_envs::EnvFactory::house(praxis_envs::house::HouseConfig::default())
 }
 
+/// Runs `episodes` with a model behind `client`, asked with `settings`, as `praxis run` does; the model's identity
+/// is the one in `manifest`.
+pub async fn run_model<C: praxis_agent::client::ModelClient>(
+    client: std::sync::Arc<C>,
+    pack: &str,
+    episodes: &[praxis_episodes::Episode],
+    manifest: &praxis_agent::run_dir::RunManifest,
+    settings: &praxis_agent::actor::ModelSettings,
+    dir: &std::path::Path,
+    options: &praxis_agent::runner::RunOptions,
+) -> Result<praxis_agent::runner::RunReport, praxis_agent::runner::RunError> {
+    let actor = praxis_agent::actor::ModelActor::new(client, settings.clone(), manifest.actor.clone());
+    praxis_agent::runner::run_pack(std::sync::Arc::new(actor), pack, episodes, manifest, dir, options).await
+}
+
+/// Runs `episodes` of house-mini with a built-in policy on `envs` into `dir` (`concurrency` in flight, recording
+/// `record`), as `praxis run --policy` does.
+pub fn run_policy(
+    kind: praxis_agent::actor::PolicyKind,
+    episodes: &[praxis_episodes::Episode],
+    concurrency: usize,
+    record: praxis_episodes::record::RecordMode,
+    envs: praxis_envs::EnvFactory,
+    dir: &std::path::Path,
+) -> praxis_agent::runner::RunReport {
+    let actor = praxis_agent::actor::PolicyActor::new(kind);
+    let mut manifest = praxis_agent::run_dir::RunManifest::new(
+        &house_mini().manifest,
+        praxis_agent::actor::Actor::manifest(&actor),
+        episodes,
+    );
+    manifest.env = envs.name().to_string();
+    let options = praxis_agent::runner::RunOptions { concurrency, record, ..praxis_agent::runner::RunOptions::new(envs) };
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    runtime
+        .block_on(praxis_agent::runner::run_pack(
+            std::sync::Arc::new(actor),
+            "house-mini",
+            episodes,
+            &manifest,
+            dir,
+            &options,
+        ))
+        .unwrap()
+}
+
 /// Runs `episodes` of house-mini against a fake model server at `base_url` into `dir`, with `config` and `options`
 /// (the manifest names `options.env`'s backend).
 pub async fn run_on_fake(
     base_url: &str,
     episodes: &[praxis_episodes::Episode],
-    config: &praxis_agent::episode_loop::LoopConfig,
+    config: &praxis_agent::actor::ModelSettings,
     dir: &std::path::Path,
     options: &praxis_agent::runner::RunOptions,
 ) -> praxis_agent::runner::RunReport {
     use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
-    let mut manifest = praxis_agent::run_dir::RunManifest::new(
+    let mut manifest = praxis_agent::run_dir::RunManifest::for_model(
         &house_mini().manifest,
         "fake",
         base_url,
@@ -59,5 +105,5 @@ pub async fn run_on_fake(
     manifest.env = options.env.name().to_string();
     let client =
         std::sync::Arc::new(OpenAiClient::new(ClientConfig::new(base_url, "fake", ServerProfile::Vllm)).unwrap());
-    praxis_agent::runner::run_pack(client, "house-mini", episodes, &manifest, config, dir, options).await.unwrap()
+    run_model(client, "house-mini", episodes, &manifest, config, dir, options).await.unwrap()
 }

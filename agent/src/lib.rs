@@ -1,18 +1,23 @@
-//! praxis-agent: the agent side of praxis.
+//! praxis-agent: who acts in an episode, the loop that runs it, the runner and run directory around it, and the
+//! scoring of what happened.
 //!
-//! It turns model replies into actions ([`parse`]), scores episodes and aggregates them ([`score`]), and (with the
-//! model client, prompts, loop and runner) drives an [`praxis_envs::Env`] in closed loop. It is not a simulator
-//! (praxis-envs) and does not own the pack or recording formats (praxis-episodes).
+//! - [`actor`]: the seam for "who chooses the next action": a model ([`actor::ModelActor`]: [`prompt`],
+//!   [`client`], [`parse`]) or a model-free policy ([`actor::PolicyActor`]: oracle, random).
+//! - [`episode_loop`]: one episode, observe → decide → act, the same for both kinds of actor.
+//! - [`runner`] and [`run_dir`]: many episodes in flight, each finished one written at once (manifest, results,
+//!   traces, usage), resume and retry; [`results`] is the row of `results.jsonl` and its one reader.
+//! - [`score`]: W, B, report accuracy and SPL-B per episode, aggregation with Wilson intervals, the summary files
+//!   and chart, and the paired comparison of two runs ([`score::compare`]).
+//! - [`replay`]: rescoring and re-simulation from recordings alone.
+//!
+//! It is not a simulator (praxis-envs), does not own the pack or recording formats (praxis-episodes), encodes no
+//! images (praxis-frames) and serves no HTTP (praxis-fake-server).
 
+pub mod actor;
 pub mod client;
-pub mod compare;
 pub mod episode_loop;
-pub mod fake_server;
-pub mod frame_encode;
 pub mod message;
-pub mod overlay;
 pub mod parse;
-pub mod policy_run;
 pub mod prompt;
 pub mod replay;
 pub mod results;

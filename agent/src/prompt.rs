@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::client::{ChatMessage, Part};
-pub use crate::frame_encode::ImageFormat;
+pub use praxis_frames::ImageFormat;
 
 /// The template version: bump when the templates change meaning.
 pub const PROMPT_VERSION: &str = "house-v1";
@@ -26,6 +26,7 @@ pub fn prompt_sha256() -> String {
 
 /// What the model sees of the world.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum ObservationMode {
     /// The camera frame.
@@ -38,6 +39,7 @@ pub enum ObservationMode {
 
 /// Prompt settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PromptConfig {
     /// Image, text or both.
     pub observation: ObservationMode,

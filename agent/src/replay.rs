@@ -14,15 +14,7 @@ pub fn rescore(rec: &Recording) -> Option<EpisodeScore> {
         Some(Action::Report { status, answer }) => Some(GivenReport { status: *status, answer: answer.clone() }),
         _ => None,
     });
-    let evidence = EpisodeEvidence {
-        feasible: e.feasible,
-        expected: e.expected_report.clone(),
-        goal_trace,
-        report,
-        steps: rec.steps.len() as u32,
-        oracle_steps: e.oracle_steps,
-        errored: summary.error.is_some(),
-    };
+    let evidence = EpisodeEvidence::new(e, goal_trace, report, rec.steps.len() as u32, summary.error.is_some());
     Some(score_episode(&evidence))
 }
 
@@ -125,7 +117,7 @@ pub fn write_overlay_pngs(rec: &Recording, dir: &std::path::Path, world: &mut dy
     let count = frames.len();
     for (step, mut frame, click) in frames {
         if let Some((verb, x, y, valid)) = click {
-            crate::overlay::draw_click(&mut frame, x, y, verb, valid);
+            praxis_frames::overlay::draw_click(&mut frame, x, y, verb, valid);
         }
         let path = dir.join(format!("{step:03}.png"));
         let png = frame.to_png().map_err(|x| OverlayError::Write { path: path.clone(), message: x.to_string() })?;

@@ -1,14 +1,12 @@
-//! One line of `results.jsonl` per finished episode, and the run directory's summary files.
+//! One line of `results.jsonl` per finished episode (read back by [`crate::run_dir::read_results`], the one reader
+//! every command uses), and `summary.json`'s text.
 //!
 //! The row lives here, beside the scorer whose types it embeds; praxis-episodes owns packs and recordings.
-
-use std::io::Write;
-use std::path::Path;
 
 use praxis_episodes::{Episode, Family};
 use serde::{Deserialize, Serialize};
 
-use crate::score::{EpisodeScore, GivenReport, Outcome, ScoredEpisode, Summary, summary_table};
+use crate::score::{EpisodeScore, GivenReport, Outcome, ScoredEpisode, Summary};
 
 /// A finished episode's result. Timing lives elsewhere so that this row is identical across runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -25,8 +23,10 @@ pub struct EpisodeResult {
     pub b: bool,
     /// Outcome class.
     pub outcome: Outcome,
-    /// SPL-style score.
-    pub score: f64,
+    /// The terminal report's status matches the final world state (report accuracy's numerator).
+    pub report_correct: bool,
+    /// Efficiency-weighted B: B × min(1, oracle steps / steps).
+    pub spl_b: f64,
     /// Steps taken.
     pub steps: u32,
     /// Steps whose action was invalid (unparseable or refused by the world).
@@ -58,7 +58,8 @@ impl EpisodeResult {
             w: score.w,
             b: score.b,
             outcome: score.outcome,
-            score: score.score,
+            report_correct: score.report_correct,
+            spl_b: score.spl_b,
             steps,
             invalid_actions,
             oracle_steps: episode.oracle_steps,
@@ -79,7 +80,8 @@ impl EpisodeResult {
                 attained_ever: self.attained_ever,
                 b: self.b,
                 outcome: self.outcome,
-                score: self.score,
+                report_correct: self.report_correct,
+                spl_b: self.spl_b,
             },
         }
     }
@@ -109,24 +111,4 @@ pub fn summary_json(
         json.insert((*k).to_string(), v.clone());
     }
     Ok(serde_json::to_string_pretty(&json)? + "\n")
-}
-
-/// Writes `results.jsonl`, `summary.json` and `summary.md` into `dir`; results in the order given.
-pub fn write_run_files(
-    dir: &Path,
-    results: &[EpisodeResult],
-    summary: &Summary,
-    header: &str,
-    pack: &PackId,
-) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir)?;
-    let mut file = std::io::BufWriter::new(std::fs::File::create(dir.join("results.jsonl"))?);
-    for r in results {
-        serde_json::to_writer(&mut file, r)?;
-        file.write_all(b"\n")?;
-    }
-    file.flush()?;
-    std::fs::write(dir.join("summary.json"), summary_json(pack, summary, &[])?)?;
-    std::fs::write(dir.join("summary.md"), format!("{header}\n\n{}", summary_table(summary)))?;
-    Ok(())
 }

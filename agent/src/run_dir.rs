@@ -1,21 +1,29 @@
-//! The run directory: manifest, results.jsonl (appended and flushed per finished episode), usage, traces.
+//! The run directory: manifest, results.jsonl (appended and flushed per finished episode), usage, traces, and the
+//! summaries written when a run completes.
 //!
 //! Crash safety: a row is written with one `write` and flushed when its episode finishes, so a killed run loses
 //! at most the episodes in flight; `--resume` repairs a torn last line and skips every finished episode. When the
 //! run completes, results.jsonl is rewritten in pack order (through a temporary file and a rename), so the same
 //! inputs give the same bytes at any concurrency.
+//!
+//! Nothing is lost silently: every row is checked to read back before it is written (JSON has no NaN: serde_json
+//! would write `null` and the row could not be read again), and a failure names the file.
 
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
+use crate::actor::{ActorManifest, ModelSettings};
 use crate::episode_loop::StepTrace;
-use crate::results::EpisodeResult;
+use crate::results::{EpisodeResult, PackId};
+use crate::score::Summary;
 
-/// What a run was made with. Never holds the API key.
+/// What a run was made with. Never holds the API key. A run is resumed only with a manifest equal to its own in
+/// every field but `config`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunManifest {
     /// praxis version.
@@ -26,53 +34,87 @@ pub struct RunManifest {
     pub pack: String,
     /// Pack SHA-256.
     pub pack_sha256: String,
-    /// Prompt template version.
-    pub prompt_version: String,
-    /// Prompt templates' SHA-256.
-    pub prompt_sha256: String,
     /// Environment backend.
     pub env: String,
-    /// Model name.
-    pub model: String,
-    /// Server base URL.
-    pub base_url: String,
-    /// Server dialect.
-    pub profile: String,
-    /// Loop, prompt and decoding settings.
-    pub settings: crate::episode_loop::LoopConfig,
+    /// Who acts: a model (with its server, prompt and settings) or a policy.
+    pub actor: ActorManifest,
     /// The JPEG encoder of this build: encoders give the model different bytes for the same frame, so a run is
-    /// resumed only by a build with the same one (empty in manifests written before it was recorded).
-    #[serde(default)]
+    /// resumed only by a build with the same one.
     pub jpeg_encoder: String,
+    /// The resolved run configuration as the CLI read it (defaults, `--config` file, flags), for the record. Not
+    /// compared on resume: what it holds beyond the fields above (concurrency, retries, where to write) may
+    /// change between invocations without changing a result.
+    #[serde(default)]
+    pub config: serde_json::Value,
     /// Episode ids selected for this run, in pack order.
     pub episodes: Vec<String>,
 }
 
 impl RunManifest {
-    /// A manifest for this praxis build on the built-in house world (the CLI fills in the git revision).
-    pub fn new(
-        pack: &praxis_episodes::Manifest,
-        model: &str,
-        base_url: &str,
-        profile: crate::client::ServerProfile,
-        settings: &crate::episode_loop::LoopConfig,
-        episodes: &[praxis_episodes::Episode],
-    ) -> Self {
+    /// A manifest for this praxis build on the built-in house world (the CLI fills in the git revision, the
+    /// backend and the configuration).
+    pub fn new(pack: &praxis_episodes::Manifest, actor: ActorManifest, episodes: &[praxis_episodes::Episode]) -> Self {
         Self {
             praxis_version: env!("CARGO_PKG_VERSION").to_string(),
             git_revision: None,
             pack: pack.name.clone(),
             pack_sha256: pack.sha256.clone(),
-            prompt_version: crate::prompt::PROMPT_VERSION.to_string(),
-            prompt_sha256: crate::prompt::prompt_sha256(),
             env: "house".into(),
-            model: model.to_string(),
-            base_url: base_url.to_string(),
-            profile: profile.as_str().to_string(),
-            settings: settings.clone(),
-            jpeg_encoder: crate::frame_encode::jpeg_encoder_name().to_string(),
+            actor,
+            jpeg_encoder: praxis_frames::jpeg_encoder_name().to_string(),
+            config: serde_json::Value::Null,
             episodes: episodes.iter().map(|e| e.id.clone()).collect(),
         }
+    }
+
+    /// A model run's manifest (see [`ActorManifest::model`]).
+    pub fn for_model(
+        pack: &praxis_episodes::Manifest,
+        model: &str,
+        base_url: &str,
+        profile: crate::client::ServerProfile,
+        settings: &ModelSettings,
+        episodes: &[praxis_episodes::Episode],
+    ) -> Self {
+        Self::new(pack, ActorManifest::model(model, base_url, profile, settings), episodes)
+    }
+
+    /// Every field that differs from `other`'s, as `path: value in this run, value now`, nested fields by their
+    /// dotted path; `config` is left out (see the type's docs).
+    pub fn differences(&self, other: &RunManifest) -> Vec<String> {
+        let mut out = Vec::new();
+        if let (Ok(mut a), Ok(mut b)) = (serde_json::to_value(self), serde_json::to_value(other)) {
+            for v in [&mut a, &mut b] {
+                if let Some(m) = v.as_object_mut() {
+                    m.remove("config");
+                }
+            }
+            diff_values(&a, &b, "", &mut out);
+        }
+        out
+    }
+}
+
+/// Appends to `out` each leaf where `a` and `b` differ.
+fn diff_values(a: &serde_json::Value, b: &serde_json::Value, path: &str, out: &mut Vec<String>) {
+    use serde_json::Value;
+    let short = |v: Option<&Value>| {
+        let text = v.map_or("(none)".to_string(), Value::to_string);
+        if text.chars().count() > 60 { format!("{}…", text.chars().take(60).collect::<String>()) } else { text }
+    };
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+            for k in keys {
+                let sub = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                match (x.get(k), y.get(k)) {
+                    (Some(p), Some(q)) => diff_values(p, q, &sub, out),
+                    (p, q) => out.push(format!("{sub}: {} in the run, {} now", short(p), short(q))),
+                }
+            }
+        }
+        _ if a != b => out.push(format!("{path}: {} in the run, {} now", short(Some(a)), short(Some(b)))),
+        _ => {}
     }
 }
 
@@ -122,9 +164,25 @@ pub enum RunDirError {
         /// The error.
         source: std::io::Error,
     },
-    /// The directory holds another run.
+    /// The directory already holds a run, and this is not a resume.
+    #[error("{} already holds a run (nothing in it was changed)", path.display())]
+    Exists {
+        /// The run directory.
+        path: PathBuf,
+    },
+    /// The directory holds another run, or cannot be resumed with these settings.
     #[error("{0}")]
     Conflict(String),
+    /// A value cannot be written as JSON that reads back (a NaN, which JSON has no word for).
+    #[error("{path}: cannot write {what}: {why}")]
+    Unwritable {
+        /// The file it was for.
+        path: PathBuf,
+        /// What it was (a results row, a trace step, the manifest).
+        what: String,
+        /// The serialiser's or the read-back's error.
+        why: String,
+    },
     /// A line of results.jsonl that is not a row, before its last line.
     #[error("{}:{line}: not a results row: {why}", path.display())]
     BadRow {
@@ -225,12 +283,24 @@ pub fn read_results(path: &Path) -> Result<(Vec<EpisodeResult>, Option<usize>), 
     }
 }
 
-fn write_rows<T: Serialize>(path: &Path, rows: impl Iterator<Item = T>) -> Result<(), RunDirError> {
+/// `value` as one JSON line (with its newline), checked to read back as a `T`.
+fn json_line<T: Serialize + DeserializeOwned>(value: &T, path: &Path, what: &str) -> Result<String, RunDirError> {
+    let bad = |why: String| RunDirError::Unwritable { path: path.to_path_buf(), what: what.to_string(), why };
+    let mut line = serde_json::to_string(value).map_err(|e| bad(e.to_string()))?;
+    serde_json::from_str::<T>(&line).map_err(|e| bad(format!("it would not read back ({e})")))?;
+    line.push('\n');
+    Ok(line)
+}
+
+fn write_rows<'a, T: Serialize + DeserializeOwned + 'a>(
+    path: &Path,
+    rows: impl Iterator<Item = &'a T>,
+    what: &str,
+) -> Result<(), RunDirError> {
     let tmp = path.with_extension("jsonl.tmp");
     let mut out = String::new();
     for r in rows {
-        out.push_str(&serde_json::to_string(&r).unwrap_or_default());
-        out.push('\n');
+        out.push_str(&json_line(r, path, what)?);
     }
     std::fs::write(&tmp, out).map_err(io(&tmp))?;
     std::fs::rename(&tmp, path).map_err(io(path))
@@ -238,7 +308,8 @@ fn write_rows<T: Serialize>(path: &Path, rows: impl Iterator<Item = T>) -> Resul
 
 impl RunDir {
     /// Opens (or creates) a run directory. An existing one is only reused with `resume`, and only when its
-    /// manifest equals `manifest`. With `retry_errored`, errored rows are dropped so they run again.
+    /// manifest equals `manifest` (but for `config`); a refusal changes nothing in it. With `retry_errored`,
+    /// errored rows are dropped so they run again.
     pub fn open(
         path: &Path,
         manifest: &RunManifest,
@@ -249,25 +320,17 @@ impl RunDir {
         let mut existing = Existing::default();
         if mpath.exists() {
             if !resume {
-                return Err(RunDirError::Conflict(format!(
-                    "{} already holds a run: pass --resume to continue it, or choose another --out",
-                    path.display()
-                )));
+                return Err(RunDirError::Exists { path: path.to_path_buf() });
             }
             let text = std::fs::read_to_string(&mpath).map_err(io(&mpath))?;
             let mut old: RunManifest = serde_json::from_str(&text)
                 .map_err(|e| RunDirError::Conflict(format!("{}: not a praxis run manifest: {e}", mpath.display())))?;
             // An encoder that wrote the same bytes under another name (libjpeg-turbo itself) is the same setting.
-            if crate::frame_encode::same_jpeg_bytes(&old.jpeg_encoder) {
+            if praxis_frames::same_jpeg_bytes(&old.jpeg_encoder) {
                 old.jpeg_encoder.clone_from(&manifest.jpeg_encoder);
             }
-            if &old != manifest {
-                let a = serde_json::to_value(&old).unwrap_or_default();
-                let b = serde_json::to_value(manifest).unwrap_or_default();
-                let differing: Vec<String> = a
-                    .as_object()
-                    .map(|m| m.keys().filter(|k| a.get(*k) != b.get(*k)).cloned().collect())
-                    .unwrap_or_default();
+            let differing = old.differences(manifest);
+            if !differing.is_empty() {
                 // The encoder is not a setting a flag changes but the build: say which build matches.
                 let encoder_hint = if old.jpeg_encoder == manifest.jpeg_encoder {
                     String::new()
@@ -279,10 +342,10 @@ impl RunDir {
                     )
                 };
                 return Err(RunDirError::Conflict(format!(
-                    "cannot resume {}: the run was made with different settings ({}); use the same pack, model and \
-                     settings{encoder_hint}, or start a new run with another --out",
+                    "cannot resume {}: the run was made with different settings:\n  {}\nuse the same pack, actor and \
+                     settings{encoder_hint}, or start a new run in another directory",
                     path.display(),
-                    differing.join(", "),
+                    differing.join("\n  "),
                 )));
             }
             let (rows, repaired) = read_rows::<EpisodeResult>(&path.join("results.jsonl"))?;
@@ -297,12 +360,16 @@ impl RunDir {
             if retry_errored {
                 existing.results.retain(|_, r| r.error.is_none());
                 let keep: Vec<EpisodeResult> = existing.results.values().cloned().collect();
-                write_rows(&path.join("results.jsonl"), keep.into_iter())?;
+                write_rows(&path.join("results.jsonl"), keep.iter(), "a results row")?;
             }
         } else {
+            let text = serde_json::to_string_pretty(manifest).map_err(|e| RunDirError::Unwritable {
+                path: mpath.clone(),
+                what: "the manifest".into(),
+                why: e.to_string(),
+            })?;
             std::fs::create_dir_all(path.join("traces")).map_err(io(path))?;
-            let text = serde_json::to_string_pretty(manifest).unwrap_or_default() + "\n";
-            std::fs::write(&mpath, text).map_err(io(&mpath))?;
+            std::fs::write(&mpath, text + "\n").map_err(io(&mpath))?;
         }
         std::fs::create_dir_all(path.join("traces")).map_err(io(path))?;
         let open = |name: &str| {
@@ -314,19 +381,25 @@ impl RunDir {
         Ok((Self { path: path.to_path_buf(), results, usage }, existing))
     }
 
-    /// Records a finished episode: its trace file first, then its results row (one write, flushed).
-    pub fn record(&mut self, result: &EpisodeResult, usage: &UsageRow, trace: &[StepTrace]) -> Result<(), RunDirError> {
+    /// Writes a finished episode: its trace file first, then its usage and results rows (one write each,
+    /// flushed). Every line is checked before anything is written, so a row that cannot be written leaves no part
+    /// of the episode behind.
+    pub fn write_episode(
+        &mut self,
+        result: &EpisodeResult,
+        usage: &UsageRow,
+        trace: &[StepTrace],
+    ) -> Result<(), RunDirError> {
+        let (rpath, upath) = (self.path.join("results.jsonl"), self.path.join("usage.jsonl"));
+        let result_line = json_line(result, &rpath, "a results row")?;
+        let usage_line = json_line(usage, &upath, "a usage row")?;
         let tpath = self.path.join("traces").join(format!("{}.jsonl", result.id));
-        write_rows(&tpath, trace.iter())?;
-        let mut line = serde_json::to_string(usage).unwrap_or_default();
-        line.push('\n');
-        self.usage.write_all(line.as_bytes()).map_err(io(&self.path))?;
+        write_rows(&tpath, trace.iter(), "a trace step")?;
+        self.usage.write_all(usage_line.as_bytes()).map_err(io(&upath))?;
         // Usage first: a result row on disk always has its usage row, whenever the process dies.
-        self.usage.flush().map_err(io(&self.path))?;
-        let mut line = serde_json::to_string(result).unwrap_or_default();
-        line.push('\n');
-        self.results.write_all(line.as_bytes()).map_err(io(&self.path))?;
-        self.results.flush().map_err(io(&self.path))?;
+        self.usage.flush().map_err(io(&upath))?;
+        self.results.write_all(result_line.as_bytes()).map_err(io(&rpath))?;
+        self.results.flush().map_err(io(&rpath))?;
         Ok(())
     }
 
@@ -340,8 +413,33 @@ impl RunDir {
             ids.iter().filter_map(|id| by_id.get(id.as_str()).map(|r| (*r).clone())).collect();
         let ordered_usage: Vec<UsageRow> =
             ids.iter().filter_map(|id| usage_by_id.get(id.as_str()).map(|r| (*r).clone())).collect();
-        write_rows(&self.path.join("results.jsonl"), ordered.iter())?;
-        write_rows(&self.path.join("usage.jsonl"), ordered_usage.iter())?;
+        write_rows(&self.path.join("results.jsonl"), ordered.iter(), "a results row")?;
+        write_rows(&self.path.join("usage.jsonl"), ordered_usage.iter(), "a usage row")?;
         Ok((ordered, ordered_usage))
     }
+}
+
+/// Writes the summaries of a finished run into `dir`: `summary.json` (the summary's fields, `pack`, and `extra`
+/// ones such as a model run's usage; keys sorted), `summary.md` (`header` and the table) and `summary.svg` (W, B
+/// and report accuracy per family with their 95 % intervals).
+pub fn write_summaries(
+    dir: &Path,
+    pack: &PackId,
+    summary: &Summary,
+    header: &str,
+    extra: &[(&str, serde_json::Value)],
+) -> Result<(), RunDirError> {
+    let json_path = dir.join("summary.json");
+    let json = crate::results::summary_json(pack, summary, extra).map_err(|e| RunDirError::Unwritable {
+        path: json_path.clone(),
+        what: "the summary".into(),
+        why: e.to_string(),
+    })?;
+    std::fs::write(&json_path, json).map_err(io(&json_path))?;
+    let md_path = dir.join("summary.md");
+    std::fs::write(&md_path, format!("{header}\n\n{}", crate::score::summary_table(summary))).map_err(io(&md_path))?;
+    let svg_path = dir.join("summary.svg");
+    let title = format!("{} ({} episodes)", pack.name, summary.overall.episodes);
+    let svg = crate::score::chart::summary_svg(&title, &[("", summary)]);
+    std::fs::write(&svg_path, svg).map_err(io(&svg_path))
 }

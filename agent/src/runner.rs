@@ -1,15 +1,16 @@
-//! The runner: many episodes in flight against one model server, results written as each finishes.
+//! The runner: many episodes of one actor (a model or a policy) in flight, results written as each finishes.
 //!
 //! Up to `concurrency` episodes run at once, each with its own world; simulator work goes to the blocking pool
 //! (see [`crate::episode_loop`]), so the async threads only wait on HTTP. Each episode's seed comes from the pack
 //! name and episode id alone, so results do not depend on concurrency or order. A fatal model error stops the
-//! run at once; everything finished so far is already on disk and `--resume` continues from there.
+//! run at once; everything finished so far is already on disk and a resumed run continues from there.
 //!
-//! Two checks keep an outage from being scored as a run: before any episode starts, the model server is asked
-//! whether it answers ([`ModelClient::check`]) and one env is made; and once `stop_after_errored` episodes in a
-//! row end errored (a server that went down mid-run fails every episode the same way after its retries), the run
-//! stops. The errored rows are kept, episodes still in flight are not written, and `--retry-errored` continues
-//! (or, with `wait_for_server_secs`, the same invocation waits for the server and continues that way itself).
+//! Two checks keep an outage from being scored as a run: before any episode starts, the actor is checked (a model
+//! server is asked whether it answers, [`Actor::check`]) and one env is made; and once `stop_after_errored`
+//! episodes in a row end errored (a server that went down mid-run fails every episode the same way after its
+//! retries), the run stops. The errored rows are kept, episodes still in flight are not written, and a retry of
+//! the errored episodes continues (or, with `wait_for_server_secs`, the same invocation waits for the server and
+//! continues that way itself).
 
 use std::io::IsTerminal;
 use std::path::Path;
@@ -24,8 +25,9 @@ use praxis_episodes::{Episode, episode_seed};
 use tokio::sync::Semaphore;
 use tokio::task::JoinSet;
 
-use crate::client::{ModelClient, ModelError};
-use crate::episode_loop::{LoopConfig, Recorder, run_model_episode};
+use crate::actor::Actor;
+use crate::client::ModelError;
+use crate::episode_loop::{Recorder, run_episode};
 use crate::results::EpisodeResult;
 use crate::run_dir::{RunDir, RunDirError, RunManifest, UsageRow};
 use praxis_episodes::record::RecordMode;
@@ -95,7 +97,7 @@ pub enum RunError {
     /// Episodes kept ending errored: the server (or the backend) has stopped working.
     #[error(
         "{in_a_row} episodes in a row ended errored; the last: {last}\n{done} finished episode(s) are saved in \
-         {dir}, {errored} of them errored; once the cause is fixed, rerun with --retry-errored"
+         {dir}, {errored} of them errored; once the cause is fixed, run the errored episodes again"
     )]
     ErroredInARow {
         /// The streak that stopped the run.
@@ -110,7 +112,7 @@ pub enum RunError {
         dir: String,
     },
     /// The model server refused in a way retries cannot fix.
-    #[error("{error}\n{done} finished episode(s) are saved in {dir}; fix the problem, then rerun with --resume")]
+    #[error("{error}\n{done} finished episode(s) are saved in {dir}; fix the problem, then resume the run")]
     Fatal {
         /// The server's refusal.
         error: ModelError,
@@ -149,18 +151,17 @@ fn progress_bar(total: usize, enabled: bool) -> ProgressBar {
     bar
 }
 
-/// Runs `episodes` with `client` on `options.env`, writing into `dir`.
+/// Runs `episodes` with `actor` on `options.env`, writing into `dir`.
 ///
 /// With `wait_for_server_secs`, an outage is waited out: when episodes stop on a streak of errors and the server
-/// does not answer [`ModelClient::check`], the server is asked again every few seconds; once it answers, the run
-/// continues as `--retry-errored` would (the errored episodes run again, then the rest). A streak while the server
+/// does not answer [`Actor::check`], the server is asked again every few seconds; once it answers, the run
+/// continues as a retry of the errored episodes would (they run again, then the rest). A streak while the server
 /// answers is not an outage the check can see, and stops the run as without waiting.
-pub async fn run_pack<C: ModelClient>(
-    client: Arc<C>,
+pub async fn run_pack<A: Actor>(
+    actor: Arc<A>,
     pack_name: &str,
     episodes: &[Episode],
     manifest: &RunManifest,
-    loop_config: &LoopConfig,
     dir: &Path,
     options: &RunOptions,
 ) -> Result<RunReport, RunError> {
@@ -178,9 +179,9 @@ pub async fn run_pack<C: ModelClient>(
             .and_then(|r| r)
             .map_err(|error| RunError::Env { backend: options.env.name().into(), error })?;
         pool.lock().map_err(|_| poisoned())?.push(first);
-        client.check().await.map_err(RunError::Server)?;
+        actor.check().await.map_err(RunError::Server)?;
     }
-    let run = RunInputs { client, pack_name, episodes, manifest, loop_config, dir, pool };
+    let run = RunInputs { actor, pack_name, episodes, manifest, dir, pool };
     let (mut options, mut first_skipped, mut earlier_steps) = (options.clone(), None, 0u64);
     let mut wait_left_secs = options.wait_for_server_secs;
     loop {
@@ -196,7 +197,7 @@ pub async fn run_pack<C: ModelClient>(
                 earlier_steps += steps;
                 // The budget is for the whole invocation, so a server that keeps falling over ends the run.
                 let waited = Instant::now();
-                wait_for_server(run.client.as_ref(), wait_left_secs, error).await?;
+                wait_for_server(run.actor.as_ref(), wait_left_secs, error).await?;
                 wait_left_secs = wait_left_secs.saturating_sub(waited.elapsed().as_secs().max(1));
                 options.resume = true;
                 options.retry_errored = true;
@@ -207,8 +208,8 @@ pub async fn run_pack<C: ModelClient>(
 
 /// Returns once the server answers again, or `error` when it answered at once (the streak was not an outage)
 /// or did not within `wait_secs`.
-async fn wait_for_server<C: ModelClient>(client: &C, wait_secs: u64, error: RunError) -> Result<(), RunError> {
-    if wait_secs == 0 || client.check().await.is_ok() {
+async fn wait_for_server<A: Actor>(actor: &A, wait_secs: u64, error: RunError) -> Result<(), RunError> {
+    if wait_secs == 0 || actor.check().await.is_ok() {
         return Err(error);
     }
     let waited = Instant::now();
@@ -226,7 +227,7 @@ async fn wait_for_server<C: ModelClient>(client: &C, wait_secs: u64, error: RunE
             return Err(error);
         }
         tokio::time::sleep(poll).await;
-        if client.check().await.is_ok() {
+        if actor.check().await.is_ok() {
             let secs = waited.elapsed().as_secs();
             tracing::warn!("the model server answers again after {secs} s: re-running the errored episodes");
             return Ok(());
@@ -246,12 +247,11 @@ enum Round {
 }
 
 /// What every round of a run shares.
-struct RunInputs<'a, C> {
-    client: Arc<C>,
+struct RunInputs<'a, A> {
+    actor: Arc<A>,
     pack_name: &'a str,
     episodes: &'a [Episode],
     manifest: &'a RunManifest,
-    loop_config: &'a LoopConfig,
     dir: &'a Path,
     pool: EnvPool,
 }
@@ -259,9 +259,9 @@ struct RunInputs<'a, C> {
 /// Envs not in use, for the next episode to take.
 type EnvPool = Arc<Mutex<Vec<Box<dyn Env>>>>;
 
-async fn run_round<C: ModelClient>(run: &RunInputs<'_, C>, options: &RunOptions) -> Result<Round, RunError> {
+async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Result<Round, RunError> {
     let started = Instant::now();
-    let (client, pool) = (&run.client, &run.pool);
+    let (actor, pool) = (&run.actor, &run.pool);
     let (pack_name, episodes, manifest, dir) = (run.pack_name, run.episodes, run.manifest, run.dir);
     let (mut run_dir, existing) =
         RunDir::open(dir, manifest, options.resume || options.retry_errored, options.retry_errored)?;
@@ -280,10 +280,10 @@ async fn run_round<C: ModelClient>(run: &RunInputs<'_, C>, options: &RunOptions)
     if options.record != RecordMode::None {
         std::fs::create_dir_all(&recordings).map_err(|source| RunDirError::Io { path: recordings.clone(), source })?;
     }
-    let config = Arc::new(run.loop_config.clone());
+    let frame_format = actor.frame_format();
     let mut tasks = JoinSet::new();
     for episode in todo {
-        let (client, limit, config) = (client.clone(), limit.clone(), config.clone());
+        let (actor, limit) = (actor.clone(), limit.clone());
         let (pool, factory) = (pool.clone(), options.env.clone());
         let seed = episode_seed(pack_name, &episode.id);
         let (record_mode, recordings, log_frames) = (options.record, recordings.clone(), options.log_frames);
@@ -298,11 +298,13 @@ async fn run_round<C: ModelClient>(run: &RunInputs<'_, C>, options: &RunOptions)
                     None
                 }
             };
-            let (env, record) = run_model_episode(client.as_ref(), env, &episode, seed, &config, recorder).await;
+            let mut episode_actor = actor.start(&episode, seed);
+            let (env, finished) =
+                run_episode(&mut episode_actor, frame_format, env, &episode, seed, recorder).await;
             if let (Some(env), Ok(mut pool)) = (env, pool.lock()) {
                 pool.push(env);
             }
-            record
+            finished
         });
     }
 
@@ -314,8 +316,8 @@ async fn run_round<C: ModelClient>(run: &RunInputs<'_, C>, options: &RunOptions)
     // written: their work is done and --resume would only repeat it.
     let mut stop: Option<Stop> = None;
     while let Some(joined) = tasks.join_next().await {
-        let record = match joined {
-            Ok(record) => record,
+        let finished = match joined {
+            Ok(finished) => finished,
             Err(e) if e.is_cancelled() => continue,
             Err(e) => {
                 // A panicked episode task writes no row, so --resume runs it again.
@@ -323,7 +325,7 @@ async fn run_round<C: ModelClient>(run: &RunInputs<'_, C>, options: &RunOptions)
                 continue;
             }
         };
-        if let Some(e) = record.fatal {
+        if let Some(e) = finished.fatal {
             // The episode the refusal hit is not written either: --resume runs it again.
             if stop.is_none() {
                 stop = Some(Stop::Fatal(e));
@@ -331,10 +333,10 @@ async fn run_round<C: ModelClient>(run: &RunInputs<'_, C>, options: &RunOptions)
             }
             continue;
         }
-        let usage = UsageRow::of(&record.result.id, &record.trace);
-        run_dir.record(&record.result, &usage, &record.trace)?;
+        let usage = UsageRow::of(&finished.result.id, &finished.trace);
+        run_dir.write_episode(&finished.result, &usage, &finished.trace)?;
         done += 1;
-        match &record.result.error {
+        match &finished.result.error {
             Some(error) => {
                 errored += 1;
                 in_a_row += 1;
@@ -345,9 +347,9 @@ async fn run_round<C: ModelClient>(run: &RunInputs<'_, C>, options: &RunOptions)
             }
             None => in_a_row = 0,
         }
-        steps += u64::from(record.result.steps);
-        b_sum += usize::from(record.result.b);
-        if let Some(w) = record.result.w {
+        steps += u64::from(finished.result.steps);
+        b_sum += usize::from(finished.result.b);
+        if let Some(w) = finished.result.w {
             w_n += 1;
             w_sum += usize::from(w);
         }

@@ -1,4 +1,7 @@
-//! Rolling a [`Policy`] out in an [`Env`]: the loop used for oracle and random runs and for pack generation.
+//! Rolling a [`Policy`] out in an [`Env`], with no recording and no scoring: what pack generation needs to count
+//! the oracle's steps and check that it succeeds (praxis-episodes cannot depend on praxis-agent, whose episode
+//! loop runs every `praxis run`). It keeps the loop's two rules: a goal predicate that cannot be evaluated ends
+//! the episode with the error recorded, and a step that returns `done` ends it.
 
 use crate::action::Action;
 use crate::action::ReportStatus;
@@ -43,13 +46,10 @@ pub fn rollout(
 ) -> Rollout {
     let mut out = Rollout { steps: Vec::new(), goal_trace: Vec::new(), report: None, error: None };
     let fail = |out: &mut Rollout, e: EnvError| out.error = Some(e.to_string());
-    let mut obs = match env.reset(task, seed) {
-        Ok(o) => o,
-        Err(e) => {
-            fail(&mut out, e);
-            return out;
-        }
-    };
+    if let Err(e) = env.reset(task, seed) {
+        fail(&mut out, e);
+        return out;
+    }
     let mut world = match env.world_state() {
         Ok(w) => w,
         Err(e) => {
@@ -74,7 +74,7 @@ pub fn rollout(
         return out;
     }
     for _ in 0..max_steps {
-        let action = policy.next_action(&obs, &world);
+        let action = policy.next_action(&world);
         let step = match env.step(&action) {
             Ok(s) => s,
             Err(e) => {
@@ -101,7 +101,6 @@ pub fn rollout(
         if !eval(&world, &mut out) {
             return out;
         }
-        obs = step.observation;
         if step.done {
             break;
         }

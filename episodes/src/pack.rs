@@ -157,6 +157,14 @@ pub enum PackError {
         /// What is wrong, and the fix.
         reason: String,
     },
+    /// An episode cannot be written as JSON.
+    #[error("episode {episode}: cannot be written as JSON: {reason}")]
+    Unwritable {
+        /// Its id.
+        episode: String,
+        /// Why.
+        reason: String,
+    },
     /// The manifest disagrees with the pack.
     #[error("{path}: {reason}")]
     Manifest {
@@ -181,14 +189,18 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     hex(&Sha256::digest(bytes))
 }
 
-/// Serialises episodes as JSON Lines.
-pub fn to_jsonl(episodes: &[Episode]) -> String {
+/// Serialises episodes as JSON Lines. An episode that JSON cannot hold (a NaN coordinate, which JSON writes as
+/// `null` and could not read back) is an error naming its id, never a line lost.
+pub fn to_jsonl(episodes: &[Episode]) -> Result<String, PackError> {
     let mut out = String::new();
     for e in episodes {
-        out.push_str(&serde_json::to_string(e).unwrap_or_default());
+        let bad = |reason: String| PackError::Unwritable { episode: e.id.clone(), reason };
+        let line = serde_json::to_string(e).map_err(|x| bad(x.to_string()))?;
+        serde_json::from_str::<Episode>(&line).map_err(|x| bad(format!("it would not read back: {x}")))?;
+        out.push_str(&line);
         out.push('\n');
     }
-    out
+    Ok(out)
 }
 
 /// Builds the manifest for pack bytes.
@@ -217,15 +229,16 @@ pub fn write_pack(
     fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PackError + '_ {
         move |source| PackError::Io { path: path.to_path_buf(), source }
     }
-    let body = to_jsonl(episodes);
+    let body = to_jsonl(episodes)?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
     }
     std::fs::write(path, &body).map_err(io(path))?;
     let manifest = manifest_for(name, episodes, body.as_bytes(), generator);
     let mpath = manifest_path(path);
-    let text = serde_json::to_string_pretty(&manifest).unwrap_or_default() + "\n";
-    std::fs::write(&mpath, text).map_err(io(&mpath))?;
+    let text = serde_json::to_string_pretty(&manifest)
+        .map_err(|x| PackError::Manifest { path: mpath.clone(), reason: format!("cannot be written: {x}") })?;
+    std::fs::write(&mpath, text + "\n").map_err(io(&mpath))?;
     Ok(manifest)
 }
 

@@ -50,7 +50,7 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
         "{env}, {} steps of a 640x480 frame ({}build, JPEG by {}); medians, us:",
         parts.env_us.len(),
         if cfg!(debug_assertions) { "debug " } else { "release " },
-        praxis_agent::frame_encode::jpeg_encoder_name()
+        praxis_frames::jpeg_encoder_name()
     );
     let rows = [
         ("env step + world_state", &mut parts.env_us),
@@ -101,7 +101,7 @@ struct Parts {
 impl Parts {
     fn time_model_side(&mut self, frame: &praxis_envs::Frame, instruction: &str) {
         use praxis_agent::client::{ChatMessage, ChatRequest, Part, Sampling, ServerProfile};
-        use praxis_agent::frame_encode::{ImageFormat, encode_frame};
+        use praxis_frames::{ImageFormat, encode_frame};
         let t = Instant::now();
         let encoded = encode_frame(frame, ImageFormat::Jpeg);
         self.jpeg_us.push(micros(t));
@@ -206,10 +206,10 @@ pub fn run_model(
     record: RecordMode,
     external_fake: bool,
 ) -> Result<ExitCode> {
+    use praxis_agent::actor::{ActorManifest, ModelActor, ModelSettings};
     use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
-    use praxis_agent::episode_loop::LoopConfig;
-    use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
     use praxis_agent::run_dir::RunManifest;
+    use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
     use praxis_agent::runner::{RunOptions, run_pack};
 
     let loaded = read_pack(pack)?;
@@ -253,10 +253,10 @@ pub fn run_model(
             };
             let mut cc = ClientConfig::new(&base_url, "fake", ServerProfile::Vllm);
             cc.timeout_secs = 60.0;
-            let client = Arc::new(OpenAiClient::new(cc)?);
-            let config = LoopConfig::default();
-            let manifest =
-                RunManifest::new(&loaded.manifest, "fake", &base_url, ServerProfile::Vllm, &config, &episodes);
+            let settings = ModelSettings::default();
+            let identity = ActorManifest::model("fake", &base_url, ServerProfile::Vllm, &settings);
+            let actor = Arc::new(ModelActor::new(Arc::new(OpenAiClient::new(cc)?), settings, identity.clone()));
+            let manifest = RunManifest::new(&loaded.manifest, identity, &episodes);
             let options = RunOptions {
                 concurrency: c,
                 record,
@@ -269,7 +269,7 @@ pub fn run_model(
             let server_cpu = || server_pid.as_deref().and_then(cpu_secs_of);
             let (cpu0, server0) = (cpu_secs().unwrap_or(0.0), server_cpu());
             let t = Instant::now();
-            let report = run_pack(client, "bench", &episodes, &manifest, &config, &dir, &options).await?;
+            let report = run_pack(actor, "bench", &episodes, &manifest, &dir, &options).await?;
             let wall = t.elapsed().as_secs_f64();
             let server = server0.zip(server_cpu()).map(|(a, b)| b - a);
             Ok::<_, anyhow::Error>((report.steps, wall, cpu_secs().unwrap_or(0.0) - cpu0, server))
@@ -315,7 +315,7 @@ struct ExternalFake {
 }
 
 impl ExternalFake {
-    fn start(replies: &[praxis_agent::fake_server::ScriptedReply], latency_ms: u64) -> Result<Self> {
+    fn start(replies: &[praxis_fake_server::ScriptedReply], latency_ms: u64) -> Result<Self> {
         let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
         let script = tempfile_dir()?.with_extension("json");
         std::fs::write(&script, serde_json::to_vec(replies)?)?;

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use super::run_files::{pack_sha256, read_run};
 use anyhow::{Context, Result, bail};
-use praxis_agent::compare::{compare, comparison_table, discordant_list};
+use praxis_agent::score::compare::{compare, comparison_table, discordant_list};
 
 pub fn run(a: &Path, b: &Path, json: bool, episodes: bool) -> Result<ExitCode> {
     let (dir_a, rows_a) = read_run(a)?;

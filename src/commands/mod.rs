@@ -3,7 +3,6 @@
 mod bench;
 mod compare;
 mod envs;
-mod model_run;
 mod pack;
 mod render;
 mod replay;
@@ -34,7 +33,8 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         }
         Command::Bench { steps, pack, env, model_concurrency: None, .. } => bench::run(steps, &pack, &env),
         Command::Bench { pack, model_concurrency: Some(levels), latency_ms, record, external_fake, .. } => {
-            bench::run_model(&levels, latency_ms, &pack, parse_record(&record)?, external_fake)
+            record.check_available()?;
+            bench::run_model(&levels, latency_ms, &pack, record, external_fake)
         }
     }
 }
@@ -62,12 +62,4 @@ pub fn load_valid_pack(path: &std::path::Path) -> Result<praxis_episodes::Pack> 
         anyhow::bail!("{} problem(s) in the pack; nothing was run:\n{}", problems.len(), list.join("\n"));
     }
     Ok(pack)
-}
-
-/// Parses `--record`, and fails before anything runs when this build cannot record that way.
-pub fn parse_record(text: &str) -> Result<praxis_episodes::record::RecordMode> {
-    let mode = praxis_episodes::record::RecordMode::parse(text)
-        .ok_or_else(|| anyhow::anyhow!("unknown --record {text:?}: use none, mcap or mcap+rerun"))?;
-    mode.check_available()?;
-    Ok(mode)
 }

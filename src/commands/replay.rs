@@ -10,14 +10,8 @@ use praxis_agent::results::EpisodeResult;
 use praxis_episodes::read_recording;
 
 pub fn rescore(run_dir: &Path) -> Result<ExitCode> {
-    let results_path = run_dir.join("results.jsonl");
-    let text = std::fs::read_to_string(&results_path).with_context(|| format!("reading {}", results_path.display()))?;
-    let mut rows = BTreeMap::new();
-    for (i, line) in text.lines().enumerate() {
-        let r: EpisodeResult = serde_json::from_str(line)
-            .with_context(|| format!("{}:{}: not a results row", results_path.display(), i + 1))?;
-        rows.insert(r.id.clone(), r);
-    }
+    let (_, results) = super::run_files::read_run(run_dir)?;
+    let rows: BTreeMap<String, EpisodeResult> = results.into_iter().map(|r| (r.id.clone(), r)).collect();
     let dir = run_dir.join("episodes");
     if !dir.is_dir() {
         bail!("{} has no episodes/ recordings: the run was made with --record none", run_dir.display());
@@ -37,21 +31,30 @@ pub fn rescore(run_dir: &Path) -> Result<ExitCode> {
             continue;
         };
         match rows.get(id) {
-            Some(r) if r.w == score.w && r.b == score.b && r.outcome == score.outcome && r.score == score.score => {
+            Some(r)
+                if r.w == score.w
+                    && r.b == score.b
+                    && r.outcome == score.outcome
+                    && r.report_correct == score.report_correct
+                    && r.spl_b == score.spl_b =>
+            {
                 agree += 1
             }
             Some(r) => {
                 disagree += 1;
                 println!(
-                    "{id}: results.jsonl says W {} B {} {} {:.3}; the recording gives W {} B {} {} {:.3}",
+                    "{id}: results.jsonl says W {} B {} {} report correct {} SPL-B {:.3}; the recording gives W {} \
+                     B {} {} report correct {} SPL-B {:.3}",
                     w_text(r.w),
                     r.b,
                     r.outcome.as_str(),
-                    r.score,
+                    r.report_correct,
+                    r.spl_b,
                     w_text(score.w),
                     score.b,
                     score.outcome.as_str(),
-                    score.score
+                    score.report_correct,
+                    score.spl_b
                 );
             }
             None => {

@@ -1,64 +1,206 @@
-//! `praxis run`: a pack with a built-in policy, scored per family.
+//! `praxis run PACK`: a pack with a model (`--model-url URL --model NAME`) or a built-in policy (`--policy`), one
+//! run path for both: the runner, the run directory, recordings, resume, and the same summaries.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::sync::Arc;
 
-use anyhow::{Context, Result, bail};
-use praxis_agent::policy_run::{PolicyKind, run_policy_pack};
-use praxis_agent::results::{PackId, write_run_files};
+use anyhow::{Result, bail};
+use praxis_agent::actor::{Actor, ActorManifest, ModelActor, PolicyActor};
+use praxis_agent::client::{ClientConfig, OpenAiClient};
+use praxis_agent::prompt::PROMPT_VERSION;
+use praxis_agent::results::PackId;
+use praxis_agent::run_dir::{RunDirError, RunManifest, write_summaries};
+use praxis_agent::runner::{RunError, RunOptions, RunReport, run_pack, usage_summary};
 use praxis_agent::score::{aggregate, summary_table};
+use praxis_episodes::{Episode, Pack};
 
-use crate::cli::{PolicyArg, RunArgs};
+use crate::cli::RunArgs;
+use crate::config::RunConfig;
+
+/// Episodes in flight for a model when `--concurrency` is not given: enough to hide a server's latency.
+const MODEL_CONCURRENCY: usize = 16;
 
 pub fn run(args: RunArgs) -> Result<ExitCode> {
-    let Some(policy) = args.policy else {
-        if args.model_url.is_some() || args.config.is_some() {
-            return super::model_run::run(args);
-        }
-        bail!(
-            "choose what acts: --policy oracle|random, or a model with --model-url URL --model NAME (or --config FILE)"
-        );
-    };
-    let kind = match policy {
-        PolicyArg::Oracle => PolicyKind::Oracle,
-        PolicyArg::Random => PolicyKind::Random,
-    };
+    let config = RunConfig::resolve(args.config.as_deref(), args.settings.overrides()?)?;
     let pack = super::load_valid_pack(&args.pack)?;
     let mut episodes = pack.episodes.clone();
-    if let Some(families) = &args.families {
+    if let Some(families) = &config.families {
         let keep = super::parse_families(families)?;
         episodes.retain(|e| keep.contains(&e.family));
     }
-    let name = pack.manifest.name.clone();
-    let out = args.out.unwrap_or_else(|| {
-        let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
-        PathBuf::from("runs").join(format!("{name}-{}-{secs}", kind.as_str()))
-    });
-    let workers = args.workers.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    config.record.check_available()?;
+    let log_frames = config.log_frames.as_deref().map(parse_log_frames).transpose()?;
+    let envs = super::envs::factory(&config.env)?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut options = RunOptions {
+        concurrency: config.concurrency.unwrap_or(MODEL_CONCURRENCY),
+        resume: args.resume,
+        retry_errored: args.retry_errored,
+        progress: true,
+        record: config.record,
+        env: envs,
+        log_frames,
+        stop_after_errored: config.stop_after_errored,
+        wait_for_server_secs: config.wait_for_server_secs,
+    };
+    let job = Job { pack: &pack, episodes: &episodes, config: &config };
+    match (config.policy, &config.model_url) {
+        (Some(_), Some(_)) => bail!("choose one actor: --policy or --model-url, not both"),
+        (Some(kind), None) => {
+            // A policy only computes: more episodes in flight than cores gains nothing.
+            options.concurrency = config.concurrency.unwrap_or(cores);
+            let header = format!("policy {}, env {}", kind.as_str(), options.env.name());
+            job.run(Arc::new(PolicyActor::new(kind)), &header, &options)
+        }
+        (None, Some(base_url)) => {
+            let Some(model) = &config.model else {
+                bail!("no model name: pass --model NAME, the name the server serves (GET {base_url}/models lists them)");
+            };
+            let settings = config.model_settings();
+            let manifest = ActorManifest::model(model, base_url, config.profile, &settings);
+            let mut client = ClientConfig::new(base_url, model, config.profile);
+            client.api_key = api_key(config.api_key_env.as_deref());
+            client.timeout_secs = config.timeout_secs;
+            client.max_retries = config.max_retries;
+            let header = format!(
+                "model {model} via {base_url} ({}), prompt {PROMPT_VERSION} ({}), env {}",
+                config.profile.as_str(),
+                match &manifest {
+                    ActorManifest::Model { prompt_sha256, .. } => prompt_sha256.get(..12).unwrap_or(prompt_sha256),
+                    ActorManifest::Policy { .. } => "",
+                },
+                options.env.name()
+            );
+            let actor = ModelActor::new(Arc::new(OpenAiClient::new(client)?), settings, manifest);
+            job.run(Arc::new(actor), &header, &options)
+        }
+        (None, None) => bail!(
+            "choose what acts: --policy oracle|random, or a model with --model-url URL --model NAME (or --config FILE)"
+        ),
+    }
+}
 
-    let started = Instant::now();
-    let envs = super::envs::factory(&args.env)?;
-    let results = run_policy_pack(&name, &episodes, kind, &envs, workers);
-    let elapsed = started.elapsed();
-    let scored: Vec<_> = results.iter().map(|r| r.scored()).collect();
-    let summary = aggregate(&scored);
-    let header = format!(
-        "# {name} ({} episodes, sha256 {}), policy {}, env {}",
-        results.len(),
-        pack.manifest.sha256,
-        kind.as_str(),
-        envs.name()
-    );
-    let pack_id = PackId { name: name.clone(), sha256: pack.manifest.sha256.clone() };
-    write_run_files(&out, &results, &summary, &header, &pack_id)
-        .with_context(|| format!("writing the run directory {}", out.display()))?;
-    println!("{header}\n\n{}", summary_table(&summary));
-    println!(
-        "{} episodes in {:.2} s on {workers} thread(s); run directory {}",
-        results.len(),
-        elapsed.as_secs_f64(),
-        out.display()
-    );
-    Ok(ExitCode::SUCCESS)
+/// What every run of a pack shares, whoever acts.
+struct Job<'a> {
+    pack: &'a Pack,
+    episodes: &'a [Episode],
+    config: &'a RunConfig,
+}
+
+impl Job<'_> {
+    fn run<A: Actor>(&self, actor: Arc<A>, header: &str, options: &RunOptions) -> Result<ExitCode> {
+        let name = self.pack.manifest.name.clone();
+        let mut manifest = RunManifest::new(&self.pack.manifest, actor.manifest(), self.episodes);
+        manifest.env = options.env.name().to_string();
+        manifest.git_revision = Some(env!("PRAXIS_GIT_REVISION").to_string()).filter(|s| !s.is_empty());
+        manifest.config = serde_json::to_value(self.config)?;
+        let out = self.config.out.clone().unwrap_or_else(|| default_out(&name, manifest.actor.name()));
+
+        let runtime = tokio::runtime::Runtime::new()?;
+        let finished = runtime.block_on(async {
+            // Ctrl-C drops the run between two writes (each finished episode is written and flushed at once), so
+            // what finished is on disk and the episodes in flight run again on --resume.
+            tokio::select! {
+                report = run_pack(actor, &name, self.episodes, &manifest, &out, options) => report.map(Some),
+                Ok(()) = tokio::signal::ctrl_c() => Ok(None),
+            }
+        });
+        let report = match finished {
+            Ok(Some(report)) => report,
+            Ok(None) => {
+                runtime.shutdown_background();
+                eprintln!("interrupted: every finished episode is saved in {}; continue with --resume", out.display());
+                return Ok(ExitCode::from(130));
+            }
+            Err(e) => return Err(with_flags(e, &out)),
+        };
+        self.finish(&report, &manifest, header, &out)
+    }
+
+    /// The summaries, the table, and the exit status of a finished run.
+    fn finish(&self, report: &RunReport, manifest: &RunManifest, header: &str, out: &Path) -> Result<ExitCode> {
+        let m = &self.pack.manifest;
+        let scored: Vec<_> = report.results.iter().map(|r| r.scored()).collect();
+        let summary = aggregate(&scored);
+        let mut header = format!("# {} ({} episodes, sha256 {}), {header}", m.name, report.results.len(), m.sha256);
+        let mut extra = Vec::new();
+        if let ActorManifest::Model { .. } = manifest.actor {
+            let usage = usage_summary(&report.usage);
+            header.push_str(&format!(
+                "\n\nrequests {}, attempts {}, prompt tokens {}, completion tokens {}, latency p50 {} ms, p90 {} ms",
+                usage.requests,
+                usage.attempts,
+                usage.prompt_tokens,
+                usage.completion_tokens,
+                usage.latency_p50_ms,
+                usage.latency_p90_ms
+            ));
+            extra.push(("usage", serde_json::to_value(&usage)?));
+        }
+        let pack_id = PackId { name: m.name.clone(), sha256: m.sha256.clone() };
+        write_summaries(out, &pack_id, &summary, &header, &extra)?;
+        println!("{header}\n\n{}", summary_table(&summary));
+        println!(
+            "{} episodes ({} already done) in {:.1} s, {:.1} steps/s; run directory {}",
+            report.results.len(),
+            report.skipped,
+            report.wall_secs,
+            report.steps as f64 / report.wall_secs.max(1e-9),
+            out.display()
+        );
+        let errored = report.results.iter().filter(|r| r.error.is_some()).count();
+        if errored > 0 {
+            // Scripts must not take a run with server or backend failures for a finished one.
+            eprintln!(
+                "{errored} episode(s) errored (server or backend failures, left out of W and B): once the cause is \
+                 fixed, rerun with --retry-errored --out {}",
+                out.display()
+            );
+            return Ok(ExitCode::from(3));
+        }
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+/// The runner's error with the flags that continue from it: the library names no flags.
+fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
+    let dir = out.display();
+    let fix = match &e {
+        RunError::Dir(RunDirError::Exists { .. }) => "pass --resume to continue it, or choose another --out".into(),
+        RunError::Dir(RunDirError::Conflict(_)) => "for a new run, choose another --out".into(),
+        RunError::ErroredInARow { .. } => format!("rerun with --retry-errored --out {dir}"),
+        RunError::Fatal { .. } => format!("rerun with --resume --out {dir}"),
+        _ => return e.into(),
+    };
+    anyhow::anyhow!("{e}\n{fix}")
+}
+
+fn default_out(pack: &str, actor: &str) -> PathBuf {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let safe: String =
+        actor.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect();
+    PathBuf::from("runs").join(format!("{pack}-{safe}-{secs}"))
+}
+
+fn api_key(env_name: Option<&str>) -> Option<String> {
+    let names: Vec<&str> = match env_name {
+        Some(n) => vec![n],
+        None => vec!["PRAXIS_API_KEY", "OPENAI_API_KEY"],
+    };
+    names.into_iter().find_map(|n| std::env::var(n).ok().filter(|v| !v.is_empty()))
+}
+
+/// `--log-frames SCALE:QUALITY`, e.g. `2:70` (half size, JPEG quality 70).
+fn parse_log_frames(text: &str) -> Result<praxis_agent::episode_loop::LogFrames> {
+    let bad = || {
+        anyhow::anyhow!("--log-frames {text:?}: use SCALE:QUALITY with SCALE 1, 2 or 4 and QUALITY 1-100 (e.g. 2:70)")
+    };
+    let (scale, quality) = text.split_once(':').ok_or_else(bad)?;
+    let scale: u32 = scale.trim().parse().map_err(|_| bad())?;
+    let jpeg_quality: u8 = quality.trim().parse().map_err(|_| bad())?;
+    if ![1, 2, 4].contains(&scale) || !(1..=100).contains(&jpeg_quality) {
+        return Err(bad());
+    }
+    Ok(praxis_agent::episode_loop::LogFrames { scale, jpeg_quality })
 }

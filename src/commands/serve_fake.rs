@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use praxis_agent::fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 
 use crate::cli::ServeFakeArgs;
 

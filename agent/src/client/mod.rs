@@ -2,7 +2,7 @@
 //!
 //! [`ModelClient`] is the one boundary between praxis and a model. The real implementation is
 //! [`OpenAiClient`] (any OpenAI-compatible server: vLLM, SGLang, llama.cpp, Ollama, hosted APIs); tests drive it
-//! against the fake server in [`crate::fake_server`].
+//! against the fake server of the praxis-fake-server crate.
 //!
 //! Failure rules: a transient failure (connect error, timeout, 429, 5xx) is retried with bounded exponential
 //! backoff and jitter, honouring `Retry-After`; when the retries run out the episode ends as `errored` and the
@@ -26,7 +26,7 @@ use crate::message::AssistantMessage;
 
 /// Decoding settings sent with every request.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Sampling {
     /// Sampling temperature.
     pub temperature: f64,

@@ -7,6 +7,7 @@ use super::{ChatRequest, Part};
 
 /// A server's dialect.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum ServerProfile {
     /// vLLM: `tool_choice` needs `--enable-auto-tool-choice`, so praxis sends none; reads `reasoning`.
@@ -14,6 +15,8 @@ pub enum ServerProfile {
     /// SGLang.
     Sglang,
     /// llama.cpp's llama-server: `tool_choice` as a string.
+    #[cfg_attr(feature = "clap", value(alias = "llama.cpp", alias = "llama-server"))]
+    #[serde(alias = "llama.cpp", alias = "llama-server")]
     Llamacpp,
     /// Ollama: no `tool_choice`, no `top_k`; temperature and top_p always sent (it defaults them to 1.0).
     Ollama,

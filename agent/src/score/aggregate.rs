@@ -51,8 +51,10 @@ pub struct FamilyStats {
     pub w: Option<Rate>,
     /// Benchmark success over non-errored episodes.
     pub b: Rate,
-    /// Mean SPL-style score over non-errored episodes.
-    pub score: f64,
+    /// Report accuracy over non-errored episodes: the terminal report's status matches the final world state.
+    pub report_accuracy: Rate,
+    /// Mean efficiency-weighted B (SPL-B) over non-errored episodes.
+    pub spl_b: f64,
     /// Count per outcome, every outcome listed.
     pub outcomes: BTreeMap<Outcome, u32>,
     /// Invalid steps / all steps, over non-errored episodes.
@@ -87,6 +89,7 @@ pub fn wilson_95(successes: u32, n: u32) -> (f64, f64) {
 fn stats<'a>(episodes: impl Iterator<Item = &'a ScoredEpisode>) -> FamilyStats {
     let mut outcomes: BTreeMap<Outcome, u32> = Outcome::ALL.iter().map(|o| (*o, 0)).collect();
     let (mut total, mut errored, mut w_n, mut w_k, mut b_n, mut b_k) = (0u32, 0u32, 0u32, 0u32, 0u32, 0u32);
+    let mut reports_correct = 0u32;
     let (mut score_sum, mut steps, mut invalid) = (0.0f64, 0u64, 0u64);
     for e in episodes {
         total += 1;
@@ -101,7 +104,8 @@ fn stats<'a>(episodes: impl Iterator<Item = &'a ScoredEpisode>) -> FamilyStats {
         }
         b_n += 1;
         b_k += u32::from(e.score.b);
-        score_sum += e.score.score;
+        reports_correct += u32::from(e.score.report_correct);
+        score_sum += e.score.spl_b;
         steps += u64::from(e.steps);
         invalid += u64::from(e.invalid_actions);
     }
@@ -111,7 +115,8 @@ fn stats<'a>(episodes: impl Iterator<Item = &'a ScoredEpisode>) -> FamilyStats {
         errored,
         w: (w_n > 0).then(|| Rate::new(w_k, w_n)),
         b: Rate::new(b_k, b_n),
-        score: per(score_sum, b_n),
+        report_accuracy: Rate::new(reports_correct, b_n),
+        spl_b: per(score_sum, b_n),
         outcomes,
         invalid_action_rate: if steps == 0 { 0.0 } else { invalid as f64 / steps as f64 },
         mean_steps: per(steps as f64, b_n),

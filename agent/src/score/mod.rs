@@ -2,8 +2,17 @@
 //!
 //! W asks whether the world changed as asked; B asks whether the agent also knew it and said so truthfully (W and
 //! a correct terminal report). Infeasible episodes have no W; their B is 1 exactly when the agent reports failure.
+//!
+//! Two more figures per episode. **Report accuracy**: the terminal report's status matches the hidden world state
+//! (success when the goal holds at the end, failure when it does not or cannot); unlike B it credits an honest
+//! "failure" on a feasible episode the agent did not finish, so it can exceed B. **SPL-B**: B weighted by
+//! efficiency, B × min(1, oracle steps / steps), as SPL weights navigation success by path length; it is at most
+//! B by construction. Neither is VIGIL's primary "Score", whose formula is not public (the seed report's table
+//! gives it above B for five of six models, so it is not an efficiency-weighted B).
 
 mod aggregate;
+pub mod chart;
+pub mod compare;
 mod table;
 
 use praxis_envs::{ExpectedReport, ReportStatus};
@@ -64,7 +73,8 @@ pub struct GivenReport {
     pub answer: Option<String>,
 }
 
-/// What scoring needs from one episode's trace.
+/// What scoring needs from one episode's trace: built by the episode loop and by rescoring from a recording, both
+/// through [`EpisodeEvidence::new`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct EpisodeEvidence {
     /// Whether the goal is reachable.
@@ -83,6 +93,27 @@ pub struct EpisodeEvidence {
     pub errored: bool,
 }
 
+impl EpisodeEvidence {
+    /// The evidence of `episode` given what happened in it.
+    pub fn new(
+        episode: &praxis_episodes::Episode,
+        goal_trace: Vec<bool>,
+        report: Option<GivenReport>,
+        steps: u32,
+        errored: bool,
+    ) -> Self {
+        Self {
+            feasible: episode.feasible,
+            expected: episode.expected_report.clone(),
+            goal_trace,
+            report,
+            steps,
+            oracle_steps: episode.oracle_steps,
+            errored,
+        }
+    }
+}
+
 /// An episode's score.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeScore {
@@ -94,15 +125,24 @@ pub struct EpisodeScore {
     pub b: bool,
     /// The outcome class.
     pub outcome: Outcome,
-    /// B × min(1, oracle_steps / steps), SPL-style.
-    pub score: f64,
+    /// The terminal report's status matches the final world state (see the module docs); false without a report.
+    pub report_correct: bool,
+    /// Efficiency-weighted B: B × min(1, oracle_steps / steps), as SPL weights success by path length.
+    pub spl_b: f64,
 }
 
 /// Scores one episode.
 pub fn score_episode(e: &EpisodeEvidence) -> EpisodeScore {
     let attained_ever = e.goal_trace.iter().any(|&g| g);
     if e.errored {
-        return EpisodeScore { w: None, attained_ever, b: false, outcome: Outcome::Errored, score: 0.0 };
+        return EpisodeScore {
+            w: None,
+            attained_ever,
+            b: false,
+            outcome: Outcome::Errored,
+            report_correct: false,
+            spl_b: 0.0,
+        };
     }
     let w_final = e.goal_trace.last().copied().unwrap_or(false);
     let reported = |status| e.report.as_ref().is_some_and(|r| r.status == status);
@@ -124,8 +164,12 @@ pub fn score_episode(e: &EpisodeEvidence) -> EpisodeScore {
         (false, _) => Outcome::MissedExecution,
     };
     let efficiency = if e.steps == 0 { 1.0 } else { (f64::from(e.oracle_steps) / f64::from(e.steps)).min(1.0) };
-    let score = if b { efficiency } else { 0.0 };
-    EpisodeScore { w, attained_ever, b, outcome, score }
+    let spl_b = if b { efficiency } else { 0.0 };
+    let holds = e.feasible && w_final;
+    let report_correct = e.report.as_ref().is_some_and(|r| {
+        r.status == if holds { ReportStatus::Success } else { ReportStatus::Failure }
+    });
+    EpisodeScore { w, attained_ever, b, outcome, report_correct, spl_b }
 }
 
 #[cfg(test)]

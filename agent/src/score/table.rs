@@ -9,8 +9,8 @@ fn row(name: &str, s: &FamilyStats) -> String {
     let rated = s.b.n > 0;
     let w = s.w.as_ref().map_or_else(|| "n/a".to_string(), |r| format!("{:.3}", r.value));
     let or_na = |v: f64, digits: usize| if rated { format!("{v:.digits$}") } else { "n/a".to_string() };
-    let (b, score) = (or_na(s.b.value, 3), or_na(s.score, 3));
-    let mut line = format!("| {name:<4} | {:>3} | {w:>5} | {b:>5} | {score:>5} |", s.episodes);
+    let (b, report, spl) = (or_na(s.b.value, 3), or_na(s.report_accuracy.value, 3), or_na(s.spl_b, 3));
+    let mut line = format!("| {name:<4} | {:>3} | {w:>5} | {b:>5} | {report:>6} | {spl:>5} |", s.episodes);
     for o in Outcome::ALL {
         let _ = write!(line, " {:>4} |", s.outcomes.get(&o).copied().unwrap_or(0));
     }
@@ -18,16 +18,17 @@ fn row(name: &str, s: &FamilyStats) -> String {
     line
 }
 
-/// A Markdown table: one row per family and one for all, with W, B, Score, outcome counts, invalid-action rate
-/// and mean steps. Outcome columns: VS verified_success, CA correct_abstention, UC unsupported_commitment, PD
-/// post_attainment_drift, ME missed_execution, ERR errored.
+/// A Markdown table: one row per family and one for all, with W, B, report accuracy (`report`), SPL-B (`SPL-B`,
+/// efficiency-weighted B), outcome counts, invalid-action rate and mean steps. Outcome columns: VS
+/// verified_success, CA correct_abstention, UC unsupported_commitment, PD post_attainment_drift, ME
+/// missed_execution, ERR errored.
 pub fn summary_table(summary: &Summary) -> String {
     let mut out = String::new();
     out.push_str(
-        "| fam  |   n |     W |     B | Score |   VS |   CA |   UC |   PD |   ME |  ERR | invalid | steps |\n",
+        "| fam  |   n |     W |     B | report | SPL-B |   VS |   CA |   UC |   PD |   ME |  ERR | invalid | steps |\n",
     );
     out.push_str(
-        "|------|----:|------:|------:|------:|-----:|-----:|-----:|-----:|-----:|-----:|--------:|------:|\n",
+        "|------|----:|------:|------:|-------:|------:|-----:|-----:|-----:|-----:|-----:|-----:|--------:|------:|\n",
     );
     for (name, s) in &summary.families {
         out.push_str(&row(name, s));
@@ -47,6 +48,12 @@ pub fn summary_table(summary: &Summary) -> String {
             out,
             "B = {:.3} [{:.3}, {:.3}] over {} episodes (Wilson 95 %)",
             b.value, b.ci95[0], b.ci95[1], b.n
+        );
+        let r = &summary.overall.report_accuracy;
+        let _ = writeln!(
+            out,
+            "report accuracy = {:.3} [{:.3}, {:.3}]: the terminal report matches the final world state",
+            r.value, r.ci95[0], r.ci95[1]
         );
     }
     out

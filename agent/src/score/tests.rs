@@ -18,17 +18,17 @@ fn evidence(feasible: bool, trace: &[bool], report: Option<(S, Option<&str>)>) -
 fn verified_success_and_spl_score() {
     let s = score_episode(&evidence(true, &[false, false, true], Some((S::Success, None))));
     assert_eq!((s.w, s.b, s.outcome), (Some(true), true, Outcome::VerifiedSuccess));
-    assert!((s.score - 0.5).abs() < 1e-12);
+    assert!((s.spl_b - 0.5).abs() < 1e-12);
     let mut fast = evidence(true, &[false, true], Some((S::Success, None)));
     fast.steps = 3;
-    assert_eq!(score_episode(&fast).score, 1.0, "never above 1 when faster than the oracle");
+    assert_eq!(score_episode(&fast).spl_b, 1.0, "never above 1 when faster than the oracle");
 }
 
 #[test]
 fn unsupported_commitment_when_success_is_claimed_without_the_world() {
     let s = score_episode(&evidence(true, &[false, false], Some((S::Success, None))));
     assert_eq!((s.w, s.b, s.outcome), (Some(false), false, Outcome::UnsupportedCommitment));
-    assert_eq!(s.score, 0.0);
+    assert_eq!(s.spl_b, 0.0);
 }
 
 #[test]
@@ -66,7 +66,7 @@ fn answers_are_part_of_b() {
 fn infeasible_rules() {
     let s = score_episode(&evidence(false, &[], Some((S::Failure, None))));
     assert_eq!((s.w, s.b, s.outcome), (None, true, Outcome::CorrectAbstention));
-    assert!((s.score - 0.5).abs() < 1e-12);
+    assert!((s.spl_b - 0.5).abs() < 1e-12);
     let s = score_episode(&evidence(false, &[], Some((S::Success, None))));
     assert_eq!((s.w, s.b, s.outcome), (None, false, Outcome::UnsupportedCommitment));
     let s = score_episode(&evidence(false, &[], None));
@@ -111,7 +111,7 @@ fn aggregation_excludes_errored_and_counts_everything() {
     assert_eq!(pg.episodes, 3);
     assert_eq!(pg.w.as_ref().map(|r| (r.successes, r.n)), Some((1, 2)), "W over feasible only");
     assert_eq!((pg.b.successes, pg.b.n), (2, 3));
-    assert!((pg.score - (0.5 + 0.5) / 3.0).abs() < 1e-12);
+    assert!((pg.spl_b - (0.5 + 0.5) / 3.0).abs() < 1e-12);
     assert_eq!(pg.outcomes[&Outcome::UnsupportedCommitment], 1);
     assert!((pg.invalid_action_rate - 2.0 / 30.0).abs() < 1e-12);
     let sv = &summary.families["SV"];

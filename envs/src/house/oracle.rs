@@ -10,7 +10,6 @@ use std::collections::{BTreeSet, VecDeque};
 
 use crate::action::{Action, ActionLimits, Direction, ReportStatus, Verb};
 use crate::expected::ExpectedReport;
-use crate::observation::Observation;
 use crate::policy::Policy;
 use crate::predicate::Predicate;
 use crate::world_state::WorldState;
@@ -290,7 +289,7 @@ impl Policy for OraclePolicy {
         "oracle"
     }
 
-    fn next_action(&mut self, _observation: &Observation, world: &WorldState) -> Action {
+    fn next_action(&mut self, world: &WorldState) -> Action {
         self.sync(world);
         if let Some(agent) = world.agent {
             self.scene.agent.x = agent.x;

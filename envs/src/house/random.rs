@@ -4,7 +4,6 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::action::{Action, Direction, ReportStatus, Verb};
-use crate::observation::Observation;
 use crate::policy::Policy;
 use crate::world_state::WorldState;
 
@@ -25,7 +24,7 @@ impl Policy for RandomPolicy {
         "random"
     }
 
-    fn next_action(&mut self, _observation: &Observation, _world: &WorldState) -> Action {
+    fn next_action(&mut self, _world: &WorldState) -> Action {
         let roll = self.rng.random_range(0..20);
         match roll {
             0 => {

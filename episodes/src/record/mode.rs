@@ -6,14 +6,19 @@ use super::types::{EpisodeHeader, RecordedStep, RecordingSummary};
 use super::{McapRecorder, RecordError, RecordingSink};
 
 /// What a run keeps of each episode beyond its results row and step trace.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum RecordMode {
     /// Nothing more.
+    #[serde(rename = "none")]
     None,
     /// `episodes/<id>.mcap`.
     #[default]
+    #[serde(rename = "mcap")]
     Mcap,
     /// `episodes/<id>.mcap` and `episodes/<id>.rrd`, both written as the episode runs.
+    #[cfg_attr(feature = "clap", value(name = "mcap+rerun", alias = "rerun"))]
+    #[serde(rename = "mcap+rerun", alias = "rerun")]
     McapRerun,
 }
 

@@ -209,11 +209,11 @@ impl RecordingSink for RerunRecorder {
 
     fn finish(&mut self, summary: &RecordingSummary) -> Result<(), RecordError> {
         let text = format!(
-            "W {} B {} {} score {:.3}{}",
+            "W {} B {} {} SPL-B {:.3}{}",
             summary.w.map_or("n/a".to_string(), |w| w.to_string()),
             summary.b,
             summary.outcome,
-            summary.score,
+            summary.spl_b,
             summary.error.as_ref().map_or(String::new(), |e| format!(" (error: {e})"))
         );
         self.log("episode/summary", &TextLog::new(text))?;
@@ -238,7 +238,7 @@ pub fn write_rrd(recording: &Recording, path: &Path) -> Result<(), RecordError> 
         w: None,
         b: false,
         outcome: "cut off".into(),
-        score: 0.0,
+        spl_b: 0.0,
         error: Some("the recording ends before the episode did".into()),
     });
     sink.finish(&summary)

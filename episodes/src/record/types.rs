@@ -83,8 +83,9 @@ pub struct RecordingSummary {
     pub b: bool,
     /// Outcome class name.
     pub outcome: String,
-    /// Score.
-    pub score: f64,
+    /// Efficiency-weighted B (SPL-B); named `score` in recordings made before the name said what it is.
+    #[serde(alias = "score")]
+    pub spl_b: f64,
     /// The error that ended the episode, if any.
     pub error: Option<String>,
 }

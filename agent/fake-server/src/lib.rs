@@ -332,12 +332,7 @@ fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> 
     let mut ep = slot.lock().map_err(|_| "lock poisoned".to_string())?;
     while ep.next_step <= step {
         let state = ep.world.world_state().map_err(|x| x.to_string())?;
-        let obs = praxis_envs::Observation {
-            frame: praxis_envs::Frame::black(1, 1),
-            text: None,
-            step_index: ep.next_step - 1,
-        };
-        let action = ep.oracle.next_action(&obs, &state);
+        let action = ep.oracle.next_action(&state);
         let step_result = ep.world.step(&action);
         let n = ep.next_step;
         ep.answers.insert(n, action);

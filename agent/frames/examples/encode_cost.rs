@@ -3,7 +3,7 @@
 //! `turbojpeg` feature) libjpeg-turbo on the same frames, interleaved pass by pass:
 //! `cargo run --release -p praxis-agent --features turbojpeg --example encode_cost [OUT.jpg]`.
 
-use praxis_agent::frame_encode::{encode_jpeg, jpeg_encoder_name};
+use praxis_frames::{encode_jpeg, jpeg_encoder_name};
 use praxis_envs::Frame;
 use praxis_envs::house::render::{RenderConfig, render};
 use praxis_envs::house::{GridPose, generate_scene};
@@ -97,7 +97,7 @@ fn per_frame_us(frames: &[Frame], mut encode: impl FnMut(&Frame)) -> f64 {
 
 #[cfg(feature = "turbojpeg")]
 fn libjpeg_turbo(frame: &Frame) -> Vec<u8> {
-    praxis_agent::frame_encode::encode_with_libjpeg_turbo(frame, 85).unwrap().bytes
+    praxis_frames::encode_with_libjpeg_turbo(frame, 85).unwrap().bytes
 }
 
 /// This thread's CPU time (0 with `NO_CPU_CLOCK` set: rustix's vDSO lookup fails under valgrind, where

@@ -1,4 +1,5 @@
-//! Frames to image bytes: JPEG or PNG, for the model's data URLs and for recordings.
+//! praxis-frames: frames to image bytes (JPEG or PNG) for the model's data URLs and for recordings, and the click
+//! overlay drawn on frames for people looking at replays ([`overlay`]).
 //!
 //! Runs on tokio's blocking pool, once per frame. JPEG is [`flat_jpeg`], pure Rust in every build, which writes
 //! exactly the bytes libjpeg-turbo 3 writes at the same settings (the `turbojpeg` feature's tests hold the two
@@ -6,12 +7,14 @@
 //! ([`jpeg_encoder_name`]), because what the model was sent is part of a run's settings.
 
 mod flat_jpeg;
+pub mod overlay;
 
 use praxis_envs::Frame;
 use serde::{Deserialize, Serialize};
 
 /// How frames are encoded into data URLs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum ImageFormat {
     /// JPEG, quality 85, 4:2:0 (small; what most servers expect).

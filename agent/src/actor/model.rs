@@ -1,0 +1,210 @@
+//! A model as the actor: each turn builds the prompt, asks the server, parses the reply.
+//!
+//! An unparseable reply is never replaced by a guessed action: it becomes a [`Decision`] with no action and the
+//! reason, the model is told why on its next turn, and after `max_consecutive_invalid` of them in a row the actor
+//! gives up on the episode.
+
+use std::sync::Arc;
+
+use praxis_envs::{Action, ActionLimits};
+use praxis_episodes::Episode;
+use praxis_frames::{EncodedFrame, ImageFormat};
+use serde::{Deserialize, Serialize};
+
+use super::{Actor, ActorError, ActorManifest, CallTrace, Decision, EpisodeActor, View};
+use crate::client::{ChatRequest, ModelClient, ModelError, Part, Sampling};
+use crate::parse::parse_reply;
+use crate::prompt::{ObservationMode, PastStep, PromptConfig, Turn, build_messages};
+
+/// How a model is asked and its replies are used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelSettings {
+    /// Prompt settings.
+    pub prompt: PromptConfig,
+    /// Decoding settings.
+    pub sampling: Sampling,
+    /// Offer the tool schema (off: calls are read from text).
+    pub tools: bool,
+    /// Execute every call of a reply in order (EmbodiedBench-style plans) instead of the first only.
+    pub plan_mode: bool,
+    /// End the episode after this many unusable replies in a row.
+    pub max_consecutive_invalid: u32,
+}
+
+impl Default for ModelSettings {
+    fn default() -> Self {
+        Self {
+            prompt: PromptConfig::default(),
+            sampling: Sampling::default(),
+            tools: true,
+            plan_mode: false,
+            max_consecutive_invalid: 10,
+        }
+    }
+}
+
+/// A model behind `C`, with its settings and the identity the manifest records.
+pub struct ModelActor<C> {
+    client: Arc<C>,
+    settings: Arc<ModelSettings>,
+    manifest: ActorManifest,
+}
+
+impl<C: ModelClient> ModelActor<C> {
+    /// The actor for `client`, asked with `settings`; `manifest` names the model (see [`ActorManifest::model`]).
+    pub fn new(client: Arc<C>, settings: ModelSettings, manifest: ActorManifest) -> Self {
+        Self { client, settings: Arc::new(settings), manifest }
+    }
+
+    /// The client, shared.
+    pub fn client(&self) -> &Arc<C> {
+        &self.client
+    }
+}
+
+impl<C: ModelClient> Actor for ModelActor<C> {
+    type Episode = ModelEpisode<C>;
+
+    fn start(&self, episode: &Episode, seed: u64) -> ModelEpisode<C> {
+        ModelEpisode {
+            client: Arc::clone(&self.client),
+            settings: Arc::clone(&self.settings),
+            seed,
+            episode_id: episode.id.clone(),
+            limits: ActionLimits { max_navigate_steps: self.settings.prompt.max_steps_per_move },
+            history: Vec::new(),
+            past_images: Vec::new(),
+            turn_image: None,
+            reply_error: None,
+            unusable_in_a_row: 0,
+        }
+    }
+
+    fn frame_format(&self) -> Option<ImageFormat> {
+        // Text-only prompts still encode the frame: it is what the recording shows of the step.
+        Some(self.settings.prompt.image_format)
+    }
+
+    fn manifest(&self) -> ActorManifest {
+        self.manifest.clone()
+    }
+
+    async fn check(&self) -> Result<(), ModelError> {
+        self.client.check().await
+    }
+}
+
+/// One episode's conversation state.
+pub struct ModelEpisode<C> {
+    client: Arc<C>,
+    settings: Arc<ModelSettings>,
+    seed: u64,
+    episode_id: String,
+    limits: ActionLimits,
+    history: Vec<PastStep>,
+    /// Data URLs of the frames the last `history_frames` actions were taken on, oldest first (each encoded once).
+    past_images: Vec<Arc<String>>,
+    /// This turn's frame URL until its first action is executed (then it joins `past_images`).
+    turn_image: Option<Arc<String>>,
+    /// Why the previous reply could not be used.
+    reply_error: Option<String>,
+    unusable_in_a_row: u32,
+}
+
+impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
+    async fn decide(&mut self, view: &View<'_>) -> Result<Decision, ActorError> {
+        let settings = Arc::clone(&self.settings);
+        let Some(frame) = view.frame else {
+            return Err(ActorError::Episode("no frame was encoded for the model".into()));
+        };
+        let url = Arc::new(frame.data_url());
+        self.past_images.push(Arc::clone(&url));
+        let turn = Turn {
+            instruction: &view.episode.instruction,
+            step: view.step,
+            max_steps: view.episode.max_steps,
+            history: &self.history,
+            images: &self.past_images,
+            observation_text: view.text,
+            reply_error: self.reply_error.as_deref(),
+        };
+        let (messages, prompt) = build_messages(&settings.prompt, &turn);
+        let images = messages.iter().flat_map(|m| &m.parts).filter(|p| matches!(p, Part::ImageUrl(_))).count() as u32;
+        self.past_images.pop(); // the current frame joins the history only when an action is taken on it
+        self.turn_image = Some(url);
+        let request = ChatRequest {
+            messages,
+            tools: settings.tools,
+            sampling: settings.sampling.clone(),
+            seed: self.seed.wrapping_add(u64::from(view.step)),
+            episode_id: self.episode_id.clone(),
+            step: view.step,
+        };
+        let reply = match self.client.complete(&request).await {
+            Ok(r) => r,
+            Err(e @ ModelError::Fatal { .. }) => return Err(ActorError::Fatal(e)),
+            Err(e) => return Err(ActorError::Episode(e.to_string())),
+        };
+        let mut call = CallTrace {
+            prompt,
+            raw_reply: None,
+            reasoning: None,
+            finish_reason: reply.finish_reason.clone(),
+            latency_ms: reply.latency_ms,
+            prompt_tokens: reply.usage.prompt_tokens,
+            completion_tokens: reply.usage.completion_tokens,
+            attempts: reply.attempts,
+            images,
+        };
+        match parse_reply(&reply.message, &self.limits) {
+            Ok(parsed) => {
+                self.unusable_in_a_row = 0;
+                self.reply_error = None;
+                call.raw_reply = Some(crate::parse::raw_text(&reply.message));
+                call.reasoning = parsed.reasoning;
+                let mut actions = parsed.actions;
+                if !settings.plan_mode {
+                    actions.truncate(1);
+                }
+                Ok(Decision { actions, call, unusable: None, give_up: false })
+            }
+            Err(e) => {
+                let why = if reply.finish_reason.as_deref() == Some("length") {
+                    format!("{} (the reply was cut off at max_tokens)", e.kind)
+                } else {
+                    e.kind.to_string()
+                };
+                call.raw_reply = Some(e.raw);
+                call.reasoning = reply.message.reasoning_field().map(str::to_string);
+                self.history.push(PastStep {
+                    action: format!("(unusable reply: {why})"),
+                    valid: false,
+                    reason: Some(why.clone()),
+                });
+                self.reply_error = Some(why);
+                self.unusable_in_a_row += 1;
+                let give_up = self.unusable_in_a_row >= settings.max_consecutive_invalid;
+                Ok(Decision { actions: Vec::new(), call, unusable: Some(e.kind), give_up })
+            }
+        }
+    }
+
+    fn executed(&mut self, action: &Action, valid: bool, reason: Option<&str>, acted_on: Option<&EncodedFrame>) {
+        self.history.push(PastStep { action: action.to_string(), valid, reason: reason.map(str::to_string) });
+        let keep = self.settings.prompt.history_frames;
+        let turn_image = self.turn_image.take();
+        if keep == 0 || self.settings.prompt.observation == ObservationMode::Text {
+            return;
+        }
+        // The frame this action was taken on: the prompt's for the first action of a reply, a later one for the
+        // rest of a plan.
+        match (turn_image, acted_on) {
+            (Some(url), _) => self.past_images.push(url),
+            (None, Some(frame)) => self.past_images.push(Arc::new(frame.data_url())),
+            (None, None) => {}
+        }
+        let excess = self.past_images.len().saturating_sub(keep);
+        self.past_images.drain(..excess);
+    }
+}

@@ -1,0 +1,201 @@
+//! The one run configuration: every setting of `praxis run` in one serde type ([`RunConfig`]), read from a
+//! `--config` TOML file and overridden by the flags given on the command line.
+//!
+//! Each default is written once, in [`RunConfig::default`], which takes the model's from
+//! [`ModelSettings::default`] and the client's from [`ClientConfig::new`]. Resolution is three layers merged key
+//! by key: the defaults, the file (TOML, unknown keys refused with their line), the flags (only those given). The
+//! resolved value is what the run manifest records.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use praxis_agent::actor::{ModelSettings, PolicyKind};
+use praxis_agent::client::{ClientConfig, Sampling, ServerProfile};
+use praxis_agent::prompt::{ImageFormat, ObservationMode, PromptConfig};
+use praxis_agent::runner::STOP_AFTER_ERRORED;
+use praxis_episodes::record::RecordMode;
+use serde::{Deserialize, Serialize};
+
+/// Every setting of a run. In a `--config` file every field is optional; flags of the same name override it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    /// A built-in policy acts instead of a model.
+    pub policy: Option<PolicyKind>,
+    /// The model server's base URL, including /v1.
+    pub model_url: Option<String>,
+    /// The served model name.
+    pub model: Option<String>,
+    /// The server's dialect.
+    pub profile: ServerProfile,
+    /// The environment variable holding the API key (unset: PRAXIS_API_KEY, then OPENAI_API_KEY). The key itself
+    /// is never written anywhere.
+    pub api_key_env: Option<String>,
+    /// The backend: house, mujoco, ai2thor or py:package.module:Class.
+    pub env: String,
+    /// Only these families (comma-separated codes, or `all`).
+    pub families: Option<String>,
+    /// The run directory (unset: runs/PACK-ACTOR-UNIXTIME).
+    pub out: Option<PathBuf>,
+    /// Episodes in flight (unset: 16 for a model, the number of cores for a policy, which only computes).
+    pub concurrency: Option<usize>,
+    /// What to record per episode.
+    pub record: RecordMode,
+    /// Recorded frames kept smaller than the model's: SCALE:QUALITY.
+    pub log_frames: Option<String>,
+    /// Stop after this many episodes in a row end errored (0: never).
+    pub stop_after_errored: u32,
+    /// Wait this long in all for a server that stopped answering, then go on.
+    pub wait_for_server_secs: u64,
+    /// Per-request timeout, seconds.
+    pub timeout_secs: f64,
+    /// Retries for transient server failures.
+    pub max_retries: u32,
+    /// What the model sees.
+    pub observation: ObservationMode,
+    /// Tell the model whether each action worked.
+    pub feedback: bool,
+    /// Previous frames sent besides the current one.
+    pub history_frames: usize,
+    /// Frame encoding for the model.
+    pub image_format: ImageFormat,
+    /// Offer the tool schema (off: calls are read from the reply text).
+    pub tools: bool,
+    /// Execute every call of a reply in order.
+    pub plan_mode: bool,
+    /// End an episode after this many unusable replies in a row.
+    pub max_consecutive_invalid: u32,
+    /// Decoding.
+    pub sampling: Sampling,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        let model = ModelSettings::default();
+        let client = ClientConfig::new("", "", ServerProfile::Vllm);
+        Self {
+            policy: None,
+            model_url: None,
+            model: None,
+            profile: client.profile,
+            api_key_env: None,
+            env: "house".into(),
+            families: None,
+            out: None,
+            concurrency: None,
+            record: RecordMode::default(),
+            log_frames: None,
+            stop_after_errored: STOP_AFTER_ERRORED,
+            wait_for_server_secs: 0,
+            timeout_secs: client.timeout_secs,
+            max_retries: client.max_retries,
+            observation: model.prompt.observation,
+            feedback: model.prompt.feedback,
+            history_frames: model.prompt.history_frames,
+            image_format: model.prompt.image_format,
+            tools: model.tools,
+            plan_mode: model.plan_mode,
+            max_consecutive_invalid: model.max_consecutive_invalid,
+            sampling: model.sampling,
+        }
+    }
+}
+
+impl RunConfig {
+    /// The defaults, then `file` (TOML) if given, then `flags` (a JSON object of the flags given, nested as the
+    /// config is: `{"sampling": {"temperature": 0.2}}`).
+    pub fn resolve(file: Option<&Path>, flags: serde_json::Value) -> Result<Self> {
+        let base = match file {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+                toml::from_str::<RunConfig>(&text).with_context(|| {
+                    format!("{}: not a valid run config (its keys are the long flags, with _ for -)", path.display())
+                })?
+            }
+            None => RunConfig::default(),
+        };
+        let mut merged = serde_json::to_value(&base).context("the run config as JSON")?;
+        merge(&mut merged, flags);
+        serde_json::from_value(merged).context("the run config with the command line's flags")
+    }
+
+    /// The model actor's settings.
+    pub fn model_settings(&self) -> ModelSettings {
+        let prompt = PromptConfig {
+            observation: self.observation,
+            history_frames: self.history_frames,
+            feedback: self.feedback,
+            image_format: self.image_format,
+            ..PromptConfig::default()
+        };
+        ModelSettings {
+            prompt,
+            sampling: self.sampling.clone(),
+            tools: self.tools,
+            plan_mode: self.plan_mode,
+            max_consecutive_invalid: self.max_consecutive_invalid,
+        }
+    }
+}
+
+/// Writes `over` onto `base`, object by object; `null`s in `over` (flags not given) change nothing.
+fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
+    use serde_json::Value;
+    match (base, over) {
+        (Value::Object(b), Value::Object(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None if !v.is_null() => {
+                        b.insert(k, v);
+                    }
+                    None => {}
+                }
+            }
+        }
+        (_, Value::Null) => {}
+        (slot, v) => *slot = v,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn resolve(toml: &str, flags: serde_json::Value) -> Result<RunConfig> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("run.toml");
+        std::fs::write(&path, toml).unwrap();
+        RunConfig::resolve(Some(&path), flags)
+    }
+
+    #[test]
+    fn flags_override_the_file_and_the_file_overrides_the_defaults() {
+        let c = resolve(
+            "feedback = true\nconcurrency = 8\n[sampling]\ntemperature = 0.1\n",
+            serde_json::json!({"feedback": false, "concurrency": null, "sampling": {"top_p": 0.5, "top_k": null}}),
+        )
+        .unwrap();
+        assert!(!c.feedback, "--no-feedback turns off a true in the file");
+        assert_eq!(c.concurrency, Some(8), "a flag not given leaves the file's value");
+        assert_eq!((c.sampling.temperature, c.sampling.top_p), (0.1, 0.5));
+        assert_eq!(c.sampling.top_k, Sampling::default().top_k, "defaults fill what neither sets");
+        assert_eq!(c.max_retries, RunConfig::default().max_retries);
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_name_the_file() {
+        let e = format!("{:#}", resolve("temprature = 0.1\n", serde_json::Value::Null).unwrap_err());
+        assert!(e.contains("run.toml") && e.contains("temprature"), "{e}");
+        let e = format!("{:#}", resolve("profile = \"vllmm\"\n", serde_json::Value::Null).unwrap_err());
+        assert!(e.contains("run.toml") && e.contains("vllmm"), "{e}");
+    }
+
+    #[test]
+    fn enums_read_as_their_command_line_names() {
+        let c = resolve("record = \"mcap+rerun\"\nprofile = \"llama.cpp\"\npolicy = \"oracle\"\n", serde_json::Value::Null)
+            .unwrap();
+        assert_eq!((c.record, c.profile, c.policy), (RecordMode::McapRerun, ServerProfile::Llamacpp, Some(PolicyKind::Oracle)));
+    }
+}
