@@ -52,12 +52,15 @@ pub enum Command {
         run_dir: PathBuf,
     },
     /// Compare two runs of the same pack episode by episode (two checkpoints, prompts or servers): per family, W and
-    /// B of each, B − A, and an exact McNemar test on the episodes where they disagree.
+    /// B of each, run 2 − run 1, and an exact McNemar test on the episodes where they disagree.
     Compare {
-        /// Run A: a run directory (or its results.jsonl).
-        a: PathBuf,
-        /// Run B: a run directory (or its results.jsonl).
-        b: PathBuf,
+        /// Run 1: a run directory (or its results.jsonl).
+        run_1: PathBuf,
+        /// Run 2: a run directory (or its results.jsonl).
+        run_2: PathBuf,
+        /// Also write the two runs' chart side by side (W, B, report accuracy per family, 95 % intervals) here.
+        #[arg(long, value_name = "FILE.svg")]
+        svg: Option<PathBuf>,
         /// Print the comparison as JSON instead of a table.
         #[arg(long)]
         json: bool,

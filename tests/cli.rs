@@ -95,8 +95,8 @@ fn compare_pairs_two_runs_of_a_pack_and_refuses_two_packs() {
     let json = praxis().arg("compare").arg(&oracle).arg(random.join("results.jsonl")).arg("--json").output().unwrap();
     let c: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
     let b = &c["overall"]["b"];
-    assert_eq!((b["pairs"].as_u64(), b["a"].as_u64()), (Some(50), Some(50)), "{c}");
-    assert!(b["b"].as_u64().unwrap() < 25 && b["p_value"].as_f64().unwrap() < 1e-6, "{c}");
+    assert_eq!((b["pairs"].as_u64(), b["run_1"].as_u64()), (Some(50), Some(50)), "{c}");
+    assert!(b["run_2"].as_u64().unwrap() < 25 && b["p_value"].as_f64().unwrap() < 1e-6, "{c}");
     let same = praxis().arg("compare").arg(&oracle).arg(&oracle).arg("--json").output().unwrap();
     let c: serde_json::Value = serde_json::from_slice(&same.stdout).unwrap();
     assert_eq!(c["overall"]["b"]["p_value"], 1.0, "a run against itself: no discordant episode");

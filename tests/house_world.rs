@@ -100,20 +100,28 @@ fn writes_views_for_people() {
     let pack = house_mini();
     let dir = artefacts("views");
     let wanted = ["constraint:enclosed", "constraint:hands_full", "sequence:two_switches", "sequence:put_in"];
+    let mut expected = std::collections::BTreeSet::new();
     for tag in wanted {
-        let Some(episode) = pack.episodes.iter().find(|e| e.tags.iter().any(|t| t == tag)) else { continue };
+        let episode = pack.episodes.iter().find(|e| e.tags.iter().any(|t| t == tag));
+        let episode = episode.unwrap_or_else(|| panic!("house-mini has an episode tagged {tag}"));
         let mut world = HouseWorld::new(HouseConfig::default());
         let first = world.reset(&episode.task(), 0).unwrap();
-        std::fs::write(dir.join(format!("{}-00.png", episode.id)), first.frame.to_png().unwrap()).unwrap();
+        let mut write = |name: String, png: Vec<u8>| {
+            std::fs::write(dir.join(&name), png).unwrap();
+            expected.insert(name);
+        };
+        write(format!("{}-00.png", episode.id), first.frame.to_png().unwrap());
         for (i, action) in oracle_actions(episode).iter().enumerate() {
             let step = world.step(action).unwrap();
             assert!(step.valid, "{} step {i}: {action}: {:?}", episode.id, step.reason);
-            std::fs::write(
-                dir.join(format!("{}-{:02}.png", episode.id, i + 1)),
-                step.observation.frame.to_png().unwrap(),
-            )
-            .unwrap();
+            write(format!("{}-{:02}.png", episode.id, i + 1), step.observation.frame.to_png().unwrap());
         }
     }
-    assert!(std::fs::read_dir(&dir).unwrap().count() >= 8);
+    let written: std::collections::BTreeSet<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(written, expected, "every view written, and nothing else in the folder");
+    for name in &written {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 1000, "{name} is a real PNG");
+    }
 }

@@ -247,7 +247,7 @@ async fn a_refusal_that_retries_cannot_fix_stops_the_run_with_the_fix() {
     let text = err.to_string();
     assert!(matches!(err, RunError::Fatal { .. }), "{text}");
     assert!(
-        text.contains("HTTP 400") && text.contains("--enable-auto-tool-choice") && text.contains("--resume"),
+        text.contains("HTTP 400") && text.contains("--enable-auto-tool-choice") && text.contains("resume the run"),
         "{text}"
     );
     let sent = server.recorded().len();

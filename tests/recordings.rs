@@ -44,6 +44,7 @@ fn record_with(dir: &std::path::Path, log_frames: Option<LogFrames>) -> Vec<Stri
 #[test]
 fn recordings_read_back_with_every_channel_and_exact_frames() {
     let dir = tempfile::tempdir().unwrap();
+    let overlays = crate::support::artefacts("replay-overlay");
     for id in record(dir.path()) {
         let path = dir.path().join("episodes").join(format!("{id}.mcap"));
         let rec = read_recording(&path).unwrap();
@@ -84,9 +85,13 @@ fn recordings_read_back_with_every_channel_and_exact_frames() {
         let image = summary.channels.values().find(|c| c.topic == "/camera/image").unwrap();
         assert_eq!(image.schema.as_ref().unwrap().name, "foxglove.CompressedImage");
         // Frames with the clicks drawn on them, for a person to look at.
-        let out = crate::support::artefacts("replay-overlay").join(&id);
+        let out = overlays.join(&id);
         let written = praxis_agent::replay::write_overlay_pngs(&rec, &out, &mut house()).unwrap();
         assert_eq!(written, rec.steps.len() + 1);
+        for step in 0..written {
+            let png = std::fs::read(out.join(format!("{step:03}.png"))).unwrap();
+            assert!(png.starts_with(b"\x89PNG"), "{id} step {step}");
+        }
     }
 }
 

@@ -155,7 +155,8 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
     let text = err.to_string();
     let RunError::ErroredInARow { in_a_row, done, errored, .. } = err else { panic!("{text}") };
     assert_eq!(in_a_row, 3, "{text}");
-    assert!(text.contains("fake outage") && text.contains("--retry-errored"), "{text}");
+    // The library names no flag (the CLI adds --retry-errored: see the CLI outage test).
+    assert!(text.contains("fake outage") && text.contains("run the errored episodes again"), "{text}");
     let written = lines(&out.join("results.jsonl"));
     assert_eq!(written.len(), done, "{text}");
     assert!(done < episodes.len(), "stopped before the end: {done} of {}", episodes.len());

@@ -16,9 +16,13 @@ pub fn house_mini() -> &'static Pack {
     PACK.get_or_init(|| read_pack(&root().join("episodes/packs/house-mini.jsonl")).expect("house-mini reads"))
 }
 
-/// Where tests may write files a person can look at afterwards.
+/// Where tests may write files a person can look at afterwards: an empty folder (what an earlier run left is
+/// removed first, so every file there is this run's).
 pub fn artefacts(name: &str) -> PathBuf {
     let dir = root().join("target").join("praxis-test-artefacts").join(name);
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).expect("clearing the artefact dir");
+    }
     std::fs::create_dir_all(&dir).expect("artefact dir");
     dir
 }

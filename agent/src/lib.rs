@@ -27,3 +27,7 @@ pub mod score;
 
 pub use message::AssistantMessage;
 pub use parse::{CallSource, ParsedReply, ReplyError, ReplyErrorKind, parse_reply};
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests;

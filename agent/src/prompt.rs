@@ -1,7 +1,9 @@
 //! Prompts: versioned template files, and the per-turn message builder.
 //!
-//! The templates live in `agent/prompts/` and are compiled in; their SHA-256 (over both files) is recorded in
-//! every run manifest, so a result always names the exact prompt it was produced with.
+//! The templates live in `agent/prompts/` and are compiled in. Distances, angles and ranges are filled in from the
+//! action and physics constants, never written as literal text, so the prompt cannot drift from the world. The
+//! SHA-256 recorded in every run manifest covers all text the builder adds: both templates, every fragment below
+//! and the constants' values, so a result always names the exact prompt it was produced with.
 
 use praxis_envs::observation::hex;
 use serde::{Deserialize, Serialize};
@@ -15,12 +17,45 @@ pub const PROMPT_VERSION: &str = "house-v1";
 const SYSTEM: &str = include_str!("../prompts/system.txt");
 const TURN: &str = include_str!("../prompts/turn.txt");
 
-/// SHA-256 over the system and turn templates.
+// The text the builder adds around the templates' slots.
+const FEEDBACK_NOTE: &str = " unless it says so below each turn";
+const HISTORY_HEADING: &str = "Your previous actions:\n";
+const DONE_MARK: &str = " -> done";
+const FAILED_MARK: &str = " -> failed: ";
+const NOT_POSSIBLE: &str = "not possible";
+const LAST_FAILED: &str = "Your last action did not work: ";
+const WHAT_YOU_SEE: &str = "What you see:\n";
+const UNUSABLE: &str = "Your last reply could not be used: ";
+
+/// The constants the system prompt states, by their slot names.
+fn constants() -> [(&'static str, String); 5] {
+    use praxis_envs::action::{MOVE_STEP_METRES, PIXEL_COORD_MAX, TILT_STEP_DEGREES, TURN_STEP_DEGREES};
+    use praxis_envs::house::physics::INTERACTION_RANGE_M;
+    [
+        ("turn_step_degrees", TURN_STEP_DEGREES.to_string()),
+        ("tilt_step_degrees", TILT_STEP_DEGREES.to_string()),
+        ("move_step_metres", MOVE_STEP_METRES.to_string()),
+        ("pixel_coord_max", PIXEL_COORD_MAX.to_string()),
+        ("interaction_range_m", INTERACTION_RANGE_M.to_string()),
+    ]
+}
+
+/// SHA-256 over everything the prompt builder adds: the templates, its fragments and the constants it fills in
+/// (each part followed by a zero byte, so no two sets of parts hash alike).
 pub fn prompt_sha256() -> String {
     let mut h = Sha256::new();
-    h.update(SYSTEM.as_bytes());
-    h.update([0u8]);
-    h.update(TURN.as_bytes());
+    let fragments =
+        [FEEDBACK_NOTE, HISTORY_HEADING, DONE_MARK, FAILED_MARK, NOT_POSSIBLE, LAST_FAILED, WHAT_YOU_SEE, UNUSABLE];
+    for part in [SYSTEM, TURN].into_iter().chain(fragments) {
+        h.update(part.as_bytes());
+        h.update([0u8]);
+    }
+    for (name, value) in constants() {
+        h.update(name.as_bytes());
+        h.update(b"=");
+        h.update(value.as_bytes());
+        h.update([0u8]);
+    }
     hex(&h.finalize())
 }
 
@@ -105,8 +140,10 @@ fn fill(template: &str, vars: &[(&str, String)]) -> String {
 
 /// The system prompt.
 pub fn system_prompt(config: &PromptConfig) -> String {
-    let note = if config.feedback { " unless it says so below each turn" } else { "" };
-    fill(SYSTEM, &[("max_steps_per_move", config.max_steps_per_move.to_string()), ("feedback_note", note.to_string())])
+    let note = if config.feedback { FEEDBACK_NOTE } else { "" };
+    let mut vars = vec![("max_steps_per_move", config.max_steps_per_move.to_string()), ("feedback_note", note.to_string())];
+    vars.extend(constants());
+    fill(SYSTEM, &vars)
 }
 
 /// The turn's text (also what the step trace records: the prompt without images).
@@ -121,25 +158,25 @@ pub fn turn_text(config: &PromptConfig, turn: &Turn<'_>) -> String {
             .map(|(i, s)| {
                 let mark = match (config.feedback, s.valid) {
                     (false, _) => String::new(),
-                    (true, true) => " -> done".to_string(),
-                    (true, false) => format!(" -> failed: {}", s.reason.as_deref().unwrap_or("not possible")),
+                    (true, true) => DONE_MARK.to_string(),
+                    (true, false) => format!("{FAILED_MARK}{}", s.reason.as_deref().unwrap_or(NOT_POSSIBLE)),
                 };
                 format!("{}. {}{mark}", i + 1, s.action)
             })
             .collect();
-        format!("Your previous actions:\n{}\n", lines.join("\n"))
+        format!("{HISTORY_HEADING}{}\n", lines.join("\n"))
     };
     let feedback = match (config.feedback, turn.history.last()) {
         (true, Some(last)) if !last.valid => {
-            format!("Your last action did not work: {}.\n", last.reason.as_deref().unwrap_or("not possible"))
+            format!("{LAST_FAILED}{}.\n", last.reason.as_deref().unwrap_or(NOT_POSSIBLE))
         }
         _ => String::new(),
     };
     let observation_text = match (config.observation, turn.observation_text) {
-        (ObservationMode::Text | ObservationMode::Both, Some(t)) => format!("What you see:\n{t}"),
+        (ObservationMode::Text | ObservationMode::Both, Some(t)) => format!("{WHAT_YOU_SEE}{t}"),
         _ => String::new(),
     };
-    let error = turn.reply_error.map_or(String::new(), |e| format!("Your last reply could not be used: {e}.\n"));
+    let error = turn.reply_error.map_or(String::new(), |e| format!("{UNUSABLE}{e}.\n"));
     fill(
         TURN,
         &[
@@ -169,4 +206,18 @@ pub fn build_messages(config: &PromptConfig, turn: &Turn<'_>) -> (Vec<ChatMessag
         ChatMessage { role: "user", parts },
     ];
     (messages, text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_system_prompt_states_the_worlds_constants() {
+        let text = system_prompt(&PromptConfig::default());
+        for said in ["(30 degrees per step)", "camera tilt, 30 degrees", "Each move step is 0.25 m.", "normalised to 0-1000"] {
+            assert!(text.contains(said), "{said:?} in\n{text}");
+        }
+        assert!(text.contains("up to 1.5 m away") && !text.contains("{{"), "{text}");
+    }
 }

@@ -1,35 +1,53 @@
-//! `praxis compare RUN_A RUN_B`: two runs of one pack, episode by episode.
+//! `praxis compare RUN_1 RUN_2`: two runs of one pack, episode by episode.
 
+use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::ExitCode;
 
 use super::run_files::{pack_sha256, read_run};
 use anyhow::{Context, Result, bail};
+use praxis_agent::results::EpisodeResult;
+use praxis_agent::score::chart::summary_svg;
 use praxis_agent::score::compare::{compare, comparison_table, discordant_list};
+use praxis_agent::score::aggregate;
 
-pub fn run(a: &Path, b: &Path, json: bool, episodes: bool) -> Result<ExitCode> {
-    let (dir_a, rows_a) = read_run(a)?;
-    let (dir_b, rows_b) = read_run(b)?;
+pub fn run(run_1: &Path, run_2: &Path, json: bool, episodes: bool, svg: Option<&Path>) -> Result<ExitCode> {
+    let (dir_1, rows_1) = read_run(run_1)?;
+    let (dir_2, rows_2) = read_run(run_2)?;
     // Runs name their pack's hash (summary files from before praxis wrote it do not): then only the episodes'
     // family, feasibility and oracle steps, checked pair by pair, tell two packs apart.
-    match (pack_sha256(&dir_a)?, pack_sha256(&dir_b)?) {
-        (Some(ha), Some(hb)) if ha != hb => bail!(
-            "the runs are of different packs: {} has pack sha256 {ha}, {} has {hb}; compare runs of one pack",
-            dir_a.display(),
-            dir_b.display()
+    match (pack_sha256(&dir_1)?, pack_sha256(&dir_2)?) {
+        (Some(h1), Some(h2)) if h1 != h2 => bail!(
+            "the runs are of different packs: {} has pack sha256 {h1}, {} has {h2}; compare runs of one pack",
+            dir_1.display(),
+            dir_2.display()
         ),
         (Some(_), Some(_)) => {}
         _ => eprintln!("note: a run names no pack hash, so episodes are paired by id and checked field by field"),
     }
-    let comparison =
-        compare(&rows_a, &rows_b).with_context(|| format!("comparing {} with {}", dir_a.display(), dir_b.display()))?;
+    let comparison = compare(&rows_1, &rows_2)
+        .with_context(|| format!("comparing {} with {}", dir_1.display(), dir_2.display()))?;
+    let (name_1, name_2) = (dir_1.display().to_string(), dir_2.display().to_string());
     if json {
         println!("{}", serde_json::to_string_pretty(&comparison)?);
     } else {
-        print!("{}", comparison_table(&comparison, &dir_a.display().to_string(), &dir_b.display().to_string()));
+        print!("{}", comparison_table(&comparison, &name_1, &name_2));
         if episodes {
             print!("\n{}", discordant_list(&comparison));
         }
+    }
+    if let Some(path) = svg {
+        // Both charts over the episodes both runs have, so the bars are of the same episodes.
+        let both: BTreeSet<&str> = rows_1.iter().map(|r| r.id.as_str()).collect();
+        let common = |rows: &[EpisodeResult]| -> Vec<_> {
+            let ids_2: BTreeSet<&str> = rows_2.iter().map(|r| r.id.as_str()).collect();
+            rows.iter().filter(|r| both.contains(r.id.as_str()) && ids_2.contains(r.id.as_str())).map(|r| r.scored()).collect()
+        };
+        let (s1, s2) = (aggregate(&common(&rows_1)), aggregate(&common(&rows_2)));
+        let title = format!("run 1 = {name_1}, run 2 = {name_2}");
+        std::fs::write(path, summary_svg(&title, &[("run 1", &s1), ("run 2", &s2)]))
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote the chart {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
 }

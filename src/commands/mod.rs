@@ -27,7 +27,9 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
         Command::Summary { run_dir } => summary::run(&run_dir),
-        Command::Compare { a, b, json, episodes } => compare::run(&a, &b, json, episodes),
+        Command::Compare { run_1, run_2, json, episodes, svg } => {
+            compare::run(&run_1, &run_2, json, episodes, svg.as_deref())
+        }
         Command::Replay { recording, resim, png, rrd, spawn, env } => {
             replay::replay(&recording, resim, png.as_deref(), rrd.as_deref(), spawn, env.as_deref())
         }

@@ -32,16 +32,15 @@ pub struct Sampling {
     pub temperature: f64,
     /// Nucleus sampling.
     pub top_p: f64,
-    /// Top-k (not sent to servers that ignore it).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Top-k (not sent to servers that ignore it). Written as `null` when off, since a missing key takes the
+    /// default.
     pub top_k: Option<u32>,
     /// Completion token cap.
     pub max_tokens: u32,
     /// Stop sequences.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub stop: Vec<String>,
-    /// `chat_template_kwargs.enable_thinking` (not sent to Ollama).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// `chat_template_kwargs.enable_thinking` (not sent to Ollama; `null`: not sent at all).
     pub enable_thinking: Option<bool>,
 }
 

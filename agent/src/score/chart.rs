@@ -44,7 +44,7 @@ fn draw(
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(0)
-        .y_desc("rate (bars: 95 % Wilson interval)")
+        .y_desc("rate (whiskers: Wilson 95 % interval)")
         .y_label_formatter(&|v| format!("{v:.1}"))
         .draw()?;
     let bars = METRICS.len() * runs.len();

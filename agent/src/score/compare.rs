@@ -1,6 +1,6 @@
 //! Paired comparison of two runs of one pack (two checkpoints, two prompts, two servers): per family, W and B of
 //! each run over the episodes both finished, their difference, and an exact McNemar test on the episodes where
-//! the runs disagree. The runs are "run 1" and "run 2" (fields `a` and `b`).
+//! the runs disagree. The runs are "run 1" and "run 2" everywhere, never letters beside the B metric.
 //!
 //! Both runs saw the same episodes, so a paired test is the right one: it uses only the discordant episodes, and
 //! is much more sensitive than comparing two independent rates' intervals. Episodes errored in either run, or in
@@ -19,62 +19,62 @@ pub struct PairedRate {
     /// Episodes in both runs (for W, feasible ones only).
     pub pairs: u32,
     /// Successes in run 1.
-    pub a: u32,
+    pub run_1: u32,
     /// Successes in run 2.
-    pub b: u32,
+    pub run_2: u32,
     /// Episodes run 1 succeeded on and run 2 did not.
-    pub a_only: u32,
+    pub run_1_only: u32,
     /// Episodes run 2 succeeded on and run 1 did not.
-    pub b_only: u32,
-    /// Exact two-sided McNemar p-value of `a_only` against `b_only`.
+    pub run_2_only: u32,
+    /// Exact two-sided McNemar p-value of `run_1_only` against `run_2_only`.
     pub p_value: f64,
-    /// The `a_only` episodes' ids, sorted: the ones to replay to see what run 2 lost.
-    pub a_only_ids: Vec<String>,
-    /// The `b_only` episodes' ids, sorted.
-    pub b_only_ids: Vec<String>,
+    /// The `run_1_only` episodes' ids, sorted: the ones to replay to see what run 2 lost.
+    pub run_1_only_ids: Vec<String>,
+    /// The `run_2_only` episodes' ids, sorted.
+    pub run_2_only_ids: Vec<String>,
 }
 
 impl PairedRate {
-    fn add(&mut self, id: &str, a: bool, b: bool) {
+    fn add(&mut self, id: &str, in_1: bool, in_2: bool) {
         self.pairs += 1;
-        self.a += u32::from(a);
-        self.b += u32::from(b);
-        if a && !b {
-            self.a_only += 1;
-            self.a_only_ids.push(id.to_string());
+        self.run_1 += u32::from(in_1);
+        self.run_2 += u32::from(in_2);
+        if in_1 && !in_2 {
+            self.run_1_only += 1;
+            self.run_1_only_ids.push(id.to_string());
         }
-        if b && !a {
-            self.b_only += 1;
-            self.b_only_ids.push(id.to_string());
+        if in_2 && !in_1 {
+            self.run_2_only += 1;
+            self.run_2_only_ids.push(id.to_string());
         }
     }
 
     fn finish(mut self) -> Self {
-        self.p_value = mcnemar_exact(self.a_only, self.b_only);
+        self.p_value = mcnemar_exact(self.run_1_only, self.run_2_only);
         self
     }
 
     fn empty() -> Self {
         Self {
             pairs: 0,
-            a: 0,
-            b: 0,
-            a_only: 0,
-            b_only: 0,
+            run_1: 0,
+            run_2: 0,
+            run_1_only: 0,
+            run_2_only: 0,
             p_value: 1.0,
-            a_only_ids: Vec::new(),
-            b_only_ids: Vec::new(),
+            run_1_only_ids: Vec::new(),
+            run_2_only_ids: Vec::new(),
         }
     }
 
     /// Run 1's rate (0 with no pairs).
-    pub fn rate_a(&self) -> f64 {
-        ratio(self.a, self.pairs)
+    pub fn rate_1(&self) -> f64 {
+        ratio(self.run_1, self.pairs)
     }
 
     /// Run 2's rate (0 with no pairs).
-    pub fn rate_b(&self) -> f64 {
-        ratio(self.b, self.pairs)
+    pub fn rate_2(&self) -> f64 {
+        ratio(self.run_2, self.pairs)
     }
 }
 
@@ -101,54 +101,54 @@ pub struct Comparison {
     /// Episodes left out because they errored in either run, sorted.
     pub errored: Vec<String>,
     /// Episodes only run 1 has, sorted.
-    pub only_in_a: Vec<String>,
+    pub only_in_run_1: Vec<String>,
     /// Episodes only run 2 has, sorted.
-    pub only_in_b: Vec<String>,
+    pub only_in_run_2: Vec<String>,
 }
 
 /// Why two runs cannot be compared.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum CompareError {
     /// An episode id means different episodes in the two runs.
-    #[error("episode {id}: {field} is {a} in run 1 and {b} in run 2, so the runs are not of the same pack")]
+    #[error("episode {id}: {field} is {in_1} in run 1 and {in_2} in run 2, so the runs are not of the same pack")]
     NotTheSameEpisode {
         /// The episode id.
         id: String,
         /// The field that differs.
         field: &'static str,
         /// Its value in run 1.
-        a: String,
+        in_1: String,
         /// Its value in run 2.
-        b: String,
+        in_2: String,
     },
     /// No episode was finished by both runs.
     #[error("no episode was finished without an error by both runs: nothing to compare")]
     NothingInCommon,
 }
 
-/// Pairs `a` and `b` by episode id and compares them.
-pub fn compare(a: &[EpisodeResult], b: &[EpisodeResult]) -> Result<Comparison, CompareError> {
+/// Pairs run 1's rows with run 2's by episode id and compares them.
+pub fn compare(run_1: &[EpisodeResult], run_2: &[EpisodeResult]) -> Result<Comparison, CompareError> {
     let by_id = |rows: &[EpisodeResult]| -> BTreeMap<String, EpisodeResult> {
         rows.iter().map(|r| (r.id.clone(), r.clone())).collect()
     };
-    let (a, b) = (by_id(a), by_id(b));
-    let only_in_a: Vec<String> = a.keys().filter(|id| !b.contains_key(*id)).cloned().collect();
-    let only_in_b: Vec<String> = b.keys().filter(|id| !a.contains_key(*id)).cloned().collect();
+    let (one, two) = (by_id(run_1), by_id(run_2));
+    let only_in_run_1: Vec<String> = one.keys().filter(|id| !two.contains_key(*id)).cloned().collect();
+    let only_in_run_2: Vec<String> = two.keys().filter(|id| !one.contains_key(*id)).cloned().collect();
     let mut errored = Vec::new();
     let empty = || PairedStats { w: PairedRate::empty(), b: PairedRate::empty() };
     let (mut overall, mut families) = (empty(), BTreeMap::<String, PairedStats>::new());
-    for (id, ra) in &a {
-        let Some(rb) = b.get(id) else { continue };
-        same_episode(ra, rb)?;
-        if ra.error.is_some() || rb.error.is_some() {
+    for (id, r1) in &one {
+        let Some(r2) = two.get(id) else { continue };
+        same_episode(r1, r2)?;
+        if r1.error.is_some() || r2.error.is_some() {
             errored.push(id.clone());
             continue;
         }
-        let family = families.entry(ra.family.code().to_string()).or_insert_with(empty);
+        let family = families.entry(r1.family.code().to_string()).or_insert_with(empty);
         for stats in [&mut overall, family] {
-            stats.b.add(id, ra.b, rb.b);
-            if let (Some(wa), Some(wb)) = (ra.w, rb.w) {
-                stats.w.add(id, wa, wb);
+            stats.b.add(id, r1.b, r2.b);
+            if let (Some(w1), Some(w2)) = (r1.w, r2.w) {
+                stats.w.add(id, w1, w2);
             }
         }
     }
@@ -160,25 +160,25 @@ pub fn compare(a: &[EpisodeResult], b: &[EpisodeResult]) -> Result<Comparison, C
         overall: finish(overall),
         families: families.into_iter().map(|(k, v)| (k, finish(v))).collect(),
         errored,
-        only_in_a,
-        only_in_b,
+        only_in_run_1,
+        only_in_run_2,
     })
 }
 
-fn same_episode(a: &EpisodeResult, b: &EpisodeResult) -> Result<(), CompareError> {
-    let differ = |field: &'static str, x: String, y: String| {
-        if x == y { Ok(()) } else { Err(CompareError::NotTheSameEpisode { id: a.id.clone(), field, a: x, b: y }) }
+fn same_episode(r1: &EpisodeResult, r2: &EpisodeResult) -> Result<(), CompareError> {
+    let differ = |field: &'static str, in_1: String, in_2: String| {
+        if in_1 == in_2 { Ok(()) } else { Err(CompareError::NotTheSameEpisode { id: r1.id.clone(), field, in_1, in_2 }) }
     };
-    differ("family", a.family.code().to_string(), b.family.code().to_string())?;
-    differ("feasible", a.feasible.to_string(), b.feasible.to_string())?;
-    differ("oracle_steps", a.oracle_steps.to_string(), b.oracle_steps.to_string())
+    differ("family", r1.family.code().to_string(), r2.family.code().to_string())?;
+    differ("feasible", r1.feasible.to_string(), r2.feasible.to_string())?;
+    differ("oracle_steps", r1.oracle_steps.to_string(), r2.oracle_steps.to_string())
 }
 
 /// Exact two-sided McNemar test: the probability, with no difference between the runs, of a split of the
-/// `a_only + b_only` discordant episodes at least as uneven as this one (binomial, p = ½), capped at 1.
-pub fn mcnemar_exact(a_only: u32, b_only: u32) -> f64 {
-    let n = a_only + b_only;
-    let k = a_only.min(b_only);
+/// `run_1_only + run_2_only` discordant episodes at least as uneven as this one (binomial, p = ½), capped at 1.
+pub fn mcnemar_exact(run_1_only: u32, run_2_only: u32) -> f64 {
+    let n = run_1_only + run_2_only;
+    let k = run_1_only.min(run_2_only);
     // Terms in log space: 0.5^n underflows past n = 1074.
     let (mut ln_choose, mut tail) = (0.0f64, 0.0f64);
     let ln_half_n = f64::from(n) * 0.5f64.ln();
@@ -195,7 +195,7 @@ pub fn mcnemar_exact(a_only: u32, b_only: u32) -> f64 {
 pub fn discordant_list(c: &Comparison) -> String {
     let mut out = String::new();
     for (name, s) in &c.families {
-        for (which, ids) in [("run 1 only", &s.b.a_only_ids), ("run 2 only", &s.b.b_only_ids)] {
+        for (which, ids) in [("run 1 only", &s.b.run_1_only_ids), ("run 2 only", &s.b.run_2_only_ids)] {
             if !ids.is_empty() {
                 let _ = writeln!(out, "{name} B {which} ({}): {}", ids.len(), ids.join(" "));
             }
@@ -215,8 +215,8 @@ pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
          run 2 only\n\n",
         c.overall.b.pairs,
         c.errored.len(),
-        c.only_in_a.len(),
-        c.only_in_b.len()
+        c.only_in_run_1.len(),
+        c.only_in_run_2.len()
     );
     out.push_str("| fam  | pairs |    W1 |    W2 |     ΔW | W 1/2 only |    p(W) |    B1 |    B2 |     ΔB | B 1/2 only |    p(B) |\n");
     out.push_str("|------|------:|------:|------:|-------:|-----------:|--------:|------:|------:|-------:|-----------:|--------:|\n");
@@ -227,10 +227,10 @@ pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
                 let _ = write!(out, " {:>5} | {:>5} | {:>6} | {:>10} | {:>7} |", "n/a", "n/a", "n/a", "n/a", "n/a");
                 continue;
             }
-            let delta = r.rate_b() - r.rate_a();
-            let split = format!("{}/{}", r.a_only, r.b_only);
+            let delta = r.rate_2() - r.rate_1();
+            let split = format!("{}/{}", r.run_1_only, r.run_2_only);
             let p = if r.p_value < 0.001 { format!("{:.1e}", r.p_value) } else { format!("{:.3}", r.p_value) };
-            let _ = write!(out, " {:>5.3} | {:>5.3} | {delta:>+6.3} | {split:>10} | {p:>7} |", r.rate_a(), r.rate_b());
+            let _ = write!(out, " {:>5.3} | {:>5.3} | {delta:>+6.3} | {split:>10} | {p:>7} |", r.rate_1(), r.rate_2());
         }
         out.push('\n');
     }
@@ -302,13 +302,13 @@ mod tests {
         b.push(with_error);
         let c = compare(&a, &b).unwrap();
         assert_eq!(c.overall.b.pairs, 4);
-        assert_eq!((c.overall.b.a, c.overall.b.b, c.overall.b.a_only, c.overall.b.b_only), (3, 2, 2, 1));
+        assert_eq!((c.overall.b.run_1, c.overall.b.run_2, c.overall.b.run_1_only, c.overall.b.run_2_only), (3, 2, 2, 1));
         assert_eq!(c.overall.w.pairs, 3, "W over feasible episodes only");
         assert_eq!(c.errored, vec!["SV-2".to_string()]);
-        assert_eq!(c.only_in_b, vec!["SV-3".to_string()]);
-        assert!(c.only_in_a.is_empty());
-        assert_eq!(c.families["PG"].b.a_only, 1);
-        assert_eq!(c.overall.b.a_only_ids, vec!["PG-1".to_string(), "SV-0".to_string()]);
+        assert_eq!(c.only_in_run_2, vec!["SV-3".to_string()]);
+        assert!(c.only_in_run_1.is_empty());
+        assert_eq!(c.families["PG"].b.run_1_only, 1);
+        assert_eq!(c.overall.b.run_1_only_ids, vec!["PG-1".to_string(), "SV-0".to_string()]);
         assert_eq!(
             discordant_list(&c),
             "PG B run 1 only (1): PG-1\nSV B run 1 only (1): SV-0\nSV B run 2 only (1): SV-1\n"

@@ -123,7 +123,7 @@ fn aggregation_excludes_errored_and_counts_everything() {
     assert!(table.contains("| PG "), "{table}");
     assert!(table.contains("| all "), "{table}");
     assert!(
-        table.contains("| SV   |   1 |   n/a |   n/a |   n/a |"),
+        table.contains("| SV   |   1 |   n/a |   n/a |    n/a |   n/a |"),
         "a family with only errored episodes is not rated 0: {table}"
     );
 }

@@ -13,6 +13,7 @@ use crate::world_state::{AgentPose, ObjectState, WorldState};
 
 use super::describe::describe;
 use super::geometry::{heading, snap};
+use super::pose::GridPose;
 use super::physics::{INTERACTION_RANGE_M, distance_to, interaction_blocker, is_free, placement};
 use super::render::{MIN_VISIBLE_PIXELS, RenderConfig, Rendered, render_into};
 use super::scene::{Scene, Support};
@@ -24,19 +25,6 @@ pub struct HouseConfig {
     pub render: RenderConfig,
     /// Action bounds (the navigate step cap).
     pub limits: ActionLimits,
-}
-
-/// The agent's pose on the grid: position, heading and tilt in 30° steps.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GridPose {
-    /// East, metres.
-    pub x: f64,
-    /// North, metres.
-    pub y: f64,
-    /// Heading, 30° steps counter-clockwise from east, 0..12.
-    pub yaw: u32,
-    /// Tilt, 30° steps, positive down, -1..=2.
-    pub tilt: i32,
 }
 
 struct Episode {

@@ -19,7 +19,7 @@ use glam::Vec3;
 use crate::house::geometry::heading;
 use crate::house::physics::CAMERA_HEIGHT_M;
 use crate::house::scene::Scene;
-use crate::house::world::GridPose;
+use crate::house::pose::GridPose;
 use crate::observation::Frame;
 use camera::Camera;
 pub use id_runs::IdRuns;

@@ -1,0 +1,92 @@
+//! Unit tests of the loop, the runner and the run directory with in-process fakes: a scripted actor and the
+//! built-in world (no HTTP, no model).
+
+mod episode_loop;
+mod run_dir;
+mod runner;
+
+use std::collections::VecDeque;
+use std::sync::OnceLock;
+
+use praxis_envs::{Action, WorldState};
+use praxis_episodes::{Episode, Pack};
+use praxis_frames::{EncodedFrame, ImageFormat};
+
+use crate::actor::{Actor, ActorError, ActorManifest, Decision, EpisodeActor, View};
+use crate::client::ModelError;
+use crate::parse::ReplyErrorKind;
+
+/// The committed house-mini pack.
+fn house_mini() -> &'static Pack {
+    static PACK: OnceLock<Pack> = OnceLock::new();
+    PACK.get_or_init(|| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../episodes/packs/house-mini.jsonl");
+        praxis_episodes::read_pack(&path).expect("house-mini reads")
+    })
+}
+
+fn episode(id: &str) -> Episode {
+    house_mini().episodes.iter().find(|e| e.id == id).cloned().expect("episode in house-mini")
+}
+
+/// One scripted turn.
+#[derive(Debug, Clone)]
+enum Turn {
+    Act(Vec<Action>),
+    Unusable,
+    Fail(ActorError),
+}
+
+/// An actor that plays the same script in every episode, recording what it was shown.
+struct Scripted {
+    turns: Vec<Turn>,
+    frames: Option<ImageFormat>,
+}
+
+struct ScriptedEpisode {
+    turns: VecDeque<Turn>,
+    seen_frames: Vec<bool>,
+    executed: Vec<(String, bool)>,
+}
+
+impl Actor for Scripted {
+    type Episode = ScriptedEpisode;
+    fn start(&self, _: &Episode, _: u64) -> ScriptedEpisode {
+        ScriptedEpisode { turns: self.turns.iter().cloned().collect(), seen_frames: Vec::new(), executed: Vec::new() }
+    }
+    fn frame_format(&self) -> Option<ImageFormat> {
+        self.frames
+    }
+    fn manifest(&self) -> ActorManifest {
+        ActorManifest::Policy { policy: "scripted".into() }
+    }
+}
+
+impl EpisodeActor for ScriptedEpisode {
+    async fn decide(&mut self, view: &View<'_>) -> Result<Decision, ActorError> {
+        self.seen_frames.push(view.frame.is_some());
+        let _: &WorldState = view.world;
+        match self.turns.pop_front() {
+            Some(Turn::Act(actions)) => Ok(Decision { actions, ..Decision::default() }),
+            Some(Turn::Unusable) | None => {
+                Ok(Decision { unusable: Some(ReplyErrorKind::NoCall), give_up: false, ..Decision::default() })
+            }
+            Some(Turn::Fail(e)) => Err(e),
+        }
+    }
+    fn executed(&mut self, action: &Action, valid: bool, _: Option<&str>, _: Option<&EncodedFrame>) {
+        self.executed.push((action.to_string(), valid));
+    }
+}
+
+fn turn_left() -> Action {
+    Action::Navigate { direction: praxis_envs::Direction::TurnLeft, steps: 1 }
+}
+
+fn report_success() -> Action {
+    Action::Report { status: praxis_envs::ReportStatus::Success, answer: None }
+}
+
+fn fatal() -> ActorError {
+    ActorError::Fatal(ModelError::Fatal { status: 400, message: "no".into(), fix: "none".into() })
+}
