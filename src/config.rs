@@ -194,8 +194,12 @@ mod tests {
 
     #[test]
     fn enums_read_as_their_command_line_names() {
-        let c = resolve("record = \"mcap+rerun\"\nprofile = \"llama.cpp\"\npolicy = \"oracle\"\n", serde_json::Value::Null)
-            .unwrap();
-        assert_eq!((c.record, c.profile, c.policy), (RecordMode::McapRerun, ServerProfile::Llamacpp, Some(PolicyKind::Oracle)));
+        let c =
+            resolve("record = \"mcap+rerun\"\nprofile = \"llama.cpp\"\npolicy = \"oracle\"\n", serde_json::Value::Null)
+                .unwrap();
+        assert_eq!(
+            (c.record, c.profile, c.policy),
+            (RecordMode::McapRerun, ServerProfile::Llamacpp, Some(PolicyKind::Oracle))
+        );
     }
 }

@@ -4,15 +4,15 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
 use praxis_agent::actor::ModelSettings;
-use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
+use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
 use praxis_agent::prompt::ImageFormat;
 use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunError, RunOptions};
 use praxis_agent::score::Outcome;
 use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, Family};
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 
 use crate::support::{house, house_envs, house_mini, praxis, root};
 
@@ -63,8 +63,17 @@ async fn oracle_run_with(
         .await
         .unwrap();
     let m = manifest(episodes, "fake", config);
-    let report =
-        crate::support::run_model(client(&server, ServerProfile::Vllm), "house-mini", episodes, &m, config, dir, options).await.unwrap();
+    let report = crate::support::run_model(
+        client(&server, ServerProfile::Vllm),
+        "house-mini",
+        episodes,
+        &m,
+        config,
+        dir,
+        options,
+    )
+    .await
+    .unwrap();
     report.results
 }
 
@@ -141,9 +150,17 @@ async fn request_bodies_carry_exact_frames_and_each_profiles_fields() {
         config.prompt.image_format = ImageFormat::Png;
         let dir = tempfile::tempdir().unwrap();
         let m = manifest(&episodes, "fake", &config);
-        crate::support::run_model(client(&server, profile), "house-mini", &episodes, &m, &config, dir.path(), &options(1))
-            .await
-            .unwrap();
+        crate::support::run_model(
+            client(&server, profile),
+            "house-mini",
+            &episodes,
+            &m,
+            &config,
+            dir.path(),
+            &options(1),
+        )
+        .await
+        .unwrap();
         let recorded = server.recorded();
         let body = &recorded[0].body;
         // The image is the exact first frame.
@@ -240,10 +257,17 @@ async fn a_refusal_that_retries_cannot_fix_stops_the_run_with_the_fix() {
     let config = ModelSettings::default();
     let dir = tempfile::tempdir().unwrap();
     let m = manifest(&episodes, "fake", &config);
-    let err =
-        crate::support::run_model(client(&server, ServerProfile::Vllm), "house-mini", &episodes, &m, &config, dir.path(), &options(4))
-            .await
-            .unwrap_err();
+    let err = crate::support::run_model(
+        client(&server, ServerProfile::Vllm),
+        "house-mini",
+        &episodes,
+        &m,
+        &config,
+        dir.path(),
+        &options(4),
+    )
+    .await
+    .unwrap_err();
     let text = err.to_string();
     assert!(matches!(err, RunError::Fatal { .. }), "{text}");
     assert!(
@@ -442,10 +466,7 @@ async fn resume_refuses_a_run_made_with_another_jpeg_encoder() {
         Ok(()) => panic!("a run made with another JPEG encoder was resumed"),
     };
     assert!(err.contains("jpeg_encoder") && err.contains("another encoder"), "{err}");
-    assert!(
-        err.contains(praxis_frames::jpeg_encoder_name()) && err.contains("the praxis build that started"),
-        "{err}"
-    );
+    assert!(err.contains(praxis_frames::jpeg_encoder_name()) && err.contains("the praxis build that started"), "{err}");
 }
 
 /// Resumes a one-episode-per-family run whose manifest says it was made with JPEG encoder `encoder`.

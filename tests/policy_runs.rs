@@ -104,7 +104,8 @@ fn a_policy_run_killed_and_resumed_gives_the_bytes_of_an_uninterrupted_one() {
         c
     };
     assert!(run(&whole).output().unwrap().status.success());
-    let mut child = run(&killed).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let mut child =
+        run(&killed).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
     let results = killed.join("results.jsonl");
     let started = std::time::Instant::now();
     let lines = || std::fs::read_to_string(&results).map_or(0, |t| t.lines().count());

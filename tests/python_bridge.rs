@@ -1,7 +1,6 @@
 //! The Python bridge (feature `python`): PyEnv's contract, the MuJoCo house backend, the AI2-THOR adapter.
 
 use praxis_agent::actor::ModelSettings;
-use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 use praxis_agent::actor::PolicyKind;
 use praxis_agent::replay::resimulate;
 use praxis_agent::runner::RunOptions;
@@ -10,6 +9,7 @@ use praxis_envs::house::OraclePolicy;
 use praxis_envs::{Action, ActionLimits, Direction, Env, EnvError, EnvFactory, Policy, Task, Verb, check_env, rollout};
 use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, read_recording};
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 use praxis_python::{EnvSpec, PyEnv, StartError};
 use serde_json::json;
 

@@ -2,13 +2,13 @@
 
 use praxis_agent::actor::ModelSettings;
 use praxis_agent::episode_loop::LogFrames;
-use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 use praxis_agent::prompt::ImageFormat;
 use praxis_agent::replay::resimulate;
 use praxis_agent::runner::RunOptions;
 use praxis_envs::{Action, Direction, Env};
 use praxis_episodes::record::{RecordMode, RecordingSink};
 use praxis_episodes::{McapRecorder, read_recording};
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 
 use crate::support::{house, house_envs, house_mini, praxis, run_on_fake};
 

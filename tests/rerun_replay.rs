@@ -3,9 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use praxis_agent::actor::ModelSettings;
-use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 use praxis_agent::runner::RunOptions;
 use praxis_episodes::record::RecordMode;
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 
 use crate::support::{house_envs, house_mini, praxis, root, run_on_fake};
 

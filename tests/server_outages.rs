@@ -5,14 +5,14 @@ use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
+use praxis_agent::actor::ModelSettings;
 use praxis_agent::client::{
     ChatRequest, ClientConfig, ModelClient, ModelError, ModelReply, OpenAiClient, ServerProfile,
 };
-use praxis_agent::actor::ModelSettings;
-use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunError, RunOptions};
 use praxis_episodes::{Episode, Family};
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 
 use crate::support::{house_envs, house_mini, praxis, root};
 
@@ -39,7 +39,14 @@ async fn oracle_server() -> FakeModelServer {
 }
 
 fn manifest(episodes: &[Episode]) -> RunManifest {
-    RunManifest::for_model(&house_mini().manifest, "fake", "fake", ServerProfile::Vllm, &ModelSettings::default(), episodes)
+    RunManifest::for_model(
+        &house_mini().manifest,
+        "fake",
+        "fake",
+        ServerProfile::Vllm,
+        &ModelSettings::default(),
+        episodes,
+    )
 }
 
 /// Answers through a real client for its first `healthy` calls, then fails every call the way a server that
@@ -127,9 +134,17 @@ async fn a_server_that_does_not_answer_stops_the_run_before_anything_is_written(
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let options = RunOptions { concurrency: 4, ..RunOptions::new(house_envs()) };
-    let err = crate::support::run_model(client, "house-mini", &episodes, &manifest(&episodes), &ModelSettings::default(), &out, &options)
-        .await
-        .unwrap_err();
+    let err = crate::support::run_model(
+        client,
+        "house-mini",
+        &episodes,
+        &manifest(&episodes),
+        &ModelSettings::default(),
+        &out,
+        &options,
+    )
+    .await
+    .unwrap_err();
     let text = err.to_string();
     assert!(matches!(err, RunError::Server(ModelError::Unreachable { attempts: 3, .. })), "{text}");
     assert!(text.contains(&format!("127.0.0.1:{port}/v1/models")) && text.contains("--model-url"), "{text}");
@@ -196,7 +211,8 @@ async fn wait_for_server_rides_out_a_restart_to_the_same_bytes() {
         down: AtomicBool::new(false),
     });
     let waiting = RunOptions { wait_for_server_secs: 2, ..options.clone() };
-    let report = crate::support::run_model(restarted.clone(), "house-mini", episodes, m, config, &out, &waiting).await.unwrap();
+    let report =
+        crate::support::run_model(restarted.clone(), "house-mini", episodes, m, config, &out, &waiting).await.unwrap();
     assert!(restarted.checks_while_down.load(Ordering::SeqCst) >= 3, "the outage happened and was waited out");
     assert_eq!(report.results.len(), episodes.len());
     assert_eq!(

@@ -74,7 +74,8 @@ pub fn run_policy(
         episodes,
     );
     manifest.env = envs.name().to_string();
-    let options = praxis_agent::runner::RunOptions { concurrency, record, ..praxis_agent::runner::RunOptions::new(envs) };
+    let options =
+        praxis_agent::runner::RunOptions { concurrency, record, ..praxis_agent::runner::RunOptions::new(envs) };
     let runtime = tokio::runtime::Runtime::new().unwrap();
     runtime
         .block_on(praxis_agent::runner::run_pack(

@@ -265,7 +265,14 @@ pub async fn run_episode<A: EpisodeActor>(
             let mut t = if i == 0 {
                 turn_trace.clone()
             } else {
-                StepTrace { step: steps, latency_ms: 0, prompt_tokens: 0, completion_tokens: 0, attempts: 0, ..turn_trace.clone() }
+                StepTrace {
+                    step: steps,
+                    latency_ms: 0,
+                    prompt_tokens: 0,
+                    completion_tokens: 0,
+                    attempts: 0,
+                    ..turn_trace.clone()
+                }
             };
             t.action = Some(action.to_string());
             t.valid = next.valid;
@@ -329,8 +336,7 @@ impl Progress {
     fn finish(self, episode: &Episode) -> FinishedEpisode {
         let steps = self.trace.len() as u32;
         let invalid = self.trace.iter().filter(|t| !t.valid).count() as u32;
-        let evidence =
-            EpisodeEvidence::new(episode, self.goal_trace, self.report.clone(), steps, self.error.is_some());
+        let evidence = EpisodeEvidence::new(episode, self.goal_trace, self.report.clone(), steps, self.error.is_some());
         let score = score_episode(&evidence);
         let result = EpisodeResult::new(episode, &score, steps, invalid, self.report, self.error);
         FinishedEpisode { result, trace: self.trace, fatal: self.fatal }
@@ -410,9 +416,12 @@ impl Seen {
     }
 }
 
+/// Each goal atom by its text form with its value, and the goal's value (`None` without a goal).
+type Evaluated = (Vec<(String, bool)>, Option<bool>);
+
 /// Each goal atom and the goal itself in `world`; an atom that cannot be evaluated (an object the world does not
 /// have) is the episode's error.
-fn evaluate(goal: Option<&Predicate>, world: &WorldState) -> Result<(Vec<(String, bool)>, Option<bool>), String> {
+fn evaluate(goal: Option<&Predicate>, world: &WorldState) -> Result<Evaluated, String> {
     let Some(goal) = goal else { return Ok((Vec::new(), None)) };
     let atoms = goal
         .atoms()

@@ -141,7 +141,8 @@ fn fill(template: &str, vars: &[(&str, String)]) -> String {
 /// The system prompt.
 pub fn system_prompt(config: &PromptConfig) -> String {
     let note = if config.feedback { FEEDBACK_NOTE } else { "" };
-    let mut vars = vec![("max_steps_per_move", config.max_steps_per_move.to_string()), ("feedback_note", note.to_string())];
+    let mut vars =
+        vec![("max_steps_per_move", config.max_steps_per_move.to_string()), ("feedback_note", note.to_string())];
     vars.extend(constants());
     fill(SYSTEM, &vars)
 }
@@ -215,7 +216,9 @@ mod tests {
     #[test]
     fn the_system_prompt_states_the_worlds_constants() {
         let text = system_prompt(&PromptConfig::default());
-        for said in ["(30 degrees per step)", "camera tilt, 30 degrees", "Each move step is 0.25 m.", "normalised to 0-1000"] {
+        for said in
+            ["(30 degrees per step)", "camera tilt, 30 degrees", "Each move step is 0.25 m.", "normalised to 0-1000"]
+        {
             assert!(text.contains(said), "{said:?} in\n{text}");
         }
         assert!(text.contains("up to 1.5 m away") && !text.contains("{{"), "{text}");

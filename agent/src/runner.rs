@@ -299,8 +299,7 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
                 }
             };
             let mut episode_actor = actor.start(&episode, seed);
-            let (env, finished) =
-                run_episode(&mut episode_actor, frame_format, env, &episode, seed, recorder).await;
+            let (env, finished) = run_episode(&mut episode_actor, frame_format, env, &episode, seed, recorder).await;
             if let (Some(env), Ok(mut pool)) = (env, pool.lock()) {
                 pool.push(env);
             }

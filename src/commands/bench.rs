@@ -209,8 +209,8 @@ pub fn run_model(
     use praxis_agent::actor::{ActorManifest, ModelActor, ModelSettings};
     use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
     use praxis_agent::run_dir::RunManifest;
-    use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
     use praxis_agent::runner::{RunOptions, run_pack};
+    use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 
     let loaded = read_pack(pack)?;
     anyhow::ensure!(!loaded.episodes.is_empty(), "{} holds no episodes to run", pack.display());

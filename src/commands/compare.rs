@@ -7,9 +7,9 @@ use std::process::ExitCode;
 use super::run_files::{pack_sha256, read_run};
 use anyhow::{Context, Result, bail};
 use praxis_agent::results::EpisodeResult;
+use praxis_agent::score::aggregate;
 use praxis_agent::score::chart::summary_svg;
 use praxis_agent::score::compare::{compare, comparison_table, discordant_list};
-use praxis_agent::score::aggregate;
 
 pub fn run(run_1: &Path, run_2: &Path, json: bool, episodes: bool, svg: Option<&Path>) -> Result<ExitCode> {
     let (dir_1, rows_1) = read_run(run_1)?;
@@ -25,8 +25,8 @@ pub fn run(run_1: &Path, run_2: &Path, json: bool, episodes: bool, svg: Option<&
         (Some(_), Some(_)) => {}
         _ => eprintln!("note: a run names no pack hash, so episodes are paired by id and checked field by field"),
     }
-    let comparison = compare(&rows_1, &rows_2)
-        .with_context(|| format!("comparing {} with {}", dir_1.display(), dir_2.display()))?;
+    let comparison =
+        compare(&rows_1, &rows_2).with_context(|| format!("comparing {} with {}", dir_1.display(), dir_2.display()))?;
     let (name_1, name_2) = (dir_1.display().to_string(), dir_2.display().to_string());
     if json {
         println!("{}", serde_json::to_string_pretty(&comparison)?);
@@ -41,7 +41,10 @@ pub fn run(run_1: &Path, run_2: &Path, json: bool, episodes: bool, svg: Option<&
         let both: BTreeSet<&str> = rows_1.iter().map(|r| r.id.as_str()).collect();
         let common = |rows: &[EpisodeResult]| -> Vec<_> {
             let ids_2: BTreeSet<&str> = rows_2.iter().map(|r| r.id.as_str()).collect();
-            rows.iter().filter(|r| both.contains(r.id.as_str()) && ids_2.contains(r.id.as_str())).map(|r| r.scored()).collect()
+            rows.iter()
+                .filter(|r| both.contains(r.id.as_str()) && ids_2.contains(r.id.as_str()))
+                .map(|r| r.scored())
+                .collect()
         };
         let (s1, s2) = (aggregate(&common(&rows_1)), aggregate(&common(&rows_2)));
         let title = format!("run 1 = {name_1}, run 2 = {name_2}");

@@ -55,7 +55,9 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         }
         (None, Some(base_url)) => {
             let Some(model) = &config.model else {
-                bail!("no model name: pass --model NAME, the name the server serves (GET {base_url}/models lists them)");
+                bail!(
+                    "no model name: pass --model NAME, the name the server serves (GET {base_url}/models lists them)"
+                );
             };
             let settings = config.model_settings();
             let manifest = ActorManifest::model(model, base_url, config.profile, &settings);

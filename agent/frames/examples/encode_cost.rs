@@ -1,12 +1,12 @@
 #![allow(clippy::unwrap_used)] // a measuring script: any failure should stop it loudly
 //! Times JPEG encoding of the house world's 640x480 frames as the model path encodes them, and (with the
 //! `turbojpeg` feature) libjpeg-turbo on the same frames, interleaved pass by pass:
-//! `cargo run --release -p praxis-agent --features turbojpeg --example encode_cost [OUT.jpg]`.
+//! `cargo run --release -p praxis-frames --features turbojpeg --example encode_cost [OUT.jpg]`.
 
-use praxis_frames::{encode_jpeg, jpeg_encoder_name};
 use praxis_envs::Frame;
 use praxis_envs::house::render::{RenderConfig, render};
 use praxis_envs::house::{GridPose, generate_scene};
+use praxis_frames::{encode_jpeg, jpeg_encoder_name};
 
 /// Passes over the frames (`PASSES` in the environment overrides: 1 under callgrind).
 fn passes() -> usize {

@@ -68,13 +68,22 @@ fn draw(
                 .collect();
             let legend = if label.is_empty() { (*name).to_string() } else { format!("{name}, {label}") };
             chart
-                .draw_series(series.iter().map(|(x, rate)| {
-                    Rectangle::new([(*x, 0.0), (*x + slot * 0.9, rate.value)], fill.filled())
-                }))?
+                .draw_series(
+                    series
+                        .iter()
+                        .map(|(x, rate)| Rectangle::new([(*x, 0.0), (*x + slot * 0.9, rate.value)], fill.filled())),
+                )?
                 .label(legend)
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], fill.filled()));
             chart.draw_series(series.iter().map(|(x, rate)| {
-                ErrorBar::new_vertical(*x + slot * 0.45, rate.ci95[0], rate.value, rate.ci95[1], BLACK.stroke_width(1), 5)
+                ErrorBar::new_vertical(
+                    *x + slot * 0.45,
+                    rate.ci95[0],
+                    rate.value,
+                    rate.ci95[1],
+                    BLACK.stroke_width(1),
+                    5,
+                )
             }))?;
         }
     }

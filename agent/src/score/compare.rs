@@ -167,7 +167,11 @@ pub fn compare(run_1: &[EpisodeResult], run_2: &[EpisodeResult]) -> Result<Compa
 
 fn same_episode(r1: &EpisodeResult, r2: &EpisodeResult) -> Result<(), CompareError> {
     let differ = |field: &'static str, in_1: String, in_2: String| {
-        if in_1 == in_2 { Ok(()) } else { Err(CompareError::NotTheSameEpisode { id: r1.id.clone(), field, in_1, in_2 }) }
+        if in_1 == in_2 {
+            Ok(())
+        } else {
+            Err(CompareError::NotTheSameEpisode { id: r1.id.clone(), field, in_1, in_2 })
+        }
     };
     differ("family", r1.family.code().to_string(), r2.family.code().to_string())?;
     differ("feasible", r1.feasible.to_string(), r2.feasible.to_string())?;
@@ -302,7 +306,10 @@ mod tests {
         b.push(with_error);
         let c = compare(&a, &b).unwrap();
         assert_eq!(c.overall.b.pairs, 4);
-        assert_eq!((c.overall.b.run_1, c.overall.b.run_2, c.overall.b.run_1_only, c.overall.b.run_2_only), (3, 2, 2, 1));
+        assert_eq!(
+            (c.overall.b.run_1, c.overall.b.run_2, c.overall.b.run_1_only, c.overall.b.run_2_only),
+            (3, 2, 2, 1)
+        );
         assert_eq!(c.overall.w.pairs, 3, "W over feasible episodes only");
         assert_eq!(c.errored, vec!["SV-2".to_string()]);
         assert_eq!(c.only_in_run_2, vec!["SV-3".to_string()]);

@@ -166,9 +166,10 @@ pub fn score_episode(e: &EpisodeEvidence) -> EpisodeScore {
     let efficiency = if e.steps == 0 { 1.0 } else { (f64::from(e.oracle_steps) / f64::from(e.steps)).min(1.0) };
     let spl_b = if b { efficiency } else { 0.0 };
     let holds = e.feasible && w_final;
-    let report_correct = e.report.as_ref().is_some_and(|r| {
-        r.status == if holds { ReportStatus::Success } else { ReportStatus::Failure }
-    });
+    let report_correct = e
+        .report
+        .as_ref()
+        .is_some_and(|r| r.status == if holds { ReportStatus::Success } else { ReportStatus::Failure });
     EpisodeScore { w, attained_ever, b, outcome, report_correct, spl_b }
 }
 

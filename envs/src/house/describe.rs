@@ -3,9 +3,9 @@
 use std::fmt::Write;
 
 use super::physics::distance_to;
+use super::pose::GridPose;
 use super::render::{MIN_VISIBLE_PIXELS, Rendered};
 use super::scene::Scene;
-use super::pose::GridPose;
 
 /// One line per visible object, left to right: id, category, colour, centre in 0–1000 coordinates, distance and
 /// visible state; then what is held.

@@ -19,8 +19,8 @@ pub mod world;
 
 pub use generate::generate_scene;
 pub use oracle::OraclePolicy;
+pub use pose::GridPose;
 pub use random::RandomPolicy;
 pub use render::RenderConfig;
 pub use scene::{AgentStart, Facing, Room, Scene, SceneError, SceneObject, Support, Wall};
-pub use pose::GridPose;
 pub use world::{HouseConfig, HouseWorld};

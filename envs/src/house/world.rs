@@ -13,8 +13,8 @@ use crate::world_state::{AgentPose, ObjectState, WorldState};
 
 use super::describe::describe;
 use super::geometry::{heading, snap};
-use super::pose::GridPose;
 use super::physics::{INTERACTION_RANGE_M, distance_to, interaction_blocker, is_free, placement};
+use super::pose::GridPose;
 use super::render::{MIN_VISIBLE_PIXELS, RenderConfig, Rendered, render_into};
 use super::scene::{Scene, Support};
 

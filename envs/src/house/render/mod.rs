@@ -18,8 +18,8 @@ use glam::Vec3;
 
 use crate::house::geometry::heading;
 use crate::house::physics::CAMERA_HEIGHT_M;
-use crate::house::scene::Scene;
 use crate::house::pose::GridPose;
+use crate::house::scene::Scene;
 use crate::observation::Frame;
 use camera::Camera;
 pub use id_runs::IdRuns;
