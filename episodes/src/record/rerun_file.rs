@@ -33,6 +33,20 @@ pub struct RerunRecorder {
     path_points: Vec<[f32; 2]>,
 }
 
+/// The layout a recording opens with: the camera with its clicks beside the top-down map, the goal's atoms as
+/// plots under them, and the action and model text logs (the viewer's own heuristics left the map out).
+fn layout() -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, TextLogView, TimeSeriesView, Vertical};
+    let camera = Spatial2DView::new("camera").with_origin("camera");
+    let map = Spatial2DView::new("map").with_origin("map");
+    let goal = TimeSeriesView::new("goal").with_origin("predicates");
+    let actions = TextLogView::new("actions").with_origin("agent");
+    let model = TextLogView::new("model").with_contents(["/model/**", "/episode/**"]);
+    let top = Horizontal::new([camera.into(), map.into()]).with_column_shares([0.55, 0.45]);
+    let bottom = Horizontal::new([goal.into(), actions.into(), model.into()]);
+    Blueprint::new(Vertical::new([top.into(), bottom.into()]).with_row_shares([0.62, 0.38]))
+}
+
 impl RerunRecorder {
     /// Creates the file. The recording id is `recording_id` (the episode id), so reruns of an episode line up.
     pub fn create(path: &Path, recording_id: &str) -> Result<Self, RecordError> {
@@ -48,6 +62,9 @@ impl RerunRecorder {
             .batcher_config(batching)
             .save(path)
             .map_err(|e| RecordError::Rerun { path: path.to_path_buf(), message: e.to_string() })?;
+        layout()
+            .send(&stream, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true })
+            .map_err(|e| RecordError::Rerun { path: path.to_path_buf(), message: format!("the layout: {e}") })?;
         Ok(Self {
             path: path.to_path_buf(),
             stream: Some(stream),
