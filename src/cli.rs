@@ -165,6 +165,9 @@ pub struct RunArgs {
     /// Re-run only the errored episodes of the run in --out.
     #[arg(long)]
     pub retry_errored: bool,
+    /// Write a new run into --out even though it holds other files and no praxis run (refused otherwise).
+    #[arg(long)]
+    pub reuse_dir: bool,
     /// The settings.
     #[command(flatten)]
     pub settings: RunFlags,
@@ -224,6 +227,10 @@ pub struct RunFlags {
     /// Retries for transient server failures (default 6).
     #[arg(long)]
     pub max_retries: Option<u32>,
+    /// The largest model reply read, bytes (default 4 MiB); a longer reply is abandoned as it arrives and its
+    /// episode ends errored.
+    #[arg(long)]
+    pub max_reply_bytes: Option<u64>,
     /// What the model sees (default image).
     #[arg(long, value_enum)]
     pub observation: Option<ObservationMode>,
@@ -331,4 +338,11 @@ pub struct ServeFakeArgs {
     /// Fraction of requests that fail (500, 429 or a stall).
     #[arg(long, default_value_t = 0.0)]
     pub fault_rate: f64,
+    /// Or answer every chat request with a hostile reply, for testing a client: oversized, endless, drip,
+    /// invalid_utf8, wrong_content_type, deep_nesting, nan_arguments, huge_numbers, many_tool_calls.
+    #[arg(long, conflicts_with_all = ["pack", "script"])]
+    pub hostile: Option<String>,
+    /// With --hostile, answer GET /models the same way (the check a run makes before it starts).
+    #[arg(long, requires = "hostile")]
+    pub hostile_models: bool,
 }

@@ -51,6 +51,8 @@ pub struct RunConfig {
     pub timeout_secs: f64,
     /// Retries for transient server failures.
     pub max_retries: u32,
+    /// The largest model reply read, bytes (a longer one ends its episode as errored).
+    pub max_reply_bytes: u64,
     /// What the model sees.
     pub observation: ObservationMode,
     /// Tell the model whether each action worked.
@@ -89,6 +91,7 @@ impl Default for RunConfig {
             wait_for_server_secs: 0,
             timeout_secs: client.timeout_secs,
             max_retries: client.max_retries,
+            max_reply_bytes: client.max_reply_bytes,
             observation: model.prompt.observation,
             feedback: model.prompt.feedback,
             history_frames: model.prompt.history_frames,

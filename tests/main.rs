@@ -4,6 +4,7 @@
 mod support;
 
 mod cli;
+mod hostile_inputs;
 mod house_world;
 mod model_loop;
 mod packs;

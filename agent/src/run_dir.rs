@@ -170,6 +170,18 @@ pub enum RunDirError {
         /// The run directory.
         path: PathBuf,
     },
+    /// The directory holds files but no run (no manifest.json), and writing into it was not asked for.
+    #[error("{} is not empty and holds no praxis run (no manifest.json): nothing was written", path.display())]
+    NotARun {
+        /// The directory.
+        path: PathBuf,
+    },
+    /// A file or folder praxis writes in the run directory is a symbolic link.
+    #[error("{} is a symbolic link: praxis writes only inside the run directory and does not follow it", path.display())]
+    Symlink {
+        /// The link.
+        path: PathBuf,
+    },
     /// The directory holds another run, or cannot be resumed with these settings.
     #[error("{0}")]
     Conflict(String),
@@ -197,6 +209,17 @@ pub enum RunDirError {
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunDirError + '_ {
     move |source| RunDirError::Io { path: path.to_path_buf(), source }
+}
+
+/// How an existing directory may be used by [`RunDir::open`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Reuse {
+    /// Continue the run in it (only when its manifest matches).
+    pub resume: bool,
+    /// Also drop its errored rows, so those episodes run again.
+    pub retry_errored: bool,
+    /// Write a new run into a directory that holds other files but no run.
+    pub foreign_dir: bool,
 }
 
 /// An open run directory.
@@ -310,14 +333,21 @@ impl RunDir {
     /// Opens (or creates) a run directory. An existing one is only reused with `resume`, and only when its
     /// manifest equals `manifest` (but for `config`); a refusal changes nothing in it. With `retry_errored`,
     /// errored rows are dropped so they run again.
-    pub fn open(
-        path: &Path,
-        manifest: &RunManifest,
-        resume: bool,
-        retry_errored: bool,
-    ) -> Result<(Self, Existing), RunDirError> {
+    pub fn open(path: &Path, manifest: &RunManifest, reuse: Reuse) -> Result<(Self, Existing), RunDirError> {
+        let Reuse { resume, retry_errored, foreign_dir } = reuse;
         let mpath = path.join("manifest.json");
         let mut existing = Existing::default();
+        // Nothing praxis writes may be a link: a symlinked traces/ would take the run's files out of the directory.
+        for name in ["manifest.json", "results.jsonl", "usage.jsonl", "traces", "episodes", "summary.json"] {
+            let p = path.join(name);
+            if std::fs::symlink_metadata(&p).is_ok_and(|m| m.file_type().is_symlink()) {
+                return Err(RunDirError::Symlink { path: p });
+            }
+        }
+        let holds_files = std::fs::read_dir(path).is_ok_and(|mut d| d.next().is_some());
+        if !mpath.exists() && holds_files && !foreign_dir {
+            return Err(RunDirError::NotARun { path: path.to_path_buf() });
+        }
         if mpath.exists() {
             if !resume {
                 return Err(RunDirError::Exists { path: path.to_path_buf() });
@@ -393,7 +423,9 @@ impl RunDir {
         let (rpath, upath) = (self.path.join("results.jsonl"), self.path.join("usage.jsonl"));
         let result_line = json_line(result, &rpath, "a results row")?;
         let usage_line = json_line(usage, &upath, "a usage row")?;
-        let tpath = self.path.join("traces").join(format!("{}.jsonl", result.id));
+        let tpath = praxis_episodes::file_in(&self.path.join("traces"), &result.id, "jsonl").map_err(|why| {
+            RunDirError::Conflict(format!("episode id {:?} {why}: it cannot name a trace file", result.id))
+        })?;
         write_rows(&tpath, trace.iter(), "a trace step")?;
         self.usage.write_all(usage_line.as_bytes()).map_err(io(&upath))?;
         // Usage first: a result row on disk always has its usage row, whenever the process dies.

@@ -29,7 +29,7 @@ use crate::actor::Actor;
 use crate::client::ModelError;
 use crate::episode_loop::{Recorder, run_episode};
 use crate::results::EpisodeResult;
-use crate::run_dir::{RunDir, RunDirError, RunManifest, UsageRow};
+use crate::run_dir::{Reuse, RunDir, RunDirError, RunManifest, UsageRow};
 use praxis_episodes::record::RecordMode;
 
 /// How a run goes.
@@ -41,6 +41,8 @@ pub struct RunOptions {
     pub resume: bool,
     /// Re-run only the errored episodes of an existing run.
     pub retry_errored: bool,
+    /// Write a new run into an existing directory that is not a praxis run (refused otherwise).
+    pub foreign_dir: bool,
     /// Show a progress bar (only drawn when stderr is a terminal).
     pub progress: bool,
     /// What to record of each episode under `episodes/` in the run directory.
@@ -67,6 +69,7 @@ impl RunOptions {
             concurrency: 1,
             resume: false,
             retry_errored: false,
+            foreign_dir: false,
             progress: false,
             record: RecordMode::None,
             env,
@@ -219,7 +222,7 @@ async fn wait_for_server<A: Actor>(actor: &A, wait_secs: u64, error: RunError) -
     if let RunError::ErroredInARow { in_a_row, last, .. } = &error {
         tracing::warn!(
             "{in_a_row} episodes in a row ended errored (the last: {last}) and the model server does not answer: \
-             waiting up to {wait_secs} s for it (--wait-for-server-secs)"
+             waiting up to {wait_secs} s for it"
         );
     }
     loop {
@@ -264,7 +267,11 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     let (actor, pool) = (&run.actor, &run.pool);
     let (pack_name, episodes, manifest, dir) = (run.pack_name, run.episodes, run.manifest, run.dir);
     let (mut run_dir, existing) =
-        RunDir::open(dir, manifest, options.resume || options.retry_errored, options.retry_errored)?;
+        RunDir::open(dir, manifest, Reuse {
+            resume: options.resume || options.retry_errored,
+            retry_errored: options.retry_errored,
+            foreign_dir: options.foreign_dir,
+        })?;
     if existing.repaired {
         tracing::warn!("repaired a torn last line in {}", dir.display());
     }

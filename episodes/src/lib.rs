@@ -6,11 +6,13 @@
 //! (it builds scenes with praxis-envs).
 
 pub mod generate;
+pub mod names;
 pub mod pack;
 pub mod record;
 pub mod validate;
 
 pub use generate::{GenerateConfig, generate_pack};
+pub use names::{NameError, check_name, file_in};
 pub use pack::{Episode, Family, Manifest, Pack, PackError, episode_seed, read_pack, write_pack};
 pub use record::{McapRecorder, Recording, RecordingSink, read_recording};
 pub use validate::{Problem, validate};

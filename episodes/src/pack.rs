@@ -262,6 +262,12 @@ pub fn read_pack(path: &Path) -> Result<Pack, PackError> {
             line: i + 1,
             reason: format!("not a valid episode: {e}"),
         })?;
+        // The id becomes file names in every run of the pack: it must not be able to leave the run directory.
+        crate::names::check_name(&episode.id).map_err(|e| PackError::Line {
+            path: path.to_path_buf(),
+            line: i + 1,
+            reason: format!("episode id {:?} {e}", episode.id),
+        })?;
         episodes.push(episode);
         lines.push(i + 1);
     }
@@ -282,8 +288,17 @@ pub fn read_pack(path: &Path) -> Result<Pack, PackError> {
                 ),
             });
         }
+        crate::names::check_name(&m.name).map_err(|e| PackError::Manifest {
+            path: mpath.clone(),
+            reason: format!("the pack name {:?} {e} (it names run directories)", m.name),
+        })?;
         m
     } else {
+        // A file name's stem is one path component, but may still hold spaces or look-alikes.
+        crate::names::check_name(&name).map_err(|e| PackError::Manifest {
+            path: path.to_path_buf(),
+            reason: format!("the pack name {name:?} (its file name) {e}; rename the file"),
+        })?;
         manifest_for(&name, &episodes, &bytes, None)
     };
     Ok(Pack { path: path.to_path_buf(), manifest, episodes, lines })

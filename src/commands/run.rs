@@ -37,6 +37,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         concurrency: config.concurrency.unwrap_or(MODEL_CONCURRENCY),
         resume: args.resume,
         retry_errored: args.retry_errored,
+        foreign_dir: args.reuse_dir,
         progress: true,
         record: config.record,
         env: envs,
@@ -65,6 +66,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             client.api_key = api_key(config.api_key_env.as_deref());
             client.timeout_secs = config.timeout_secs;
             client.max_retries = config.max_retries;
+            client.max_reply_bytes = config.max_reply_bytes;
             let header = format!(
                 "model {model} via {base_url} ({}), prompt {PROMPT_VERSION} ({}), env {}",
                 config.profile.as_str(),
@@ -171,6 +173,9 @@ fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
     let fix = match &e {
         RunError::Dir(RunDirError::Exists { .. }) => "pass --resume to continue it, or choose another --out".into(),
         RunError::Dir(RunDirError::Conflict(_)) => "for a new run, choose another --out".into(),
+        RunError::Dir(RunDirError::NotARun { .. }) => {
+            "choose a new or empty --out, or pass --reuse-dir to write the run into it anyway".into()
+        }
         RunError::ErroredInARow { .. } => format!("rerun with --retry-errored --out {dir}"),
         RunError::Fatal { .. } => format!("rerun with --resume --out {dir}"),
         _ => return e.into(),

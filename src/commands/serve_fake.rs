@@ -3,12 +3,19 @@
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, Hostile, ReplyShape, ScriptedReply};
 
 use crate::cli::ServeFakeArgs;
 
 pub fn run(args: ServeFakeArgs) -> Result<ExitCode> {
     let mode = match (&args.pack, &args.script) {
+        (None, None) if args.hostile.is_some() => {
+            let name = args.hostile.as_deref().unwrap_or_default();
+            let names: Vec<&str> = Hostile::ALL.iter().map(|h| h.name()).collect();
+            let kind = Hostile::parse(name)
+                .with_context(|| format!("unknown --hostile {name:?}: use one of {}", names.join(", ")))?;
+            FakeMode::Hostile { kind, on_models: args.hostile_models }
+        }
         (Some(pack), None) => {
             let loaded = praxis_episodes::read_pack(pack)?;
             let shape: ReplyShape = serde_json::from_value(serde_json::Value::String(args.shape.clone()))
@@ -21,7 +28,7 @@ pub fn run(args: ServeFakeArgs) -> Result<ExitCode> {
                 .with_context(|| format!("{}: not a list of scripted replies", script.display()))?;
             FakeMode::Scripted { replies, cycle: true }
         }
-        _ => bail!("give exactly one of --pack (oracle answers) or --script (scripted replies)"),
+        _ => bail!("give exactly one of --pack (oracle answers), --script (scripted replies) or --hostile KIND"),
     };
     let faults = Faults { rate: args.fault_rate, latency_ms: args.latency_ms, stall_ms: 2_000 };
     let runtime = tokio::runtime::Runtime::new()?;

@@ -8,6 +8,8 @@
 //! stalls at a fixed rate (decided by hashing episode, step and attempt, so reproducible) on top of a fixed
 //! latency. Every request body is recorded for inspection.
 
+mod hostile;
+
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
@@ -24,6 +26,8 @@ use praxis_episodes::Episode;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use sha2::{Digest, Sha256};
+
+pub use hostile::Hostile;
 
 /// How the oracle's actions are written out, covering the shapes real servers send.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -107,6 +111,13 @@ pub enum FakeMode {
         /// How replies are written.
         shape: ReplyShape,
     },
+    /// A hostile reply to every chat request (and to `GET /models` too with `on_models`).
+    Hostile {
+        /// Which.
+        kind: Hostile,
+        /// Send it for the model list as well (the check a run makes before it starts).
+        on_models: bool,
+    },
 }
 
 /// A request the server received.
@@ -161,6 +172,7 @@ impl FakeModelServer {
             .route("/v1/chat/completions", post(chat))
             .route("/v1/models", get(models))
             .with_state(shared.clone());
+        // Request bodies carry frames (~80 KB each, more with history frames): axum's 2 MB default is kept.
         let listener = tokio::net::TcpListener::bind(("127.0.0.1", port)).await?;
         let addr = listener.local_addr()?;
         let (tx, rx) = tokio::sync::oneshot::channel::<()>();
@@ -193,8 +205,11 @@ impl Drop for FakeModelServer {
     }
 }
 
-async fn models() -> impl IntoResponse {
-    axum::Json(json!({"object": "list", "data": [{"id": "fake", "object": "model"}]}))
+async fn models(State(shared): State<Arc<Shared>>) -> Response {
+    if let FakeMode::Hostile { kind, on_models: true } = shared.mode {
+        return kind.respond();
+    }
+    axum::Json(json!({"object": "list", "data": [{"id": "fake", "object": "model"}]})).into_response()
 }
 
 fn header<'a>(headers: &'a HeaderMap, name: &str) -> Option<&'a str> {
@@ -277,6 +292,7 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
             let status = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
             (status, axum::Json(reply.body)).into_response()
         }
+        FakeMode::Hostile { kind, .. } => kind.respond(),
         FakeMode::Oracle { episodes, shape } => {
             let (Some(id), Some(step)) = (episode, step) else {
                 return (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": "the oracle fake needs x-praxis-episode and x-praxis-step headers"}})))

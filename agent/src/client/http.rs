@@ -27,6 +27,8 @@ pub struct ClientConfig {
     pub backoff_min_ms: u64,
     /// Largest backoff delay, milliseconds.
     pub backoff_max_ms: u64,
+    /// The largest reply body read, bytes: a longer one is abandoned as it streams in, never buffered whole.
+    pub max_reply_bytes: u64,
 }
 
 impl ClientConfig {
@@ -41,6 +43,9 @@ impl ClientConfig {
             max_retries: 6,
             backoff_min_ms: 500,
             backoff_max_ms: 30_000,
+            // 16,384 tokens of text are ~64 KiB, ~400 KiB if every character were JSON-escaped; 4 MiB also holds
+            // the reasoning beside it, and keeps 256 replies in flight under a gigabyte.
+            max_reply_bytes: 4 << 20,
         }
     }
 }
@@ -134,9 +139,10 @@ impl OpenAiClient {
             .and_then(|v| v.to_str().ok())
             .and_then(|v| v.trim().parse::<f64>().ok())
             .map(|s| Duration::from_secs_f64(s.clamp(0.0, 300.0)));
-        let text = match response.text().await {
+        let text = match read_capped(response, self.config.max_reply_bytes).await {
             Ok(t) => t,
-            Err(e) => return Attempt::Retry { why: format!("reading the reply: {}", without_url(e)), after: None },
+            Err(Unread::Transport(why)) => return Attempt::Retry { why, after: None },
+            Err(Unread::Stop(e)) => return Attempt::Stop(e),
         };
         if status.as_u16() == 429 || status.is_server_error() {
             if status.as_u16() == 500 && text.contains("image input is not supported") {
@@ -166,6 +172,39 @@ impl OpenAiClient {
             attempts,
         })
     }
+}
+
+/// Why a reply body was not read.
+enum Unread {
+    /// The connection failed while reading (retried).
+    Transport(String),
+    /// The body is not one to read: too large, or not text (not retried: the server would send it again).
+    Stop(ModelError),
+}
+
+/// The body as text, read chunk by chunk and abandoned as soon as it passes `limit` bytes (a declared length over
+/// it is refused before anything is read), so an endless or huge reply costs at most `limit` bytes of memory.
+async fn read_capped(mut response: reqwest::Response, limit: u64) -> Result<String, Unread> {
+    let too_large = || Unread::Stop(ModelError::ReplyTooLarge { limit_bytes: limit });
+    if response.content_length().is_some_and(|n| n > limit) {
+        return Err(too_large());
+    }
+    let mut body = Vec::new();
+    loop {
+        match response.chunk().await {
+            Ok(Some(chunk)) => {
+                if body.len() as u64 + chunk.len() as u64 > limit {
+                    return Err(too_large());
+                }
+                body.extend_from_slice(&chunk);
+            }
+            Ok(None) => break,
+            Err(e) => return Err(Unread::Transport(format!("reading the reply: {}", without_url(e)))),
+        }
+    }
+    String::from_utf8(body).map_err(|e| {
+        Unread::Stop(ModelError::BadReply(format!("the reply is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+    })
 }
 
 /// `GET /models`'s reply; only the ids are read.
@@ -228,9 +267,12 @@ impl OpenAiClient {
             Err(e) => return Attempt::Retry { why: without_url(e), after: None },
         };
         let status = response.status();
-        let text = match response.text().await {
+        let text = match read_capped(response, self.config.max_reply_bytes).await {
             Ok(t) => t,
-            Err(e) => return Attempt::Retry { why: format!("reading the reply: {}", without_url(e)), after: None },
+            Err(Unread::Transport(why)) => return Attempt::Retry { why, after: None },
+            // A list that is not text is no usable list: the first request will tell.
+            Err(Unread::Stop(ModelError::BadReply(_))) => return Attempt::Done(None),
+            Err(Unread::Stop(e)) => return Attempt::Stop(e),
         };
         if status.as_u16() == 429 || status.is_server_error() {
             return Attempt::Retry { why: format!("HTTP {status}: {}", snippet(&text)), after: None };

@@ -45,7 +45,7 @@ pub struct Sampling {
 }
 
 impl Default for Sampling {
-    /// The seed report's decoding: temperature 0.7, top-p 0.95, top-k 20, 16,384 tokens, thinking on.
+    /// The Capek 0.5 report's decoding: temperature 0.7, top-p 0.95, top-k 20, 16,384 tokens, thinking on.
     fn default() -> Self {
         Self {
             temperature: 0.7,
@@ -152,6 +152,12 @@ pub enum ModelError {
         attempts: u32,
         /// The last failure.
         last: String,
+    },
+    /// The reply body passed the size limit; it was abandoned unread (not retried: it would come again).
+    #[error("the model server's reply passed {limit_bytes} bytes and was abandoned")]
+    ReplyTooLarge {
+        /// The limit, bytes.
+        limit_bytes: u64,
     },
     /// The reply was not a chat completion.
     #[error("the model server's reply is not a chat completion: {0}")]

@@ -1,5 +1,5 @@
-//! Calls written as text: `navigate(forward, 2)`, `interact_pixel("activate", x=500, y=440)`, and the seed's
-//! rollout form `navigate forward, 2` / `interact_pixel activate(500,440)` / `report success`.
+//! Calls written as text: `navigate(forward, 2)`, `interact_pixel("activate", x=500, y=440)`, and the Capek 0.5
+//! report's rollout form `navigate forward, 2` / `interact_pixel activate(500,440)` / `report success`.
 
 use serde_json::Value;
 
@@ -8,7 +8,7 @@ use super::{Args, RawCall};
 
 /// Every call in `text`, in order; `None` when there is none.
 ///
-/// A name followed by `(` is a call anywhere in the text. A name followed by a bare word (the seed's form) is a
+/// A name followed by `(` is a call anywhere in the text. A name followed by a bare word (the Capek 0.5 report's form) is a
 /// call only at the start of a line, so prose that mentions "report" or "navigate" is not taken for a call.
 pub(crate) fn find_calls(text: &str) -> Option<Vec<RawCall>> {
     let lower = text.to_ascii_lowercase(); // same byte offsets as `text`

@@ -2,7 +2,7 @@
 //!
 //! Models answer in many shapes: native `tool_calls`; Hermes `<tool_call>{json}</tool_call>` text (Qwen2.5/Qwen3
 //! with the server's tool parser off); the Qwen3.5 XML form `<tool_call><function=NAME><parameter=K>V</parameter>`;
-//! call text (`navigate(forward, 2)`, the seed's rollout form `interact_pixel activate(500,440)`); and JSON, bare or
+//! call text (`navigate(forward, 2)`, the Capek 0.5 report's rollout form `interact_pixel activate(500,440)`); and JSON, bare or
 //! fenced. Thinking (`<think>…</think>`, or a reply that only holds the closing tag because the template opened it)
 //! is removed first, then an `<answer>…</answer>` wrapper. The forms are tried in that order and the first one that
 //! yields a call wins. A reply without a valid action is a typed [`ReplyError`] carrying the raw text; it is never

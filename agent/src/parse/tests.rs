@@ -57,7 +57,7 @@ fn table_of_valid_replies() {
         ("report(failure)", vec![rep(S::Failure)]),
         ("report(success, \"yes\")", vec![ans(S::Success, "yes")]),
         ("report(status=\"success\", answer=\"no\")", vec![ans(S::Success, "no")]),
-        // the seed's rollout form
+        // the Capek 0.5 report's rollout form
         ("navigate forward, 2", vec![nav(D::Forward, 2)]),
         ("report success", vec![rep(S::Success)]),
         ("Action: navigate turn_right, 3", vec![nav(D::TurnRight, 3)]),

@@ -7,7 +7,7 @@
 //! (success when the goal holds at the end, failure when it does not or cannot); unlike B it credits an honest
 //! "failure" on a feasible episode the agent did not finish, so it can exceed B. **SPL-B**: B weighted by
 //! efficiency, B × min(1, oracle steps / steps), as SPL weights navigation success by path length; it is at most
-//! B by construction. Neither is VIGIL's primary "Score", whose formula is not public (the seed report's table
+//! B by construction. Neither is VIGIL's primary "Score", whose formula is not public (the Capek 0.5 report's VIGIL table
 //! gives it above B for five of six models, so it is not an efficiency-weighted B).
 
 mod aggregate;

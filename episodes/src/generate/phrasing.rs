@@ -27,7 +27,7 @@ pub const ASK_OPEN: &[&str] =
 /// State verification, on.
 pub const ASK_ON: &[&str] =
     &["Is the {t} switched on? Report yes or no.", "Check whether the {t} is on, and answer yes or no."];
-/// Search-and-interact prefixes (the seed's own example: "Find the toaster, turn it on, then report success").
+/// Search-and-interact prefixes (the Capek 0.5 report's own example: "Find the toaster, turn it on, then report success").
 pub const FIND_TURN_ON: &[&str] =
     &["Find the {t}, turn it on, then report success.", "Search the house for the {t} and switch it on."];
 /// Search and switch off.

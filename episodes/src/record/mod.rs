@@ -46,8 +46,16 @@ pub enum RecordError {
         /// What failed.
         message: String,
     },
+    /// An episode id that cannot be a file name (packs are checked when read; this is the last guard).
+    #[error("episode id {id:?} {why}")]
+    Name {
+        /// The id.
+        id: String,
+        /// The rule it breaks.
+        why: crate::names::NameError,
+    },
     /// Rerun recording was asked for, but this build has no Rerun support.
-    #[error("--record mcap+rerun needs Rerun support: rebuild with `cargo build --features rerun`")]
+    #[error("recording as mcap+rerun needs Rerun support: rebuild with `cargo build --features rerun`")]
     RerunNotBuilt,
     /// A message does not match its schema.
     #[error("{path}: message on {topic} at step {step}: {message}")]

@@ -52,14 +52,18 @@ impl RecordMode {
 
     /// Opens the sinks for one episode in `dir` (which must exist); `None` when nothing is recorded.
     pub fn open(self, dir: &Path, episode_id: &str) -> Result<Option<Box<dyn RecordingSink>>, RecordError> {
-        let mcap = || McapRecorder::create(&dir.join(format!("{episode_id}.mcap")));
+        let file = |ext: &str| {
+            crate::names::file_in(dir, episode_id, ext)
+                .map_err(|why| RecordError::Name { id: episode_id.to_string(), why })
+        };
+        let mcap = || McapRecorder::create(&file("mcap")?);
         match self {
             Self::None => Ok(None),
             Self::Mcap => Ok(Some(Box::new(mcap()?))),
             Self::McapRerun => {
                 #[cfg(feature = "rerun")]
                 {
-                    let rrd = super::RerunRecorder::create(&dir.join(format!("{episode_id}.rrd")), episode_id)?;
+                    let rrd = super::RerunRecorder::create(&file("rrd")?, episode_id)?;
                     Ok(Some(Box::new(Tee(vec![Box::new(mcap()?), Box::new(rrd)]))))
                 }
                 #[cfg(not(feature = "rerun"))]
