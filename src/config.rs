@@ -205,4 +205,33 @@ mod tests {
             (RecordMode::McapRerun, ServerProfile::Llamacpp, Some(PolicyKind::Oracle))
         );
     }
+
+    /// A real config file, damaged the ways files get damaged: the reader ends in a config or an error naming the
+    /// file, never a panic (`PROPTEST_CASES` for a long pass).
+    const REAL: &str = "model_url = \"http://localhost:8000/v1\"\nmodel = \"capek-0.5\"\nprofile = \"vllm\"\n\
+        concurrency = 64\nfeedback = true\nrecord = \"mcap\"\nlog_frames = \"2:70\"\n[sampling]\ntemperature = 0.6\n\
+        top_k = 20\nstop = [\"</s>\"]\n";
+
+    proptest::proptest! {
+        #[test]
+        fn the_toml_reader_takes_any_text(
+            cut in 0..REAL.len(),
+            flips in proptest::collection::vec((0..REAL.len(), 0u8..7), 0..8),
+            junk in "\\PC{0,40}",
+        ) {
+            let mut bytes = REAL.as_bytes()[..cut].to_vec();
+            bytes.extend_from_slice(junk.as_bytes());
+            bytes.extend_from_slice(&REAL.as_bytes()[cut..]);
+            for (at, bit) in flips {
+                if let Some(b) = bytes.get_mut(at) {
+                    *b ^= 1 << bit;
+                }
+            }
+            let text = String::from_utf8_lossy(&bytes);
+            if let Ok(config) = toml::from_str::<RunConfig>(&text) {
+                // A config that reads also resolves with flags over it.
+                let _ = serde_json::to_value(&config).map(serde_json::from_value::<RunConfig>);
+            }
+        }
+    }
 }

@@ -46,15 +46,28 @@ fn pack_validate_refuses_an_id_that_climbs_out_and_names_its_line() {
     let out = praxis().args(["pack", "validate"]).arg(&pack).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{stderr}");
-    assert!(stderr.contains("shared.jsonl:1:") && stderr.contains("../../escaped") && stderr.contains("'/'"), "{stderr}");
+    assert!(
+        stderr.contains("shared.jsonl:1:") && stderr.contains("../../escaped") && stderr.contains("'/'"),
+        "{stderr}"
+    );
 }
 
 #[test]
 fn no_usual_escape_writes_anything_outside_the_run_directory() {
     let long = "a".repeat(300);
     let escapes = [
-        "..", "../../escaped", "/tmp/absolute", "a\u{0}b", "a/b", "a\\b", ".hidden", &long, "PG\u{2215}000",
-        "\u{ff0e}\u{ff0e}", "-rf", "tab\there",
+        "..",
+        "../../escaped",
+        "/tmp/absolute",
+        "a\u{0}b",
+        "a/b",
+        "a\\b",
+        ".hidden",
+        &long,
+        "PG\u{2215}000",
+        "\u{ff0e}\u{ff0e}",
+        "-rf",
+        "tab\there",
     ];
     for id in escapes {
         let sandbox = tempfile::tempdir().unwrap();
@@ -73,9 +86,8 @@ fn no_usual_escape_writes_anything_outside_the_run_directory() {
 fn against(kind: Hostile, on_models: bool) -> Result<RunReport, RunError> {
     let runtime = tokio::runtime::Runtime::new().unwrap();
     runtime.block_on(async {
-        let server = FakeModelServer::start(FakeMode::Hostile { kind, on_models }, Faults::default(), 0, false)
-            .await
-            .unwrap();
+        let server =
+            FakeModelServer::start(FakeMode::Hostile { kind, on_models }, Faults::default(), 0, false).await.unwrap();
         let mut cc = ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm);
         (cc.timeout_secs, cc.max_retries) = (2.0, 0);
         let client = Arc::new(OpenAiClient::new(cc).unwrap());
@@ -116,18 +128,14 @@ fn hostile_bodies_end_each_episode_errored_with_the_reason() {
 }
 
 #[test]
-fn hostile_calls_are_invalid_steps_or_one_action() {
-    for kind in [Hostile::NanArguments, Hostile::HugeNumbers] {
+fn hostile_calls_are_invalid_steps() {
+    // Thousands of calls in one reply are refused before any is built (MAX_CALLS_PER_REPLY), as NaN and huge
+    // numbers are: each reply is an invalid step, and the actor gives up after two in a row.
+    for kind in [Hostile::NanArguments, Hostile::HugeNumbers, Hostile::ManyToolCalls { count: 5_000 }] {
         let report = against(kind, false).unwrap();
         for r in &report.results {
             assert!(r.error.is_none() && r.invalid_actions == r.steps && r.steps == 2, "{kind:?}: {r:?}");
         }
-    }
-    // Thousands of calls in one reply: without --plan only the first is executed, one step per reply.
-    let report = against(Hostile::ManyToolCalls { count: 5_000 }, false).unwrap();
-    for r in &report.results {
-        let budget = house_mini().episodes.iter().find(|e| e.id == r.id).unwrap().max_steps;
-        assert!(r.error.is_none() && r.steps == budget && r.invalid_actions == 0, "{r:?}");
     }
 }
 

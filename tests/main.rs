@@ -11,6 +11,7 @@ mod packs;
 mod policy_runs;
 #[cfg(feature = "python")]
 mod python_bridge;
+mod readers_fuzz;
 mod recordings;
 #[cfg(feature = "rerun")]
 mod rerun_replay;

@@ -289,7 +289,12 @@ fn read_rows<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<(Vec<T>, bool)
 /// is left out (its line number is returned), any other line that is not a row is an error naming it.
 pub fn read_results(path: &Path) -> Result<(Vec<EpisodeResult>, Option<usize>), RunDirError> {
     let text = std::fs::read_to_string(path).map_err(io(path))?;
-    let parsed = parse_rows(&text);
+    parse_results(path, &text)
+}
+
+/// [`read_results`] of text already read (`path` names it in errors).
+pub fn parse_results(path: &Path, text: &str) -> Result<(Vec<EpisodeResult>, Option<usize>), RunDirError> {
+    let parsed = parse_rows(text);
     let mut rows = parsed.rows;
     let Some((line, why)) = parsed.stopped_at else { return Ok((rows, None)) };
     let rest = &text[parsed.good_len..];

@@ -266,12 +266,15 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     let started = Instant::now();
     let (actor, pool) = (&run.actor, &run.pool);
     let (pack_name, episodes, manifest, dir) = (run.pack_name, run.episodes, run.manifest, run.dir);
-    let (mut run_dir, existing) =
-        RunDir::open(dir, manifest, Reuse {
+    let (mut run_dir, existing) = RunDir::open(
+        dir,
+        manifest,
+        Reuse {
             resume: options.resume || options.retry_errored,
             retry_errored: options.retry_errored,
             foreign_dir: options.foreign_dir,
-        })?;
+        },
+    )?;
     if existing.repaired {
         tracing::warn!("repaired a torn last line in {}", dir.display());
     }

@@ -61,8 +61,22 @@ mod tests {
         }
         let long = "a".repeat(MAX_NAME_BYTES + 1);
         for bad in [
-            "", "..", ".", "../../escaped", "/etc/passwd", "a/b", "a\\b", "a\0b", ".hidden", "-rf", "PG 000",
-            "PG\u{2010}000", "\u{ff0f}etc", "C:\\x", &long, "x\n",
+            "",
+            "..",
+            ".",
+            "../../escaped",
+            "/etc/passwd",
+            "a/b",
+            "a\\b",
+            "a\0b",
+            ".hidden",
+            "-rf",
+            "PG 000",
+            "PG\u{2010}000",
+            "\u{ff0f}etc",
+            "C:\\x",
+            &long,
+            "x\n",
         ] {
             assert!(check_name(bad).is_err(), "{bad:?} must be refused");
             assert!(file_in(Path::new("/run"), bad, "mcap").is_err());

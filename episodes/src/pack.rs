@@ -246,31 +246,7 @@ pub fn write_pack(
 /// manifest checked against the file's hash.
 pub fn read_pack(path: &Path) -> Result<Pack, PackError> {
     let bytes = std::fs::read(path).map_err(|source| PackError::Io { path: path.to_path_buf(), source })?;
-    let text = String::from_utf8(bytes.clone()).map_err(|e| PackError::Line {
-        path: path.to_path_buf(),
-        line: 1 + bytes[..e.utf8_error().valid_up_to()].iter().filter(|b| **b == b'\n').count(),
-        reason: "not valid UTF-8".into(),
-    })?;
-    let mut episodes = Vec::new();
-    let mut lines = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let episode: Episode = serde_json::from_str(line).map_err(|e| PackError::Line {
-            path: path.to_path_buf(),
-            line: i + 1,
-            reason: format!("not a valid episode: {e}"),
-        })?;
-        // The id becomes file names in every run of the pack: it must not be able to leave the run directory.
-        crate::names::check_name(&episode.id).map_err(|e| PackError::Line {
-            path: path.to_path_buf(),
-            line: i + 1,
-            reason: format!("episode id {:?} {e}", episode.id),
-        })?;
-        episodes.push(episode);
-        lines.push(i + 1);
-    }
+    let (episodes, lines) = parse_episodes(path, &bytes)?;
     let mpath = manifest_path(path);
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let manifest = if mpath.exists() {
@@ -302,6 +278,36 @@ pub fn read_pack(path: &Path) -> Result<Pack, PackError> {
         manifest_for(&name, &episodes, &bytes, None)
     };
     Ok(Pack { path: path.to_path_buf(), manifest, episodes, lines })
+}
+
+/// The episodes of a pack's bytes and the 1-based line of each (`path` names them in errors): every line parsed
+/// and its id checked, the first bad line reported with its number.
+pub fn parse_episodes(path: &Path, bytes: &[u8]) -> Result<(Vec<Episode>, Vec<usize>), PackError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| PackError::Line {
+        path: path.to_path_buf(),
+        line: 1 + bytes[..e.valid_up_to()].iter().filter(|b| **b == b'\n').count(),
+        reason: "not valid UTF-8".into(),
+    })?;
+    let mut episodes = Vec::new();
+    let mut lines = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let episode: Episode = serde_json::from_str(line).map_err(|e| PackError::Line {
+            path: path.to_path_buf(),
+            line: i + 1,
+            reason: format!("not a valid episode: {e}"),
+        })?;
+        crate::names::check_name(&episode.id).map_err(|e| PackError::Line {
+            path: path.to_path_buf(),
+            line: i + 1,
+            reason: format!("episode id {:?} {e}", episode.id),
+        })?;
+        episodes.push(episode);
+        lines.push(i + 1);
+    }
+    Ok((episodes, lines))
 }
 
 /// The seed of an episode: derived from the pack name and episode id only, so it never depends on run order.

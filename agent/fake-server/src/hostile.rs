@@ -107,12 +107,10 @@ impl Hostile {
                 json_response(Body::from_stream(body))
             }
             Hostile::InvalidUtf8 => json_response(Body::from(vec![b'{', 0xff, 0xfe, b'"', 0xc3, b'}'])),
-            Hostile::WrongContentType => (
-                StatusCode::OK,
-                [(header::CONTENT_TYPE, "text/html")],
-                "<html><body><h1>It works!</h1></body></html>",
-            )
-                .into_response(),
+            Hostile::WrongContentType => {
+                (StatusCode::OK, [(header::CONTENT_TYPE, "text/html")], "<html><body><h1>It works!</h1></body></html>")
+                    .into_response()
+            }
             Hostile::DeepNesting { depth } => {
                 let mut text = String::with_capacity(depth * 2 + 64);
                 text.push_str("{\"choices\":[{\"message\":{\"content\":");

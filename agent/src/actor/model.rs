@@ -44,6 +44,24 @@ impl Default for ModelSettings {
     }
 }
 
+/// The most of one reply's text (or reasoning) a step's trace and recording keep, bytes.
+pub const KEPT_REPLY_BYTES: usize = 256 << 10;
+
+/// `text` as the trace keeps it: whole up to [`KEPT_REPLY_BYTES`], else its start and a note of its length. A
+/// trace is held until its episode ends, and 64 episodes of 40 steps of 4 MiB replies would be 10 GB.
+fn kept(mut text: String) -> String {
+    if text.len() > KEPT_REPLY_BYTES {
+        let total = text.len();
+        let mut cut = KEPT_REPLY_BYTES;
+        while !text.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        text.truncate(cut);
+        text.push_str(&format!("\n[praxis kept the first {cut} of {total} bytes of this reply]"));
+    }
+    text
+}
+
 /// A model behind `C`, with its settings and the identity the manifest records.
 pub struct ModelActor<C> {
     client: Arc<C>,
@@ -161,8 +179,8 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             Ok(parsed) => {
                 self.unusable_in_a_row = 0;
                 self.reply_error = None;
-                call.raw_reply = Some(crate::parse::raw_text(&reply.message));
-                call.reasoning = parsed.reasoning;
+                call.raw_reply = Some(kept(crate::parse::raw_text(&reply.message)));
+                call.reasoning = parsed.reasoning.map(kept);
                 let mut actions = parsed.actions;
                 if !settings.plan_mode {
                     actions.truncate(1);
@@ -175,8 +193,8 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
                 } else {
                     e.kind.to_string()
                 };
-                call.raw_reply = Some(e.raw);
-                call.reasoning = reply.message.reasoning_field().map(str::to_string);
+                call.raw_reply = Some(kept(e.raw));
+                call.reasoning = reply.message.reasoning_field().map(|r| kept(r.to_string()));
                 self.history.push(PastStep {
                     action: format!("(unusable reply: {why})"),
                     valid: false,

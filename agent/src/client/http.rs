@@ -189,21 +189,30 @@ async fn read_capped(mut response: reqwest::Response, limit: u64) -> Result<Stri
     if response.content_length().is_some_and(|n| n > limit) {
         return Err(too_large());
     }
-    let mut body = Vec::new();
+    // Chunks are kept as they came and joined once at the end: a growing buffer would double past the limit.
+    let (mut chunks, mut total) = (Vec::new(), 0u64);
     loop {
         match response.chunk().await {
             Ok(Some(chunk)) => {
-                if body.len() as u64 + chunk.len() as u64 > limit {
+                total += chunk.len() as u64;
+                if total > limit {
                     return Err(too_large());
                 }
-                body.extend_from_slice(&chunk);
+                chunks.push(chunk);
             }
             Ok(None) => break,
             Err(e) => return Err(Unread::Transport(format!("reading the reply: {}", without_url(e)))),
         }
     }
+    let mut body = Vec::with_capacity(total as usize);
+    for chunk in chunks {
+        body.extend_from_slice(&chunk);
+    }
     String::from_utf8(body).map_err(|e| {
-        Unread::Stop(ModelError::BadReply(format!("the reply is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+        Unread::Stop(ModelError::BadReply(format!(
+            "the reply is not UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to()
+        )))
     })
 }
 

@@ -55,6 +55,12 @@ pub enum ReplyErrorKind {
     /// Nothing that looks like a call.
     #[error("no function call found: call exactly one of navigate, interact_pixel, report")]
     NoCall,
+    /// More calls than one reply may hold ([`MAX_CALLS_PER_REPLY`]).
+    #[error("{count} function calls in one reply: call one (or, in a plan, at most {MAX_CALLS_PER_REPLY})")]
+    TooManyCalls {
+        /// How many the reply held.
+        count: usize,
+    },
     /// A call to a function that does not exist.
     #[error("unknown function {name:?}: use navigate, interact_pixel or report")]
     UnknownFunction {
@@ -101,6 +107,10 @@ pub enum ReplyErrorKind {
     },
 }
 
+/// The most calls one reply may hold: a plan of EmbodiedBench's length fits many times over, while a reply with
+/// thousands (a broken or hostile server) is refused before each is built and executed.
+pub const MAX_CALLS_PER_REPLY: usize = 64;
+
 /// A reply without a valid action: why, and the raw text the model sent (for the step trace).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error, Serialize, Deserialize)]
 #[error("{kind}")]
@@ -126,6 +136,9 @@ pub fn parse_reply(message: &AssistantMessage, limits: &ActionLimits) -> Result<
     let raw = raw_text(message);
     let fail = |kind| ReplyError { kind, raw: raw.clone() };
 
+    if message.tool_calls.len() > MAX_CALLS_PER_REPLY {
+        return Err(fail(ReplyErrorKind::TooManyCalls { count: message.tool_calls.len() }));
+    }
     if !message.tool_calls.is_empty() {
         let calls: Vec<RawCall> = message
             .tool_calls
@@ -154,6 +167,9 @@ pub fn parse_reply(message: &AssistantMessage, limits: &ActionLimits) -> Result<
     let Some((calls, source)) = found else {
         return Err(fail(ReplyErrorKind::NoCall));
     };
+    if calls.len() > MAX_CALLS_PER_REPLY {
+        return Err(fail(ReplyErrorKind::TooManyCalls { count: calls.len() }));
+    }
     let actions = build::build_all(&calls, limits).map_err(fail)?;
     Ok(ParsedReply { actions, reasoning, source })
 }

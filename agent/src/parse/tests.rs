@@ -314,3 +314,15 @@ proptest! {
         prop_assert_eq!(parse_reply(&AssistantMessage::text(&b.to_string()), &limits).unwrap().actions, vec![b]);
     }
 }
+
+#[test]
+fn too_many_calls_in_one_reply_are_refused_before_any_is_built() {
+    let many: Vec<(&str, &str)> =
+        vec![("navigate", r#"{"direction": "forward", "steps": 1}"#); MAX_CALLS_PER_REPLY + 1];
+    let err = parse_reply(&tools(&many), &ActionLimits::default()).unwrap_err();
+    assert_eq!(err.kind, ReplyErrorKind::TooManyCalls { count: MAX_CALLS_PER_REPLY + 1 });
+    let most = &many[..MAX_CALLS_PER_REPLY];
+    assert_eq!(parse_reply(&tools(most), &ActionLimits::default()).unwrap().actions.len(), MAX_CALLS_PER_REPLY);
+    let as_text = "navigate(forward, 1) ".repeat(MAX_CALLS_PER_REPLY + 1);
+    assert_eq!(text(&as_text), Err(ReplyErrorKind::TooManyCalls { count: MAX_CALLS_PER_REPLY + 1 }));
+}

@@ -28,7 +28,9 @@ fn an_existing_run_is_refused_without_resume_and_with_other_settings() {
     d.write_episode(&row("PG-000", false), &usage("PG-000"), &[]).unwrap();
     let before = std::fs::read(dir.path().join("results.jsonl")).unwrap();
     assert!(matches!(RunDir::open(dir.path(), &manifest("oracle"), Reuse::default()), Err(RunDirError::Exists { .. })));
-    let Err(RunDirError::Conflict(why)) = RunDir::open(dir.path(), &manifest("random"), Reuse { resume: true, ..Reuse::default() }) else {
+    let Err(RunDirError::Conflict(why)) =
+        RunDir::open(dir.path(), &manifest("random"), Reuse { resume: true, ..Reuse::default() })
+    else {
         panic!("another actor must be refused")
     };
     assert!(why.contains("actor.policy: \"oracle\" in the run, \"random\" now"), "{why}");
@@ -46,11 +48,14 @@ fn a_torn_last_line_is_cut_and_retry_errored_drops_errored_rows() {
     let mut text = std::fs::read_to_string(&path).unwrap();
     text.push_str("{\"id\":\"PG-0"); // a write the process died in
     std::fs::write(&path, &text).unwrap();
-    let (_, existing) = RunDir::open(dir.path(), &manifest("oracle"), Reuse { resume: true, ..Reuse::default() }).unwrap();
+    let (_, existing) =
+        RunDir::open(dir.path(), &manifest("oracle"), Reuse { resume: true, ..Reuse::default() }).unwrap();
     assert!(existing.repaired);
     assert_eq!(existing.results.keys().collect::<Vec<_>>(), ["PG-000", "PG-001"]);
     assert!(std::fs::read_to_string(&path).unwrap().ends_with("}\n"), "the torn line is gone from the file");
-    let (_, existing) = RunDir::open(dir.path(), &manifest("oracle"), Reuse { resume: true, retry_errored: true, ..Reuse::default() }).unwrap();
+    let (_, existing) =
+        RunDir::open(dir.path(), &manifest("oracle"), Reuse { resume: true, retry_errored: true, ..Reuse::default() })
+            .unwrap();
     assert_eq!(existing.results.keys().collect::<Vec<_>>(), ["PG-000"], "the errored one runs again");
     assert_eq!(std::fs::read_to_string(&path).unwrap().lines().count(), 1);
 }

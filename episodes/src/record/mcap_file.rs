@@ -148,7 +148,65 @@ impl Drop for McapRecorder {
 /// Reads a recording back. A file cut short (the process died) yields every step up to its last full one.
 pub fn read_recording(path: &Path) -> Result<Recording, RecordError> {
     let bytes = std::fs::read(path).map_err(|source| RecordError::Io { path: path.to_path_buf(), source })?;
-    let stream = mcap::MessageStream::new(&bytes)
+    recording_from_bytes(path, &bytes)
+}
+
+/// [`read_recording`] of bytes already read (`path` names them in errors).
+///
+/// The file's chunk structure is checked first: the mcap crate (0.26, the newest) panics, or in a release build
+/// wraps a length and reads on past the chunk, when a record inside a chunk claims more bytes than the chunk has
+/// (found by this crate's fuzz tests). A panic the check does not foresee is caught and reported as an error.
+pub fn recording_from_bytes(path: &Path, bytes: &[u8]) -> Result<Recording, RecordError> {
+    let malformed = |message: String| RecordError::Mcap { path: path.to_path_buf(), message };
+    check_chunks(bytes).map_err(malformed)?;
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| parse_recording(path, bytes)))
+        .map_err(|_| malformed("the MCAP reader failed on a malformed file".into()))?
+}
+
+/// Walks the top-level records and, inside each chunk, the records it holds: every length must fit in what holds
+/// it. A record cut off at the end of the file is allowed (a recording whose process was killed ends that way).
+fn check_chunks(bytes: &[u8]) -> Result<(), String> {
+    const MAGIC: usize = 8;
+    const CHUNK: u8 = 0x06;
+    let u64_at = |b: &[u8], at: usize| b.get(at..at + 8).map(|s| u64::from_le_bytes(s.try_into().unwrap_or([0; 8])));
+    let u32_at = |b: &[u8], at: usize| b.get(at..at + 4).map(|s| u32::from_le_bytes(s.try_into().unwrap_or([0; 4])));
+    let mut pos = MAGIC;
+    while pos + 9 <= bytes.len() {
+        let opcode = bytes[pos];
+        let Some(len) = u64_at(bytes, pos + 1) else { break };
+        let Some(body) = usize::try_from(len).ok().and_then(|l| bytes.get(pos + 9..(pos + 9).checked_add(l)?)) else {
+            break; // cut off: the reader stops there too
+        };
+        if opcode == CHUNK {
+            // start time, end time, uncompressed size (8 each), uncompressed CRC (4), compression (string), records.
+            let bad = |what: &str| format!("the chunk at byte {pos} {what}");
+            let clen = u32_at(body, 28).ok_or_else(|| bad("is too short"))? as usize;
+            let compression = body.get(32..32 + clen).ok_or_else(|| bad("has a compression name past its end"))?;
+            if !compression.is_empty() {
+                return Err(bad("is compressed: praxis writes and reads uncompressed recordings"));
+            }
+            let rlen = u64_at(body, 32 + clen).ok_or_else(|| bad("is too short"))?;
+            let records = usize::try_from(rlen)
+                .ok()
+                .and_then(|r| body.get(40 + clen..(40 + clen).checked_add(r)?))
+                .ok_or_else(|| bad("claims more records than it holds"))?;
+            let mut at = 0;
+            while at < records.len() {
+                let inner = u64_at(records, at + 1).ok_or_else(|| bad("ends inside a record's header"))?;
+                let fits = usize::try_from(inner).ok().is_some_and(|l| l <= records.len() - at - 9);
+                if !fits {
+                    return Err(bad(&format!("holds a record at offset {at} that runs past the chunk")));
+                }
+                at += 9 + inner as usize;
+            }
+        }
+        pos += 9 + body.len();
+    }
+    Ok(())
+}
+
+fn parse_recording(path: &Path, bytes: &[u8]) -> Result<Recording, RecordError> {
+    let stream = mcap::MessageStream::new(bytes)
         .map_err(|e| RecordError::Mcap { path: path.to_path_buf(), message: e.to_string() })?;
     let mut header: Option<EpisodeHeader> = None;
     let mut summary = None;

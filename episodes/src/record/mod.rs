@@ -13,7 +13,7 @@ mod mode;
 mod rerun_file;
 mod types;
 
-pub use mcap_file::{McapRecorder, read_recording};
+pub use mcap_file::{McapRecorder, read_recording, recording_from_bytes};
 pub use mode::{RecordMode, Tee};
 #[cfg(feature = "rerun")]
 pub use rerun_file::{RerunRecorder, write_rrd};
