@@ -46,6 +46,12 @@ pub enum Command {
         /// The run directory.
         run_dir: PathBuf,
     },
+    /// Join the shards of a sharded run (praxis run --shard) into its run directory: results in pack order, the
+    /// manifest, the summaries recomputed from every episode. Exit 3 naming the shards still missing.
+    Merge {
+        /// The run directory the shards share.
+        run_dir: PathBuf,
+    },
     /// Print a run's per-family table from its results.jsonl: a run still going, stopped or finished.
     Summary {
         /// The run directory (or its results.jsonl).
@@ -168,6 +174,11 @@ pub struct RunArgs {
     /// Write a new run into --out even though it holds other files and no praxis run (refused otherwise).
     #[arg(long)]
     pub reuse_dir: bool,
+    /// Run shard I of N (I/N, 0 <= I < N) of the pack into --out/shards/I-of-N/, or `auto`: from PRAXIS_SHARD,
+    /// a Kubernetes Indexed Job (JOB_COMPLETION_INDEX, PRAXIS_NUM_SHARDS) or a Slurm array (SLURM_ARRAY_TASK_ID,
+    /// SLURM_ARRAY_TASK_COUNT). A complete shard exits 0 at once; a restarted one resumes. Join with praxis merge.
+    #[arg(long, value_name = "I/N|auto")]
+    pub shard: Option<String>,
     /// The settings.
     #[command(flatten)]
     pub settings: RunFlags,

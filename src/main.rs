@@ -14,7 +14,9 @@ fn main() -> std::process::ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::from(2)
+            // Engines requeue on one status and give up on the other (see commands::EXIT_RETRY).
+            let retry = e.downcast_ref::<commands::Retryable>().is_some();
+            std::process::ExitCode::from(if retry { commands::EXIT_RETRY } else { 2 })
         }
     }
 }

@@ -16,3 +16,4 @@ mod recordings;
 #[cfg(feature = "rerun")]
 mod rerun_replay;
 mod server_outages;
+mod sharding;

@@ -262,7 +262,7 @@ fn errored_runs_exit_nonzero_and_say_how_to_continue() {
 
     let stopped = run("stopped", &[]);
     let stderr = String::from_utf8_lossy(&stopped.stderr);
-    assert_eq!(stopped.status.code(), Some(2), "{stderr}");
+    assert_eq!(stopped.status.code(), Some(3), "an outage is worth retrying: {stderr}");
     assert!(stderr.contains("8 episodes in a row ended errored") && stderr.contains("HTTP 503"), "{stderr}");
     let written = lines(&dir.path().join("stopped/results.jsonl")).len();
     assert!((8..25).contains(&written), "stopped at the eighth, keeping any that finished meanwhile: {written}");

@@ -24,6 +24,7 @@ pub mod results;
 pub mod run_dir;
 pub mod runner;
 pub mod score;
+pub mod shards;
 
 pub use message::AssistantMessage;
 pub use parse::{CallSource, ParsedReply, ReplyError, ReplyErrorKind, parse_reply};

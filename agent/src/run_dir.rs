@@ -46,7 +46,24 @@ pub struct RunManifest {
     /// change between invocations without changing a result.
     #[serde(default)]
     pub config: serde_json::Value,
-    /// Episode ids selected for this run, in pack order.
+    /// Episode ids selected for this run, in pack order (for a shard, those of the whole run).
+    pub episodes: Vec<String>,
+    /// The shard this directory is an attempt of, for a sharded run (see [`crate::shards`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardEntry>,
+    /// The attempt's name, for a sharded run; not compared (each attempt has its own).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attempt: Option<String>,
+}
+
+/// One shard of a run, as its attempts' manifests record it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardEntry {
+    /// 0-based index.
+    pub index: u32,
+    /// Shard count.
+    pub count: u32,
+    /// The shard's episode ids, in pack order.
     pub episodes: Vec<String>,
 }
 
@@ -64,6 +81,8 @@ impl RunManifest {
             jpeg_encoder: praxis_frames::jpeg_encoder_name().to_string(),
             config: serde_json::Value::Null,
             episodes: episodes.iter().map(|e| e.id.clone()).collect(),
+            shard: None,
+            attempt: None,
         }
     }
 
@@ -80,13 +99,14 @@ impl RunManifest {
     }
 
     /// Every field that differs from `other`'s, as `path: value in this run, value now`, nested fields by their
-    /// dotted path; `config` is left out (see the type's docs).
+    /// dotted path; `config` and `attempt` are left out (see the type's docs).
     pub fn differences(&self, other: &RunManifest) -> Vec<String> {
         let mut out = Vec::new();
         if let (Ok(mut a), Ok(mut b)) = (serde_json::to_value(self), serde_json::to_value(other)) {
             for v in [&mut a, &mut b] {
                 if let Some(m) = v.as_object_mut() {
                     m.remove("config");
+                    m.remove("attempt");
                 }
             }
             diff_values(&a, &b, "", &mut out);

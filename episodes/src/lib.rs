@@ -9,6 +9,7 @@ pub mod generate;
 pub mod names;
 pub mod pack;
 pub mod record;
+pub mod shard;
 pub mod validate;
 
 pub use generate::{GenerateConfig, generate_pack};

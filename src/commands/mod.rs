@@ -3,10 +3,13 @@
 mod bench;
 mod compare;
 mod envs;
+mod merge;
 mod pack;
 mod render;
 mod replay;
 mod run;
+
+pub use run::Retryable;
 mod run_files;
 mod serve_fake;
 mod summary;
@@ -27,6 +30,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
         Command::Summary { run_dir } => summary::run(&run_dir),
+        Command::Merge { run_dir } => merge::run(&run_dir),
         Command::Compare { run_1, run_2, json, episodes, svg } => {
             compare::run(&run_1, &run_2, json, episodes, svg.as_deref())
         }
@@ -40,6 +44,12 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         }
     }
 }
+
+/// The exit status of a failure worth retrying (a model server down, a simulator that crashed, errored episodes,
+/// shards still missing): engines requeue on it (Slurm `--requeue`, Kubernetes `podFailurePolicy`). Failures not
+/// worth retrying (bad arguments, a pack or manifest that does not match, a server refusal no retry fixes) exit 2,
+/// an interrupted run 130, and a complete one 0.
+pub const EXIT_RETRY: u8 = 3;
 
 /// Parses `all` or a comma-separated list of family codes.
 pub fn parse_families(text: &str) -> Result<Vec<Family>> {

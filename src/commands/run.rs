@@ -10,10 +10,15 @@ use praxis_agent::actor::{Actor, ActorManifest, ModelActor, PolicyActor};
 use praxis_agent::client::{ClientConfig, OpenAiClient};
 use praxis_agent::prompt::PROMPT_VERSION;
 use praxis_agent::results::PackId;
+use praxis_agent::run_dir::ShardEntry;
 use praxis_agent::run_dir::{RunDirError, RunManifest, write_summaries};
 use praxis_agent::runner::{RunError, RunOptions, RunReport, run_pack, usage_summary};
 use praxis_agent::score::{aggregate, summary_table};
+use praxis_agent::shards::ShardDir;
+use praxis_episodes::shard::{Shard, attempt_id};
 use praxis_episodes::{Episode, Pack};
+
+use super::EXIT_RETRY;
 
 use crate::cli::RunArgs;
 use crate::config::RunConfig;
@@ -45,7 +50,15 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         stop_after_errored: config.stop_after_errored,
         wait_for_server_secs: config.wait_for_server_secs,
     };
-    let job = Job { pack: &pack, episodes: &episodes, config: &config };
+    let shard = match args.shard.as_deref() {
+        None => None,
+        Some("auto") => Some(Shard::from_env(|k| std::env::var(k).ok())?),
+        Some(text) => Some(Shard::parse(text)?),
+    };
+    if shard.is_some() && config.out.is_none() {
+        bail!("a sharded run needs --out: the run directory every shard writes under (on a shared file system)");
+    }
+    let job = Job { pack: &pack, episodes: &episodes, config: &config, shard };
     match (config.policy, &config.model_url) {
         (Some(_), Some(_)) => bail!("choose one actor: --policy or --model-url, not both"),
         (Some(kind), None) => {
@@ -90,6 +103,7 @@ struct Job<'a> {
     pack: &'a Pack,
     episodes: &'a [Episode],
     config: &'a RunConfig,
+    shard: Option<Shard>,
 }
 
 impl Job<'_> {
@@ -100,26 +114,61 @@ impl Job<'_> {
         manifest.git_revision = Some(env!("PRAXIS_GIT_REVISION").to_string()).filter(|s| !s.is_empty());
         manifest.config = serde_json::to_value(self.config)?;
         let out = self.config.out.clone().unwrap_or_else(|| default_out(&name, manifest.actor.name()));
+        if let Some(shard) = self.shard {
+            return self.run_shard(actor, shard, manifest, header, &out, options);
+        }
+        match execute(actor, &name, self.episodes, &manifest, &out, options)? {
+            Some(report) => self.finish(&report, &manifest, header, &out),
+            None => Ok(ExitCode::from(130)),
+        }
+    }
 
-        let runtime = tokio::runtime::Runtime::new()?;
-        let finished = runtime.block_on(async {
-            // Ctrl-C drops the run between two writes (each finished episode is written and flushed at once), so
-            // what finished is on disk and the episodes in flight run again on --resume.
-            tokio::select! {
-                report = run_pack(actor, &name, self.episodes, &manifest, &out, options) => report.map(Some),
-                Ok(()) = tokio::signal::ctrl_c() => Ok(None),
-            }
+    /// One shard of the run: its episodes not yet finished by an earlier attempt, in this attempt's own directory;
+    /// the shard is marked complete once none is left unfinished.
+    fn run_shard<A: Actor>(
+        &self,
+        actor: Arc<A>,
+        shard: Shard,
+        mut manifest: RunManifest,
+        header: &str,
+        root: &Path,
+        options: &RunOptions,
+    ) -> Result<ExitCode> {
+        let mine: Vec<Episode> = shard.select(self.episodes).into_iter().cloned().collect();
+        let attempt = attempt_id(|k| std::env::var(k).ok());
+        manifest.shard = Some(ShardEntry {
+            index: shard.index,
+            count: shard.count,
+            episodes: mine.iter().map(|e| e.id.clone()).collect(),
         });
-        let report = match finished {
-            Ok(Some(report)) => report,
-            Ok(None) => {
-                runtime.shutdown_background();
-                eprintln!("interrupted: every finished episode is saved in {}; continue with --resume", out.display());
-                return Ok(ExitCode::from(130));
-            }
-            Err(e) => return Err(with_flags(e, &out)),
+        manifest.attempt = Some(attempt.clone());
+        let dir = ShardDir { root: root.to_path_buf(), shard };
+        let done = dir.earlier(&manifest)?;
+        if let Some(c) = dir.completion()? {
+            println!("shard {} is complete (by attempt {}): nothing to do", shard.dir_name(), c.attempt);
+            return Ok(ExitCode::SUCCESS);
+        }
+        let todo: Vec<Episode> = mine.iter().filter(|e| !done.contains_key(&e.id)).cloned().collect();
+        let attempt_dir = dir.attempt_dir(&attempt);
+        let options =
+            RunOptions { resume: options.resume || attempt_dir.join("manifest.json").exists(), ..options.clone() };
+        eprintln!(
+            "shard {}: {} episodes, {} finished by earlier attempts; attempt {attempt}",
+            shard.dir_name(),
+            mine.len(),
+            done.len()
+        );
+        let Some(report) = execute(actor, &manifest.pack.clone(), &todo, &manifest, &attempt_dir, &options)? else {
+            return Ok(ExitCode::from(130));
         };
-        self.finish(&report, &manifest, header, &out)
+        let code = self.finish(&report, &manifest, header, &attempt_dir)?;
+        let finished = report.results.iter().filter(|r| r.error.is_none()).count() + done.len();
+        if finished == mine.len() {
+            dir.complete(&attempt, mine.len())?;
+            println!("shard {} complete: {} episodes", shard.dir_name(), mine.len());
+            return Ok(ExitCode::SUCCESS);
+        }
+        Ok(if code == ExitCode::SUCCESS { ExitCode::from(EXIT_RETRY) } else { code })
     }
 
     /// The summaries, the table, and the exit status of a finished run.
@@ -167,8 +216,50 @@ impl Job<'_> {
     }
 }
 
+/// Runs `episodes` into `dir`; `None` when Ctrl-C stopped it. Ctrl-C drops the run between two writes (each
+/// finished episode is written and flushed at once), so what finished is on disk and the episodes in flight run
+/// again on --resume.
+fn execute<A: Actor>(
+    actor: Arc<A>,
+    pack: &str,
+    episodes: &[Episode],
+    manifest: &RunManifest,
+    dir: &Path,
+    options: &RunOptions,
+) -> Result<Option<RunReport>> {
+    let runtime = tokio::runtime::Runtime::new()?;
+    let finished = runtime.block_on(async {
+        tokio::select! {
+            report = run_pack(actor, pack, episodes, manifest, dir, options) => report.map(Some),
+            Ok(()) = tokio::signal::ctrl_c() => Ok(None),
+        }
+    });
+    match finished {
+        Ok(Some(report)) => Ok(Some(report)),
+        Ok(None) => {
+            runtime.shutdown_background();
+            eprintln!("interrupted: every finished episode is saved in {}; continue with --resume", dir.display());
+            Ok(None)
+        }
+        Err(e) => Err(with_flags(e, dir)),
+    }
+}
+
+/// A failure worth retrying (exit [`EXIT_RETRY`]): the server or the backend is down, not the input wrong.
+#[derive(Debug)]
+pub struct Retryable(pub anyhow::Error);
+
+impl std::fmt::Display for Retryable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:#}", self.0)
+    }
+}
+
+impl std::error::Error for Retryable {}
+
 /// The runner's error with the flags that continue from it: the library names no flags.
 fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
+    let retryable = matches!(e, RunError::Server(_) | RunError::Env { .. } | RunError::ErroredInARow { .. });
     let dir = out.display();
     let fix = match &e {
         RunError::Dir(RunDirError::Exists { .. }) => "pass --resume to continue it, or choose another --out".into(),
@@ -178,9 +269,11 @@ fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
         }
         RunError::ErroredInARow { .. } => format!("rerun with --retry-errored --out {dir}"),
         RunError::Fatal { .. } => format!("rerun with --resume --out {dir}"),
+        _ if retryable => return Retryable(e.into()).into(),
         _ => return e.into(),
     };
-    anyhow::anyhow!("{e}\n{fix}")
+    let e = anyhow::anyhow!("{e}\n{fix}");
+    if retryable { Retryable(e).into() } else { e }
 }
 
 fn default_out(pack: &str, actor: &str) -> PathBuf {
