@@ -50,7 +50,8 @@ pub enum ShardsError {
     },
     /// Shards have not completed.
     #[error(
-        "{} of {count} shards are not complete: {} (sbatch --array={}); their episodes: {}",
+        "{} of {count} shards are not complete: {} (sbatch --array={} with PRAXIS_NUM_SHARDS={count}); their \
+         episodes: {}",
         missing.len(),
         missing.iter().map(|i| format!("{i}-of-{count}")).collect::<Vec<_>>().join(", "),
         array_spec(missing),

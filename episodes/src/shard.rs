@@ -43,8 +43,9 @@ pub enum ShardError {
     },
     /// A Slurm array that does not number its tasks 0, 1, 2, ...
     #[error(
-        "the Slurm array runs tasks {min} to {max} by {step}: praxis shards need --array=0-{last} (step 1, from 0) so \
-         that task ids are shard indices"
+        "the Slurm array runs tasks {min} to {max} by {step}: without PRAXIS_NUM_SHARDS, praxis needs --array=0-{last} \
+         (step 1, from 0) so that task ids are shard indices; to run some shards of a run again (--array=1,3), export \
+         PRAXIS_NUM_SHARDS=N, the run's shard count"
     )]
     SlurmArray {
         /// SLURM_ARRAY_TASK_MIN.
@@ -72,8 +73,8 @@ impl Shard {
 
     /// The shard the engine gave this process, read from `var` (the environment, in use): `PRAXIS_SHARD=I/N`;
     /// Kubernetes' `JOB_COMPLETION_INDEX` with `PRAXIS_NUM_SHARDS`; Slurm's `SLURM_ARRAY_TASK_ID` with
-    /// `SLURM_ARRAY_TASK_COUNT`, refusing arrays that do not start at 0 with step 1. None set is an error, never a
-    /// silent full run.
+    /// `PRAXIS_NUM_SHARDS` (so that `--array=1,3` runs shards 1 and 3 again), else with `SLURM_ARRAY_TASK_COUNT`,
+    /// refusing arrays that do not start at 0 with step 1. None set is an error, never a silent full run.
     pub fn from_env(var: impl Fn(&str) -> Option<String>) -> Result<Shard, ShardError> {
         let number = |name: &'static str| -> Result<Option<u64>, ShardError> {
             match var(name) {
@@ -85,6 +86,9 @@ impl Shard {
             return Shard::parse(&text);
         }
         if let (Some(i), Some(n)) = (number("JOB_COMPLETION_INDEX")?, number("PRAXIS_NUM_SHARDS")?) {
+            return Shard::parse(&format!("{i}/{n}"));
+        }
+        if let (Some(i), Some(n)) = (number("SLURM_ARRAY_TASK_ID")?, number("PRAXIS_NUM_SHARDS")?) {
             return Shard::parse(&format!("{i}/{n}"));
         }
         if let (Some(i), Some(n)) = (number("SLURM_ARRAY_TASK_ID")?, number("SLURM_ARRAY_TASK_COUNT")?) {
@@ -202,6 +206,10 @@ mod tests {
         assert!(matches!(Shard::from_env(env(&stepped)), Err(ShardError::SlurmArray { .. })));
         let from_one = [("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_ARRAY_TASK_COUNT", "4"), ("SLURM_ARRAY_TASK_MIN", "1")];
         assert!(matches!(Shard::from_env(env(&from_one)), Err(ShardError::SlurmArray { .. })));
+        let again = [("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_ARRAY_TASK_COUNT", "1"), ("SLURM_ARRAY_TASK_MIN", "1")];
+        assert!(matches!(Shard::from_env(env(&again)), Err(ShardError::SlurmArray { .. })));
+        let with_count = [again[0], again[1], again[2], ("PRAXIS_NUM_SHARDS", "4")];
+        assert_eq!(Shard::from_env(env(&with_count)), Ok(s(1, 4)), "a resubmitted subset names the count");
         assert_eq!(Shard::from_env(env(&[])), Err(ShardError::NotInEnvironment));
         assert!(Shard::from_env(env(&[("PRAXIS_SHARD", "4/4")])).is_err());
         assert!(Shard::parse("0/0").is_err() && Shard::parse("a/b").is_err() && Shard::parse("1").is_err());

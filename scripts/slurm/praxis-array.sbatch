@@ -2,10 +2,14 @@
 # A praxis run as a Slurm array: one task per shard, every task writing under one run directory on a shared file
 # system, then `praxis merge`. Submit with the array starting at 0, step 1 (praxis refuses others):
 #
-#   sbatch --array=0-15%8 --export=ALL,PACK=episodes/packs/house-mini.jsonl,RUN_DIR=/shared/runs/ckpt-7,\
-#          MODEL_URL=http://inference-node:8000/v1,MODEL=capek-0.5 scripts/slurm/praxis-array.sbatch
+#   sbatch --array=0-15%8 --export=ALL,PRAXIS_NUM_SHARDS=16,PACK=episodes/packs/house-mini.jsonl,\
+#          RUN_DIR=/shared/runs/ckpt-7,MODEL_URL=http://inference-node:8000/v1,MODEL=capek-0.5 \
+#          scripts/slurm/praxis-array.sbatch
 #   # when the array is done (or `sbatch --dependency=afterok:JOBID --wrap "praxis merge $RUN_DIR"`):
 #   praxis merge /shared/runs/ckpt-7
+#   # shards it names as missing run again with the same PRAXIS_NUM_SHARDS: sbatch --array=3,9 ...
+#
+# PRAXIS_NUM_SHARDS is the run's shard count: with it, task ids are shard indices whatever subset --array runs.
 #
 # Sizing: a shard keeps CONCURRENCY episodes in flight against the one model server. With C the server's useful
 # batch (vLLM's max_num_seqs) and K array tasks running at once (the %K above), give each task about C / K, so the
