@@ -32,6 +32,7 @@ spec:
       - action: Ignore     # evicted or preempted: retried without counting
         onPodConditions:
           - type: DisruptionTarget
+            status: "True"
   template:
     spec:
       restartPolicy: Never

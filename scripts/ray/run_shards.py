@@ -13,6 +13,7 @@ script's.
 """
 
 import argparse
+import os
 import subprocess
 import sys
 
@@ -27,7 +28,7 @@ def run_shard(praxis: str, pack: str, out: str, index: int, count: int, args: li
     for attempt in range(retries + 1):
         env = {"PRAXIS_ATTEMPT": f"ray-{index}-of-{count}-try{attempt}"}
         cmd = [praxis, "run", pack, "--shard", f"{index}/{count}", "--out", out, *args]
-        status = subprocess.run(cmd, env={**__import__("os").environ, **env}).returncode
+        status = subprocess.run(cmd, env={**os.environ, **env}).returncode
         if status != RETRY:
             break
     return status
@@ -43,7 +44,8 @@ def main() -> int:
     parser.add_argument("args", nargs=argparse.REMAINDER, help="after --: arguments for praxis run")
     opts = parser.parse_args()
     extra = opts.args[1:] if opts.args[:1] == ["--"] else opts.args
-    ray.init(address="auto" if ray.is_initialized() is False else None, ignore_reinit_error=True)
+    # The cluster to run on: RAY_ADDRESS, else the one `ray start --head` started here.
+    ray.init(address=os.environ.get("RAY_ADDRESS", "auto"))
     tasks = [
         run_shard.remote(opts.praxis, opts.pack, opts.out, i, opts.shards, extra, opts.retries)
         for i in range(opts.shards)
