@@ -79,7 +79,7 @@ fn four_shards_one_killed_and_restarted_merge_to_the_bytes_of_one_run() {
     let early = praxis().arg("merge").arg(&sharded).output().unwrap();
     let stderr = String::from_utf8_lossy(&early.stderr);
     assert_eq!(early.status.code(), Some(3), "{stderr}");
-    assert!(stderr.contains("2-of-4") && stderr.contains("sbatch --array=2)"), "{stderr}");
+    assert!(stderr.contains("2-of-4") && stderr.contains("sbatch --array=2 with PRAXIS_NUM_SHARDS=4"), "{stderr}");
     let again = run_cmd(&url, &sharded, &["--shard", "2/4"]).env("PRAXIS_ATTEMPT", "second").output().unwrap();
     let stderr = String::from_utf8_lossy(&again.stderr);
     assert!(again.status.success(), "{stderr}");
