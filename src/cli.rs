@@ -278,6 +278,15 @@ pub struct RunFlags {
     /// End an episode after this many unusable replies in a row (default 10).
     #[arg(long)]
     pub max_consecutive_invalid: Option<u32>,
+    /// Read only the strict reply forms: none of the normalisations of unambiguous variants (the call text as the
+    /// function name, a verb or direction as the name, a JSON call cut off by its final brackets).
+    #[arg(long, overrides_with = "no_strict_replies")]
+    #[serde(skip)]
+    pub strict_replies: bool,
+    /// Read the unambiguous variants too, recording each normalisation in the trace (the default).
+    #[arg(long)]
+    #[serde(skip)]
+    pub no_strict_replies: bool,
     /// Decoding.
     #[command(flatten)]
     pub sampling: SamplingFlags,
@@ -320,6 +329,7 @@ impl RunFlags {
         v["feedback"] = either(self.feedback, self.no_feedback);
         v["tools"] = either(self.tools, self.no_tools);
         v["plan_mode"] = either(self.plan, self.no_plan);
+        v["strict_replies"] = either(self.strict_replies, self.no_strict_replies);
         v["sampling"]["enable_thinking"] = either(self.sampling.thinking, self.sampling.no_thinking);
         if self.rerun {
             v["record"] = serde_json::to_value(RecordMode::McapRerun)?;

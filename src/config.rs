@@ -67,6 +67,8 @@ pub struct RunConfig {
     pub plan_mode: bool,
     /// End an episode after this many unusable replies in a row.
     pub max_consecutive_invalid: u32,
+    /// Read only the strict reply forms (no normalisations).
+    pub strict_replies: bool,
     /// Decoding.
     pub sampling: Sampling,
 }
@@ -99,6 +101,7 @@ impl Default for RunConfig {
             tools: model.tools,
             plan_mode: model.plan_mode,
             max_consecutive_invalid: model.max_consecutive_invalid,
+            strict_replies: model.strict_replies,
             sampling: model.sampling,
         }
     }
@@ -137,6 +140,7 @@ impl RunConfig {
             tools: self.tools,
             plan_mode: self.plan_mode,
             max_consecutive_invalid: self.max_consecutive_invalid,
+            strict_replies: self.strict_replies,
         }
     }
 }

@@ -56,6 +56,9 @@ pub struct StepTrace {
     pub completion_tokens: u64,
     /// HTTP attempts the call took (0: no model call).
     pub attempts: u32,
+    /// The normalisations that made the reply readable, by name; absent when it was read strictly.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub normalised: Vec<String>,
 }
 
 impl StepTrace {
@@ -77,6 +80,7 @@ impl StepTrace {
             prompt_tokens: call.prompt_tokens,
             completion_tokens: call.completion_tokens,
             attempts: call.attempts,
+            normalised: call.normalised,
         }
     }
 }

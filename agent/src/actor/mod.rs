@@ -61,6 +61,8 @@ pub struct CallTrace {
     pub attempts: u32,
     /// Images the request carried.
     pub images: u32,
+    /// The normalisations that made the reply readable (see [`crate::parse::Normalisation`]).
+    pub normalised: Vec<String>,
 }
 
 /// An actor's answer to one turn.

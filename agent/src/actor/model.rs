@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Actor, ActorError, ActorManifest, CallTrace, Decision, EpisodeActor, View};
 use crate::client::{ChatRequest, ModelClient, ModelError, Part, Sampling};
-use crate::parse::parse_reply;
+use crate::parse::{ParseRules, parse_reply_with};
 use crate::prompt::{ObservationMode, PastStep, PromptConfig, Turn, build_messages};
 
 /// How a model is asked and its replies are used.
@@ -30,6 +30,8 @@ pub struct ModelSettings {
     pub plan_mode: bool,
     /// End the episode after this many unusable replies in a row.
     pub max_consecutive_invalid: u32,
+    /// Read only the strict reply forms: no normalisation (see [`crate::parse::Normalisation`]).
+    pub strict_replies: bool,
 }
 
 impl Default for ModelSettings {
@@ -40,6 +42,7 @@ impl Default for ModelSettings {
             tools: true,
             plan_mode: false,
             max_consecutive_invalid: 10,
+            strict_replies: false,
         }
     }
 }
@@ -174,9 +177,12 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             completion_tokens: reply.usage.completion_tokens,
             attempts: reply.attempts,
             images,
+            normalised: Vec::new(),
         };
-        match parse_reply(&reply.message, &self.limits) {
+        let rules = ParseRules { strict: settings.strict_replies };
+        match parse_reply_with(&reply.message, &self.limits, rules) {
             Ok(parsed) => {
+                call.normalised = parsed.normalised.iter().map(|n| n.as_str().to_string()).collect();
                 self.unusable_in_a_row = 0;
                 self.reply_error = None;
                 call.raw_reply = Some(kept(crate::parse::raw_text(&reply.message)));

@@ -3,6 +3,7 @@
 use praxis_envs::{Action, ActionError, ActionLimits, Direction, ReportStatus, Verb};
 use serde_json::Value;
 
+use super::normalise::Normalisation;
 use super::{RawCall, ReplyErrorKind};
 
 /// Function names (after lower-casing) accepted for each function of the action language.
@@ -33,11 +34,29 @@ const REPORT: &[(&str, &[&str])] =
 /// Keys whose value is a whole `[x, y]` point.
 const POINT_KEYS: &[&str] = &["point", "pixel", "coords", "coordinates", "coordinate", "position", "xy"];
 
-pub(crate) fn build_all(calls: &[RawCall], limits: &ActionLimits) -> Result<Vec<Action>, ReplyErrorKind> {
+/// The actions of `calls`, and the normalisations that made any of them (only with `lenient`: a call whose
+/// function name is none, read as the call it certainly means, see [`super::normalise::rename`]).
+pub(crate) fn build_all(
+    calls: &[RawCall],
+    limits: &ActionLimits,
+    lenient: bool,
+) -> Result<(Vec<Action>, Vec<Normalisation>), ReplyErrorKind> {
     if calls.is_empty() {
         return Err(ReplyErrorKind::NoCall);
     }
-    calls.iter().map(|c| build(c, limits)).collect()
+    let (mut actions, mut applied) = (Vec::with_capacity(calls.len()), Vec::new());
+    for call in calls {
+        match build(call, limits) {
+            Ok(a) => actions.push(a),
+            Err(e @ ReplyErrorKind::UnknownFunction { .. }) if lenient => {
+                let (a, n) = super::normalise::rename(call, limits).ok_or(e)?;
+                actions.push(a);
+                applied.push(n);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok((actions, applied))
 }
 
 fn from_action_error(e: ActionError) -> ReplyErrorKind {
@@ -140,7 +159,7 @@ fn require(function: &str, argument: &str, value: Option<Value>) -> Result<Value
     })
 }
 
-fn build(call: &RawCall, limits: &ActionLimits) -> Result<Action, ReplyErrorKind> {
+pub(crate) fn build(call: &RawCall, limits: &ActionLimits) -> Result<Action, ReplyErrorKind> {
     let function =
         canonical_function(&call.name).ok_or_else(|| ReplyErrorKind::UnknownFunction { name: call.name.clone() })?;
     let action = match function {

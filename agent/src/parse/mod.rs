@@ -11,6 +11,7 @@
 mod build;
 mod call_text;
 mod json_forms;
+mod normalise;
 mod thinking;
 mod xml_forms;
 
@@ -19,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::message::AssistantMessage;
 pub use build::FUNCTION_NAMES;
+pub use normalise::Normalisation;
 pub use thinking::{strip_thinking, unwrap_answer};
 
 /// Which shape the calls were found in.
@@ -46,6 +48,15 @@ pub struct ParsedReply {
     pub reasoning: Option<String>,
     /// Where the calls were found.
     pub source: CallSource,
+    /// The normalisations that made the calls readable (empty for a strictly valid reply), in the order applied.
+    pub normalised: Vec<Normalisation>,
+}
+
+/// How strictly replies are read.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ParseRules {
+    /// Refuse every [`Normalisation`]: only the strict forms are read (`--strict-replies`).
+    pub strict: bool,
 }
 
 /// Why a reply yielded no valid action.
@@ -131,8 +142,55 @@ pub(crate) struct RawCall {
 /// Arguments in the order written: `Some(key)` for keyed ones, `None` for positional ones.
 pub(crate) type Args = Vec<(Option<String>, serde_json::Value)>;
 
-/// Parses an assistant message into actions.
+/// Parses an assistant message into actions, with the normalisations on (see [`parse_reply_with`]).
 pub fn parse_reply(message: &AssistantMessage, limits: &ActionLimits) -> Result<ParsedReply, ReplyError> {
+    parse_reply_with(message, limits, ParseRules::default())
+}
+
+/// Parses an assistant message into actions. Without `rules.strict`, a reply with no strictly valid call is tried
+/// once more with its cut-off JSON closed, and calls whose function name is none are read as the call they
+/// certainly mean; each normalisation applied is in [`ParsedReply::normalised`]. An error is always the strict
+/// reading's.
+pub fn parse_reply_with(
+    message: &AssistantMessage,
+    limits: &ActionLimits,
+    rules: ParseRules,
+) -> Result<ParsedReply, ReplyError> {
+    let lenient = !rules.strict;
+    let strict_error = match parse_once(message, limits, lenient) {
+        Ok(parsed) => return Ok(parsed),
+        Err(e) if !lenient => return Err(e),
+        Err(e) => e,
+    };
+    if let Some(closed) = with_brackets_closed(message)
+        && let Ok(mut parsed) = parse_once(&closed, limits, lenient)
+    {
+        parsed.normalised.insert(0, Normalisation::ClosedBrackets);
+        return Ok(parsed);
+    }
+    Err(strict_error)
+}
+
+/// The message with its cut-off JSON (tool-call arguments, or the content) closed; `None` when none is cut off.
+fn with_brackets_closed(message: &AssistantMessage) -> Option<AssistantMessage> {
+    let mut closed = message.clone();
+    let mut changed = false;
+    for call in &mut closed.tool_calls {
+        if let Some(args) = normalise::close_arguments(&call.function.arguments) {
+            call.function.arguments = args;
+            changed = true;
+        }
+    }
+    if message.tool_calls.is_empty()
+        && let Some(content) = message.content.as_deref().and_then(normalise::close_brackets)
+    {
+        closed.content = Some(content);
+        changed = true;
+    }
+    changed.then_some(closed)
+}
+
+fn parse_once(message: &AssistantMessage, limits: &ActionLimits, lenient: bool) -> Result<ParsedReply, ReplyError> {
     let raw = raw_text(message);
     let fail = |kind| ReplyError { kind, raw: raw.clone() };
 
@@ -146,10 +204,10 @@ pub fn parse_reply(message: &AssistantMessage, limits: &ActionLimits) -> Result<
             .map(|c| json_forms::call_from_name_and_arguments(&c.function.name, &c.function.arguments))
             .collect::<Result<_, _>>()
             .map_err(fail)?;
-        let actions = build::build_all(&calls, limits).map_err(fail)?;
+        let (actions, normalised) = build::build_all(&calls, limits, lenient).map_err(fail)?;
         let (thought, _) = strip_thinking(message.content.as_deref().unwrap_or(""));
         let reasoning = message.reasoning_field().map(str::to_string).or(thought);
-        return Ok(ParsedReply { actions, reasoning, source: CallSource::ToolCalls });
+        return Ok(ParsedReply { actions, reasoning, source: CallSource::ToolCalls, normalised });
     }
 
     let content = message.content.as_deref().unwrap_or("");
@@ -170,8 +228,8 @@ pub fn parse_reply(message: &AssistantMessage, limits: &ActionLimits) -> Result<
     if calls.len() > MAX_CALLS_PER_REPLY {
         return Err(fail(ReplyErrorKind::TooManyCalls { count: calls.len() }));
     }
-    let actions = build::build_all(&calls, limits).map_err(fail)?;
-    Ok(ParsedReply { actions, reasoning, source })
+    let (actions, normalised) = build::build_all(&calls, limits, lenient).map_err(fail)?;
+    Ok(ParsedReply { actions, reasoning, source, normalised })
 }
 
 /// The raw reply for the trace: the content, then each native tool call as `name(arguments)`.

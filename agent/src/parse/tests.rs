@@ -326,3 +326,53 @@ fn too_many_calls_in_one_reply_are_refused_before_any_is_built() {
     let as_text = "navigate(forward, 1) ".repeat(MAX_CALLS_PER_REPLY + 1);
     assert_eq!(text(&as_text), Err(ReplyErrorKind::TooManyCalls { count: MAX_CALLS_PER_REPLY + 1 }));
 }
+
+/// Each normalisation: one reply real models write, what it reads as, and the record it leaves; `--strict-replies`
+/// refuses every one.
+#[test]
+fn table_of_normalisations() {
+    let limits = ActionLimits::default();
+    let cases: Vec<(AssistantMessage, Action, Vec<Normalisation>)> = vec![
+        (
+            tools(&[("interact_pixel(pick, 974, 953)", r#"{"verb": "pick", "x": 974, "y": 953}"#)]),
+            px(V::Pick, 974.0, 953.0),
+            vec![Normalisation::CallTextAsName],
+        ),
+        (tools(&[("navigate(forward, 2)", "{}")]), nav(D::Forward, 2), vec![Normalisation::CallTextAsName]),
+        (tools(&[("pick", r#"{"x": 500, "y": 440}"#)]), px(V::Pick, 500.0, 440.0), vec![Normalisation::VerbAsName]),
+        (tools(&[("turn_left", r#"{"steps": 2}"#)]), nav(D::TurnLeft, 2), vec![Normalisation::DirectionAsName]),
+        (
+            AssistantMessage::text(r#"{"name": "navigate", "arguments": {"direction": "forward", "steps": 2}"#),
+            nav(D::Forward, 2),
+            vec![Normalisation::ClosedBrackets],
+        ),
+        (
+            tools(&[("navigate", r#"{"direction": "backward", "steps": 3"#)]),
+            nav(D::Backward, 3),
+            vec![Normalisation::ClosedBrackets],
+        ),
+        (
+            AssistantMessage::text(r#"<think>go</think>{"name": "activate", "arguments": {"x": 10, "y": 20"#),
+            px(V::Activate, 10.0, 20.0),
+            vec![Normalisation::ClosedBrackets, Normalisation::VerbAsName],
+        ),
+    ];
+    for (message, want, applied) in cases {
+        let parsed = parse_reply(&message, &limits).unwrap_or_else(|e| panic!("{message:?}: {e}"));
+        assert_eq!((parsed.actions, parsed.normalised), (vec![want], applied), "{message:?}");
+        let strict = parse_reply_with(&message, &limits, ParseRules { strict: true });
+        assert!(strict.is_err(), "--strict-replies refuses {message:?}");
+    }
+    // Not certain, so not normalised: call text that disagrees with its arguments, a verb without its pixel, a
+    // direction beside another direction, a cut inside a string, a strictly valid reply (nothing recorded).
+    for refused in [
+        tools(&[("interact_pixel(pick, 974, 953)", r#"{"verb": "place", "x": 974, "y": 953}"#)]),
+        tools(&[("pick", r#"{"x": 500}"#)]),
+        tools(&[("forward", r#"{"direction": "left", "steps": 1}"#)]),
+        AssistantMessage::text(r#"{"name": "navigate", "arguments": {"direction": "forw"#),
+    ] {
+        assert!(parse_reply(&refused, &limits).is_err(), "{refused:?}");
+    }
+    let strict_ok = parse_reply(&tools(&[("navigate", r#"{"direction": "left", "steps": 1}"#)]), &limits).unwrap();
+    assert!(strict_ok.normalised.is_empty());
+}
