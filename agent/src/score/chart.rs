@@ -34,18 +34,20 @@ fn draw(
 ) -> Result<(), Box<dyn std::error::Error>> {
     let root = SVGBackend::with_string(svg, size).into_drawing_area();
     root.fill(&WHITE)?;
+    // Room above 1.0 for the legend, so it never covers a bar.
+    let top = 1.0 + 0.09 * (METRICS.len() * runs.len()) as f64;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 18))
         .margin(14)
         .x_label_area_size(36)
         .y_label_area_size(44)
-        .build_cartesian_2d(0f64..groups.len() as f64, 0f64..1.0f64)?;
+        .build_cartesian_2d(0f64..groups.len() as f64, 0f64..top)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(0)
         .y_desc("rate (whiskers: Wilson 95 % interval)")
-        .y_label_formatter(&|v| format!("{v:.1}"))
+        .y_label_formatter(&|v| if *v > 1.0 + 1e-9 { String::new() } else { format!("{v:.1}") })
         .draw()?;
     let bars = METRICS.len() * runs.len();
     let slot = 0.8 / bars as f64;
