@@ -492,3 +492,34 @@ async fn resume_run_made_with(episodes: &[Episode], encoder: &str) -> Result<(),
         .map(drop)
         .map_err(|e| e.to_string())
 }
+
+/// llama-server's `timings` (prompt and generation speed of each call) reach usage.jsonl and the trace.
+#[test]
+fn a_servers_own_timings_are_kept_in_usage() {
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let mut reply = ScriptedReply::text("report(success)");
+    reply.body["timings"] =
+        serde_json::json!({"prompt_n": 900, "prompt_per_second": 812.5, "predicted_per_second": 41.25});
+    let server = runtime
+        .block_on(FakeModelServer::start(
+            FakeMode::Scripted { replies: vec![reply], cycle: true },
+            Faults::default(),
+            0,
+            false,
+        ))
+        .unwrap();
+    let episodes: Vec<_> = house_mini().episodes.iter().take(2).cloned().collect();
+    let config = ModelSettings::default();
+    let dir = tempfile::tempdir().unwrap();
+    let m = manifest(&episodes, "fake", &config);
+    let client = client(&server, ServerProfile::Llamacpp);
+    runtime
+        .block_on(crate::support::run_model(client, "house-mini", &episodes, &m, &config, dir.path(), &options(2)))
+        .unwrap();
+    let usage = std::fs::read_to_string(dir.path().join("usage.jsonl")).unwrap();
+    let first: serde_json::Value = serde_json::from_str(usage.lines().next().unwrap()).unwrap();
+    assert_eq!(first["prompt_tokens_per_s"], serde_json::json!([812.5]), "{usage}");
+    assert_eq!(first["completion_tokens_per_s"], serde_json::json!([41.25]), "{usage}");
+    let trace = std::fs::read_to_string(dir.path().join("traces").join(format!("{}.jsonl", episodes[0].id))).unwrap();
+    assert!(trace.contains("\"prompt_tokens_per_s\":812.5"), "{trace}");
+}

@@ -59,6 +59,9 @@ pub struct StepTrace {
     /// The normalisations that made the reply readable, by name; absent when it was read strictly.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub normalised: Vec<String>,
+    /// The server's own speeds for the call (llama-server's `timings`), when it reports them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speeds: Option<crate::client::ServerSpeeds>,
 }
 
 impl StepTrace {
@@ -81,6 +84,7 @@ impl StepTrace {
             completion_tokens: call.completion_tokens,
             attempts: call.attempts,
             normalised: call.normalised,
+            speeds: call.speeds,
         }
     }
 }
@@ -275,6 +279,7 @@ pub async fn run_episode<A: EpisodeActor>(
                     prompt_tokens: 0,
                     completion_tokens: 0,
                     attempts: 0,
+                    speeds: None,
                     ..turn_trace.clone()
                 }
             };

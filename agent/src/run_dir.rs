@@ -155,6 +155,12 @@ pub struct UsageRow {
     pub latency_ms_total: u64,
     /// Each call's latency, milliseconds.
     pub latencies_ms: Vec<u64>,
+    /// Each call's prompt speed as the server reported it (llama-server's `timings`), tokens per second.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub prompt_tokens_per_s: Vec<f64>,
+    /// Each call's generation speed as the server reported it, tokens per second.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub completion_tokens_per_s: Vec<f64>,
 }
 
 impl UsageRow {
@@ -169,6 +175,8 @@ impl UsageRow {
             completion_tokens: calls.iter().map(|t| t.completion_tokens).sum(),
             latency_ms_total: calls.iter().map(|t| t.latency_ms).sum(),
             latencies_ms: calls.iter().map(|t| t.latency_ms).collect(),
+            prompt_tokens_per_s: calls.iter().filter_map(|t| t.speeds?.prompt_tokens_per_s).collect(),
+            completion_tokens_per_s: calls.iter().filter_map(|t| t.speeds?.completion_tokens_per_s).collect(),
         }
     }
 }

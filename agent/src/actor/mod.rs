@@ -63,6 +63,8 @@ pub struct CallTrace {
     pub images: u32,
     /// The normalisations that made the reply readable (see [`crate::parse::Normalisation`]).
     pub normalised: Vec<String>,
+    /// The server's own speeds for the call, when it reports them.
+    pub speeds: Option<crate::client::ServerSpeeds>,
 }
 
 /// An actor's answer to one turn.

@@ -178,6 +178,7 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             attempts: reply.attempts,
             images,
             normalised: Vec::new(),
+            speeds: reply.speeds,
         };
         let rules = ParseRules { strict: settings.strict_replies };
         match parse_reply_with(&reply.message, &self.limits, rules) {

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 use backon::{BackoffBuilder, ExponentialBuilder};
 use serde::Deserialize;
 
-use super::{ChatRequest, ModelClient, ModelError, ModelReply, ServerProfile, Usage};
+use super::{ChatRequest, ModelClient, ModelError, ModelReply, ServerProfile, ServerSpeeds, Usage};
 use crate::message::AssistantMessage;
 
 /// How to reach the server.
@@ -73,6 +73,17 @@ struct Completion {
     choices: Vec<Choice>,
     #[serde(default)]
     usage: Option<UsageBody>,
+    /// llama.cpp's llama-server adds its own speeds (not part of the OpenAI API; other servers send none).
+    #[serde(default)]
+    timings: Option<TimingsBody>,
+}
+
+#[derive(Deserialize)]
+struct TimingsBody {
+    #[serde(default)]
+    prompt_per_second: Option<f64>,
+    #[serde(default)]
+    predicted_per_second: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -164,7 +175,12 @@ impl OpenAiClient {
             prompt_tokens: u.prompt_tokens,
             completion_tokens: u.completion_tokens,
         });
+        let speeds = completion.timings.map(|t| ServerSpeeds {
+            prompt_tokens_per_s: t.prompt_per_second.filter(|v| v.is_finite()),
+            completion_tokens_per_s: t.predicted_per_second.filter(|v| v.is_finite()),
+        });
         Attempt::Done(ModelReply {
+            speeds,
             message: choice.message,
             finish_reason: choice.finish_reason,
             usage,

@@ -117,6 +117,17 @@ pub struct ModelReply {
     pub latency_ms: u64,
     /// Attempts made (1 when the first succeeded).
     pub attempts: u32,
+    /// The server's own speeds for the call, when it reports them (llama-server's `timings`).
+    pub speeds: Option<ServerSpeeds>,
+}
+
+/// Speeds a server reports for one call (llama.cpp's `timings`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ServerSpeeds {
+    /// Prompt processing, tokens per second.
+    pub prompt_tokens_per_s: Option<f64>,
+    /// Generation, tokens per second.
+    pub completion_tokens_per_s: Option<f64>,
 }
 
 /// Why a request failed.
