@@ -222,6 +222,8 @@ pub fn run_model(
          fake server CPU ms/step | ratio bound on {cores} cores |"
     );
     println!("|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|");
+    // The CPU a step costs this runtime at the largest concurrency measured, for the sizing line below.
+    let mut last: Option<(usize, f64)> = None;
     for c in levels {
         let episodes: Vec<_> = (0..3 * c)
             .map(|i| {
@@ -296,6 +298,18 @@ pub fn run_model(
             per_step_ms(cpu),
             per_step_ms(env_cpu),
             per_step_ms(cpu - env_cpu)
+        );
+        last = Some((c, per_step_ms(cpu)));
+    }
+    if let Some((c, cpu_ms)) = last.filter(|(_, ms)| *ms > 0.0) {
+        // Each core gives 1000 / cpu_ms steps a second; an episode in flight takes a step every latency_ms.
+        let feedable = cores as f64 * latency_ms as f64 / cpu_ms;
+        println!(
+            "\nsizing: this machine's {cores} cores can feed about {feedable:.0} episodes in flight at a model latency of \
+             {latency_ms} ms ({cpu_ms:.2} ms of CPU per step at C = {c}, the server's CPU not counted). Keep \
+             --concurrency at or below that (with S shards on machines like this one, each at or below it); more \
+             episodes only queue for the CPU. Latency scales it: at 2 s a step, {:.0}.",
+            cores as f64 * 2000.0 / cpu_ms
         );
     }
     Ok(ExitCode::SUCCESS)
