@@ -305,7 +305,7 @@ pub fn run_model(
         // Each core gives 1000 / cpu_ms steps a second; an episode in flight takes a step every latency_ms.
         let feedable = cores as f64 * latency_ms as f64 / cpu_ms;
         println!(
-            "\nsizing: this machine's {cores} cores can feed about {feedable:.0} episodes in flight at a model latency of \
+            "\nsizing: this machine's {cores} cores can feed at most about {feedable:.0} episodes in flight at a model latency of \
              {latency_ms} ms ({cpu_ms:.2} ms of CPU per step at C = {c}, the server's CPU not counted). Keep \
              --concurrency at or below that (with S shards on machines like this one, each at or below it); more \
              episodes only queue for the CPU. Latency scales it: at 2 s a step, {:.0}.",
