@@ -348,7 +348,8 @@ fn json_line<T: Serialize + DeserializeOwned>(value: &T, path: &Path, what: &str
     Ok(line)
 }
 
-fn write_rows<'a, T: Serialize + DeserializeOwned + 'a>(
+/// Writes `rows` as JSON lines through a temporary file and a rename, each checked to read back.
+pub(crate) fn write_rows<'a, T: Serialize + DeserializeOwned + 'a>(
     path: &Path,
     rows: impl Iterator<Item = &'a T>,
     what: &str,
@@ -359,6 +360,18 @@ fn write_rows<'a, T: Serialize + DeserializeOwned + 'a>(
         out.push_str(&json_line(r, path, what)?);
     }
     std::fs::write(&tmp, out).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// Writes a manifest as pretty JSON, through a temporary file and a rename.
+pub(crate) fn write_manifest(path: &Path, manifest: &RunManifest) -> Result<(), RunDirError> {
+    let text = serde_json::to_string_pretty(manifest).map_err(|e| RunDirError::Unwritable {
+        path: path.to_path_buf(),
+        what: "the manifest".into(),
+        why: e.to_string(),
+    })?;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text + "\n").map_err(io(&tmp))?;
     std::fs::rename(&tmp, path).map_err(io(path))
 }
 
@@ -426,13 +439,8 @@ impl RunDir {
                 write_rows(&path.join("results.jsonl"), keep.iter(), "a results row")?;
             }
         } else {
-            let text = serde_json::to_string_pretty(manifest).map_err(|e| RunDirError::Unwritable {
-                path: mpath.clone(),
-                what: "the manifest".into(),
-                why: e.to_string(),
-            })?;
             std::fs::create_dir_all(path.join("traces")).map_err(io(path))?;
-            std::fs::write(&mpath, text + "\n").map_err(io(&mpath))?;
+            write_manifest(&mpath, manifest)?;
         }
         std::fs::create_dir_all(path.join("traces")).map_err(io(path))?;
         let open = |name: &str| {

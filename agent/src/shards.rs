@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use praxis_episodes::shard::{Shard, array_spec};
 
 use crate::results::EpisodeResult;
-use crate::run_dir::{RunDirError, RunManifest, UsageRow, parse_results};
+use crate::run_dir::{RunDirError, RunManifest, UsageRow, read_results, write_manifest, write_rows};
 
 /// Where one shard of a run writes.
 #[derive(Debug, Clone)]
@@ -170,8 +170,17 @@ fn finished_rows(dir: &Path) -> Result<Vec<EpisodeResult>, ShardsError> {
     if !path.exists() {
         return Ok(Vec::new());
     }
+    Ok(read_results(&path)?.0)
+}
+
+/// An attempt's usage rows by episode id (rows that do not parse are left out: usage is not scored).
+fn usage_rows(dir: &Path) -> Result<BTreeMap<String, UsageRow>, ShardsError> {
+    let path = dir.join("usage.jsonl");
+    if !path.exists() {
+        return Ok(BTreeMap::new());
+    }
     let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    Ok(parse_results(&path, &text)?.0)
+    Ok(text.lines().filter_map(|l| serde_json::from_str::<UsageRow>(l).ok()).map(|u| (u.id.clone(), u)).collect())
 }
 
 /// What a merge wrote.
@@ -266,6 +275,8 @@ pub fn merge(root: &Path) -> Result<Merged, ShardsError> {
     let mut results = Vec::new();
     let mut usage = Vec::new();
     let mut sources = BTreeMap::new();
+    // Each attempt's usage.jsonl read once, not once per episode.
+    let mut usage_by_attempt: BTreeMap<PathBuf, BTreeMap<String, UsageRow>> = BTreeMap::new();
     for id in &manifest.episodes {
         let Some((row, dir)) = candidates.get(id) else {
             return Err(ShardsError::Mismatch {
@@ -274,25 +285,21 @@ pub fn merge(root: &Path) -> Result<Merged, ShardsError> {
             });
         };
         results.push(row.clone());
-        if let Some(u) = usage_row(dir, id)? {
-            usage.push(u);
+        if !usage_by_attempt.contains_key(dir) {
+            usage_by_attempt.insert(dir.clone(), usage_rows(dir)?);
+        }
+        if let Some(u) = usage_by_attempt.get(dir).and_then(|rows| rows.get(id)) {
+            usage.push(u.clone());
         }
         link_files(root, dir, id)?;
         sources.insert(id.clone(), dir.strip_prefix(root).unwrap_or(dir).display().to_string());
     }
     manifest.attempt = None;
     manifest.config = serde_json::json!({ "merged": { "shards": count, "episode_sources": sources } });
-    write_merged(root, &manifest, &results, &usage)?;
+    write_rows(&root.join("results.jsonl"), results.iter(), "a results row")?;
+    write_rows(&root.join("usage.jsonl"), usage.iter(), "a usage row")?;
+    write_manifest(&root.join("manifest.json"), &manifest)?;
     Ok(Merged { manifest, results, usage, count })
-}
-
-fn usage_row(dir: &Path, id: &str) -> Result<Option<UsageRow>, ShardsError> {
-    let path = dir.join("usage.jsonl");
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    Ok(text.lines().filter_map(|l| serde_json::from_str::<UsageRow>(l).ok()).find(|u| u.id == id))
 }
 
 /// Links (or, across file systems, copies) an episode's trace and recordings from an attempt into the run.
@@ -316,30 +323,4 @@ fn link_files(root: &Path, from: &Path, id: &str) -> Result<(), ShardsError> {
         }
     }
     Ok(())
-}
-
-fn write_merged(
-    root: &Path,
-    manifest: &RunManifest,
-    results: &[EpisodeResult],
-    usage: &[UsageRow],
-) -> Result<(), ShardsError> {
-    fn json<T>(v: serde_json::Result<T>, path: &Path) -> Result<T, ShardsError> {
-        v.map_err(|e| ShardsError::Mismatch { path: path.to_path_buf(), why: format!("cannot write: {e}") })
-    }
-    let lines = |rows: Vec<String>| rows.into_iter().map(|l| l + "\n").collect::<String>();
-    let rpath = root.join("results.jsonl");
-    let rows = results.iter().map(serde_json::to_string).collect::<serde_json::Result<Vec<_>>>();
-    atomic_write(&rpath, &lines(json(rows, &rpath)?))?;
-    let upath = root.join("usage.jsonl");
-    let rows = usage.iter().map(serde_json::to_string).collect::<serde_json::Result<Vec<_>>>();
-    atomic_write(&upath, &lines(json(rows, &upath)?))?;
-    let mpath = root.join("manifest.json");
-    atomic_write(&mpath, &(json(serde_json::to_string_pretty(manifest), &mpath)? + "\n"))
-}
-
-fn atomic_write(path: &Path, text: &str) -> Result<(), ShardsError> {
-    let tmp = path.with_extension("merge.tmp");
-    std::fs::write(&tmp, text).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io(path))
 }

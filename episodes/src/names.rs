@@ -27,11 +27,16 @@ pub enum NameError {
     Start(char),
 }
 
+/// Whether `c` may stand in a name.
+fn is_safe(c: char) -> bool {
+    c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-')
+}
+
 /// Checks `name` against the safe set: 1 to [`MAX_NAME_BYTES`] ASCII letters, digits, `.`, `_` and `-`, not
 /// starting with `.` or `-`.
 pub fn check_name(name: &str) -> Result<(), NameError> {
     let Some(first) = name.chars().next() else { return Err(NameError::Empty) };
-    if let Some(bad) = name.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'))) {
+    if let Some(bad) = name.chars().find(|c| !is_safe(*c)) {
         return Err(NameError::Character(bad));
     }
     if name.len() > MAX_NAME_BYTES {
@@ -41,6 +46,15 @@ pub fn check_name(name: &str) -> Result<(), NameError> {
         return Err(NameError::Start(first));
     }
     Ok(())
+}
+
+/// `raw` made a name that passes [`check_name`]: every other character becomes `_`, leading dots and dashes are
+/// dropped, the length is capped, and an empty result is `fallback` (for names praxis makes itself: a model's
+/// name in a run directory's, an engine's attempt id).
+pub fn to_name(raw: &str, fallback: &str) -> String {
+    let mapped: String = raw.chars().map(|c| if is_safe(c) { c } else { '_' }).collect();
+    let name: String = mapped.trim_start_matches(['.', '-']).chars().take(MAX_NAME_BYTES).collect();
+    if name.is_empty() { fallback.to_string() } else { name }
 }
 
 /// `dir/NAME.EXT` for a checked name: the one way praxis builds a per-episode file name, so that whatever a pack
@@ -80,6 +94,7 @@ mod tests {
         ] {
             assert!(check_name(bad).is_err(), "{bad:?} must be refused");
             assert!(file_in(Path::new("/run"), bad, "mcap").is_err());
+            assert_eq!(check_name(&to_name(bad, "x")), Ok(()), "{bad:?} made a name");
         }
     }
 }

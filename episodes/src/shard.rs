@@ -180,10 +180,7 @@ pub fn attempt_id(var: impl Fn(&str) -> Option<String>) -> String {
         let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
         format!("{}-{}-{nanos}", var("HOSTNAME").unwrap_or_else(|| "host".into()), std::process::id())
     };
-    let safe: String =
-        raw.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') { c } else { '_' }).collect();
-    let safe = safe.trim_start_matches(['.', '-']).chars().take(crate::names::MAX_NAME_BYTES).collect::<String>();
-    if safe.is_empty() { "attempt".into() } else { safe }
+    crate::names::to_name(&raw, "attempt")
 }
 
 #[cfg(test)]

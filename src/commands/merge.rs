@@ -5,8 +5,6 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use praxis_agent::results::PackId;
-use praxis_agent::run_dir::write_summaries;
-use praxis_agent::score::{aggregate, summary_table};
 use praxis_agent::shards::{ShardsError, merge};
 
 use super::EXIT_RETRY;
@@ -25,8 +23,6 @@ pub fn run(root: &Path) -> Result<ExitCode> {
         Err(e) => return Err(e.into()),
     };
     let m = &merged.manifest;
-    let scored: Vec<_> = merged.results.iter().map(|r| r.scored()).collect();
-    let summary = aggregate(&scored);
     let header = format!(
         "# {} ({} episodes, sha256 {}), {}, env {}, merged from {} shards",
         m.pack,
@@ -38,8 +34,7 @@ pub fn run(root: &Path) -> Result<ExitCode> {
     );
     let pack = PackId { name: m.pack.clone(), sha256: m.pack_sha256.clone() };
     let extra = [("usage", serde_json::to_value(praxis_agent::runner::usage_summary(&merged.usage))?)];
-    write_summaries(root, &pack, &summary, &header, &extra)?;
-    println!("{header}\n\n{}", summary_table(&summary));
+    super::publish(root, &pack, &merged.results, &header, &extra)?;
     println!("merged {} episodes from {} shards into {}", merged.results.len(), merged.count, root.display());
     let errored = merged.results.iter().filter(|r| r.error.is_some()).count();
     if errored > 0 {

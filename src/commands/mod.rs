@@ -51,6 +51,22 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
 /// an interrupted run 130, and a complete one 0.
 pub const EXIT_RETRY: u8 = 3;
 
+/// A finished run's summaries (summary.json, .md and .svg in `dir`, recomputed from `results`) and its table on
+/// stdout under `header`: what `run` and `merge` both end with.
+pub fn publish(
+    dir: &std::path::Path,
+    pack: &praxis_agent::results::PackId,
+    results: &[praxis_agent::results::EpisodeResult],
+    header: &str,
+    extra: &[(&str, serde_json::Value)],
+) -> Result<()> {
+    let scored: Vec<_> = results.iter().map(|r| r.scored()).collect();
+    let summary = praxis_agent::score::aggregate(&scored);
+    praxis_agent::run_dir::write_summaries(dir, pack, &summary, header, extra)?;
+    println!("{header}\n\n{}", praxis_agent::score::summary_table(&summary));
+    Ok(())
+}
+
 /// Parses `all` or a comma-separated list of family codes.
 pub fn parse_families(text: &str) -> Result<Vec<Family>> {
     if text.trim().eq_ignore_ascii_case("all") {

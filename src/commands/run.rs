@@ -11,9 +11,8 @@ use praxis_agent::client::{ClientConfig, OpenAiClient};
 use praxis_agent::prompt::PROMPT_VERSION;
 use praxis_agent::results::PackId;
 use praxis_agent::run_dir::ShardEntry;
-use praxis_agent::run_dir::{RunDirError, RunManifest, write_summaries};
+use praxis_agent::run_dir::{RunDirError, RunManifest};
 use praxis_agent::runner::{RunError, RunOptions, RunReport, run_pack, usage_summary};
-use praxis_agent::score::{aggregate, summary_table};
 use praxis_agent::shards::ShardDir;
 use praxis_episodes::shard::{Shard, attempt_id};
 use praxis_episodes::{Episode, Pack};
@@ -174,8 +173,6 @@ impl Job<'_> {
     /// The summaries, the table, and the exit status of a finished run.
     fn finish(&self, report: &RunReport, manifest: &RunManifest, header: &str, out: &Path) -> Result<ExitCode> {
         let m = &self.pack.manifest;
-        let scored: Vec<_> = report.results.iter().map(|r| r.scored()).collect();
-        let summary = aggregate(&scored);
         let mut header = format!("# {} ({} episodes, sha256 {}), {header}", m.name, report.results.len(), m.sha256);
         let mut extra = Vec::new();
         if let ActorManifest::Model { .. } = manifest.actor {
@@ -192,8 +189,7 @@ impl Job<'_> {
             extra.push(("usage", serde_json::to_value(&usage)?));
         }
         let pack_id = PackId { name: m.name.clone(), sha256: m.sha256.clone() };
-        write_summaries(out, &pack_id, &summary, &header, &extra)?;
-        println!("{header}\n\n{}", summary_table(&summary));
+        super::publish(out, &pack_id, &report.results, &header, &extra)?;
         println!(
             "{} episodes ({} already done) in {:.1} s, {:.1} steps/s; run directory {}",
             report.results.len(),
@@ -278,9 +274,7 @@ fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
 
 fn default_out(pack: &str, actor: &str) -> PathBuf {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
-    let safe: String =
-        actor.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect();
-    PathBuf::from("runs").join(format!("{pack}-{safe}-{secs}"))
+    PathBuf::from("runs").join(format!("{pack}-{}-{secs}", praxis_episodes::to_name(actor, "model")))
 }
 
 fn api_key(env_name: Option<&str>) -> Option<String> {

@@ -146,10 +146,6 @@ fn tool_calls(arguments: &[String]) -> Response {
             json!({"id": format!("call_{i}"), "type": "function", "function": {"name": name, "arguments": a}})
         })
         .collect();
-    let body = json!({
-        "choices": [{"index": 0, "finish_reason": "tool_calls",
-                     "message": {"role": "assistant", "content": null, "tool_calls": calls}}],
-        "usage": {"prompt_tokens": 1, "completion_tokens": 1}
-    });
-    axum::Json(body).into_response()
+    let message = json!({"role": "assistant", "content": null, "tool_calls": calls});
+    axum::Json(super::completion(message, "tool_calls")).into_response()
 }

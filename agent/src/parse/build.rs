@@ -22,13 +22,14 @@ pub(crate) fn canonical_function(name: &str) -> Option<&'static str> {
     FUNCTION_NAMES.iter().find(|(from, _)| *from == word).map(|(_, to)| *to)
 }
 
+/// Keys accepted for navigate's direction and interact_pixel's verb (normalisation checks they are absent).
+pub(crate) const DIRECTION_KEYS: &[&str] = &["direction", "dir", "move", "action"];
+pub(crate) const VERB_KEYS: &[&str] = &["verb", "action", "interaction", "type"];
+
 /// Argument slots per function: canonical name, then accepted keys.
-const NAVIGATE: &[(&str, &[&str])] = &[
-    ("direction", &["direction", "dir", "move", "action"]),
-    ("steps", &["steps", "step", "n", "count", "magnitude", "amount"]),
-];
-const INTERACT: &[(&str, &[&str])] =
-    &[("verb", &["verb", "action", "interaction", "type"]), ("x", &["x"]), ("y", &["y"])];
+const NAVIGATE: &[(&str, &[&str])] =
+    &[("direction", DIRECTION_KEYS), ("steps", &["steps", "step", "n", "count", "magnitude", "amount"])];
+const INTERACT: &[(&str, &[&str])] = &[("verb", VERB_KEYS), ("x", &["x"]), ("y", &["y"])];
 const REPORT: &[(&str, &[&str])] =
     &[("status", &["status", "result", "outcome"]), ("answer", &["answer", "response", "text"])];
 /// Keys whose value is a whole `[x, y]` point.

@@ -59,20 +59,20 @@ pub(crate) fn rename(call: &RawCall, limits: &ActionLimits) -> Option<(Action, N
             _ => None,
         };
     }
-    let has = |keys: &[&str]| call.args.iter().any(|(k, _)| k.as_deref().is_some_and(|k| keys.contains(&k)));
-    if Verb::parse(name).is_ok() && !has(&["verb", "action", "interaction", "type"]) {
-        let mut args = vec![(Some("verb".to_string()), Value::String(name.to_string()))];
+    // A verb or a direction as the name: the call it is an argument of, unless the arguments name another.
+    let as_argument = |function: &str, slot: &str, keys: &[&str], n: Normalisation| {
+        if call.args.iter().any(|(k, _)| k.as_deref().is_some_and(|k| keys.contains(&k))) {
+            return None;
+        }
+        let mut args = vec![(Some(slot.to_string()), Value::String(name.to_string()))];
         args.extend(call.args.iter().cloned());
-        return build::build(&RawCall { name: "interact_pixel".into(), args }, limits)
-            .ok()
-            .map(|a| (a, Normalisation::VerbAsName));
+        build::build(&RawCall { name: function.into(), args }, limits).ok().map(|a| (a, n))
+    };
+    if Verb::parse(name).is_ok() {
+        return as_argument("interact_pixel", "verb", build::VERB_KEYS, Normalisation::VerbAsName);
     }
-    if Direction::parse(name).is_ok() && !has(&["direction", "dir", "move", "action"]) {
-        let mut args = vec![(Some("direction".to_string()), Value::String(name.to_string()))];
-        args.extend(call.args.iter().cloned());
-        return build::build(&RawCall { name: "navigate".into(), args }, limits)
-            .ok()
-            .map(|a| (a, Normalisation::DirectionAsName));
+    if Direction::parse(name).is_ok() {
+        return as_argument("navigate", "direction", build::DIRECTION_KEYS, Normalisation::DirectionAsName);
     }
     None
 }
