@@ -3,13 +3,14 @@
 # - Rust crates (the built-in world needs nothing else);
 # - the Debian libraries MuJoCo's headless rendering needs (EGL through Mesa, OSMesa as the fallback), and cmake
 #   and nasm, which build the bundled libjpeg-turbo that `--features turbojpeg` tests the JPEG encoder against;
+# - g++ and curl, with which scripts/llama/build-server.sh builds the llama-server the real-server tests use;
 # - a Python virtual environment in .venv with the pinned packages of scripts/requirements.txt (MuJoCo, the
 #   Rerun CLI, the mcap reader), which the embedded interpreter of `--features python` finds.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo >/dev/null || { echo "setup: cargo not found: install Rust from https://rustup.rs" >&2; exit 1; }
 cargo fetch --locked
-PACKAGES="libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri libosmesa6 cmake nasm"
+PACKAGES="libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri libosmesa6 cmake nasm g++ curl"
 missing=""
 for p in $PACKAGES; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then

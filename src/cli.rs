@@ -287,6 +287,15 @@ pub struct RunFlags {
     #[arg(long)]
     #[serde(skip)]
     pub no_strict_replies: bool,
+    /// Constrain every reply to one well-formed call: its JSON schema goes out as `response_format`, which
+    /// llama.cpp, vLLM and SGLang decode under a grammar (needs --no-tools).
+    #[arg(long, overrides_with = "no_response_schema")]
+    #[serde(skip)]
+    pub response_schema: bool,
+    /// Send no response schema (the default).
+    #[arg(long)]
+    #[serde(skip)]
+    pub no_response_schema: bool,
     /// Decoding.
     #[command(flatten)]
     pub sampling: SamplingFlags,
@@ -330,6 +339,7 @@ impl RunFlags {
         v["tools"] = either(self.tools, self.no_tools);
         v["plan_mode"] = either(self.plan, self.no_plan);
         v["strict_replies"] = either(self.strict_replies, self.no_strict_replies);
+        v["response_schema"] = either(self.response_schema, self.no_response_schema);
         v["sampling"]["enable_thinking"] = either(self.sampling.thinking, self.sampling.no_thinking);
         if self.rerun {
             v["record"] = serde_json::to_value(RecordMode::McapRerun)?;

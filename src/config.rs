@@ -69,6 +69,8 @@ pub struct RunConfig {
     pub max_consecutive_invalid: u32,
     /// Read only the strict reply forms (no normalisations).
     pub strict_replies: bool,
+    /// Constrain replies to one call with a JSON schema sent as `response_format` (needs `tools = false`).
+    pub response_schema: bool,
     /// Decoding.
     pub sampling: Sampling,
 }
@@ -102,6 +104,7 @@ impl Default for RunConfig {
             plan_mode: model.plan_mode,
             max_consecutive_invalid: model.max_consecutive_invalid,
             strict_replies: model.strict_replies,
+            response_schema: model.response_schema,
             sampling: model.sampling,
         }
     }
@@ -122,7 +125,16 @@ impl RunConfig {
         };
         let mut merged = serde_json::to_value(&base).context("the run config as JSON")?;
         merge(&mut merged, flags);
-        serde_json::from_value(merged).context("the run config with the command line's flags")
+        let config: RunConfig =
+            serde_json::from_value(merged).context("the run config with the command line's flags")?;
+        if config.response_schema && config.tools {
+            // Servers refuse or ignore one of the two, each its own way: say so here, once, for all of them.
+            anyhow::bail!(
+                "response_schema constrains the reply text to one call, and tools ask for tool calls instead\n\
+                 fix: add --no-tools (the prompt describes the calls; the schema holds the reply to one)"
+            );
+        }
+        Ok(config)
     }
 
     /// The model actor's settings.
@@ -141,6 +153,7 @@ impl RunConfig {
             plan_mode: self.plan_mode,
             max_consecutive_invalid: self.max_consecutive_invalid,
             strict_replies: self.strict_replies,
+            response_schema: self.response_schema,
         }
     }
 }
@@ -189,6 +202,14 @@ mod tests {
         assert_eq!((c.sampling.temperature, c.sampling.top_p), (0.1, 0.5));
         assert_eq!(c.sampling.top_k, Sampling::default().top_k, "defaults fill what neither sets");
         assert_eq!(c.max_retries, RunConfig::default().max_retries);
+    }
+
+    #[test]
+    fn a_response_schema_with_tools_is_refused_with_the_fix() {
+        let e = format!("{:#}", resolve("response_schema = true\n", serde_json::Value::Null).unwrap_err());
+        assert!(e.contains("--no-tools"), "{e}");
+        let c = resolve("response_schema = true\n", serde_json::json!({"tools": false})).unwrap();
+        assert!(c.model_settings().response_schema && !c.model_settings().tools);
     }
 
     #[test]

@@ -130,8 +130,14 @@ fn hostile_bodies_end_each_episode_errored_with_the_reason() {
 #[test]
 fn hostile_calls_are_invalid_steps() {
     // Thousands of calls in one reply are refused before any is built (MAX_CALLS_PER_REPLY), as NaN and huge
-    // numbers are: each reply is an invalid step, and the actor gives up after two in a row.
-    for kind in [Hostile::NanArguments, Hostile::HugeNumbers, Hostile::ManyToolCalls { count: 5_000 }] {
+    // numbers are: each reply is an invalid step, and the actor gives up after two in a row. So is llama-server's
+    // HTTP 500 for a reply it could not parse: the model replied, and that is not a server failure.
+    for kind in [
+        Hostile::NanArguments,
+        Hostile::HugeNumbers,
+        Hostile::ManyToolCalls { count: 5_000 },
+        Hostile::UnparsedByServer,
+    ] {
         let report = against(kind, false).unwrap();
         for r in &report.results {
             assert!(r.error.is_none() && r.invalid_actions == r.steps && r.steps == 2, "{kind:?}: {r:?}");

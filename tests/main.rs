@@ -12,6 +12,7 @@ mod policy_runs;
 #[cfg(feature = "python")]
 mod python_bridge;
 mod readers_fuzz;
+mod real_server;
 mod recordings;
 #[cfg(feature = "rerun")]
 mod rerun_replay;

@@ -10,7 +10,7 @@ use praxis_episodes::record::{RecordMode, RecordingSink};
 use praxis_episodes::{McapRecorder, read_recording};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 
-use crate::support::{house, house_envs, house_mini, praxis, run_on_fake};
+use crate::support::{house, house_envs, house_mini, praxis, project_python, run_on_fake};
 
 /// Records a few episodes (PNG frames, so they compare exactly) into `dir` and returns their ids.
 fn record(dir: &std::path::Path) -> Vec<String> {
@@ -172,15 +172,6 @@ fn resim_names_the_first_step_that_differs() {
     let rescored = praxis().arg("rescore").arg(dir.path()).output().unwrap();
     assert!(rescored.status.success(), "{}", String::from_utf8_lossy(&rescored.stdout));
     assert!(String::from_utf8_lossy(&rescored.stdout).contains("4 agree, 0 disagree"));
-}
-
-/// The project's Python (the .venv scripts/setup.sh makes, or PRAXIS_VENV).
-fn project_python() -> Option<std::path::PathBuf> {
-    let venv = std::env::var_os("PRAXIS_VENV")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| crate::support::root().join(".venv"));
-    let python = venv.join("bin").join("python");
-    python.exists().then_some(python)
 }
 
 #[test]

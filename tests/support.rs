@@ -112,3 +112,10 @@ pub async fn run_on_fake(
         std::sync::Arc::new(OpenAiClient::new(ClientConfig::new(base_url, "fake", ServerProfile::Vllm)).unwrap());
     run_model(client, "house-mini", episodes, &manifest, config, dir, options).await.unwrap()
 }
+
+/// The project's Python (the .venv scripts/setup.sh makes, or PRAXIS_VENV).
+pub fn project_python() -> Option<PathBuf> {
+    let venv = std::env::var_os("PRAXIS_VENV").map(PathBuf::from).unwrap_or_else(|| root().join(".venv"));
+    let python = venv.join("bin").join("python");
+    python.exists().then_some(python)
+}

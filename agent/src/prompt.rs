@@ -193,6 +193,34 @@ pub fn turn_text(config: &PromptConfig, turn: &Turn<'_>) -> String {
     )
 }
 
+/// Bytes allowed for the world's text description when estimating a prompt (the house world's longest views
+/// are about a kilobyte; twice that leaves room for a busier scene).
+const OBSERVATION_TEXT_ALLOWANCE_BYTES: usize = 2048;
+
+/// An upper estimate of the tokens of the longest prompt an episode with this `instruction` and step budget can
+/// send (its last step, with a full history of the longest action lines, each marked failed with a reason), at
+/// three bytes of text per token, as byte-level BPE vocabularies cut English and JSON. Images are not counted:
+/// their token cost depends on the model's vision encoder.
+pub fn prompt_tokens_estimate(config: &PromptConfig, instruction: &str, max_steps: u32) -> u64 {
+    let longest = PastStep {
+        action: format!("interact_pixel(deactivate, {PIXEL}, {PIXEL})", PIXEL = praxis_envs::action::PIXEL_COORD_MAX),
+        valid: false,
+        reason: Some("the object is out of reach: it is more than 1.5 m away from the camera".into()),
+    };
+    let history = vec![longest; max_steps.saturating_sub(1) as usize];
+    let observation = "x".repeat(OBSERVATION_TEXT_ALLOWANCE_BYTES);
+    let turn = Turn {
+        instruction,
+        step: max_steps.max(1),
+        max_steps,
+        history: &history,
+        images: &[],
+        observation_text: Some(&observation),
+        reply_error: Some("the reply was cut off at max_tokens"),
+    };
+    ((system_prompt(config).len() + turn_text(config, &turn).len()) as u64).div_ceil(3)
+}
+
 /// The messages for one turn: system, then one user message with the images (oldest first) and the text.
 pub fn build_messages(config: &PromptConfig, turn: &Turn<'_>) -> (Vec<ChatMessage>, String) {
     let text = turn_text(config, turn);

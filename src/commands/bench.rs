@@ -118,6 +118,7 @@ impl Parts {
                 parts: vec![Part::ImageUrl(url.into()), Part::Text(instruction.into())],
             }],
             tools: true,
+            response_schema: false,
             sampling: Sampling::default(),
             seed: 0,
             episode_id: String::new(),

@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use anyhow::{Result, bail};
 use praxis_agent::actor::{Actor, ActorManifest, ModelActor, PolicyActor};
-use praxis_agent::client::{ClientConfig, OpenAiClient};
-use praxis_agent::prompt::PROMPT_VERSION;
+use praxis_agent::client::{ClientConfig, ModelError, OpenAiClient};
+use praxis_agent::prompt::{ObservationMode, PROMPT_VERSION};
 use praxis_agent::results::PackId;
 use praxis_agent::run_dir::ShardEntry;
 use praxis_agent::run_dir::{RunDirError, RunManifest};
@@ -79,6 +79,9 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             client.timeout_secs = config.timeout_secs;
             client.max_retries = config.max_retries;
             client.max_reply_bytes = config.max_reply_bytes;
+            client.needs_images = settings.prompt.observation != ObservationMode::Text;
+            client.needs_context_tokens =
+                episodes.iter().map(|e| settings.request_tokens_estimate(&e.instruction, e.max_steps)).max();
             let header = format!(
                 "model {model} via {base_url} ({}), prompt {PROMPT_VERSION} ({}), env {}",
                 config.profile.as_str(),
@@ -255,7 +258,13 @@ impl std::error::Error for Retryable {}
 
 /// The runner's error with the flags that continue from it: the library names no flags.
 fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
-    let retryable = matches!(e, RunError::Server(_) | RunError::Env { .. } | RunError::ErroredInARow { .. });
+    // A server that is down may come back; one that refused the key or cannot take the run's images will not.
+    let retryable = matches!(
+        e,
+        RunError::Server(ModelError::Unreachable { .. } | ModelError::Exhausted { .. })
+            | RunError::Env { .. }
+            | RunError::ErroredInARow { .. }
+    );
     let dir = out.display();
     let fix = match &e {
         RunError::Dir(RunDirError::Exists { .. }) => "pass --resume to continue it, or choose another --out".into(),

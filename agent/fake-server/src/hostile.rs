@@ -42,11 +42,14 @@ pub enum Hostile {
         /// How many.
         count: usize,
     },
+    /// llama-server's HTTP 500 for a reply it generated and could not parse (its grammar let through text its own
+    /// chat parser refuses), the body byte for byte as llama.cpp 11434 sends it.
+    UnparsedByServer,
 }
 
 impl Hostile {
     /// Every kind, with the sizes the tests use.
-    pub const ALL: [Hostile; 9] = [
+    pub const ALL: [Hostile; 10] = [
         Hostile::Oversized { bytes: 64 << 20 },
         Hostile::Endless,
         Hostile::Drip,
@@ -56,6 +59,7 @@ impl Hostile {
         Hostile::NanArguments,
         Hostile::HugeNumbers,
         Hostile::ManyToolCalls { count: 5_000 },
+        Hostile::UnparsedByServer,
     ];
 
     /// The kind's name, as `praxis serve-fake --hostile` takes it.
@@ -70,6 +74,7 @@ impl Hostile {
             Hostile::NanArguments => "nan_arguments",
             Hostile::HugeNumbers => "huge_numbers",
             Hostile::ManyToolCalls { .. } => "many_tool_calls",
+            Hostile::UnparsedByServer => "unparsed_by_server",
         }
     }
 
@@ -128,6 +133,12 @@ impl Hostile {
                 let one = json!({"direction": "turn_left", "steps": 1}).to_string();
                 tool_calls(&vec![one; count])
             }
+            Hostile::UnparsedByServer => (
+                StatusCode::INTERNAL_SERVER_ERROR,
+                [(header::CONTENT_TYPE, "application/json; charset=utf-8")],
+                r#"{"error":{"code":500,"message":"The model produced output that does not match the expected peg-native format","type":"server_error"}}"#,
+            )
+                .into_response(),
         }
     }
 }

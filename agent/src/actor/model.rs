@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Actor, ActorError, ActorManifest, CallTrace, Decision, EpisodeActor, View};
 use crate::client::{ChatRequest, ModelClient, ModelError, Part, Sampling};
-use crate::parse::{ParseRules, parse_reply_with};
+use crate::parse::{ParseRules, ReplyErrorKind, parse_reply_with};
 use crate::prompt::{ObservationMode, PastStep, PromptConfig, Turn, build_messages};
 
 /// How a model is asked and its replies are used.
@@ -32,6 +32,9 @@ pub struct ModelSettings {
     pub max_consecutive_invalid: u32,
     /// Read only the strict reply forms: no normalisation (see [`crate::parse::Normalisation`]).
     pub strict_replies: bool,
+    /// Constrain each reply to one well-formed call by sending its JSON schema as `response_format` (the server
+    /// decodes under a grammar); calls are then read from the reply text, so the tool schema is not sent.
+    pub response_schema: bool,
 }
 
 impl Default for ModelSettings {
@@ -43,7 +46,19 @@ impl Default for ModelSettings {
             plan_mode: false,
             max_consecutive_invalid: 10,
             strict_replies: false,
+            response_schema: false,
         }
+    }
+}
+
+impl ModelSettings {
+    /// An upper estimate of the context one request of an episode can need, tokens: its longest prompt
+    /// ([`crate::prompt::prompt_tokens_estimate`]), the tool schema as the server's template writes it into the
+    /// prompt, and `max_tokens` for the reply. Images are not counted.
+    pub fn request_tokens_estimate(&self, instruction: &str, max_steps: u32) -> u64 {
+        let prompt = crate::prompt::prompt_tokens_estimate(&self.prompt, instruction, max_steps);
+        let tools = if self.tools { crate::client::tool_schema().to_string().len().div_ceil(3) as u64 } else { 0 };
+        prompt + tools + u64::from(self.sampling.max_tokens)
     }
 }
 
@@ -116,6 +131,23 @@ impl<C: ModelClient> Actor for ModelActor<C> {
     }
 }
 
+impl<C> ModelEpisode<C> {
+    /// A reply that gives no action: the model is told why on its next turn, and the episode gives up after
+    /// `max_consecutive_invalid` in a row.
+    fn unusable(&mut self, call: CallTrace, kind: ReplyErrorKind, cut_off: bool) -> Decision {
+        let why = if cut_off { format!("{kind} (the reply was cut off at max_tokens)") } else { kind.to_string() };
+        self.history.push(PastStep {
+            action: format!("(unusable reply: {why})"),
+            valid: false,
+            reason: Some(why.clone()),
+        });
+        self.reply_error = Some(why);
+        self.unusable_in_a_row += 1;
+        let give_up = self.unusable_in_a_row >= self.settings.max_consecutive_invalid;
+        Decision { actions: Vec::new(), call, unusable: Some(kind), give_up }
+    }
+}
+
 /// One episode's conversation state.
 pub struct ModelEpisode<C> {
     client: Arc<C>,
@@ -157,6 +189,7 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
         let request = ChatRequest {
             messages,
             tools: settings.tools,
+            response_schema: settings.response_schema,
             sampling: settings.sampling.clone(),
             seed: self.seed.wrapping_add(u64::from(view.step)),
             episode_id: self.episode_id.clone(),
@@ -165,6 +198,11 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
         let reply = match self.client.complete(&request).await {
             Ok(r) => r,
             Err(e @ ModelError::Fatal { .. }) => return Err(ActorError::Fatal(e)),
+            Err(ModelError::UnreadReply(message)) => {
+                // The model did reply; the server could not parse it: an unusable reply, not a server failure.
+                let call = CallTrace { prompt, images, ..CallTrace::default() };
+                return Ok(self.unusable(call, ReplyErrorKind::UnreadByServer { message }, false));
+            }
             Err(e) => return Err(ActorError::Episode(e.to_string())),
         };
         let mut call = CallTrace {
@@ -195,22 +233,9 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
                 Ok(Decision { actions, call, unusable: None, give_up: false })
             }
             Err(e) => {
-                let why = if reply.finish_reason.as_deref() == Some("length") {
-                    format!("{} (the reply was cut off at max_tokens)", e.kind)
-                } else {
-                    e.kind.to_string()
-                };
                 call.raw_reply = Some(kept(e.raw));
                 call.reasoning = reply.message.reasoning_field().map(|r| kept(r.to_string()));
-                self.history.push(PastStep {
-                    action: format!("(unusable reply: {why})"),
-                    valid: false,
-                    reason: Some(why.clone()),
-                });
-                self.reply_error = Some(why);
-                self.unusable_in_a_row += 1;
-                let give_up = self.unusable_in_a_row >= settings.max_consecutive_invalid;
-                Ok(Decision { actions: Vec::new(), call, unusable: Some(e.kind), give_up })
+                Ok(self.unusable(call, e.kind, reply.finish_reason.as_deref() == Some("length")))
             }
         }
     }

@@ -29,6 +29,11 @@ pub struct ClientConfig {
     pub backoff_max_ms: u64,
     /// The largest reply body read, bytes: a longer one is abandoned as it streams in, never buffered whole.
     pub max_reply_bytes: u64,
+    /// The prompts carry images: a server that says it cannot take them is refused before any episode.
+    pub needs_images: bool,
+    /// The context one request needs (the longest prompt's estimate plus `max_tokens`): [`ModelClient::check`]
+    /// warns when a server's per-slot context is smaller.
+    pub needs_context_tokens: Option<u64>,
 }
 
 impl ClientConfig {
@@ -46,6 +51,8 @@ impl ClientConfig {
             // 16,384 tokens of text are ~64 KiB, ~400 KiB if every character were JSON-escaped; 4 MiB also holds
             // the reasoning beside it, and keeps 256 replies in flight under a gigabyte.
             max_reply_bytes: 4 << 20,
+            needs_images: false,
+            needs_context_tokens: None,
         }
     }
 }
@@ -159,6 +166,9 @@ impl OpenAiClient {
             if status.as_u16() == 500 && text.contains("image input is not supported") {
                 return Attempt::Stop(fatal(status.as_u16(), &text, &self.config));
             }
+            if status.as_u16() == 500 && text.contains("does not match the expected") {
+                return Attempt::Stop(ModelError::UnreadReply(server_message(&text)));
+            }
             return Attempt::Retry { why: format!("HTTP {status}: {}", snippet(&text)), after: retry_after };
         }
         if !status.is_success() {
@@ -243,7 +253,70 @@ struct ModelEntry {
     id: String,
 }
 
+/// llama-server's `GET /props` (its own endpoint, beside `/v1`): only what [`OpenAiClient::check`] uses.
+#[derive(Deserialize)]
+struct Props {
+    #[serde(default)]
+    default_generation_settings: Option<SlotSettings>,
+    #[serde(default)]
+    total_slots: Option<u64>,
+    #[serde(default)]
+    modalities: Option<Modalities>,
+}
+
+#[derive(Deserialize)]
+struct SlotSettings {
+    /// The context of one slot: `-c` divided by `-np`.
+    #[serde(default)]
+    n_ctx: Option<u64>,
+}
+
+#[derive(Deserialize)]
+struct Modalities {
+    #[serde(default)]
+    vision: Option<bool>,
+}
+
 impl OpenAiClient {
+    /// What llama-server says of itself, for the llamacpp profile: images it cannot take stop the run now (not at
+    /// the first request, with episodes already started), and a slot context too small for the pack is warned of.
+    /// A server without `/props` (an older build, a proxy) is not an error: the first request will tell.
+    async fn check_props(&self) -> Result<(), ModelError> {
+        let root = self.config.base_url.strip_suffix("/v1").unwrap_or(&self.config.base_url);
+        let url = format!("{root}/props");
+        let timeout = Duration::from_secs_f64(self.config.timeout_secs.clamp(0.001, 30.0));
+        let mut req = self.http.get(&url).timeout(timeout);
+        if let Some(key) = &self.config.api_key {
+            req = req.bearer_auth(key);
+        }
+        let Ok(response) = req.send().await else { return Ok(()) };
+        if !response.status().is_success() {
+            return Ok(());
+        }
+        let Ok(text) = read_capped(response, self.config.max_reply_bytes).await else { return Ok(()) };
+        let Ok(props) = serde_json::from_str::<Props>(&text) else { return Ok(()) };
+        if self.config.needs_images && props.modalities.and_then(|m| m.vision) == Some(false) {
+            return Err(ModelError::Unsuitable {
+                message: format!("{url} says it takes no images (modalities.vision is false)"),
+                fix: IMAGE_FIX.to_string(),
+            });
+        }
+        let slot = props.default_generation_settings.and_then(|s| s.n_ctx);
+        if let (Some(slot), Some(needed)) = (slot, self.config.needs_context_tokens)
+            && slot < needed
+        {
+            let slots = props.total_slots.unwrap_or(1).max(1);
+            tracing::warn!(
+                "llama-server's per-slot context is {slot} tokens (-c {} over -np {slots}), and this run's longest \
+                 request needs about {needed} (prompt and max_tokens): requests may be refused or replies cut \
+                 off; start llama-server with -c {} or more, or lower -np, max_tokens or history_frames",
+                slot * slots,
+                needed * slots
+            );
+        }
+        Ok(())
+    }
+
     fn backoff(&self) -> impl Iterator<Item = Duration> + use<> {
         ExponentialBuilder::default()
             .with_min_delay(Duration::from_millis(self.config.backoff_min_ms))
@@ -330,6 +403,9 @@ impl ModelClient for OpenAiClient {
             Err(GaveUp::Stopped(e)) => return Err(e),
             Err(GaveUp::Exhausted { attempts, last }) => return Err(ModelError::Unreachable { url, attempts, last }),
         };
+        if self.config.profile == ServerProfile::Llamacpp {
+            self.check_props().await?;
+        }
         // Not an error: Ollama lists `name:latest` and takes `name`, and proxies take aliases they do not list.
         if let Some(ids) = listed
             && !ids.iter().any(|id| id == &self.config.model)
@@ -376,16 +452,33 @@ fn without_url(e: reqwest::Error) -> String {
     format!("{kind} ({})", e.without_url())
 }
 
+/// An OpenAI-style error body's `error.message`, else the start of the body.
+fn server_message(text: &str) -> String {
+    serde_json::from_str::<serde_json::Value>(text)
+        .ok()
+        .and_then(|v| v["error"]["message"].as_str().map(str::to_string))
+        .unwrap_or_else(|| snippet(text))
+}
+
 fn snippet(text: &str) -> String {
     let t: String = text.chars().take(400).collect();
     t.replace('\n', " ")
 }
 
+/// The fix for a server that cannot take images.
+const IMAGE_FIX: &str = "the server cannot take images: start llama-server with --mmproj (a vision projector), or \
+                         run with --observation text";
+
 /// A non-retryable refusal, with the fix for the cases users hit.
 fn fatal(status: u16, text: &str, config: &ClientConfig) -> ModelError {
     let lower = text.to_ascii_lowercase();
     let fix = if lower.contains("image input is not supported") || lower.contains("vision") && lower.contains("not") {
-        "the server cannot take images: start llama-server with --mmproj (a vision projector), or run with --observation text".to_string()
+        IMAGE_FIX.to_string()
+    } else if lower.contains("exceed_context_size") || lower.contains("exceeds the available context size") {
+        // llama-server splits -c over its -np slots; a request gets one slot's share.
+        "the prompt is longer than one server slot's context: llama-server gives each of its -np slots -c divided by \
+         -np tokens; start it with a larger -c or a smaller -np, or lower history_frames"
+            .to_string()
     } else if lower.contains("tool_choice") || lower.contains("enable-auto-tool-choice") {
         "start vLLM with --enable-auto-tool-choice --tool-call-parser hermes, or run with --no-tools so calls are read from text".to_string()
     } else if status == 404

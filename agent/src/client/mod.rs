@@ -20,7 +20,7 @@ use std::future::Future;
 use serde::{Deserialize, Serialize};
 
 pub use http::{ClientConfig, OpenAiClient};
-pub use profile::ServerProfile;
+pub use profile::{ServerProfile, call_schema, tool_schema};
 
 use crate::message::AssistantMessage;
 
@@ -84,6 +84,8 @@ pub struct ChatRequest {
     pub messages: Vec<ChatMessage>,
     /// Offer the navigate / interact_pixel / report tool schema.
     pub tools: bool,
+    /// Send the schema of one call as `response_format`, so the server decodes the reply under its grammar.
+    pub response_schema: bool,
     /// Decoding settings.
     pub sampling: Sampling,
     /// Request seed (derived from the episode seed and step, so a seeded server reproduces its replies).
@@ -164,12 +166,25 @@ pub enum ModelError {
         /// The last failure.
         last: String,
     },
+    /// The server says of itself that it cannot serve this run (found before any episode starts).
+    #[error("the model server cannot serve this run: {message}\nfix: {fix}")]
+    Unsuitable {
+        /// What the server said.
+        message: String,
+        /// What to change.
+        fix: String,
+    },
     /// The reply body passed the size limit; it was abandoned unread (not retried: it would come again).
     #[error("the model server's reply passed {limit_bytes} bytes and was abandoned")]
     ReplyTooLarge {
         /// The limit, bytes.
         limit_bytes: u64,
     },
+    /// The server generated a reply and could not parse it into the requested format, so it sent none (llama-server's
+    /// HTTP 500 "does not match the expected ... format"). Not retried: the same seed generates the same reply. The
+    /// model actor counts it as an unusable reply, as it would the text had the server sent it.
+    #[error("the model server could not parse the model's reply: {0}")]
+    UnreadReply(String),
     /// The reply was not a chat completion.
     #[error("the model server's reply is not a chat completion: {0}")]
     BadReply(String),
@@ -188,8 +203,8 @@ pub trait ModelClient: Send + Sync + 'static {
 
     /// Checks, once before a run, that the server answers; the runner calls it before any episode starts.
     ///
-    /// `Err` only for what would fail every request ([`ModelError::Unreachable`], or [`ModelError::Fatal`] for a
-    /// refused key); anything doubtful (no model list, the model not listed) is logged and the run goes on, since
+    /// `Err` only for what would fail every request ([`ModelError::Unreachable`], [`ModelError::Fatal`] for a
+    /// refused key, [`ModelError::Unsuitable`] for images sent to a server without vision); anything doubtful (no model list, the model not listed) is logged and the run goes on, since
     /// the first request then tells for sure. Clients with nothing to check keep this default.
     fn check(&self) -> impl Future<Output = Result<(), ModelError>> + Send {
         std::future::ready(Ok(()))

@@ -76,6 +76,7 @@ impl ServerProfile {
             max_tokens: s.max_tokens,
             messages: request.messages.iter().map(|m| Message { role: m.role, content: Content(&m.parts) }).collect(),
             model,
+            response_format: request.response_schema.then(|| &*CALL_FORMAT),
             seed: request.seed,
             stop: (!s.stop.is_empty()).then_some(s.stop.as_slice()),
             temperature: s.temperature,
@@ -96,6 +97,8 @@ struct Body<'a> {
     max_tokens: u32,
     messages: Vec<Message<'a>>,
     model: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    response_format: Option<&'static Value>,
     seed: u64,
     #[serde(skip_serializing_if = "Option::is_none")]
     stop: Option<&'a [String]>,
@@ -166,6 +169,42 @@ struct ImageUrl<'a> {
 /// Built once: the schema is the same for every request.
 static TOOL_SCHEMA: std::sync::LazyLock<Value> = std::sync::LazyLock::new(tool_schema);
 
+/// Built once, as the tool schema is.
+static CALL_FORMAT: std::sync::LazyLock<Value> = std::sync::LazyLock::new(
+    || json!({"type": "json_schema", "json_schema": {"name": "praxis_call", "strict": true, "schema": call_schema()}}),
+);
+
+/// The JSON schema of one call, `{"name": ..., "arguments": {...}}`, as the reply parser reads it from text. It is
+/// written for grammar-constrained decoding (llama.cpp, vLLM, SGLang turn it into a grammar): every string is an
+/// enum or a bounded pattern and every number is a bounded integer, so even a model with random weights is held to
+/// a call that ends, and no property may be added. The answer is plain ASCII words: with any string allowed,
+/// llama-server's grammar lets through bytes its own reply parser then refuses (HTTP 500, 6 replies in 200 of the
+/// random-weights test model), and an answer is "yes", "no" or a short phrase.
+pub fn call_schema() -> Value {
+    let call = |name: &str, properties: Value, required: Value| {
+        json!({"type": "object", "properties": {
+            "name": {"type": "string", "enum": [name]},
+            "arguments": {"type": "object", "properties": properties, "required": required,
+                "additionalProperties": false}
+        }, "required": ["name", "arguments"], "additionalProperties": false})
+    };
+    let pixel = json!({"type": "integer", "minimum": 0, "maximum": praxis_envs::action::PIXEL_COORD_MAX as u32});
+    json!({"anyOf": [
+        call("navigate", json!({
+            "direction": {"type": "string", "enum": ["forward", "backward", "left", "right", "turn_left", "turn_right", "look_up", "look_down"]},
+            "steps": {"type": "integer", "minimum": 1, "maximum": 5}
+        }), json!(["direction", "steps"])),
+        call("interact_pixel", json!({
+            "verb": {"type": "string", "enum": ["pick", "place", "open", "close", "activate", "deactivate"]},
+            "x": pixel, "y": pixel
+        }), json!(["verb", "x", "y"])),
+        call("report", json!({
+            "status": {"type": "string", "enum": ["success", "failure"]},
+            "answer": {"type": "string", "pattern": "^[A-Za-z0-9 ,.'-]{0,80}$"}
+        }), json!(["status"]))
+    ]})
+}
+
 /// The tool schema for the action language.
 pub fn tool_schema() -> Value {
     json!([
@@ -215,6 +254,7 @@ mod tests {
                 },
             ],
             tools,
+            response_schema: false,
             sampling: Sampling { stop, ..Sampling::default() },
             seed: 7,
             episode_id: "e".into(),
@@ -268,6 +308,35 @@ mod tests {
                     "{profile:?}, tools {tools}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_response_schema_goes_out_as_response_format_and_holds_every_call_to_bounded_values() {
+        let mut req = request(false, Vec::new());
+        req.response_schema = true;
+        let body: Value = serde_json::from_slice(&ServerProfile::Llamacpp.body_bytes("m", &req).unwrap()).unwrap();
+        assert_eq!(body["response_format"]["type"], "json_schema");
+        assert_eq!(body["response_format"]["json_schema"]["schema"], call_schema());
+        assert!(body.get("tools").is_none() && body.get("tool_choice").is_none());
+        // Grammar-friendly: every leaf is an enum, a bounded integer or a bounded pattern, so decoding ends.
+        fn leaves(v: &Value, out: &mut Vec<Value>) {
+            match v.get("properties").and_then(Value::as_object) {
+                Some(props) => props.values().for_each(|p| leaves(p, out)),
+                None => match v.get("anyOf").and_then(Value::as_array) {
+                    Some(options) => options.iter().for_each(|o| leaves(o, out)),
+                    None => out.push(v.clone()),
+                },
+            }
+        }
+        let mut all = Vec::new();
+        leaves(&call_schema(), &mut all);
+        assert_eq!(all.len(), 3 + 2 + 3 + 2, "three names, then navigate's, interact_pixel's and report's arguments");
+        for leaf in all {
+            let bounded = leaf.get("enum").is_some()
+                || leaf["type"] == "integer" && leaf.get("minimum").is_some() && leaf.get("maximum").is_some()
+                || leaf["pattern"].as_str().is_some_and(|p| p.ends_with("{0,80}$"));
+            assert!(bounded, "{leaf}");
         }
     }
 }

@@ -116,6 +116,13 @@ pub enum ReplyErrorKind {
         /// What is wrong.
         why: String,
     },
+    /// The server generated a reply and then could not parse it into the format asked for, so it sent an error
+    /// instead of the reply (llama-server, when its grammar let through text its own reply parser refuses).
+    #[error("the server could not read the reply in the requested format ({message})")]
+    UnreadByServer {
+        /// The server's message.
+        message: String,
+    },
 }
 
 /// The most calls one reply may hold: a plan of EmbodiedBench's length fits many times over, while a reply with

@@ -1,0 +1,165 @@
+"""Writes a tiny Qwen2-architecture GGUF with random weights, for tests against a real llama-server.
+
+No weights are downloaded: the network is made here with ggml's own writer (the `gguf` package). It is a real
+Qwen2 graph (grouped-query attention with q/k/v biases, SwiGLU, RMS norm, RoPE) at toy size, with a byte-level
+BPE vocabulary (the 256 GPT-2 byte tokens, merges learnt from the text praxis sends, and Qwen2.5's special and
+tool-call tokens) and the real Qwen2.5 instruct chat template (qwen2.5-instruct.jinja beside this file, as shipped
+with Qwen2.5-7B-Instruct), so llama-server renders prompts and parses `<tool_call>` replies as it does for Qwen.
+Its replies are noise; only a grammar (a JSON schema) makes them calls. The same arguments write the same bytes.
+
+usage: make-tiny-qwen2.py OUT.gguf [--seed N]
+"""
+
+import argparse
+import collections
+import pathlib
+
+import gguf
+import numpy as np
+
+HERE = pathlib.Path(__file__).resolve().parent
+# Text the merges are learnt from: what praxis's prompts and the template are made of, so prompts tokenise to
+# fewer tokens than bytes (the context a test needs stays small).
+CORPUS = """
+You are an embodied agent in a house. Each turn you see what the camera sees and call one function.
+navigate forward backward left right turn_left turn_right look_up look_down steps
+interact_pixel pick place open close activate deactivate x y report status success failure answer
+{"name": "navigate", "arguments": {"direction": "forward", "steps": 2}}
+{"name": "interact_pixel", "arguments": {"verb": "pick", "x": 500, "y": 440}}
+{"name": "report", "arguments": {"status": "success"}}
+the kitchen table chair sofa fridge microwave cabinet drawer lamp mug apple bowl book plate television door
+You may call one or more functions to assist with the user query. function signatures within XML tags
+For each function call, return a json object with function name and arguments within XML tags
+Task: Go to the object. Observation: You are in the living room, facing north. Last action executed successfully.
+"""
+SPECIAL = [  # (text, token type): Qwen2.5's added tokens that the template and its tool-call format use
+    ("<|endoftext|>", gguf.TokenType.CONTROL),
+    ("<|im_start|>", gguf.TokenType.CONTROL),
+    ("<|im_end|>", gguf.TokenType.CONTROL),
+    ("<tool_call>", gguf.TokenType.USER_DEFINED),
+    ("</tool_call>", gguf.TokenType.USER_DEFINED),
+]
+
+
+def bytes_to_unicode():
+    """GPT-2's byte-to-character table (byte-level BPE writes every byte as one printable character)."""
+    bs = list(range(ord("!"), ord("~") + 1)) + list(range(ord("¡"), ord("¬") + 1)) + list(range(ord("®"), ord("ÿ") + 1))
+    cs = bs[:]
+    n = 0
+    for b in range(256):
+        if b not in bs:
+            bs.append(b)
+            cs.append(256 + n)
+            n += 1
+    return dict(zip(bs, map(chr, cs)))
+
+
+def learn_merges(text, count):
+    """Plain BPE over words (split on spaces, the space kept as the next word's prefix): `count` merges."""
+    table = bytes_to_unicode()
+    words = collections.Counter()
+    for i, word in enumerate(text.split(" ")):
+        piece = (" " if i else "") + word
+        words[tuple(table[b] for b in piece.encode())] += 1
+    merges = []
+    for _ in range(count):
+        pairs = collections.Counter()
+        for word, n in words.items():
+            for a, b in zip(word, word[1:]):
+                pairs[(a, b)] += n
+        if not pairs:
+            break
+        # Most frequent pair; ties broken by the pair itself, so the result does not depend on dict order.
+        (a, b), _ = max(pairs.items(), key=lambda kv: (kv[1], kv[0]))
+        merges.append((a, b))
+        merged = collections.Counter()
+        for word, n in words.items():
+            out, i = [], 0
+            while i < len(word):
+                if i + 1 < len(word) and word[i] == a and word[i + 1] == b:
+                    out.append(a + b)
+                    i += 2
+                else:
+                    out.append(word[i])
+                    i += 1
+            merged[tuple(out)] += n
+        words = merged
+    return merges
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("out", type=pathlib.Path)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+
+    byte_tokens = [bytes_to_unicode()[b] for b in range(256)]
+    merges = learn_merges(CORPUS.replace("\n", " "), 320)
+    tokens = byte_tokens + [a + b for a, b in merges]
+    tokens = list(dict.fromkeys(tokens))  # a merge can make a token that exists already
+    types = [gguf.TokenType.NORMAL] * len(tokens)
+    for text, kind in SPECIAL:
+        tokens.append(text)
+        types.append(kind)
+    n_vocab = len(tokens)
+    ids = {t: i for i, t in enumerate(tokens)}
+
+    n_embd, n_head, n_head_kv, n_ff, n_layer = 64, 4, 2, 128, 2
+    head_dim = n_embd // n_head
+    rng = np.random.default_rng(args.seed)
+
+    def w(*shape):  # numpy shape is ggml's reversed: (rows = outputs, cols = inputs)
+        return (rng.standard_normal(shape) * 0.02).astype(np.float32)
+
+    # Written beside the target and renamed, so a reader never sees half a file.
+    tmp = args.out.with_name(args.out.name + ".tmp")
+    writer = gguf.GGUFWriter(str(tmp), "qwen2")
+    writer.add_name("praxis tiny qwen2 (random weights)")
+    writer.add_context_length(32768)
+    writer.add_embedding_length(n_embd)
+    writer.add_block_count(n_layer)
+    writer.add_feed_forward_length(n_ff)
+    writer.add_head_count(n_head)
+    writer.add_head_count_kv(n_head_kv)
+    writer.add_rope_freq_base(1_000_000.0)
+    writer.add_layer_norm_rms_eps(1e-6)
+    writer.add_file_type(gguf.LlamaFileType.ALL_F32)
+    writer.add_tokenizer_model("gpt2")
+    writer.add_tokenizer_pre("qwen2")
+    writer.add_token_list(tokens)
+    writer.add_token_types(types)
+    writer.add_token_merges([f"{a} {b}" for a, b in merges])
+    writer.add_eos_token_id(ids["<|im_end|>"])
+    writer.add_pad_token_id(ids["<|endoftext|>"])
+    writer.add_bos_token_id(ids["<|endoftext|>"])
+    writer.add_add_bos_token(False)
+    writer.add_chat_template((HERE / "qwen2.5-instruct.jinja").read_text())
+
+    writer.add_tensor("token_embd.weight", w(n_vocab, n_embd))
+    for i in range(n_layer):
+        p = f"blk.{i}."
+        writer.add_tensor(p + "attn_norm.weight", np.ones(n_embd, np.float32))
+        writer.add_tensor(p + "attn_q.weight", w(n_embd, n_embd))
+        writer.add_tensor(p + "attn_q.bias", w(n_embd))
+        writer.add_tensor(p + "attn_k.weight", w(n_head_kv * head_dim, n_embd))
+        writer.add_tensor(p + "attn_k.bias", w(n_head_kv * head_dim))
+        writer.add_tensor(p + "attn_v.weight", w(n_head_kv * head_dim, n_embd))
+        writer.add_tensor(p + "attn_v.bias", w(n_head_kv * head_dim))
+        writer.add_tensor(p + "attn_output.weight", w(n_embd, n_embd))
+        writer.add_tensor(p + "ffn_norm.weight", np.ones(n_embd, np.float32))
+        writer.add_tensor(p + "ffn_gate.weight", w(n_ff, n_embd))
+        writer.add_tensor(p + "ffn_up.weight", w(n_ff, n_embd))
+        writer.add_tensor(p + "ffn_down.weight", w(n_embd, n_ff))
+    writer.add_tensor("output_norm.weight", np.ones(n_embd, np.float32))
+    writer.add_tensor("output.weight", w(n_vocab, n_embd))
+
+    writer.write_header_to_file()
+    writer.write_kv_data_to_file()
+    writer.write_tensors_to_file()
+    writer.close()
+    tmp.replace(args.out)
+    print(f"{args.out}: qwen2, {n_vocab} tokens ({len(merges)} merges), {n_layer} layers of {n_embd}")
+
+
+if __name__ == "__main__":
+    main()

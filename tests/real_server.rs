@@ -1,0 +1,279 @@
+//! A real inference server: llama.cpp's llama-server, built by scripts/llama/build-server.sh from its pinned
+//! source package, serving a tiny Qwen2 network with random weights made here by scripts/llama/make-tiny-qwen2.py
+//! (a real Qwen2 graph, byte-level BPE vocabulary, the real Qwen2.5 chat template). Its replies are noise, so what
+//! these tests pin is what praxis does with a real server's behaviour: its grammar, its refusals, its seeds.
+
+use std::io::{Read, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use crate::support::{praxis, project_python, root};
+
+/// The llama-server binary: `PRAXIS_LLAMA_SERVER` (scripts/test.sh sets it), else built now (cached).
+fn server_binary() -> &'static Path {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        if let Some(path) = std::env::var_os("PRAXIS_LLAMA_SERVER") {
+            return PathBuf::from(path);
+        }
+        let out = Command::new("bash").arg(root().join("scripts/llama/build-server.sh")).output().unwrap();
+        assert!(out.status.success(), "building llama-server: {}", String::from_utf8_lossy(&out.stderr));
+        PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
+    })
+}
+
+/// The tiny model, made once per test run (the same bytes every time: the writer is seeded).
+fn tiny_model() -> &'static Path {
+    static MODEL: OnceLock<PathBuf> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let python = project_python().expect("the .venv from scripts/setup.sh (it has the gguf package)");
+        let dir = root().join("target").join("llama-test");
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("tiny-qwen2.gguf");
+        let out =
+            Command::new(python).arg(root().join("scripts/llama/make-tiny-qwen2.py")).arg(&path).output().unwrap();
+        assert!(out.status.success(), "making the model: {}", String::from_utf8_lossy(&out.stderr));
+        path
+    })
+}
+
+/// A llama-server child on 127.0.0.1, killed when dropped.
+struct LlamaServer {
+    child: Child,
+    base_url: String,
+    log: PathBuf,
+}
+
+impl LlamaServer {
+    /// Starts a server with a context of `ctx` tokens over `slots` slots, and waits until it is ready.
+    fn start(ctx: u32, slots: u32, log_name: &str) -> Self {
+        let port = TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        let log = root().join("target").join("llama-test").join(format!("{log_name}.log"));
+        std::fs::create_dir_all(log.parent().unwrap()).unwrap();
+        let child = Command::new(server_binary())
+            .arg("-m")
+            .arg(tiny_model())
+            .args(["--alias", "tiny-qwen2", "--host", "127.0.0.1", "--port", &port.to_string()])
+            .args(["-c", &ctx.to_string(), "-np", &slots.to_string(), "-t", "1", "--no-webui"])
+            .stdin(Stdio::null())
+            .stdout(std::fs::File::create(&log).unwrap())
+            .stderr(Stdio::from(std::fs::File::options().append(true).open(&log).unwrap()))
+            .spawn()
+            .unwrap();
+        let mut server = Self { child, base_url: format!("http://127.0.0.1:{port}/v1"), log };
+        let started = Instant::now();
+        while !health_ok(port) {
+            if let Some(status) = server.child.try_wait().unwrap() {
+                panic!("llama-server exited ({status}): {}", server.log_text());
+            }
+            assert!(started.elapsed() < Duration::from_secs(60), "llama-server not ready: {}", server.log_text());
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        server
+    }
+
+    fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// `praxis run PACK` against this server with `--out OUT`, the settings every test shares, and `extra`. A
+    /// constrained call takes 35 to 70 of this vocabulary's tokens, whitespace included; 256 leaves room for the
+    /// grammar's optional Markdown fence.
+    fn run(&self, pack: &Path, out: &Path, extra: &[&str]) -> Output {
+        praxis()
+            .arg("run")
+            .arg(pack)
+            .args(["--model-url", &self.base_url, "--model", "tiny-qwen2", "--profile", "llamacpp"])
+            .args(["--no-thinking", "--max-retries", "1", "--out"])
+            .arg(out)
+            .args(extra)
+            .output()
+            .unwrap()
+    }
+}
+
+impl Drop for LlamaServer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// `GET /health` answers 200 (the model is loaded).
+fn health_ok(port: u16) -> bool {
+    let Ok(mut stream) = TcpStream::connect(("127.0.0.1", port)) else { return false };
+    let _ = stream.set_read_timeout(Some(Duration::from_secs(2)));
+    if stream.write_all(b"GET /health HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n").is_err() {
+        return false;
+    }
+    let mut reply = String::new();
+    let _ = stream.read_to_string(&mut reply);
+    reply.starts_with("HTTP/1.1 200") || reply.starts_with("HTTP/1.0 200")
+}
+
+/// A pack of three pixel-grounding and two approach-and-interact episodes, generated into `dir`.
+fn small_pack(dir: &Path) -> PathBuf {
+    let pack = dir.join("small.jsonl");
+    let out = praxis()
+        .args(["pack", "generate", "--families", "PG,AI", "--per-family", "2", "--out"])
+        .arg(&pack)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    pack
+}
+
+/// Replies held to one call by its JSON schema, room for the call in max_tokens.
+const SCHEMA: &[&str] = &["--no-tools", "--response-schema", "--max-tokens", "256"];
+/// The world's text description instead of the frame (the tiny model has no vision).
+const TEXT: &[&str] = &["--observation", "text"];
+
+fn text(out: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
+}
+
+/// Every trace line of a run directory, per episode in file-name order.
+fn traces(dir: &Path) -> Vec<(String, Vec<serde_json::Value>)> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir.join("traces")).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|path| {
+            let lines = std::fs::read_to_string(&path).unwrap();
+            let steps = lines.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+            (path.file_stem().unwrap().to_string_lossy().into_owned(), steps)
+        })
+        .collect()
+}
+
+fn results(dir: &Path) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(dir.join("results.jsonl")).unwrap();
+    text.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+#[test]
+fn replies_held_to_the_call_schema_run_every_episode_to_its_end() {
+    let server = LlamaServer::start(4096, 1, "schema");
+    let dir = tempfile::tempdir().unwrap();
+    let pack = small_pack(dir.path());
+    let out = dir.path().join("schema");
+    let done = server.run(&pack, &out, &[SCHEMA, TEXT].concat());
+    assert!(done.status.success(), "{}", text(&done));
+    let rows = results(&out);
+    assert_eq!(rows.len(), 4);
+    for (id, steps) in traces(&out) {
+        let row = rows.iter().find(|r| r["id"] == id.as_str()).unwrap();
+        assert_ne!(row["outcome"], "errored", "{id}: {row}");
+        // Every reply is a call praxis reads as it is written: no unusable reply, no normalisation needed.
+        for step in &steps {
+            assert!(step["reply_error"].is_null() && step["action"].is_string(), "{id}: {step}");
+            assert!(step.get("normalised").is_none_or(|n| n.as_array().is_some_and(Vec::is_empty)), "{step}");
+            assert_eq!(step["finish_reason"], "stop", "{id}: the grammar ended the reply, not max_tokens");
+            assert!(step["speeds"]["completion_tokens_per_s"].as_f64().is_some_and(|v| v > 0.0), "{step}");
+        }
+        // It ended by its own report or at its budget.
+        let last = steps.last().unwrap();
+        let reported = last["action"].as_str().unwrap().starts_with("report(");
+        assert!(reported || row["steps"] == steps.len(), "{id}: {last}");
+    }
+    let usage = std::fs::read_to_string(out.join("usage.jsonl")).unwrap();
+    assert!(usage.contains("\"completion_tokens_per_s\":"), "llama-server's timings reach usage.jsonl: {usage}");
+
+    // The same model offered the tools instead (tool_choice "auto", the llamacpp profile's): nothing holds its
+    // replies, they run to max_tokens as free text, and praxis records each as unusable; it never guesses one.
+    let free = dir.path().join("tools");
+    let done = server.run(&pack, &free, &[TEXT, &["--families", "PG", "--max-tokens", "96"]].concat());
+    assert!(done.status.success(), "{}", text(&done));
+    let steps: Vec<serde_json::Value> = traces(&free).into_iter().flat_map(|(_, s)| s).collect();
+    let unusable = steps.iter().filter(|s| !s["reply_error"].is_null()).count();
+    assert!(unusable * 2 > steps.len(), "{unusable} of {} replies unusable", steps.len());
+    assert!(steps.iter().filter(|s| !s["reply_error"].is_null()).all(|s| s["action"].is_null()));
+}
+
+#[test]
+fn a_constrained_reply_cut_off_at_max_tokens_is_an_unusable_reply_the_model_is_told_of() {
+    // Cut off inside its grammar, a reply comes back as the partial text with finish_reason "length": praxis
+    // records it as unusable (never an action guessed from half a call), tells the model why on its next turn, and
+    // the episode goes on and is scored.
+    let server = LlamaServer::start(4096, 1, "cut-off");
+    let dir = tempfile::tempdir().unwrap();
+    let pack = small_pack(dir.path());
+    let out = dir.path().join("run");
+    let done = server.run(&pack, &out, &[TEXT, &["--no-tools", "--response-schema", "--max-tokens", "8"]].concat());
+    assert!(done.status.success(), "{}", text(&done));
+    for row in results(&out) {
+        assert_ne!(row["outcome"], "errored", "{row}");
+    }
+    for (id, steps) in traces(&out) {
+        for (i, step) in steps.iter().enumerate() {
+            assert!(!step["reply_error"].is_null() && step["action"].is_null(), "{id}: {step}");
+            assert_eq!((&step["finish_reason"], &step["attempts"]), (&"length".into(), &1.into()), "{id}: {step}");
+            if i > 0 {
+                let prompt = step["prompt"].as_str().unwrap();
+                assert!(prompt.contains("(the reply was cut off at max_tokens)"), "{id}: told why: {prompt}");
+            }
+        }
+    }
+}
+
+#[test]
+fn images_are_refused_before_any_episode_with_the_fix() {
+    let server = LlamaServer::start(4096, 1, "images");
+    let dir = tempfile::tempdir().unwrap();
+    let pack = small_pack(dir.path());
+    let out = dir.path().join("run");
+    let refused = server.run(&pack, &out, &[SCHEMA, &["--observation", "image"]].concat());
+    let said = text(&refused);
+    assert_eq!(refused.status.code(), Some(2), "not retryable: {said}");
+    assert!(said.contains("modalities.vision is false") && said.contains("--mmproj"), "{said}");
+    assert!(said.contains("--observation text"), "{said}");
+    assert!(!out.exists(), "nothing was started, so nothing is on disk");
+}
+
+#[test]
+fn a_prompt_longer_than_a_slot_is_warned_of_then_fatal_naming_c_and_np() {
+    // 512 tokens over 2 slots: 256 per request, and the first prompt alone is about 900.
+    let server = LlamaServer::start(512, 2, "context");
+    let dir = tempfile::tempdir().unwrap();
+    let pack = small_pack(dir.path());
+    let out = dir.path().join("run");
+    let stopped = server.run(&pack, &out, &[SCHEMA, TEXT].concat());
+    let said = text(&stopped);
+    assert!(said.contains("per-slot context is 256 tokens (-c 512 over -np 2)"), "the warning first: {said}");
+    assert!(said.contains("exceed_context_size_error"), "the server's refusal is quoted: {said}");
+    assert!(said.contains("-c divided by -np") && said.contains("larger -c"), "the fix names -c and -np: {said}");
+    assert_eq!(stopped.status.code(), Some(2), "not retryable: {said}");
+    assert!(std::fs::read_to_string(out.join("results.jsonl")).unwrap().is_empty(), "no episode is scored");
+}
+
+#[test]
+fn seeded_replies_repeat_and_a_text_run_is_recorded_rescored_and_resimulated() {
+    let server = LlamaServer::start(4096, 1, "seeded");
+    let dir = tempfile::tempdir().unwrap();
+    let pack = small_pack(dir.path());
+    let (one, two) = (dir.path().join("one"), dir.path().join("two"));
+    for out in [&one, &two] {
+        // Temperature 0.7 (the default): the replies repeat because the request seed does, not by greedy decoding.
+        let done = server.run(&pack, out, &[SCHEMA, TEXT].concat());
+        assert!(done.status.success(), "{}", text(&done));
+    }
+    let replies = |dir: &Path| -> Vec<(String, Vec<serde_json::Value>)> {
+        traces(dir)
+            .into_iter()
+            .map(|(id, steps)| (id, steps.iter().map(|s| s["raw_reply"].clone()).collect()))
+            .collect()
+    };
+    assert_eq!(replies(&one), replies(&two), "one request in flight and the same seeds: the same replies");
+    assert_eq!(std::fs::read(one.join("results.jsonl")).unwrap(), std::fs::read(two.join("results.jsonl")).unwrap());
+
+    let rescored = praxis().arg("rescore").arg(&one).output().unwrap();
+    assert!(text(&rescored).contains("4 agree, 0 disagree"), "{}", text(&rescored));
+    for (id, _) in traces(&one) {
+        let mcap = one.join("episodes").join(format!("{id}.mcap"));
+        let resim = praxis().arg("replay").arg(&mcap).arg("--resim").output().unwrap();
+        assert!(resim.status.success() && text(&resim).contains("re-simulation matches"), "{id}: {}", text(&resim));
+    }
+}
