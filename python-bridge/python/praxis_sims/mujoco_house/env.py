@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from ..protocol import info
+from .camera import OffscreenCamera
 from .labels import label_files
 from .mjcf import AGENT_RADIUS_M, HIDDEN_GROUP, build_mjcf
 
@@ -57,13 +58,14 @@ class MujocoHouseEnv:
         self.max_navigate_steps = max_navigate_steps
         self.labels = label_files(self.catalogue)
         self.model = None
-        self.renderer = None
+        self.renderer = None  # an OffscreenCamera, made at the first reset: on the thread that will use it
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.options = mujoco.MjvOption()
         self.options.geomgroup[HIDDEN_GROUP] = 0
-        # Pixel coordinates of the flattened frame, made once rather than per render.
+        # Pixel coordinates of the flattened frame, and the row and column numbers, made once rather than per render.
         self.pixel_ys, self.pixel_xs = np.divmod(np.arange(width * height), width)
+        self.row_numbers, self.col_numbers = np.arange(height), np.arange(width)
 
     # --- protocol -------------------------------------------------------------------------------------------
 
@@ -75,7 +77,6 @@ class MujocoHouseEnv:
         xml, objects = build_mjcf(scene, self.catalogue_list, self.colours, self.labels)
         xml = xml.replace('fovy="73.7398"', f'fovy="{self.fovy:.4f}"')
         xml = xml.replace('offwidth="640" offheight="480"', f'offwidth="{self.width}" offheight="{self.height}"')
-        self.close()
         self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         self.rng = np.random.default_rng(seed)  # the house has no randomness; kept for backends built on this one
@@ -83,7 +84,10 @@ class MujocoHouseEnv:
         self.by_id = {o.id: o for o in objects}
         self.rooms = [(r["min"], r["max"]) for r in scene["rooms"]]
         m = self.model
-        self.geom_to_object = np.full(m.ngeom + 1, -1, dtype=np.int64)
+        # int16: the object map made through it is a quarter of int64's bytes to scan; scenes hold far fewer objects.
+        if len(objects) >= 2**15:
+            raise ValueError(f"the scene has {len(objects)} objects; the MuJoCo backend takes at most {2**15 - 1}")
+        self.geom_to_object = np.full(m.ngeom + 1, -1, dtype=np.int16)
         for o in objects:
             o.geom_ids = [m.geom(g).id for g in o.geoms]
             for g in o.geom_ids:
@@ -123,7 +127,9 @@ class MujocoHouseEnv:
         self.step_index = 0
         self.over = False
         self.seen = set()
-        self.renderer = mujoco.Renderer(m, self.height, self.width)
+        if self.renderer is None:
+            self.renderer = OffscreenCamera(self.width, self.height)
+        self.renderer.load(m)
         self.render()
         return self.observation()
 
@@ -447,35 +453,52 @@ class MujocoHouseEnv:
         cam.azimuth = self.yaw * 30.0
         cam.elevation = -self.tilt * 30.0
         r = self.renderer
-        r.update_scene(self.data, cam, self.options)
-        self.rgb = r.render()
-        r.enable_segmentation_rendering()
-        r.update_scene(self.data, cam, self.options)
-        seg = r.render()
-        r.disable_segmentation_rendering()
-        ids = np.where(seg[:, :, 1] == int(mujoco.mjtObj.mjOBJ_GEOM), seg[:, :, 0], -1)
-        self.object_map = self.geom_to_object[ids]  # -1 (the lookup's last entry) where no object shows
+        r.update(self.data, cam, self.options)
+        self.rgb = r.rgb()
+        self.object_map = r.objects(self.geom_to_object)
         self.view_points = self.find_view_points()
         for i in self.view_points:
             self.seen.add(self.objects[i].id)
 
     def find_view_points(self):
-        """For each object with enough pixels, the visible pixel nearest its pixels' centroid (normalised)."""
-        flat = self.object_map.ravel()
-        n = len(self.objects)
-        counts = np.bincount(flat + 1, minlength=n + 1)[1:]
+        """For each object with enough pixels, the visible pixel nearest its pixels' centroid (normalised); of
+        pixels equally near, the first in raster order."""
         points = {}
-        ys, xs = self.pixel_ys, self.pixel_xs
-        for i in np.nonzero(counts >= MIN_VISIBLE_PIXELS)[0]:
-            mask = flat == i
-            px, py = xs[mask], ys[mask]
-            cx, cy = px.mean(), py.mean()
-            k = int(np.argmin((px - cx) ** 2 + (py - cy) ** 2))
-            points[int(i)] = [
-                float(round((px[k] + 0.5) / self.width * 1000)),
-                float(round((py[k] + 0.5) / self.height * 1000)),
+        # A compare and a count per object: for a scene's few dozen, a third of one np.bincount of the frame.
+        for i in range(len(self.objects)):
+            mask = self.object_map == i
+            count = int(np.count_nonzero(mask))
+            if count < MIN_VISIBLE_PIXELS:
+                continue
+            px, py = self.nearest_to_centroid(mask, count)
+            points[i] = [
+                float(round((px + 0.5) / self.width * 1000)),
+                float(round((py + 0.5) / self.height * 1000)),
             ]
         return points
+
+    def nearest_to_centroid(self, mask, count):
+        """The pixel of `mask` nearest the centroid of its pixels, the first in raster order of equals.
+
+        The centroid is the pixel coordinates' sums over the count, the sums taken per row and column (integers:
+        exact, so the means are bit for bit those of numpy's mean over the pixels). When the centroid's own pixel is
+        the object's, the nearest pixel is within that pixel's distance of the centroid, so only a window around
+        it is searched, in raster order, with the same arithmetic as a search of every pixel; otherwise (a ring, an
+        L) every pixel is."""
+        cx = float(np.dot(mask.sum(axis=0), self.col_numbers)) / count
+        cy = float(np.dot(mask.sum(axis=1), self.row_numbers)) / count
+        x0, y0 = int(cx), int(cy)
+        if mask[y0, x0]:
+            reach = math.sqrt((x0 - cx) ** 2 + (y0 - cy) ** 2) + 1.0  # one pixel of margin over any rounding
+            xlo, ylo = max(int(cx - reach), 0), max(int(cy - reach), 0)
+            xhi, yhi = min(int(cx + reach) + 1, self.width - 1), min(int(cy + reach) + 1, self.height - 1)
+            wy, wx = np.nonzero(mask[ylo:yhi + 1, xlo:xhi + 1])
+            px, py = wx + xlo, wy + ylo
+        else:
+            pixels = np.flatnonzero(mask.ravel())
+            px, py = self.pixel_xs[pixels], self.pixel_ys[pixels]
+        k = int(np.argmin((px - cx) ** 2 + (py - cy) ** 2))
+        return int(px[k]), int(py[k])
 
     def observation(self):
         visible = sorted(self.objects[i].category for i in self.view_points)
