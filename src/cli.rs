@@ -213,6 +213,10 @@ pub struct RunFlags {
     /// Episodes in flight at once (default 16 with a model, the number of cores with a policy).
     #[arg(long, visible_alias = "workers")]
     pub concurrency: Option<usize>,
+    /// Threads that run the built-in world's steps, first come first served (default: the number of cores).
+    /// Python backends (mujoco, ai2thor, py:) run each env on a thread of its own instead.
+    #[arg(long)]
+    pub env_threads: Option<usize>,
     /// What to record per episode (default mcap; files in OUT/episodes/).
     #[arg(long, value_enum)]
     pub record: Option<RecordMode>,

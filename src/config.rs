@@ -39,6 +39,9 @@ pub struct RunConfig {
     pub out: Option<PathBuf>,
     /// Episodes in flight (unset: 16 for a model, the number of cores for a policy, which only computes).
     pub concurrency: Option<usize>,
+    /// Threads that run the built-in world's calls (unset: the number of cores). Python backends run each env on
+    /// a thread of its own and do not use them.
+    pub env_threads: Option<usize>,
     /// What to record per episode.
     pub record: RecordMode,
     /// Recorded frames kept smaller than the model's: SCALE:QUALITY.
@@ -89,6 +92,7 @@ impl Default for RunConfig {
             families: None,
             out: None,
             concurrency: None,
+            env_threads: None,
             record: RecordMode::default(),
             log_frames: None,
             stop_after_errored: STOP_AFTER_ERRORED,

@@ -1,8 +1,8 @@
 //! The closed loop for one episode: observe → the actor decides → act, until a report, `done`, the budget, or the
 //! actor gives up. Every `praxis run` goes through it, a model's and a policy's alike (see [`crate::actor`]).
 //!
-//! Simulator calls (reset, step, world state, frame encoding) run on tokio's blocking pool, so a slow world never
-//! stalls model calls; everything else is async. The rules, one each:
+//! Simulator calls (reset, step, world state, frame encoding) run on the env threads ([`EnvCalls`]), so a slow
+//! world never stalls model calls; everything else is async. The rules, one each:
 //! - an unusable reply is an invalid step: recorded with the raw reply, counted, charged to the budget, never
 //!   replaced by a guessed action (the model actor tells the model why on its next turn);
 //! - an env error, an actor error or a goal predicate that cannot be evaluated ends the episode as `errored`, with
@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actor::{ActorError, CallTrace, EpisodeActor, View};
 use crate::client::ModelError;
+use crate::env_threads::EnvCalls;
 use crate::parse::ReplyErrorKind;
 use crate::results::EpisodeResult;
 use crate::score::{EpisodeEvidence, GivenReport, score_episode};
@@ -138,11 +139,12 @@ impl Recorder {
     }
 }
 
-/// Runs one episode of `actor` on `env`; returns the env (for reuse) when it survived. `frame_format` is the
-/// actor's [`crate::actor::Actor::frame_format`].
+/// Runs one episode of `actor` on `env`, its env calls made through `calls`; returns the env (for reuse) when it
+/// survived. `frame_format` is the actor's [`crate::actor::Actor::frame_format`].
 pub async fn run_episode<A: EpisodeActor>(
     actor: &mut A,
     frame_format: Option<ImageFormat>,
+    calls: &EnvCalls,
     env: Box<dyn Env>,
     episode: &Episode,
     seed: u64,
@@ -158,11 +160,12 @@ pub async fn run_episode<A: EpisodeActor>(
     // Observe the start.
     let task = episode.task();
     let env_name = env.name().to_string();
-    let first = on_env(env, move |e| {
-        let obs = e.reset(&task, seed).map_err(|x| x.to_string())?;
-        observe(e, obs, true, None, false, frames)
-    })
-    .await;
+    let first = calls
+        .run(env, move |e| {
+            let obs = e.reset(&task, seed).map_err(|x| x.to_string())?;
+            observe(e, obs, true, None, false, frames)
+        })
+        .await;
     let (mut env, mut seen) = match first {
         Some((env, Ok(seen))) => (Some(env), seen),
         Some((env, Err(e))) => return (Some(env), run.fail(e).finish(episode)),
@@ -248,11 +251,12 @@ pub async fn run_episode<A: EpisodeActor>(
             }
             let Some(e) = env.take() else { break 'episode };
             let act = action.clone();
-            let outcome = on_env(e, move |e| {
-                let step = e.step(&act).map_err(|x| x.to_string())?;
-                observe(e, step.observation, step.valid, step.reason, step.done, frames)
-            })
-            .await;
+            let outcome = calls
+                .run(e, move |e| {
+                    let step = e.step(&act).map_err(|x| x.to_string())?;
+                    observe(e, step.observation, step.valid, step.reason, step.done, frames)
+                })
+                .await;
             let next = match outcome {
                 Some((e, Ok(next))) => {
                     env = Some(e);
@@ -352,20 +356,6 @@ impl Progress {
     }
 }
 
-/// Runs `f` on the env on the blocking pool. `None` when the env panicked (it is then gone).
-async fn on_env<T: Send + 'static>(
-    env: Box<dyn Env>,
-    f: impl FnOnce(&mut dyn Env) -> T + Send + 'static,
-) -> Option<(Box<dyn Env>, T)> {
-    tokio::task::spawn_blocking(move || {
-        let mut env = env;
-        let out = f(env.as_mut());
-        (env, out)
-    })
-    .await
-    .ok()
-}
-
 /// Which encodings of each frame the episode needs.
 #[derive(Debug, Clone, Copy)]
 struct FrameUse {
@@ -377,7 +367,7 @@ struct FrameUse {
     recording: bool,
 }
 
-/// What the loop needs after each env call, computed on the blocking pool. The frame itself is not kept: once
+/// What the loop needs after each env call, computed on the env threads. The frame itself is not kept: once
 /// encoded and hashed it is dropped there, so a rendering env can reuse its buffer for the next frame.
 struct Seen {
     /// Width and height of the frame.

@@ -15,6 +15,7 @@
 
 pub mod actor;
 pub mod client;
+pub mod env_threads;
 pub mod episode_loop;
 pub mod message;
 pub mod parse;

@@ -27,6 +27,7 @@ use tokio::task::JoinSet;
 
 use crate::actor::Actor;
 use crate::client::ModelError;
+use crate::env_threads::{EnvCalls, EnvThreads};
 use crate::episode_loop::{Recorder, run_episode};
 use crate::results::EpisodeResult;
 use crate::run_dir::{Reuse, RunDir, RunDirError, RunManifest, UsageRow};
@@ -56,6 +57,8 @@ pub struct RunOptions {
     /// When such a streak comes with a server that does not answer, wait for it to answer again, then re-run the
     /// errored episodes and go on, waiting this long in all; 0 stops at once.
     pub wait_for_server_secs: u64,
+    /// Threads that run env calls (see [`crate::env_threads`]); unused for envs with threads of their own.
+    pub env_threads: usize,
 }
 
 /// [`RunOptions::stop_after_errored`]'s default: more than a few unlucky episodes, fewer than a pack's worth.
@@ -75,6 +78,7 @@ impl RunOptions {
             env,
             log_frames: None,
             stop_after_errored: STOP_AFTER_ERRORED,
+            env_threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             wait_for_server_secs: 0,
         }
     }
@@ -174,6 +178,16 @@ pub async fn run_pack<A: Actor>(
     // start or a server that does not answer stops the run with no episode marked errored and nothing on disk, so
     // the same command works once the cause is fixed.
     let pool: EnvPool = Arc::new(Mutex::new(Vec::new()));
+    let calls = if options.env.has_own_threads() {
+        EnvCalls::Blocking
+    } else {
+        let threads = EnvThreads::new(options.env_threads).map_err(|e| RunError::Env {
+            backend: options.env.name().into(),
+            error: EnvError::Backend { backend: options.env.name().into(), message: format!("env threads: {e}") },
+        })?;
+        EnvCalls::Pool(threads)
+    };
+    let calls = Arc::new(calls);
     if !episodes.is_empty() {
         let factory = options.env.clone();
         let first = tokio::task::spawn_blocking(move || factory.make())
@@ -184,7 +198,7 @@ pub async fn run_pack<A: Actor>(
         pool.lock().map_err(|_| poisoned())?.push(first);
         actor.check().await.map_err(RunError::Server)?;
     }
-    let run = RunInputs { actor, pack_name, episodes, manifest, dir, pool };
+    let run = RunInputs { actor, pack_name, episodes, manifest, dir, pool, calls };
     let (mut options, mut first_skipped, mut earlier_steps) = (options.clone(), None, 0u64);
     let mut wait_left_secs = options.wait_for_server_secs;
     loop {
@@ -257,6 +271,7 @@ struct RunInputs<'a, A> {
     manifest: &'a RunManifest,
     dir: &'a Path,
     pool: EnvPool,
+    calls: Arc<EnvCalls>,
 }
 
 /// Envs not in use, for the next episode to take.
@@ -293,7 +308,7 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     let frame_format = actor.frame_format();
     let mut tasks = JoinSet::new();
     for episode in todo {
-        let (actor, limit) = (actor.clone(), limit.clone());
+        let (actor, limit, calls) = (actor.clone(), limit.clone(), run.calls.clone());
         let (pool, factory) = (pool.clone(), options.env.clone());
         let seed = episode_seed(pack_name, &episode.id);
         let (record_mode, recordings, log_frames) = (options.record, recordings.clone(), options.log_frames);
@@ -309,7 +324,8 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
                 }
             };
             let mut episode_actor = actor.start(&episode, seed);
-            let (env, finished) = run_episode(&mut episode_actor, frame_format, env, &episode, seed, recorder).await;
+            let (env, finished) =
+                run_episode(&mut episode_actor, frame_format, &calls, env, &episode, seed, recorder).await;
             if let (Some(env), Ok(mut pool)) = (env, pool.lock()) {
                 pool.push(env);
             }

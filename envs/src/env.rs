@@ -108,12 +108,26 @@ impl<E: Env + ?Sized> Env for Box<E> {
 pub struct EnvFactory {
     name: String,
     make: std::sync::Arc<dyn Fn() -> Result<Box<dyn Env>, EnvError> + Send + Sync>,
+    own_threads: bool,
 }
 
 impl EnvFactory {
     /// A factory named `name` (what manifests and recordings record as the backend).
     pub fn new(name: &str, make: impl Fn() -> Result<Box<dyn Env>, EnvError> + Send + Sync + 'static) -> Self {
-        Self { name: name.to_string(), make: std::sync::Arc::new(make) }
+        Self { name: name.to_string(), make: std::sync::Arc::new(make), own_threads: false }
+    }
+
+    /// Marks the envs as running on threads of their own (the Python bridge's: each env is a thread with its
+    /// interpreter state and renderer), so a call only waits for that thread. The runner then does not queue their
+    /// calls behind a pool the size of the cores, which would cap how many simulators work at once.
+    pub fn with_own_threads(mut self) -> Self {
+        self.own_threads = true;
+        self
+    }
+
+    /// Whether the envs run on threads of their own (see [`EnvFactory::with_own_threads`]).
+    pub fn has_own_threads(&self) -> bool {
+        self.own_threads
     }
 
     /// The built-in house world.

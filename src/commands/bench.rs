@@ -140,10 +140,11 @@ struct CpuTimedEnv {
 impl CpuTimedEnv {
     /// A factory of `inner`'s envs, each adding to `cpu_ns`.
     fn factory(inner: praxis_envs::EnvFactory, cpu_ns: Arc<AtomicU64>) -> praxis_envs::EnvFactory {
-        let name = inner.name().to_string();
-        praxis_envs::EnvFactory::new(&name, move || {
+        let (name, own_threads) = (inner.name().to_string(), inner.has_own_threads());
+        let factory = praxis_envs::EnvFactory::new(&name, move || {
             Ok(Box::new(CpuTimedEnv { inner: inner.make()?, cpu_ns: cpu_ns.clone() }) as Box<dyn Env>)
-        })
+        });
+        if own_threads { factory.with_own_threads() } else { factory }
     }
 
     fn timed<T>(cpu_ns: &AtomicU64, f: impl FnOnce() -> T) -> T {

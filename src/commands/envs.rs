@@ -22,7 +22,8 @@ fn python_factory(spec: &str) -> Result<EnvFactory> {
         PyEnv::start(&parsed)
             .map(|e| Box::new(e) as Box<dyn Env>)
             .map_err(|e| EnvError::Backend { backend: parsed.name.clone(), message: e.to_string() })
-    }))
+    })
+    .with_own_threads())
 }
 
 #[cfg(not(feature = "python"))]

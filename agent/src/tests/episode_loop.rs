@@ -13,7 +13,15 @@ fn run(actor: &Scripted, mut e: praxis_episodes::Episode, max_steps: u32) -> (Fi
     let env: Box<dyn Env> = Box::new(HouseWorld::new(HouseConfig::default()));
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
     let mut a = actor.start(&e, 7);
-    let (_, finished) = runtime.block_on(run_episode(&mut a, actor.frame_format(), env, &e, 7, None));
+    let (_, finished) = runtime.block_on(run_episode(
+        &mut a,
+        actor.frame_format(),
+        &crate::env_threads::EnvCalls::Blocking,
+        env,
+        &e,
+        7,
+        None,
+    ));
     (finished, a.executed)
 }
 
@@ -77,7 +85,15 @@ fn frames_are_encoded_only_for_an_actor_that_looks() {
         let env: Box<dyn Env> = Box::new(HouseWorld::new(HouseConfig::default()));
         let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
         let mut a = actor.start(&e, 7);
-        runtime.block_on(run_episode(&mut a, actor.frame_format(), env, &e, 7, None));
+        runtime.block_on(run_episode(
+            &mut a,
+            actor.frame_format(),
+            &crate::env_threads::EnvCalls::Blocking,
+            env,
+            &e,
+            7,
+            None,
+        ));
         assert_eq!(a.seen_frames, vec![expect]);
     }
 }

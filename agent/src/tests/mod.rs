@@ -1,6 +1,7 @@
 //! Unit tests of the loop, the runner and the run directory with in-process fakes: a scripted actor and the
 //! built-in world (no HTTP, no model).
 
+mod env_threads;
 mod episode_loop;
 mod run_dir;
 mod runner;
