@@ -18,7 +18,7 @@ import numpy as np
 from ..protocol import info
 from .camera import OffscreenCamera
 from .labels import label_files
-from .mjcf import AGENT_RADIUS_M, HIDDEN_GROUP, build_mjcf
+from .mjcf import AGENT_RADIUS_M, HIDDEN_GROUP, SLAB_GROUP, build_mjcf
 
 MOVE_STEP_M = 0.25
 CAMERA_HEIGHT_M = 1.5
@@ -63,6 +63,9 @@ class MujocoHouseEnv:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.options = mujoco.MjvOption()
         self.options.geomgroup[HIDDEN_GROUP] = 0
+        self.object_options = mujoco.MjvOption()  # the segmentation pass's: without the slabs either
+        self.object_options.geomgroup[HIDDEN_GROUP] = 0
+        self.object_options.geomgroup[SLAB_GROUP] = 0
         # Pixel coordinates of the flattened frame, and the row and column numbers, made once rather than per render.
         self.pixel_ys, self.pixel_xs = np.divmod(np.arange(width * height), width)
         self.row_numbers, self.col_numbers = np.arange(height), np.arange(width)
@@ -455,6 +458,7 @@ class MujocoHouseEnv:
         r = self.renderer
         r.update(self.data, cam, self.options)
         self.rgb = r.rgb()
+        r.update(self.data, cam, self.object_options)
         self.object_map = r.objects(self.geom_to_object)
         self.view_points = self.find_view_points()
         for i in self.view_points:

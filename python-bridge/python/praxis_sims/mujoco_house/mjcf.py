@@ -20,6 +20,9 @@ WALL_HALF_THICKNESS_M = 0.05
 WALL_HEIGHT_M = 2.6
 PANEL_M = 0.03
 HIDDEN_GROUP = 3  # geoms in this group are not rendered (the agent's body, a held item)
+# Floor and ceiling slabs: drawn in the frame, left out of the segmentation pass, since a slab cannot come between
+# the camera (above the floor, below the ceiling) and an object (the same): they only cost fill.
+SLAB_GROUP = 1
 DOOR_OPEN_RAD = 1.9
 FACING_ANGLE = {"north": 0.0, "east": -math.pi / 2, "south": math.pi, "west": math.pi / 2}
 
@@ -75,12 +78,12 @@ class Builder:
             (x0, y0), (x1, y1) = room["min"], room["max"]
             parts.append(
                 self.geom(f"floor{i}", [(x0 + x1) / 2, (y0 + y1) / 2, -0.05], [(x1 - x0) / 2, (y1 - y0) / 2, 0.05],
-                          rgba(room["floor"]), 1, 1)
+                          rgba(room["floor"]), 1, 1, group=SLAB_GROUP)
             )
             # A ceiling, so the view above the walls is not a black void (no collisions: nothing reaches it).
             parts.append(
                 self.geom(f"ceiling{i}", [(x0 + x1) / 2, (y0 + y1) / 2, WALL_HEIGHT_M + 0.02],
-                          [(x1 - x0) / 2, (y1 - y0) / 2, 0.02], "0.93 0.93 0.91 1", 0, 0)
+                          [(x1 - x0) / 2, (y1 - y0) / 2, 0.02], "0.93 0.93 0.91 1", 0, 0, group=SLAB_GROUP)
             )
         for i, wall in enumerate(scene["walls"]):
             (ax, ay), (bx, by) = wall["a"], wall["b"]
