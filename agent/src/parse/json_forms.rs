@@ -6,7 +6,7 @@ use super::build::canonical_function;
 use super::{RawCall, ReplyErrorKind, call_text};
 
 /// How many `{` / `[` starts are tried before giving up: bounds the work on long garbage replies.
-const MAX_JSON_STARTS: usize = 64;
+pub(crate) const MAX_JSON_STARTS: usize = 64;
 
 /// A call from a function name and its arguments (a JSON string, an object, or null).
 pub(crate) fn call_from_name_and_arguments(name: &str, arguments: &Value) -> Result<RawCall, ReplyErrorKind> {
@@ -44,7 +44,7 @@ pub(crate) fn find_json_calls(body: &str) -> Result<Option<Vec<RawCall>>, ReplyE
 }
 
 /// Contents of ``` fences (the language tag, if any, dropped).
-fn fenced_blocks(body: &str) -> Vec<&str> {
+pub(crate) fn fenced_blocks(body: &str) -> Vec<&str> {
     let mut out = Vec::new();
     let mut rest = body;
     while let Some(open) = rest.find("```") {

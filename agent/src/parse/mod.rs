@@ -12,6 +12,9 @@ mod build;
 mod call_text;
 mod json_forms;
 mod normalise;
+mod plan;
+#[cfg(test)]
+mod plan_tests;
 mod thinking;
 mod xml_forms;
 
@@ -21,6 +24,7 @@ use serde::{Deserialize, Serialize};
 use crate::message::AssistantMessage;
 pub use build::FUNCTION_NAMES;
 pub use normalise::Normalisation;
+pub use plan::{MAX_PLAN_STEPS, ParsedPlan, PlanError, PlanErrorKind, PlanNormalisation, PlanStep, parse_plan};
 pub use thinking::{strip_thinking, unwrap_answer};
 
 /// Which shape the calls were found in.
