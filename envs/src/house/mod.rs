@@ -15,6 +15,7 @@ pub mod pose;
 pub mod random;
 pub mod render;
 pub mod scene;
+pub mod skills;
 pub mod world;
 
 pub use generate::generate_scene;

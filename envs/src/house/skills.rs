@@ -1,0 +1,170 @@
+//! The numbered skill list of the skill interface (EmbodiedBench's high-level suites), for house scenes.
+//!
+//! The list has a fixed part, the same for every episode and in a fixed order (find each category, pick up each
+//! pickable category, put down and drop what is held, open and close each openable category, turn each
+//! switchable category on and off), then a scene part for categories the scene holds several of: the first
+//! instance (in id order) keeps the bare name, the others are "find a cabinet_2", "find a cabinet_3", ..., with
+//! open and close for openable ones. A skill's id is its position in the list, so the fixed part's ids never
+//! change between episodes. Slicing joins the fixed part with the world additions of issue 15 (a sliceable
+//! category and a knife); until then the list has no slice skills.
+
+use std::collections::BTreeMap;
+
+use super::catalogue::CATALOGUE;
+use super::scene::Scene;
+
+/// One skill: what the model picks by number.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Skill {
+    /// Go next to an instance of a category and face it: the nearest reachable one (`instance: None`), or the
+    /// `instance`-th in id order (2 and up; the first is the bare category).
+    Find {
+        /// The category.
+        category: String,
+        /// The instance, from 2.
+        instance: Option<usize>,
+    },
+    /// Pick up the nearest visible instance of a category.
+    PickUp(String),
+    /// Put what is held into (or onto) the receptacle last found.
+    PutDown,
+    /// Drop what is held where the agent stands.
+    Drop,
+    /// Open an instance of a category (as [`Skill::Find`] names instances).
+    Open {
+        /// The category.
+        category: String,
+        /// The instance, from 2.
+        instance: Option<usize>,
+    },
+    /// Close it.
+    Close {
+        /// The category.
+        category: String,
+        /// The instance, from 2.
+        instance: Option<usize>,
+    },
+    /// Switch a category's nearest instance on.
+    TurnOn(String),
+    /// Switch it off.
+    TurnOff(String),
+}
+
+impl std::fmt::Display for Skill {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let named = |category: &str, instance: &Option<usize>| match instance {
+            Some(k) => format!("{category}_{k}"),
+            None => category.to_string(),
+        };
+        match self {
+            Self::Find { category, instance } => write!(f, "find a {}", named(category, instance)),
+            Self::PickUp(c) => write!(f, "pick up the {c}"),
+            Self::PutDown => write!(f, "put down the object in hand"),
+            Self::Drop => write!(f, "drop the object in hand"),
+            Self::Open { category, instance } => write!(f, "open the {}", named(category, instance)),
+            Self::Close { category, instance } => write!(f, "close the {}", named(category, instance)),
+            Self::TurnOn(c) => write!(f, "turn on the {c}"),
+            Self::TurnOff(c) => write!(f, "turn off the {c}"),
+        }
+    }
+}
+
+/// The fixed part of the list: the same skills with the same ids in every episode.
+pub fn fixed_skills() -> Vec<Skill> {
+    let mut out: Vec<Skill> =
+        CATALOGUE.iter().map(|c| Skill::Find { category: c.name.to_string(), instance: None }).collect();
+    out.extend(CATALOGUE.iter().filter(|c| c.pickable).map(|c| Skill::PickUp(c.name.to_string())));
+    out.push(Skill::PutDown);
+    out.push(Skill::Drop);
+    for c in CATALOGUE.iter().filter(|c| c.openable) {
+        out.push(Skill::Open { category: c.name.to_string(), instance: None });
+        out.push(Skill::Close { category: c.name.to_string(), instance: None });
+    }
+    for c in CATALOGUE.iter().filter(|c| c.toggleable) {
+        out.push(Skill::TurnOn(c.name.to_string()));
+        out.push(Skill::TurnOff(c.name.to_string()));
+    }
+    out
+}
+
+/// The episode's list: the fixed part, then the scene's extra instances (categories in name order, instances in
+/// id order).
+pub fn skills_for_scene(scene: &Scene) -> Vec<Skill> {
+    let mut out = fixed_skills();
+    let mut by_category: BTreeMap<&str, usize> = BTreeMap::new();
+    for o in &scene.objects {
+        *by_category.entry(o.category.as_str()).or_default() += 1;
+    }
+    for (category, count) in by_category {
+        let openable = CATALOGUE.iter().any(|c| c.name == category && c.openable);
+        for k in 2..=count {
+            out.push(Skill::Find { category: category.to_string(), instance: Some(k) });
+            if openable {
+                out.push(Skill::Open { category: category.to_string(), instance: Some(k) });
+                out.push(Skill::Close { category: category.to_string(), instance: Some(k) });
+            }
+        }
+    }
+    out
+}
+
+/// The object a skill's instance names: the `instance`-th object of the category in id order (`None`: the
+/// first), or `None` when the scene has no such instance.
+pub fn instance_id<'a>(scene: &'a Scene, category: &str, instance: Option<usize>) -> Option<&'a str> {
+    let mut ids: Vec<&str> = scene.objects.iter().filter(|o| o.category == category).map(|o| o.id.as_str()).collect();
+    ids.sort_unstable();
+    ids.get(instance.unwrap_or(1).checked_sub(1)?).copied()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene_with(objects: &[(&str, &str)]) -> Scene {
+        let mut scene: Scene = serde_json::from_value(serde_json::json!({
+            "rooms": [{"name": "kitchen", "min": [0.0, 0.0], "max": [4.0, 4.0], "floor": [1, 1, 1], "wall": [2, 2, 2]}],
+            "walls": [], "objects": [], "agent": {"x": 1.0, "y": 1.0, "yaw_steps": 0, "tilt_steps": 0}
+        }))
+        .unwrap();
+        for (id, category) in objects {
+            scene.objects.push(
+                serde_json::from_value(serde_json::json!({
+                    "id": id, "category": category, "position": [1.0, 1.0, 0.0], "size": [0.5, 0.5, 0.5],
+                    "facing": "south", "colour": "red", "room": "kitchen"
+                }))
+                .unwrap(),
+            );
+        }
+        scene
+    }
+
+    #[test]
+    fn the_fixed_part_is_the_catalogue_in_a_fixed_order() {
+        let fixed = fixed_skills();
+        let names: Vec<String> = fixed.iter().map(Skill::to_string).collect();
+        assert_eq!(names[0], "find a apple");
+        assert_eq!(names.iter().filter(|n| n.starts_with("find a ")).count(), CATALOGUE.len());
+        let put = names.iter().position(|n| n == "put down the object in hand").unwrap();
+        assert_eq!(names[put + 1], "drop the object in hand");
+        assert!(names[..put].iter().any(|n| n == "pick up the mug") && !names.iter().any(|n| n == "pick up the sofa"));
+        assert!(names.iter().any(|n| n == "open the fridge") && names.iter().any(|n| n == "turn off the lamp"));
+        let unique: std::collections::BTreeSet<&String> = names.iter().collect();
+        assert_eq!(unique.len(), names.len(), "every name is one skill");
+    }
+
+    #[test]
+    fn a_scene_adds_its_extra_instances_after_the_fixed_part() {
+        let scene =
+            scene_with(&[("cabinet_2", "cabinet"), ("cabinet_1", "cabinet"), ("mug_1", "mug"), ("mug_7", "mug")]);
+        let all: Vec<String> = skills_for_scene(&scene).iter().map(Skill::to_string).collect();
+        let fixed = fixed_skills().len();
+        assert_eq!(
+            all[fixed..],
+            ["find a cabinet_2", "open the cabinet_2", "close the cabinet_2", "find a mug_2"].map(String::from)
+        );
+        assert_eq!(instance_id(&scene, "cabinet", None), Some("cabinet_1"));
+        assert_eq!(instance_id(&scene, "mug", Some(2)), Some("mug_7"), "instances count in id order");
+        assert_eq!(instance_id(&scene, "mug", Some(3)), None);
+        assert_eq!(instance_id(&scene, "sofa", None), None);
+    }
+}
