@@ -18,3 +18,4 @@ mod recordings;
 mod rerun_replay;
 mod server_outages;
 mod sharding;
+mod skills;

@@ -290,3 +290,12 @@ fn a_model_run_on_mujoco_is_recorded_and_resimulated() {
         );
     }
 }
+
+#[test]
+fn skills_reach_every_single_object_goal_of_house_mini_on_mujoco() {
+    // The same skills as on the built-in world (tests/skills.rs), planned from MuJoCo's own world state and
+    // clicking MuJoCo's own pixels.
+    let (planned, failures) = crate::skills::reach_single_object_goals(&mut mujoco());
+    assert!(planned >= 85, "{planned} episodes planned");
+    assert!(failures.is_empty(), "{} of {planned} failed on MuJoCo:\n{}", failures.len(), failures.join("\n"));
+}

@@ -15,6 +15,7 @@ pub mod pose;
 pub mod random;
 pub mod render;
 pub mod scene;
+pub mod skill_exec;
 pub mod skills;
 pub mod world;
 

@@ -181,57 +181,15 @@ impl OraclePolicy {
     }
 
     fn plan_towards(&mut self, target_id: &str, max_d: f64, world: &WorldState) -> bool {
-        let Some(agent) = world.agent else { return false };
         let Some(target) = self.scene.object(target_id).cloned() else { return false };
-        let start = cell_of(agent.x, agent.y);
-        let yaw = (agent.yaw_deg / 30.0).round() as i64;
-        let tilt = (agent.tilt_deg / 30.0).round() as i64;
-        let tc = [target.position[0], target.position[1]];
-        let goal_ok = |c: (i64, i64), bad: &BTreeSet<(i64, i64)>| {
-            let p = pos_of(c);
-            let d = distance_to(&target, p);
-            !bad.contains(&c) && d <= max_d && d >= 0.3 && !wall_between(&self.scene, p, tc)
-        };
-        let Some(path) = bfs(&self.scene, start, |c| goal_ok(c, &self.bad_cells)) else { return false };
-        let mut actions = Vec::new();
-        let mut yaw = yaw.rem_euclid(12);
-        if path.len() > 1 && yaw % 3 != 0 {
-            actions.push(Direction::TurnLeft);
-            yaw = (yaw + 1).rem_euclid(12);
-            if yaw % 3 != 0 {
-                actions.push(Direction::TurnLeft);
-                yaw = (yaw + 1).rem_euclid(12);
+        match walk_to_face(&self.scene, &target, max_d, world, &self.bad_cells, self.limits.max_navigate_steps) {
+            Some(plan) => {
+                self.plan = plan;
+                true
             }
+            None => false,
         }
-        for w in path.windows(2) {
-            let (dx, dy) = (w[1].0 - w[0].0, w[1].1 - w[0].1);
-            let move_dir = match (dx, dy) {
-                (1, 0) => 0,
-                (0, 1) => 3,
-                (-1, 0) => 6,
-                _ => 9,
-            };
-            let rel = (move_dir - yaw).rem_euclid(12);
-            actions.push(match rel {
-                0 => Direction::Forward,
-                3 => Direction::Left,
-                6 => Direction::Backward,
-                _ => Direction::Right,
-            });
-        }
-        let end = pos_of(*path.last().unwrap_or(&start));
-        let (want_yaw, want_tilt) = facing(end, &target);
-        let (want_yaw, want_tilt) = (i64::from(want_yaw), i64::from(want_tilt));
-        let diff = (want_yaw - yaw).rem_euclid(12);
-        let turn = if diff <= 6 { (Direction::TurnLeft, diff) } else { (Direction::TurnRight, 12 - diff) };
-        actions.extend(std::iter::repeat_n(turn.0, turn.1 as usize));
-        let dt = want_tilt - tilt;
-        let look = if dt >= 0 { Direction::LookDown } else { Direction::LookUp };
-        actions.extend(std::iter::repeat_n(look, dt.unsigned_abs() as usize));
-        self.plan = compress(&actions, self.limits.max_navigate_steps);
-        true
     }
-
     /// The honest search of an infeasible task: every room's centre, a full look around at each, then failure.
     fn plan_search(&mut self, world: &WorldState) {
         let Some(agent) = world.agent else { return };
@@ -342,6 +300,66 @@ impl OraclePolicy {
     }
 }
 
+/// The moves that walk the agent (breadth-first over the grid, strafing so it never turns while walking, avoiding
+/// `bad` cells) to the nearest cell within `max_d` of `target` with a line of sight to it, then turn and tilt it to
+/// face the target; `None` when no such cell is reachable. Moves are merged into `navigate(dir, n)` up to `cap`.
+pub(crate) fn walk_to_face(
+    scene: &Scene,
+    target: &SceneObject,
+    max_d: f64,
+    world: &WorldState,
+    bad: &BTreeSet<(i64, i64)>,
+    cap: u32,
+) -> Option<VecDeque<Action>> {
+    let agent = world.agent?;
+    let start = cell_of(agent.x, agent.y);
+    let yaw = (agent.yaw_deg / 30.0).round() as i64;
+    let tilt = (agent.tilt_deg / 30.0).round() as i64;
+    let tc = [target.position[0], target.position[1]];
+    let goal_ok = |c: (i64, i64)| {
+        let p = pos_of(c);
+        let d = distance_to(target, p);
+        !bad.contains(&c) && d <= max_d && d >= 0.3 && !wall_between(scene, p, tc)
+    };
+    let path = bfs(scene, start, goal_ok)?;
+    let mut actions = Vec::new();
+    let mut yaw = yaw.rem_euclid(12);
+    if path.len() > 1 && yaw % 3 != 0 {
+        actions.push(Direction::TurnLeft);
+        yaw = (yaw + 1).rem_euclid(12);
+        if yaw % 3 != 0 {
+            actions.push(Direction::TurnLeft);
+            yaw = (yaw + 1).rem_euclid(12);
+        }
+    }
+    for w in path.windows(2) {
+        let (dx, dy) = (w[1].0 - w[0].0, w[1].1 - w[0].1);
+        let move_dir = match (dx, dy) {
+            (1, 0) => 0,
+            (0, 1) => 3,
+            (-1, 0) => 6,
+            _ => 9,
+        };
+        let rel = (move_dir - yaw).rem_euclid(12);
+        actions.push(match rel {
+            0 => Direction::Forward,
+            3 => Direction::Left,
+            6 => Direction::Backward,
+            _ => Direction::Right,
+        });
+    }
+    let end = pos_of(*path.last().unwrap_or(&start));
+    let (want_yaw, want_tilt) = facing(end, target);
+    let (want_yaw, want_tilt) = (i64::from(want_yaw), i64::from(want_tilt));
+    let diff = (want_yaw - yaw).rem_euclid(12);
+    let turn = if diff <= 6 { (Direction::TurnLeft, diff) } else { (Direction::TurnRight, 12 - diff) };
+    actions.extend(std::iter::repeat_n(turn.0, turn.1 as usize));
+    let dt = want_tilt - tilt;
+    let look = if dt >= 0 { Direction::LookDown } else { Direction::LookUp };
+    actions.extend(std::iter::repeat_n(look, dt.unsigned_abs() as usize));
+    Some(compress(&actions, cap))
+}
+
 /// The heading (30° steps) and tilt (30° steps, positive down) that best centre `target` seen from `from`.
 pub fn facing(from: [f64; 2], target: &SceneObject) -> (u32, i32) {
     let tc = [target.position[0], target.position[1]];
@@ -354,7 +372,7 @@ pub fn facing(from: [f64; 2], target: &SceneObject) -> (u32, i32) {
     (yaw, tilt)
 }
 
-fn cell_of(x: f64, y: f64) -> (i64, i64) {
+pub(crate) fn cell_of(x: f64, y: f64) -> (i64, i64) {
     ((x / 0.25).round() as i64, (y / 0.25).round() as i64)
 }
 

@@ -2,9 +2,11 @@
 //!
 //! The list has a fixed part, the same for every episode and in a fixed order (find each category, pick up each
 //! pickable category, put down and drop what is held, open and close each openable category, turn each
-//! switchable category on and off), then a scene part for categories the scene holds several of: the first
-//! instance (in id order) keeps the bare name, the others are "find a cabinet_2", "find a cabinet_3", ..., with
-//! open and close for openable ones. A skill's id is its position in the list, so the fixed part's ids never
+//! switchable category on and off), then a scene part for categories the scene holds several of: "find a
+//! cabinet_1", "find a cabinet_2", ... for each instance in id order, with open and close for openable ones. The
+//! bare "find a cabinet" goes to the nearest instance it can reach, as EmbodiedBench's does; EmbodiedBench leaves
+//! its first instance without a numbered skill, which makes that instance unreachable by name whenever another is
+//! nearer, so here every instance has one. A skill's id is its position in the list, so the fixed part's ids never
 //! change between episodes. Slicing joins the fixed part with the world additions of issue 15 (a sliceable
 //! category and a knife); until then the list has no slice skills.
 
@@ -17,11 +19,11 @@ use super::scene::Scene;
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Skill {
     /// Go next to an instance of a category and face it: the nearest reachable one (`instance: None`), or the
-    /// `instance`-th in id order (2 and up; the first is the bare category).
+    /// `instance`-th in id order (from 1).
     Find {
         /// The category.
         category: String,
-        /// The instance, from 2.
+        /// The instance, from 1.
         instance: Option<usize>,
     },
     /// Pick up the nearest visible instance of a category.
@@ -34,14 +36,14 @@ pub enum Skill {
     Open {
         /// The category.
         category: String,
-        /// The instance, from 2.
+        /// The instance, from 1.
         instance: Option<usize>,
     },
     /// Close it.
     Close {
         /// The category.
         category: String,
-        /// The instance, from 2.
+        /// The instance, from 1.
         instance: Option<usize>,
     },
     /// Switch a category's nearest instance on.
@@ -97,7 +99,7 @@ pub fn skills_for_scene(scene: &Scene) -> Vec<Skill> {
     }
     for (category, count) in by_category {
         let openable = CATALOGUE.iter().any(|c| c.name == category && c.openable);
-        for k in 2..=count {
+        for k in (1..=count).filter(|_| count > 1) {
             out.push(Skill::Find { category: category.to_string(), instance: Some(k) });
             if openable {
                 out.push(Skill::Open { category: category.to_string(), instance: Some(k) });
@@ -108,7 +110,7 @@ pub fn skills_for_scene(scene: &Scene) -> Vec<Skill> {
     out
 }
 
-/// The object a skill's instance names: the `instance`-th object of the category in id order (`None`: the
+/// The object a skill's instance names: the `instance`-th object of the category in id order (`None` and 1: the
 /// first), or `None` when the scene has no such instance.
 pub fn instance_id<'a>(scene: &'a Scene, category: &str, instance: Option<usize>) -> Option<&'a str> {
     let mut ids: Vec<&str> = scene.objects.iter().filter(|o| o.category == category).map(|o| o.id.as_str()).collect();
@@ -160,7 +162,17 @@ mod tests {
         let fixed = fixed_skills().len();
         assert_eq!(
             all[fixed..],
-            ["find a cabinet_2", "open the cabinet_2", "close the cabinet_2", "find a mug_2"].map(String::from)
+            [
+                "find a cabinet_1",
+                "open the cabinet_1",
+                "close the cabinet_1",
+                "find a cabinet_2",
+                "open the cabinet_2",
+                "close the cabinet_2",
+                "find a mug_1",
+                "find a mug_2"
+            ]
+            .map(String::from)
         );
         assert_eq!(instance_id(&scene, "cabinet", None), Some("cabinet_1"));
         assert_eq!(instance_id(&scene, "mug", Some(2)), Some("mug_7"), "instances count in id order");

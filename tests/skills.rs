@@ -1,0 +1,143 @@
+//! The skill interface's skills on the built-in world: each feasible house-mini episode whose goal is one
+//! object's state or place, turned into the skills a planner would pick, reaches its goal.
+
+use praxis_envs::house::skill_exec::SkillExecutor;
+use praxis_envs::house::skills::Skill;
+use praxis_envs::{ActionLimits, Env, Predicate, WorldState};
+
+use crate::support::{house, house_mini};
+
+/// `find` for exactly this object: its category, and its instance number when the scene has several.
+fn find(world: &WorldState, id: &str) -> Skill {
+    let category = world.objects[id].category.clone();
+    let mut ids: Vec<&String> = world.objects.iter().filter(|(_, o)| o.category == category).map(|(i, _)| i).collect();
+    ids.sort();
+    let k = ids.iter().position(|i| *i == id).unwrap() + 1;
+    Skill::Find { category, instance: (ids.len() > 1).then_some(k) }
+}
+
+fn instance(world: &WorldState, id: &str) -> (String, Option<usize>) {
+    match find(world, id) {
+        Skill::Find { category, instance } => (category, instance),
+        _ => unreachable!(),
+    }
+}
+
+/// Fetch `x` into the hand: open what encloses it, find it, pick it up.
+fn fetch(world: &WorldState, x: &str, out: &mut Vec<Skill>) {
+    if let Some(r) = world.objects[x].inside.clone()
+        && world.objects[&r].is_open == Some(false)
+    {
+        let (category, instance) = instance(world, &r);
+        out.extend([find(world, &r), Skill::Open { category, instance }]);
+    }
+    out.extend([find(world, x), Skill::PickUp(world.objects[x].category.clone())]);
+}
+
+/// The skills for a goal of one object, or `None` for goals this test does not plan.
+fn plan(goal: &Predicate, world: &WorldState) -> Option<Vec<Skill>> {
+    let mut out = Vec::new();
+    let cat = |x: &str| world.objects[x].category.clone();
+    match goal {
+        Predicate::IsOn(x) => out.extend([find(world, x), Skill::TurnOn(cat(x))]),
+        Predicate::IsOpen(x) => {
+            let (category, instance) = instance(world, x);
+            out.extend([find(world, x), Skill::Open { category, instance }]);
+        }
+        Predicate::Not(inner) => match inner.as_ref() {
+            Predicate::IsOn(x) => out.extend([find(world, x), Skill::TurnOff(cat(x))]),
+            Predicate::IsOpen(x) => {
+                let (category, instance) = instance(world, x);
+                out.extend([find(world, x), Skill::Close { category, instance }]);
+            }
+            _ => return None,
+        },
+        Predicate::Holding(x) => fetch(world, x, &mut out),
+        Predicate::Inside { object, receptacle: dest } | Predicate::On { object, surface: dest } => {
+            fetch(world, object, &mut out);
+            out.push(find(world, dest));
+            if world.objects[dest].is_open == Some(false) {
+                let (category, instance) = instance(world, dest);
+                out.push(Skill::Open { category, instance });
+            }
+            out.push(Skill::PutDown);
+        }
+        _ => return None,
+    }
+    Some(out)
+}
+
+#[test]
+fn skills_reach_every_single_object_goal_of_house_mini() {
+    let (planned, failures) = reach_single_object_goals(&mut house());
+    assert!(planned >= 85, "{planned} episodes planned");
+    assert!(failures.is_empty(), "{} of {planned} failed:\n{}", failures.len(), failures.join("\n"));
+}
+
+/// Runs every feasible house-mini episode with a single-object goal on `world` through skills; the episodes
+/// planned, and a line per one whose goal was not reached.
+pub fn reach_single_object_goals(world: &mut dyn Env) -> (usize, Vec<String>) {
+    let (mut planned, mut failures) = (0, Vec::new());
+    for episode in house_mini().episodes.iter().filter(|e| e.feasible) {
+        let Some(goal) = &episode.goal else { continue };
+        world.reset(&episode.task(), 0).unwrap();
+        let state = world.world_state().unwrap();
+        if state.held.is_some() {
+            continue; // starts holding something: the plan would first need a place for it
+        }
+        let Some(skills) = plan(goal, &state) else { continue };
+        planned += 1;
+        let mut exec = SkillExecutor::new(episode.scene.clone(), ActionLimits::default());
+        let mut log = Vec::new();
+        for skill in &skills {
+            let outcome = exec.run(world, skill).unwrap();
+            log.push(format!("{skill}: {} ({} moves)", outcome.feedback, outcome.moves.len()));
+            if !outcome.success {
+                break;
+            }
+        }
+        if !goal.eval(&world.world_state().unwrap()).unwrap() {
+            let end = world.world_state().unwrap();
+            let states: Vec<String> = goal
+                .atoms()
+                .iter()
+                .map(|a| format!("{a}={:?}", a.eval(&end)))
+                .chain(std::iter::once(format!("held={:?}", end.held)))
+                .chain(
+                    end.objects
+                        .iter()
+                        .filter(|(_, o)| o.inside.is_some() || o.category == "remote")
+                        .map(|(id, o)| format!("{id} inside {:?} on {:?}", o.inside, o.on)),
+                )
+                .collect();
+            failures.push(format!(
+                "{} ({}) {goal}: {} [{}]",
+                episode.id,
+                episode.instruction,
+                log.join(" | "),
+                states.join(", ")
+            ));
+        }
+    }
+    (planned, failures)
+}
+
+#[test]
+fn a_skill_that_cannot_be_done_says_why_and_changes_nothing() {
+    let episode = house_mini().episodes.iter().find(|e| e.id == "PG-000").unwrap();
+    let mut world = house();
+    world.reset(&episode.task(), 0).unwrap();
+    let before = world.world_state().unwrap();
+    let mut exec = SkillExecutor::new(episode.scene.clone(), ActionLimits::default());
+    for (skill, why) in [
+        (Skill::PutDown, "nothing is held"),
+        (Skill::Drop, "nothing can be dropped here"),
+        (Skill::Find { category: "unicorn".into(), instance: None }, "there is no unicorn here"),
+        (Skill::Open { category: "cabinet".into(), instance: Some(9) }, "there is no cabinet_9 here"),
+    ] {
+        let outcome = exec.run(&mut world, &skill).unwrap();
+        assert!(!outcome.success && outcome.feedback.contains(why), "{skill}: {}", outcome.feedback);
+        assert!(outcome.moves.is_empty(), "{skill} moved");
+    }
+    assert_eq!(world.world_state().unwrap(), before);
+}
