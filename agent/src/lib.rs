@@ -26,6 +26,7 @@ pub mod run_dir;
 pub mod runner;
 pub mod score;
 pub mod shards;
+pub mod skill_prompt;
 
 pub use message::AssistantMessage;
 pub use parse::{CallSource, ParsedReply, ReplyError, ReplyErrorKind, parse_reply};

@@ -1,0 +1,207 @@
+//! The prompt of the skill interface: one user message with the frame, the skill rules, the episode's numbered
+//! skill list, worked examples written for the house world, the task and the history of executed skills with their
+//! feedback (EmbodiedBench's layout: no system message, no chat history). Its template is
+//! `agent/prompts/skills.txt`, versioned apart from the function-call prompt, and [`skill_prompt_sha256`] covers
+//! everything the builder adds. [`plan_schema`] is the reply's JSON schema for servers that take
+//! `response_format`.
+
+use praxis_envs::house::skills::{Skill, fixed_skills};
+use praxis_envs::observation::hex;
+use serde_json::{Value, json};
+use sha2::{Digest, Sha256};
+
+use crate::client::{ChatMessage, Part};
+
+/// The skill prompt's version: bump when the template changes meaning.
+pub const SKILL_PROMPT_VERSION: &str = "skills-v1";
+const TEMPLATE: &str = include_str!("../prompts/skills.txt");
+const HISTORY_HEADING: &str = "Skills run so far (with what happened):\n";
+const NO_HISTORY: &str = "No skill has run yet.";
+
+/// The worked examples: a task, what the robot sees, its reasoning, and the skills that do it by name (ids are
+/// filled in from the list).
+const EXAMPLES: &[(&str, &str, &str, &[&str])] = &[
+    (
+        "Switch on the television.",
+        "A living room with a sofa; no television in view.",
+        "The television is not in view, so find it first, then switch it on.",
+        &["find a television", "turn on the television"],
+    ),
+    (
+        "Put the apple in the fridge.",
+        "A kitchen counter with a red apple on it; the fridge is to the left.",
+        "Take the apple, then go to the fridge, open it and put the apple inside.",
+        &["find a apple", "pick up the apple", "find a fridge", "open the fridge", "put down the object in hand"],
+    ),
+    (
+        "Close the microwave.",
+        "An open microwave on the counter, close by.",
+        "My last plan stopped: the microwave was out of reach. Find it again, then close it.",
+        &["find a microwave", "close the microwave"],
+    ),
+];
+
+/// One skill already run, as the history shows it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SkillTurn {
+    /// The skill's id in the list.
+    pub action_id: usize,
+    /// Its name.
+    pub name: String,
+    /// The feedback it returned.
+    pub feedback: String,
+}
+
+/// SHA-256 over the template, the fragments and the examples (each followed by a zero byte).
+pub fn skill_prompt_sha256() -> String {
+    let mut h = Sha256::new();
+    for part in [TEMPLATE, HISTORY_HEADING, NO_HISTORY] {
+        h.update(part.as_bytes());
+        h.update([0u8]);
+    }
+    for (task, visual, reasoning, names) in EXAMPLES {
+        for part in [task, visual, reasoning] {
+            h.update(part.as_bytes());
+            h.update([0u8]);
+        }
+        for n in *names {
+            h.update(n.as_bytes());
+            h.update([0u8]);
+        }
+    }
+    hex(&h.finalize())
+}
+
+/// The examples with their ids in the fixed part of the list (the same in every episode).
+fn examples() -> String {
+    let fixed: Vec<String> = fixed_skills().iter().map(Skill::to_string).collect();
+    EXAMPLES
+        .iter()
+        .map(|(task, visual, reasoning, names)| {
+            let plan: Vec<String> = names
+                .iter()
+                .filter_map(|n| fixed.iter().position(|f| f == n).map(|id| json!({"action_id": id, "action_name": n})))
+                .map(|step| step.to_string())
+                .collect();
+            // Written key by key: the order a reader expects (a JSON map would sort them).
+            let reply = format!(
+                "{{\"visual_state_description\": {}, \"reasoning_and_reflection\": {}, \"language_plan\": {}, \
+                 \"executable_plan\": [{}]}}",
+                Value::from(*visual),
+                Value::from(*reasoning),
+                Value::from(names.join(", then ")),
+                plan.join(", ")
+            );
+            format!("Task: {task}\nReply: {reply}")
+        })
+        .collect::<Vec<_>>()
+        .join("\n\n")
+}
+
+/// The turn's text: the template filled with the list, the examples, the task, the budget and the history.
+pub fn skill_turn_text(skills: &[String], instruction: &str, history: &[SkillTurn], max_steps: u32) -> String {
+    let list: Vec<String> = skills.iter().enumerate().map(|(i, s)| format!("{i}: {s}")).collect();
+    let history_text = if history.is_empty() {
+        NO_HISTORY.to_string()
+    } else {
+        let lines: Vec<String> = history
+            .iter()
+            .enumerate()
+            .map(|(i, t)| format!("{}. [{}] {} -> {}", i + 1, t.action_id, t.name, t.feedback))
+            .collect();
+        format!("{HISTORY_HEADING}{}", lines.join("\n"))
+    };
+    let steps_left = max_steps.saturating_sub(history.len() as u32);
+    let vars = [
+        ("skills", list.join("\n")),
+        ("examples", examples()),
+        ("instruction", instruction.to_string()),
+        ("history", history_text),
+        ("max_steps", max_steps.to_string()),
+        ("steps_left", steps_left.to_string()),
+    ];
+    let mut out = TEMPLATE.to_string();
+    for (k, v) in vars {
+        out = out.replace(&format!("{{{{{k}}}}}"), &v);
+    }
+    out
+}
+
+/// The one user message: the frame (when given) first, then the text.
+pub fn skill_messages(image: Option<std::sync::Arc<String>>, text: String) -> Vec<ChatMessage> {
+    let mut parts: Vec<Part> = image.into_iter().map(Part::ImageUrl).collect();
+    parts.push(Part::Text(text));
+    vec![ChatMessage { role: "user", parts }]
+}
+
+/// The reply's JSON schema over a list of `skill_count` skills, for `response_format`: ids bounded by the list,
+/// at most 20 steps, text fields bounded so that constrained decoding ends.
+pub fn plan_schema(skill_count: usize) -> Value {
+    let text = json!({"type": "string", "maxLength": 600});
+    json!({
+        "type": "object",
+        "properties": {
+            "visual_state_description": text,
+            "reasoning_and_reflection": text,
+            "language_plan": text,
+            "executable_plan": {"type": "array", "maxItems": 20, "items": {
+                "type": "object",
+                "properties": {
+                    "action_id": {"type": "integer", "minimum": 0, "maximum": skill_count.saturating_sub(1)},
+                    "action_name": {"type": "string", "maxLength": 80}
+                },
+                "required": ["action_id", "action_name"],
+                "additionalProperties": false
+            }}
+        },
+        "required": ["visual_state_description", "reasoning_and_reflection", "language_plan", "executable_plan"],
+        "additionalProperties": false
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::message::AssistantMessage;
+    use crate::parse::{ParseRules, parse_plan};
+
+    fn skills() -> Vec<String> {
+        fixed_skills().iter().map(Skill::to_string).collect()
+    }
+
+    #[test]
+    fn the_turn_lists_every_skill_by_id_and_the_history_with_its_feedback() {
+        let history =
+            [SkillTurn { action_id: 3, name: "find a box".into(), feedback: "The last skill worked.".into() }];
+        let text = skill_turn_text(&skills(), "Open the fridge.", &history, 30);
+        assert!(
+            text.contains("0: find a apple\n")
+                && text.contains(&format!("{}: {}", skills().len() - 1, skills().last().unwrap()))
+        );
+        assert!(
+            text.contains("Task: Open the fridge.") && text.contains("1. [3] find a box -> The last skill worked.")
+        );
+        assert!(text.contains("You have 29 of 30 skill steps left.") && !text.contains("{{"), "{text}");
+    }
+
+    #[test]
+    fn every_worked_example_is_a_plan_the_parser_reads_with_the_ids_of_its_names() {
+        let skills = skills();
+        let examples = examples();
+        let replies: Vec<&str> = examples.lines().filter_map(|l| l.strip_prefix("Reply: ")).collect();
+        assert_eq!(replies.len(), EXAMPLES.len());
+        for (reply, (_, _, _, names)) in replies.iter().zip(EXAMPLES) {
+            let plan = parse_plan(&AssistantMessage::text(reply), &skills, ParseRules { strict: true }).unwrap();
+            let got: Vec<&str> = plan.steps.iter().map(|s| skills[s.action_id].as_str()).collect();
+            assert_eq!(got, *names, "every example names skills of the fixed list");
+            assert!(plan.name_mismatches.is_empty());
+        }
+    }
+
+    #[test]
+    fn the_schema_bounds_ids_by_the_list() {
+        let schema = plan_schema(59);
+        assert_eq!(schema["properties"]["executable_plan"]["items"]["properties"]["action_id"]["maximum"], 58);
+        assert_eq!(skill_prompt_sha256().len(), 64);
+    }
+}
