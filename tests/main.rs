@@ -4,6 +4,7 @@
 mod support;
 
 mod cli;
+mod heat_cool;
 mod hostile_inputs;
 mod house_world;
 mod model_loop;

@@ -299,3 +299,13 @@ fn skills_reach_every_single_object_goal_of_house_mini_on_mujoco() {
     assert!(planned >= 85, "{planned} episodes planned");
     assert!(failures.is_empty(), "{} of {planned} failed on MuJoCo:\n{}", failures.len(), failures.join("\n"));
 }
+
+#[test]
+fn the_oracle_heats_or_cools_an_item_and_then_places_it_on_mujoco() {
+    // tests/heat_cool.rs's episodes on MuJoCo: the appliance's state read back from the physics (the microwave's
+    // switch, the fridge door's joint), the item's from its geometry.
+    let episodes = crate::heat_cool::treat_episodes(3);
+    assert!(episodes.len() >= 4, "{} episodes", episodes.len());
+    let failures = crate::heat_cool::oracle_treats(&mut mujoco(), &episodes);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -51,6 +51,10 @@ pub enum Predicate {
     InView(String),
     /// The object was visible at some step so far.
     Seen(String),
+    /// The object has been heated (see [`crate::ObjectState::heated`]).
+    IsHeated(String),
+    /// The object has been cooled (see [`crate::ObjectState::cooled`]).
+    IsCooled(String),
 }
 
 /// Why a predicate cannot be evaluated.
@@ -84,6 +88,8 @@ impl Predicate {
             }
             Predicate::Not(p) => !p.eval(world)?,
             Predicate::IsOn(id) => object(id)?.is_on == Some(true),
+            Predicate::IsHeated(id) => object(id)?.heated,
+            Predicate::IsCooled(id) => object(id)?.cooled,
             Predicate::IsOpen(id) => object(id)?.is_open == Some(true),
             Predicate::Holding(id) => {
                 object(id)?;
@@ -118,6 +124,8 @@ impl Predicate {
             Predicate::All(parts) | Predicate::Any(parts) => parts.iter().for_each(|p| p.collect_objects(out)),
             Predicate::Not(p) => p.collect_objects(out),
             Predicate::IsOn(id)
+            | Predicate::IsHeated(id)
+            | Predicate::IsCooled(id)
             | Predicate::IsOpen(id)
             | Predicate::Holding(id)
             | Predicate::InView(id)
@@ -168,6 +176,8 @@ impl fmt::Display for Predicate {
             Predicate::Any(parts) => list(f, "any", parts),
             Predicate::Not(p) => write!(f, "not({p})"),
             Predicate::IsOn(id) => write!(f, "is_on({id})"),
+            Predicate::IsHeated(id) => write!(f, "is_heated({id})"),
+            Predicate::IsCooled(id) => write!(f, "is_cooled({id})"),
             Predicate::IsOpen(id) => write!(f, "is_open({id})"),
             Predicate::Holding(id) => write!(f, "holding({id})"),
             Predicate::Inside { object, receptacle } => write!(f, "inside({object}, {receptacle})"),
@@ -195,6 +205,8 @@ mod tests {
             distance_m: 3.0,
             in_view: false,
             view_point: None,
+            heated: false,
+            cooled: false,
         }
     }
 
@@ -206,6 +218,7 @@ mod tests {
         w.objects.insert("lamp_1".into(), lamp);
         let mut apple = obj("apple");
         apple.inside = Some("bowl_1".into());
+        apple.heated = true;
         apple.distance_m = 0.8;
         w.objects.insert("apple_1".into(), apple);
         w.objects.insert("bowl_1".into(), obj("bowl"));
@@ -223,6 +236,7 @@ mod tests {
         let w = world();
         let t = |json: &str| serde_json::from_str::<Predicate>(json).unwrap().eval(&w).unwrap();
         assert!(t(r#"{"is_on": "lamp_1"}"#));
+        assert!(t(r#"{"is_heated": "apple_1"}"#) && !t(r#"{"is_cooled": "apple_1"}"#));
         assert!(!t(r#"{"is_open": "fridge_1"}"#));
         assert!(t(r#"{"not": {"is_open": "fridge_1"}}"#));
         assert!(t(r#"{"holding": "mug_1"}"#));

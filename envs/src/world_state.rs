@@ -43,6 +43,17 @@ pub struct ObjectState {
     /// A pixel (normalised `[0, 1000]`) where the object is visible, when it is; privileged, for oracles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub view_point: Option<[f64; 2]>,
+    /// The object has been heated: it was inside something that heats (a microwave) while that was switched on.
+    /// It stays heated (ALFRED's rule); backends without heating leave it false.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub heated: bool,
+    /// The object has been cooled: it was inside something that cools (a fridge) while that was closed.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub cooled: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// Everything the predicates and the scorer may read.

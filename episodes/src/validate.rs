@@ -33,6 +33,7 @@ pub fn atom_possible(scene: &Scene, atom: &Predicate) -> Result<(), String> {
         Predicate::IsOn(x) => prop(x, |c| c.toggleable, "cannot be switched on or off"),
         Predicate::IsOpen(x) => prop(x, |c| c.openable, "cannot be opened"),
         Predicate::Holding(x) => prop(x, |c| c.pickable, "cannot be picked up"),
+        Predicate::IsHeated(x) | Predicate::IsCooled(x) => prop(x, |c| c.pickable, "cannot be put in an appliance"),
         Predicate::Inside { object, receptacle } => {
             prop(object, |c| c.pickable, "cannot be picked up")?;
             prop(receptacle, |c| c.receptacle, "is not a receptacle")

@@ -33,6 +33,10 @@ pub struct Category {
     pub inner_floor: f64,
     /// Height of the surface things rest on, as a fraction of the height (a sofa's seat is below its back).
     pub top: f64,
+    /// Heats what is inside it while switched on (a microwave).
+    pub heats: bool,
+    /// Cools what is inside it while closed (a fridge).
+    pub cools: bool,
 }
 
 const fn fixture(name: &'static str, size: [f64; 3]) -> Category {
@@ -47,6 +51,8 @@ const fn fixture(name: &'static str, size: [f64; 3]) -> Category {
         size,
         inner_floor: 0.1,
         top: 1.0,
+        heats: false,
+        cools: false,
     }
 }
 
@@ -67,7 +73,7 @@ pub const CATALOGUE: &[Category] = &[
     Category { toggleable: true, ..fixture("coffee_machine", [0.28, 0.3, 0.38]) },
     Category { surface: true, ..fixture("counter", [1.6, 0.6, 0.9]) },
     Category { openable: true, receptacle: true, inner_floor: 0.15, ..fixture("drawer", [0.7, 0.5, 0.75]) },
-    Category { openable: true, receptacle: true, inner_floor: 0.42, ..fixture("fridge", [0.8, 0.7, 1.8]) },
+    Category { openable: true, receptacle: true, inner_floor: 0.42, cools: true, ..fixture("fridge", [0.8, 0.7, 1.8]) },
     Category { toggleable: true, ..item("kettle", [0.2, 0.18, 0.26]) },
     Category { toggleable: true, ..fixture("lamp", [0.35, 0.35, 1.5]) },
     Category {
@@ -75,6 +81,7 @@ pub const CATALOGUE: &[Category] = &[
         toggleable: true,
         receptacle: true,
         inner_floor: 0.1,
+        heats: true,
         ..fixture("microwave", [0.5, 0.38, 0.3])
     },
     item("mug", [0.1, 0.1, 0.12]),

@@ -111,6 +111,8 @@ impl OraclePolicy {
                     _ => Intent::Report,
                 },
                 Predicate::Holding(x) => self.fetch(world, x),
+                Predicate::IsHeated(x) => self.treat(world, x, true),
+                Predicate::IsCooled(x) => self.treat(world, x, false),
                 Predicate::Inside { object, receptacle: dest } | Predicate::On { object, surface: dest } => {
                     if world.held.as_deref() == Some(object.as_str()) {
                         if world.objects.get(dest).is_some_and(|d| d.is_open == Some(false)) {
@@ -128,6 +130,37 @@ impl OraclePolicy {
             };
         }
         Intent::Report
+    }
+
+    /// Heat (`heat`) or cool `x`: into the nearest appliance that does it, which is then switched on (heating) or
+    /// closed (cooling).
+    fn treat(&self, world: &WorldState, x: &str, heat: bool) -> Intent {
+        let does = |id: &str| {
+            world
+                .objects
+                .get(id)
+                .and_then(|o| category(&o.category))
+                .is_some_and(|c| if heat { c.heats } else { c.cools })
+        };
+        if let Some(a) = world.objects.get(x).and_then(|o| o.inside.clone()).filter(|a| does(a)) {
+            let state = &world.objects[&a];
+            return match (heat, state.is_on, state.is_open) {
+                (true, on, _) if on != Some(true) => Intent::Act(Verb::Activate, a),
+                (false, _, Some(true)) => Intent::Act(Verb::Close, a),
+                _ => Intent::Report,
+            };
+        }
+        if world.held.as_deref() != Some(x) {
+            return self.fetch(world, x);
+        }
+        let mut appliances: Vec<(&String, f64)> =
+            world.objects.iter().filter(|(id, _)| does(id)).map(|(id, o)| (id, o.distance_m)).collect();
+        appliances.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(b.0)));
+        match appliances.first() {
+            Some((a, _)) if world.objects[*a].is_open == Some(false) => Intent::Act(Verb::Open, (*a).clone()),
+            Some((a, _)) => Intent::Act(Verb::Place, (*a).clone()),
+            None => Intent::Report,
+        }
     }
 
     /// Get `x` into the hand: put down what is held, open what encloses it, pick it.

@@ -34,6 +34,9 @@ struct Episode {
     step: u32,
     over: bool,
     seen: BTreeSet<String>,
+    /// Objects heated or cooled so far (it lasts: see [`ObjectState::heated`]).
+    heated: BTreeSet<String>,
+    cooled: BTreeSet<String>,
     view: Rendered,
     /// The last frame handed out, held weakly so that its buffers return to the render pool once the observer
     /// drops it; an unchanged step returns it again while it lives and renders the view again after.
@@ -107,6 +110,22 @@ impl Episode {
             frame,
             text: Some(describe(&self.scene, &self.view, self.pose, self.held.as_deref())),
             step_index: self.step,
+        }
+    }
+
+    /// Marks what is inside a heating appliance that is on as heated, and what is inside a closed cooling one as
+    /// cooled (directly inside: an item in a bowl in the fridge is not cooled).
+    fn update_temperatures(&mut self) {
+        for o in &self.scene.objects {
+            let Some(Support::Inside(r)) = &o.support else { continue };
+            let Some(r) = self.scene.objects.iter().find(|x| &x.id == r) else { continue };
+            let Some(cat) = r.category_info() else { continue };
+            if cat.heats && r.is_on == Some(true) {
+                self.heated.insert(o.id.clone());
+            }
+            if cat.cools && r.is_open == Some(false) {
+                self.cooled.insert(o.id.clone());
+            }
         }
     }
 
@@ -257,9 +276,12 @@ impl Env for HouseWorld {
             step: 0,
             over: false,
             seen: BTreeSet::new(),
+            heated: BTreeSet::new(),
+            cooled: BTreeSet::new(),
             view,
             handed_out: None,
         };
+        episode.update_temperatures();
         episode.rerender(&self.config.render);
         let obs = episode.observe(&self.config.render);
         self.episode = Some(episode);
@@ -274,6 +296,7 @@ impl Env for HouseWorld {
         }
         e.step += 1;
         let (valid, reason, changed) = e.apply(action, &config.limits);
+        e.update_temperatures();
         if changed {
             e.rerender(&config.render);
         }
@@ -310,6 +333,8 @@ impl Env for HouseWorld {
                     distance_m: if held { 0.0 } else { snap(distance_to(o, here)) },
                     in_view: view_point.is_some(),
                     view_point,
+                    heated: e.heated.contains(&o.id),
+                    cooled: e.cooled.contains(&o.id),
                 };
                 (o.id.clone(), state)
             })

@@ -7,7 +7,9 @@ cylinder touches a wall or floor-standing fixture, a click is resolved to an obj
 render, doors and drawers are driven by position actuators until their joint settles, a picked item is carried
 (hidden, without collisions, gravity-compensated), a placed item is set above its slot and left to settle, and
 the predicates are read back from the physics state: open when the joint is past half its range, inside or on
-by the item's geometry against its receptacle or surface.
+by the item's geometry against its receptacle or surface (a fixture, such as a microwave on a counter, where the
+scene stands it; slots on a surface keep clear of it). An item directly inside a microwave that is on becomes
+heated, inside a fridge that is closed cooled, and stays so, as in the built-in world.
 """
 
 import math
@@ -107,6 +109,10 @@ class MujocoHouseEnv:
         self.agent_geom = m.geom("agent_body").id
         self.agent_mocap = m.body_mocapid[m.body("agent").id]
         for o, src in zip(objects, scene["objects"]):
+            # What a fixture stands on (an appliance on a counter) never changes: kept from the scene, since the
+            # geometric support test below is for items. Slots on a surface must avoid it, as the built-in world's do.
+            support = {} if o.free else (src.get("support") or {})
+            o.fixed_inside, o.fixed_on = support.get("inside"), support.get("on")
             if o.joint:
                 q = o.joint_open if src.get("is_open") else 0.0
                 self.data.qpos[o.joint_adr] = q
@@ -130,6 +136,8 @@ class MujocoHouseEnv:
         self.step_index = 0
         self.over = False
         self.seen = set()
+        self.heated, self.cooled = set(), set()
+        self.update_temperatures()
         if self.renderer is None:
             self.renderer = OffscreenCamera(self.width, self.height)
         self.renderer.load(m)
@@ -151,6 +159,7 @@ class MujocoHouseEnv:
             valid, reason, changed = True, None, False
         else:
             valid, reason, changed = False, f"unknown action {name!r}", False
+        self.update_temperatures()
         if changed:
             self.render()
         return self.observation(), info(valid, reason, self.over)
@@ -163,7 +172,8 @@ class MujocoHouseEnv:
             held = self.held is o
             pos = self.position(o)
             vp = self.view_points.get(o.index)
-            inside, on = supports.get(o.index, (None, None))
+            # Items by their geometry; fixtures as the scene stands them (the built-in world reports both).
+            inside, on = supports.get(o.index, (None, None)) if o.free else (o.fixed_inside, o.fixed_on)
             lo, hi = self.footprint(o)
             objects[o.id] = {
                 "category": o.category,
@@ -176,6 +186,10 @@ class MujocoHouseEnv:
                 "in_view": vp is not None,
                 "view_point": vp,
             }
+            if o.id in self.heated:
+                objects[o.id]["heated"] = True
+            if o.id in self.cooled:
+                objects[o.id]["cooled"] = True
         return {
             "agent": {"x": self.x, "y": self.y, "yaw_deg": self.yaw * 30.0, "tilt_deg": self.tilt * 30.0},
             "held": self.held.id if self.held else None,
@@ -340,7 +354,10 @@ class MujocoHouseEnv:
         isize = max(item.size[0], item.size[1])
         usable = max(length - isize, 0.0)
         supports = self.supports()
-        occupants = [o for o in self.objects if o is not item and target.id in supports.get(o.index, (None, None))]
+        occupants = [
+            o for o in self.objects
+            if o is not item and (target.id in supports.get(o.index, (None, None)) or target.id in (o.fixed_inside, o.fixed_on))
+        ]
         for frac in (0.5, 0.25, 0.75, 0.125, 0.875, 0.375, 0.625):
             off = (frac - 0.5) * usable
             x, y = (tx + off, ty) if along_x else (tx, ty + off)
@@ -429,6 +446,18 @@ class MujocoHouseEnv:
                         best, inside, on = (gap, "on"), None, r.id
             out[o.index] = (inside, on)
         return out
+
+    def update_temperatures(self):
+        """What is directly inside a heating appliance that is on is heated, and inside a closed cooling one cooled;
+        both last (the built-in world's rule)."""
+        for index, (inside, _) in self.supports().items():
+            if inside is None:
+                continue
+            r = self.by_id[inside]
+            if r.cat.get("heats") and r.is_on:
+                self.heated.add(self.objects[index].id)
+            if r.cat.get("cools") and self.is_open(r) is False:
+                self.cooled.add(self.objects[index].id)
 
     def enclosed(self, o):
         supports = self.supports()
