@@ -61,6 +61,7 @@ class MujocoHouseEnv:
         self.labels = label_files(self.catalogue)
         self.model = None
         self.renderer = None  # an OffscreenCamera, made at the first reset: on the thread that will use it
+        self.support_cache = None
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.options = mujoco.MjvOption()
@@ -137,6 +138,7 @@ class MujocoHouseEnv:
         self.over = False
         self.seen = set()
         self.heated, self.cooled = set(), set()
+        self.support_cache = None
         self.update_temperatures()
         if self.renderer is None:
             self.renderer = OffscreenCamera(self.width, self.height)
@@ -148,6 +150,7 @@ class MujocoHouseEnv:
         if self.model is None:
             raise RuntimeError("step before reset")
         self.step_index += 1
+        self.support_cache = None  # the action may move things; world_state and the temperatures read it after
         name = action.get("name")
         if name == "navigate":
             valid, reason, changed = self.navigate(action.get("direction"), int(action.get("steps", 1)))
@@ -167,7 +170,7 @@ class MujocoHouseEnv:
     def world_state(self):
         here = (self.x, self.y)
         objects = {}
-        supports = self.supports()
+        supports = self.settled_supports()
         for o in self.objects:
             held = self.held is o
             pos = self.position(o)
@@ -450,7 +453,7 @@ class MujocoHouseEnv:
     def update_temperatures(self):
         """What is directly inside a heating appliance that is on is heated, and inside a closed cooling one cooled;
         both last (the built-in world's rule)."""
-        for index, (inside, _) in self.supports().items():
+        for index, (inside, _) in self.settled_supports().items():
             if inside is None:
                 continue
             r = self.by_id[inside]
@@ -458,6 +461,13 @@ class MujocoHouseEnv:
                 self.heated.add(self.objects[index].id)
             if r.cat.get("cools") and self.is_open(r) is False:
                 self.cooled.add(self.objects[index].id)
+
+    def settled_supports(self):
+        """`supports()` of the state after the last reset or step, computed once for the temperatures and the
+        world state (an action's own placement and reach checks call `supports()` as things move)."""
+        if self.support_cache is None:
+            self.support_cache = self.supports()
+        return self.support_cache
 
     def enclosed(self, o):
         supports = self.supports()
