@@ -309,3 +309,10 @@ fn the_oracle_heats_or_cools_an_item_and_then_places_it_on_mujoco() {
     let failures = crate::heat_cool::oracle_treats(&mut mujoco(), &episodes);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+#[test]
+fn the_skill_oracle_succeeds_on_mujoco_as_on_the_built_in_world() {
+    let episodes = crate::skills::skill_oracle_episodes();
+    let failures = crate::skills::skill_oracle_runs(&mut mujoco(), &episodes);
+    assert!(failures.is_empty(), "{} of {} failed on MuJoCo:\n{}", failures.len(), episodes.len(), failures.join("\n"));
+}

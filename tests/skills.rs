@@ -141,3 +141,57 @@ fn a_skill_that_cannot_be_done_says_why_and_changes_nothing() {
     }
     assert_eq!(world.world_state().unwrap(), before);
 }
+
+/// Runs `episodes` with the skill oracle on `world` as the skill interface does: a plan, its skills in order until
+/// one fails, then a new plan; success as soon as the goal holds after a skill, within 30 skills. A line per
+/// episode not reached.
+pub fn skill_oracle_runs(world: &mut dyn Env, episodes: &[praxis_episodes::Episode]) -> Vec<String> {
+    use praxis_envs::house::skill_oracle::SkillOracle;
+    let mut failures = Vec::new();
+    for e in episodes {
+        let Some(goal) = &e.goal else { continue };
+        world.reset(&e.task(), 0).unwrap();
+        let mut oracle = SkillOracle::new(e.scene.clone(), goal.clone());
+        let mut exec = SkillExecutor::new(e.scene.clone(), ActionLimits::default());
+        let (mut used, mut done, mut log) = (0, goal.eval(&world.world_state().unwrap()).unwrap(), Vec::new());
+        'turns: while !done && used < 30 {
+            let plan = oracle.next_plan(&world.world_state().unwrap());
+            if plan.is_empty() {
+                break;
+            }
+            for skill in plan {
+                let outcome = exec.run(world, &skill).unwrap();
+                used += 1;
+                log.push(format!("{skill}: {}", outcome.feedback));
+                done = goal.eval(&world.world_state().unwrap()).unwrap();
+                if done || !outcome.success || used >= 30 {
+                    continue 'turns;
+                }
+            }
+        }
+        if !done {
+            failures.push(format!("{} ({}) {goal}: {}", e.id, e.instruction, log.join(" | ")));
+        }
+    }
+    failures
+}
+
+#[test]
+fn the_skill_oracle_succeeds_on_every_feasible_house_mini_episode_and_the_heat_and_cool_ones() {
+    let episodes = skill_oracle_episodes();
+    let failures = skill_oracle_runs(&mut house(), &episodes);
+    assert!(failures.is_empty(), "{} of {} failed:\n{}", failures.len(), episodes.len(), failures.join("\n"));
+}
+
+/// Every feasible house-mini episode but distance approach's (its goals ask for less than a metre, and find stops
+/// 1.25 m away: EmbodiedBench's suites have no such goal), and the heat and cool episodes.
+pub fn skill_oracle_episodes() -> Vec<praxis_episodes::Episode> {
+    let mut episodes: Vec<_> = house_mini()
+        .episodes
+        .iter()
+        .filter(|e| e.feasible && e.family != praxis_episodes::Family::DA)
+        .cloned()
+        .collect();
+    episodes.extend(crate::heat_cool::treat_episodes(6).into_iter().map(|(e, _)| e));
+    episodes
+}

@@ -16,6 +16,7 @@ pub mod random;
 pub mod render;
 pub mod scene;
 pub mod skill_exec;
+pub mod skill_oracle;
 pub mod skills;
 pub mod world;
 
