@@ -148,6 +148,7 @@ fn a_skill_that_cannot_be_done_says_why_and_changes_nothing() {
 pub fn skill_oracle_runs(world: &mut dyn Env, episodes: &[praxis_episodes::Episode]) -> Vec<String> {
     use praxis_envs::house::skill_oracle::SkillOracle;
     let mut failures = Vec::new();
+    let (started, mut skills, mut moves) = (std::time::Instant::now(), 0usize, 0usize);
     for e in episodes {
         let Some(goal) = &e.goal else { continue };
         world.reset(&e.task(), 0).unwrap();
@@ -162,6 +163,8 @@ pub fn skill_oracle_runs(world: &mut dyn Env, episodes: &[praxis_episodes::Episo
             for skill in plan {
                 let outcome = exec.run(world, &skill).unwrap();
                 used += 1;
+                skills += 1;
+                moves += outcome.moves.len();
                 log.push(format!("{skill}: {}", outcome.feedback));
                 done = goal.eval(&world.world_state().unwrap()).unwrap();
                 if done || !outcome.success || used >= 30 {
@@ -173,6 +176,16 @@ pub fn skill_oracle_runs(world: &mut dyn Env, episodes: &[praxis_episodes::Episo
             failures.push(format!("{} ({}) {goal}: {}", e.id, e.instruction, log.join(" | ")));
         }
     }
+    // What a skill costs on this backend (resets included), for the record: `cargo test skill_oracle -- --nocapture`.
+    let secs = started.elapsed().as_secs_f64();
+    eprintln!(
+        "{} episodes, {skills} skills ({:.1} per episode), {moves} low-level actions ({:.1} per skill), {secs:.1} s: \
+         {:.1} ms per skill",
+        episodes.len(),
+        skills as f64 / episodes.len().max(1) as f64,
+        moves as f64 / skills.max(1) as f64,
+        secs * 1000.0 / skills.max(1) as f64
+    );
     failures
 }
 
