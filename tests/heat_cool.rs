@@ -2,11 +2,10 @@
 //! heated, inside a closed fridge cooled, and it stays so when taken out. The oracle reaches such goals on every
 //! house-mini scene that has the appliance, on the built-in world here and on MuJoCo (tests/python_bridge.rs).
 
-use praxis_envs::house::OraclePolicy;
-use praxis_envs::{ActionLimits, Env, ExpectedReport, Predicate, ReportStatus, rollout};
+use praxis_envs::{Env, ExpectedReport, Predicate, ReportStatus, rollout};
 use praxis_episodes::Episode;
 
-use crate::support::{house, house_mini};
+use crate::support::{house, house_mini, oracle};
 
 /// Episodes built from house-mini scenes: for each scene with a microwave (a fridge) and a free pickable item,
 /// heat (cool) the item, then put it on a surface of the scene; at most `per_kind` of each.
@@ -57,13 +56,7 @@ pub fn treat_episodes(per_kind: usize) -> Vec<(Episode, Predicate)> {
 pub fn oracle_treats(env: &mut dyn Env, episodes: &[(Episode, Predicate)]) -> Vec<String> {
     let mut failures = Vec::new();
     for (e, treated) in episodes {
-        let mut oracle = OraclePolicy::new(
-            e.scene.clone(),
-            e.goal.clone(),
-            true,
-            e.expected_report.clone(),
-            ActionLimits::default(),
-        );
+        let mut oracle = oracle(e);
         let run = rollout(env, &mut oracle, &e.task(), 0, e.goal.as_ref(), e.max_steps);
         let end = env.world_state().unwrap();
         let ok = run.error.is_none() && e.goal.as_ref().unwrap().eval(&end).unwrap() && treated.eval(&end).unwrap();
@@ -109,13 +102,7 @@ fn an_item_becomes_heated_or_cooled_only_in_the_appliance_and_stays_so() {
     for (e, treated) in treat_episodes(3) {
         let (Predicate::IsHeated(x) | Predicate::IsCooled(x)) = &treated else { unreachable!() };
         let heat = matches!(treated, Predicate::IsHeated(_));
-        let mut oracle = OraclePolicy::new(
-            e.scene.clone(),
-            e.goal.clone(),
-            true,
-            e.expected_report.clone(),
-            ActionLimits::default(),
-        );
+        let mut oracle = oracle(&e);
         let run = rollout(&mut house(), &mut oracle, &e.task(), 0, e.goal.as_ref(), e.max_steps);
         let mut world = house();
         world.reset(&e.task(), 0).unwrap();

@@ -5,15 +5,14 @@ use praxis_agent::actor::PolicyKind;
 use praxis_agent::replay::resimulate;
 use praxis_agent::runner::RunOptions;
 use praxis_agent::score::{Outcome, aggregate};
-use praxis_envs::house::OraclePolicy;
-use praxis_envs::{Action, ActionLimits, Direction, Env, EnvError, EnvFactory, Policy, Task, Verb, check_env, rollout};
+use praxis_envs::{Action, Direction, Env, EnvError, EnvFactory, Policy, Task, Verb, check_env, rollout};
 use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, read_recording};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 use praxis_python::{EnvSpec, PyEnv, StartError};
 use serde_json::json;
 
-use crate::support::{artefacts, house_mini, praxis, run_on_fake};
+use crate::support::{artefacts, house_mini, oracle, praxis, run_on_fake};
 
 fn mujoco() -> PyEnv {
     PyEnv::start(&EnvSpec::mujoco()).unwrap_or_else(|e| panic!("{e}"))
@@ -21,10 +20,6 @@ fn mujoco() -> PyEnv {
 
 fn mujoco_envs() -> EnvFactory {
     EnvFactory::new("mujoco", || Ok(Box::new(mujoco()) as Box<dyn Env>))
-}
-
-fn oracle(e: &Episode) -> OraclePolicy {
-    OraclePolicy::new(e.scene.clone(), e.goal.clone(), e.feasible, e.expected_report.clone(), ActionLimits::default())
 }
 
 fn episode(id: &str) -> &'static Episode {

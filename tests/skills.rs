@@ -1,63 +1,59 @@
 //! The skill interface's skills on the built-in world: each feasible house-mini episode whose goal is one
 //! object's state or place, turned into the skills a planner would pick, reaches its goal.
 
+use praxis_envs::house::Scene;
 use praxis_envs::house::skill_exec::SkillExecutor;
-use praxis_envs::house::skills::Skill;
+use praxis_envs::house::skills::{Skill, instance_of};
 use praxis_envs::{ActionLimits, Env, Predicate, WorldState};
 
 use crate::support::{house, house_mini};
 
-/// `find` for exactly this object: its category, and its instance number when the scene has several.
-fn find(world: &WorldState, id: &str) -> Skill {
-    let category = world.objects[id].category.clone();
-    let mut ids: Vec<&String> = world.objects.iter().filter(|(_, o)| o.category == category).map(|(i, _)| i).collect();
-    ids.sort();
-    let k = ids.iter().position(|i| *i == id).unwrap() + 1;
-    Skill::Find { category, instance: (ids.len() > 1).then_some(k) }
+/// The parts of a skill's name for exactly this object (`instance_of` over the episode's scene).
+fn instance(scene: &Scene, id: &str) -> (String, Option<usize>) {
+    instance_of(scene, id).unwrap()
 }
 
-fn instance(world: &WorldState, id: &str) -> (String, Option<usize>) {
-    match find(world, id) {
-        Skill::Find { category, instance } => (category, instance),
-        _ => unreachable!(),
-    }
+/// `find` for exactly this object.
+fn find(scene: &Scene, id: &str) -> Skill {
+    let (category, instance) = instance(scene, id);
+    Skill::Find { category, instance }
 }
 
 /// Fetch `x` into the hand: open what encloses it, find it, pick it up.
-fn fetch(world: &WorldState, x: &str, out: &mut Vec<Skill>) {
+fn fetch(world: &WorldState, scene: &Scene, x: &str, out: &mut Vec<Skill>) {
     if let Some(r) = world.objects[x].inside.clone()
         && world.objects[&r].is_open == Some(false)
     {
-        let (category, instance) = instance(world, &r);
-        out.extend([find(world, &r), Skill::Open { category, instance }]);
+        let (category, instance) = instance(scene, &r);
+        out.extend([find(scene, &r), Skill::Open { category, instance }]);
     }
-    out.extend([find(world, x), Skill::PickUp(world.objects[x].category.clone())]);
+    out.extend([find(scene, x), Skill::PickUp(world.objects[x].category.clone())]);
 }
 
 /// The skills for a goal of one object, or `None` for goals this test does not plan.
-fn plan(goal: &Predicate, world: &WorldState) -> Option<Vec<Skill>> {
+fn plan(goal: &Predicate, world: &WorldState, scene: &Scene) -> Option<Vec<Skill>> {
     let mut out = Vec::new();
     let cat = |x: &str| world.objects[x].category.clone();
     match goal {
-        Predicate::IsOn(x) => out.extend([find(world, x), Skill::TurnOn(cat(x))]),
+        Predicate::IsOn(x) => out.extend([find(scene, x), Skill::TurnOn(cat(x))]),
         Predicate::IsOpen(x) => {
-            let (category, instance) = instance(world, x);
-            out.extend([find(world, x), Skill::Open { category, instance }]);
+            let (category, instance) = instance(scene, x);
+            out.extend([find(scene, x), Skill::Open { category, instance }]);
         }
         Predicate::Not(inner) => match inner.as_ref() {
-            Predicate::IsOn(x) => out.extend([find(world, x), Skill::TurnOff(cat(x))]),
+            Predicate::IsOn(x) => out.extend([find(scene, x), Skill::TurnOff(cat(x))]),
             Predicate::IsOpen(x) => {
-                let (category, instance) = instance(world, x);
-                out.extend([find(world, x), Skill::Close { category, instance }]);
+                let (category, instance) = instance(scene, x);
+                out.extend([find(scene, x), Skill::Close { category, instance }]);
             }
             _ => return None,
         },
-        Predicate::Holding(x) => fetch(world, x, &mut out),
+        Predicate::Holding(x) => fetch(world, scene, x, &mut out),
         Predicate::Inside { object, receptacle: dest } | Predicate::On { object, surface: dest } => {
-            fetch(world, object, &mut out);
-            out.push(find(world, dest));
+            fetch(world, scene, object, &mut out);
+            out.push(find(scene, dest));
             if world.objects[dest].is_open == Some(false) {
-                let (category, instance) = instance(world, dest);
+                let (category, instance) = instance(scene, dest);
                 out.push(Skill::Open { category, instance });
             }
             out.push(Skill::PutDown);
@@ -85,7 +81,7 @@ pub fn reach_single_object_goals(world: &mut dyn Env) -> (usize, Vec<String>) {
         if state.held.is_some() {
             continue; // starts holding something: the plan would first need a place for it
         }
-        let Some(skills) = plan(goal, &state) else { continue };
+        let Some(skills) = plan(goal, &state, &episode.scene) else { continue };
         planned += 1;
         let mut exec = SkillExecutor::new(episode.scene.clone(), ActionLimits::default());
         let mut log = Vec::new();

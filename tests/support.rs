@@ -119,3 +119,14 @@ pub fn project_python() -> Option<PathBuf> {
     let python = venv.join("bin").join("python");
     python.exists().then_some(python)
 }
+
+/// The privileged oracle for an episode, as the packs were generated with.
+pub fn oracle(e: &praxis_episodes::Episode) -> praxis_envs::house::OraclePolicy {
+    praxis_envs::house::OraclePolicy::new(
+        e.scene.clone(),
+        e.goal.clone(),
+        e.feasible,
+        e.expected_report.clone(),
+        praxis_envs::ActionLimits::default(),
+    )
+}

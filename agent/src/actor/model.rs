@@ -57,7 +57,10 @@ impl ModelSettings {
     /// prompt, and `max_tokens` for the reply. Images are not counted.
     pub fn request_tokens_estimate(&self, instruction: &str, max_steps: u32) -> u64 {
         let prompt = crate::prompt::prompt_tokens_estimate(&self.prompt, instruction, max_steps);
-        let tools = if self.tools { crate::client::tool_schema().to_string().len().div_ceil(3) as u64 } else { 0 };
+        // The schema's size is the same for every episode: measured once.
+        static TOOL_TOKENS: std::sync::LazyLock<u64> =
+            std::sync::LazyLock::new(|| crate::client::tool_schema().to_string().len().div_ceil(3) as u64);
+        let tools = if self.tools { *TOOL_TOKENS } else { 0 };
         prompt + tools + u64::from(self.sampling.max_tokens)
     }
 }

@@ -284,12 +284,7 @@ impl OpenAiClient {
     async fn check_props(&self) -> Result<(), ModelError> {
         let root = self.config.base_url.strip_suffix("/v1").unwrap_or(&self.config.base_url);
         let url = format!("{root}/props");
-        let timeout = Duration::from_secs_f64(self.config.timeout_secs.clamp(0.001, 30.0));
-        let mut req = self.http.get(&url).timeout(timeout);
-        if let Some(key) = &self.config.api_key {
-            req = req.bearer_auth(key);
-        }
-        let Ok(response) = req.send().await else { return Ok(()) };
+        let Ok(response) = self.quick_get(&url).send().await else { return Ok(()) };
         if !response.status().is_success() {
             return Ok(());
         }
@@ -315,6 +310,18 @@ impl OpenAiClient {
             );
         }
         Ok(())
+    }
+
+    /// A GET of one of the server's own small answers (its model list, its properties), with the key. Those are
+    /// instant on every server; a generation timeout (600 s by default) would let a hung server hold the run for an
+    /// hour before it says so, so they get at most 30 s.
+    fn quick_get(&self, url: &str) -> reqwest::RequestBuilder {
+        let timeout = Duration::from_secs_f64(self.config.timeout_secs.clamp(0.001, 30.0));
+        let req = self.http.get(url).timeout(timeout);
+        match &self.config.api_key {
+            Some(key) => req.bearer_auth(key),
+            None => req,
+        }
     }
 
     fn backoff(&self) -> impl Iterator<Item = Duration> + use<> {
@@ -353,14 +360,7 @@ impl OpenAiClient {
 
     /// One `GET /models`: `Ok(Some(ids))`, `Ok(None)` when the server has no usable list, or why not.
     async fn list_models(&self, url: &str) -> Attempt<Option<Vec<String>>> {
-        // A model list is instant on every server; a generation timeout (600 s by default) would let a hung server
-        // hold the run for an hour before it says so.
-        let timeout = Duration::from_secs_f64(self.config.timeout_secs.clamp(0.001, 30.0));
-        let mut req = self.http.get(url).timeout(timeout);
-        if let Some(key) = &self.config.api_key {
-            req = req.bearer_auth(key);
-        }
-        let response = match req.send().await {
+        let response = match self.quick_get(url).send().await {
             Ok(r) => r,
             Err(e) => return Attempt::Retry { why: without_url(e), after: None },
         };

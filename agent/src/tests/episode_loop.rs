@@ -8,21 +8,24 @@ use crate::actor::{Actor, ActorError};
 use crate::episode_loop::{FinishedEpisode, run_episode};
 use crate::score::Outcome;
 
-fn run(actor: &Scripted, mut e: praxis_episodes::Episode, max_steps: u32) -> (FinishedEpisode, Vec<(String, bool)>) {
+fn run(actor: &Scripted, e: praxis_episodes::Episode, max_steps: u32) -> (FinishedEpisode, Vec<(String, bool)>) {
+    let (finished, a) = run_with(actor, e, max_steps);
+    (finished, a.executed)
+}
+
+/// Runs `e` (with this budget) on the built-in world; the finished episode and the actor's episode state.
+fn run_with(
+    actor: &Scripted,
+    mut e: praxis_episodes::Episode,
+    max_steps: u32,
+) -> (FinishedEpisode, super::ScriptedEpisode) {
     e.max_steps = max_steps;
     let env: Box<dyn Env> = Box::new(HouseWorld::new(HouseConfig::default()));
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
     let mut a = actor.start(&e, 7);
-    let (_, finished) = runtime.block_on(run_episode(
-        &mut a,
-        actor.frame_format(),
-        &crate::env_threads::EnvCalls::Blocking,
-        env,
-        &e,
-        7,
-        None,
-    ));
-    (finished, a.executed)
+    let calls = crate::env_threads::EnvCalls::Blocking;
+    let (_, finished) = runtime.block_on(run_episode(&mut a, actor.frame_format(), &calls, env, &e, 7, None));
+    (finished, a)
 }
 
 #[test]
@@ -80,20 +83,7 @@ fn actor_errors_end_the_episode_and_only_a_fatal_one_is_handed_up() {
 fn frames_are_encoded_only_for_an_actor_that_looks() {
     for (format, expect) in [(None, false), (Some(praxis_frames::ImageFormat::Jpeg), true)] {
         let actor = Scripted { turns: vec![Turn::Act(vec![report_success()])], frames: format };
-        let mut e = episode("PG-000");
-        e.max_steps = 5;
-        let env: Box<dyn Env> = Box::new(HouseWorld::new(HouseConfig::default()));
-        let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
-        let mut a = actor.start(&e, 7);
-        runtime.block_on(run_episode(
-            &mut a,
-            actor.frame_format(),
-            &crate::env_threads::EnvCalls::Blocking,
-            env,
-            &e,
-            7,
-            None,
-        ));
+        let (_, a) = run_with(&actor, episode("PG-000"), 5);
         assert_eq!(a.seen_frames, vec![expect]);
     }
 }

@@ -77,21 +77,6 @@ impl OraclePolicy {
         Action::Report { status: self.expected.status, answer: self.expected.answer.clone() }
     }
 
-    fn sync(&mut self, world: &WorldState) {
-        for o in &mut self.scene.objects {
-            if let Some(s) = world.objects.get(&o.id) {
-                o.position = s.position;
-                o.is_open = s.is_open;
-                o.is_on = s.is_on;
-                o.support = match (&s.inside, &s.on) {
-                    (Some(p), _) => Some(Support::Inside(p.clone())),
-                    (None, Some(p)) => Some(Support::On(p.clone())),
-                    _ => None,
-                };
-            }
-        }
-    }
-
     fn intent(&self, world: &WorldState) -> Intent {
         let Some(goal) = &self.goal else { return Intent::Report };
         let parts: Vec<&Predicate> = match goal {
@@ -135,14 +120,7 @@ impl OraclePolicy {
     /// Heat (`heat`) or cool `x`: into the nearest appliance that does it, which is then switched on (heating) or
     /// closed (cooling).
     fn treat(&self, world: &WorldState, x: &str, heat: bool) -> Intent {
-        let does = |id: &str| {
-            world
-                .objects
-                .get(id)
-                .and_then(|o| category(&o.category))
-                .is_some_and(|c| if heat { c.heats } else { c.cools })
-        };
-        if let Some(a) = world.objects.get(x).and_then(|o| o.inside.clone()).filter(|a| does(a)) {
+        if let Some(a) = world.objects.get(x).and_then(|o| o.inside.clone()).filter(|a| treats(world, a, heat)) {
             let state = &world.objects[&a];
             return match (heat, state.is_on, state.is_open) {
                 (true, on, _) if on != Some(true) => Intent::Act(Verb::Activate, a),
@@ -153,12 +131,9 @@ impl OraclePolicy {
         if world.held.as_deref() != Some(x) {
             return self.fetch(world, x);
         }
-        let mut appliances: Vec<(&String, f64)> =
-            world.objects.iter().filter(|(id, _)| does(id)).map(|(id, o)| (id, o.distance_m)).collect();
-        appliances.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(b.0)));
-        match appliances.first() {
-            Some((a, _)) if world.objects[*a].is_open == Some(false) => Intent::Act(Verb::Open, (*a).clone()),
-            Some((a, _)) => Intent::Act(Verb::Place, (*a).clone()),
+        match nearest_appliance(world, heat) {
+            Some(a) if world.objects[&a].is_open == Some(false) => Intent::Act(Verb::Open, a),
+            Some(a) => Intent::Act(Verb::Place, a),
             None => Intent::Report,
         }
     }
@@ -168,7 +143,8 @@ impl OraclePolicy {
         if let Some(h) = world.held.as_deref()
             && h != x
         {
-            return match self.put_away_spot(h) {
+            let here = [self.scene.agent.x, self.scene.agent.y];
+            return match put_away_spot(&self.scene, h, here) {
                 Some(spot) => Intent::Act(Verb::Place, spot),
                 None => Intent::Report,
             };
@@ -179,25 +155,6 @@ impl OraclePolicy {
             return Intent::Act(Verb::Open, container);
         }
         Intent::Act(Verb::Pick, x.to_string())
-    }
-
-    /// The nearest surface with room for the held item.
-    fn put_away_spot(&self, held: &str) -> Option<String> {
-        let item = self.scene.object(held)?;
-        let here = self.scene.agent.clone();
-        let mut options: Vec<(f64, &SceneObject)> = self
-            .scene
-            .objects
-            .iter()
-            .filter(|o| {
-                o.id != held
-                    && category(&o.category).is_some_and(|c| c.surface && c.kind == super::catalogue::Kind::Fixture)
-            })
-            .filter(|o| placement(&self.scene, item, o, false).is_some())
-            .map(|o| (distance_to(o, [here.x, here.y]), o))
-            .collect();
-        options.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)));
-        options.first().map(|(_, o)| o.id.clone())
     }
 
     /// Whether the intent can be done right now from the current view.
@@ -281,7 +238,7 @@ impl Policy for OraclePolicy {
     }
 
     fn next_action(&mut self, world: &WorldState) -> Action {
-        self.sync(world);
+        sync_scene(&mut self.scene, world);
         if let Some(agent) = world.agent {
             self.scene.agent.x = agent.x;
             self.scene.agent.y = agent.y;
@@ -331,6 +288,53 @@ impl OraclePolicy {
             self.plan.clear();
         }
     }
+}
+
+/// `scene`'s objects moved, opened, switched and supported as `world` reports them (a plan's scene starts as the
+/// episode's and drifts as things are moved).
+pub(crate) fn sync_scene(scene: &mut Scene, world: &WorldState) {
+    for o in &mut scene.objects {
+        if let Some(s) = world.objects.get(&o.id) {
+            o.position = s.position;
+            o.is_open = s.is_open;
+            o.is_on = s.is_on;
+            o.support = match (&s.inside, &s.on) {
+                (Some(p), _) => Some(Support::Inside(p.clone())),
+                (None, Some(p)) => Some(Support::On(p.clone())),
+                _ => None,
+            };
+        }
+    }
+}
+
+/// The fixture surface nearest `here` with room for `held`.
+pub(crate) fn put_away_spot(scene: &Scene, held: &str, here: [f64; 2]) -> Option<String> {
+    let item = scene.object(held)?;
+    let mut options: Vec<(f64, &SceneObject)> = scene
+        .objects
+        .iter()
+        .filter(|o| {
+            o.id != held
+                && category(&o.category).is_some_and(|c| c.surface && c.kind == super::catalogue::Kind::Fixture)
+        })
+        .filter(|o| placement(scene, item, o, false).is_some())
+        .map(|o| (distance_to(o, here), o))
+        .collect();
+    options.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)));
+    options.first().map(|(_, o)| o.id.clone())
+}
+
+/// Whether `id` heats (`heat`) or cools what is inside it.
+pub(crate) fn treats(world: &WorldState, id: &str, heat: bool) -> bool {
+    world.objects.get(id).and_then(|o| category(&o.category)).is_some_and(|c| if heat { c.heats } else { c.cools })
+}
+
+/// The nearest object that heats (`heat`) or cools, by distance then id.
+pub(crate) fn nearest_appliance(world: &WorldState, heat: bool) -> Option<String> {
+    let mut appliances: Vec<(&String, f64)> =
+        world.objects.iter().filter(|(id, _)| treats(world, id, heat)).map(|(id, o)| (id, o.distance_m)).collect();
+    appliances.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(b.0)));
+    appliances.first().map(|(id, _)| (*id).clone())
 }
 
 /// The moves that walk the agent (breadth-first over the grid, strafing so it never turns while walking, avoiding

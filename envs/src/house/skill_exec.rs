@@ -79,7 +79,7 @@ impl SkillExecutor {
                 match instance {
                     Some(_) => match instance_id(&self.scene, category, *instance) {
                         Some(id) => act(env, &world, id, verb, &mut moves),
-                        None => Ok(Err(format!("there is no {} here", skill_object(skill)))),
+                        None => Ok(Err(format!("there is no {category}_{} here", instance.unwrap_or(1)))),
                     },
                     None => self.act_on_nearest(env, &world, category, verb, &mut moves),
                 }
@@ -185,7 +185,7 @@ impl SkillExecutor {
             near.first().map(|(id, _)| *id)
         };
         match remembered.or_else(nearest) {
-            Some(id) => act(env, world, &id.clone(), verb, moves),
+            Some(id) => act(env, world, id, verb, moves),
             None => Ok(Err(format!("no {category} is in view within reach: find one first"))),
         }
     }
@@ -219,14 +219,4 @@ fn act(
     let step = env.step(&action)?;
     moves.push((action, step.valid));
     Ok(if step.valid { Ok(()) } else { Err(step.reason.unwrap_or_else(|| "the world refused it".to_string())) })
-}
-
-/// "cabinet_2" for open/close of an instance.
-fn skill_object(skill: &Skill) -> String {
-    match skill {
-        Skill::Open { category, instance: Some(k) } | Skill::Close { category, instance: Some(k) } => {
-            format!("{category}_{k}")
-        }
-        other => other.to_string(),
-    }
 }

@@ -118,6 +118,16 @@ pub fn instance_id<'a>(scene: &'a Scene, category: &str, instance: Option<usize>
     ids.get(instance.unwrap_or(1).checked_sub(1)?).copied()
 }
 
+/// The skill name's parts for exactly the object `id`: its category, and its instance number when the scene has
+/// several of the category (the inverse of [`instance_id`]); `None` for an id the scene does not have.
+pub fn instance_of(scene: &Scene, id: &str) -> Option<(String, Option<usize>)> {
+    let category = &scene.object(id)?.category;
+    let mut ids: Vec<&str> = scene.objects.iter().filter(|o| &o.category == category).map(|o| o.id.as_str()).collect();
+    ids.sort_unstable();
+    let k = ids.iter().position(|i| *i == id)? + 1;
+    Some((category.clone(), (ids.len() > 1).then_some(k)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -178,5 +188,8 @@ mod tests {
         assert_eq!(instance_id(&scene, "mug", Some(2)), Some("mug_7"), "instances count in id order");
         assert_eq!(instance_id(&scene, "mug", Some(3)), None);
         assert_eq!(instance_id(&scene, "sofa", None), None);
+        assert_eq!(instance_of(&scene, "mug_7"), Some(("mug".to_string(), Some(2))));
+        assert_eq!(instance_of(&scene, "cabinet_1"), Some(("cabinet".to_string(), Some(1))));
+        assert_eq!(instance_of(&scene, "sofa_1"), None);
     }
 }

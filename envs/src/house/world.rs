@@ -118,7 +118,7 @@ impl Episode {
     fn update_temperatures(&mut self) {
         for o in &self.scene.objects {
             let Some(Support::Inside(r)) = &o.support else { continue };
-            let Some(r) = self.scene.objects.iter().find(|x| &x.id == r) else { continue };
+            let Some(r) = self.scene.object(r) else { continue };
             let Some(cat) = r.category_info() else { continue };
             if cat.heats && r.is_on == Some(true) {
                 self.heated.insert(o.id.clone());
