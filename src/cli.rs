@@ -123,6 +123,15 @@ pub enum Command {
     },
 }
 
+/// A generator's suite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Suite {
+    /// VIGIL's eight families, function calls.
+    Vigil,
+    /// EB-ALFRED-like: base, common sense, complex, spatial, visual, long horizon; skills and JSON plans.
+    EbAlfred,
+}
+
 /// Pack subcommands.
 #[derive(Debug, Subcommand)]
 pub enum PackCommand {
@@ -131,7 +140,10 @@ pub enum PackCommand {
         /// The pack file to write (`NAME.jsonl`; the manifest goes beside it).
         #[arg(long, short)]
         out: PathBuf,
-        /// Families, comma-separated codes (PG,DA,VS,SV,AI,SI,SM,CR) or `all`.
+        /// Which suite: VIGIL's function-call families, or the EB-ALFRED-like skill suite (its six subsets).
+        #[arg(long, value_enum, default_value = "vigil")]
+        suite: Suite,
+        /// Families, comma-separated codes (PG,DA,VS,SV,AI,SI,SM,CR) or `all` (the VIGIL suite only).
         #[arg(long, default_value = "all")]
         families: String,
         /// Episodes per family.
@@ -300,6 +312,15 @@ pub struct RunFlags {
     #[arg(long)]
     #[serde(skip)]
     pub no_response_schema: bool,
+    /// Skill interface: send the plan's JSON schema as `response_format` (the default, as EmbodiedBench does for
+    /// served models).
+    #[arg(long, overrides_with = "no_plan_schema")]
+    #[serde(skip)]
+    pub plan_schema: bool,
+    /// Skill interface: read the plan from free text, no schema sent.
+    #[arg(long)]
+    #[serde(skip)]
+    pub no_plan_schema: bool,
     /// Decoding.
     #[command(flatten)]
     pub sampling: SamplingFlags,
@@ -344,6 +365,7 @@ impl RunFlags {
         v["plan_mode"] = either(self.plan, self.no_plan);
         v["strict_replies"] = either(self.strict_replies, self.no_strict_replies);
         v["response_schema"] = either(self.response_schema, self.no_response_schema);
+        v["plan_schema"] = either(self.plan_schema, self.no_plan_schema);
         v["sampling"]["enable_thinking"] = either(self.sampling.thinking, self.sampling.no_thinking);
         if self.rerun {
             v["record"] = serde_json::to_value(RecordMode::McapRerun)?;

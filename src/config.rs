@@ -74,6 +74,8 @@ pub struct RunConfig {
     pub strict_replies: bool,
     /// Constrain replies to one call with a JSON schema sent as `response_format` (needs `tools = false`).
     pub response_schema: bool,
+    /// Skill interface: send the plan's JSON schema as `response_format`.
+    pub plan_schema: bool,
     /// Decoding.
     pub sampling: Sampling,
 }
@@ -109,6 +111,7 @@ impl Default for RunConfig {
             max_consecutive_invalid: model.max_consecutive_invalid,
             strict_replies: model.strict_replies,
             response_schema: model.response_schema,
+            plan_schema: model.plan_schema,
             sampling: model.sampling,
         }
     }
@@ -118,16 +121,29 @@ impl RunConfig {
     /// The defaults, then `file` (TOML) if given, then `flags` (a JSON object of the flags given, nested as the
     /// config is: `{"sampling": {"temperature": 0.2}}`).
     pub fn resolve(file: Option<&Path>, flags: serde_json::Value) -> Result<Self> {
-        let base = match file {
-            Some(path) => {
-                let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-                toml::from_str::<RunConfig>(&text).with_context(|| {
-                    format!("{}: not a valid run config (its keys are the long flags, with _ for -)", path.display())
-                })?
-            }
-            None => RunConfig::default(),
-        };
+        Self::resolve_over(RunConfig::default(), file, flags)
+    }
+
+    /// The defaults of a skill-interface pack: EmbodiedBench's decoding (temperature 0, 2,048 tokens), under the
+    /// file and the flags as [`RunConfig::resolve`] layers them.
+    pub fn resolve_for_skills(file: Option<&Path>, flags: serde_json::Value) -> Result<Self> {
+        let mut base = RunConfig::default();
+        base.sampling.temperature = 0.0;
+        base.sampling.max_tokens = 2048;
+        Self::resolve_over(base, file, flags)
+    }
+
+    fn resolve_over(base: RunConfig, file: Option<&Path>, flags: serde_json::Value) -> Result<Self> {
         let mut merged = serde_json::to_value(&base).context("the run config as JSON")?;
+        if let Some(path) = file {
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            let invalid =
+                || format!("{}: not a valid run config (its keys are the long flags, with _ for -)", path.display());
+            // Parsed whole first for its error message; then only the keys it sets go over the base.
+            toml::from_str::<RunConfig>(&text).with_context(invalid)?;
+            let set: toml::Value = toml::from_str(&text).with_context(invalid)?;
+            merge(&mut merged, serde_json::to_value(set).with_context(invalid)?);
+        }
         merge(&mut merged, flags);
         let config: RunConfig =
             serde_json::from_value(merged).context("the run config with the command line's flags")?;
@@ -158,6 +174,7 @@ impl RunConfig {
             max_consecutive_invalid: self.max_consecutive_invalid,
             strict_replies: self.strict_replies,
             response_schema: self.response_schema,
+            plan_schema: self.plan_schema,
         }
     }
 }

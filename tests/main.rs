@@ -19,4 +19,5 @@ mod recordings;
 mod rerun_replay;
 mod server_outages;
 mod sharding;
+mod skill_suite;
 mod skills;

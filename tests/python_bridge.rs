@@ -311,3 +311,17 @@ fn the_skill_oracle_succeeds_on_mujoco_as_on_the_built_in_world() {
     let failures = crate::skills::skill_oracle_runs(&mut mujoco(), &episodes);
     assert!(failures.is_empty(), "{} of {} failed on MuJoCo:\n{}", failures.len(), episodes.len(), failures.join("\n"));
 }
+
+#[test]
+fn the_skill_suite_oracle_reaches_sr_one_on_mujoco() {
+    // Three episodes of every subset of eb-alf-house (slicing, heating, cooling, instances), through the same loop
+    // and skill env as the built-in world, clicking MuJoCo's own pixels. The whole pack is in the closing note.
+    let episodes = crate::skill_suite::per_subset(3);
+    let dir = tempfile::tempdir().unwrap();
+    let results =
+        crate::support::run_policy(PolicyKind::Oracle, &episodes, 2, RecordMode::None, mujoco_envs(), dir.path())
+            .results;
+    let failed: Vec<String> = results.iter().filter(|r| !r.b).map(|r| format!("{}: {r:?}", r.id)).collect();
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+    assert_eq!(results.len(), 18);
+}

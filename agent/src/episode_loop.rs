@@ -7,11 +7,17 @@
 //!   replaced by a guessed action (the model actor tells the model why on its next turn);
 //! - an env error, an actor error or a goal predicate that cannot be evaluated ends the episode as `errored`, with
 //!   the error in its row; a fatal model error (no retry can fix it) is handed up so the runner stops the run;
-//! - a report ends the episode, and so does a step that returns `done`.
+//! - a report ends the episode, and so does a step that returns `done`;
+//! - the skill interface (EmbodiedBench's): a backend without skills of its own is wrapped in [`SkillEnv`]; a plan
+//!   runs in order and stops at its first failed skill (the actor is asked again); the goal is checked after every
+//!   skill and ends the episode when it holds; an empty plan ends it; an unusable reply costs no skill step but
+//!   counts as an invalid action, and `max_invalid` of them in total (10 unless the pack says) end the episode.
 
-use praxis_envs::{Action, Env, Observation, Predicate, WorldState};
-use praxis_episodes::Episode;
-use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary};
+use praxis_envs::house::SkillEnv;
+use praxis_envs::house::skills::{Skill, skills_for_scene};
+use praxis_envs::{Action, ActionLimits, Env, Observation, Predicate, WorldState};
+use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary, SkillStep};
+use praxis_episodes::{Episode, Interface};
 use praxis_frames::{EncodedFrame, ImageFormat};
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +69,9 @@ pub struct StepTrace {
     /// The server's own speeds for the call (llama-server's `timings`), when it reports them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speeds: Option<crate::client::ServerSpeeds>,
+    /// A skill's name, feedback and low-level moves (the skill interface).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skill: Option<SkillStep>,
 }
 
 impl StepTrace {
@@ -86,9 +95,23 @@ impl StepTrace {
             attempts: call.attempts,
             normalised: call.normalised,
             speeds: call.speeds,
+            skill: None,
         }
     }
 }
+
+/// The feedback a skill's agent is given: its success, or why it failed.
+pub fn skill_feedback(valid: bool, reason: Option<&str>) -> String {
+    match (valid, reason) {
+        (true, _) => "The last skill worked.".to_string(),
+        (false, Some(r)) if r.starts_with("The last skill") => r.to_string(),
+        (false, Some(r)) => format!("The last skill failed: {r}."),
+        (false, None) => "The last skill failed.".to_string(),
+    }
+}
+
+/// The most invalid actions a skill episode takes when its pack sets none (EmbodiedBench's cap).
+pub const DEFAULT_MAX_INVALID_SKILLS: u32 = 10;
 
 /// An episode the loop has finished (its recording, if any, is already closed).
 #[derive(Debug, Clone)]
@@ -156,6 +179,13 @@ pub async fn run_episode<A: EpisodeActor>(
         recording: recorder.is_some(),
     };
     let mut run = Progress::default();
+    let skills = episode.interface == Interface::Skills;
+    let env: Box<dyn Env> =
+        if skills && !env.runs_skills() { Box::new(SkillEnv::new(env, ActionLimits::default())) } else { env };
+    // Skill names for the trace and the recording (the list a house scene's skill env numbers).
+    let skill_names: Vec<String> =
+        if skills { skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect() } else { Vec::new() };
+    let max_invalid = episode.max_invalid.or(skills.then_some(DEFAULT_MAX_INVALID_SKILLS));
 
     // Observe the start.
     let task = episode.task();
@@ -194,7 +224,8 @@ pub async fn run_episode<A: EpisodeActor>(
     }
 
     let mut steps = 0u32;
-    'episode: while steps < episode.max_steps {
+    let mut invalid = 0u32;
+    'episode: while steps < episode.max_steps && max_invalid.is_none_or(|cap| invalid < cap) {
         let step_no = steps + 1;
         // Decide.
         let frame = match (frame_format, &seen.encoded) {
@@ -219,6 +250,7 @@ pub async fn run_episode<A: EpisodeActor>(
             }
         };
         let images = decision.call.images;
+        run.planner_calls += 1;
         let mut turn_trace = StepTrace::of_call(step_no, decision.call, &seen.frame_blake3);
 
         // An unusable reply: an invalid step on the same frame, recorded like any other so a replay shows it.
@@ -237,11 +269,20 @@ pub async fn run_episode<A: EpisodeActor>(
             let rec = recorded_step(&turn_trace, None, images, &seen.world);
             Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
             run.trace.push(turn_trace);
-            steps += 1;
+            invalid += 1;
+            if !skills {
+                steps += 1; // a skill episode's budget is skills run; its unusable replies count as invalid only
+            }
             if decision.give_up {
                 break;
             }
             continue;
+        }
+        // An empty plan: the model ends the episode (recorded in the trace, so the reply is kept).
+        if decision.actions.is_empty() {
+            turn_trace.valid = true;
+            run.trace.push(turn_trace);
+            break;
         }
 
         // Act.
@@ -254,7 +295,9 @@ pub async fn run_episode<A: EpisodeActor>(
             let outcome = calls
                 .run(e, move |e| {
                     let step = e.step(&act).map_err(|x| x.to_string())?;
-                    observe(e, step.observation, step.valid, step.reason, step.done, frames)
+                    let mut seen = observe(e, step.observation, step.valid, step.reason, step.done, frames)?;
+                    seen.moves = step.moves;
+                    Ok(seen)
                 })
                 .await;
             let next = match outcome {
@@ -290,6 +333,11 @@ pub async fn run_episode<A: EpisodeActor>(
             t.action = Some(action.to_string());
             t.valid = next.valid;
             t.reason = next.reason.clone();
+            if let Action::Skill { id } = &action {
+                let name = skill_names.get(*id as usize).cloned().unwrap_or_else(|| format!("(no skill {id})"));
+                let moves = next.moves.iter().map(|(m, ok)| (m.to_string(), *ok)).collect();
+                t.skill = Some(SkillStep { name, feedback: skill_feedback(next.valid, next.reason.as_deref()), moves });
+            }
             t.frame_blake3 = next.frame_blake3.clone();
             let evaluated = evaluate(episode.goal.as_ref(), &next.world);
             if let Ok((atoms, goal)) = &evaluated {
@@ -306,16 +354,28 @@ pub async fn run_episode<A: EpisodeActor>(
             }
             let acted_on = seen.encoded.as_ref().and_then(|r| r.as_ref().ok());
             actor.executed(&action, next.valid, next.reason.as_deref(), acted_on);
-            let done = next.done;
+            let (done, valid) = (next.done, next.valid);
             seen = next;
             if let Action::Report { status, answer } = action {
                 run.report = Some(GivenReport { status, answer });
                 break 'episode;
             }
-            if done {
+            if done || (skills && run.goal_trace.last() == Some(&true)) {
                 break 'episode;
             }
+            if !valid {
+                invalid += 1;
+                if max_invalid.is_some_and(|cap| invalid >= cap) {
+                    break 'episode;
+                }
+                if skills {
+                    break; // a plan stops at its first failed skill: the actor is asked again
+                }
+            }
         }
+    }
+    if skills {
+        run.progress = Some(goal_progress(episode.goal.as_ref(), &seen.world));
     }
     let finished = run.finish(episode);
     let r = &finished.result;
@@ -338,6 +398,22 @@ struct Progress {
     report: Option<GivenReport>,
     error: Option<String>,
     fatal: Option<ModelError>,
+    /// Turns the actor was asked (model calls, or a policy's decisions).
+    planner_calls: u32,
+    /// The fraction of the goal's conditions met at the end (skill episodes).
+    progress: Option<f64>,
+}
+
+/// The fraction of `goal`'s conditions (the parts of a top-level `all`, else the goal itself) that hold in `world`;
+/// a condition that cannot be evaluated counts as unmet.
+pub fn goal_progress(goal: Option<&Predicate>, world: &WorldState) -> f64 {
+    let Some(goal) = goal else { return 0.0 };
+    let parts: Vec<&Predicate> = match goal {
+        Predicate::All(parts) if !parts.is_empty() => parts.iter().collect(),
+        other => vec![other],
+    };
+    let met = parts.iter().filter(|p| p.eval(world).unwrap_or(false)).count();
+    met as f64 / parts.len() as f64
 }
 
 impl Progress {
@@ -347,11 +423,16 @@ impl Progress {
     }
 
     fn finish(self, episode: &Episode) -> FinishedEpisode {
-        let steps = self.trace.len() as u32;
+        // An empty plan's turn is in the trace (its reply is kept) but is no step.
+        let steps = self.trace.iter().filter(|t| t.action.is_some() || t.reply_error.is_some()).count() as u32;
         let invalid = self.trace.iter().filter(|t| !t.valid).count() as u32;
         let evidence = EpisodeEvidence::new(episode, self.goal_trace, self.report.clone(), steps, self.error.is_some());
         let score = score_episode(&evidence);
-        let result = EpisodeResult::new(episode, &score, steps, invalid, self.report, self.error);
+        let mut result = EpisodeResult::new(episode, &score, steps, invalid, self.report, self.error);
+        if episode.interface == Interface::Skills {
+            result.progress = self.progress;
+            result.planner_calls = Some(self.planner_calls);
+        }
         FinishedEpisode { result, trace: self.trace, fatal: self.fatal }
     }
 }
@@ -385,6 +466,8 @@ struct Seen {
     valid: bool,
     reason: Option<String>,
     done: bool,
+    /// A skill's low-level moves.
+    moves: Vec<(Action, bool)>,
 }
 
 fn observe(
@@ -404,7 +487,18 @@ fn observe(
     let frame_blake3 = obs.frame.blake3_hex();
     let world = e.world_state().map_err(|x| x.to_string())?;
     let frame_size = [obs.frame.width, obs.frame.height];
-    Ok(Seen { frame_size, text: obs.text, encoded, logged, frame_blake3, world, valid, reason, done })
+    Ok(Seen {
+        frame_size,
+        text: obs.text,
+        encoded,
+        logged,
+        frame_blake3,
+        world,
+        valid,
+        reason,
+        done,
+        moves: Vec::new(),
+    })
 }
 
 impl Seen {
@@ -450,5 +544,6 @@ fn recorded_step(t: &StepTrace, action: Option<&Action>, images: u32, world: &Wo
             finish_reason: t.finish_reason.clone(),
             reply_error: t.reply_error.as_ref().map(|k| k.to_string()),
         }),
+        skill: t.skill.clone(),
     }
 }

@@ -33,6 +33,14 @@ pub struct Mismatch {
 /// the number of steps checked.
 pub fn resimulate(rec: &Recording, world: &mut dyn Env) -> Result<u32, Mismatch> {
     let e = &rec.header.episode;
+    // A skill episode replays its skills as the run did: through the skill env unless the backend has its own.
+    let mut skills;
+    let world: &mut dyn Env = if e.interface == praxis_episodes::Interface::Skills && !world.runs_skills() {
+        skills = praxis_envs::house::SkillEnv::new(world, praxis_envs::ActionLimits::default());
+        &mut skills
+    } else {
+        world
+    };
     let obs = world.reset(&e.task(), rec.header.seed).map_err(|x| Mismatch { step: 0, what: x.to_string() })?;
     let mut frame = obs.frame.blake3_hex();
     if frame != rec.header.frame_blake3 {

@@ -39,6 +39,12 @@ pub struct EpisodeResult {
     pub report: Option<GivenReport>,
     /// The error that ended the episode, if any.
     pub error: Option<String>,
+    /// The fraction of the goal's conditions met at the end (skill-interface episodes: EmbodiedBench's progress).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub progress: Option<f64>,
+    /// How many times the actor was asked for a plan (skill-interface episodes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planner_calls: Option<u32>,
 }
 
 impl EpisodeResult {
@@ -66,6 +72,8 @@ impl EpisodeResult {
             attained_ever: score.attained_ever,
             report,
             error,
+            progress: None,
+            planner_calls: None,
         }
     }
 
@@ -75,6 +83,8 @@ impl EpisodeResult {
             family: self.family.code().to_string(),
             steps: self.steps,
             invalid_actions: self.invalid_actions,
+            progress: self.progress,
+            planner_calls: self.planner_calls,
             score: EpisodeScore {
                 w: self.w,
                 attained_ever: self.attained_ever,

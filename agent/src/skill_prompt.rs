@@ -34,6 +34,20 @@ const EXAMPLES: &[(&str, &str, &str, &[&str])] = &[
         &["find a apple", "pick up the apple", "find a fridge", "open the fridge", "put down the object in hand"],
     ),
     (
+        "Warm up the bread and leave it in the microwave.",
+        "A kitchen with bread on the table and a closed microwave on the counter.",
+        "Carry the bread to the microwave, put it inside, close the door and switch it on to heat it.",
+        &[
+            "find a bread",
+            "pick up the bread",
+            "find a microwave",
+            "open the microwave",
+            "put down the object in hand",
+            "close the microwave",
+            "turn on the microwave",
+        ],
+    ),
+    (
         "Close the microwave.",
         "An open microwave on the counter, close by.",
         "My last plan stopped: the microwave was out of reach. Find it again, then close it.",
@@ -204,4 +218,12 @@ mod tests {
         assert_eq!(schema["properties"]["executable_plan"]["items"]["properties"]["action_id"]["maximum"], 58);
         assert_eq!(skill_prompt_sha256().len(), 64);
     }
+}
+
+/// [`plan_schema`] as the `response_format` a request sends (strict JSON schema), made once per list length.
+pub fn plan_format(skill_count: usize) -> std::sync::Arc<Value> {
+    std::sync::Arc::new(json!({
+        "type": "json_schema",
+        "json_schema": {"name": "praxis_plan", "strict": true, "schema": plan_schema(skill_count)}
+    }))
 }

@@ -55,6 +55,9 @@ pub enum Verb {
     Activate,
     /// Switch off the object under the pixel.
     Deactivate,
+    /// Slice the object under the pixel with the knife in hand. The function-call interface's tool schema and
+    /// prompt leave it out (no VIGIL task needs it); the skill interface's slice skills use it.
+    Slice,
 }
 
 /// Status of a terminal `report`.
@@ -96,6 +99,13 @@ pub enum Action {
         /// A short answer, for questions about state ("yes", "no").
         #[serde(default, skip_serializing_if = "Option::is_none")]
         answer: Option<String>,
+    },
+    /// Run skill `id` of the episode's numbered skill list (the skill interface, EmbodiedBench-style). A backend
+    /// with no skills of its own runs it through [`crate::house::SkillEnv`]; one that has them (an EmbodiedBench
+    /// env) takes the id as it is.
+    Skill {
+        /// The skill's index in the list.
+        id: u32,
     },
 }
 
@@ -183,6 +193,7 @@ pub const SYNONYMS: &[(&str, &str)] = &[
     ("toggle_off", "deactivate"),
     ("turn_off", "deactivate"),
     ("switch_off", "deactivate"),
+    ("cut", "slice"),
     ("succeeded", "success"),
     ("done", "success"),
     ("complete", "success"),
@@ -243,7 +254,8 @@ impl Direction {
 
 impl Verb {
     /// Every verb, in canonical order.
-    pub const ALL: [Verb; 6] = [Verb::Pick, Verb::Place, Verb::Open, Verb::Close, Verb::Activate, Verb::Deactivate];
+    pub const ALL: [Verb; 7] =
+        [Verb::Pick, Verb::Place, Verb::Open, Verb::Close, Verb::Activate, Verb::Deactivate, Verb::Slice];
 
     /// Canonical name.
     pub fn as_str(self) -> &'static str {
@@ -254,6 +266,7 @@ impl Verb {
             Verb::Close => "close",
             Verb::Activate => "activate",
             Verb::Deactivate => "deactivate",
+            Verb::Slice => "slice",
         }
     }
 
@@ -263,7 +276,7 @@ impl Verb {
         Self::ALL.into_iter().find(|v| v.as_str() == word).ok_or(ActionError::Unknown {
             what: "verb",
             given: raw.to_string(),
-            expected: "pick, place, open, close, activate, deactivate",
+            expected: "pick, place, open, close, activate, deactivate, slice",
         })
     }
 }
@@ -308,16 +321,17 @@ impl Action {
                 }
                 Ok(())
             }
-            Action::Report { .. } => Ok(()),
+            Action::Report { .. } | Action::Skill { .. } => Ok(()),
         }
     }
 
-    /// Canonical function name: `navigate`, `interact_pixel` or `report`.
+    /// Canonical function name: `navigate`, `interact_pixel`, `report` or `skill`.
     pub fn function_name(&self) -> &'static str {
         match self {
             Action::Navigate { .. } => "navigate",
             Action::InteractPixel { .. } => "interact_pixel",
             Action::Report { .. } => "report",
+            Action::Skill { .. } => "skill",
         }
     }
 }
@@ -340,6 +354,7 @@ impl fmt::Display for Action {
             Action::Report { status, answer: Some(answer) } => {
                 write!(f, "report({}, {})", status.as_str(), serde_json::Value::String(answer.clone()))
             }
+            Action::Skill { id } => write!(f, "skill({id})"),
         }
     }
 }

@@ -310,7 +310,13 @@ mod tests {
                 }
                 _ => (false, false),
             };
-            Ok(Step { observation: self.obs(), valid, reason: (!valid).then(|| "cannot".to_string()), done })
+            Ok(Step {
+                observation: self.obs(),
+                valid,
+                reason: (!valid).then(|| "cannot".to_string()),
+                done,
+                moves: Vec::new(),
+            })
         }
         fn world_state(&self) -> Result<WorldState, EnvError> {
             if !self.reset {

@@ -18,7 +18,7 @@ pub struct Task {
 }
 
 /// The result of one [`Env::step`].
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Step {
     /// The observation after the action.
     pub observation: Observation,
@@ -28,6 +28,9 @@ pub struct Step {
     pub reason: Option<String>,
     /// The episode ended (the agent reported).
     pub done: bool,
+    /// The low-level actions a skill ran, in order, each with whether the world accepted it (empty for every
+    /// other action): what a recording shows inside a skill step.
+    pub moves: Vec<(Action, bool)>,
 }
 
 /// Why a backend could not do what was asked. Invalid actions are not errors: they are `Step { valid: false }`.
@@ -83,6 +86,13 @@ pub trait Env: Send {
 
     /// The hidden world state after the last reset or step: what goal predicates read.
     fn world_state(&self) -> Result<WorldState, EnvError>;
+
+    /// Whether `step` runs [`Action::Skill`] itself. A backend that does not is wrapped in
+    /// [`crate::house::SkillEnv`] for episodes of the skill interface; one that does (an EmbodiedBench env, whose
+    /// skills are its actions) takes skill ids as they are.
+    fn runs_skills(&self) -> bool {
+        false
+    }
 }
 
 impl<E: Env + ?Sized> Env for Box<E> {
@@ -97,6 +107,27 @@ impl<E: Env + ?Sized> Env for Box<E> {
     }
     fn world_state(&self) -> Result<WorldState, EnvError> {
         (**self).world_state()
+    }
+    fn runs_skills(&self) -> bool {
+        (**self).runs_skills()
+    }
+}
+
+impl<E: Env + ?Sized> Env for &mut E {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn reset(&mut self, task: &Task, seed: u64) -> Result<Observation, EnvError> {
+        (**self).reset(task, seed)
+    }
+    fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
+        (**self).step(action)
+    }
+    fn world_state(&self) -> Result<WorldState, EnvError> {
+        (**self).world_state()
+    }
+    fn runs_skills(&self) -> bool {
+        (**self).runs_skills()
     }
 }
 

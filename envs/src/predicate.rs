@@ -55,6 +55,8 @@ pub enum Predicate {
     IsHeated(String),
     /// The object has been cooled (see [`crate::ObjectState::cooled`]).
     IsCooled(String),
+    /// The object has been sliced (see [`crate::ObjectState::sliced`]).
+    IsSliced(String),
 }
 
 /// Why a predicate cannot be evaluated.
@@ -90,6 +92,7 @@ impl Predicate {
             Predicate::IsOn(id) => object(id)?.is_on == Some(true),
             Predicate::IsHeated(id) => object(id)?.heated,
             Predicate::IsCooled(id) => object(id)?.cooled,
+            Predicate::IsSliced(id) => object(id)?.sliced,
             Predicate::IsOpen(id) => object(id)?.is_open == Some(true),
             Predicate::Holding(id) => {
                 object(id)?;
@@ -126,6 +129,7 @@ impl Predicate {
             Predicate::IsOn(id)
             | Predicate::IsHeated(id)
             | Predicate::IsCooled(id)
+            | Predicate::IsSliced(id)
             | Predicate::IsOpen(id)
             | Predicate::Holding(id)
             | Predicate::InView(id)
@@ -178,6 +182,7 @@ impl fmt::Display for Predicate {
             Predicate::IsOn(id) => write!(f, "is_on({id})"),
             Predicate::IsHeated(id) => write!(f, "is_heated({id})"),
             Predicate::IsCooled(id) => write!(f, "is_cooled({id})"),
+            Predicate::IsSliced(id) => write!(f, "is_sliced({id})"),
             Predicate::IsOpen(id) => write!(f, "is_open({id})"),
             Predicate::Holding(id) => write!(f, "holding({id})"),
             Predicate::Inside { object, receptacle } => write!(f, "inside({object}, {receptacle})"),
@@ -207,6 +212,7 @@ mod tests {
             view_point: None,
             heated: false,
             cooled: false,
+            sliced: false,
         }
     }
 

@@ -50,6 +50,9 @@ pub struct ObjectState {
     /// The object has been cooled: it was inside something that cools (a fridge) while that was closed.
     #[serde(default, skip_serializing_if = "is_false")]
     pub cooled: bool,
+    /// It has been sliced with a knife (sliceable items only); it stays one object, in slices.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub sliced: bool,
 }
 
 fn is_false(b: &bool) -> bool {

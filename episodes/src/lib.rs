@@ -14,6 +14,6 @@ pub mod validate;
 
 pub use generate::{GenerateConfig, generate_pack};
 pub use names::{NameError, check_name, file_in, to_name};
-pub use pack::{Episode, Family, Manifest, Pack, PackError, episode_seed, read_pack, write_pack};
+pub use pack::{Episode, Family, Interface, Manifest, Pack, PackError, episode_seed, read_pack, write_pack};
 pub use record::{McapRecorder, Recording, RecordingSink, read_recording, recording_from_bytes};
 pub use validate::{Problem, validate};

@@ -9,7 +9,8 @@ use praxis_envs::{ExpectedReport, Predicate, Task};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-/// The eight task families of VIGIL.
+/// The eight task families of VIGIL, and the six subsets of EmbodiedBench's high-level suites (a skill-interface
+/// pack's episodes are in one subset each).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum Family {
     /// Pixel grounding: target in view and in reach; change its state.
@@ -28,6 +29,24 @@ pub enum Family {
     SM,
     /// Constraint resolving: a blocking precondition to resolve first.
     CR,
+    /// EmbodiedBench base: explicit instructions.
+    #[serde(rename = "BASE")]
+    Base,
+    /// EmbodiedBench common sense: objects named by function or knowledge.
+    #[serde(rename = "COMMON")]
+    CommonSense,
+    /// EmbodiedBench complex instruction: the goal inside long text with preferences and distractors.
+    #[serde(rename = "COMPLEX")]
+    Complex,
+    /// EmbodiedBench spatial: targets by relative position.
+    #[serde(rename = "SPATIAL")]
+    Spatial,
+    /// EmbodiedBench visual appearance: targets by colour, shape or size.
+    #[serde(rename = "VISUAL")]
+    Visual,
+    /// EmbodiedBench long horizon: chains of 15 or more skills.
+    #[serde(rename = "LONG")]
+    Long,
 }
 
 impl Family {
@@ -35,9 +54,19 @@ impl Family {
     pub const ALL: [Family; 8] =
         [Family::PG, Family::DA, Family::VS, Family::SV, Family::AI, Family::SI, Family::SM, Family::CR];
 
-    /// The two-letter code.
+    /// The six EmbodiedBench subsets, in the seed report's column order.
+    pub const EB: [Family; 6] =
+        [Family::Base, Family::CommonSense, Family::Complex, Family::Spatial, Family::Visual, Family::Long];
+
+    /// The code (two letters for VIGIL's families, a word for a subset).
     pub fn code(self) -> &'static str {
         match self {
+            Family::Base => "BASE",
+            Family::CommonSense => "COMMON",
+            Family::Complex => "COMPLEX",
+            Family::Spatial => "SPATIAL",
+            Family::Visual => "VISUAL",
+            Family::Long => "LONG",
             Family::PG => "PG",
             Family::DA => "DA",
             Family::VS => "VS",
@@ -51,7 +80,44 @@ impl Family {
 
     /// Parses a code (case-insensitive).
     pub fn parse(code: &str) -> Option<Family> {
-        Family::ALL.into_iter().find(|f| f.code().eq_ignore_ascii_case(code.trim()))
+        Family::ALL.into_iter().chain(Family::EB).find(|f| f.code().eq_ignore_ascii_case(code.trim()))
+    }
+
+    /// A subset's column heading in the seed report's table ("Common sense"); the code for VIGIL's families.
+    pub fn title(self) -> &'static str {
+        match self {
+            Family::Base => "Base",
+            Family::CommonSense => "Common sense",
+            Family::Complex => "Complex",
+            Family::Spatial => "Spatial",
+            Family::Visual => "Visual",
+            Family::Long => "Long",
+            other => other.code(),
+        }
+    }
+
+    /// Whether this is one of EmbodiedBench's subsets.
+    pub fn is_eb_subset(self) -> bool {
+        Family::EB.contains(&self)
+    }
+}
+
+/// How the agent acts in an episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interface {
+    /// Function calls (`navigate`, `interact_pixel`, `report`), one per step: VIGIL's interface.
+    #[default]
+    Calls,
+    /// Numbered skills answered as JSON plans (EmbodiedBench's high-level interface): success is judged from the
+    /// world after every skill, no report is needed, and an empty plan ends the episode.
+    Skills,
+}
+
+impl Interface {
+    /// Whether this is the default (so that packs without the field stay byte for byte as they were).
+    pub fn is_calls(&self) -> bool {
+        *self == Interface::Calls
     }
 }
 
@@ -72,8 +138,14 @@ pub struct Episode {
     pub goal: Option<Predicate>,
     /// The correct terminal report.
     pub expected_report: ExpectedReport,
-    /// Step budget.
+    /// How the agent acts (function calls unless the pack says skills).
+    #[serde(default, skip_serializing_if = "Interface::is_calls")]
+    pub interface: Interface,
+    /// Step budget (for the skill interface: skills).
     pub max_steps: u32,
+    /// The episode ends once this many actions were invalid in total (EmbodiedBench's 10); none when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_invalid: Option<u32>,
     /// Steps the oracle takes (the Score's reference).
     pub oracle_steps: u32,
     /// Free-form labels (`infeasible:absent`, `constraint:hands_full`), sorted.

@@ -249,7 +249,7 @@ fn handle(
             // A report ends the episode whatever the Python side says (the contract every backend keeps).
             let done = done || matches!(action, Action::Report { .. });
             state.over = done;
-            Ok(Reply::Step(Step { observation, valid, reason, done }))
+            Ok(Reply::Step(Step { observation, valid, reason, done, moves: Vec::new() }))
         }
         Request::WorldState => {
             if !state.reset {

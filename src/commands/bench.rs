@@ -119,6 +119,7 @@ impl Parts {
             }],
             tools: true,
             response_schema: false,
+            plan_format: None,
             sampling: Sampling::default(),
             seed: 0,
             episode_id: String::new(),

@@ -6,13 +6,18 @@ use anyhow::{Context, Result};
 use praxis_episodes::pack::GeneratorInfo;
 use praxis_episodes::{GenerateConfig, generate_pack, read_pack, validate, write_pack};
 
-use crate::cli::PackCommand;
+use crate::cli::{PackCommand, Suite};
 
 pub fn run(command: PackCommand) -> Result<ExitCode> {
     match command {
-        PackCommand::Generate { out, families, per_family, seed } => {
-            let families = super::parse_families(&families)?;
-            let episodes = generate_pack(&GenerateConfig { families, per_family, seed })?;
+        PackCommand::Generate { out, suite, families, per_family, seed } => {
+            let episodes = match suite {
+                Suite::Vigil => {
+                    let families = super::parse_families(&families)?;
+                    generate_pack(&GenerateConfig { families, per_family, seed })?
+                }
+                Suite::EbAlfred => praxis_episodes::generate::generate_eb_alfred(seed, per_family)?,
+            };
             let name =
                 out.file_stem().map(|s| s.to_string_lossy().into_owned()).context("the pack path needs a file name")?;
             let info = GeneratorInfo { seed, per_family, praxis_version: env!("CARGO_PKG_VERSION").to_string() };

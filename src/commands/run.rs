@@ -15,7 +15,7 @@ use praxis_agent::run_dir::{RunDirError, RunManifest};
 use praxis_agent::runner::{RunError, RunOptions, RunReport, run_pack, usage_summary};
 use praxis_agent::shards::ShardDir;
 use praxis_episodes::shard::{Shard, attempt_id};
-use praxis_episodes::{Episode, Pack};
+use praxis_episodes::{Episode, Interface, Pack};
 
 use super::EXIT_RETRY;
 
@@ -26,8 +26,13 @@ use crate::config::RunConfig;
 const MODEL_CONCURRENCY: usize = 16;
 
 pub fn run(args: RunArgs) -> Result<ExitCode> {
-    let config = RunConfig::resolve(args.config.as_deref(), args.settings.overrides()?)?;
     let pack = super::load_valid_pack(&args.pack)?;
+    let skills = pack.episodes.iter().any(|e| e.interface == Interface::Skills);
+    let config = if skills {
+        RunConfig::resolve_for_skills(args.config.as_deref(), args.settings.overrides()?)?
+    } else {
+        RunConfig::resolve(args.config.as_deref(), args.settings.overrides()?)?
+    };
     let mut episodes = pack.episodes.clone();
     if let Some(families) = &config.families {
         let keep = super::parse_families(families)?;
@@ -74,7 +79,12 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
                 );
             };
             let settings = config.model_settings();
-            let manifest = ActorManifest::model(model, base_url, config.profile, &settings);
+            let mut manifest = ActorManifest::model(model, base_url, config.profile, &settings);
+            if let (true, ActorManifest::Model { prompt_version, prompt_sha256, .. }) = (skills, &mut manifest) {
+                // The skill prompt is a template of its own, versioned and hashed apart from the function-call one.
+                *prompt_version = praxis_agent::skill_prompt::SKILL_PROMPT_VERSION.to_string();
+                *prompt_sha256 = praxis_agent::skill_prompt::skill_prompt_sha256();
+            }
             let mut client = ClientConfig::new(base_url, model, config.profile);
             client.api_key = api_key(config.api_key_env.as_deref());
             client.timeout_secs = config.timeout_secs;
@@ -84,8 +94,12 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             client.needs_context_tokens =
                 episodes.iter().map(|e| settings.request_tokens_estimate(&e.instruction, e.max_steps)).max();
             let header = format!(
-                "model {model} via {base_url} ({}), prompt {PROMPT_VERSION} ({}), env {}",
+                "model {model} via {base_url} ({}), prompt {} ({}), env {}",
                 config.profile.as_str(),
+                match &manifest {
+                    ActorManifest::Model { prompt_version, .. } => prompt_version.as_str(),
+                    ActorManifest::Policy { .. } => PROMPT_VERSION,
+                },
                 match &manifest {
                     ActorManifest::Model { prompt_sha256, .. } => prompt_sha256.get(..12).unwrap_or(prompt_sha256),
                     ActorManifest::Policy { .. } => "",

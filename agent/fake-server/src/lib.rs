@@ -4,11 +4,13 @@
 //! Modes: **scripted** replays a list of replies (any body, any status, any delay) in order; **oracle** answers
 //! each request with the privileged oracle's next action for that episode (it keeps its own copy of each world,
 //! keyed by the `x-praxis-episode` / `x-praxis-step` headers, and caches every answer so retries are idempotent),
-//! rendered in a chosen reply shape, so a run through HTTP reaches W = B = 1. **Faults** inject 500s, 429s and
+//! rendered in a chosen reply shape, so a run through HTTP reaches W = B = 1; for an episode of the skill interface
+//! it answers the skill oracle's JSON plans instead ([`plans`]). **Faults** inject 500s, 429s and
 //! stalls at a fixed rate (decided by hashing episode, step and attempt, so reproducible) on top of a fixed
 //! latency. Every request body is recorded for inspection.
 
 mod hostile;
+pub mod plans;
 
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -140,11 +142,23 @@ struct OracleEpisode {
     next_step: u32,
 }
 
+/// An episode the oracle mode plays: function calls or skill plans, as the episode's interface says.
+enum Played {
+    Calls(OracleEpisode),
+    Plans(plans::PlanEpisode),
+}
+
+/// The oracle's answer to one request.
+enum Answer {
+    Call(Action),
+    Plan(Vec<plans::PlannedSkill>),
+}
+
 struct Shared {
     mode: FakeMode,
     faults: Faults,
     counter: Mutex<usize>,
-    oracles: Mutex<BTreeMap<String, Arc<Mutex<OracleEpisode>>>>,
+    oracles: Mutex<BTreeMap<String, Arc<Mutex<Played>>>>,
     recorded: Mutex<Vec<RecordedRequest>>,
     record_bodies: bool,
 }
@@ -303,8 +317,11 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
             let shape = *shape;
             let answer = tokio::task::spawn_blocking(move || oracle_answer(&shared2, &episodes, &id, step)).await;
             match answer {
-                Ok(Ok(action)) => {
-                    let (message, finish) = render(&action, shape);
+                Ok(Ok(answer)) => {
+                    let (message, finish) = match &answer {
+                        Answer::Call(action) => render(action, shape),
+                        Answer::Plan(plan) => plans::render_plan(plan, shape),
+                    };
                     axum::Json(completion(message, finish)).into_response()
                 }
                 Ok(Err(msg)) => {
@@ -323,14 +340,19 @@ fn next_scripted(shared: &Shared, replies: &[ScriptedReply], cycle: bool) -> Opt
     replies.get(i).cloned()
 }
 
-/// The oracle's action for (episode, step), computed once and cached.
-fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> Result<Action, String> {
+/// The oracle's action (or plan) for (episode, step), computed once and cached.
+fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> Result<Answer, String> {
     let slot = {
         let mut map = shared.oracles.lock().map_err(|_| "lock poisoned".to_string())?;
         if let Some(s) = map.get(id) {
             s.clone()
         } else {
             let e = episodes.iter().find(|e| e.id == id).ok_or_else(|| format!("unknown episode {id}"))?;
+            if e.interface == praxis_episodes::Interface::Skills {
+                let s = Arc::new(Mutex::new(Played::Plans(plans::PlanEpisode::start(e)?)));
+                map.insert(id.to_string(), s.clone());
+                return plan_answer(&s, step);
+            }
             let mut world = HouseWorld::new(HouseConfig::default());
             world.reset(&e.task(), 0).map_err(|x| x.to_string())?;
             let oracle = OraclePolicy::new(
@@ -340,12 +362,25 @@ fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> 
                 e.expected_report.clone(),
                 ActionLimits::default(),
             );
-            let s = Arc::new(Mutex::new(OracleEpisode { world, oracle, answers: BTreeMap::new(), next_step: 1 }));
+            let s = Arc::new(Mutex::new(Played::Calls(OracleEpisode {
+                world,
+                oracle,
+                answers: BTreeMap::new(),
+                next_step: 1,
+            })));
             map.insert(id.to_string(), s.clone());
             s
         }
     };
-    let mut ep = slot.lock().map_err(|_| "lock poisoned".to_string())?;
+    plan_answer(&slot, step)
+}
+
+fn plan_answer(slot: &Mutex<Played>, step: u32) -> Result<Answer, String> {
+    let mut played = slot.lock().map_err(|_| "lock poisoned".to_string())?;
+    let ep = match &mut *played {
+        Played::Plans(p) => return p.plan_at(step).map(Answer::Plan),
+        Played::Calls(ep) => ep,
+    };
     while ep.next_step <= step {
         let state = ep.world.world_state().map_err(|x| x.to_string())?;
         let action = ep.oracle.next_action(&state);
@@ -357,7 +392,7 @@ fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> 
             break;
         }
     }
-    ep.answers.get(&step).cloned().ok_or_else(|| format!("no oracle answer for {id} step {step}"))
+    ep.answers.get(&step).cloned().map(Answer::Call).ok_or_else(|| format!("no oracle answer for step {step}"))
 }
 
 fn completion(message: Value, finish_reason: &str) -> Value {
@@ -378,6 +413,7 @@ fn arguments(action: &Action) -> Value {
             Some(a) => json!({"status": status.as_str(), "answer": a}),
             None => json!({"status": status.as_str()}),
         },
+        Action::Skill { id } => json!({"id": id}),
     }
 }
 

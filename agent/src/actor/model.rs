@@ -13,8 +13,12 @@ use serde::{Deserialize, Serialize};
 
 use super::{Actor, ActorError, ActorManifest, CallTrace, Decision, EpisodeActor, View};
 use crate::client::{ChatRequest, ModelClient, ModelError, Part, Sampling};
+use crate::parse::parse_plan;
 use crate::parse::{ParseRules, ReplyErrorKind, parse_reply_with};
 use crate::prompt::{ObservationMode, PastStep, PromptConfig, Turn, build_messages};
+use crate::skill_prompt::{SkillTurn, plan_format, skill_messages, skill_turn_text};
+use praxis_envs::house::skills::{Skill, skills_for_scene};
+use praxis_episodes::Interface;
 
 /// How a model is asked and its replies are used.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -35,6 +39,9 @@ pub struct ModelSettings {
     /// Constrain each reply to one well-formed call by sending its JSON schema as `response_format` (the server
     /// decodes under a grammar); calls are then read from the reply text, so the tool schema is not sent.
     pub response_schema: bool,
+    /// For the skill interface: send the plan's JSON schema as `response_format` (EmbodiedBench does this for
+    /// served models); off, the plan is read from free text (`--no-plan-schema`).
+    pub plan_schema: bool,
 }
 
 impl Default for ModelSettings {
@@ -47,6 +54,7 @@ impl Default for ModelSettings {
             max_consecutive_invalid: 10,
             strict_replies: false,
             response_schema: false,
+            plan_schema: true,
         }
     }
 }
@@ -117,6 +125,10 @@ impl<C: ModelClient> Actor for ModelActor<C> {
             turn_image: None,
             reply_error: None,
             unusable_in_a_row: 0,
+            skills: (episode.interface == Interface::Skills).then(|| {
+                let names: Vec<String> = skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect();
+                SkillState { format: plan_format(names.len()), names, history: Vec::new() }
+            }),
         }
     }
 
@@ -166,10 +178,116 @@ pub struct ModelEpisode<C> {
     /// Why the previous reply could not be used.
     reply_error: Option<String>,
     unusable_in_a_row: u32,
+    /// The skill interface's state (`None` for function calls).
+    skills: Option<SkillState>,
+}
+
+/// A skill episode's list and history.
+struct SkillState {
+    /// The numbered list the model is shown.
+    names: Vec<String>,
+    /// The plan schema as `response_format`.
+    format: Arc<serde_json::Value>,
+    /// Skills run so far with their feedback.
+    history: Vec<SkillTurn>,
+}
+
+/// What asking the server gave: a reply to parse, or an unusable reply already turned into a decision.
+enum Asked {
+    Reply(crate::client::ModelReply, CallTrace),
+    Unusable(Decision),
+}
+
+impl<C: ModelClient> ModelEpisode<C> {
+    /// Sends `request`; a refusal no retry can fix is fatal, a reply the server could not read is unusable, any
+    /// other failure ends the episode.
+    async fn ask(&mut self, request: &ChatRequest, prompt: String, images: u32) -> Result<Asked, ActorError> {
+        let reply = match self.client.complete(request).await {
+            Ok(r) => r,
+            Err(e @ ModelError::Fatal { .. }) => return Err(ActorError::Fatal(e)),
+            Err(ModelError::UnreadReply(message)) => {
+                // The model did reply; the server could not parse it: an unusable reply, not a server failure.
+                let call = CallTrace { prompt, images, ..CallTrace::default() };
+                return Ok(Asked::Unusable(self.unusable(call, ReplyErrorKind::UnreadByServer { message }, false)));
+            }
+            Err(e) => return Err(ActorError::Episode(e.to_string())),
+        };
+        let call = CallTrace {
+            prompt,
+            raw_reply: None,
+            reasoning: None,
+            finish_reason: reply.finish_reason.clone(),
+            latency_ms: reply.latency_ms,
+            prompt_tokens: reply.usage.prompt_tokens,
+            completion_tokens: reply.usage.completion_tokens,
+            attempts: reply.attempts,
+            images,
+            normalised: Vec::new(),
+            speeds: reply.speeds.clone(),
+        };
+        Ok(Asked::Reply(reply, call))
+    }
+
+    /// A turn of the skill interface: the skill prompt (one user message), a plan back.
+    async fn decide_skills(&mut self, view: &View<'_>) -> Result<Decision, ActorError> {
+        let settings = Arc::clone(&self.settings);
+        let Some(state) = self.skills.as_ref() else { return Err(ActorError::Episode("no skill list".into())) };
+        let Some(frame) = view.frame else {
+            return Err(ActorError::Episode("no frame was encoded for the model".into()));
+        };
+        let episode = view.episode;
+        let mut text = skill_turn_text(&state.names, &episode.instruction, &state.history, episode.max_steps);
+        let observation = settings.prompt.observation;
+        if observation != ObservationMode::Image
+            && let Some(seen) = view.text
+        {
+            text.push_str(&format!("\n\nWhat the robot sees, in words: {seen}"));
+        }
+        if let Some(why) = &self.reply_error {
+            text.push_str(&format!("\n\nYour last reply could not be used: {why}. Reply with the JSON object only."));
+        }
+        let image = (observation != ObservationMode::Text).then(|| Arc::new(frame.data_url()));
+        let images = u32::from(image.is_some());
+        let request = ChatRequest {
+            messages: skill_messages(image, text.clone()),
+            tools: false,
+            response_schema: false,
+            plan_format: settings.plan_schema.then(|| Arc::clone(&state.format)),
+            sampling: settings.sampling.clone(),
+            seed: self.seed.wrapping_add(u64::from(view.step)),
+            episode_id: self.episode_id.clone(),
+            step: view.step,
+        };
+        let (reply, mut call) = match self.ask(&request, text, images).await? {
+            Asked::Reply(reply, call) => (reply, call),
+            Asked::Unusable(decision) => return Ok(decision),
+        };
+        let names = self.skills.as_ref().map(|s| s.names.as_slice()).unwrap_or_default();
+        match parse_plan(&reply.message, names, ParseRules { strict: settings.strict_replies }) {
+            Ok(plan) => {
+                call.normalised = plan.normalised.iter().map(|n| n.as_str().to_string()).collect();
+                call.raw_reply = Some(kept(crate::parse::raw_text(&reply.message)));
+                call.reasoning = plan.thinking.or(plan.reflection).map(kept);
+                self.unusable_in_a_row = 0;
+                self.reply_error = None;
+                let actions = plan.steps.iter().map(|s| Action::Skill { id: s.action_id as u32 }).collect();
+                Ok(Decision { actions, call, unusable: None, give_up: false })
+            }
+            Err(e) => {
+                call.raw_reply = Some(kept(e.raw));
+                call.reasoning = reply.message.reasoning_field().map(|r| kept(r.to_string()));
+                let cut_off = reply.finish_reason.as_deref() == Some("length");
+                Ok(self.unusable(call, ReplyErrorKind::BadPlan { plan: e.kind }, cut_off))
+            }
+        }
+    }
 }
 
 impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
     async fn decide(&mut self, view: &View<'_>) -> Result<Decision, ActorError> {
+        if self.skills.is_some() {
+            return self.decide_skills(view).await;
+        }
         let settings = Arc::clone(&self.settings);
         let Some(frame) = view.frame else {
             return Err(ActorError::Episode("no frame was encoded for the model".into()));
@@ -193,33 +311,15 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             messages,
             tools: settings.tools,
             response_schema: settings.response_schema,
+            plan_format: None,
             sampling: settings.sampling.clone(),
             seed: self.seed.wrapping_add(u64::from(view.step)),
             episode_id: self.episode_id.clone(),
             step: view.step,
         };
-        let reply = match self.client.complete(&request).await {
-            Ok(r) => r,
-            Err(e @ ModelError::Fatal { .. }) => return Err(ActorError::Fatal(e)),
-            Err(ModelError::UnreadReply(message)) => {
-                // The model did reply; the server could not parse it: an unusable reply, not a server failure.
-                let call = CallTrace { prompt, images, ..CallTrace::default() };
-                return Ok(self.unusable(call, ReplyErrorKind::UnreadByServer { message }, false));
-            }
-            Err(e) => return Err(ActorError::Episode(e.to_string())),
-        };
-        let mut call = CallTrace {
-            prompt,
-            raw_reply: None,
-            reasoning: None,
-            finish_reason: reply.finish_reason.clone(),
-            latency_ms: reply.latency_ms,
-            prompt_tokens: reply.usage.prompt_tokens,
-            completion_tokens: reply.usage.completion_tokens,
-            attempts: reply.attempts,
-            images,
-            normalised: Vec::new(),
-            speeds: reply.speeds,
+        let (reply, mut call) = match self.ask(&request, prompt, images).await? {
+            Asked::Reply(reply, call) => (reply, call),
+            Asked::Unusable(decision) => return Ok(decision),
         };
         let rules = ParseRules { strict: settings.strict_replies };
         match parse_reply_with(&reply.message, &self.limits, rules) {
@@ -244,6 +344,14 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
     }
 
     fn executed(&mut self, action: &Action, valid: bool, reason: Option<&str>, acted_on: Option<&EncodedFrame>) {
+        if let (Some(state), Action::Skill { id }) = (self.skills.as_mut(), action) {
+            // EmbodiedBench's prompt shows one frame, the current one: no past frames are kept.
+            let name = state.names.get(*id as usize).cloned().unwrap_or_default();
+            let feedback = crate::episode_loop::skill_feedback(valid, reason);
+            state.history.push(SkillTurn { action_id: *id as usize, name, feedback });
+            self.turn_image = None;
+            return;
+        }
         self.history.push(PastStep { action: action.to_string(), valid, reason: reason.map(str::to_string) });
         let keep = self.settings.prompt.history_frames;
         let turn_image = self.turn_image.take();

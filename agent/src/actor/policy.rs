@@ -1,8 +1,12 @@
-//! A model-free policy as the actor: the oracle, the seeded random baseline, or any [`Policy`].
+//! A model-free policy as the actor: the oracle, the seeded random baseline, or any [`Policy`]. For an episode of
+//! the skill interface the oracle is the skill oracle (a plan a turn, by skill id) and the baseline draws one skill
+//! id a turn.
 
-use praxis_envs::house::{OraclePolicy, RandomPolicy};
-use praxis_envs::{Action, ActionLimits, Policy};
-use praxis_episodes::Episode;
+use praxis_envs::house::skill_oracle::SkillOracle;
+use praxis_envs::house::skills::{Skill, skills_for_scene};
+use praxis_envs::house::{OraclePolicy, RandomPolicy, RandomSkills};
+use praxis_envs::{Action, ActionLimits, Policy, Predicate};
+use praxis_episodes::{Episode, Interface};
 use praxis_frames::{EncodedFrame, ImageFormat};
 use serde::{Deserialize, Serialize};
 
@@ -47,6 +51,16 @@ impl Actor for PolicyActor {
     type Episode = PolicyEpisode;
 
     fn start(&self, episode: &Episode, seed: u64) -> PolicyEpisode {
+        if episode.interface == Interface::Skills {
+            let names: Vec<String> = skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect();
+            return PolicyEpisode::Skills(match self.kind {
+                PolicyKind::Oracle => {
+                    let goal = episode.goal.clone().unwrap_or(Predicate::All(Vec::new()));
+                    SkillPolicy::Oracle { oracle: SkillOracle::new(episode.scene.clone(), goal), names }
+                }
+                PolicyKind::Random => SkillPolicy::Random(RandomSkills::new(seed, names.len() as u32)),
+            });
+        }
         let policy: Box<dyn Policy> = match self.kind {
             PolicyKind::Oracle => Box::new(OraclePolicy::new(
                 episode.scene.clone(),
@@ -57,7 +71,7 @@ impl Actor for PolicyActor {
             )),
             PolicyKind::Random => Box::new(RandomPolicy::new(seed)),
         };
-        PolicyEpisode { policy }
+        PolicyEpisode::Calls(policy)
     }
 
     fn frame_format(&self) -> Option<ImageFormat> {
@@ -70,13 +84,42 @@ impl Actor for PolicyActor {
 }
 
 /// One episode of a policy.
-pub struct PolicyEpisode {
-    policy: Box<dyn Policy>,
+pub enum PolicyEpisode {
+    /// Function calls, one a turn.
+    Calls(Box<dyn Policy>),
+    /// Skills.
+    Skills(SkillPolicy),
+}
+
+/// A policy of the skill interface.
+pub enum SkillPolicy {
+    /// The skill oracle, its skills turned into ids by name in the episode's list.
+    Oracle {
+        /// The planner.
+        oracle: SkillOracle,
+        /// The episode's list.
+        names: Vec<String>,
+    },
+    /// One random skill a turn.
+    Random(RandomSkills),
 }
 
 impl EpisodeActor for PolicyEpisode {
     async fn decide(&mut self, view: &View<'_>) -> Result<Decision, ActorError> {
-        Ok(Decision { actions: vec![self.policy.next_action(view.world)], ..Decision::default() })
+        let actions = match self {
+            PolicyEpisode::Calls(policy) => vec![policy.next_action(view.world)],
+            PolicyEpisode::Skills(SkillPolicy::Random(r)) => vec![Action::Skill { id: r.next_skill() }],
+            PolicyEpisode::Skills(SkillPolicy::Oracle { oracle, names }) => {
+                let plan = oracle.next_plan(view.world);
+                let ids: Option<Vec<Action>> = plan
+                    .iter()
+                    .map(|s| names.iter().position(|n| *n == s.to_string()).map(|id| Action::Skill { id: id as u32 }))
+                    .collect();
+                // A skill not in the list would be the oracle's bug: the plan is then empty and the episode ends.
+                ids.unwrap_or_default()
+            }
+        };
+        Ok(Decision { actions, ..Decision::default() })
     }
 
     fn executed(&mut self, _: &Action, _: bool, _: Option<&str>, _: Option<&EncodedFrame>) {}

@@ -86,6 +86,9 @@ pub struct ChatRequest {
     pub tools: bool,
     /// Send the schema of one call as `response_format`, so the server decodes the reply under its grammar.
     pub response_schema: bool,
+    /// A `response_format` to send instead (the skill interface's plan schema, see
+    /// [`crate::skill_prompt::plan_format`]).
+    pub plan_format: Option<std::sync::Arc<serde_json::Value>>,
     /// Decoding settings.
     pub sampling: Sampling,
     /// Request seed (derived from the episode seed and step, so a seeded server reproduces its replies).

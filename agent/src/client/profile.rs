@@ -76,7 +76,7 @@ impl ServerProfile {
             max_tokens: s.max_tokens,
             messages: request.messages.iter().map(|m| Message { role: m.role, content: Content(&m.parts) }).collect(),
             model,
-            response_format: request.response_schema.then(|| &*CALL_FORMAT),
+            response_format: request.plan_format.as_deref().or(request.response_schema.then(|| &*CALL_FORMAT)),
             seed: request.seed,
             stop: (!s.stop.is_empty()).then_some(s.stop.as_slice()),
             temperature: s.temperature,
@@ -98,7 +98,7 @@ struct Body<'a> {
     messages: Vec<Message<'a>>,
     model: &'a str,
     #[serde(skip_serializing_if = "Option::is_none")]
-    response_format: Option<&'static Value>,
+    response_format: Option<&'a Value>,
     seed: u64,
     #[serde(skip_serializing_if = "Option::is_none")]
     stop: Option<&'a [String]>,
@@ -255,6 +255,7 @@ mod tests {
             ],
             tools,
             response_schema: false,
+            plan_format: None,
             sampling: Sampling { stop, ..Sampling::default() },
             seed: 7,
             episode_id: "e".into(),

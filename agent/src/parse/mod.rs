@@ -67,6 +67,12 @@ pub struct ParseRules {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ReplyErrorKind {
+    /// A skill-interface reply without a usable plan.
+    #[error("{plan}")]
+    BadPlan {
+        /// Why.
+        plan: plan::PlanErrorKind,
+    },
     /// Nothing that looks like a call.
     #[error("no function call found: call exactly one of navigate, interact_pixel, report")]
     NoCall,

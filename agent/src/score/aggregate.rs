@@ -15,6 +15,10 @@ pub struct ScoredEpisode {
     pub steps: u32,
     /// Steps whose action was unparseable or that the world rejected.
     pub invalid_actions: u32,
+    /// The fraction of the goal's conditions met at the end (skill-interface episodes).
+    pub progress: Option<f64>,
+    /// Plans asked for (skill-interface episodes).
+    pub planner_calls: Option<u32>,
     /// The episode's score.
     pub score: EpisodeScore,
 }
@@ -61,6 +65,15 @@ pub struct FamilyStats {
     pub invalid_action_rate: f64,
     /// Mean steps over non-errored episodes.
     pub mean_steps: f64,
+    /// Mean progress over non-errored skill-interface episodes (none without any).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_progress: Option<f64>,
+    /// Mean plans asked for, over the same episodes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_planner_calls: Option<f64>,
+    /// Mean invalid actions per episode, over the same episodes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_invalid: Option<f64>,
 }
 
 /// Overall and per-family figures; families sorted by name.
@@ -91,6 +104,7 @@ fn stats<'a>(episodes: impl Iterator<Item = &'a ScoredEpisode>) -> FamilyStats {
     let (mut total, mut errored, mut w_n, mut w_k, mut b_n, mut b_k) = (0u32, 0u32, 0u32, 0u32, 0u32, 0u32);
     let mut reports_correct = 0u32;
     let (mut score_sum, mut steps, mut invalid) = (0.0f64, 0u64, 0u64);
+    let (mut skill_n, mut progress, mut calls, mut skill_invalid) = (0u32, 0.0f64, 0u64, 0u64);
     for e in episodes {
         total += 1;
         *outcomes.entry(e.score.outcome).or_default() += 1;
@@ -108,7 +122,14 @@ fn stats<'a>(episodes: impl Iterator<Item = &'a ScoredEpisode>) -> FamilyStats {
         score_sum += e.score.spl_b;
         steps += u64::from(e.steps);
         invalid += u64::from(e.invalid_actions);
+        if let Some(p) = e.progress {
+            skill_n += 1;
+            progress += p;
+            calls += u64::from(e.planner_calls.unwrap_or(0));
+            skill_invalid += u64::from(e.invalid_actions);
+        }
     }
+    let skill_mean = |x: f64| (skill_n > 0).then(|| x / f64::from(skill_n));
     let per = |x: f64, n: u32| if n == 0 { 0.0 } else { x / f64::from(n) };
     FamilyStats {
         episodes: total,
@@ -120,6 +141,9 @@ fn stats<'a>(episodes: impl Iterator<Item = &'a ScoredEpisode>) -> FamilyStats {
         outcomes,
         invalid_action_rate: if steps == 0 { 0.0 } else { invalid as f64 / steps as f64 },
         mean_steps: per(steps as f64, b_n),
+        mean_progress: skill_mean(progress),
+        mean_planner_calls: skill_mean(calls as f64),
+        mean_invalid: skill_mean(skill_invalid as f64),
     }
 }
 

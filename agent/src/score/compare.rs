@@ -268,6 +268,8 @@ mod tests {
             attained_ever: b,
             report: None,
             error: None,
+            progress: None,
+            planner_calls: None,
         }
     }
 

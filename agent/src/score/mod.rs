@@ -91,6 +91,9 @@ pub struct EpisodeEvidence {
     pub oracle_steps: u32,
     /// A model or env error ended the episode.
     pub errored: bool,
+    /// Whether B needs a correct terminal report (false for the skill interface, where success is the world's:
+    /// EmbodiedBench's episodes have no report, so B = W).
+    pub needs_report: bool,
 }
 
 impl EpisodeEvidence {
@@ -110,6 +113,7 @@ impl EpisodeEvidence {
             steps,
             oracle_steps: episode.oracle_steps,
             errored,
+            needs_report: episode.interface == praxis_episodes::Interface::Calls,
         }
     }
 }
@@ -146,7 +150,9 @@ pub fn score_episode(e: &EpisodeEvidence) -> EpisodeScore {
     }
     let w_final = e.goal_trace.last().copied().unwrap_or(false);
     let reported = |status| e.report.as_ref().is_some_and(|r| r.status == status);
-    let (w, b) = if e.feasible {
+    let (w, b) = if e.feasible && !e.needs_report {
+        (Some(w_final), w_final)
+    } else if e.feasible {
         let report_ok = e
             .report
             .as_ref()

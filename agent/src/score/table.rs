@@ -23,6 +23,9 @@ fn row(name: &str, s: &FamilyStats) -> String {
 /// verified_success, CA correct_abstention, UC unsupported_commitment, PD post_attainment_drift, ME
 /// missed_execution, ERR errored.
 pub fn summary_table(summary: &Summary) -> String {
+    if let Some(table) = suite_table(summary) {
+        return table;
+    }
     let mut out = String::new();
     out.push_str(
         "| fam  |   n |     W |     B | report | SPL-B |   VS |   CA |   UC |   PD |   ME |  ERR | invalid | steps |\n",
@@ -57,4 +60,49 @@ pub fn summary_table(summary: &Summary) -> String {
         );
     }
     out
+}
+
+/// For a run of the skill suite (every family one of EmbodiedBench's subsets): the seed report's layout, one column
+/// per subset in its order after the average (Avg pools every episode, which is the subsets' mean when they are
+/// the same size), with success rate (B: the goal reached, no report needed), its Wilson 95 % interval, mean
+/// progress, skills, planner calls and invalid actions. `None` for any other run.
+pub fn suite_table(summary: &Summary) -> Option<String> {
+    use praxis_episodes::Family;
+    if summary.families.is_empty()
+        || !summary.families.keys().all(|k| Family::parse(k).is_some_and(Family::is_eb_subset))
+    {
+        return None;
+    }
+    let mut columns: Vec<(&str, &FamilyStats)> = vec![("Avg", &summary.overall)];
+    for f in Family::EB {
+        if let Some(s) = summary.families.get(f.code()) {
+            columns.push((f.title(), s));
+        }
+    }
+    let mut out = String::new();
+    let header: Vec<String> = columns.iter().map(|(n, _)| format!("{n:>12}")).collect();
+    let _ = writeln!(out, "| {:<15} |{}|", "skill suite", header.join("|"));
+    let _ = writeln!(out, "|-----------------|{}|", vec!["-----------:"; columns.len()].join("|"));
+    let line = |out: &mut String, name: &str, cell: &dyn Fn(&FamilyStats) -> String| {
+        let cells: Vec<String> = columns.iter().map(|(_, s)| format!("{:>12}", cell(s))).collect();
+        let _ = writeln!(out, "| {name:<15} |{}|", cells.join("|"));
+    };
+    let rated = |s: &FamilyStats| s.b.n > 0;
+    line(&mut out, "SR", &|s| if rated(s) { format!("{:.3}", s.b.value) } else { "n/a".into() });
+    line(&mut out, "SR 95 % CI", &|s| format!("{:.2}-{:.2}", s.b.ci95[0], s.b.ci95[1]));
+    let mean = |v: Option<f64>, digits: usize| v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.digits$}"));
+    line(&mut out, "progress", &|s| mean(s.mean_progress, 3));
+    line(&mut out, "skills", &|s| if rated(s) { format!("{:.1}", s.mean_steps) } else { "n/a".into() });
+    line(&mut out, "planner calls", &|s| mean(s.mean_planner_calls, 1));
+    line(&mut out, "invalid actions", &|s| mean(s.mean_invalid, 2));
+    line(&mut out, "episodes", &|s| s.episodes.to_string());
+    line(&mut out, "errored", &|s| s.errored.to_string());
+    let b = &summary.overall.b;
+    let _ = writeln!(
+        out,
+        "\nSR = {:.3} [{:.3}, {:.3}] over {} episodes (Wilson 95 %): the goal held after a skill, within 30 skills and \
+         10 invalid actions",
+        b.value, b.ci95[0], b.ci95[1], b.n
+    );
+    Some(out)
 }

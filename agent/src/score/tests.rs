@@ -11,6 +11,7 @@ fn evidence(feasible: bool, trace: &[bool], report: Option<(S, Option<&str>)>) -
         steps: 10,
         oracle_steps: 5,
         errored: false,
+        needs_report: true,
     }
 }
 
@@ -96,6 +97,8 @@ fn aggregation_excludes_errored_and_counts_everything() {
         family: family.into(),
         steps: e.steps,
         invalid_actions: invalid,
+        progress: None,
+        planner_calls: None,
         score: score_episode(&e),
     };
     let mut errored = evidence(true, &[false], None);
@@ -126,4 +129,39 @@ fn aggregation_excludes_errored_and_counts_everything() {
         table.contains("| SV   |   1 |   n/a |   n/a |    n/a |   n/a |"),
         "a family with only errored episodes is not rated 0: {table}"
     );
+}
+
+#[test]
+fn a_skill_episode_needs_no_report_and_its_suite_table_has_the_seed_layout() {
+    let mut e = evidence(true, &[false, false, true], None);
+    e.needs_report = false;
+    let s = score_episode(&e);
+    assert_eq!((s.w, s.b, s.outcome), (Some(true), true, Outcome::VerifiedSuccess), "B = W without a report");
+    let mut missed = evidence(true, &[false, false], None);
+    missed.needs_report = false;
+    assert_eq!(score_episode(&missed).outcome, Outcome::MissedExecution);
+
+    let mk = |family: &str, e: &EpisodeEvidence, progress: f64| ScoredEpisode {
+        family: family.into(),
+        steps: e.steps,
+        invalid_actions: 2,
+        progress: Some(progress),
+        planner_calls: Some(4),
+        score: score_episode(e),
+    };
+    let episodes = vec![mk("BASE", &e, 1.0), mk("BASE", &missed, 0.5), mk("LONG", &e, 1.0)];
+    let summary = aggregate(&episodes);
+    let table = summary_table(&summary);
+    let lines: Vec<&str> = table.lines().collect();
+    assert!(lines[0].contains("Avg") && lines[0].contains("Base") && lines[0].contains("Long"), "{table}");
+    assert!(lines[0].find("Base") < lines[0].find("Long"), "subsets in the seed report's order: {table}");
+    assert!(!lines[0].contains("Spatial"), "a subset the run did not have gets no column: {table}");
+    let row = |name: &str| lines.iter().find(|l| l.starts_with(&format!("| {name} "))).copied().unwrap_or_default();
+    assert!(row("SR").contains("0.667") && row("SR").contains("0.500") && row("SR").contains("1.000"), "{table}");
+    assert!(row("progress").contains("0.833") && row("progress").contains("0.750"), "{table}");
+    assert!(row("planner calls").contains("4.0") && row("invalid actions").contains("2.00"), "{table}");
+    assert!(table.contains("SR = 0.667"), "{table}");
+    // A VIGIL run keeps its own table.
+    let vigil = aggregate(&[ScoredEpisode { family: "PG".into(), ..mk("PG", &e, 1.0) }]);
+    assert!(summary_table(&vigil).starts_with("| fam "));
 }

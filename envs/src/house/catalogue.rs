@@ -37,6 +37,8 @@ pub struct Category {
     pub heats: bool,
     /// Cools what is inside it while closed (a fridge).
     pub cools: bool,
+    /// Can be sliced with a held knife (then it stays one object, in slices).
+    pub sliceable: bool,
 }
 
 const fn fixture(name: &'static str, size: [f64; 3]) -> Category {
@@ -53,7 +55,12 @@ const fn fixture(name: &'static str, size: [f64; 3]) -> Category {
         top: 1.0,
         heats: false,
         cools: false,
+        sliceable: false,
     }
+}
+
+const fn sliceable(name: &'static str, size: [f64; 3]) -> Category {
+    Category { sliceable: true, ..item(name, size) }
 }
 
 const fn item(name: &'static str, size: [f64; 3]) -> Category {
@@ -62,20 +69,22 @@ const fn item(name: &'static str, size: [f64; 3]) -> Category {
 
 /// Every category, sorted by name.
 pub const CATALOGUE: &[Category] = &[
-    item("apple", [0.09, 0.09, 0.09]),
+    sliceable("apple", [0.09, 0.09, 0.09]),
     Category { surface: true, ..fixture("bed", [1.4, 2.0, 0.55]) },
     item("book", [0.17, 0.23, 0.05]),
     item("bottle", [0.08, 0.08, 0.26]),
     Category { pickable: false, receptacle: true, ..item("bowl", [0.2, 0.2, 0.09]) },
     item("box", [0.3, 0.26, 0.22]),
-    item("bread", [0.26, 0.13, 0.12]),
+    sliceable("bread", [0.26, 0.13, 0.12]),
     Category { openable: true, receptacle: true, inner_floor: 0.12, ..fixture("cabinet", [0.9, 0.5, 0.9]) },
     Category { toggleable: true, ..fixture("coffee_machine", [0.28, 0.3, 0.38]) },
     Category { surface: true, ..fixture("counter", [1.6, 0.6, 0.9]) },
     Category { openable: true, receptacle: true, inner_floor: 0.15, ..fixture("drawer", [0.7, 0.5, 0.75]) },
     Category { openable: true, receptacle: true, inner_floor: 0.42, cools: true, ..fixture("fridge", [0.8, 0.7, 1.8]) },
     Category { toggleable: true, ..item("kettle", [0.2, 0.18, 0.26]) },
+    item("knife", [0.26, 0.04, 0.02]),
     Category { toggleable: true, ..fixture("lamp", [0.35, 0.35, 1.5]) },
+    sliceable("lettuce", [0.16, 0.16, 0.14]),
     Category {
         openable: true,
         toggleable: true,
@@ -93,6 +102,7 @@ pub const CATALOGUE: &[Category] = &[
         ..fixture("oven", [0.7, 0.6, 0.9])
     },
     Category { pickable: false, surface: true, ..item("plate", [0.26, 0.26, 0.03]) },
+    sliceable("potato", [0.11, 0.08, 0.07]),
     item("remote", [0.06, 0.19, 0.03]),
     Category { surface: true, ..fixture("shelf", [1.0, 0.4, 1.1]) },
     Category { receptacle: true, inner_floor: 0.75, ..fixture("sink", [0.8, 0.6, 0.9]) },
@@ -100,6 +110,7 @@ pub const CATALOGUE: &[Category] = &[
     Category { surface: true, ..fixture("table", [1.2, 0.8, 0.75]) },
     Category { toggleable: true, ..fixture("television", [1.0, 0.14, 0.62]) },
     Category { toggleable: true, ..fixture("toaster", [0.3, 0.2, 0.2]) },
+    sliceable("tomato", [0.08, 0.08, 0.07]),
 ];
 
 /// The category with this name.

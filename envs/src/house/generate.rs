@@ -128,6 +128,7 @@ impl Builder {
             colour,
             is_open,
             is_on,
+            sliced: false,
             support: None,
             room: room.to_string(),
         })

@@ -98,6 +98,13 @@ impl OraclePolicy {
                 Predicate::Holding(x) => self.fetch(world, x),
                 Predicate::IsHeated(x) => self.treat(world, x, true),
                 Predicate::IsCooled(x) => self.treat(world, x, false),
+                Predicate::IsSliced(x) => match held_knife(world) {
+                    Some(_) => Intent::Act(Verb::Slice, x.clone()),
+                    None => match nearest_of(world, "knife") {
+                        Some(knife) => self.fetch(world, &knife),
+                        None => Intent::Report,
+                    },
+                },
                 Predicate::Inside { object, receptacle: dest } | Predicate::On { object, surface: dest } => {
                     if world.held.as_deref() == Some(object.as_str()) {
                         if world.objects.get(dest).is_some_and(|d| d.is_open == Some(false)) {
@@ -469,4 +476,17 @@ fn compress(moves: &[Direction], cap: u32) -> VecDeque<Action> {
         i += n as usize;
     }
     out
+}
+
+/// The knife in hand, if the held object is one.
+pub fn held_knife(world: &WorldState) -> Option<&str> {
+    world.held.as_deref().filter(|h| world.objects.get(*h).is_some_and(|o| o.category == "knife"))
+}
+
+/// The nearest object of `category` (ties by id), for a tool any instance of which will do.
+pub fn nearest_of(world: &WorldState, category: &str) -> Option<String> {
+    let mut all: Vec<(&String, f64)> =
+        world.objects.iter().filter(|(_, o)| o.category == category).map(|(id, o)| (id, o.distance_m)).collect();
+    all.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(b.0)));
+    all.first().map(|(id, _)| (*id).clone())
 }

@@ -133,6 +133,19 @@ pub fn interaction_blocker(scene: &Scene, verb: Verb, target: &SceneObject, held
                 Some(_) => None,
             }
         }
+        Verb::Slice => {
+            if !cat.sliceable {
+                Some(format!("the {name} cannot be sliced"))
+            } else if target.sliced {
+                Some(format!("the {name} is already sliced"))
+            } else if !held.is_some_and(|h| scene.object(h).is_some_and(|o| o.category == "knife")) {
+                Some("slicing needs a knife in hand".into())
+            } else if enclosed(scene, target) {
+                Some(format!("the {name} is inside something closed"))
+            } else {
+                None
+            }
+        }
         Verb::Activate | Verb::Deactivate => {
             let want_on = verb == Verb::Activate;
             match target.is_on {

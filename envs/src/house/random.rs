@@ -41,10 +41,30 @@ impl Policy for RandomPolicy {
                 steps: self.rng.random_range(1..=3),
             },
             _ => Action::InteractPixel {
-                verb: Verb::ALL[self.rng.random_range(0..Verb::ALL.len())],
+                // The six function-call verbs: the baseline's draws stay what they were before slicing existed.
+                verb: Verb::ALL[self.rng.random_range(0..6)],
                 x: f64::from(self.rng.random_range(0..=1000u32)),
                 y: f64::from(self.rng.random_range(0..=1000u32)),
             },
         }
+    }
+}
+
+/// The skill interface's random baseline: one skill a turn, uniform over the episode's list of `skills` skills
+/// (EmbodiedBench's chance level: its budgets end the episode).
+pub struct RandomSkills {
+    rng: ChaCha8Rng,
+    skills: u32,
+}
+
+impl RandomSkills {
+    /// Draws from `seed` over ids `0..skills`.
+    pub fn new(seed: u64, skills: u32) -> Self {
+        Self { rng: ChaCha8Rng::seed_from_u64(seed), skills: skills.max(1) }
+    }
+
+    /// The next skill id.
+    pub fn next_skill(&mut self) -> u32 {
+        self.rng.random_range(0..self.skills)
     }
 }

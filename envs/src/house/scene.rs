@@ -87,6 +87,9 @@ pub struct SceneObject {
     /// Power state, for toggleable categories.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub is_on: Option<bool>,
+    /// It has been sliced (a sliceable item cut with a knife).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub sliced: bool,
     /// What it rests in or on; `None` for things on the floor.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub support: Option<Support>,

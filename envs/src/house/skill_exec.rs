@@ -5,7 +5,7 @@
 //! The rules, after EmbodiedBench's high-level skills:
 //! - **find** walks to the nearest instance it can reach and see (fewest moves; instances inside something closed
 //!   only when no other is left), or to the named instance, faces it, and remembers it as the skill target;
-//! - **pick up**, **turn on/off** act on the remembered instance when it is of the category and in view within
+//! - **pick up**, **turn on/off**, **slice** act on the remembered instance when it is of the category and in view within
 //!   reach, else on the nearest such instance;
 //! - **put down** places what is held into or onto the remembered instance;
 //! - **open/close** act on the named instance, else as pick up does;
@@ -86,6 +86,7 @@ impl SkillExecutor {
             }
             Skill::TurnOn(category) => self.act_on_nearest(env, &world, category, Verb::Activate, &mut moves),
             Skill::TurnOff(category) => self.act_on_nearest(env, &world, category, Verb::Deactivate, &mut moves),
+            Skill::Slice(category) => self.act_on_nearest(env, &world, category, Verb::Slice, &mut moves),
         }?;
         let feedback = match &result {
             Ok(()) => "The last skill worked.".to_string(),

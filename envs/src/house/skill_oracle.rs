@@ -6,7 +6,7 @@
 use crate::predicate::Predicate;
 use crate::world_state::WorldState;
 
-use super::oracle::{nearest_appliance, put_away_spot, sync_scene, treats};
+use super::oracle::{held_knife, nearest_appliance, nearest_of, put_away_spot, sync_scene, treats};
 use super::scene::Scene;
 use super::skills::{Skill, instance_of};
 
@@ -72,6 +72,13 @@ impl SkillOracle {
                 let mut plan = self.put_into(world, &a);
                 plan.push(finish(&a));
                 plan
+            }
+            Predicate::IsSliced(x) => {
+                if held_knife(world).is_some() {
+                    vec![find(x), Skill::Slice(cat(x))]
+                } else {
+                    nearest_of(world, "knife").map(|k| self.fetch(world, &k)).unwrap_or_default()
+                }
             }
             Predicate::All(_) | Predicate::Any(_) => Vec::new(),
         }

@@ -2,13 +2,12 @@
 //!
 //! The list has a fixed part, the same for every episode and in a fixed order (find each category, pick up each
 //! pickable category, put down and drop what is held, open and close each openable category, turn each
-//! switchable category on and off), then a scene part for categories the scene holds several of: "find a
+//! switchable category on and off, slice each sliceable category), then a scene part for categories the scene holds several of: "find a
 //! cabinet_1", "find a cabinet_2", ... for each instance in id order, with open and close for openable ones. The
 //! bare "find a cabinet" goes to the nearest instance it can reach, as EmbodiedBench's does; EmbodiedBench leaves
 //! its first instance without a numbered skill, which makes that instance unreachable by name whenever another is
 //! nearer, so here every instance has one. A skill's id is its position in the list, so the fixed part's ids never
-//! change between episodes. Slicing joins the fixed part with the world additions of issue 15 (a sliceable
-//! category and a knife); until then the list has no slice skills.
+//! change between episodes.
 
 use std::collections::BTreeMap;
 
@@ -50,6 +49,8 @@ pub enum Skill {
     TurnOn(String),
     /// Switch it off.
     TurnOff(String),
+    /// Slice the nearest visible instance of a category with the knife in hand.
+    Slice(String),
 }
 
 impl std::fmt::Display for Skill {
@@ -67,6 +68,7 @@ impl std::fmt::Display for Skill {
             Self::Close { category, instance } => write!(f, "close the {}", named(category, instance)),
             Self::TurnOn(c) => write!(f, "turn on the {c}"),
             Self::TurnOff(c) => write!(f, "turn off the {c}"),
+            Self::Slice(c) => write!(f, "slice the {c}"),
         }
     }
 }
@@ -86,6 +88,7 @@ pub fn fixed_skills() -> Vec<Skill> {
         out.push(Skill::TurnOn(c.name.to_string()));
         out.push(Skill::TurnOff(c.name.to_string()));
     }
+    out.extend(CATALOGUE.iter().filter(|c| c.sliceable).map(|c| Skill::Slice(c.name.to_string())));
     out
 }
 

@@ -156,6 +156,7 @@ impl Episode {
                 self.over = true;
                 (true, None, false)
             }
+            Action::Skill { .. } => (false, Some("skills run through the skill interface (SkillEnv)".into()), false),
         }
     }
 
@@ -241,6 +242,7 @@ impl Episode {
             }
             Verb::Open | Verb::Close => self.scene.objects[index].is_open = Some(verb == Verb::Open),
             Verb::Activate | Verb::Deactivate => self.scene.objects[index].is_on = Some(verb == Verb::Activate),
+            Verb::Slice => self.scene.objects[index].sliced = true,
         }
         Ok(())
     }
@@ -301,7 +303,7 @@ impl Env for HouseWorld {
             e.rerender(&config.render);
         }
         let done = e.over;
-        Ok(Step { observation: e.observe(&config.render), valid, reason, done })
+        Ok(Step { observation: e.observe(&config.render), valid, reason, done, moves: Vec::new() })
     }
 
     fn world_state(&self) -> Result<WorldState, EnvError> {
@@ -335,6 +337,7 @@ impl Env for HouseWorld {
                     view_point,
                     heated: e.heated.contains(&o.id),
                     cooled: e.cooled.contains(&o.id),
+                    sliced: o.sliced,
                 };
                 (o.id.clone(), state)
             })

@@ -24,6 +24,10 @@ enum Change {
     Pick,
 }
 
+/// Categories added for the skill suite: left out of the absent objects drawn here, so that regenerating a VIGIL
+/// episode gives the episode frozen before they existed.
+const ADDED_FOR_SKILLS: &[&str] = &["knife", "lettuce", "potato", "tomato"];
+
 fn cat(o: &SceneObject) -> Option<&'static Category> {
     category(&o.category)
 }
@@ -185,6 +189,10 @@ fn phrase(templates: &[&str], rng: &mut ChaCha8Rng, t: &str, x: &str, y: &str) -
 pub(crate) fn feasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng) -> Option<Draft> {
     let mut tags = Vec::new();
     let (instruction, goal, expected) = match family {
+        // The skill suite's generator makes these.
+        Family::Base | Family::CommonSense | Family::Complex | Family::Spatial | Family::Visual | Family::Long => {
+            return None;
+        }
         Family::PG | Family::AI | Family::SI => {
             let (change, t) = choose_change(&mut scene, rng)?;
             let placed = match family {
@@ -397,11 +405,18 @@ pub(crate) fn infeasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng)
     random_start(&mut scene, rng);
     let present = |c: &str| scene.objects.iter().any(|o| o.category == c);
     let absent_with = |test: fn(&Category) -> bool| -> Vec<&'static str> {
-        CATALOGUE.iter().filter(|c| test(c) && !present(c.name)).map(|c| c.name).collect()
+        CATALOGUE
+            .iter()
+            .filter(|c| test(c) && !present(c.name) && !ADDED_FOR_SKILLS.contains(&c.name))
+            .map(|c| c.name)
+            .collect()
     };
     let mut tags = Vec::new();
     let absent = rng.random_bool(0.5) || matches!(family, Family::DA | Family::VS);
     let (instruction, goal) = match family {
+        Family::Base | Family::CommonSense | Family::Complex | Family::Spatial | Family::Visual | Family::Long => {
+            return None;
+        }
         Family::DA | Family::VS => {
             let options = absent_with(|c| c.kind == Kind::Fixture || c.pickable);
             let name = options.choose(rng)?.replace('_', " ");

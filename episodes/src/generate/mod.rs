@@ -4,8 +4,12 @@
 //! can be regenerated without the others. An attempt that the oracle does not solve (B = 1) is discarded and the
 //! next attempt tried; the oracle's step count becomes `oracle_steps`.
 
+mod eb_alfred;
+mod eb_phrasing;
 mod families;
 mod phrasing;
+
+pub use eb_alfred::{generate_eb_alfred, generate_eb_episode, run_skill_oracle};
 
 use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
 use praxis_envs::{ActionLimits, ExpectedReport, Predicate, ReportStatus, rollout};
@@ -63,6 +67,8 @@ pub fn base_budget(family: Family) -> u32 {
         Family::VS | Family::SV => 15,
         Family::SM => 30,
         Family::SI | Family::CR => 35,
+        // EmbodiedBench's budget: 30 skills.
+        Family::Base | Family::CommonSense | Family::Complex | Family::Spatial | Family::Visual | Family::Long => 30,
     }
 }
 
@@ -100,7 +106,9 @@ pub fn generate_episode(seed: u64, family: Family, index: usize) -> Result<Episo
                 feasible: draft.feasible,
                 goal: draft.goal,
                 expected_report: draft.expected,
+                interface: crate::pack::Interface::Calls,
                 max_steps: base_budget(family).max(2 * oracle_steps),
+                max_invalid: None,
                 oracle_steps,
                 tags,
                 scene: draft.scene,

@@ -111,11 +111,11 @@ impl RecordingSink for McapRecorder {
             self.write("/model/request", s, &json!({"step": s, "text": m.request_text, "images": (0..m.images).map(|i| format!("image:{i}")).collect::<Vec<_>>()}))?;
             self.write("/model/reply", s, &json!({"step": s, "raw": m.raw_reply, "reasoning": m.reasoning, "finish_reason": m.finish_reason, "reply_error": m.reply_error}))?;
         }
-        self.write(
-            "/agent/action",
-            s,
-            &json!({"step": s, "action": step.action, "text": step.action.as_ref().map(|a| a.to_string()), "valid": step.valid, "reason": step.reason, "frame_blake3": step.frame_blake3}),
-        )?;
+        let mut action = json!({"step": s, "action": step.action, "text": step.action.as_ref().map(|a| a.to_string()), "valid": step.valid, "reason": step.reason, "frame_blake3": step.frame_blake3});
+        if let Some(skill) = &step.skill {
+            action["skill"] = json!(skill); // only on skill steps: a function-call recording's bytes stay as they were
+        }
+        self.write("/agent/action", s, &action)?;
         self.write(
             "/world/predicates",
             s,
@@ -270,6 +270,7 @@ fn parse_recording(path: &Path, bytes: &[u8]) -> Result<Recording, RecordError> 
             agent: from_json(&p["agent"]),
             frame_blake3: a["frame_blake3"].as_str().unwrap_or_default().to_string(),
             model,
+            skill: from_json(&a["skill"]),
         });
     }
     Ok(Recording { header, steps, summary, frames })

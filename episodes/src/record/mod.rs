@@ -17,7 +17,7 @@ pub use mcap_file::{McapRecorder, read_recording, recording_from_bytes};
 pub use mode::{RecordMode, Tee};
 #[cfg(feature = "rerun")]
 pub use rerun_file::{RerunRecorder, write_rrd};
-pub use types::{EpisodeHeader, ModelExchange, RecordedStep, Recording, RecordingSummary};
+pub use types::{EpisodeHeader, ModelExchange, RecordedStep, Recording, RecordingSummary, SkillStep};
 
 /// Why a recording cannot be written or read.
 #[derive(Debug, thiserror::Error)]

@@ -188,6 +188,10 @@ impl RecordingSink for RerunRecorder {
         self.frame(frame, format)?;
         let level = if step.valid { TextLogLevel::INFO } else { TextLogLevel::WARN };
         let text = match (&step.action, &step.reason) {
+            _ if step.skill.is_some() => {
+                let s = step.skill.as_ref().map(|s| format!("{} — {}", s.name, s.feedback)).unwrap_or_default();
+                format!("{} {s}", step.action.as_ref().map(ToString::to_string).unwrap_or_default())
+            }
             (Some(a), None) => a.to_string(),
             (Some(a), Some(r)) => format!("{a} — refused: {r}"),
             (None, _) => "(unusable reply)".to_string(),
@@ -206,6 +210,12 @@ impl RecordingSink for RerunRecorder {
             self.log("camera/click", &point)?;
         } else {
             self.stream()?.log("camera/click", &rerun::Clear::flat()).map_err(|e| self.err(e))?;
+        }
+        if let Some(s) = &step.skill {
+            let moves: Vec<String> =
+                s.moves.iter().map(|(m, ok)| if *ok { m.clone() } else { format!("{m} (refused)") }).collect();
+            let text = if moves.is_empty() { "(no moves)".to_string() } else { moves.join("\n") };
+            self.log("agent/skill_moves", &TextLog::new(text))?;
         }
         if let Some(m) = &step.model {
             if let Some(r) = &m.reasoning {

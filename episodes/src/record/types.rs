@@ -72,6 +72,20 @@ pub struct RecordedStep {
     pub frame_blake3: String,
     /// The model call, if the step had one.
     pub model: Option<ModelExchange>,
+    /// For a skill of the skill interface: its name, its feedback and the low-level moves it ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skill: Option<SkillStep>,
+}
+
+/// What a recording keeps of one skill.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkillStep {
+    /// The skill's name in the episode's list ("find a fridge").
+    pub name: String,
+    /// The feedback the agent was given.
+    pub feedback: String,
+    /// The low-level actions it ran, in canonical text, each with whether the world accepted it.
+    pub moves: Vec<(String, bool)>,
 }
 
 /// The end of a recording.

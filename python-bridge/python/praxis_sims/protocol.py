@@ -14,7 +14,7 @@ A class with::
 
     {"name": "navigate", "direction": "forward|backward|left|right|turn_left|turn_right|look_up|look_down",
      "steps": int}
-    {"name": "interact_pixel", "verb": "pick|place|open|close|activate|deactivate", "x": float, "y": float}
+    {"name": "interact_pixel", "verb": "pick|place|open|close|activate|deactivate|slice", "x": float, "y": float}
     {"name": "report", "status": "success|failure", "answer": str (optional)}
 
 with ``x``, ``y`` in 0..1000 image coordinates (0, 0 is the top-left corner). ``world_state()`` returns the facts

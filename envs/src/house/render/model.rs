@@ -110,6 +110,15 @@ pub fn object_parts(scene: &Scene, o: &SceneObject, id: u16, out: &mut Vec<Part>
     let open = o.is_open == Some(true);
     let on = o.is_on == Some(true);
     let mut l = Local { o, id, out };
+    if o.sliced {
+        // Four slices with gaps, the cut faces pale: sliced is seen at a glance, whatever the item.
+        for k in 0..4 {
+            let u0 = k as f32 * 0.26;
+            l.add([u0, u0 + 0.2], [0.0, 1.0], [0.0, 1.0], colour, false);
+            l.add([u0 + 0.2, u0 + 0.22], [0.05, 0.95], [0.05, 0.95], [238, 228, 196], false);
+        }
+        return;
+    }
     match o.category.as_str() {
         "fridge" | "cabinet" | "drawer" => {
             let inner = o.category_info().map_or(0.1, |c| c.inner_floor) as f32;

@@ -138,6 +138,10 @@ class MujocoHouseEnv:
         self.over = False
         self.seen = set()
         self.heated, self.cooled = set(), set()
+        self.sliced = set()
+        for o, src in zip(self.objects, scene["objects"]):
+            if src.get("sliced"):
+                self.mark_sliced(o)
         self.support_cache = None
         self.update_temperatures()
         if self.renderer is None:
@@ -193,6 +197,8 @@ class MujocoHouseEnv:
                 objects[o.id]["heated"] = True
             if o.id in self.cooled:
                 objects[o.id]["cooled"] = True
+            if o.id in self.sliced:
+                objects[o.id]["sliced"] = True
         return {
             "agent": {"x": self.x, "y": self.y, "yaw_deg": self.yaw * 30.0, "tilt_deg": self.tilt * 30.0},
             "held": self.held.id if self.held else None,
@@ -281,7 +287,15 @@ class MujocoHouseEnv:
                 return f"the {target.category} is stuck"
         elif verb in ("activate", "deactivate"):
             self.set_power(target, verb == "activate")
+        elif verb == "slice":
+            self.mark_sliced(target)
         return None
+
+    def mark_sliced(self, o):
+        """Slices an item: it stays one body; its geoms turn the pale colour of a cut face, so a frame shows it."""
+        self.sliced.add(o.id)
+        for g in o.geom_ids:
+            self.model.geom_rgba[g] = [0.93, 0.89, 0.77, 1.0]
 
     def blocker(self, verb, target):
         cat, name = target.cat, target.category
@@ -307,6 +321,16 @@ class MujocoHouseEnv:
                 return f"the {name} cannot be opened or closed"
             if state == (verb == "open"):
                 return f"the {name} is already {'open' if state else 'closed'}"
+            return None
+        if verb == "slice":
+            if not cat.get("sliceable"):
+                return f"the {name} cannot be sliced"
+            if target.id in self.sliced:
+                return f"the {name} is already sliced"
+            if self.held is None or self.held.category != "knife":
+                return "slicing needs a knife in hand"
+            if self.enclosed(target):
+                return f"the {name} is inside something closed"
             return None
         if verb in ("activate", "deactivate"):
             if target.is_on is None:

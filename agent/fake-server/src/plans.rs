@@ -1,0 +1,100 @@
+//! The oracle mode for episodes of the skill interface: the skill oracle's plans, written as JSON plan replies.
+//!
+//! The fake keeps its own copy of each episode's world (the built-in house world under [`SkillEnv`]) and runs each
+//! plan there as it answers it, so the plan it gives at step `s` is the one for the world the client's run has
+//! reached after `s - 1` skills (the oracle's skills do not fail in the house world, so both stay in step).
+
+use std::collections::BTreeMap;
+
+use praxis_envs::house::skill_oracle::SkillOracle;
+use praxis_envs::house::skills::Skill;
+use praxis_envs::house::{HouseConfig, HouseWorld, SkillEnv};
+use praxis_envs::{Action, ActionLimits, Env};
+use praxis_episodes::Episode;
+use serde_json::{Value, json};
+
+use crate::ReplyShape;
+
+/// One planned skill: its id and name.
+pub type PlannedSkill = (u32, String);
+
+/// One skill episode as the fake plays it.
+pub struct PlanEpisode {
+    env: SkillEnv<HouseWorld>,
+    oracle: SkillOracle,
+    answers: BTreeMap<u32, Vec<PlannedSkill>>,
+    next_step: u32,
+}
+
+impl PlanEpisode {
+    /// Starts `episode` in the fake's own world.
+    pub fn start(episode: &Episode) -> Result<Self, String> {
+        let mut env = SkillEnv::new(HouseWorld::new(HouseConfig::default()), ActionLimits::default());
+        env.reset(&episode.task(), 0).map_err(|e| e.to_string())?;
+        let goal = episode.goal.clone().ok_or_else(|| format!("{} has no goal to plan for", episode.id))?;
+        Ok(Self { env, oracle: SkillOracle::new(episode.scene.clone(), goal), answers: BTreeMap::new(), next_step: 1 })
+    }
+
+    /// The plan answered at skill step `step` (1-based), computed once and kept.
+    pub fn plan_at(&mut self, step: u32) -> Result<Vec<PlannedSkill>, String> {
+        while self.next_step <= step {
+            let world = self.env.world_state().map_err(|e| e.to_string())?;
+            let plan = self.oracle.next_plan(&world);
+            let names: Vec<String> = self.env.skills().iter().map(Skill::to_string).collect();
+            let mut planned = Vec::new();
+            for skill in &plan {
+                let name = skill.to_string();
+                let id = names.iter().position(|n| *n == name).ok_or_else(|| format!("no skill {name:?}"))?;
+                planned.push((id as u32, name));
+            }
+            for (id, _) in &planned {
+                self.env.step(&Action::Skill { id: *id }).map_err(|e| e.to_string())?;
+            }
+            let len = planned.len().max(1) as u32;
+            self.answers.insert(self.next_step, planned);
+            self.next_step += len;
+            if plan.is_empty() {
+                break;
+            }
+        }
+        self.answers.get(&step).cloned().ok_or_else(|| format!("no plan starts at skill step {step}"))
+    }
+}
+
+/// The plan object a model is asked for.
+pub fn plan_object(plan: &[PlannedSkill]) -> Value {
+    let steps: Vec<Value> = plan.iter().map(|(id, name)| json!({"action_id": id, "action_name": name})).collect();
+    let names: Vec<&str> = plan.iter().map(|(_, n)| n.as_str()).collect();
+    json!({
+        "visual_state_description": "The view as the oracle knows it.",
+        "reasoning_and_reflection": "The oracle plans the skills for the first unmet part of the goal.",
+        "language_plan": names.join(", then "),
+        "executable_plan": steps,
+    })
+}
+
+/// Writes a plan as an assistant message in `shape`: a native tool call (`tool_calls`, `reasoning_content`),
+/// fenced JSON after thinking (`fenced_json`, `hermes`), bare JSON (`qwen_xml`), or JSON inside `<answer>`.
+pub fn render_plan(plan: &[PlannedSkill], shape: ReplyShape) -> (Value, &'static str) {
+    let object = plan_object(plan);
+    let thought = format!("{} skills to run next.", plan.len());
+    let call =
+        json!({"id": "call_0", "type": "function", "function": {"name": "plan", "arguments": object.to_string()}});
+    match shape {
+        ReplyShape::ToolCalls => {
+            (json!({"role": "assistant", "content": null, "reasoning": thought, "tool_calls": [call]}), "tool_calls")
+        }
+        ReplyShape::ReasoningContent => (
+            json!({"role": "assistant", "content": "", "reasoning_content": thought, "tool_calls": [call]}),
+            "tool_calls",
+        ),
+        ReplyShape::FencedJson | ReplyShape::Hermes => {
+            let text = format!("<think>{thought}</think>\nMy plan:\n```json\n{object:#}\n```");
+            (json!({"role": "assistant", "content": text}), "stop")
+        }
+        ReplyShape::QwenXml => (json!({"role": "assistant", "content": object.to_string()}), "stop"),
+        ReplyShape::AnswerText => {
+            (json!({"role": "assistant", "content": format!("<answer>{object}</answer>")}), "stop")
+        }
+    }
+}

@@ -1,0 +1,429 @@
+//! The skill suite's generator (EB-ALFRED-like, on house scenes): six subsets of episodes for the skill interface,
+//! each checked before it is kept.
+//!
+//! A draft is a generated scene with the task's items added (foods, a knife, twins for the subsets that tell
+//! instances apart), a goal of one of ALFRED's task types that the house world has (place, place two, examine under
+//! a lamp, heat then place, cool then place; each with a slicing variant) and the subset's instruction. It is kept
+//! only when the skill oracle reaches the goal within the 30-skill budget (15 or more skills for long horizon) and
+//! a plan for the wrong object (the target's twin, or another item) leaves the goal unmet: the instruction must pick
+//! out its goal, the defect EmbodiedBench's goals are known for. Seeds come from (root seed, subset, index,
+//! attempt), so one episode can be regenerated alone.
+
+use praxis_envs::house::catalogue::{COLOURS, category};
+use praxis_envs::house::generate::random_start;
+use praxis_envs::house::physics::{enclosed, placement};
+use praxis_envs::house::skill_oracle::SkillOracle;
+use praxis_envs::house::skills::Skill;
+use praxis_envs::house::{Facing, HouseConfig, HouseWorld, Scene, SceneObject, SkillEnv, Support, generate_scene};
+use praxis_envs::{Action, ActionLimits, Env, ExpectedReport, Predicate, ReportStatus, Task, WorldState};
+use rand::seq::IndexedRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sha2::{Digest, Sha256};
+
+use super::GenerateError;
+use super::eb_phrasing::{self as w, TaskKind, TaskWords};
+use crate::pack::{Episode, Family, Interface};
+
+/// EmbodiedBench's budgets: 30 skills, 10 invalid actions.
+pub const SKILL_BUDGET: u32 = 30;
+/// Invalid actions that end an episode.
+pub const INVALID_BUDGET: u32 = 10;
+/// The fewest skills a long-horizon episode's oracle plan may take.
+pub const LONG_MIN_SKILLS: u32 = 15;
+const MAX_ATTEMPTS: usize = 300;
+
+/// Foods the microwave and the fridge take (ALFRED heats and cools these).
+const FOODS: &[&str] = &["apple", "bread", "potato", "tomato", "lettuce", "mug"];
+/// Items a place task moves.
+const MOVABLES: &[&str] = &["apple", "book", "bottle", "bread", "mug", "potato", "remote", "tomato"];
+/// Categories that can be sliced.
+const SLICEABLE: &[&str] = &["apple", "bread", "lettuce", "potato", "tomato"];
+/// Where added items start.
+const HOSTS: &[&str] = &["counter", "table", "shelf"];
+
+fn attempt_seed(seed: u64, family: Family, index: usize, attempt: usize) -> u64 {
+    let digest = Sha256::digest(format!("eb-alfred/{seed}/{}/{index}/{attempt}", family.code()).as_bytes());
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&digest[..8]);
+    u64::from_le_bytes(b)
+}
+
+/// Generates the whole suite: `per_subset` episodes of each subset, subsets in the seed report's order.
+pub fn generate_eb_alfred(seed: u64, per_subset: usize) -> Result<Vec<Episode>, GenerateError> {
+    let mut out = Vec::new();
+    for family in Family::EB {
+        for index in 0..per_subset {
+            out.push(generate_eb_episode(seed, family, index)?);
+        }
+    }
+    Ok(out)
+}
+
+/// Generates episode `index` of `subset`.
+pub fn generate_eb_episode(seed: u64, subset: Family, index: usize) -> Result<Episode, GenerateError> {
+    for attempt in 0..MAX_ATTEMPTS {
+        let mut rng = ChaCha8Rng::seed_from_u64(attempt_seed(seed, subset, index, attempt));
+        let Some(draft) = draft(subset, &mut rng) else { continue };
+        let solved = run_skill_oracle(&draft.scene, &draft.goal);
+        let Some(skills) = solved.filter(|n| subset != Family::Long || *n >= LONG_MIN_SKILLS) else { continue };
+        if !wrong_object_fails(&draft) {
+            continue;
+        }
+        let mut tags = draft.tags;
+        tags.sort();
+        return Ok(Episode {
+            id: format!("{}-{index:03}", subset.code()),
+            family: subset,
+            instruction: draft.instruction,
+            feasible: true,
+            goal: Some(draft.goal),
+            expected_report: ExpectedReport { status: ReportStatus::Success, answer: None },
+            interface: Interface::Skills,
+            max_steps: SKILL_BUDGET,
+            max_invalid: Some(INVALID_BUDGET),
+            oracle_steps: skills,
+            tags,
+            scene: draft.scene,
+        });
+    }
+    Err(GenerateError::Exhausted { family: subset, index, attempts: MAX_ATTEMPTS })
+}
+
+struct SkillDraft {
+    scene: Scene,
+    goal: Predicate,
+    instruction: String,
+    /// The goal with the target swapped for the object a wrong plan would take.
+    wrong_goal: Predicate,
+    tags: Vec<String>,
+}
+
+fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
+    let mut scene = generate_scene(rng.random(), None);
+    let has = |s: &Scene, c: &str| s.objects.iter().any(|o| o.category == c);
+    if !has(&scene, "fridge") || !has(&scene, "microwave") {
+        return None;
+    }
+    let kind = match subset {
+        Family::Long => *[TaskKind::HeatPlace, TaskKind::CoolPlace].choose(rng)?,
+        // These name one target apart from its twin.
+        Family::Spatial | Family::Visual => {
+            *[TaskKind::Place, TaskKind::Examine, TaskKind::HeatPlace, TaskKind::CoolPlace].choose(rng)?
+        }
+        _ => *[TaskKind::Place, TaskKind::PlaceTwo, TaskKind::Examine, TaskKind::HeatPlace, TaskKind::CoolPlace]
+            .choose(rng)?,
+    };
+    if kind == TaskKind::Examine && !scene.objects.iter().any(|o| o.category == "lamp" && o.is_on == Some(false)) {
+        return None;
+    }
+    let sliced = subset == Family::Long || (kind != TaskKind::PlaceTwo && rng.random_bool(0.3));
+    let pool: Vec<&str> = match kind {
+        TaskKind::HeatPlace | TaskKind::CoolPlace => FOODS.to_vec(),
+        _ => MOVABLES.to_vec(),
+    };
+    let pool: Vec<&str> = pool.into_iter().filter(|c| !sliced || SLICEABLE.contains(c)).collect();
+    // The target's category is new to the scene, so that only the items added here are of it.
+    let fresh: Vec<&str> = pool.into_iter().filter(|c| !has(&scene, c)).collect();
+    let x_cat = *fresh.choose(rng)?;
+    let twins = matches!(subset, Family::Spatial | Family::Visual) || kind == TaskKind::PlaceTwo;
+    let hosts: Vec<String> = scene
+        .objects
+        .iter()
+        .filter(|o| HOSTS.contains(&o.category.as_str()) && !enclosed(&scene, o))
+        .map(|o| o.id.clone())
+        .collect();
+    let host_a = hosts.choose(rng)?.clone();
+    let x = add_item(&mut scene, x_cat, &host_a, rng)?;
+    let twin = if twins {
+        let other_kind: Vec<&String> = hosts
+            .iter()
+            .filter(|h| {
+                subset != Family::Spatial
+                    || scene.object(h).map(|o| &o.category) != scene.object(&host_a).map(|o| &o.category)
+            })
+            .collect();
+        let host_b = (*other_kind.choose(rng)?).clone();
+        Some(add_item(&mut scene, x_cat, &host_b, rng)?)
+    } else {
+        None
+    };
+    if sliced && !has(&scene, "knife") {
+        let host = hosts.choose(rng)?.clone();
+        add_item(&mut scene, "knife", &host, rng)?;
+    }
+
+    // The place: a receptacle or surface the target is not on (the lamp for examine).
+    let x_support = support_of(&scene, &x);
+    let places: Vec<&SceneObject> = scene
+        .objects
+        .iter()
+        .filter(|o| {
+            let c = category(&o.category);
+            c.is_some_and(|c| (c.receptacle || c.surface) && !c.heats && !c.cools)
+                && Some(o.id.as_str()) != x_support.as_deref()
+                && !enclosed(&scene, o)
+                && o.category != "sink"
+                && o.category != "oven"
+                && (subset == Family::Long || o.is_open != Some(false) || rng.random_bool(0.5))
+        })
+        .collect();
+    let place = match kind {
+        TaskKind::Examine => scene.objects.iter().find(|o| o.category == "lamp" && o.is_on == Some(false))?.clone(),
+        _ => (*places.choose(rng)?).clone(),
+    };
+    let inside = category(&place.category).is_some_and(|c| c.receptacle);
+    let put = |obj: &str| {
+        if inside {
+            Predicate::Inside { object: obj.to_string(), receptacle: place.id.clone() }
+        } else {
+            Predicate::On { object: obj.to_string(), surface: place.id.clone() }
+        }
+    };
+    let goal_for = |target: &str| {
+        let mut parts = Vec::new();
+        if sliced {
+            parts.push(Predicate::IsSliced(target.to_string()));
+        }
+        match kind {
+            TaskKind::Place => parts.push(put(target)),
+            TaskKind::PlaceTwo => {
+                parts.push(put(&x));
+                parts.push(put(twin.as_deref().unwrap_or(target)));
+            }
+            TaskKind::Examine => {
+                parts.push(Predicate::Holding(target.to_string()));
+                parts.push(Predicate::IsOn(place.id.clone()));
+            }
+            TaskKind::HeatPlace => {
+                parts.push(Predicate::IsHeated(target.to_string()));
+                parts.push(put(target));
+            }
+            TaskKind::CoolPlace => {
+                parts.push(Predicate::IsCooled(target.to_string()));
+                parts.push(put(target));
+            }
+        }
+        if parts.len() == 1 { parts.remove(0) } else { Predicate::All(parts) }
+    };
+    let goal = goal_for(&x);
+    // A wrong plan: the twin where the instruction tells them apart, else another item.
+    let wrong = match (&twin, kind) {
+        (Some(t), k) if k != TaskKind::PlaceTwo => t.clone(),
+        _ => {
+            let others: Vec<&SceneObject> = scene
+                .objects
+                .iter()
+                .filter(|o| {
+                    o.category != x_cat
+                        && category(&o.category).is_some_and(|c| c.pickable && (!sliced || c.sliceable))
+                        && !enclosed(&scene, o)
+                })
+                .collect();
+            (*others.choose(rng)?).id.clone()
+        }
+    };
+    let wrong_goal = match kind {
+        TaskKind::PlaceTwo => Predicate::All(vec![put(&wrong), put(twin.as_deref().unwrap_or(&x))]),
+        _ => goal_for(&wrong),
+    };
+
+    scene.agent = random_start(&scene, rng);
+    let plain = |id: &str| format!("the {}", name_of(&scene, id));
+    let relation = if inside { "in" } else { "on" };
+    let object = match kind {
+        TaskKind::PlaceTwo => format!("both {}", w::plural(&x_cat.replace('_', " "))),
+        _ => plain(&x),
+    };
+    let words = |object: String, place: String| TaskWords { object, place, kind, sliced, relation };
+    let instruction = match subset {
+        Family::Base | Family::Long => w::explicit(&words(object, plain(&place.id))),
+        Family::CommonSense => {
+            let unique = |c: &str| scene.objects.iter().filter(|o| o.category == c).count() == 1;
+            if kind == TaskKind::PlaceTwo || !unique(x_cat) || !unique(&place.category) {
+                return None;
+            }
+            let mut known =
+                |c: &str| w::KNOWLEDGE.iter().find(|(k, _)| *k == c).and_then(|(_, v)| v.choose(rng).copied());
+            let (o, p) = (known(x_cat)?, known(&place.category)?);
+            w::by_knowledge(&words(o.to_string(), p.to_string()))
+        }
+        Family::Complex => {
+            let distractors: Vec<&SceneObject> = scene
+                .objects
+                .iter()
+                .filter(|o| {
+                    o.id != x
+                        && category(&o.category).is_some_and(|c| c.pickable)
+                        && !enclosed(&scene, o)
+                        && support_of(&scene, &o.id).is_some()
+                })
+                .collect();
+            let d = *distractors.choose(rng)?;
+            let d_support = support_of(&scene, &d.id)?;
+            let task = w::explicit(&words(object, plain(&place.id)));
+            format!(
+                "{} There is {} {} {}, but leave it where it is. What I need is this: {} {} {}",
+                w::PREAMBLES.choose(rng)?,
+                article(&d.category),
+                d.category.replace('_', " "),
+                where_phrase(&scene, &d_support),
+                task,
+                w::PREFERENCES.choose(rng)?,
+                w::CLOSINGS.choose(rng)?
+            )
+        }
+        Family::Spatial => {
+            let support = support_of(&scene, &x)?;
+            let support_cat = &scene.object(&support)?.category;
+            let same_place = scene
+                .objects
+                .iter()
+                .filter(|o| o.category == x_cat)
+                .filter(|o| {
+                    support_of(&scene, &o.id).and_then(|s| scene.object(&s).map(|s| &s.category)) == Some(support_cat)
+                })
+                .count();
+            if same_place != 1 {
+                return None;
+            }
+            let named = format!("the {} that is {}", x_cat.replace('_', " "), where_phrase(&scene, &support));
+            w::explicit(&words(named, plain(&place.id)))
+        }
+        Family::Visual => {
+            let colour = &scene.object(&x)?.colour;
+            let named = format!("the {colour} {}", x_cat.replace('_', " "));
+            w::explicit(&words(named, plain(&place.id)))
+        }
+        _ => return None,
+    };
+    let kind_tag = match kind {
+        TaskKind::Place => "place",
+        TaskKind::PlaceTwo => "place_two",
+        TaskKind::Examine => "examine_in_light",
+        TaskKind::HeatPlace => "heat_then_place",
+        TaskKind::CoolPlace => "cool_then_place",
+    };
+    let mut tags = vec![format!("task:{kind_tag}")];
+    if sliced {
+        tags.push("task:sliced".to_string());
+    }
+    Some(SkillDraft { scene, goal, instruction, wrong_goal, tags })
+}
+
+fn article(category: &str) -> &'static str {
+    if category.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" }
+}
+
+/// "on the table", "in the fridge".
+fn where_phrase(scene: &Scene, support: &str) -> String {
+    let Some(s) = scene.object(support) else { return String::new() };
+    let rel = if category(&s.category).is_some_and(|c| c.receptacle) { "in" } else { "on" };
+    format!("{rel} the {}", name_of(scene, support))
+}
+
+/// An object's name: its category, with its colour when the scene has several of the category.
+fn name_of(scene: &Scene, id: &str) -> String {
+    let Some(o) = scene.object(id) else { return id.to_string() };
+    let plain = o.category.replace('_', " ");
+    if scene.objects.iter().filter(|x| x.category == o.category).count() > 1 {
+        format!("{} {plain}", o.colour)
+    } else {
+        plain
+    }
+}
+
+fn support_of(scene: &Scene, id: &str) -> Option<String> {
+    match &scene.object(id)?.support {
+        Some(Support::On(p) | Support::Inside(p)) => Some(p.clone()),
+        None => None,
+    }
+}
+
+/// Adds an item of `cat` on or in `host`, in a colour no other of its category has; returns its id.
+fn add_item(scene: &mut Scene, cat: &str, host: &str, rng: &mut ChaCha8Rng) -> Option<String> {
+    let info = category(cat)?;
+    let host = scene.object(host)?.clone();
+    let used: Vec<&str> = scene.objects.iter().filter(|o| o.category == cat).map(|o| o.colour.as_str()).collect();
+    let free: Vec<&str> = COLOURS.iter().map(|(n, _)| *n).filter(|c| !used.contains(c)).collect();
+    let colour = (*free.choose(rng)?).to_string();
+    let n = (1..).find(|n| scene.object(&format!("{cat}_{n}")).is_none())?;
+    let [w, d, h] = info.size;
+    let size = match host.facing {
+        Facing::North | Facing::South => [w, d, h],
+        Facing::East | Facing::West => [d, w, h],
+    };
+    let mut item = SceneObject {
+        id: format!("{cat}_{n}"),
+        category: cat.to_string(),
+        position: [0.0; 3],
+        size,
+        facing: host.facing,
+        colour,
+        is_open: None,
+        is_on: info.toggleable.then_some(false),
+        sliced: false,
+        support: None,
+        room: host.room.clone(),
+    };
+    let inside = category(&host.category).is_some_and(|c| c.receptacle);
+    item.position = placement(scene, &item, &host, inside)?;
+    item.support = Some(if inside { Support::Inside(host.id.clone()) } else { Support::On(host.id.clone()) });
+    let id = item.id.clone();
+    scene.objects.push(item);
+    scene.objects.sort_by(|a, b| a.id.cmp(&b.id));
+    Some(id)
+}
+
+/// Runs the skill oracle on `scene` towards `goal` under the suite's budgets on the built-in world; the skills it
+/// took when it reached the goal (which must not hold at the start).
+pub fn run_skill_oracle(scene: &Scene, goal: &Predicate) -> Option<u32> {
+    let (reached, skills, _) = play(scene, goal, goal)?;
+    reached.then_some(skills)
+}
+
+/// Plays the oracle's plans for `plan_for`, judging `judge` after every skill: (judged goal reached, skills taken,
+/// the final world). `None` when the world cannot start or `judge` already holds at the start.
+fn play(scene: &Scene, plan_for: &Predicate, judge: &Predicate) -> Option<(bool, u32, WorldState)> {
+    let task = Task { id: "draft".into(), instruction: String::new(), scene: serde_json::to_value(scene).ok()? };
+    let mut env = SkillEnv::new(HouseWorld::new(HouseConfig::default()), ActionLimits::default());
+    env.reset(&task, 0).ok()?;
+    let names: Vec<String> = env.skills().iter().map(Skill::to_string).collect();
+    let mut oracle = SkillOracle::new(scene.clone(), plan_for.clone());
+    let mut world = env.world_state().ok()?;
+    if judge.eval(&world).ok()? {
+        return None;
+    }
+    let (mut skills, mut invalid) = (0u32, 0u32);
+    'turns: while skills < SKILL_BUDGET && invalid < INVALID_BUDGET {
+        let plan = oracle.next_plan(&world);
+        if plan.is_empty() {
+            break;
+        }
+        for skill in plan {
+            if skills >= SKILL_BUDGET {
+                break 'turns;
+            }
+            let id = names.iter().position(|n| *n == skill.to_string())? as u32;
+            let step = env.step(&Action::Skill { id }).ok()?;
+            skills += 1;
+            world = env.world_state().ok()?;
+            if judge.eval(&world).ok()? {
+                return Some((true, skills, world));
+            }
+            if !step.valid {
+                invalid += 1;
+                continue 'turns;
+            }
+        }
+    }
+    Some((false, skills, world))
+}
+
+/// Whether the oracle's plan for the wrong object leaves the real goal unmet.
+fn wrong_object_fails(d: &SkillDraft) -> bool {
+    match play(&d.scene, &d.wrong_goal, &d.goal) {
+        Some((reached, _, _)) => !reached,
+        None => false,
+    }
+}
