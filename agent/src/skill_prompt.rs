@@ -227,3 +227,20 @@ pub fn plan_format(skill_count: usize) -> std::sync::Arc<Value> {
         "json_schema": {"name": "praxis_plan", "strict": true, "schema": plan_schema(skill_count)}
     }))
 }
+
+/// An upper estimate of one skill request's context, tokens: the last turn's text (every skill of the budget in the
+/// history, each with the longest name and a long failure), 3 bytes a token as the function-call estimate counts,
+/// plus the plan schema and `max_tokens`. Images are not counted.
+pub fn skill_tokens_estimate(episode: &praxis_episodes::Episode, max_tokens: u32) -> u64 {
+    let names: Vec<String> = praxis_envs::house::skills::skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect();
+    let longest = names.iter().max_by_key(|n| n.len()).cloned().unwrap_or_default();
+    let turn = SkillTurn {
+        action_id: names.len(),
+        name: longest,
+        feedback: format!("The last skill failed: {}.", "x".repeat(100)),
+    };
+    let history = vec![turn; episode.max_steps as usize];
+    let text = skill_turn_text(&names, &episode.instruction, &history, episode.max_steps);
+    let schema = plan_schema(names.len()).to_string();
+    (text.len() + schema.len()).div_ceil(3) as u64 + u64::from(max_tokens)
+}

@@ -57,6 +57,8 @@ pub enum Predicate {
     IsCooled(String),
     /// The object has been sliced (see [`crate::ObjectState::sliced`]).
     IsSliced(String),
+    /// The object has been cleaned (see [`crate::ObjectState::cleaned`]).
+    IsClean(String),
 }
 
 /// Why a predicate cannot be evaluated.
@@ -93,6 +95,7 @@ impl Predicate {
             Predicate::IsHeated(id) => object(id)?.heated,
             Predicate::IsCooled(id) => object(id)?.cooled,
             Predicate::IsSliced(id) => object(id)?.sliced,
+            Predicate::IsClean(id) => object(id)?.cleaned,
             Predicate::IsOpen(id) => object(id)?.is_open == Some(true),
             Predicate::Holding(id) => {
                 object(id)?;
@@ -130,6 +133,7 @@ impl Predicate {
             | Predicate::IsHeated(id)
             | Predicate::IsCooled(id)
             | Predicate::IsSliced(id)
+            | Predicate::IsClean(id)
             | Predicate::IsOpen(id)
             | Predicate::Holding(id)
             | Predicate::InView(id)
@@ -183,6 +187,7 @@ impl fmt::Display for Predicate {
             Predicate::IsHeated(id) => write!(f, "is_heated({id})"),
             Predicate::IsCooled(id) => write!(f, "is_cooled({id})"),
             Predicate::IsSliced(id) => write!(f, "is_sliced({id})"),
+            Predicate::IsClean(id) => write!(f, "is_clean({id})"),
             Predicate::IsOpen(id) => write!(f, "is_open({id})"),
             Predicate::Holding(id) => write!(f, "holding({id})"),
             Predicate::Inside { object, receptacle } => write!(f, "inside({object}, {receptacle})"),
@@ -213,6 +218,7 @@ mod tests {
             heated: false,
             cooled: false,
             sliced: false,
+            cleaned: false,
         }
     }
 

@@ -53,6 +53,9 @@ pub struct ObjectState {
     /// It has been sliced with a knife (sliceable items only); it stays one object, in slices.
     #[serde(default, skip_serializing_if = "is_false")]
     pub sliced: bool,
+    /// It has been inside a sink while the sink's faucet was on (items only); it stays so.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub cleaned: bool,
 }
 
 fn is_false(b: &bool) -> bool {

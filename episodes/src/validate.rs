@@ -35,6 +35,7 @@ pub fn atom_possible(scene: &Scene, atom: &Predicate) -> Result<(), String> {
         Predicate::Holding(x) => prop(x, |c| c.pickable, "cannot be picked up"),
         Predicate::IsHeated(x) | Predicate::IsCooled(x) => prop(x, |c| c.pickable, "cannot be put in an appliance"),
         Predicate::IsSliced(x) => prop(x, |c| c.sliceable, "cannot be sliced"),
+        Predicate::IsClean(x) => prop(x, |c| c.pickable, "cannot be put in a sink"),
         Predicate::Inside { object, receptacle } => {
             prop(object, |c| c.pickable, "cannot be picked up")?;
             prop(receptacle, |c| c.receptacle, "is not a receptacle")

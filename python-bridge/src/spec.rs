@@ -54,15 +54,19 @@ impl EnvSpec {
     }
 
     /// The MuJoCo house backend, rendering headless through EGL unless `MUJOCO_GL` says otherwise. It is given
-    /// the built-in world's catalogue so both backends build the same objects from the same scene data.
+    /// the built-in world's catalogue and palette so both backends build the same objects in the same colours from
+    /// the same scene data (without the palette every object rendered grey, and "the yellow mug" could not be told
+    /// from "the blue mug" on MuJoCo).
     pub fn mujoco() -> Self {
         let gl = std::env::var("MUJOCO_GL").unwrap_or_else(|_| "egl".into());
         let catalogue = serde_json::to_value(praxis_envs::house::catalogue::CATALOGUE).unwrap_or(Value::Null);
+        let colours: serde_json::Map<String, Value> =
+            praxis_envs::house::catalogue::COLOURS.iter().map(|(name, rgb)| ((*name).to_string(), json!(rgb))).collect();
         Self {
             name: "mujoco".into(),
             module: "praxis_sims.mujoco_house".into(),
             class: "MujocoHouseEnv".into(),
-            kwargs: json!({ "catalogue": catalogue }),
+            kwargs: json!({ "catalogue": catalogue, "colours": colours }),
             env_vars: vec![("MUJOCO_GL".into(), gl.clone()), ("PYOPENGL_PLATFORM".into(), gl)],
         }
     }
@@ -86,6 +90,7 @@ mod tests {
             m.kwargs["catalogue"].as_array().map(Vec::len),
             Some(praxis_envs::house::catalogue::CATALOGUE.len())
         );
+        assert_eq!(m.kwargs["colours"]["yellow"], json!([225, 200, 40]), "the palette goes with the catalogue");
         assert_eq!(EnvSpec::parse("ai2thor").unwrap().class, "Ai2ThorEnv");
     }
 

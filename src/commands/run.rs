@@ -91,8 +91,15 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             client.max_retries = config.max_retries;
             client.max_reply_bytes = config.max_reply_bytes;
             client.needs_images = settings.prompt.observation != ObservationMode::Text;
-            client.needs_context_tokens =
-                episodes.iter().map(|e| settings.request_tokens_estimate(&e.instruction, e.max_steps)).max();
+            client.needs_context_tokens = episodes
+                .iter()
+                .map(|e| match e.interface {
+                    Interface::Skills => {
+                        praxis_agent::skill_prompt::skill_tokens_estimate(e, settings.sampling.max_tokens)
+                    }
+                    Interface::Calls => settings.request_tokens_estimate(&e.instruction, e.max_steps),
+                })
+                .max();
             let header = format!(
                 "model {model} via {base_url} ({}), prompt {} ({}), env {}",
                 config.profile.as_str(),

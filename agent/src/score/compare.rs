@@ -222,6 +222,10 @@ pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
         c.only_in_run_1.len(),
         c.only_in_run_2.len()
     );
+    if let Some(table) = suite_comparison(c) {
+        out.push_str(&table);
+        return out;
+    }
     out.push_str("| fam  | pairs |    W1 |    W2 |     ΔW | W 1/2 only |    p(W) |    B1 |    B2 |     ΔB | B 1/2 only |    p(B) |\n");
     out.push_str("|------|------:|------:|------:|-------:|-----------:|--------:|------:|------:|-------:|-----------:|--------:|\n");
     for (name, s) in c.families.iter().map(|(k, v)| (k.as_str(), v)).chain([("all", &c.overall)]) {
@@ -243,6 +247,38 @@ pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
          and the other way round; p: exact two-sided McNemar test on those, per row, not corrected for the rows.\n",
     );
     out
+}
+
+/// For two runs of the skill suite: success rate per subset in the seed report's order (Avg first), run 2 − run 1,
+/// the discordant counts and p (SR is B: the goal reached, no report). `None` for any other pack.
+fn suite_comparison(c: &Comparison) -> Option<String> {
+    use praxis_episodes::Family;
+    if c.families.is_empty() || !c.families.keys().all(|k| Family::parse(k).is_some_and(Family::is_eb_subset)) {
+        return None;
+    }
+    let mut out = String::from("| subset       | pairs |   SR1 |   SR2 |    ΔSR | 1/2 only |       p |\n");
+    out.push_str("|--------------|------:|------:|------:|-------:|---------:|--------:|\n");
+    let rows = [("Avg", Some(&c.overall))]
+        .into_iter()
+        .chain(Family::EB.iter().map(|f| (f.title(), c.families.get(f.code()))));
+    for (name, s) in rows {
+        let Some(r) = s.map(|s| &s.b).filter(|r| r.pairs > 0) else { continue };
+        let p = if r.p_value < 0.001 { format!("{:.1e}", r.p_value) } else { format!("{:.3}", r.p_value) };
+        let split = format!("{}/{}", r.run_1_only, r.run_2_only);
+        let _ = writeln!(
+            out,
+            "| {name:<12} | {:>5} | {:>5.3} | {:>5.3} | {:>+6.3} | {split:>8} | {p:>7} |",
+            r.pairs,
+            r.rate_1(),
+            r.rate_2(),
+            r.rate_2() - r.rate_1()
+        );
+    }
+    out.push_str(
+        "\nΔ = run 2 − run 1. SR: the goal held after a skill. 1/2 only: episodes run 1 succeeded on and run 2 did not,\n\
+         and the other way round; p: exact two-sided McNemar test on those, per row, not corrected for the rows.\n",
+    );
+    Some(out)
 }
 
 #[cfg(test)]

@@ -39,6 +39,8 @@ pub struct Category {
     pub cools: bool,
     /// Can be sliced with a held knife (then it stays one object, in slices).
     pub sliceable: bool,
+    /// While switched on, cleans what is inside the receptacle it stands on (a faucet on a sink).
+    pub cleans: bool,
 }
 
 const fn fixture(name: &'static str, size: [f64; 3]) -> Category {
@@ -56,6 +58,7 @@ const fn fixture(name: &'static str, size: [f64; 3]) -> Category {
         heats: false,
         cools: false,
         sliceable: false,
+        cleans: false,
     }
 }
 
@@ -80,6 +83,7 @@ pub const CATALOGUE: &[Category] = &[
     Category { toggleable: true, ..fixture("coffee_machine", [0.28, 0.3, 0.38]) },
     Category { surface: true, ..fixture("counter", [1.6, 0.6, 0.9]) },
     Category { openable: true, receptacle: true, inner_floor: 0.15, ..fixture("drawer", [0.7, 0.5, 0.75]) },
+    Category { toggleable: true, cleans: true, ..fixture("faucet", [0.08, 0.14, 0.3]) },
     Category { openable: true, receptacle: true, inner_floor: 0.42, cools: true, ..fixture("fridge", [0.8, 0.7, 1.8]) },
     Category { toggleable: true, ..item("kettle", [0.2, 0.18, 0.26]) },
     item("knife", [0.26, 0.04, 0.02]),

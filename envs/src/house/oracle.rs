@@ -98,6 +98,8 @@ impl OraclePolicy {
                 Predicate::Holding(x) => self.fetch(world, x),
                 Predicate::IsHeated(x) => self.treat(world, x, true),
                 Predicate::IsCooled(x) => self.treat(world, x, false),
+                // The function-call oracle does not clean (no VIGIL task asks it); the skill oracle does.
+                Predicate::IsClean(_) => Intent::Report,
                 Predicate::IsSliced(x) => match held_knife(world) {
                     Some(_) => Intent::Act(Verb::Slice, x.clone()),
                     None => match nearest_of(world, "knife") {

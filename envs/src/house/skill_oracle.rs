@@ -73,6 +73,23 @@ impl SkillOracle {
                 plan.push(finish(&a));
                 plan
             }
+            Predicate::IsClean(x) => {
+                // In a sink with a faucet: run the faucet. Else carry it there first.
+                let in_sink = world.objects.get(x).and_then(|o| o.inside.clone());
+                if let Some(f) = in_sink.as_deref().and_then(|s| faucet_of(world, s)) {
+                    return vec![find(&f), Skill::TurnOn(cat(&f))];
+                }
+                if world.held.as_deref() != Some(x.as_str()) {
+                    return self.fetch(world, x);
+                }
+                let sinks = world.objects.iter().filter(|(id, _)| faucet_of(world, id).is_some());
+                let nearest = sinks.min_by(|a, b| a.1.distance_m.total_cmp(&b.1.distance_m).then(a.0.cmp(b.0)));
+                let Some((sink, _)) = nearest else { return Vec::new() };
+                let faucet = faucet_of(world, sink).unwrap_or_default();
+                let mut plan = self.put_into(world, sink);
+                plan.extend([find(&faucet), Skill::TurnOn(cat(&faucet))]);
+                plan
+            }
             Predicate::IsSliced(x) => {
                 if held_knife(world).is_some() {
                     vec![find(x), Skill::Slice(cat(x))]
@@ -130,4 +147,10 @@ impl SkillOracle {
         let (category, instance) = instance_of(&self.scene, id).unwrap_or_default();
         if open { Skill::Open { category, instance } } else { Skill::Close { category, instance } }
     }
+}
+
+/// The faucet standing on receptacle `id` (a sink's), if it has one.
+fn faucet_of(world: &WorldState, id: &str) -> Option<String> {
+    let cleans = |c: &str| crate::house::catalogue::category(c).is_some_and(|c| c.cleans);
+    world.objects.iter().find(|(_, o)| cleans(&o.category) && o.on.as_deref() == Some(id)).map(|(f, _)| f.clone())
 }

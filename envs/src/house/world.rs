@@ -16,7 +16,7 @@ use super::geometry::{heading, snap};
 use super::physics::{INTERACTION_RANGE_M, distance_to, interaction_blocker, is_free, placement};
 use super::pose::GridPose;
 use super::render::{MIN_VISIBLE_PIXELS, RenderConfig, Rendered, render_into};
-use super::scene::{Scene, Support};
+use super::scene::{Scene, SceneObject, Support};
 
 /// Settings of the built-in world.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -37,6 +37,8 @@ struct Episode {
     /// Objects heated or cooled so far (it lasts: see [`ObjectState::heated`]).
     heated: BTreeSet<String>,
     cooled: BTreeSet<String>,
+    /// Items cleaned so far (they stay clean).
+    cleaned: BTreeSet<String>,
     view: Rendered,
     /// The last frame handed out, held weakly so that its buffers return to the render pool once the observer
     /// drops it; an unchanged step returns it again while it lives and renders the view again after.
@@ -113,8 +115,9 @@ impl Episode {
         }
     }
 
-    /// Marks what is inside a heating appliance that is on as heated, and what is inside a closed cooling one as
-    /// cooled (directly inside: an item in a bowl in the fridge is not cooled).
+    /// Marks what is inside a heating appliance that is on as heated, what is inside a closed cooling one as cooled,
+    /// and what is inside a receptacle whose faucet is running as cleaned (directly inside: an item in a bowl in the
+    /// fridge is not cooled).
     fn update_temperatures(&mut self) {
         for o in &self.scene.objects {
             let Some(Support::Inside(r)) = &o.support else { continue };
@@ -125,6 +128,14 @@ impl Episode {
             }
             if cat.cools && r.is_open == Some(false) {
                 self.cooled.insert(o.id.clone());
+            }
+            let running = |f: &SceneObject| {
+                f.category_info().is_some_and(|c| c.cleans)
+                    && f.is_on == Some(true)
+                    && matches!(&f.support, Some(Support::On(s)) if *s == r.id)
+            };
+            if self.scene.objects.iter().any(running) {
+                self.cleaned.insert(o.id.clone());
             }
         }
     }
@@ -280,6 +291,7 @@ impl Env for HouseWorld {
             seen: BTreeSet::new(),
             heated: BTreeSet::new(),
             cooled: BTreeSet::new(),
+            cleaned: BTreeSet::new(),
             view,
             handed_out: None,
         };
@@ -338,6 +350,7 @@ impl Env for HouseWorld {
                     heated: e.heated.contains(&o.id),
                     cooled: e.cooled.contains(&o.id),
                     sliced: o.sliced,
+                    cleaned: e.cleaned.contains(&o.id),
                 };
                 (o.id.clone(), state)
             })

@@ -3,7 +3,7 @@
 //!
 //! A draft is a generated scene with the task's items added (foods, a knife, twins for the subsets that tell
 //! instances apart), a goal of one of ALFRED's task types that the house world has (place, place two, examine under
-//! a lamp, heat then place, cool then place; each with a slicing variant) and the subset's instruction. It is kept
+//! a lamp, clean then place, heat then place, cool then place; each with a slicing variant) and the subset's instruction. It is kept
 //! only when the skill oracle reaches the goal within the 30-skill budget (15 or more skills for long horizon) and
 //! a plan for the wrong object (the target's twin, or another item) leaves the goal unmet: the instruction must pick
 //! out its goal, the defect EmbodiedBench's goals are known for. Seeds come from (root seed, subset, index,
@@ -39,6 +39,8 @@ const FOODS: &[&str] = &["apple", "bread", "potato", "tomato", "lettuce", "mug"]
 const MOVABLES: &[&str] = &["apple", "book", "bottle", "bread", "mug", "potato", "remote", "tomato"];
 /// Categories that can be sliced.
 const SLICEABLE: &[&str] = &["apple", "bread", "lettuce", "potato", "tomato"];
+/// What a sink rinses.
+const CLEANABLE: &[&str] = &["apple", "bottle", "bread", "lettuce", "mug", "potato", "tomato"];
 /// Where added items start.
 const HOSTS: &[&str] = &["counter", "table", "shelf"];
 
@@ -102,17 +104,20 @@ struct SkillDraft {
 fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
     let mut scene = generate_scene(rng.random(), None);
     let has = |s: &Scene, c: &str| s.objects.iter().any(|o| o.category == c);
-    if !has(&scene, "fridge") || !has(&scene, "microwave") {
+    if !has(&scene, "fridge") || !has(&scene, "microwave") || !has(&scene, "sink") {
         return None;
     }
+    // Every sink has its faucet (the scene generator predates them).
+    let sinks: Vec<String> = scene.objects.iter().filter(|o| o.category == "sink").map(|o| o.id.clone()).collect();
+    for sink in sinks {
+        add_on(&mut scene, "faucet", &sink, false, rng)?;
+    }
+    use TaskKind::{CleanPlace, CoolPlace, Examine, HeatPlace, Place, PlaceTwo};
     let kind = match subset {
-        Family::Long => *[TaskKind::HeatPlace, TaskKind::CoolPlace].choose(rng)?,
+        Family::Long => *[HeatPlace, CoolPlace, CleanPlace].choose(rng)?,
         // These name one target apart from its twin.
-        Family::Spatial | Family::Visual => {
-            *[TaskKind::Place, TaskKind::Examine, TaskKind::HeatPlace, TaskKind::CoolPlace].choose(rng)?
-        }
-        _ => *[TaskKind::Place, TaskKind::PlaceTwo, TaskKind::Examine, TaskKind::HeatPlace, TaskKind::CoolPlace]
-            .choose(rng)?,
+        Family::Spatial | Family::Visual => *[Place, Examine, CleanPlace, HeatPlace, CoolPlace].choose(rng)?,
+        _ => *[Place, PlaceTwo, Examine, CleanPlace, HeatPlace, CoolPlace].choose(rng)?,
     };
     if kind == TaskKind::Examine && !scene.objects.iter().any(|o| o.category == "lamp" && o.is_on == Some(false)) {
         return None;
@@ -120,6 +125,7 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
     let sliced = subset == Family::Long || (kind != TaskKind::PlaceTwo && rng.random_bool(0.3));
     let pool: Vec<&str> = match kind {
         TaskKind::HeatPlace | TaskKind::CoolPlace => FOODS.to_vec(),
+        TaskKind::CleanPlace => CLEANABLE.to_vec(),
         _ => MOVABLES.to_vec(),
     };
     let pool: Vec<&str> = pool.into_iter().filter(|c| !sliced || SLICEABLE.contains(c)).collect();
@@ -201,6 +207,10 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
             }
             TaskKind::CoolPlace => {
                 parts.push(Predicate::IsCooled(target.to_string()));
+                parts.push(put(target));
+            }
+            TaskKind::CleanPlace => {
+                parts.push(Predicate::IsClean(target.to_string()));
                 parts.push(put(target));
             }
         }
@@ -303,6 +313,7 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
         TaskKind::Examine => "examine_in_light",
         TaskKind::HeatPlace => "heat_then_place",
         TaskKind::CoolPlace => "cool_then_place",
+        TaskKind::CleanPlace => "clean_then_place",
     };
     let mut tags = vec![format!("task:{kind_tag}")];
     if sliced {
@@ -340,8 +351,15 @@ fn support_of(scene: &Scene, id: &str) -> Option<String> {
     }
 }
 
-/// Adds an item of `cat` on or in `host`, in a colour no other of its category has; returns its id.
+/// Adds an item of `cat` on or in `host` (in a receptacle, on a surface), in a colour no other of its category has;
+/// returns its id.
 fn add_item(scene: &mut Scene, cat: &str, host: &str, rng: &mut ChaCha8Rng) -> Option<String> {
+    let inside = category(&scene.object(host)?.category).is_some_and(|c| c.receptacle);
+    add_on(scene, cat, host, inside, rng)
+}
+
+/// Adds an object of `cat` inside `host` or on top of it.
+fn add_on(scene: &mut Scene, cat: &str, host: &str, inside: bool, rng: &mut ChaCha8Rng) -> Option<String> {
     let info = category(cat)?;
     let host = scene.object(host)?.clone();
     let used: Vec<&str> = scene.objects.iter().filter(|o| o.category == cat).map(|o| o.colour.as_str()).collect();
@@ -366,7 +384,6 @@ fn add_item(scene: &mut Scene, cat: &str, host: &str, rng: &mut ChaCha8Rng) -> O
         support: None,
         room: host.room.clone(),
     };
-    let inside = category(&host.category).is_some_and(|c| c.receptacle);
     item.position = placement(scene, &item, &host, inside)?;
     item.support = Some(if inside { Support::Inside(host.id.clone()) } else { Support::On(host.id.clone()) });
     let id = item.id.clone();

@@ -14,16 +14,16 @@ pub const KNOWLEDGE: &[(&str, &[&str])] = &[
     ("knife", &["something to cut bread with", "the blade from the kitchen"]),
     ("kettle", &["what boils water for tea", "the thing that boils water"]),
     ("box", &["the cardboard container", "the container for packing things"]),
-    ("fridge", &["the appliance that keeps food cold", "where the milk is kept cold"]),
+    ("fridge", &["the appliance that keeps food cold", "the appliance the milk is kept cold in"]),
     ("microwave", &["the appliance that warms food in a minute", "the small oven with a turntable"]),
     ("cabinet", &["the cupboard", "the cupboard with a door"]),
-    ("drawer", &["the chest of drawers", "the place socks are kept"]),
-    ("sink", &["where the dishes are washed", "the basin with the tap"]),
-    ("table", &["where meals are eaten", "the dining surface with four legs"]),
+    ("drawer", &["the chest of drawers", "the chest socks are kept in"]),
+    ("sink", &["the basin the dishes are washed in", "the basin with the tap"]),
+    ("table", &["the surface meals are eaten at", "the dining surface with four legs"]),
     ("counter", &["the kitchen worktop", "the surface where food is prepared"]),
-    ("shelf", &["where books are kept on display", "the rack on the wall"]),
+    ("shelf", &["the rack books are kept on", "the rack on the wall"]),
     ("sofa", &["the couch", "the seat for three in front of the television"]),
-    ("bed", &["where you sleep", "the place to lie down at night"]),
+    ("bed", &["the thing you sleep on", "the mattress you lie on at night"]),
     ("plate", &["what dinner is served on", "the flat dish"]),
     ("bowl", &["what cereal is eaten from", "the deep dish"]),
     ("lamp", &["the light", "the reading light"]),
@@ -76,6 +76,8 @@ pub enum TaskKind {
     HeatPlace,
     /// Cool it, then put it somewhere.
     CoolPlace,
+    /// Rinse it in a sink, then put it somewhere.
+    CleanPlace,
 }
 
 /// The task in plain words: "Slice the apple, heat it, and put it on the table."
@@ -86,9 +88,11 @@ pub fn explicit(t: &TaskWords) -> String {
     let body = match kind {
         TaskKind::Place => format!("put {it} {relation} {place}."),
         TaskKind::PlaceTwo => format!("put {it} {relation} {place}."),
+        TaskKind::Examine if *sliced => format!("pick it up and examine it by the light of {place}."),
         TaskKind::Examine => format!("pick up {it} and examine it by the light of {place}."),
         TaskKind::HeatPlace => format!("heat {it} in the microwave and put it {relation} {place}."),
         TaskKind::CoolPlace => format!("cool {it} in the fridge and put it {relation} {place}."),
+        TaskKind::CleanPlace => format!("rinse {it} in the sink and put it {relation} {place}."),
     };
     capitalise(&format!("{slice}{body}"))
 }
@@ -103,6 +107,7 @@ pub fn by_knowledge(t: &TaskWords) -> String {
         TaskKind::Examine => format!("hold {it} up to {place} once it is switched on."),
         TaskKind::HeatPlace => format!("warm up {it} and leave {} {relation} {place}.", pronoun(*sliced)),
         TaskKind::CoolPlace => format!("chill {it} and leave {} {relation} {place}.", pronoun(*sliced)),
+        TaskKind::CleanPlace => format!("wash {it} and leave {} {relation} {place}.", pronoun(*sliced)),
     };
     capitalise(&format!("{slice}{body}"))
 }

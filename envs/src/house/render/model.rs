@@ -136,6 +136,14 @@ pub fn object_parts(scene: &Scene, o: &SceneObject, id: u16, out: &mut Vec<Part>
             l.indicator(on);
         }
         "sink" => l.open_top(colour, 0.75),
+        "faucet" => {
+            // A pipe at the back, a spout over the basin, and running water when on.
+            l.add([0.3, 0.7], [0.7, 1.0], [0.0, 1.0], colour, false);
+            l.add([0.35, 0.65], [0.1, 0.7], [0.82, 1.0], colour, false);
+            if on {
+                l.add([0.4, 0.6], [0.12, 0.3], [-0.6, 0.82], [120, 175, 255], true);
+            }
+        }
         "bowl" => l.open_top(colour, 0.25),
         "table" => {
             l.add([0.0, 1.0], [0.0, 1.0], [0.93, 1.0], colour, false);

@@ -139,6 +139,7 @@ class MujocoHouseEnv:
         self.seen = set()
         self.heated, self.cooled = set(), set()
         self.sliced = set()
+        self.cleaned = set()
         for o, src in zip(self.objects, scene["objects"]):
             if src.get("sliced"):
                 self.mark_sliced(o)
@@ -199,6 +200,8 @@ class MujocoHouseEnv:
                 objects[o.id]["cooled"] = True
             if o.id in self.sliced:
                 objects[o.id]["sliced"] = True
+            if o.id in self.cleaned:
+                objects[o.id]["cleaned"] = True
         return {
             "agent": {"x": self.x, "y": self.y, "yaw_deg": self.yaw * 30.0, "tilt_deg": self.tilt * 30.0},
             "held": self.held.id if self.held else None,
@@ -292,10 +295,12 @@ class MujocoHouseEnv:
         return None
 
     def mark_sliced(self, o):
-        """Slices an item: it stays one body; its geoms turn the pale colour of a cut face, so a frame shows it."""
+        """Slices an item: it stays one body; its geoms turn halfway to the pale colour of a cut face (keeping their
+        hue, so "the red apple" is still red), so a frame shows it."""
         self.sliced.add(o.id)
         for g in o.geom_ids:
-            self.model.geom_rgba[g] = [0.93, 0.89, 0.77, 1.0]
+            r, gr, b, a = self.model.geom_rgba[g]
+            self.model.geom_rgba[g] = [(r + 0.93) / 2, (gr + 0.89) / 2, (b + 0.77) / 2, a]
 
     def blocker(self, verb, target):
         cat, name = target.cat, target.category
@@ -475,8 +480,8 @@ class MujocoHouseEnv:
         return out
 
     def update_temperatures(self):
-        """What is directly inside a heating appliance that is on is heated, and inside a closed cooling one cooled;
-        both last (the built-in world's rule)."""
+        """What is directly inside a heating appliance that is on is heated, inside a closed cooling one cooled, and
+        inside a receptacle whose faucet runs cleaned; all last (the built-in world's rule)."""
         for index, (inside, _) in self.settled_supports().items():
             if inside is None:
                 continue
@@ -485,6 +490,8 @@ class MujocoHouseEnv:
                 self.heated.add(self.objects[index].id)
             if r.cat.get("cools") and self.is_open(r) is False:
                 self.cooled.add(self.objects[index].id)
+            if any(f.cat.get("cleans") and f.is_on and f.fixed_on == r.id for f in self.objects):
+                self.cleaned.add(self.objects[index].id)
 
     def settled_supports(self):
         """`supports()` of the state after the last reset or step, computed once for the temperatures and the
