@@ -316,12 +316,20 @@ fn the_skill_oracle_succeeds_on_mujoco_as_on_the_built_in_world() {
 fn the_skill_suite_oracle_reaches_sr_one_on_mujoco() {
     // Three episodes of every subset of eb-alf-house (slicing, heating, cooling, instances), through the same loop
     // and skill env as the built-in world, clicking MuJoCo's own pixels. The whole pack is in the closing note.
-    let episodes = crate::skill_suite::per_subset(3);
+    let mut episodes = crate::skill_suite::per_subset(3);
+    // And one of each task type the first three may lack (cleaning, heating, cooling, examining, slicing).
+    for tag in ["clean_then_place", "heat_then_place", "cool_then_place", "examine_in_light", "place_two", "sliced"] {
+        let tag = format!("task:{tag}");
+        if !episodes.iter().any(|e| e.tags.contains(&tag)) {
+            let all = &crate::skill_suite::pack().episodes;
+            episodes.push(all.iter().find(|e| e.tags.contains(&tag)).unwrap().clone());
+        }
+    }
     let dir = tempfile::tempdir().unwrap();
     let results =
         crate::support::run_policy(PolicyKind::Oracle, &episodes, 2, RecordMode::None, mujoco_envs(), dir.path())
             .results;
     let failed: Vec<String> = results.iter().filter(|r| !r.b).map(|r| format!("{}: {r:?}", r.id)).collect();
     assert!(failed.is_empty(), "{}", failed.join("\n"));
-    assert_eq!(results.len(), 18);
+    assert_eq!(results.len(), episodes.len());
 }

@@ -115,3 +115,24 @@ fn spawn_without_a_viewer_is_only_a_note() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("pip install rerun-sdk==0.36.3"));
 }
+
+#[test]
+fn a_skill_episode_shows_each_skill_its_feedback_and_its_moves_in_rerun() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let pack = root().join("episodes/packs/eb-alf-house.jsonl");
+    let run = praxis()
+        .args(["run", pack.to_str().unwrap(), "--policy", "oracle", "--families", "LONG", "--rerun", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let Some(cli) = rerun_cli() else { return };
+    let rrd = out.join("episodes/LONG-000.rrd");
+    verify(&cli, &rrd);
+    let print = std::process::Command::new(&cli).args(["rrd", "print", "-vvv"]).arg(&rrd).output().unwrap();
+    let text = String::from_utf8_lossy(&print.stdout);
+    assert!(text.contains(" - /agent/skill_moves - "), "the moves have their own entity");
+    assert!(text.contains("find a knife — The last skill worked."), "a skill's name and feedback on /agent/action");
+    assert!(text.contains("navigate("), "a skill's low-level moves are logged");
+}

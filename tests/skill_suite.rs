@@ -17,7 +17,7 @@ use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, Scripted
 
 use crate::support::{house, house_envs, praxis, root, run_on_fake, run_policy};
 
-fn pack() -> &'static Pack {
+pub fn pack() -> &'static Pack {
     static PACK: OnceLock<Pack> = OnceLock::new();
     PACK.get_or_init(|| read_pack(&root().join("episodes/packs/eb-alf-house.jsonl")).unwrap())
 }
@@ -65,9 +65,10 @@ fn the_frozen_pack_has_six_subsets_of_fifty_and_is_what_the_generator_makes() {
     let long = pack.episodes.iter().filter(|e| e.family == Family::Long);
     assert!(long.clone().all(|e| e.oracle_steps >= 15), "long horizon takes 15 skills or more");
     assert!(long.clone().all(|e| e.tags.contains(&"task:sliced".to_string())));
-    for tag in ["task:place", "task:place_two", "task:examine_in_light", "task:heat_then_place", "task:cool_then_place"]
-    {
-        assert!(pack.episodes.iter().any(|e| e.tags.iter().any(|t| t == tag)), "{tag}");
+    let tags =
+        ["place", "place_two", "examine_in_light", "clean_then_place", "heat_then_place", "cool_then_place", "sliced"];
+    for tag in tags.map(|t| format!("task:{t}")) {
+        assert!(pack.episodes.iter().any(|e| e.tags.contains(&tag)), "{tag}");
     }
     // Spatial and visual episodes need the instance skills: their target has a twin of its category.
     for e in pack.episodes.iter().filter(|e| matches!(e.family, Family::Spatial | Family::Visual)) {
@@ -137,8 +138,14 @@ async fn a_failed_skill_stops_the_plan_and_the_model_plans_again() {
         FakeModelServer::start(FakeMode::Scripted { replies, cycle: false }, Faults::default(), 0, true).await.unwrap();
     let dir = tempfile::tempdir().unwrap();
     let settings = ModelSettings { plan_schema: false, ..ModelSettings::default() };
-    let report =
-        run_on_fake(&server.base_url(), &[e.clone()], &settings, dir.path(), &RunOptions::new(house_envs())).await;
+    let report = run_on_fake(
+        &server.base_url(),
+        std::slice::from_ref(&e),
+        &settings,
+        dir.path(),
+        &RunOptions::new(house_envs()),
+    )
+    .await;
     let r = &report.results[0];
     assert_eq!((r.steps, r.invalid_actions, r.planner_calls, r.b), (2, 1, Some(2), false), "{r:?}");
     let trace: Vec<serde_json::Value> = std::fs::read_to_string(dir.path().join(format!("traces/{}.jsonl", e.id)))
@@ -171,8 +178,14 @@ async fn unusable_replies_cost_no_skill_but_ten_of_them_end_the_episode() {
         FakeModelServer::start(FakeMode::Scripted { replies, cycle: true }, Faults::default(), 0, true).await.unwrap();
     let dir = tempfile::tempdir().unwrap();
     let settings = ModelSettings { max_consecutive_invalid: 50, ..ModelSettings::default() };
-    let report =
-        run_on_fake(&server.base_url(), &[e.clone()], &settings, dir.path(), &RunOptions::new(house_envs())).await;
+    let report = run_on_fake(
+        &server.base_url(),
+        std::slice::from_ref(&e),
+        &settings,
+        dir.path(),
+        &RunOptions::new(house_envs()),
+    )
+    .await;
     let r = &report.results[0];
     assert_eq!((r.invalid_actions, r.steps, r.planner_calls, r.error.as_deref()), (10, 10, Some(10), None), "{r:?}");
     assert_eq!(r.progress, Some(0.0));

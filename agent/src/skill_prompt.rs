@@ -141,9 +141,9 @@ pub fn skill_turn_text(skills: &[String], instruction: &str, history: &[SkillTur
     out
 }
 
-/// The one user message: the frame (when given) first, then the text.
-pub fn skill_messages(image: Option<std::sync::Arc<String>>, text: String) -> Vec<ChatMessage> {
-    let mut parts: Vec<Part> = image.into_iter().map(Part::ImageUrl).collect();
+/// The one user message: the frames (oldest first, the current one last; none for text only), then the text.
+pub fn skill_messages(images: Vec<std::sync::Arc<String>>, text: String) -> Vec<ChatMessage> {
+    let mut parts: Vec<Part> = images.into_iter().map(Part::ImageUrl).collect();
     parts.push(Part::Text(text));
     vec![ChatMessage { role: "user", parts }]
 }
@@ -171,6 +171,32 @@ pub fn plan_schema(skill_count: usize) -> Value {
         "required": ["visual_state_description", "reasoning_and_reflection", "language_plan", "executable_plan"],
         "additionalProperties": false
     })
+}
+
+/// [`plan_schema`] as the `response_format` a request sends (strict JSON schema), made once per list length.
+pub fn plan_format(skill_count: usize) -> std::sync::Arc<Value> {
+    std::sync::Arc::new(json!({
+        "type": "json_schema",
+        "json_schema": {"name": "praxis_plan", "strict": true, "schema": plan_schema(skill_count)}
+    }))
+}
+
+/// An upper estimate of one skill request's context, tokens: the last turn's text (every skill of the budget in the
+/// history, each with the longest name and a long failure), 3 bytes a token as the function-call estimate counts,
+/// plus the plan schema and `max_tokens`. Images are not counted.
+pub fn skill_tokens_estimate(episode: &praxis_episodes::Episode, max_tokens: u32) -> u64 {
+    let names: Vec<String> =
+        praxis_envs::house::skills::skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect();
+    let longest = names.iter().max_by_key(|n| n.len()).cloned().unwrap_or_default();
+    let turn = SkillTurn {
+        action_id: names.len(),
+        name: longest,
+        feedback: format!("The last skill failed: {}.", "x".repeat(100)),
+    };
+    let history = vec![turn; episode.max_steps as usize];
+    let text = skill_turn_text(&names, &episode.instruction, &history, episode.max_steps);
+    let schema = plan_schema(names.len()).to_string();
+    (text.len() + schema.len()).div_ceil(3) as u64 + u64::from(max_tokens)
 }
 
 #[cfg(test)]
@@ -218,29 +244,4 @@ mod tests {
         assert_eq!(schema["properties"]["executable_plan"]["items"]["properties"]["action_id"]["maximum"], 58);
         assert_eq!(skill_prompt_sha256().len(), 64);
     }
-}
-
-/// [`plan_schema`] as the `response_format` a request sends (strict JSON schema), made once per list length.
-pub fn plan_format(skill_count: usize) -> std::sync::Arc<Value> {
-    std::sync::Arc::new(json!({
-        "type": "json_schema",
-        "json_schema": {"name": "praxis_plan", "strict": true, "schema": plan_schema(skill_count)}
-    }))
-}
-
-/// An upper estimate of one skill request's context, tokens: the last turn's text (every skill of the budget in the
-/// history, each with the longest name and a long failure), 3 bytes a token as the function-call estimate counts,
-/// plus the plan schema and `max_tokens`. Images are not counted.
-pub fn skill_tokens_estimate(episode: &praxis_episodes::Episode, max_tokens: u32) -> u64 {
-    let names: Vec<String> = praxis_envs::house::skills::skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect();
-    let longest = names.iter().max_by_key(|n| n.len()).cloned().unwrap_or_default();
-    let turn = SkillTurn {
-        action_id: names.len(),
-        name: longest,
-        feedback: format!("The last skill failed: {}.", "x".repeat(100)),
-    };
-    let history = vec![turn; episode.max_steps as usize];
-    let text = skill_turn_text(&names, &episode.instruction, &history, episode.max_steps);
-    let schema = plan_schema(names.len()).to_string();
-    (text.len() + schema.len()).div_ceil(3) as u64 + u64::from(max_tokens)
 }

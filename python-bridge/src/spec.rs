@@ -60,8 +60,10 @@ impl EnvSpec {
     pub fn mujoco() -> Self {
         let gl = std::env::var("MUJOCO_GL").unwrap_or_else(|_| "egl".into());
         let catalogue = serde_json::to_value(praxis_envs::house::catalogue::CATALOGUE).unwrap_or(Value::Null);
-        let colours: serde_json::Map<String, Value> =
-            praxis_envs::house::catalogue::COLOURS.iter().map(|(name, rgb)| ((*name).to_string(), json!(rgb))).collect();
+        let colours: serde_json::Map<String, Value> = praxis_envs::house::catalogue::COLOURS
+            .iter()
+            .map(|(name, rgb)| ((*name).to_string(), json!(rgb)))
+            .collect();
         Self {
             name: "mujoco".into(),
             module: "praxis_sims.mujoco_house".into(),

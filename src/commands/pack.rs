@@ -57,12 +57,30 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                     println!("instruction: {}", e.instruction);
                     println!("goal: {}", e.goal.as_ref().map_or("none".to_string(), |g| g.to_string()));
                     println!("expected report: {}", serde_json::to_string(&e.expected_report)?);
-                    println!("budget: {} steps (oracle {})", e.max_steps, e.oracle_steps);
+                    match e.interface {
+                        praxis_episodes::Interface::Calls => {
+                            println!("budget: {} steps (oracle {})", e.max_steps, e.oracle_steps);
+                        }
+                        praxis_episodes::Interface::Skills => println!(
+                            "budget: {} skills, {} invalid actions (oracle {} skills)",
+                            e.max_steps,
+                            e.max_invalid.unwrap_or(praxis_agent::episode_loop::DEFAULT_MAX_INVALID_SKILLS),
+                            e.oracle_steps
+                        ),
+                    }
                     println!("tags: {}", e.tags.join(", "));
                     let rooms: Vec<&str> = e.scene.rooms.iter().map(|r| r.name.as_str()).collect();
                     println!("rooms: {}", rooms.join(", "));
                     let objects: Vec<&str> = e.scene.objects.iter().map(|o| o.id.as_str()).collect();
                     println!("objects ({}): {}", objects.len(), objects.join(", "));
+                    if e.interface == praxis_episodes::Interface::Skills {
+                        // The numbered list the model is shown, one `id: name` a line.
+                        let skills = praxis_envs::house::skills::skills_for_scene(&e.scene);
+                        println!("skills ({}):", skills.len());
+                        for (id, s) in skills.iter().enumerate() {
+                            println!("  {id}: {s}");
+                        }
+                    }
                 }
                 None => {
                     let m = &loaded.manifest;

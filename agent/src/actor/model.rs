@@ -223,7 +223,7 @@ impl<C: ModelClient> ModelEpisode<C> {
             attempts: reply.attempts,
             images,
             normalised: Vec::new(),
-            speeds: reply.speeds.clone(),
+            speeds: reply.speeds,
         };
         Ok(Asked::Reply(reply, call))
     }
@@ -238,6 +238,9 @@ impl<C: ModelClient> ModelEpisode<C> {
         let episode = view.episode;
         let mut text = skill_turn_text(&state.names, &episode.instruction, &state.history, episode.max_steps);
         let observation = settings.prompt.observation;
+        if observation == ObservationMode::Text {
+            text = text.replacen("(the image above)", "(described in words below)", 1);
+        }
         if observation != ObservationMode::Image
             && let Some(seen) = view.text
         {
@@ -246,10 +249,18 @@ impl<C: ModelClient> ModelEpisode<C> {
         if let Some(why) = &self.reply_error {
             text.push_str(&format!("\n\nYour last reply could not be used: {why}. Reply with the JSON object only."));
         }
-        let image = (observation != ObservationMode::Text).then(|| Arc::new(frame.data_url()));
-        let images = u32::from(image.is_some());
+        // The current frame, after the frames the last `history_frames` skills were run on (none by default, as
+        // EmbodiedBench shows one frame).
+        let mut frames = Vec::new();
+        if observation != ObservationMode::Text {
+            let url = Arc::new(frame.data_url());
+            frames.extend(self.past_images.iter().cloned());
+            frames.push(Arc::clone(&url));
+            self.turn_image = Some(url);
+        }
+        let images = frames.len() as u32;
         let request = ChatRequest {
-            messages: skill_messages(image, text.clone()),
+            messages: skill_messages(frames, text.clone()),
             tools: false,
             response_schema: false,
             plan_format: settings.plan_schema.then(|| Arc::clone(&state.format)),
@@ -345,14 +356,12 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
 
     fn executed(&mut self, action: &Action, valid: bool, reason: Option<&str>, acted_on: Option<&EncodedFrame>) {
         if let (Some(state), Action::Skill { id }) = (self.skills.as_mut(), action) {
-            // EmbodiedBench's prompt shows one frame, the current one: no past frames are kept.
             let name = state.names.get(*id as usize).cloned().unwrap_or_default();
             let feedback = crate::episode_loop::skill_feedback(valid, reason);
             state.history.push(SkillTurn { action_id: *id as usize, name, feedback });
-            self.turn_image = None;
-            return;
+        } else {
+            self.history.push(PastStep { action: action.to_string(), valid, reason: reason.map(str::to_string) });
         }
-        self.history.push(PastStep { action: action.to_string(), valid, reason: reason.map(str::to_string) });
         let keep = self.settings.prompt.history_frames;
         let turn_image = self.turn_image.take();
         if keep == 0 || self.settings.prompt.observation == ObservationMode::Text {

@@ -53,13 +53,13 @@ impl Actor for PolicyActor {
     fn start(&self, episode: &Episode, seed: u64) -> PolicyEpisode {
         if episode.interface == Interface::Skills {
             let names: Vec<String> = skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect();
-            return PolicyEpisode::Skills(match self.kind {
+            return PolicyEpisode::Skills(Box::new(match self.kind {
                 PolicyKind::Oracle => {
                     let goal = episode.goal.clone().unwrap_or(Predicate::All(Vec::new()));
                     SkillPolicy::Oracle { oracle: SkillOracle::new(episode.scene.clone(), goal), names }
                 }
                 PolicyKind::Random => SkillPolicy::Random(RandomSkills::new(seed, names.len() as u32)),
-            });
+            }));
         }
         let policy: Box<dyn Policy> = match self.kind {
             PolicyKind::Oracle => Box::new(OraclePolicy::new(
@@ -88,7 +88,7 @@ pub enum PolicyEpisode {
     /// Function calls, one a turn.
     Calls(Box<dyn Policy>),
     /// Skills.
-    Skills(SkillPolicy),
+    Skills(Box<SkillPolicy>),
 }
 
 /// A policy of the skill interface.
@@ -108,16 +108,20 @@ impl EpisodeActor for PolicyEpisode {
     async fn decide(&mut self, view: &View<'_>) -> Result<Decision, ActorError> {
         let actions = match self {
             PolicyEpisode::Calls(policy) => vec![policy.next_action(view.world)],
-            PolicyEpisode::Skills(SkillPolicy::Random(r)) => vec![Action::Skill { id: r.next_skill() }],
-            PolicyEpisode::Skills(SkillPolicy::Oracle { oracle, names }) => {
-                let plan = oracle.next_plan(view.world);
-                let ids: Option<Vec<Action>> = plan
-                    .iter()
-                    .map(|s| names.iter().position(|n| *n == s.to_string()).map(|id| Action::Skill { id: id as u32 }))
-                    .collect();
-                // A skill not in the list would be the oracle's bug: the plan is then empty and the episode ends.
-                ids.unwrap_or_default()
-            }
+            PolicyEpisode::Skills(skills) => match skills.as_mut() {
+                SkillPolicy::Random(r) => vec![Action::Skill { id: r.next_skill() }],
+                SkillPolicy::Oracle { oracle, names } => {
+                    let plan = oracle.next_plan(view.world);
+                    let ids: Option<Vec<Action>> = plan
+                        .iter()
+                        .map(|s| {
+                            names.iter().position(|n| *n == s.to_string()).map(|id| Action::Skill { id: id as u32 })
+                        })
+                        .collect();
+                    // A skill not in the list would be the oracle's bug: the plan is then empty and the episode ends.
+                    ids.unwrap_or_default()
+                }
+            },
         };
         Ok(Decision { actions, ..Decision::default() })
     }

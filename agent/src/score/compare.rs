@@ -258,9 +258,8 @@ fn suite_comparison(c: &Comparison) -> Option<String> {
     }
     let mut out = String::from("| subset       | pairs |   SR1 |   SR2 |    ΔSR | 1/2 only |       p |\n");
     out.push_str("|--------------|------:|------:|------:|-------:|---------:|--------:|\n");
-    let rows = [("Avg", Some(&c.overall))]
-        .into_iter()
-        .chain(Family::EB.iter().map(|f| (f.title(), c.families.get(f.code()))));
+    let rows =
+        [("Avg", Some(&c.overall))].into_iter().chain(Family::EB.iter().map(|f| (f.title(), c.families.get(f.code()))));
     for (name, s) in rows {
         let Some(r) = s.map(|s| &s.b).filter(|r| r.pairs > 0) else { continue };
         let p = if r.p_value < 0.001 { format!("{:.1e}", r.p_value) } else { format!("{:.3}", r.p_value) };

@@ -82,6 +82,7 @@ pub const CATALOGUE: &[Category] = &[
     Category { openable: true, receptacle: true, inner_floor: 0.12, ..fixture("cabinet", [0.9, 0.5, 0.9]) },
     Category { toggleable: true, ..fixture("coffee_machine", [0.28, 0.3, 0.38]) },
     Category { surface: true, ..fixture("counter", [1.6, 0.6, 0.9]) },
+    Category { toggleable: true, ..fixture("desk_lamp", [0.18, 0.18, 0.42]) },
     Category { openable: true, receptacle: true, inner_floor: 0.15, ..fixture("drawer", [0.7, 0.5, 0.75]) },
     Category { toggleable: true, cleans: true, ..fixture("faucet", [0.08, 0.14, 0.3]) },
     Category { openable: true, receptacle: true, inner_floor: 0.42, cools: true, ..fixture("fridge", [0.8, 0.7, 1.8]) },

@@ -138,7 +138,7 @@ pub fn interaction_blocker(scene: &Scene, verb: Verb, target: &SceneObject, held
                 Some(format!("the {name} cannot be sliced"))
             } else if target.sliced {
                 Some(format!("the {name} is already sliced"))
-            } else if !held.is_some_and(|h| scene.object(h).is_some_and(|o| o.category == "knife")) {
+            } else if held.is_none_or(|h| scene.object(h).is_none_or(|o| o.category != "knife")) {
                 Some("slicing needs a knife in hand".into())
             } else if enclosed(scene, target) {
                 Some(format!("the {name} is inside something closed"))

@@ -112,6 +112,19 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
     for sink in sinks {
         add_on(&mut scene, "faucet", &sink, false, rng)?;
     }
+    // A desk lamp on a table or shelf in about half the scenes, beside the floor lamps the generator stands.
+    let desks: Vec<String> = scene
+        .objects
+        .iter()
+        .filter(|o| matches!(o.category.as_str(), "table" | "shelf"))
+        .map(|o| o.id.clone())
+        .collect();
+    if rng.random_bool(0.5)
+        && let Some(desk) = desks.choose(rng)
+    {
+        add_on(&mut scene, "desk_lamp", desk, false, rng)?;
+    }
+    let is_lamp = |o: &SceneObject| matches!(o.category.as_str(), "lamp" | "desk_lamp") && o.is_on == Some(false);
     use TaskKind::{CleanPlace, CoolPlace, Examine, HeatPlace, Place, PlaceTwo};
     let kind = match subset {
         Family::Long => *[HeatPlace, CoolPlace, CleanPlace].choose(rng)?,
@@ -119,7 +132,7 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
         Family::Spatial | Family::Visual => *[Place, Examine, CleanPlace, HeatPlace, CoolPlace].choose(rng)?,
         _ => *[Place, PlaceTwo, Examine, CleanPlace, HeatPlace, CoolPlace].choose(rng)?,
     };
-    if kind == TaskKind::Examine && !scene.objects.iter().any(|o| o.category == "lamp" && o.is_on == Some(false)) {
+    if kind == TaskKind::Examine && !scene.objects.iter().any(is_lamp) {
         return None;
     }
     let sliced = subset == Family::Long || (kind != TaskKind::PlaceTwo && rng.random_bool(0.3));
@@ -175,7 +188,10 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
         })
         .collect();
     let place = match kind {
-        TaskKind::Examine => scene.objects.iter().find(|o| o.category == "lamp" && o.is_on == Some(false))?.clone(),
+        TaskKind::Examine => {
+            let lamps: Vec<&SceneObject> = scene.objects.iter().filter(|o| is_lamp(o)).collect();
+            (*lamps.choose(rng)?).clone()
+        }
         _ => (*places.choose(rng)?).clone(),
     };
     let inside = category(&place.category).is_some_and(|c| c.receptacle);
@@ -230,7 +246,7 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
                         && !enclosed(&scene, o)
                 })
                 .collect();
-            (*others.choose(rng)?).id.clone()
+            others.choose(rng)?.id.clone()
         }
     };
     let wrong_goal = match kind {

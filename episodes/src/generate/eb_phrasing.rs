@@ -26,7 +26,8 @@ pub const KNOWLEDGE: &[(&str, &[&str])] = &[
     ("bed", &["the thing you sleep on", "the mattress you lie on at night"]),
     ("plate", &["what dinner is served on", "the flat dish"]),
     ("bowl", &["what cereal is eaten from", "the deep dish"]),
-    ("lamp", &["the light", "the reading light"]),
+    ("lamp", &["the standing light", "the tall light on the floor"]),
+    ("desk_lamp", &["the small light on the desk", "the reading light on the desk"]),
 ];
 
 /// Openings and closings of complex instructions: a preference or a story around the task.

@@ -26,7 +26,7 @@ enum Change {
 
 /// Categories added for the skill suite: left out of the absent objects drawn here, so that regenerating a VIGIL
 /// episode gives the episode frozen before they existed.
-const ADDED_FOR_SKILLS: &[&str] = &["faucet", "knife", "lettuce", "potato", "tomato"];
+const ADDED_FOR_SKILLS: &[&str] = &["desk_lamp", "faucet", "knife", "lettuce", "potato", "tomato"];
 
 fn cat(o: &SceneObject) -> Option<&'static Category> {
     category(&o.category)

@@ -168,7 +168,7 @@ pub fn object_parts(scene: &Scene, o: &SceneObject, id: u16, out: &mut Vec<Part>
             l.add([0.15, 0.85], [0.86, 0.98], [0.8, 1.0], [250, 250, 250], false);
             l.add([0.0, 1.0], [0.98, 1.0], [0.0, 1.7], scale(colour, 0.7), false);
         }
-        "lamp" => {
+        "lamp" | "desk_lamp" => {
             l.add([0.2, 0.8], [0.2, 0.8], [0.0, 0.04], DARK, false);
             l.add([0.45, 0.55], [0.45, 0.55], [0.0, 0.8], DARK, false);
             let shade = if on { [255, 236, 140] } else { scale(colour, 0.9) };

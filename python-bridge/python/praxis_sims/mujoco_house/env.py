@@ -48,6 +48,9 @@ def point_box_distance(p, lo, hi):
     return math.hypot(dx, dy)
 
 
+# How far a settled item may sit from its slot (see `placement`).
+SETTLE_DRIFT_M = 0.02
+
 class MujocoHouseEnv:
     """The praxis env protocol over a MuJoCo model rebuilt from each task's house scene."""
 
@@ -376,7 +379,9 @@ class MujocoHouseEnv:
         return None
 
     def placement(self, item, target, inside):
-        """The built-in world's slot rule: the first free slot along the target's longer side."""
+        """The built-in world's slot rule: the first free slot along the target's longer side. Items here sit where
+        the physics settled them, up to a couple of centimetres from the slot they were put in, so a slot the built-in
+        world finds clear by a hair would read as taken: the clearance allows SETTLE_DRIFT_M for it."""
         cat = target.cat
         tx, ty, tz = self.position(target)
         w, dpt, h = target.size
@@ -397,7 +402,7 @@ class MujocoHouseEnv:
             for o in occupants:
                 ox, oy, _ = self.position(o)
                 gap = (max(o.size[0], o.size[1]) + isize) / 2
-                if max(abs(ox - x), abs(oy - y)) < gap * 0.9:
+                if max(abs(ox - x), abs(oy - y)) < gap * 0.9 - SETTLE_DRIFT_M:
                     clear = False
                     break
             if clear:
