@@ -129,10 +129,18 @@ fn a_skill_episode_shows_each_skill_its_feedback_and_its_moves_in_rerun() {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let Some(cli) = rerun_cli() else { return };
     let rrd = out.join("episodes/LONG-000.rrd");
-    verify(&cli, &rrd);
-    let print = std::process::Command::new(&cli).args(["rrd", "print", "-vvv"]).arg(&rrd).output().unwrap();
-    let text = String::from_utf8_lossy(&print.stdout);
-    assert!(text.contains(" - /agent/skill_moves - "), "the moves have their own entity");
+    let ok = std::process::Command::new(&cli).args(["rrd", "verify"]).arg(&rrd).output().unwrap();
+    assert!(ok.status.success(), "rrd verify: {}", String::from_utf8_lossy(&ok.stderr));
+    let print = |verbose: &[&str]| {
+        let out = std::process::Command::new(&cli).args(["rrd", "print"]).args(verbose).arg(&rrd).output().unwrap();
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let summary = print(&[]);
+    // A policy makes no model call: every other entity a praxis recording holds is there.
+    for entity in ENTITIES.iter().filter(|e| !e.starts_with("/model/")).chain(&["/agent/skill_moves"]) {
+        assert!(summary.contains(&format!(" - {entity} - ")), "{} lacks {entity}", rrd.display());
+    }
+    let text = print(&["-vvv"]);
     assert!(text.contains("find a knife — The last skill worked."), "a skill's name and feedback on /agent/action");
     assert!(text.contains("navigate("), "a skill's low-level moves are logged");
 }

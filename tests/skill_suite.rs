@@ -187,7 +187,7 @@ async fn unusable_replies_cost_no_skill_but_ten_of_them_end_the_episode() {
     )
     .await;
     let r = &report.results[0];
-    assert_eq!((r.invalid_actions, r.steps, r.planner_calls, r.error.as_deref()), (10, 10, Some(10), None), "{r:?}");
+    assert_eq!((r.invalid_actions, r.steps, r.planner_calls, r.error.as_deref()), (10, 0, Some(10), None), "{r:?}");
     assert_eq!(r.progress, Some(0.0));
     let last =
         server.recorded().last().unwrap().body["messages"][0]["content"][1]["text"].as_str().unwrap().to_string();

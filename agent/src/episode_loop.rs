@@ -423,8 +423,11 @@ impl Progress {
     }
 
     fn finish(self, episode: &Episode) -> FinishedEpisode {
-        // An empty plan's turn is in the trace (its reply is kept) but is no step.
-        let steps = self.trace.iter().filter(|t| t.action.is_some() || t.reply_error.is_some()).count() as u32;
+        // An empty plan's turn is in the trace (its reply is kept) but is no step; a skill episode's steps are the
+        // skills it ran (its unusable replies are invalid actions, not skills: EmbodiedBench's count).
+        let skills = episode.interface == Interface::Skills;
+        let steps =
+            self.trace.iter().filter(|t| t.action.is_some() || (t.reply_error.is_some() && !skills)).count() as u32;
         let invalid = self.trace.iter().filter(|t| !t.valid).count() as u32;
         let evidence = EpisodeEvidence::new(episode, self.goal_trace, self.report.clone(), steps, self.error.is_some());
         let score = score_episode(&evidence);

@@ -14,7 +14,12 @@ pub fn rescore(rec: &Recording) -> Option<EpisodeScore> {
         Some(Action::Report { status, answer }) => Some(GivenReport { status: *status, answer: answer.clone() }),
         _ => None,
     });
-    let evidence = EpisodeEvidence::new(e, goal_trace, report, rec.steps.len() as u32, summary.error.is_some());
+    // Counted as the loop counts: a skill episode's steps are its skills, not its unusable replies.
+    let steps = match e.interface {
+        praxis_episodes::Interface::Skills => rec.steps.iter().filter(|s| s.action.is_some()).count(),
+        praxis_episodes::Interface::Calls => rec.steps.len(),
+    };
+    let evidence = EpisodeEvidence::new(e, goal_trace, report, steps as u32, summary.error.is_some());
     Some(score_episode(&evidence))
 }
 

@@ -27,9 +27,10 @@ pub struct EpisodeResult {
     pub report_correct: bool,
     /// Efficiency-weighted B: B × min(1, oracle steps / steps).
     pub spl_b: f64,
-    /// Steps taken.
+    /// Steps taken (a skill episode: the skills it ran).
     pub steps: u32,
-    /// Steps whose action was invalid (unparseable or refused by the world).
+    /// Steps whose action was invalid (unparseable or refused by the world; a skill episode: failed skills and
+    /// unusable replies).
     pub invalid_actions: u32,
     /// The oracle's steps for this episode.
     pub oracle_steps: u32,
