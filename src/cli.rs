@@ -229,6 +229,10 @@ pub struct RunFlags {
     /// Python backends (mujoco, ai2thor, py:) run each env on a thread of its own instead.
     #[arg(long)]
     pub env_threads: Option<usize>,
+    /// The most simulator envs alive at once (default: one per episode in flight). With a slow or GPU-bound
+    /// Python backend, episodes beyond it wait for a free env instead of starting more simulator processes.
+    #[arg(long)]
+    pub env_pool: Option<usize>,
     /// What to record per episode (default mcap; files in OUT/episodes/).
     #[arg(long, value_enum)]
     pub record: Option<RecordMode>,

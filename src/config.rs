@@ -42,6 +42,8 @@ pub struct RunConfig {
     /// Threads that run the built-in world's calls (unset: the number of cores). Python backends run each env on
     /// a thread of its own and do not use them.
     pub env_threads: Option<usize>,
+    /// The most envs alive at once (unset: one per episode in flight).
+    pub env_pool: Option<usize>,
     /// What to record per episode.
     pub record: RecordMode,
     /// Recorded frames kept smaller than the model's: SCALE:QUALITY.
@@ -95,6 +97,7 @@ impl Default for RunConfig {
             out: None,
             concurrency: None,
             env_threads: None,
+            env_pool: None,
             record: RecordMode::default(),
             log_frames: None,
             stop_after_errored: STOP_AFTER_ERRORED,

@@ -7,6 +7,8 @@
 //!   replaced by a guessed action (the model actor tells the model why on its next turn);
 //! - an env error, an actor error or a goal predicate that cannot be evaluated ends the episode as `errored`, with
 //!   the error in its row; a fatal model error (no retry can fix it) is handed up so the runner stops the run;
+//! - an env that returned an error is not handed back for reuse: the runner makes a fresh one for the next
+//!   episode, so a crashed simulator process is replaced instead of erroring every episode after it;
 //! - a report ends the episode, and so does a step that returns `done`;
 //! - the skill interface (EmbodiedBench's): a backend without skills of its own is wrapped in [`SkillEnv`]; a plan
 //!   runs in order and stops at its first failed skill (the actor is asked again); the goal is checked after every
@@ -198,7 +200,7 @@ pub async fn run_episode<A: EpisodeActor>(
         .await;
     let (mut env, mut seen) = match first {
         Some((env, Ok(seen))) => (Some(env), seen),
-        Some((env, Err(e))) => return (Some(env), run.fail(e).finish(episode)),
+        Some((_, Err(e))) => return (None, run.fail(e).finish(episode)),
         None => return (None, run.fail("the env panicked on reset".into()).finish(episode)),
     };
     let (atoms0, goal0) = match evaluate(episode.goal.as_ref(), &seen.world) {
@@ -305,8 +307,8 @@ pub async fn run_episode<A: EpisodeActor>(
                     env = Some(e);
                     next
                 }
-                Some((e, Err(msg))) => {
-                    env = Some(e);
+                Some((_, Err(msg))) => {
+                    // `env` stays empty: an env that errored is dropped, not reused.
                     run.error = Some(msg);
                     break 'episode;
                 }

@@ -59,6 +59,9 @@ pub struct RunOptions {
     pub wait_for_server_secs: u64,
     /// Threads that run env calls (see [`crate::env_threads`]); unused for envs with threads of their own.
     pub env_threads: usize,
+    /// The most envs alive at once (`None`: as many as episodes in flight). Episodes beyond it wait for a free env,
+    /// so a model's concurrency cannot start more simulator processes than the machine holds.
+    pub env_pool: Option<usize>,
 }
 
 /// [`RunOptions::stop_after_errored`]'s default: more than a few unlucky episodes, fewer than a pack's worth.
@@ -80,6 +83,7 @@ impl RunOptions {
             stop_after_errored: STOP_AFTER_ERRORED,
             env_threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             wait_for_server_secs: 0,
+            env_pool: None,
         }
     }
 }
@@ -301,6 +305,9 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     let log_every = (episodes.len() / 10).max(1);
 
     let limit = Arc::new(Semaphore::new(options.concurrency.max(1)));
+    // An env is taken with a slot and goes back to the pool (or is dropped, after an env error) before the slot is
+    // given back, so no more than `env_pool` envs are ever alive.
+    let env_slots = options.env_pool.map(|n| Arc::new(Semaphore::new(n.max(1))));
     let recordings = dir.join("episodes");
     if options.record != RecordMode::None {
         std::fs::create_dir_all(&recordings).map_err(|source| RunDirError::Io { path: recordings.clone(), source })?;
@@ -308,13 +315,17 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     let frame_format = actor.frame_format();
     let mut tasks = JoinSet::new();
     for episode in todo {
-        let (actor, limit, calls) = (actor.clone(), limit.clone(), run.calls.clone());
+        let (actor, limit, calls, env_slots) = (actor.clone(), limit.clone(), run.calls.clone(), env_slots.clone());
         let (pool, factory) = (pool.clone(), options.env.clone());
         let seed = episode_seed(pack_name, &episode.id);
         let (record_mode, recordings, log_frames) = (options.record, recordings.clone(), options.log_frames);
         let (pack, pack_sha256) = (pack_name.to_string(), manifest.pack_sha256.clone());
         tasks.spawn(async move {
             let _permit = limit.acquire_owned().await.ok();
+            let _env_slot = match env_slots {
+                Some(slots) => slots.acquire_owned().await.ok(),
+                None => None,
+            };
             let env = take_env(&pool, factory).await;
             let recorder = match record_mode.open(&recordings, &episode.id) {
                 Ok(sink) => sink.map(|sink| Recorder { sink, pack, pack_sha256, log_frames }),

@@ -54,6 +54,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         stop_after_errored: config.stop_after_errored,
         wait_for_server_secs: config.wait_for_server_secs,
         env_threads: config.env_threads.unwrap_or(cores).max(1),
+        env_pool: config.env_pool,
     };
     let shard = match args.shard.as_deref() {
         None => None,
