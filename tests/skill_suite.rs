@@ -7,7 +7,7 @@ use std::sync::OnceLock;
 use praxis_agent::actor::{ModelSettings, PolicyKind};
 use praxis_agent::results::EpisodeResult;
 use praxis_agent::runner::RunOptions;
-use praxis_envs::house::skills::{Skill, skills_for_scene};
+use praxis_envs::house::skills::{Skill, skill_names};
 use praxis_envs::house::{SkillEnv, skill_exec::SkillExecutor};
 use praxis_envs::{Action, ActionLimits, Env, Predicate};
 use praxis_episodes::generate::generate_eb_episode;
@@ -33,7 +33,7 @@ fn sr(results: &[EpisodeResult], family: Family) -> f64 {
 }
 
 fn names(e: &Episode) -> Vec<String> {
-    skills_for_scene(&e.scene).iter().map(Skill::to_string).collect()
+    skill_names(&e.scene)
 }
 
 fn id_of(e: &Episode, name: &str) -> usize {

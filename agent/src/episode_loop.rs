@@ -16,7 +16,7 @@
 //!   counts as an invalid action, and `max_invalid` of them in total (10 unless the pack says) end the episode.
 
 use praxis_envs::house::SkillEnv;
-use praxis_envs::house::skills::{Skill, skills_for_scene};
+use praxis_envs::house::skills::skill_names;
 use praxis_envs::{Action, ActionLimits, Env, Observation, Predicate, WorldState};
 use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary, SkillStep};
 use praxis_episodes::{Episode, Interface};
@@ -185,8 +185,7 @@ pub async fn run_episode<A: EpisodeActor>(
     let env: Box<dyn Env> =
         if skills && !env.runs_skills() { Box::new(SkillEnv::new(env, ActionLimits::default())) } else { env };
     // Skill names for the trace and the recording (the list a house scene's skill env numbers).
-    let skill_names: Vec<String> =
-        if skills { skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect() } else { Vec::new() };
+    let skill_names: Vec<String> = if skills { skill_names(&episode.scene) } else { Vec::new() };
     let max_invalid = episode.max_invalid.or(skills.then_some(DEFAULT_MAX_INVALID_SKILLS));
 
     // Observe the start.

@@ -185,8 +185,7 @@ pub fn plan_format(skill_count: usize) -> std::sync::Arc<Value> {
 /// history, each with the longest name and a long failure), 3 bytes a token as the function-call estimate counts,
 /// plus the plan schema and `max_tokens`. Images are not counted.
 pub fn skill_tokens_estimate(episode: &praxis_episodes::Episode, max_tokens: u32) -> u64 {
-    let names: Vec<String> =
-        praxis_envs::house::skills::skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect();
+    let names = praxis_envs::house::skills::skill_names(&episode.scene);
     let longest = names.iter().max_by_key(|n| n.len()).cloned().unwrap_or_default();
     let turn = SkillTurn {
         action_id: names.len(),

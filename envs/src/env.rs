@@ -95,41 +95,29 @@ pub trait Env: Send {
     }
 }
 
-impl<E: Env + ?Sized> Env for Box<E> {
-    fn name(&self) -> &str {
-        (**self).name()
-    }
-    fn reset(&mut self, task: &Task, seed: u64) -> Result<Observation, EnvError> {
-        (**self).reset(task, seed)
-    }
-    fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
-        (**self).step(action)
-    }
-    fn world_state(&self) -> Result<WorldState, EnvError> {
-        (**self).world_state()
-    }
-    fn runs_skills(&self) -> bool {
-        (**self).runs_skills()
-    }
+/// An env behind a box or a `&mut` is that env: every call forwarded.
+macro_rules! forward_env {
+    ($($ty:ty),*) => {$(
+        impl<E: Env + ?Sized> Env for $ty {
+            fn name(&self) -> &str {
+                (**self).name()
+            }
+            fn reset(&mut self, task: &Task, seed: u64) -> Result<Observation, EnvError> {
+                (**self).reset(task, seed)
+            }
+            fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
+                (**self).step(action)
+            }
+            fn world_state(&self) -> Result<WorldState, EnvError> {
+                (**self).world_state()
+            }
+            fn runs_skills(&self) -> bool {
+                (**self).runs_skills()
+            }
+        }
+    )*};
 }
-
-impl<E: Env + ?Sized> Env for &mut E {
-    fn name(&self) -> &str {
-        (**self).name()
-    }
-    fn reset(&mut self, task: &Task, seed: u64) -> Result<Observation, EnvError> {
-        (**self).reset(task, seed)
-    }
-    fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
-        (**self).step(action)
-    }
-    fn world_state(&self) -> Result<WorldState, EnvError> {
-        (**self).world_state()
-    }
-    fn runs_skills(&self) -> bool {
-        (**self).runs_skills()
-    }
-}
+forward_env!(Box<E>, &mut E);
 
 /// Makes envs of one backend, for runners that need one per worker or per episode in flight.
 ///

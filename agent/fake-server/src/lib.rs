@@ -417,20 +417,26 @@ fn arguments(action: &Action) -> Value {
     }
 }
 
+/// A native tool call of `name` with `args`, the thought in the field `shape` puts it in: vLLM's `reasoning` with
+/// null content, or SGLang's and llama.cpp's `reasoning_content` with empty content (the two tool-call shapes).
+fn tool_call_message(name: &str, args: &Value, thought: &str, shape: ReplyShape) -> (Value, &'static str) {
+    let call = json!({"id": "call_0", "type": "function", "function": {"name": name, "arguments": args.to_string()}});
+    let message = match shape {
+        ReplyShape::ReasoningContent => {
+            json!({"role": "assistant", "content": "", "reasoning_content": thought, "tool_calls": [call]})
+        }
+        _ => json!({"role": "assistant", "content": null, "reasoning": thought, "tool_calls": [call]}),
+    };
+    (message, "tool_calls")
+}
+
 /// Writes an action as an assistant message in `shape`.
 pub fn render(action: &Action, shape: ReplyShape) -> (Value, &'static str) {
     let name = action.function_name();
     let args = arguments(action);
     let thought = format!("The next step is {action}.");
-    let call = json!({"id": "call_0", "type": "function", "function": {"name": name, "arguments": args.to_string()}});
     match shape {
-        ReplyShape::ToolCalls => {
-            (json!({"role": "assistant", "content": null, "reasoning": thought, "tool_calls": [call]}), "tool_calls")
-        }
-        ReplyShape::ReasoningContent => (
-            json!({"role": "assistant", "content": "", "reasoning_content": thought, "tool_calls": [call]}),
-            "tool_calls",
-        ),
+        ReplyShape::ToolCalls | ReplyShape::ReasoningContent => tool_call_message(name, &args, &thought, shape),
         ReplyShape::Hermes => {
             let text = format!(
                 "<think>{thought}</think>\n<tool_call>\n{}\n</tool_call>",

@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 
 use praxis_envs::house::skill_oracle::SkillOracle;
-use praxis_envs::house::skills::Skill;
+use praxis_envs::house::skills::{skill_id, skill_names};
 use praxis_envs::house::{HouseConfig, HouseWorld, SkillEnv};
 use praxis_envs::{Action, ActionLimits, Env};
 use praxis_episodes::Episode;
@@ -22,6 +22,8 @@ pub type PlannedSkill = (u32, String);
 pub struct PlanEpisode {
     env: SkillEnv<HouseWorld>,
     oracle: SkillOracle,
+    /// The episode's list, by id.
+    names: Vec<String>,
     answers: BTreeMap<u32, Vec<PlannedSkill>>,
     next_step: u32,
 }
@@ -32,7 +34,8 @@ impl PlanEpisode {
         let mut env = SkillEnv::new(HouseWorld::new(HouseConfig::default()), ActionLimits::default());
         env.reset(&episode.task(), 0).map_err(|e| e.to_string())?;
         let goal = episode.goal.clone().ok_or_else(|| format!("{} has no goal to plan for", episode.id))?;
-        Ok(Self { env, oracle: SkillOracle::new(episode.scene.clone(), goal), answers: BTreeMap::new(), next_step: 1 })
+        let oracle = SkillOracle::new(episode.scene.clone(), goal);
+        Ok(Self { env, oracle, names: skill_names(&episode.scene), answers: BTreeMap::new(), next_step: 1 })
     }
 
     /// The plan answered at skill step `step` (1-based), computed once and kept.
@@ -40,12 +43,10 @@ impl PlanEpisode {
         while self.next_step <= step {
             let world = self.env.world_state().map_err(|e| e.to_string())?;
             let plan = self.oracle.next_plan(&world);
-            let names: Vec<String> = self.env.skills().iter().map(Skill::to_string).collect();
             let mut planned = Vec::new();
             for skill in &plan {
-                let name = skill.to_string();
-                let id = names.iter().position(|n| *n == name).ok_or_else(|| format!("no skill {name:?}"))?;
-                planned.push((id as u32, name));
+                let id = skill_id(&self.names, skill).ok_or_else(|| format!("no skill {skill}"))?;
+                planned.push((id, skill.to_string()));
             }
             for (id, _) in &planned {
                 self.env.step(&Action::Skill { id: *id }).map_err(|e| e.to_string())?;
@@ -78,16 +79,10 @@ pub fn plan_object(plan: &[PlannedSkill]) -> Value {
 pub fn render_plan(plan: &[PlannedSkill], shape: ReplyShape) -> (Value, &'static str) {
     let object = plan_object(plan);
     let thought = format!("{} skills to run next.", plan.len());
-    let call =
-        json!({"id": "call_0", "type": "function", "function": {"name": "plan", "arguments": object.to_string()}});
     match shape {
-        ReplyShape::ToolCalls => {
-            (json!({"role": "assistant", "content": null, "reasoning": thought, "tool_calls": [call]}), "tool_calls")
+        ReplyShape::ToolCalls | ReplyShape::ReasoningContent => {
+            crate::tool_call_message("plan", &object, &thought, shape)
         }
-        ReplyShape::ReasoningContent => (
-            json!({"role": "assistant", "content": "", "reasoning_content": thought, "tool_calls": [call]}),
-            "tool_calls",
-        ),
         ReplyShape::FencedJson | ReplyShape::Hermes => {
             let text = format!("<think>{thought}</think>\nMy plan:\n```json\n{object:#}\n```");
             (json!({"role": "assistant", "content": text}), "stop")

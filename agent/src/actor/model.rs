@@ -17,7 +17,7 @@ use crate::parse::parse_plan;
 use crate::parse::{ParseRules, ReplyErrorKind, parse_reply_with};
 use crate::prompt::{ObservationMode, PastStep, PromptConfig, Turn, build_messages};
 use crate::skill_prompt::{SkillTurn, plan_format, skill_messages, skill_turn_text};
-use praxis_envs::house::skills::{Skill, skills_for_scene};
+use praxis_envs::house::skills::skill_names;
 use praxis_episodes::Interface;
 
 /// How a model is asked and its replies are used.
@@ -126,7 +126,7 @@ impl<C: ModelClient> Actor for ModelActor<C> {
             reply_error: None,
             unusable_in_a_row: 0,
             skills: (episode.interface == Interface::Skills).then(|| {
-                let names: Vec<String> = skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect();
+                let names = skill_names(&episode.scene);
                 SkillState { format: plan_format(names.len()), names, history: Vec::new() }
             }),
         }

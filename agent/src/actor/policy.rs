@@ -3,7 +3,7 @@
 //! id a turn.
 
 use praxis_envs::house::skill_oracle::SkillOracle;
-use praxis_envs::house::skills::{Skill, skills_for_scene};
+use praxis_envs::house::skills::{skill_id, skill_names};
 use praxis_envs::house::{OraclePolicy, RandomPolicy, RandomSkills};
 use praxis_envs::{Action, ActionLimits, Policy, Predicate};
 use praxis_episodes::{Episode, Interface};
@@ -52,7 +52,7 @@ impl Actor for PolicyActor {
 
     fn start(&self, episode: &Episode, seed: u64) -> PolicyEpisode {
         if episode.interface == Interface::Skills {
-            let names: Vec<String> = skills_for_scene(&episode.scene).iter().map(Skill::to_string).collect();
+            let names = skill_names(&episode.scene);
             return PolicyEpisode::Skills(Box::new(match self.kind {
                 PolicyKind::Oracle => {
                     let goal = episode.goal.clone().unwrap_or(Predicate::All(Vec::new()));
@@ -112,12 +112,8 @@ impl EpisodeActor for PolicyEpisode {
                 SkillPolicy::Random(r) => vec![Action::Skill { id: r.next_skill() }],
                 SkillPolicy::Oracle { oracle, names } => {
                     let plan = oracle.next_plan(view.world);
-                    let ids: Option<Vec<Action>> = plan
-                        .iter()
-                        .map(|s| {
-                            names.iter().position(|n| *n == s.to_string()).map(|id| Action::Skill { id: id as u32 })
-                        })
-                        .collect();
+                    let ids: Option<Vec<Action>> =
+                        plan.iter().map(|s| skill_id(names, s).map(|id| Action::Skill { id })).collect();
                     // A skill not in the list would be the oracle's bug: the plan is then empty and the episode ends.
                     ids.unwrap_or_default()
                 }

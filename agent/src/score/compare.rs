@@ -253,7 +253,7 @@ pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
 /// the discordant counts and p (SR is B: the goal reached, no report). `None` for any other pack.
 fn suite_comparison(c: &Comparison) -> Option<String> {
     use praxis_episodes::Family;
-    if c.families.is_empty() || !c.families.keys().all(|k| Family::parse(k).is_some_and(Family::is_eb_subset)) {
+    if !super::is_skill_suite(c.families.keys()) {
         return None;
     }
     let mut out = String::from("| subset       | pairs |   SR1 |   SR2 |    ΔSR | 1/2 only |       p |\n");

@@ -21,6 +21,14 @@ use serde::{Deserialize, Serialize};
 pub use aggregate::{FamilyStats, Rate, ScoredEpisode, Summary, aggregate, wilson_95};
 pub use table::summary_table;
 
+/// Whether a run's family codes are all EmbodiedBench subsets (a skill-suite run, which gets the seed's tables);
+/// false for no families.
+pub(crate) fn is_skill_suite<'a>(codes: impl IntoIterator<Item = &'a String>) -> bool {
+    let mut codes = codes.into_iter().peekable();
+    codes.peek().is_some()
+        && codes.all(|k| praxis_episodes::Family::parse(k).is_some_and(praxis_episodes::Family::is_eb_subset))
+}
+
 /// The one outcome class of an episode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -68,9 +68,7 @@ pub fn summary_table(summary: &Summary) -> String {
 /// progress, skills, planner calls and invalid actions. `None` for any other run.
 pub fn suite_table(summary: &Summary) -> Option<String> {
     use praxis_episodes::Family;
-    if summary.families.is_empty()
-        || !summary.families.keys().all(|k| Family::parse(k).is_some_and(Family::is_eb_subset))
-    {
+    if !super::is_skill_suite(summary.families.keys()) {
         return None;
     }
     let mut columns: Vec<(&str, &FamilyStats)> = vec![("Avg", &summary.overall)];

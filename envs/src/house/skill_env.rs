@@ -36,11 +36,6 @@ impl<E: Env> SkillEnv<E> {
     pub fn new(inner: E, limits: ActionLimits) -> Self {
         Self { inner, limits, episode: None }
     }
-
-    /// The episode's numbered skill list (empty before a reset).
-    pub fn skills(&self) -> &[Skill] {
-        self.episode.as_ref().map_or(&[], |e| &e.skills)
-    }
 }
 
 impl<E: Env> Env for SkillEnv<E> {

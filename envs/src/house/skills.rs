@@ -113,6 +113,17 @@ pub fn skills_for_scene(scene: &Scene) -> Vec<Skill> {
     out
 }
 
+/// The episode's list as the model is shown it: each skill's name, indexed by id.
+pub fn skill_names(scene: &Scene) -> Vec<String> {
+    skills_for_scene(scene).iter().map(Skill::to_string).collect()
+}
+
+/// The id of `skill` in a list of names (`None` when the list has no such skill).
+pub fn skill_id(names: &[String], skill: &Skill) -> Option<u32> {
+    let name = skill.to_string();
+    names.iter().position(|n| *n == name).map(|i| i as u32)
+}
+
 /// The object a skill's instance names: the `instance`-th object of the category in id order (`None` and 1: the
 /// first), or `None` when the scene has no such instance.
 pub fn instance_id<'a>(scene: &'a Scene, category: &str, instance: Option<usize>) -> Option<&'a str> {
@@ -171,7 +182,7 @@ mod tests {
     fn a_scene_adds_its_extra_instances_after_the_fixed_part() {
         let scene =
             scene_with(&[("cabinet_2", "cabinet"), ("cabinet_1", "cabinet"), ("mug_1", "mug"), ("mug_7", "mug")]);
-        let all: Vec<String> = skills_for_scene(&scene).iter().map(Skill::to_string).collect();
+        let all = skill_names(&scene);
         let fixed = fixed_skills().len();
         assert_eq!(
             all[fixed..],

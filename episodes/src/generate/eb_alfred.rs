@@ -13,7 +13,7 @@ use praxis_envs::house::catalogue::{COLOURS, category};
 use praxis_envs::house::generate::random_start;
 use praxis_envs::house::physics::{enclosed, placement};
 use praxis_envs::house::skill_oracle::SkillOracle;
-use praxis_envs::house::skills::Skill;
+use praxis_envs::house::skills::{skill_id, skill_names};
 use praxis_envs::house::{Facing, HouseConfig, HouseWorld, Scene, SceneObject, SkillEnv, Support, generate_scene};
 use praxis_envs::{Action, ActionLimits, Env, ExpectedReport, Predicate, ReportStatus, Task, WorldState};
 use rand::seq::IndexedRandom;
@@ -410,7 +410,7 @@ fn add_on(scene: &mut Scene, cat: &str, host: &str, inside: bool, rng: &mut ChaC
 
 /// Runs the skill oracle on `scene` towards `goal` under the suite's budgets on the built-in world; the skills it
 /// took when it reached the goal (which must not hold at the start).
-pub fn run_skill_oracle(scene: &Scene, goal: &Predicate) -> Option<u32> {
+fn run_skill_oracle(scene: &Scene, goal: &Predicate) -> Option<u32> {
     let (reached, skills, _) = play(scene, goal, goal)?;
     reached.then_some(skills)
 }
@@ -421,7 +421,7 @@ fn play(scene: &Scene, plan_for: &Predicate, judge: &Predicate) -> Option<(bool,
     let task = Task { id: "draft".into(), instruction: String::new(), scene: serde_json::to_value(scene).ok()? };
     let mut env = SkillEnv::new(HouseWorld::new(HouseConfig::default()), ActionLimits::default());
     env.reset(&task, 0).ok()?;
-    let names: Vec<String> = env.skills().iter().map(Skill::to_string).collect();
+    let names = skill_names(scene);
     let mut oracle = SkillOracle::new(scene.clone(), plan_for.clone());
     let mut world = env.world_state().ok()?;
     if judge.eval(&world).ok()? {
@@ -437,7 +437,7 @@ fn play(scene: &Scene, plan_for: &Predicate, judge: &Predicate) -> Option<(bool,
             if skills >= SKILL_BUDGET {
                 break 'turns;
             }
-            let id = names.iter().position(|n| *n == skill.to_string())? as u32;
+            let id = skill_id(&names, &skill)?;
             let step = env.step(&Action::Skill { id }).ok()?;
             skills += 1;
             world = env.world_state().ok()?;

@@ -9,7 +9,7 @@ mod eb_phrasing;
 mod families;
 mod phrasing;
 
-pub use eb_alfred::{generate_eb_alfred, generate_eb_episode, run_skill_oracle};
+pub use eb_alfred::{generate_eb_alfred, generate_eb_episode};
 
 use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
 use praxis_envs::{ActionLimits, ExpectedReport, Predicate, ReportStatus, rollout};
