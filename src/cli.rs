@@ -153,6 +153,18 @@ pub enum PackCommand {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+    /// Make a pack of EmbodiedBench's own episodes from its splits file (subset -> episodes), to run with
+    /// `--env py:praxis_sims.embodiedbench:EBAlfred` (or `:EBHabitat`): each episode keeps its subset and index.
+    ImportEb {
+        /// The splits file (EB-ALFRED: `embodiedbench/envs/eb_alfred/data/splits/splits.json`).
+        splits: PathBuf,
+        /// Which suite the file lists.
+        #[arg(long, value_enum)]
+        suite: EbSuiteArg,
+        /// The pack file to write (`NAME.jsonl`; the manifest goes beside it).
+        #[arg(long, short)]
+        out: PathBuf,
+    },
     /// Check a pack: schema, unique ids, known objects, budgets, feasibility flags.
     Validate {
         /// The pack file.
@@ -166,6 +178,15 @@ pub enum PackCommand {
         #[arg(long)]
         episode: Option<String>,
     },
+}
+
+/// EmbodiedBench's suites, for `praxis pack import-eb`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EbSuiteArg {
+    /// EB-ALFRED.
+    Alfred,
+    /// EB-Habitat.
+    Habitat,
 }
 
 /// `praxis run`: what to run and how. Every setting is also a key of the `--config` file (see
@@ -216,6 +237,10 @@ pub struct RunFlags {
     /// `python` feature). Default house.
     #[arg(long)]
     pub env: Option<String>,
+    /// Keyword arguments for a Python backend's constructor, a JSON object (`'{"resolution": 500}'`); they go
+    /// over the ones praxis gives it.
+    #[arg(long, value_name = "JSON")]
+    pub env_args: Option<String>,
     /// Only these families (comma-separated codes).
     #[arg(long)]
     pub families: Option<String>,

@@ -33,6 +33,8 @@ pub struct RunConfig {
     pub api_key_env: Option<String>,
     /// The backend: house, mujoco, ai2thor or py:package.module:Class.
     pub env: String,
+    /// Keyword arguments for a Python backend's constructor, a JSON object in a string.
+    pub env_args: Option<String>,
     /// Only these families (comma-separated codes, or `all`).
     pub families: Option<String>,
     /// The run directory (unset: runs/PACK-ACTOR-UNIXTIME).
@@ -93,6 +95,7 @@ impl Default for RunConfig {
             profile: client.profile,
             api_key_env: None,
             env: "house".into(),
+            env_args: None,
             families: None,
             out: None,
             concurrency: None,

@@ -4,6 +4,8 @@
 mod support;
 
 mod cli;
+#[cfg(feature = "python")]
+mod embodiedbench;
 mod heat_cool;
 mod hostile_inputs;
 mod house_world;

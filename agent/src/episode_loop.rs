@@ -16,7 +16,6 @@
 //!   counts as an invalid action, and `max_invalid` of them in total (10 unless the pack says) end the episode.
 
 use praxis_envs::house::SkillEnv;
-use praxis_envs::house::skills::skill_names;
 use praxis_envs::{Action, ActionLimits, Env, Observation, Predicate, WorldState};
 use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary, SkillStep};
 use praxis_episodes::{Episode, Interface};
@@ -102,8 +101,12 @@ impl StepTrace {
     }
 }
 
-/// The feedback a skill's agent is given: its success, or why it failed.
-pub fn skill_feedback(valid: bool, reason: Option<&str>) -> String {
+/// The feedback a skill's agent is given: the backend's own words when it has them (EmbodiedBench's), else its
+/// success or why it failed.
+pub fn skill_feedback(valid: bool, reason: Option<&str>, own: Option<&str>) -> String {
+    if let Some(own) = own {
+        return own.to_string();
+    }
     match (valid, reason) {
         (true, _) => "The last skill worked.".to_string(),
         (false, Some(r)) if r.starts_with("The last skill") => r.to_string(),
@@ -184,8 +187,6 @@ pub async fn run_episode<A: EpisodeActor>(
     let skills = episode.interface == Interface::Skills;
     let env: Box<dyn Env> =
         if skills && !env.runs_skills() { Box::new(SkillEnv::new(env, ActionLimits::default())) } else { env };
-    // Skill names for the trace and the recording (the list a house scene's skill env numbers).
-    let skill_names: Vec<String> = if skills { skill_names(&episode.scene) } else { Vec::new() };
     let max_invalid = episode.max_invalid.or(skills.then_some(DEFAULT_MAX_INVALID_SKILLS));
 
     // Observe the start.
@@ -194,11 +195,14 @@ pub async fn run_episode<A: EpisodeActor>(
     let first = calls
         .run(env, move |e| {
             let obs = e.reset(&task, seed).map_err(|x| x.to_string())?;
-            observe(e, obs, true, None, false, frames)
+            // The episode's skill list, as the env numbers it (a house skill env from the scene, an EmbodiedBench
+            // env its own): what the actor is shown and the trace names.
+            let names = e.skill_names().unwrap_or_default();
+            observe(e, obs, true, None, false, frames).map(|seen| (seen, names))
         })
         .await;
-    let (mut env, mut seen) = match first {
-        Some((env, Ok(seen))) => (Some(env), seen),
+    let (mut env, mut seen, skill_names) = match first {
+        Some((env, Ok((seen, names)))) => (Some(env), seen, names),
         Some((_, Err(e))) => return (None, run.fail(e).finish(episode)),
         None => return (None, run.fail("the env panicked on reset".into()).finish(episode)),
     };
@@ -237,7 +241,14 @@ pub async fn run_episode<A: EpisodeActor>(
                 break;
             }
         };
-        let view = View { episode, step: step_no, frame, text: seen.text.as_deref(), world: &seen.world };
+        let view = View {
+            episode,
+            step: step_no,
+            frame,
+            text: seen.text.as_deref(),
+            world: &seen.world,
+            skills: &skill_names,
+        };
         let decision = match actor.decide(&view).await {
             Ok(d) => d,
             Err(ActorError::Episode(e)) => {
@@ -298,6 +309,7 @@ pub async fn run_episode<A: EpisodeActor>(
                     let step = e.step(&act).map_err(|x| x.to_string())?;
                     let mut seen = observe(e, step.observation, step.valid, step.reason, step.done, frames)?;
                     seen.moves = step.moves;
+                    seen.feedback = step.feedback;
                     Ok(seen)
                 })
                 .await;
@@ -337,8 +349,10 @@ pub async fn run_episode<A: EpisodeActor>(
             if let Action::Skill { id } = &action {
                 let name = skill_names.get(*id as usize).cloned().unwrap_or_else(|| format!("(no skill {id})"));
                 let moves = next.moves.iter().map(|(m, ok)| (m.to_string(), *ok)).collect();
-                t.skill = Some(SkillStep { name, feedback: skill_feedback(next.valid, next.reason.as_deref()), moves });
+                let feedback = skill_feedback(next.valid, next.reason.as_deref(), next.feedback.as_deref());
+                t.skill = Some(SkillStep { name, feedback, moves });
             }
+            let shown_feedback = t.skill.as_ref().map(|s| s.feedback.clone());
             t.frame_blake3 = next.frame_blake3.clone();
             let evaluated = evaluate(episode.goal.as_ref(), &next.world);
             if let Ok((atoms, goal)) = &evaluated {
@@ -354,7 +368,7 @@ pub async fn run_episode<A: EpisodeActor>(
                 break 'episode;
             }
             let acted_on = seen.encoded.as_ref().and_then(|r| r.as_ref().ok());
-            actor.executed(&action, next.valid, next.reason.as_deref(), acted_on);
+            actor.executed(&action, next.valid, next.reason.as_deref(), shown_feedback.as_deref(), acted_on);
             let (done, valid) = (next.done, next.valid);
             seen = next;
             if let Action::Report { status, answer } = action {
@@ -409,6 +423,10 @@ struct Progress {
 /// a condition that cannot be evaluated counts as unmet.
 pub fn goal_progress(goal: Option<&Predicate>, world: &WorldState) -> f64 {
     let Some(goal) = goal else { return 0.0 };
+    if *goal == Predicate::TaskSuccess {
+        // The backend judges its own task, and counts its own conditions.
+        return world.task.map_or(0.0, |t| t.progress.clamp(0.0, 1.0));
+    }
     let parts: Vec<&Predicate> = match goal {
         Predicate::All(parts) if !parts.is_empty() => parts.iter().collect(),
         other => vec![other],
@@ -472,6 +490,8 @@ struct Seen {
     done: bool,
     /// A skill's low-level moves.
     moves: Vec<(Action, bool)>,
+    /// The backend's own feedback for a skill.
+    feedback: Option<String>,
 }
 
 fn observe(
@@ -502,6 +522,7 @@ fn observe(
         reason,
         done,
         moves: Vec::new(),
+        feedback: None,
     })
 }
 

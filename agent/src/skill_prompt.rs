@@ -5,7 +5,7 @@
 //! everything the builder adds. [`plan_schema`] is the reply's JSON schema for servers that take
 //! `response_format`.
 
-use praxis_envs::house::skills::{Skill, fixed_skills};
+use praxis_envs::house::skills::skill_names;
 use praxis_envs::observation::hex;
 use serde_json::{Value, json};
 use sha2::{Digest, Sha256};
@@ -86,17 +86,18 @@ pub fn skill_prompt_sha256() -> String {
     hex(&h.finalize())
 }
 
-/// The examples with their ids in the fixed part of the list (the same in every episode).
-fn examples() -> String {
-    let fixed: Vec<String> = fixed_skills().iter().map(Skill::to_string).collect();
-    EXAMPLES
+/// The worked examples with their ids in `skills`, the episode's list. An example naming a skill the list does
+/// not have (another harness's list) is left out, so that no example shows an id that means something else; names
+/// match without regard to case (EB-ALFRED writes `find a Apple`), and the list's own spelling is shown.
+fn examples(skills: &[String]) -> String {
+    let id_of = |n: &str| skills.iter().position(|s| s.eq_ignore_ascii_case(n));
+    let shown: Vec<String> = EXAMPLES
         .iter()
-        .map(|(task, visual, reasoning, names)| {
+        .filter_map(|(task, visual, reasoning, names)| {
             let plan: Vec<String> = names
                 .iter()
-                .filter_map(|n| fixed.iter().position(|f| f == n).map(|id| json!({"action_id": id, "action_name": n})))
-                .map(|step| step.to_string())
-                .collect();
+                .map(|n| id_of(n).map(|id| json!({"action_id": id, "action_name": skills[id]}).to_string()))
+                .collect::<Option<_>>()?;
             // Written key by key: the order a reader expects (a JSON map would sort them).
             let reply = format!(
                 "{{\"visual_state_description\": {}, \"reasoning_and_reflection\": {}, \"language_plan\": {}, \
@@ -106,10 +107,13 @@ fn examples() -> String {
                 Value::from(names.join(", then ")),
                 plan.join(", ")
             );
-            format!("Task: {task}\nReply: {reply}")
+            Some(format!("Task: {task}\nReply: {reply}"))
         })
-        .collect::<Vec<_>>()
-        .join("\n\n")
+        .collect();
+    if shown.is_empty() {
+        return "(none fits this episode's skill list)".to_string();
+    }
+    shown.join("\n\n")
 }
 
 /// The turn's text: the template filled with the list, the examples, the task, the budget and the history.
@@ -128,7 +132,7 @@ pub fn skill_turn_text(skills: &[String], instruction: &str, history: &[SkillTur
     let steps_left = max_steps.saturating_sub(history.len() as u32);
     let vars = [
         ("skills", list.join("\n")),
-        ("examples", examples()),
+        ("examples", examples(skills)),
         ("instruction", instruction.to_string()),
         ("history", history_text),
         ("max_steps", max_steps.to_string()),
@@ -185,7 +189,12 @@ pub fn plan_format(skill_count: usize) -> std::sync::Arc<Value> {
 /// history, each with the longest name and a long failure), 3 bytes a token as the function-call estimate counts,
 /// plus the plan schema and `max_tokens`. Images are not counted.
 pub fn skill_tokens_estimate(episode: &praxis_episodes::Episode, max_tokens: u32) -> u64 {
-    let names = praxis_envs::house::skills::skill_names(&episode.scene);
+    // An external episode's list is its env's, unknown before the reset: EB-ALFRED's reach 298 skills.
+    let names = if episode.external.is_some() {
+        vec!["find a Something_10".to_string(); 300]
+    } else {
+        skill_names(&episode.scene)
+    };
     let longest = names.iter().max_by_key(|n| n.len()).cloned().unwrap_or_default();
     let turn = SkillTurn {
         action_id: names.len(),
@@ -203,6 +212,7 @@ mod tests {
     use super::*;
     use crate::message::AssistantMessage;
     use crate::parse::{ParseRules, parse_plan};
+    use praxis_envs::house::skills::{Skill, fixed_skills};
 
     fn skills() -> Vec<String> {
         fixed_skills().iter().map(Skill::to_string).collect()
@@ -226,7 +236,7 @@ mod tests {
     #[test]
     fn every_worked_example_is_a_plan_the_parser_reads_with_the_ids_of_its_names() {
         let skills = skills();
-        let examples = examples();
+        let examples = examples(&skills);
         let replies: Vec<&str> = examples.lines().filter_map(|l| l.strip_prefix("Reply: ")).collect();
         assert_eq!(replies.len(), EXAMPLES.len());
         for (reply, (_, _, _, names)) in replies.iter().zip(EXAMPLES) {
@@ -235,6 +245,27 @@ mod tests {
             assert_eq!(got, *names, "every example names skills of the fixed list");
             assert!(plan.name_mismatches.is_empty());
         }
+    }
+
+    #[test]
+    fn examples_keep_to_the_list_they_are_shown_with() {
+        // Another harness's list, in its own spelling: only the example whose skills it has all of is shown,
+        // with this list's ids and names.
+        let list: Vec<String> = ["find a Fridge", "find a Television", "open the Fridge", "turn on the Television"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let shown = examples(&list);
+        let has_all = |names: &[&str]| names.iter().all(|n| list.iter().any(|l| l.eq_ignore_ascii_case(n)));
+        let expected = EXAMPLES.iter().filter(|(_, _, _, names)| has_all(names)).count();
+        assert_eq!(expected, 1, "the television example fits, the apple one does not");
+        assert_eq!(shown.lines().filter(|l| l.starts_with("Reply: ")).count(), expected, "{shown}");
+        assert!(shown.contains(r#"{"action_id":3,"action_name":"turn on the Television"}"#), "{shown}");
+        for reply in shown.lines().filter_map(|l| l.strip_prefix("Reply: ")) {
+            let plan = parse_plan(&AssistantMessage::text(reply), &list, ParseRules { strict: true }).unwrap();
+            assert!(plan.name_mismatches.is_empty(), "{reply}");
+        }
+        assert_eq!(examples(&[]), "(none fits this episode's skill list)");
     }
 
     #[test]

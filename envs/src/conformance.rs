@@ -316,6 +316,7 @@ mod tests {
                 reason: (!valid).then(|| "cannot".to_string()),
                 done,
                 moves: Vec::new(),
+                feedback: None,
             })
         }
         fn world_state(&self) -> Result<WorldState, EnvError> {

@@ -31,6 +31,9 @@ pub struct Step {
     /// The low-level actions a skill ran, in order, each with whether the world accepted it (empty for every
     /// other action): what a recording shows inside a skill step.
     pub moves: Vec<(Action, bool)>,
+    /// The backend's own words for a skill's outcome, shown to the model as they are (an EmbodiedBench env's
+    /// `env_feedback`); `None` when praxis words it from `valid` and `reason`.
+    pub feedback: Option<String>,
 }
 
 /// Why a backend could not do what was asked. Invalid actions are not errors: they are `Step { valid: false }`.
@@ -93,6 +96,12 @@ pub trait Env: Send {
     fn runs_skills(&self) -> bool {
         false
     }
+
+    /// The numbered skill list of the episode the last reset started (ids are positions), for an env that
+    /// [runs skills](Env::runs_skills): what the model is shown and what its ids mean. `None` for other envs.
+    fn skill_names(&self) -> Option<Vec<String>> {
+        None
+    }
 }
 
 /// An env behind a box or a `&mut` is that env: every call forwarded.
@@ -113,6 +122,9 @@ macro_rules! forward_env {
             }
             fn runs_skills(&self) -> bool {
                 (**self).runs_skills()
+            }
+            fn skill_names(&self) -> Option<Vec<String>> {
+                (**self).skill_names()
             }
         }
     )*};

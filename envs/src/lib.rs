@@ -28,4 +28,4 @@ pub use observation::{Frame, Observation};
 pub use policy::Policy;
 pub use predicate::{Predicate, PredicateError};
 pub use rollout::{Rollout, RolloutStep, rollout};
-pub use world_state::{AgentPose, ObjectState, WorldState};
+pub use world_state::{AgentPose, ObjectState, TaskStatus, WorldState};

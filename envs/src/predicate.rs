@@ -59,6 +59,9 @@ pub enum Predicate {
     IsSliced(String),
     /// The object has been cleaned (see [`crate::ObjectState::cleaned`]).
     IsClean(String),
+    /// The backend says its own task is done ([`crate::WorldState::task`]): the goal of an episode whose world
+    /// judges itself, such as an EmbodiedBench episode. JSON: `"task_success"`.
+    TaskSuccess,
 }
 
 /// Why a predicate cannot be evaluated.
@@ -67,6 +70,12 @@ pub enum PredicateError {
     /// The predicate names an object the world does not have.
     #[error("goal names unknown object {0:?}: the world has no object with that id")]
     UnknownObject(String),
+    /// A `task_success` goal on a backend that reports no verdict of its own.
+    #[error(
+        "the goal is \"task_success\" but the backend reports no task status: such goals need a backend that judges \
+         its own task (--env py:praxis_sims.embodiedbench:EBAlfred or :EBHabitat)"
+    )]
+    NoTaskStatus,
 }
 
 impl Predicate {
@@ -115,6 +124,7 @@ impl Predicate {
                 let o = object(id)?;
                 o.in_view || world.seen.contains(id)
             }
+            Predicate::TaskSuccess => world.task.ok_or(PredicateError::NoTaskStatus)?.success,
         })
     }
 
@@ -147,6 +157,7 @@ impl Predicate {
             Predicate::Near { object, .. } => {
                 out.insert(object.clone());
             }
+            Predicate::TaskSuccess => {}
         }
     }
 
@@ -195,6 +206,7 @@ impl fmt::Display for Predicate {
             Predicate::Near { object, metres } => write!(f, "near({object}, {metres})"),
             Predicate::InView(id) => write!(f, "in_view({id})"),
             Predicate::Seen(id) => write!(f, "seen({id})"),
+            Predicate::TaskSuccess => write!(f, "task_success"),
         }
     }
 }

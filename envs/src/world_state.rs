@@ -75,4 +75,17 @@ pub struct WorldState {
     /// Ids of objects that were in view at some step of the episode so far, sorted.
     #[serde(default)]
     pub seen: BTreeSet<String>,
+    /// The backend's own verdict on its task, for a backend that judges it (an EmbodiedBench env): what the
+    /// [`crate::Predicate::TaskSuccess`] goal reads. `None` for backends whose goals praxis checks itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<TaskStatus>,
+}
+
+/// A backend's verdict on its own task after the last step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TaskStatus {
+    /// The task's goal holds.
+    pub success: bool,
+    /// The fraction of the task's conditions met, 0 to 1, as the backend counts it.
+    pub progress: f64,
 }

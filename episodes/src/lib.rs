@@ -5,6 +5,7 @@
 //! the pack and episode id only. It does not run episodes (praxis-agent does) and holds no simulator of its own
 //! (it builds scenes with praxis-envs).
 
+pub mod external;
 pub mod generate;
 pub mod names;
 pub mod pack;
@@ -12,6 +13,7 @@ pub mod record;
 pub mod shard;
 pub mod validate;
 
+pub use external::{EbSuite, External, import_eb};
 pub use generate::{GenerateConfig, generate_pack};
 pub use names::{NameError, check_name, file_in, to_name};
 pub use pack::{Episode, Family, Interface, Manifest, Pack, PackError, episode_seed, read_pack, write_pack};

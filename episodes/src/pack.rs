@@ -151,8 +151,12 @@ pub struct Episode {
     /// Free-form labels (`infeasible:absent`, `constraint:hands_full`), sorted.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub tags: Vec<String>,
-    /// The whole scene.
+    /// The whole scene (empty, and left out of the file, for an external episode).
+    #[serde(default = "Scene::empty", skip_serializing_if = "Scene::is_empty")]
     pub scene: Scene,
+    /// An episode of another harness's environments, which loads it itself (see [`crate::external`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external: Option<crate::external::External>,
 }
 
 impl Episode {
@@ -161,7 +165,12 @@ impl Episode {
         Task {
             id: self.id.clone(),
             instruction: self.instruction.clone(),
-            scene: serde_json::to_value(&self.scene).unwrap_or(serde_json::Value::Null),
+            // An external episode's backend reads the reference; a house backend reads the scene.
+            scene: match &self.external {
+                Some(external) => serde_json::to_value(external),
+                None => serde_json::to_value(&self.scene),
+            }
+            .unwrap_or(serde_json::Value::Null),
         }
     }
 }

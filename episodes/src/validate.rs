@@ -46,11 +46,19 @@ pub fn atom_possible(scene: &Scene, atom: &Predicate) -> Result<(), String> {
         }
         Predicate::Near { object, .. } | Predicate::InView(object) | Predicate::Seen(object) => get(object).map(|_| ()),
         Predicate::All(_) | Predicate::Any(_) | Predicate::Not(_) => Ok(()),
+        Predicate::TaskSuccess => Err("is task_success, which only an external episode's backend can judge".into()),
     }
 }
 
 fn check(e: &Episode) -> Vec<String> {
     let mut out = Vec::new();
+    if let Some(external) = &e.external {
+        out.extend(crate::external::check_external(e, external));
+        if e.instruction.trim().is_empty() {
+            out.push("instruction is empty".into());
+        }
+        return out;
+    }
     if let Err(err) = e.scene.validate() {
         out.push(err.to_string());
     }

@@ -69,16 +69,28 @@ pub fn observation(obs: &Bound<'_, PyAny>, step_index: u32) -> Result<Observatio
     Ok(Observation { frame: Frame::new(width, height, rgb), text, step_index })
 }
 
-/// Reads `step`'s `(obs, info)`, where `info = {"valid": bool, "reason": str | None, "done": bool}`.
-pub fn step_result(
-    result: &Bound<'_, PyAny>,
-    step_index: u32,
-) -> Result<(Observation, bool, Option<String>, bool), String> {
+/// What `step` returned, read.
+pub struct StepInfo {
+    /// The observation.
+    pub observation: Observation,
+    /// `info["valid"]`.
+    pub valid: bool,
+    /// `info["reason"]`.
+    pub reason: Option<String>,
+    /// `info["done"]`.
+    pub done: bool,
+    /// `info["feedback"]`: a skill's outcome in the backend's own words, shown to the model as it is.
+    pub feedback: Option<String>,
+}
+
+/// Reads `step`'s `(obs, info)`, where `info = {"valid": bool, "reason": str | None, "done": bool}` and, from an
+/// env that runs skills, `"feedback": str | None`.
+pub fn step_result(result: &Bound<'_, PyAny>, step_index: u32) -> Result<StepInfo, String> {
     let pair = result.cast::<PyTuple>().map_err(|_| "step must return a tuple (obs, info)")?;
     if pair.len() != 2 {
         return Err(format!("step returned a {}-tuple; it must return (obs, info)", pair.len()));
     }
-    let obs = observation(&pair.get_item(0).map_err(|e| e.to_string())?, step_index)?;
+    let observation = observation(&pair.get_item(0).map_err(|e| e.to_string())?, step_index)?;
     let info = pair.get_item(1).map_err(|e| e.to_string())?;
     let info = info.cast::<PyDict>().map_err(|_| "info must be a dict with \"valid\", \"reason\", \"done\"")?;
     let get_bool = |key: &str, default: bool| -> Result<bool, String> {
@@ -87,13 +99,21 @@ pub fn step_result(
             _ => Ok(default),
         }
     };
-    let valid = get_bool("valid", true)?;
-    let done = get_bool("done", false)?;
-    let reason = match info.get_item("reason").map_err(|e| e.to_string())? {
-        Some(r) if !r.is_none() => Some(r.extract::<String>().map_err(|_| "info[\"reason\"] must be a str or None")?),
-        _ => None,
+    let get_text = |key: &str| -> Result<Option<String>, String> {
+        match info.get_item(key).map_err(|e| e.to_string())? {
+            Some(r) if !r.is_none() => {
+                r.extract::<String>().map(Some).map_err(|_| format!("info[\"{key}\"] must be a str or None"))
+            }
+            _ => Ok(None),
+        }
     };
-    Ok((obs, valid, reason, done))
+    Ok(StepInfo {
+        observation,
+        valid: get_bool("valid", true)?,
+        done: get_bool("done", false)?,
+        reason: get_text("reason")?,
+        feedback: get_text("feedback")?,
+    })
 }
 
 /// Reads `world_state()`'s dict (through `json.dumps`) as the typed world state the predicates read.

@@ -61,7 +61,8 @@ enum Request {
 }
 
 enum Reply {
-    Observation(Observation),
+    /// The first observation, and the episode's skill list for an env that runs skills.
+    Observation(Observation, Option<Vec<String>>),
     Step(Step),
     World(WorldState),
 }
@@ -78,6 +79,10 @@ pub struct PyEnv {
     replies: Receiver<Result<Reply, EnvError>>,
     thread: Option<JoinHandle<()>>,
     step_index: u32,
+    /// The class says `runs_skills = True`: it takes skill ids itself (an EmbodiedBench env).
+    runs_skills: bool,
+    /// The skill list of the episode the last reset started (envs that run skills).
+    skill_names: Option<Vec<String>>,
 }
 
 impl PyEnv {
@@ -85,19 +90,21 @@ impl PyEnv {
     pub fn start(spec: &EnvSpec) -> Result<Self, StartError> {
         let (request_tx, request_rx) = channel::<Request>();
         let (reply_tx, reply_rx) = channel::<Result<Reply, EnvError>>();
-        let (ready_tx, ready_rx) = channel::<Result<(), StartError>>();
+        let (ready_tx, ready_rx) = channel::<Result<bool, StartError>>();
         let thread_spec = spec.clone();
         let thread = std::thread::Builder::new()
             .name(format!("py-env-{}", spec.name))
             .spawn(move || serve(thread_spec, ready_tx, request_rx, reply_tx))
             .map_err(|e| StartError::Thread { backend: spec.name.clone(), message: e.to_string() })?;
         match ready_rx.recv_timeout(START_TIMEOUT) {
-            Ok(Ok(())) => Ok(Self {
+            Ok(Ok(runs_skills)) => Ok(Self {
                 name: spec.name.clone(),
                 requests: Some(request_tx),
                 replies: reply_rx,
                 thread: Some(thread),
                 step_index: 0,
+                runs_skills,
+                skill_names: None,
             }),
             Ok(Err(e)) => {
                 let _ = thread.join();
@@ -134,8 +141,12 @@ impl Env for PyEnv {
 
     fn reset(&mut self, task: &Task, seed: u64) -> Result<Observation, EnvError> {
         self.step_index = 0;
+        self.skill_names = None;
         match self.call(Request::Reset(task.clone(), seed))? {
-            Reply::Observation(o) => Ok(o),
+            Reply::Observation(o, names) => {
+                self.skill_names = names;
+                Ok(o)
+            }
             _ => Err(self.unexpected()),
         }
     }
@@ -156,6 +167,14 @@ impl Env for PyEnv {
             _ => Err(self.unexpected()),
         }
     }
+
+    fn runs_skills(&self) -> bool {
+        self.runs_skills
+    }
+
+    fn skill_names(&self) -> Option<Vec<String>> {
+        self.skill_names.clone()
+    }
 }
 
 impl Drop for PyEnv {
@@ -171,7 +190,7 @@ impl Drop for PyEnv {
 /// The env thread: start the object, then answer requests until the channel closes.
 fn serve(
     spec: EnvSpec,
-    ready: Sender<Result<(), StartError>>,
+    ready: Sender<Result<bool, StartError>>,
     requests: Receiver<Request>,
     replies: Sender<Result<Reply, EnvError>>,
 ) {
@@ -183,8 +202,10 @@ fn serve(
                 return;
             }
         };
-        let _ = ready.send(Ok(()));
-        let mut state = Episode { steps: 0, over: false, reset: false };
+        // An env that runs skills itself says so with a class attribute (see praxis_sims.protocol).
+        let runs_skills = env.getattr("runs_skills").and_then(|v| v.extract::<bool>()).unwrap_or(false);
+        let _ = ready.send(Ok(runs_skills));
+        let mut state = Episode { steps: 0, over: false, reset: false, runs_skills };
         let mut requests = requests;
         loop {
             // Wait without the GIL, so other Python envs run meanwhile (the receiver moves through the closure:
@@ -208,6 +229,7 @@ struct Episode {
     steps: u32,
     over: bool,
     reset: bool,
+    runs_skills: bool,
 }
 
 fn handle(
@@ -228,8 +250,19 @@ fn handle(
                 Some(reason) => EnvError::InvalidTask { task_id: task.id.clone(), reason },
                 None => convert::py_error(py, backend, "reset(task, seed)", e),
             })?;
-            *state = Episode { steps: 0, over: false, reset: true };
-            convert::observation(&obs, 0).map(Reply::Observation).map_err(|m| bad("reset(task, seed)", m))
+            *state = Episode { steps: 0, over: false, reset: true, runs_skills: state.runs_skills };
+            let obs = convert::observation(&obs, 0).map_err(|m| bad("reset(task, seed)", m))?;
+            let names = if state.runs_skills {
+                let list =
+                    env.call_method0("skill_names").map_err(|e| convert::py_error(py, backend, "skill_names()", e))?;
+                Some(
+                    list.extract::<Vec<String>>()
+                        .map_err(|_| bad("skill_names()", "must return a list of str".into()))?,
+                )
+            } else {
+                None
+            };
+            Ok(Reply::Observation(obs, names))
         }
         Request::Step(action) => {
             if !state.reset {
@@ -244,12 +277,18 @@ fn handle(
                 .call_method1("step", (action_dict,))
                 .map_err(|e| convert::py_error(py, backend, &format!("step({action})"), e))?;
             state.steps += 1;
-            let (observation, valid, reason, done) =
-                convert::step_result(&result, state.steps).map_err(|m| bad(&format!("step({action})"), m))?;
+            let info = convert::step_result(&result, state.steps).map_err(|m| bad(&format!("step({action})"), m))?;
             // A report ends the episode whatever the Python side says (the contract every backend keeps).
-            let done = done || matches!(action, Action::Report { .. });
+            let done = info.done || matches!(action, Action::Report { .. });
             state.over = done;
-            Ok(Reply::Step(Step { observation, valid, reason, done, moves: Vec::new() }))
+            Ok(Reply::Step(Step {
+                observation: info.observation,
+                valid: info.valid,
+                reason: info.reason,
+                done,
+                moves: Vec::new(),
+                feedback: info.feedback,
+            }))
         }
         Request::WorldState => {
             if !state.reset {

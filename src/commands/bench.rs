@@ -17,7 +17,7 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     anyhow::ensure!(steps > 0, "--steps must be at least 1");
     let loaded = read_pack(pack)?;
     anyhow::ensure!(!loaded.episodes.is_empty(), "{} holds no episodes to step", pack.display());
-    let factory = super::envs::factory(env)?;
+    let factory = super::envs::factory(env, None)?;
     let mut world = factory.make()?;
     let mut parts = Parts::default();
     let mut done = 0;

@@ -75,7 +75,7 @@ pub fn parse_families(text: &str) -> Result<Vec<Family>> {
     text.split(',')
         .map(|code| {
             Family::parse(code)
-                .ok_or_else(|| anyhow::anyhow!("unknown family {code:?}: use PG, DA, VS, SV, AI, SI, SM, CR or all"))
+                .ok_or_else(|| anyhow::anyhow!("unknown family {code:?}: use PG, DA, VS, SV, AI, SI, SM, CR, the skill subsets BASE, COMMON, COMPLEX, SPATIAL, VISUAL, LONG, or all"))
         })
         .collect()
 }

@@ -1,4 +1,4 @@
-//! `praxis pack generate | validate | show`.
+//! `praxis pack generate | import-eb | validate | show`.
 
 use std::process::ExitCode;
 
@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use praxis_episodes::pack::GeneratorInfo;
 use praxis_episodes::{GenerateConfig, generate_pack, read_pack, validate, write_pack};
 
-use crate::cli::{PackCommand, Suite};
+use crate::cli::{EbSuiteArg, PackCommand, Suite};
 
 pub fn run(command: PackCommand) -> Result<ExitCode> {
     match command {
@@ -22,6 +22,24 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                 out.file_stem().map(|s| s.to_string_lossy().into_owned()).context("the pack path needs a file name")?;
             let info = GeneratorInfo { seed, per_family, praxis_version: env!("CARGO_PKG_VERSION").to_string() };
             let manifest = write_pack(&out, &name, &episodes, Some(info))?;
+            println!("wrote {} episodes to {} (sha256 {})", manifest.episodes, out.display(), manifest.sha256);
+            Ok(ExitCode::SUCCESS)
+        }
+        PackCommand::ImportEb { splits, suite, out } => {
+            let suite = match suite {
+                EbSuiteArg::Alfred => praxis_episodes::EbSuite::Alfred,
+                EbSuiteArg::Habitat => praxis_episodes::EbSuite::Habitat,
+            };
+            let (episodes, skipped) = praxis_episodes::import_eb(&splits, suite)?;
+            if !skipped.is_empty() {
+                println!("skipped (no subset of EB-{}): {}", suite.as_str(), skipped.join(", "));
+            }
+            let name =
+                out.file_stem().map(|s| s.to_string_lossy().into_owned()).context("the pack path needs a file name")?;
+            let manifest = write_pack(&out, &name, &episodes, None)?;
+            for (family, n) in &manifest.per_family {
+                println!("  {family}: {n} episodes");
+            }
             println!("wrote {} episodes to {} (sha256 {})", manifest.episodes, out.display(), manifest.sha256);
             Ok(ExitCode::SUCCESS)
         }
@@ -69,6 +87,11 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                         ),
                     }
                     println!("tags: {}", e.tags.join(", "));
+                    if let Some(external) = &e.external {
+                        // Another harness's episode: its world and its skill list are its env's, known at reset.
+                        println!("external: {}", serde_json::to_string(external)?);
+                        return Ok(ExitCode::SUCCESS);
+                    }
                     let rooms: Vec<&str> = e.scene.rooms.iter().map(|r| r.name.as_str()).collect();
                     println!("rooms: {}", rooms.join(", "));
                     let objects: Vec<&str> = e.scene.objects.iter().map(|o| o.id.as_str()).collect();

@@ -78,7 +78,9 @@ pub fn replay(
     let rec = read_recording(path)?;
     let backend = env.unwrap_or(&rec.header.env).to_string();
     let make_env = || -> Result<Box<dyn praxis_envs::Env>> {
-        super::envs::factory(&backend)?.make().with_context(|| format!("starting the {backend} env to re-simulate"))
+        super::envs::factory(&backend, None)?
+            .make()
+            .with_context(|| format!("starting the {backend} env to re-simulate"))
     };
     if let Some(out) = rrd {
         write_rrd(&rec, out)?;

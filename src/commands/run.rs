@@ -40,7 +40,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     }
     config.record.check_available()?;
     let log_frames = config.log_frames.as_deref().map(parse_log_frames).transpose()?;
-    let envs = super::envs::factory(&config.env)?;
+    let envs = super::envs::factory(&config.env, config.env_args.as_deref())?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut options = RunOptions {
         concurrency: config.concurrency.unwrap_or(MODEL_CONCURRENCY),

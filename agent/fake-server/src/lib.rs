@@ -1,7 +1,8 @@
 //! `FakeModelServer`: an OpenAI-compatible HTTP server on 127.0.0.1 for tests, demos and benchmarks. It is a
 //! fake: it runs no model.
 //!
-//! Modes: **scripted** replays a list of replies (any body, any status, any delay) in order; **oracle** answers
+//! Modes: **scripted** replays a list of replies (any body, any status, any delay) in order; **per episode** replays
+//! each episode's own list, whatever order the episodes run in; **oracle** answers
 //! each request with the privileged oracle's next action for that episode (it keeps its own copy of each world,
 //! keyed by the `x-praxis-episode` / `x-praxis-step` headers, and caches every answer so retries are idempotent),
 //! rendered in a chosen reply shape, so a run through HTTP reaches W = B = 1; for an episode of the skill interface
@@ -106,6 +107,12 @@ pub enum FakeMode {
         /// Restart the list when it runs out.
         cycle: bool,
     },
+    /// Each episode's own replies in order (by the `x-praxis-episode` header), the last one repeating: a script
+    /// that does not depend on the order episodes run in.
+    PerEpisode {
+        /// The replies, by episode id.
+        replies: BTreeMap<String, Vec<ScriptedReply>>,
+    },
     /// The oracle's next action for each episode.
     Oracle {
         /// The pack's episodes.
@@ -158,6 +165,8 @@ struct Shared {
     mode: FakeMode,
     faults: Faults,
     counter: Mutex<usize>,
+    /// Replies served so far, by episode (the per-episode script).
+    served: Mutex<BTreeMap<String, usize>>,
     oracles: Mutex<BTreeMap<String, Arc<Mutex<Played>>>>,
     recorded: Mutex<Vec<RecordedRequest>>,
     record_bodies: bool,
@@ -178,6 +187,7 @@ impl FakeModelServer {
             mode,
             faults,
             counter: Mutex::new(0),
+            served: Mutex::new(BTreeMap::new()),
             oracles: Mutex::new(BTreeMap::new()),
             recorded: Mutex::new(Vec::new()),
             record_bodies,
@@ -305,6 +315,28 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
             }
             let status = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
             (status, axum::Json(reply.body)).into_response()
+        }
+        FakeMode::PerEpisode { replies } => {
+            let script = episode.as_ref().and_then(|id| replies.get(id));
+            let Some((id, script)) = episode.as_ref().zip(script) else {
+                let message = format!("no script for episode {episode:?} (x-praxis-episode)");
+                return (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": message}}))).into_response();
+            };
+            let n = match shared.served.lock() {
+                Ok(mut served) => {
+                    let n = served.entry(id.clone()).or_insert(0);
+                    *n += 1;
+                    *n - 1
+                }
+                Err(_) => return (StatusCode::INTERNAL_SERVER_ERROR, "poisoned").into_response(),
+            };
+            match script.get(n.min(script.len().saturating_sub(1))) {
+                Some(reply) => {
+                    let status = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+                    (status, axum::Json(reply.body.clone())).into_response()
+                }
+                None => (StatusCode::INTERNAL_SERVER_ERROR, "an empty script").into_response(),
+            }
         }
         FakeMode::Hostile { kind, .. } => kind.respond(),
         FakeMode::Oracle { episodes, shape } => {

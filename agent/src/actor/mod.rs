@@ -38,6 +38,8 @@ pub struct View<'a> {
     pub text: Option<&'a str>,
     /// The privileged world state (what an oracle plans over; a model never sees it).
     pub world: &'a WorldState,
+    /// The episode's numbered skill list as its env numbers it (empty for the function-call interface).
+    pub skills: &'a [String],
 }
 
 /// What a model call left for the step trace (all empty for a policy).
@@ -96,10 +98,17 @@ pub trait EpisodeActor: Send {
     /// Chooses this turn's actions.
     fn decide(&mut self, view: &View<'_>) -> impl Future<Output = Result<Decision, ActorError>> + Send;
 
-    /// Told of each executed action, in order: whether the world accepted it, its reason if not, and the frame it
-    /// was taken on (the first action of a turn is taken on the turn's frame, later ones of a plan on the frame
-    /// the previous action left).
-    fn executed(&mut self, action: &Action, valid: bool, reason: Option<&str>, acted_on: Option<&EncodedFrame>);
+    /// Told of each executed action, in order: whether the world accepted it, its reason if not, a skill's
+    /// feedback as the agent is shown it (skills only), and the frame it was taken on (the first action of a turn
+    /// is taken on the turn's frame, later ones of a plan on the frame the previous action left).
+    fn executed(
+        &mut self,
+        action: &Action,
+        valid: bool,
+        reason: Option<&str>,
+        feedback: Option<&str>,
+        acted_on: Option<&EncodedFrame>,
+    );
 }
 
 /// Who acts: shared by every episode of a run.

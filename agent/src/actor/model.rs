@@ -17,7 +17,6 @@ use crate::parse::parse_plan;
 use crate::parse::{ParseRules, ReplyErrorKind, parse_reply_with};
 use crate::prompt::{ObservationMode, PastStep, PromptConfig, Turn, build_messages};
 use crate::skill_prompt::{SkillTurn, plan_format, skill_messages, skill_turn_text};
-use praxis_envs::house::skills::skill_names;
 use praxis_episodes::Interface;
 
 /// How a model is asked and its replies are used.
@@ -125,9 +124,11 @@ impl<C: ModelClient> Actor for ModelActor<C> {
             turn_image: None,
             reply_error: None,
             unusable_in_a_row: 0,
-            skills: (episode.interface == Interface::Skills).then(|| {
-                let names = skill_names(&episode.scene);
-                SkillState { format: plan_format(names.len()), names, history: Vec::new() }
+            // The list is the env's, known after its reset: the first turn fills it in.
+            skills: (episode.interface == Interface::Skills).then(|| SkillState {
+                format: plan_format(0),
+                names: Vec::new(),
+                history: Vec::new(),
             }),
         }
     }
@@ -231,7 +232,12 @@ impl<C: ModelClient> ModelEpisode<C> {
     /// A turn of the skill interface: the skill prompt (one user message), a plan back.
     async fn decide_skills(&mut self, view: &View<'_>) -> Result<Decision, ActorError> {
         let settings = Arc::clone(&self.settings);
-        let Some(state) = self.skills.as_ref() else { return Err(ActorError::Episode("no skill list".into())) };
+        let Some(state) = self.skills.as_mut() else { return Err(ActorError::Episode("no skill list".into())) };
+        if state.names.as_slice() != view.skills {
+            state.names = view.skills.to_vec();
+            state.format = plan_format(state.names.len());
+        }
+        let state = &*state;
         let Some(frame) = view.frame else {
             return Err(ActorError::Episode("no frame was encoded for the model".into()));
         };
@@ -354,10 +360,18 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
         }
     }
 
-    fn executed(&mut self, action: &Action, valid: bool, reason: Option<&str>, acted_on: Option<&EncodedFrame>) {
+    fn executed(
+        &mut self,
+        action: &Action,
+        valid: bool,
+        reason: Option<&str>,
+        feedback: Option<&str>,
+        acted_on: Option<&EncodedFrame>,
+    ) {
         if let (Some(state), Action::Skill { id }) = (self.skills.as_mut(), action) {
             let name = state.names.get(*id as usize).cloned().unwrap_or_default();
-            let feedback = crate::episode_loop::skill_feedback(valid, reason);
+            let feedback =
+                feedback.map_or_else(|| crate::episode_loop::skill_feedback(valid, reason, None), str::to_string);
             state.history.push(SkillTurn { action_id: *id as usize, name, feedback });
         } else {
             self.history.push(PastStep { action: action.to_string(), valid, reason: reason.map(str::to_string) });

@@ -3,7 +3,7 @@
 //! id a turn.
 
 use praxis_envs::house::skill_oracle::SkillOracle;
-use praxis_envs::house::skills::{skill_id, skill_names};
+use praxis_envs::house::skills::skill_id;
 use praxis_envs::house::{OraclePolicy, RandomPolicy, RandomSkills};
 use praxis_envs::{Action, ActionLimits, Policy, Predicate};
 use praxis_episodes::{Episode, Interface};
@@ -52,13 +52,14 @@ impl Actor for PolicyActor {
 
     fn start(&self, episode: &Episode, seed: u64) -> PolicyEpisode {
         if episode.interface == Interface::Skills {
-            let names = skill_names(&episode.scene);
             return PolicyEpisode::Skills(Box::new(match self.kind {
+                // The skill oracle plans over a house scene: an external episode (EmbodiedBench's) has none.
+                PolicyKind::Oracle if episode.external.is_some() => SkillPolicy::NoOracle,
                 PolicyKind::Oracle => {
                     let goal = episode.goal.clone().unwrap_or(Predicate::All(Vec::new()));
-                    SkillPolicy::Oracle { oracle: SkillOracle::new(episode.scene.clone(), goal), names }
+                    SkillPolicy::Oracle(SkillOracle::new(episode.scene.clone(), goal))
                 }
-                PolicyKind::Random => SkillPolicy::Random(RandomSkills::new(seed, names.len() as u32)),
+                PolicyKind::Random => SkillPolicy::Random(RandomSkills::new(seed)),
             }));
         }
         let policy: Box<dyn Policy> = match self.kind {
@@ -94,12 +95,9 @@ pub enum PolicyEpisode {
 /// A policy of the skill interface.
 pub enum SkillPolicy {
     /// The skill oracle, its skills turned into ids by name in the episode's list.
-    Oracle {
-        /// The planner.
-        oracle: SkillOracle,
-        /// The episode's list.
-        names: Vec<String>,
-    },
+    Oracle(SkillOracle),
+    /// The oracle asked of an episode it cannot plan (no house scene).
+    NoOracle,
     /// One random skill a turn.
     Random(RandomSkills),
 }
@@ -109,11 +107,18 @@ impl EpisodeActor for PolicyEpisode {
         let actions = match self {
             PolicyEpisode::Calls(policy) => vec![policy.next_action(view.world)],
             PolicyEpisode::Skills(skills) => match skills.as_mut() {
-                SkillPolicy::Random(r) => vec![Action::Skill { id: r.next_skill() }],
-                SkillPolicy::Oracle { oracle, names } => {
+                SkillPolicy::Random(r) => vec![Action::Skill { id: r.next_skill(view.skills.len() as u32) }],
+                SkillPolicy::NoOracle => {
+                    return Err(ActorError::Episode(
+                        "the skill oracle plans over a house scene, and this episode is another harness's (it has \
+                         none): run it with a model, or --policy random"
+                            .into(),
+                    ));
+                }
+                SkillPolicy::Oracle(oracle) => {
                     let plan = oracle.next_plan(view.world);
                     let ids: Option<Vec<Action>> =
-                        plan.iter().map(|s| skill_id(names, s).map(|id| Action::Skill { id })).collect();
+                        plan.iter().map(|s| skill_id(view.skills, s).map(|id| Action::Skill { id })).collect();
                     // A skill not in the list would be the oracle's bug: the plan is then empty and the episode ends.
                     ids.unwrap_or_default()
                 }
@@ -122,5 +127,5 @@ impl EpisodeActor for PolicyEpisode {
         Ok(Decision { actions, ..Decision::default() })
     }
 
-    fn executed(&mut self, _: &Action, _: bool, _: Option<&str>, _: Option<&EncodedFrame>) {}
+    fn executed(&mut self, _: &Action, _: bool, _: Option<&str>, _: Option<&str>, _: Option<&EncodedFrame>) {}
 }

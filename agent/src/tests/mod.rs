@@ -75,7 +75,7 @@ impl EpisodeActor for ScriptedEpisode {
             Some(Turn::Fail(e)) => Err(e),
         }
     }
-    fn executed(&mut self, action: &Action, valid: bool, _: Option<&str>, _: Option<&EncodedFrame>) {
+    fn executed(&mut self, action: &Action, valid: bool, _: Option<&str>, _: Option<&str>, _: Option<&EncodedFrame>) {
         self.executed.push((action.to_string(), valid));
     }
 }

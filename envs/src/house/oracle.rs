@@ -120,7 +120,7 @@ impl OraclePolicy {
                 }
                 Predicate::Near { object, metres } => Intent::See(object.clone(), Some(*metres)),
                 Predicate::InView(x) | Predicate::Seen(x) => Intent::See(x.clone(), None),
-                Predicate::All(_) | Predicate::Any(_) => Intent::Report,
+                Predicate::All(_) | Predicate::Any(_) | Predicate::TaskSuccess => Intent::Report,
             };
         }
         Intent::Report

@@ -54,17 +54,16 @@ impl Policy for RandomPolicy {
 /// (EmbodiedBench's chance level: its budgets end the episode).
 pub struct RandomSkills {
     rng: ChaCha8Rng,
-    skills: u32,
 }
 
 impl RandomSkills {
-    /// Draws from `seed` over ids `0..skills`.
-    pub fn new(seed: u64, skills: u32) -> Self {
-        Self { rng: ChaCha8Rng::seed_from_u64(seed), skills: skills.max(1) }
+    /// Draws from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self { rng: ChaCha8Rng::seed_from_u64(seed) }
     }
 
-    /// The next skill id.
-    pub fn next_skill(&mut self) -> u32 {
-        self.rng.random_range(0..self.skills)
+    /// The next skill id of a list of `skills` (the list is the env's, known only after its reset).
+    pub fn next_skill(&mut self, skills: u32) -> u32 {
+        self.rng.random_range(0..skills.max(1))
     }
 }

@@ -157,6 +157,21 @@ pub enum SceneError {
 }
 
 impl Scene {
+    /// No rooms, no walls, no objects: the scene of an episode whose backend brings its own world.
+    pub fn empty() -> Self {
+        Self {
+            rooms: Vec::new(),
+            walls: Vec::new(),
+            objects: Vec::new(),
+            agent: AgentStart { x: 0.0, y: 0.0, yaw_steps: 0, tilt_steps: 0, held: None },
+        }
+    }
+
+    /// Whether this is [`Scene::empty`].
+    pub fn is_empty(&self) -> bool {
+        *self == Self::empty()
+    }
+
     /// Parses and validates a scene.
     pub fn from_value(value: &serde_json::Value) -> Result<Self, SceneError> {
         let scene: Scene = serde::Deserialize::deserialize(value).map_err(|e| SceneError::Schema(e.to_string()))?;

@@ -79,6 +79,7 @@ impl<E: Env> Env for SkillEnv<E> {
                 reason: Some(reason),
                 done: false,
                 moves: vec![],
+                feedback: None,
             });
         };
         let mut watched = Watched { inner: &mut self.inner, last: None };
@@ -93,6 +94,7 @@ impl<E: Env> Env for SkillEnv<E> {
             reason,
             done: false,
             moves: outcome.moves,
+            feedback: None,
         })
     }
 
@@ -102,6 +104,10 @@ impl<E: Env> Env for SkillEnv<E> {
 
     fn runs_skills(&self) -> bool {
         true
+    }
+
+    fn skill_names(&self) -> Option<Vec<String>> {
+        self.episode.as_ref().map(|e| e.skills.iter().map(Skill::to_string).collect())
     }
 }
 

@@ -97,7 +97,7 @@ impl SkillOracle {
                     nearest_of(world, "knife").map(|k| self.fetch(world, &k)).unwrap_or_default()
                 }
             }
-            Predicate::All(_) | Predicate::Any(_) => Vec::new(),
+            Predicate::All(_) | Predicate::Any(_) | Predicate::TaskSuccess => Vec::new(),
         }
     }
 

@@ -315,7 +315,7 @@ impl Env for HouseWorld {
             e.rerender(&config.render);
         }
         let done = e.over;
-        Ok(Step { observation: e.observe(&config.render), valid, reason, done, moves: Vec::new() })
+        Ok(Step { observation: e.observe(&config.render), valid, reason, done, moves: Vec::new(), feedback: None })
     }
 
     fn world_state(&self) -> Result<WorldState, EnvError> {
@@ -361,6 +361,7 @@ impl Env for HouseWorld {
             held: e.held.clone(),
             objects,
             seen: e.seen.clone(),
+            task: None,
         })
     }
 }

@@ -87,6 +87,7 @@ pub fn generate_eb_episode(seed: u64, subset: Family, index: usize) -> Result<Ep
             oracle_steps: skills,
             tags,
             scene: draft.scene,
+            external: None,
         });
     }
     Err(GenerateError::Exhausted { family: subset, index, attempts: MAX_ATTEMPTS })

@@ -112,6 +112,7 @@ pub fn generate_episode(seed: u64, family: Family, index: usize) -> Result<Episo
                 oracle_steps,
                 tags,
                 scene: draft.scene,
+                external: None,
             });
         }
     }

@@ -3,6 +3,8 @@
 - ``praxis_sims.mujoco_house.MujocoHouseEnv``: the built-in house scenes rebuilt in MuJoCo (real physics).
 - ``praxis_sims.ai2thor_adapter.Ai2ThorEnv``: the action language mapped onto AI2-THOR's ``Controller.step``.
 - ``praxis_sims.fake_ai2thor.FakeController``: a fake AI2-THOR controller for tests (records calls, no Unity).
+- ``praxis_sims.embodiedbench.EBAlfred`` / ``EBHabitat``: EmbodiedBench's own envs, run by skill id.
+- ``praxis_sims.fake_embodiedbench``: fakes of EmbodiedBench's envs for tests (no simulator).
 
 Every env follows the protocol in ``praxis_sims.protocol`` (documented in python-bridge/README.md).
 """

@@ -25,6 +25,12 @@ the goal predicates read::
                       "in_view", "view_point": [x, y] | None}}}
 
 in metres (x east, y north, z up), plain Python numbers (not numpy scalars).
+
+An env that runs skills itself (EmbodiedBench's, through ``praxis_sims.embodiedbench``) also has a class attribute
+``runs_skills = True`` and a method ``skill_names() -> list[str]`` (the episode's numbered list, read after every
+reset); it takes ``{"name": "skill", "id": int}`` actions, may add ``"feedback": str`` to ``info`` (the skill's
+outcome in its own words, shown to the model as it is), and reports its own verdict as ``world_state()["task"] =
+{"success": bool, "progress": float}``, which a ``"task_success"`` goal reads.
 """
 
 from typing import Any, Protocol

@@ -1,0 +1,315 @@
+//! EmbodiedBench's own episodes: `praxis pack import-eb`, and a model run over HTTP through
+//! `--env py:praxis_sims.embodiedbench:EBAlfred` (and `:EBHabitat`) against the fake EmbodiedBench envs of
+//! `praxis_sims.fake_embodiedbench`, written from EmbodiedBench's documented interface.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use praxis_episodes::external::{EbSuite, External};
+use praxis_episodes::{Family, Interface, read_pack, validate};
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
+use serde_json::{Value, json};
+
+use crate::support::praxis;
+
+/// The fake env's global list (ids are positions; see fake_embodiedbench.GLOBAL_SKILLS).
+const FIND_APPLE: u32 = 0;
+const FIND_FRIDGE: u32 = 1;
+const PICK_APPLE: u32 = 5;
+const PUT_DOWN: u32 = 7;
+const OPEN_FRIDGE: u32 = 9;
+/// The first of the scene part EB-ALFRED appends per episode: `find a Cabinet_2`, then open and close.
+const FIND_CABINET_2: u32 = 16;
+const OPEN_CABINET_2: u32 = 17;
+
+fn splits() -> Value {
+    json!({
+        "base": [
+            {"task": "pick_and_place_simple-Apple-None-Cabinet-1/trial_T0", "repeat_idx": 0,
+             "instruction": "Put an apple in the second cabinet.",
+             "fake_plan": ["find a Apple", "pick up the Apple", "find a Cabinet_2", "open the Cabinet_2",
+                           "put down the object in hand"],
+             "fake_instances": ["Cabinet_2"]},
+            {"task": "pick_and_place_simple-Apple-None-Fridge-2/trial_T1", "repeat_idx": 1,
+             "instruction": "Put an apple in the fridge.",
+             "fake_plan": ["find a Apple", "pick up the Apple", "find a Fridge", "open the Fridge",
+                           "put down the object in hand"],
+             "fake_crash_at_step": 2},
+            {"task": "pick_and_place_simple-Fridge-None-None-2/trial_T3", "repeat_idx": 0,
+             "instruction": "Open the fridge.",
+             "fake_plan": ["find a Fridge", "open the Fridge"]}
+        ],
+        "long_horizon": [
+            {"task": "pick_heat_then_place_in_recep-Apple-None-Fridge-3/trial_T2", "repeat_idx": 2,
+             "instruction": "Put a cold apple in the fridge.",
+             "fake_plan": ["find a Fridge", "open the Fridge"]}
+        ],
+        "oct21": []
+    })
+}
+
+fn plan(steps: &[(u32, &str)]) -> ScriptedReply {
+    let steps: Vec<Value> = steps.iter().map(|(id, name)| json!({"action_id": id, "action_name": name})).collect();
+    ScriptedReply::text(
+        &json!({
+            "visual_state_description": "a kitchen",
+            "reasoning_and_reflection": "follow the task",
+            "language_plan": "as listed",
+            "executable_plan": steps
+        })
+        .to_string(),
+    )
+}
+
+fn import(dir: &Path, splits: &Value, suite: &str) -> std::path::PathBuf {
+    let file = dir.join(format!("splits-{suite}.json"));
+    std::fs::write(&file, splits.to_string()).unwrap();
+    let pack = dir.join(format!("eb-{suite}.jsonl"));
+    let out =
+        praxis().args(["pack", "import-eb"]).arg(&file).args(["--suite", suite, "--out"]).arg(&pack).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("wrote 4 episodes") && stdout.contains("skipped (no subset of EB-"), "{stdout}");
+    pack
+}
+
+#[test]
+fn import_eb_makes_a_valid_pack_that_keeps_each_subset_and_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let pack_path = import(dir.path(), &splits(), "alfred");
+    let pack = read_pack(&pack_path).unwrap();
+    assert_eq!(validate(&pack), vec![], "the imported pack validates");
+    let ids: Vec<&str> = pack.episodes.iter().map(|e| e.id.as_str()).collect();
+    assert_eq!(
+        ids,
+        ["eb-alfred-base-0000", "eb-alfred-base-0001", "eb-alfred-base-0002", "eb-alfred-long_horizon-0000"]
+    );
+    let families: Vec<Family> = pack.episodes.iter().map(|e| e.family).collect();
+    assert_eq!(families, [Family::Base, Family::Base, Family::Base, Family::Long]);
+    let places = [("base", 0, 0), ("base", 1, 1), ("base", 2, 0), ("long_horizon", 0, 2)];
+    for (e, (subset, index, repeat)) in pack.episodes.iter().zip(places) {
+        let Some(External::Embodiedbench(r)) = &e.external else { panic!("{} has no reference", e.id) };
+        assert_eq!((r.suite, r.eval_set.as_str(), r.index), (EbSuite::Alfred, subset, index));
+        assert_eq!(r.entry["repeat_idx"], repeat, "the splits entry is kept as it was");
+        assert_eq!((e.interface, e.max_steps, e.max_invalid), (Interface::Skills, 30, Some(10)));
+    }
+    // `pack validate` agrees, and `pack show` prints the reference.
+    let out = praxis().args(["pack", "validate"]).arg(&pack_path).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    let out =
+        praxis().args(["pack", "show"]).arg(&pack_path).args(["--episode", "eb-alfred-base-0001"]).output().unwrap();
+    let shown = String::from_utf8_lossy(&out.stdout);
+    assert!(shown.contains(r#""eval_set":"base","index":1"#) && shown.contains("goal: task_success"), "{shown}");
+
+    // Bad splits files name the place and the fix.
+    let bad = dir.path().join("bad.json");
+    for (text, expected) in [
+        (r#"{"base": [{"task": "t", "repeat_idx": 0}]}"#, "base[0]: has no \"instruction\""),
+        (r#"{"base": {"task": "t"}}"#, "base: must be a list"),
+        (r#"{"train": []}"#, "no subset of EB-alfred"),
+        ("[1, 2", "not JSON"),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let out = praxis()
+            .args(["pack", "import-eb"])
+            .arg(&bad)
+            .args(["--suite", "alfred", "--out"])
+            .arg(dir.path().join("x.jsonl"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains("bad.json") && stderr.contains(expected), "{text}: {stderr}");
+    }
+}
+
+fn log_lines(path: &Path) -> Vec<Value> {
+    std::fs::read_to_string(path).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+#[test]
+fn a_model_runs_eb_alfred_episodes_through_the_adapter_with_the_ids_it_chose_and_a_crash_errors_one_episode() {
+    let dir = tempfile::tempdir().unwrap();
+    let pack = import(dir.path(), &splits(), "alfred");
+    std::fs::write(dir.path().join("splits.json"), splits().to_string()).unwrap();
+    let log = dir.path().join("eb-calls.jsonl");
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let fridge = plan(&[(FIND_FRIDGE, "find a Fridge"), (OPEN_FRIDGE, "open the Fridge")]);
+    let replies = BTreeMap::from([
+        // The third skill is not the plan's next one: it fails, and the model is asked again.
+        (
+            "eb-alfred-base-0000".to_string(),
+            vec![
+                plan(&[
+                    (FIND_APPLE, "find a Apple"),
+                    (PICK_APPLE, "pick up the Apple"),
+                    (OPEN_FRIDGE, "open the Fridge"),
+                ]),
+                plan(&[
+                    (FIND_CABINET_2, "find a Cabinet_2"),
+                    (OPEN_CABINET_2, "open the Cabinet_2"),
+                    (PUT_DOWN, "put down the object in hand"),
+                ]),
+            ],
+        ),
+        // The simulator crashes at the second step.
+        (
+            "eb-alfred-base-0001".to_string(),
+            vec![plan(&[(FIND_APPLE, "find a Apple"), (PICK_APPLE, "pick up the Apple")])],
+        ),
+        ("eb-alfred-base-0002".to_string(), vec![fridge.clone()]),
+        ("eb-alfred-long_horizon-0000".to_string(), vec![fridge]),
+    ]);
+    let server =
+        runtime.block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, true)).unwrap();
+    let out_dir = dir.path().join("run");
+    let env_args = json!({
+        "env_class": "praxis_sims.fake_embodiedbench:FakeEBAlfEnv",
+        "env_kwargs": {"splits_path": dir.path().join("splits.json"), "log_path": &log}
+    });
+    let out = praxis()
+        .arg("run")
+        .arg(&pack)
+        .args(["--env", "py:praxis_sims.embodiedbench:EBAlfred", "--env-args", &env_args.to_string()])
+        .args(["--model-url", &server.base_url(), "--model", "fake", "--concurrency", "1", "--env-pool", "1"])
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "exit 3: the run finished with an errored episode\n{stdout}\n{stderr}");
+
+    // The exact ids praxis sent, episode by episode in the order they ran (the runner's order is not the pack's).
+    let calls = log_lines(&log);
+    let mut sent: BTreeMap<String, Vec<u64>> = BTreeMap::new();
+    let mut current = String::new();
+    let mut inits = Vec::new();
+    for c in &calls {
+        if let (Some(subset), Some(index)) = (c["reset"].as_str(), c["index"].as_u64()) {
+            current = format!("{subset}-{index}");
+            sent.entry(current.clone()).or_default();
+        } else if let Some(id) = c["step"].as_u64() {
+            sent.entry(current.clone()).or_default().push(id);
+        } else if let Some(subset) = c["init"].as_str() {
+            inits.push(subset.to_string());
+        }
+    }
+    let ids = |list: &[u32]| list.iter().map(|&i| u64::from(i)).collect::<Vec<u64>>();
+    let expected = BTreeMap::from([
+        ("base-0".to_string(), ids(&[FIND_APPLE, PICK_APPLE, OPEN_FRIDGE, FIND_CABINET_2, OPEN_CABINET_2, PUT_DOWN])),
+        ("base-1".to_string(), ids(&[FIND_APPLE, PICK_APPLE])),
+        ("base-2".to_string(), ids(&[FIND_FRIDGE, OPEN_FRIDGE])),
+        ("long_horizon-0".to_string(), ids(&[FIND_FRIDGE, OPEN_FRIDGE])),
+    ]);
+    assert_eq!(sent, expected, "{calls:?}");
+    // Each EB env was closed: the crashed one when praxis dropped it (the runner then makes a fresh one; see
+    // runner::env_pool_caps_the_envs_alive_and_an_env_that_errored_is_replaced), the others at the end.
+    let closes = calls.iter().filter(|c| c.get("close").is_some()).count();
+    assert_eq!(closes, inits.len(), "{calls:?}");
+
+    // What the model saw: the env's own list (its scene part too) and its feedback, word for word.
+    let recorded = server.recorded();
+    assert_eq!(recorded.len(), 5);
+    let bodies = |id: &str| -> Vec<String> {
+        recorded.iter().filter(|r| r.episode.as_deref() == Some(id)).map(|r| r.body.to_string()).collect()
+    };
+    let first = bodies("eb-alfred-base-0000");
+    assert!(first[0].contains("16: find a Cabinet_2") && first[0].contains("0: find a Apple"), "{}", first[0]);
+    assert!(first[1].contains("Last action executed successfully."), "{}", first[1]);
+    assert!(first[1].contains("Last action is invalid. Robot cannot open the Fridge now."), "{}", first[1]);
+    let other = bodies("eb-alfred-base-0002");
+    assert!(!other[0].contains("Cabinet_2"), "the list is refreshed per episode");
+    assert!(!other[0].contains("Last action"), "no history carried over from another episode");
+
+    // Scores: success and progress from EmbodiedBench's verdict; the crash errors its episode only.
+    let rows: Vec<Value> = std::fs::read_to_string(out_dir.join("results.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let row = |id: &str| rows.iter().find(|r| r["id"] == id).unwrap_or_else(|| panic!("no row {id}: {rows:?}"));
+    let first = row("eb-alfred-base-0000");
+    let counts = (first["w"].as_bool(), first["steps"].as_u64(), first["invalid_actions"].as_u64());
+    assert_eq!(counts, (Some(true), Some(6), Some(1)), "{first}");
+    assert_eq!(first["progress"], 1.0);
+    let crashed = row("eb-alfred-base-0001");
+    let error = crashed["error"].as_str().unwrap_or_default();
+    assert!(error.contains("crashed at step 2") && error.contains("Traceback"), "{crashed}");
+    assert_eq!(row("eb-alfred-base-0002")["w"], true);
+    assert_eq!(row("eb-alfred-long_horizon-0000")["w"], true);
+    assert!(stdout.contains("SR"), "the suite table: {stdout}");
+}
+
+#[test]
+fn eb_habitat_episodes_are_reached_by_walking_forward_and_a_goal_needs_a_backend_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let habitat = json!({
+        "base": [
+            {"instruction": "Move the apple to the sofa.", "fake_plan": ["find a Apple"]},
+            {"instruction": "Move the knife to the sofa.", "fake_plan": ["find a Knife"]},
+            {"instruction": "Open the fridge.", "fake_plan": ["find a Fridge", "open the Fridge"]}
+        ],
+        "spatial_relationship": [{"instruction": "Open the fridge.", "fake_plan": ["find a Fridge"]}],
+        "train": []
+    });
+    let pack_file = dir.path().join("splits-habitat.json");
+    std::fs::write(&pack_file, habitat.to_string()).unwrap();
+    let imported = dir.path().join("eb-habitat.jsonl");
+    let out = praxis()
+        .args(["pack", "import-eb"])
+        .arg(&pack_file)
+        .args(["--suite", "habitat", "--out"])
+        .arg(&imported)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // A pack of the third base episode and the spatial one (no manifest: it is derived), so that the adapter
+    // has to walk base forward past the first two.
+    let pack = dir.path().join("eb-habitat-two.jsonl");
+    let kept: Vec<&str> = std::fs::read_to_string(&imported).unwrap().leak().lines().skip(2).collect();
+    std::fs::write(&pack, kept.join("\n") + "\n").unwrap();
+    let log = dir.path().join("hab-calls.jsonl");
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let replies = vec![
+        plan(&[(FIND_FRIDGE, "find a Fridge"), (OPEN_FRIDGE, "open the Fridge")]),
+        plan(&[(FIND_FRIDGE, "find a Fridge")]),
+    ];
+    let server = runtime
+        .block_on(FakeModelServer::start(FakeMode::Scripted { replies, cycle: false }, Faults::default(), 0, false))
+        .unwrap();
+    let env_args = json!({
+        "env_class": "praxis_sims.fake_embodiedbench:FakeEBHabEnv",
+        "env_kwargs": {"splits_path": &pack_file, "log_path": &log}
+    });
+    let out_dir = dir.path().join("run");
+    let out = praxis()
+        .arg("run")
+        .arg(&pack)
+        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat", "--env-args", &env_args.to_string()])
+        .args(["--model-url", &server.base_url(), "--model", "fake", "--concurrency", "1"])
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    let calls = log_lines(&log);
+    let resets: Vec<(String, u64)> =
+        calls.iter().filter_map(|c| Some((c["reset"].as_str()?.to_string(), c["index"].as_u64()?))).collect();
+    assert_eq!(resets, [("base".into(), 2), ("spatial_relationship".into(), 0)], "{calls:?}");
+    assert!(calls.iter().any(|c| c.get("seed").is_some()), "the episode's seed reaches the env");
+    let text = std::fs::read_to_string(out_dir.join("results.jsonl")).unwrap();
+    assert_eq!(text.lines().filter(|l| l.contains(r#""w":true"#)).count(), 2, "{text}");
+
+    // The built-in world cannot load another harness's episode: each is errored with the reason, nothing panics.
+    let out = praxis()
+        .arg("run")
+        .arg(&pack)
+        .args(["--policy", "random", "--out"])
+        .arg(dir.path().join("house"))
+        .output()
+        .unwrap();
+    let text = std::fs::read_to_string(dir.path().join("house/results.jsonl")).unwrap_or_default();
+    let errored = text.lines().filter(|l| l.contains(r#""outcome":"errored""#)).count();
+    assert_eq!(errored, 2, "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+}
