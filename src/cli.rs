@@ -130,6 +130,8 @@ pub enum Suite {
     Vigil,
     /// EB-ALFRED-like: base, common sense, complex, spatial, visual, long horizon; skills and JSON plans.
     EbAlfred,
+    /// EB-Habitat-like: the same six subsets, receptacle-centred rearrangement skills on one house layout.
+    EbHabitat,
 }
 
 /// Pack subcommands.

@@ -16,6 +16,7 @@ mod policy_runs;
 mod python_bridge;
 mod readers_fuzz;
 mod real_server;
+mod rearrange;
 mod recordings;
 #[cfg(feature = "rerun")]
 mod rerun_replay;

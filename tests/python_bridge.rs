@@ -325,9 +325,23 @@ fn the_skill_suite_oracle_reaches_sr_one_on_mujoco() {
             episodes.push(all.iter().find(|e| e.tags.contains(&tag)).unwrap().clone());
         }
     }
+    oracle_succeeds_on_mujoco(&episodes);
+}
+
+#[test]
+fn the_rearrangement_oracle_reaches_sr_one_on_mujoco() {
+    // Two episodes of every subset of eb-hab-house (places inside and on, opening what encloses, several objects),
+    // through the same skill env as the built-in world, clicking MuJoCo's own pixels. The whole pack is in the
+    // closing note.
+    let episodes = crate::rearrange::per_subset(2);
+    oracle_succeeds_on_mujoco(&episodes);
+}
+
+/// Runs the oracle on `episodes` on MuJoCo, two at a time, and asserts every one reached B.
+fn oracle_succeeds_on_mujoco(episodes: &[Episode]) {
     let dir = tempfile::tempdir().unwrap();
     let results =
-        crate::support::run_policy(PolicyKind::Oracle, &episodes, 2, RecordMode::None, mujoco_envs(), dir.path())
+        crate::support::run_policy(PolicyKind::Oracle, episodes, 2, RecordMode::None, mujoco_envs(), dir.path())
             .results;
     let failed: Vec<String> = results.iter().filter(|r| !r.b).map(|r| format!("{}: {r:?}", r.id)).collect();
     assert!(failed.is_empty(), "{}", failed.join("\n"));

@@ -33,7 +33,7 @@ fn sr(results: &[EpisodeResult], family: Family) -> f64 {
 }
 
 fn names(e: &Episode) -> Vec<String> {
-    skill_names(&e.scene)
+    skill_names(&e.scene, e.skill_set)
 }
 
 fn id_of(e: &Episode, name: &str) -> usize {
@@ -220,7 +220,7 @@ fn slicing_needs_a_knife_in_hand_and_every_skill_runs_on_the_built_in_world() {
     let out_of_range = env.step(&Action::Skill { id: 9999 }).unwrap();
     assert!(!out_of_range.valid && out_of_range.reason.unwrap().contains("there is no skill 9999"));
     // The executor on its own gives the same feedback words the loop shows the model.
-    let mut exec = SkillExecutor::new(e.scene.clone(), ActionLimits::default());
+    let mut exec = SkillExecutor::new(e.scene.clone(), ActionLimits::default(), Default::default());
     let mut world = house();
     world.reset(&e.task(), 0).unwrap();
     let outcome = exec.run(&mut world, &Skill::Drop).unwrap();

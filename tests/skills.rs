@@ -83,7 +83,7 @@ pub fn reach_single_object_goals(world: &mut dyn Env) -> (usize, Vec<String>) {
         }
         let Some(skills) = plan(goal, &state, &episode.scene) else { continue };
         planned += 1;
-        let mut exec = SkillExecutor::new(episode.scene.clone(), ActionLimits::default());
+        let mut exec = SkillExecutor::new(episode.scene.clone(), ActionLimits::default(), Default::default());
         let mut log = Vec::new();
         for skill in &skills {
             let outcome = exec.run(world, skill).unwrap();
@@ -124,7 +124,7 @@ fn a_skill_that_cannot_be_done_says_why_and_changes_nothing() {
     let mut world = house();
     world.reset(&episode.task(), 0).unwrap();
     let before = world.world_state().unwrap();
-    let mut exec = SkillExecutor::new(episode.scene.clone(), ActionLimits::default());
+    let mut exec = SkillExecutor::new(episode.scene.clone(), ActionLimits::default(), Default::default());
     for (skill, why) in [
         (Skill::PutDown, "nothing is held"),
         (Skill::Drop, "nothing can be dropped here"),
@@ -148,8 +148,8 @@ pub fn skill_oracle_runs(world: &mut dyn Env, episodes: &[praxis_episodes::Episo
     for e in episodes {
         let Some(goal) = &e.goal else { continue };
         world.reset(&e.task(), 0).unwrap();
-        let mut oracle = SkillOracle::new(e.scene.clone(), goal.clone());
-        let mut exec = SkillExecutor::new(e.scene.clone(), ActionLimits::default());
+        let mut oracle = SkillOracle::new(e.scene.clone(), goal.clone(), e.skill_set);
+        let mut exec = SkillExecutor::new(e.scene.clone(), ActionLimits::default(), Default::default());
         let (mut used, mut done, mut log) = (0, goal.eval(&world.world_state().unwrap()).unwrap(), Vec::new());
         'turns: while !done && used < 30 {
             let plan = oracle.next_plan(&world.world_state().unwrap());

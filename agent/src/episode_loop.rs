@@ -16,6 +16,7 @@
 //!   counts as an invalid action, and `max_invalid` of them in total (10 unless the pack says) end the episode.
 
 use praxis_envs::house::SkillEnv;
+use praxis_envs::house::skills::SkillSet;
 use praxis_envs::{Action, ActionLimits, Env, Observation, Predicate, WorldState};
 use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary, SkillStep};
 use praxis_episodes::{Episode, Interface};
@@ -185,8 +186,11 @@ pub async fn run_episode<A: EpisodeActor>(
     };
     let mut run = Progress::default();
     let skills = episode.interface == Interface::Skills;
-    let env: Box<dyn Env> =
-        if skills && !env.runs_skills() { Box::new(SkillEnv::new(env, ActionLimits::default())) } else { env };
+    let env: Box<dyn Env> = if skills && !env.runs_skills() {
+        Box::new(SkillEnv::new(env, ActionLimits::default()).with_set(episode.skill_set))
+    } else {
+        env
+    };
     let max_invalid = episode.max_invalid.or(skills.then_some(DEFAULT_MAX_INVALID_SKILLS));
 
     // Observe the start.
@@ -358,6 +362,7 @@ pub async fn run_episode<A: EpisodeActor>(
             if let Ok((atoms, goal)) = &evaluated {
                 (t.predicates, t.goal) = (atoms.clone(), *goal);
                 run.goal_trace.extend(*goal);
+                run.latch(episode.goal.as_ref(), &next.world);
             }
             let (bytes, format) = next.log_bytes();
             let rec = recorded_step(&t, Some(&action), if i == 0 { images } else { 0 }, &next.world);
@@ -390,7 +395,13 @@ pub async fn run_episode<A: EpisodeActor>(
         }
     }
     if skills {
-        run.progress = Some(goal_progress(episode.goal.as_ref(), &seen.world));
+        // EB-Habitat counts the goal's parts ever reached (latched); EB-ALFRED those met at the end.
+        run.progress = Some(match episode.skill_set {
+            SkillSet::Rearrange if !run.latched.is_empty() => {
+                run.latched.iter().filter(|met| **met).count() as f64 / run.latched.len() as f64
+            }
+            _ => goal_progress(episode.goal.as_ref(), &seen.world),
+        });
     }
     let finished = run.finish(episode);
     let r = &finished.result;
@@ -417,6 +428,8 @@ struct Progress {
     planner_calls: u32,
     /// The fraction of the goal's conditions met at the end (skill episodes).
     progress: Option<f64>,
+    /// Each part of the goal's top-level `all`: whether it has held after some step.
+    latched: Vec<bool>,
 }
 
 /// The fraction of `goal`'s conditions (the parts of a top-level `all`, else the goal itself) that hold in `world`;
@@ -427,15 +440,21 @@ pub fn goal_progress(goal: Option<&Predicate>, world: &WorldState) -> f64 {
         // The backend judges its own task, and counts its own conditions.
         return world.task.map_or(0.0, |t| t.progress.clamp(0.0, 1.0));
     }
-    let parts: Vec<&Predicate> = match goal {
-        Predicate::All(parts) if !parts.is_empty() => parts.iter().collect(),
-        other => vec![other],
-    };
+    let parts = goal.conjuncts();
     let met = parts.iter().filter(|p| p.eval(world).unwrap_or(false)).count();
     met as f64 / parts.len() as f64
 }
 
 impl Progress {
+    /// Marks the goal's parts that hold in `world` as reached.
+    fn latch(&mut self, goal: Option<&Predicate>, world: &WorldState) {
+        let Some(parts) = goal.map(Predicate::conjuncts) else { return };
+        self.latched.resize(parts.len(), false);
+        for (met, part) in self.latched.iter_mut().zip(parts) {
+            *met |= part.eval(world).unwrap_or(false);
+        }
+    }
+
     fn fail(mut self, error: String) -> Self {
         self.error = Some(error);
         self

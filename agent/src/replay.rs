@@ -41,7 +41,7 @@ pub fn resimulate(rec: &Recording, world: &mut dyn Env) -> Result<u32, Mismatch>
     // A skill episode replays its skills as the run did: through the skill env unless the backend has its own.
     let mut skills;
     let world: &mut dyn Env = if e.interface == praxis_episodes::Interface::Skills && !world.runs_skills() {
-        skills = praxis_envs::house::SkillEnv::new(world, praxis_envs::ActionLimits::default());
+        skills = praxis_envs::house::SkillEnv::new(world, praxis_envs::ActionLimits::default()).with_set(e.skill_set);
         &mut skills
     } else {
         world

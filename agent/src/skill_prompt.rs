@@ -5,16 +5,20 @@
 //! everything the builder adds. [`plan_schema`] is the reply's JSON schema for servers that take
 //! `response_format`.
 
-use praxis_envs::house::skills::skill_names;
+use praxis_envs::house::skills::{SkillSet, skill_names};
 use praxis_envs::observation::hex;
 use serde_json::{Value, json};
 use sha2::{Digest, Sha256};
 
 use crate::client::{ChatMessage, Part};
 
-/// The skill prompt's version: bump when the template changes meaning.
-pub const SKILL_PROMPT_VERSION: &str = "skills-v1";
+/// The skill prompt's version: bump when the template changes meaning. (v2: the skill rules are the skill set's;
+/// an EB-ALFRED-like episode's prompt is v1's, word for word.)
+pub const SKILL_PROMPT_VERSION: &str = "skills-v2";
 const TEMPLATE: &str = include_str!("../prompts/skills.txt");
+/// How the skills of each set work, as the prompt tells it.
+const RULES_ALFRED: &str = include_str!("../prompts/skill_rules_alfred.txt");
+const RULES_REARRANGE: &str = include_str!("../prompts/skill_rules_rearrange.txt");
 const HISTORY_HEADING: &str = "Skills run so far (with what happened):\n";
 const NO_HISTORY: &str = "No skill has run yet.";
 
@@ -53,6 +57,30 @@ const EXAMPLES: &[(&str, &str, &str, &[&str])] = &[
         "My last plan stopped: the microwave was out of reach. Find it again, then close it.",
         &["find a microwave", "close the microwave"],
     ),
+    // The rearrangement skills' (shown where the list has them: a fridge in the kitchen).
+    (
+        "Put the apple in the fridge.",
+        "A kitchen; a red apple on the counter, the fridge closed.",
+        "The fridge is closed, so open it before placing the apple there.",
+        &[
+            "navigate to the counter in the kitchen",
+            "pick up the apple",
+            "navigate to the fridge in the kitchen",
+            "open the fridge in the kitchen",
+            "place at the fridge in the kitchen",
+        ],
+    ),
+    (
+        "Take the milk out of the fridge and leave it on the table.",
+        "A kitchen with a closed fridge; a table by the window.",
+        "My last pick up failed: the fridge was closed. Open it, take the bottle, then carry it to the table.",
+        &[
+            "open the fridge in the kitchen",
+            "pick up the bottle",
+            "navigate to the table in the kitchen",
+            "place at the table in the kitchen",
+        ],
+    ),
 ];
 
 /// One skill already run, as the history shows it.
@@ -69,7 +97,7 @@ pub struct SkillTurn {
 /// SHA-256 over the template, the fragments and the examples (each followed by a zero byte).
 pub fn skill_prompt_sha256() -> String {
     let mut h = Sha256::new();
-    for part in [TEMPLATE, HISTORY_HEADING, NO_HISTORY] {
+    for part in [TEMPLATE, RULES_ALFRED, RULES_REARRANGE, HISTORY_HEADING, NO_HISTORY] {
         h.update(part.as_bytes());
         h.update([0u8]);
     }
@@ -87,24 +115,35 @@ pub fn skill_prompt_sha256() -> String {
 }
 
 /// The worked examples with their ids in `skills`, the episode's list. An example naming a skill the list does
-/// not have (another harness's list) is left out, so that no example shows an id that means something else; names
-/// match without regard to case (EB-ALFRED writes `find a Apple`), and the list's own spelling is shown.
+/// not have (another harness's list, or the other skill set's) is left out, so that no example shows an id that
+/// means something else; names match without regard to case (EB-ALFRED writes `find a Apple`), a receptacle
+/// named "the counter in the kitchen" stands for the list's first numbered one ("the counter 2 in the kitchen")
+/// when the house has several, and the list's own spelling is shown.
 fn examples(skills: &[String]) -> String {
-    let id_of = |n: &str| skills.iter().position(|s| s.eq_ignore_ascii_case(n));
+    let id_of = |n: &str| {
+        skills.iter().position(|s| s.eq_ignore_ascii_case(n)).or_else(|| {
+            let (head, room) = n.split_once(" in the ")?;
+            skills.iter().position(|s| {
+                s.strip_suffix(&format!(" in the {room}"))
+                    .and_then(|rest| rest.strip_prefix(head)?.strip_prefix(' '))
+                    .is_some_and(|k| k.parse::<u32>().is_ok())
+            })
+        })
+    };
     let shown: Vec<String> = EXAMPLES
         .iter()
         .filter_map(|(task, visual, reasoning, names)| {
-            let plan: Vec<String> = names
-                .iter()
-                .map(|n| id_of(n).map(|id| json!({"action_id": id, "action_name": skills[id]}).to_string()))
-                .collect::<Option<_>>()?;
+            let ids: Vec<usize> = names.iter().map(|n| id_of(n)).collect::<Option<_>>()?;
+            let plan: Vec<String> =
+                ids.iter().map(|&id| json!({"action_id": id, "action_name": skills[id]}).to_string()).collect();
+            let words: Vec<&str> = ids.iter().map(|&id| skills[id].as_str()).collect();
             // Written key by key: the order a reader expects (a JSON map would sort them).
             let reply = format!(
                 "{{\"visual_state_description\": {}, \"reasoning_and_reflection\": {}, \"language_plan\": {}, \
                  \"executable_plan\": [{}]}}",
                 Value::from(*visual),
                 Value::from(*reasoning),
-                Value::from(names.join(", then ")),
+                Value::from(words.join(", then ")),
                 plan.join(", ")
             );
             Some(format!("Task: {task}\nReply: {reply}"))
@@ -116,8 +155,15 @@ fn examples(skills: &[String]) -> String {
     shown.join("\n\n")
 }
 
-/// The turn's text: the template filled with the list, the examples, the task, the budget and the history.
-pub fn skill_turn_text(skills: &[String], instruction: &str, history: &[SkillTurn], max_steps: u32) -> String {
+/// The turn's text: the template filled with the set's rules, the list, the examples, the task, the budget and the
+/// history.
+pub fn skill_turn_text(
+    set: SkillSet,
+    skills: &[String],
+    instruction: &str,
+    history: &[SkillTurn],
+    max_steps: u32,
+) -> String {
     let list: Vec<String> = skills.iter().enumerate().map(|(i, s)| format!("{i}: {s}")).collect();
     let history_text = if history.is_empty() {
         NO_HISTORY.to_string()
@@ -130,7 +176,12 @@ pub fn skill_turn_text(skills: &[String], instruction: &str, history: &[SkillTur
         format!("{HISTORY_HEADING}{}", lines.join("\n"))
     };
     let steps_left = max_steps.saturating_sub(history.len() as u32);
+    let rules = match set {
+        SkillSet::Alfred => RULES_ALFRED,
+        SkillSet::Rearrange => RULES_REARRANGE,
+    };
     let vars = [
+        ("skill_rules", rules.to_string()),
         ("skills", list.join("\n")),
         ("examples", examples(skills)),
         ("instruction", instruction.to_string()),
@@ -193,7 +244,7 @@ pub fn skill_tokens_estimate(episode: &praxis_episodes::Episode, max_tokens: u32
     let names = if episode.external.is_some() {
         vec!["find a Something_10".to_string(); 300]
     } else {
-        skill_names(&episode.scene)
+        skill_names(&episode.scene, episode.skill_set)
     };
     let longest = names.iter().max_by_key(|n| n.len()).cloned().unwrap_or_default();
     let turn = SkillTurn {
@@ -202,7 +253,7 @@ pub fn skill_tokens_estimate(episode: &praxis_episodes::Episode, max_tokens: u32
         feedback: format!("The last skill failed: {}.", "x".repeat(100)),
     };
     let history = vec![turn; episode.max_steps as usize];
-    let text = skill_turn_text(&names, &episode.instruction, &history, episode.max_steps);
+    let text = skill_turn_text(episode.skill_set, &names, &episode.instruction, &history, episode.max_steps);
     let schema = plan_schema(names.len()).to_string();
     (text.len() + schema.len()).div_ceil(3) as u64 + u64::from(max_tokens)
 }
@@ -222,7 +273,7 @@ mod tests {
     fn the_turn_lists_every_skill_by_id_and_the_history_with_its_feedback() {
         let history =
             [SkillTurn { action_id: 3, name: "find a box".into(), feedback: "The last skill worked.".into() }];
-        let text = skill_turn_text(&skills(), "Open the fridge.", &history, 30);
+        let text = skill_turn_text(SkillSet::Alfred, &skills(), "Open the fridge.", &history, 30);
         assert!(
             text.contains("0: find a apple\n")
                 && text.contains(&format!("{}: {}", skills().len() - 1, skills().last().unwrap()))
@@ -238,8 +289,10 @@ mod tests {
         let skills = skills();
         let examples = examples(&skills);
         let replies: Vec<&str> = examples.lines().filter_map(|l| l.strip_prefix("Reply: ")).collect();
-        assert_eq!(replies.len(), EXAMPLES.len());
-        for (reply, (_, _, _, names)) in replies.iter().zip(EXAMPLES) {
+        let alfred: Vec<_> =
+            EXAMPLES.iter().filter(|(_, _, _, names)| !names.iter().any(|n| n.starts_with("place at"))).collect();
+        assert_eq!(replies.len(), alfred.len(), "the rearrangement examples are not shown with this list");
+        for (reply, (_, _, _, names)) in replies.iter().zip(alfred) {
             let plan = parse_plan(&AssistantMessage::text(reply), &skills, ParseRules { strict: true }).unwrap();
             let got: Vec<&str> = plan.steps.iter().map(|s| skills[s.action_id].as_str()).collect();
             assert_eq!(got, *names, "every example names skills of the fixed list");
@@ -266,6 +319,25 @@ mod tests {
             assert!(plan.name_mismatches.is_empty(), "{reply}");
         }
         assert_eq!(examples(&[]), "(none fits this episode's skill list)");
+        // A rearrangement list: a kitchen with two counters and one fridge.
+        let list: Vec<String> = [
+            "navigate to the counter 1 in the kitchen",
+            "navigate to the counter 2 in the kitchen",
+            "navigate to the fridge in the kitchen",
+            "pick up the apple",
+            "place at the fridge in the kitchen",
+            "open the fridge in the kitchen",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let shown = examples(&list);
+        assert_eq!(shown.lines().filter(|l| l.starts_with("Reply: ")).count(), 1, "{shown}");
+        assert!(
+            shown.contains(r#"{"action_id":0,"action_name":"navigate to the counter 1 in the kitchen"}"#),
+            "{shown}"
+        );
+        assert!(!shown.contains("navigate to the counter in the kitchen"), "the list's own names: {shown}");
     }
 
     #[test]

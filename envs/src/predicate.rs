@@ -128,6 +128,20 @@ impl Predicate {
         })
     }
 
+    /// The goal's parts as progress counts them: the parts of a top-level non-empty `all`, else the goal itself.
+    pub fn conjuncts(&self) -> Vec<&Predicate> {
+        match self {
+            Predicate::All(parts) if !parts.is_empty() => parts.iter().collect(),
+            other => vec![other],
+        }
+    }
+
+    /// The first part whose world `world` does not satisfy yet (a part that cannot be evaluated counts as met, so
+    /// a planner skips it), if any.
+    pub fn first_unmet(&self, world: &WorldState) -> Option<&Predicate> {
+        self.conjuncts().into_iter().find(|p| !p.eval(world).unwrap_or(true))
+    }
+
     /// Every object id the predicate names, sorted.
     pub fn objects(&self) -> BTreeSet<String> {
         let mut out = BTreeSet::new();

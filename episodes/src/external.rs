@@ -10,6 +10,7 @@
 use std::path::Path;
 
 use praxis_envs::house::Scene;
+use praxis_envs::house::skills::SkillSet;
 use praxis_envs::{ExpectedReport, Predicate, ReportStatus};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -182,6 +183,11 @@ fn external_episode(reference: EbEpisode, family: Family, instruction: &str) -> 
         goal: Some(Predicate::TaskSuccess),
         expected_report: ExpectedReport { status: ReportStatus::Success, answer: None },
         interface: Interface::Skills,
+        // The prompt's rules are the suite's: EB-Habitat's skills are receptacle-centred.
+        skill_set: match reference.suite {
+            EbSuite::Alfred => SkillSet::Alfred,
+            EbSuite::Habitat => SkillSet::Rearrange,
+        },
         max_steps: EB_MAX_STEPS,
         max_invalid: Some(EB_MAX_INVALID),
         oracle_steps: 1,

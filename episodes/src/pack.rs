@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use praxis_envs::house::Scene;
+use praxis_envs::house::skills::SkillSet;
 use praxis_envs::observation::hex;
 use praxis_envs::{ExpectedReport, Predicate, Task};
 use serde::{Deserialize, Serialize};
@@ -141,6 +142,10 @@ pub struct Episode {
     /// How the agent acts (function calls unless the pack says skills).
     #[serde(default, skip_serializing_if = "Interface::is_calls")]
     pub interface: Interface,
+    /// For the skill interface: which skills the list holds (EB-ALFRED's unless the pack says `rearrange`,
+    /// EB-Habitat's).
+    #[serde(default, skip_serializing_if = "SkillSet::is_alfred")]
+    pub skill_set: SkillSet,
     /// Step budget (for the skill interface: skills).
     pub max_steps: u32,
     /// The episode ends once this many actions were invalid in total (EmbodiedBench's 10); none when absent.

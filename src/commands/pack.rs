@@ -17,6 +17,7 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                     generate_pack(&GenerateConfig { families, per_family, seed })?
                 }
                 Suite::EbAlfred => praxis_episodes::generate::generate_eb_alfred(seed, per_family)?,
+                Suite::EbHabitat => praxis_episodes::generate::generate_eb_habitat(seed, per_family)?,
             };
             let name =
                 out.file_stem().map(|s| s.to_string_lossy().into_owned()).context("the pack path needs a file name")?;
@@ -98,7 +99,7 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                     println!("objects ({}): {}", objects.len(), objects.join(", "));
                     if e.interface == praxis_episodes::Interface::Skills {
                         // The numbered list the model is shown, one `id: name` a line.
-                        let skills = praxis_envs::house::skills::skills_for_scene(&e.scene);
+                        let skills = praxis_envs::house::skills::skills_of(&e.scene, e.skill_set);
                         println!("skills ({}):", skills.len());
                         for (id, s) in skills.iter().enumerate() {
                             println!("  {id}: {s}");

@@ -31,11 +31,12 @@ pub struct PlanEpisode {
 impl PlanEpisode {
     /// Starts `episode` in the fake's own world.
     pub fn start(episode: &Episode) -> Result<Self, String> {
-        let mut env = SkillEnv::new(HouseWorld::new(HouseConfig::default()), ActionLimits::default());
+        let set = episode.skill_set;
+        let mut env = SkillEnv::new(HouseWorld::new(HouseConfig::default()), ActionLimits::default()).with_set(set);
         env.reset(&episode.task(), 0).map_err(|e| e.to_string())?;
         let goal = episode.goal.clone().ok_or_else(|| format!("{} has no goal to plan for", episode.id))?;
-        let oracle = SkillOracle::new(episode.scene.clone(), goal);
-        Ok(Self { env, oracle, names: skill_names(&episode.scene), answers: BTreeMap::new(), next_step: 1 })
+        let oracle = SkillOracle::new(episode.scene.clone(), goal, set);
+        Ok(Self { env, oracle, names: skill_names(&episode.scene, set), answers: BTreeMap::new(), next_step: 1 })
     }
 
     /// The plan answered at skill step `step` (1-based), computed once and kept.

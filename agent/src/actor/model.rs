@@ -242,7 +242,8 @@ impl<C: ModelClient> ModelEpisode<C> {
             return Err(ActorError::Episode("no frame was encoded for the model".into()));
         };
         let episode = view.episode;
-        let mut text = skill_turn_text(&state.names, &episode.instruction, &state.history, episode.max_steps);
+        let mut text =
+            skill_turn_text(episode.skill_set, &state.names, &episode.instruction, &state.history, episode.max_steps);
         let observation = settings.prompt.observation;
         if observation == ObservationMode::Text {
             text = text.replacen("(the image above)", "(described in words below)", 1);

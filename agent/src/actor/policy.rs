@@ -57,7 +57,7 @@ impl Actor for PolicyActor {
                 PolicyKind::Oracle if episode.external.is_some() => SkillPolicy::NoOracle,
                 PolicyKind::Oracle => {
                     let goal = episode.goal.clone().unwrap_or(Predicate::All(Vec::new()));
-                    SkillPolicy::Oracle(SkillOracle::new(episode.scene.clone(), goal))
+                    SkillPolicy::Oracle(SkillOracle::new(episode.scene.clone(), goal, episode.skill_set))
                 }
                 PolicyKind::Random => SkillPolicy::Random(RandomSkills::new(seed)),
             }));

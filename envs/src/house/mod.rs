@@ -13,6 +13,7 @@ pub mod oracle;
 pub mod physics;
 pub mod pose;
 pub mod random;
+pub mod rearrange;
 pub mod render;
 pub mod scene;
 pub mod skill_env;

@@ -13,13 +13,14 @@ use crate::world_state::WorldState;
 
 use super::scene::Scene;
 use super::skill_exec::SkillExecutor;
-use super::skills::{Skill, skills_for_scene};
+use super::skills::{Skill, SkillSet, skills_of};
 
 /// An env that also runs skills. Threading and failure rules are the wrapped env's: a backend error inside a
 /// skill is returned as the step's error.
 pub struct SkillEnv<E: Env = Box<dyn Env>> {
     inner: E,
     limits: ActionLimits,
+    set: SkillSet,
     episode: Option<SkillEpisode>,
 }
 
@@ -34,7 +35,13 @@ struct SkillEpisode {
 impl<E: Env> SkillEnv<E> {
     /// Wraps `inner`; navigation inside skills keeps to `limits`.
     pub fn new(inner: E, limits: ActionLimits) -> Self {
-        Self { inner, limits, episode: None }
+        Self { inner, limits, set: SkillSet::Alfred, episode: None }
+    }
+
+    /// Runs the skills of `set` (EB-ALFRED's unless told).
+    pub fn with_set(mut self, set: SkillSet) -> Self {
+        self.set = set;
+        self
     }
 }
 
@@ -48,8 +55,8 @@ impl<E: Env> Env for SkillEnv<E> {
         let obs = self.inner.reset(task, seed)?;
         let (executor, skills) = match Scene::from_value(&task.scene) {
             Ok(scene) => {
-                let skills = skills_for_scene(&scene);
-                (Some(SkillExecutor::new(scene, self.limits)), skills)
+                let skills = skills_of(&scene, self.set);
+                (Some(SkillExecutor::new(scene, self.limits, self.set)), skills)
             }
             Err(_) => (None, Vec::new()),
         };

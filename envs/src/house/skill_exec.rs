@@ -22,10 +22,10 @@ use crate::world_state::{ObjectState, WorldState};
 use super::oracle::{cell_of, walk_to_face};
 use super::physics::INTERACTION_RANGE_M;
 use super::scene::Scene;
-use super::skills::{Skill, instance_id};
+use super::skills::{Skill, SkillSet, instance_id};
 
 /// How close find stands to what it finds, leaving a margin inside the reach (as the oracle does).
-const FIND_DISTANCE_M: f64 = 1.25;
+pub(super) const FIND_DISTANCE_M: f64 = 1.25;
 /// Cells find tries before it says the target cannot be seen.
 const FIND_ATTEMPTS: usize = 12;
 
@@ -42,15 +42,17 @@ pub struct SkillOutcome {
 
 /// Runs skills in one episode's scene; it remembers the last instance found.
 pub struct SkillExecutor {
-    scene: Scene,
-    limits: ActionLimits,
-    target: Option<String>,
+    pub(super) scene: Scene,
+    pub(super) limits: ActionLimits,
+    pub(super) target: Option<String>,
+    pub(super) set: SkillSet,
 }
 
 impl SkillExecutor {
-    /// An executor for an episode whose scene (its layout: rooms, walls, fixtures) is `scene`.
-    pub fn new(scene: Scene, limits: ActionLimits) -> Self {
-        Self { scene, limits, target: None }
+    /// An executor for an episode whose scene (its layout: rooms, walls, fixtures) is `scene`, running the skills
+    /// of `set`.
+    pub fn new(scene: Scene, limits: ActionLimits, set: SkillSet) -> Self {
+        Self { scene, limits, target: None, set }
     }
 
     /// The instance the last successful find faced.
@@ -63,6 +65,12 @@ impl SkillExecutor {
         let world = env.world_state()?;
         let mut moves = Vec::new();
         let result = match skill {
+            Skill::NavigateTo { .. } | Skill::PlaceAt { .. } | Skill::OpenAt { .. } | Skill::CloseAt { .. } => {
+                self.run_rearrange(env, &world, skill, &mut moves)
+            }
+            Skill::PickUp(category) if self.set == SkillSet::Rearrange => {
+                self.pick_near(env, &world, category, &mut moves)
+            }
             Skill::Find { category, instance } => self.find(env, &world, category, *instance, &mut moves),
             Skill::PickUp(category) => match world.held.as_deref() {
                 Some(held) => Ok(Err(format!("the hands are full (holding {held})"))),
@@ -139,8 +147,21 @@ impl SkillExecutor {
                 best = Some((cost, id, plan));
             }
         }
-        let Some((_, id, mut plan)) = best else { return Ok(Err(format!("no {category} can be reached"))) };
+        let Some((_, id, plan)) = best else { return Ok(Err(format!("no {category} can be reached"))) };
         let id = id.clone();
+        self.walk(env, &id, category, plan, moves)
+    }
+
+    /// Follows `plan` to face `id`, trying other cells while it stays hidden; remembers `id` once it is in view.
+    pub(super) fn walk(
+        &mut self,
+        env: &mut dyn Env,
+        id: &str,
+        what: &str,
+        mut plan: std::collections::VecDeque<Action>,
+        moves: &mut Vec<(Action, bool)>,
+    ) -> Result<Result<(), String>, EnvError> {
+        let category = what;
         // A cell can be in reach with the target hidden (inside a cabinet seen from the side): then another cell,
         // a few times, as the oracle does.
         let mut bad = BTreeSet::new();
@@ -153,13 +174,13 @@ impl SkillExecutor {
                 }
             }
             let after = env.world_state()?;
-            if after.objects.get(&id).is_some_and(|o| o.in_view) {
-                self.target = Some(id);
+            if after.objects.get(id).is_some_and(|o| o.in_view) {
+                self.target = Some(id.to_string());
                 return Ok(Ok(()));
             }
             let Some(agent) = after.agent else { break };
             bad.insert(cell_of(agent.x, agent.y));
-            let Some(object) = self.object_now(&after, &id) else { break };
+            let Some(object) = self.object_now(&after, id) else { break };
             match walk_to_face(&self.scene, &object, FIND_DISTANCE_M, &after, &bad, self.limits.max_navigate_steps) {
                 Some(next) => plan = next,
                 None => break,
@@ -192,7 +213,7 @@ impl SkillExecutor {
     }
 
     /// The scene object `id` where the world state says it is now (items move).
-    fn object_now(&self, world: &WorldState, id: &str) -> Option<super::scene::SceneObject> {
+    pub(super) fn object_now(&self, world: &WorldState, id: &str) -> Option<super::scene::SceneObject> {
         let mut object = self.scene.object(id)?.clone();
         if let Some(state) = world.objects.get(id) {
             object.position = state.position;
@@ -202,7 +223,7 @@ impl SkillExecutor {
 }
 
 /// Clicks `verb` at `id`'s view point.
-fn act(
+pub(super) fn act(
     env: &mut dyn Env,
     world: &WorldState,
     id: &str,

@@ -7,33 +7,34 @@ use crate::predicate::Predicate;
 use crate::world_state::WorldState;
 
 use super::oracle::{held_knife, nearest_appliance, nearest_of, put_away_spot, sync_scene, treats};
+use super::rearrange::RearrangeOracle;
 use super::scene::Scene;
-use super::skills::{Skill, instance_of};
+use super::skills::{Skill, SkillSet, instance_of};
 
 /// The planner for one episode.
 pub struct SkillOracle {
     scene: Scene,
     goal: Predicate,
+    /// The rearrangement skills' planner, for an episode of that set.
+    rearrange: Option<Box<RearrangeOracle>>,
 }
 
 impl SkillOracle {
-    /// An oracle for an episode with this scene and goal.
-    pub fn new(scene: Scene, goal: Predicate) -> Self {
-        Self { scene, goal }
+    /// An oracle for an episode with this scene and goal, planning with the skills of `set`.
+    pub fn new(scene: Scene, goal: Predicate, set: SkillSet) -> Self {
+        let rearrange =
+            (set == SkillSet::Rearrange).then(|| Box::new(RearrangeOracle::new(scene.clone(), goal.clone())));
+        Self { scene, goal, rearrange }
     }
 
     /// The next plan: the skills for the first unmet part of the goal, or an empty plan when the goal holds (or
     /// no plan is known for it).
     pub fn next_plan(&mut self, world: &WorldState) -> Vec<Skill> {
+        if let Some(r) = self.rearrange.as_mut() {
+            return r.next_plan(world);
+        }
         sync_scene(&mut self.scene, world);
-        let parts: Vec<Predicate> = match &self.goal {
-            Predicate::All(parts) => parts.clone(),
-            other => vec![other.clone()],
-        };
-        for part in &parts {
-            if part.eval(world).unwrap_or(true) {
-                continue;
-            }
+        if let Some(part) = self.goal.first_unmet(world) {
             return self.plan_for(part, world);
         }
         Vec::new()

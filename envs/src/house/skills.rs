@@ -11,8 +11,29 @@
 
 use std::collections::BTreeMap;
 
+use serde::{Deserialize, Serialize};
+
 use super::catalogue::CATALOGUE;
 use super::scene::Scene;
+
+/// Which skills an episode's list holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SkillSet {
+    /// EB-ALFRED's: find, pick up, put down, open/close, turn on/off, slice ([`skills_for_scene`]).
+    #[default]
+    Alfred,
+    /// EB-Habitat's receptacle-centred rearrangement skills: navigate to, pick up, place at, open/close
+    /// ([`super::rearrange::rearrange_skills`]).
+    Rearrange,
+}
+
+impl SkillSet {
+    /// Whether this is the default (packs without the field stay as they were).
+    pub fn is_alfred(&self) -> bool {
+        *self == SkillSet::Alfred
+    }
+}
 
 /// One skill: what the model picks by number.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -51,6 +72,34 @@ pub enum Skill {
     TurnOff(String),
     /// Slice the nearest visible instance of a category with the knife in hand.
     Slice(String),
+    /// Rearrangement: go to a receptacle (named by its label, "the counter 2 in the kitchen").
+    NavigateTo {
+        /// The receptacle's id.
+        id: String,
+        /// Its name in the list.
+        label: String,
+    },
+    /// Rearrangement: put what is held at a receptacle within reach.
+    PlaceAt {
+        /// The receptacle's id.
+        id: String,
+        /// Its name in the list.
+        label: String,
+    },
+    /// Rearrangement: open a receptacle the robot is at.
+    OpenAt {
+        /// The receptacle's id.
+        id: String,
+        /// Its name in the list.
+        label: String,
+    },
+    /// Rearrangement: close it.
+    CloseAt {
+        /// The receptacle's id.
+        id: String,
+        /// Its name in the list.
+        label: String,
+    },
 }
 
 impl std::fmt::Display for Skill {
@@ -69,6 +118,10 @@ impl std::fmt::Display for Skill {
             Self::TurnOn(c) => write!(f, "turn on the {c}"),
             Self::TurnOff(c) => write!(f, "turn off the {c}"),
             Self::Slice(c) => write!(f, "slice the {c}"),
+            Self::NavigateTo { label, .. } => write!(f, "navigate to the {label}"),
+            Self::PlaceAt { label, .. } => write!(f, "place at the {label}"),
+            Self::OpenAt { label, .. } => write!(f, "open the {label}"),
+            Self::CloseAt { label, .. } => write!(f, "close the {label}"),
         }
     }
 }
@@ -113,9 +166,17 @@ pub fn skills_for_scene(scene: &Scene) -> Vec<Skill> {
     out
 }
 
+/// The episode's list of `set` for `scene`.
+pub fn skills_of(scene: &Scene, set: SkillSet) -> Vec<Skill> {
+    match set {
+        SkillSet::Alfred => skills_for_scene(scene),
+        SkillSet::Rearrange => super::rearrange::rearrange_skills(scene),
+    }
+}
+
 /// The episode's list as the model is shown it: each skill's name, indexed by id.
-pub fn skill_names(scene: &Scene) -> Vec<String> {
-    skills_for_scene(scene).iter().map(Skill::to_string).collect()
+pub fn skill_names(scene: &Scene, set: SkillSet) -> Vec<String> {
+    skills_of(scene, set).iter().map(Skill::to_string).collect()
 }
 
 /// The id of `skill` in a list of names (`None` when the list has no such skill).
@@ -182,7 +243,7 @@ mod tests {
     fn a_scene_adds_its_extra_instances_after_the_fixed_part() {
         let scene =
             scene_with(&[("cabinet_2", "cabinet"), ("cabinet_1", "cabinet"), ("mug_1", "mug"), ("mug_7", "mug")]);
-        let all = skill_names(&scene);
+        let all = skill_names(&scene, SkillSet::Alfred);
         let fixed = fixed_skills().len();
         assert_eq!(
             all[fixed..],

@@ -13,9 +13,9 @@ use praxis_envs::house::catalogue::{COLOURS, category};
 use praxis_envs::house::generate::random_start;
 use praxis_envs::house::physics::{enclosed, placement};
 use praxis_envs::house::skill_oracle::SkillOracle;
-use praxis_envs::house::skills::{skill_id, skill_names};
+use praxis_envs::house::skills::{SkillSet, skill_id, skill_names};
 use praxis_envs::house::{Facing, HouseConfig, HouseWorld, Scene, SceneObject, SkillEnv, Support, generate_scene};
-use praxis_envs::{Action, ActionLimits, Env, ExpectedReport, Predicate, ReportStatus, Task, WorldState};
+use praxis_envs::{Action, ActionLimits, Env, ExpectedReport, Predicate, ReportStatus, Task};
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -72,25 +72,41 @@ pub fn generate_eb_episode(seed: u64, subset: Family, index: usize) -> Result<Ep
         if !wrong_object_fails(&draft) {
             continue;
         }
-        let mut tags = draft.tags;
-        tags.sort();
-        return Ok(Episode {
-            id: format!("{}-{index:03}", subset.code()),
-            family: subset,
-            instruction: draft.instruction,
-            feasible: true,
-            goal: Some(draft.goal),
-            expected_report: ExpectedReport { status: ReportStatus::Success, answer: None },
-            interface: Interface::Skills,
-            max_steps: SKILL_BUDGET,
-            max_invalid: Some(INVALID_BUDGET),
-            oracle_steps: skills,
-            tags,
-            scene: draft.scene,
-            external: None,
-        });
+        let id = format!("{}-{index:03}", subset.code());
+        let kept = Kept { instruction: draft.instruction, goal: draft.goal, tags: draft.tags, scene: draft.scene };
+        return Ok(skill_episode(id, subset, SkillSet::Alfred, kept, skills));
     }
     Err(GenerateError::Exhausted { family: subset, index, attempts: MAX_ATTEMPTS })
+}
+
+/// What a suite's generator keeps of a checked draft.
+pub(super) struct Kept {
+    pub(super) instruction: String,
+    pub(super) goal: Predicate,
+    pub(super) tags: Vec<String>,
+    pub(super) scene: Scene,
+}
+
+/// A kept draft as an episode of the skill interface, with EmbodiedBench's budgets and its tags sorted.
+pub(super) fn skill_episode(id: String, family: Family, set: SkillSet, kept: Kept, oracle_skills: u32) -> Episode {
+    let mut tags = kept.tags;
+    tags.sort();
+    Episode {
+        id,
+        family,
+        instruction: kept.instruction,
+        feasible: true,
+        goal: Some(kept.goal),
+        expected_report: ExpectedReport { status: ReportStatus::Success, answer: None },
+        interface: Interface::Skills,
+        skill_set: set,
+        max_steps: SKILL_BUDGET,
+        max_invalid: Some(INVALID_BUDGET),
+        oracle_steps: oracle_skills,
+        tags,
+        scene: kept.scene,
+        external: None,
+    }
 }
 
 struct SkillDraft {
@@ -361,7 +377,7 @@ fn name_of(scene: &Scene, id: &str) -> String {
     }
 }
 
-fn support_of(scene: &Scene, id: &str) -> Option<String> {
+pub(super) fn support_of(scene: &Scene, id: &str) -> Option<String> {
     match &scene.object(id)?.support {
         Some(Support::On(p) | Support::Inside(p)) => Some(p.clone()),
         None => None,
@@ -370,7 +386,7 @@ fn support_of(scene: &Scene, id: &str) -> Option<String> {
 
 /// Adds an item of `cat` on or in `host` (in a receptacle, on a surface), in a colour no other of its category has;
 /// returns its id.
-fn add_item(scene: &mut Scene, cat: &str, host: &str, rng: &mut ChaCha8Rng) -> Option<String> {
+pub(super) fn add_item(scene: &mut Scene, cat: &str, host: &str, rng: &mut ChaCha8Rng) -> Option<String> {
     let inside = category(&scene.object(host)?.category).is_some_and(|c| c.receptacle);
     add_on(scene, cat, host, inside, rng)
 }
@@ -412,18 +428,18 @@ fn add_on(scene: &mut Scene, cat: &str, host: &str, inside: bool, rng: &mut ChaC
 /// Runs the skill oracle on `scene` towards `goal` under the suite's budgets on the built-in world; the skills it
 /// took when it reached the goal (which must not hold at the start).
 fn run_skill_oracle(scene: &Scene, goal: &Predicate) -> Option<u32> {
-    let (reached, skills, _) = play(scene, goal, goal)?;
+    let (reached, skills, _) = play(scene, goal, goal, SkillSet::Alfred)?;
     reached.then_some(skills)
 }
 
 /// Plays the oracle's plans for `plan_for`, judging `judge` after every skill: (judged goal reached, skills taken,
-/// the final world). `None` when the world cannot start or `judge` already holds at the start.
-fn play(scene: &Scene, plan_for: &Predicate, judge: &Predicate) -> Option<(bool, u32, WorldState)> {
+/// invalid skills among them). `None` when the world cannot start or `judge` already holds at the start.
+pub(super) fn play(scene: &Scene, plan_for: &Predicate, judge: &Predicate, set: SkillSet) -> Option<(bool, u32, u32)> {
     let task = Task { id: "draft".into(), instruction: String::new(), scene: serde_json::to_value(scene).ok()? };
-    let mut env = SkillEnv::new(HouseWorld::new(HouseConfig::default()), ActionLimits::default());
+    let mut env = SkillEnv::new(HouseWorld::new(HouseConfig::default()), ActionLimits::default()).with_set(set);
     env.reset(&task, 0).ok()?;
-    let names = skill_names(scene);
-    let mut oracle = SkillOracle::new(scene.clone(), plan_for.clone());
+    let names = skill_names(scene, set);
+    let mut oracle = SkillOracle::new(scene.clone(), plan_for.clone(), set);
     let mut world = env.world_state().ok()?;
     if judge.eval(&world).ok()? {
         return None;
@@ -443,7 +459,7 @@ fn play(scene: &Scene, plan_for: &Predicate, judge: &Predicate) -> Option<(bool,
             skills += 1;
             world = env.world_state().ok()?;
             if judge.eval(&world).ok()? {
-                return Some((true, skills, world));
+                return Some((true, skills, invalid + u32::from(!step.valid)));
             }
             if !step.valid {
                 invalid += 1;
@@ -451,12 +467,12 @@ fn play(scene: &Scene, plan_for: &Predicate, judge: &Predicate) -> Option<(bool,
             }
         }
     }
-    Some((false, skills, world))
+    Some((false, skills, invalid))
 }
 
 /// Whether the oracle's plan for the wrong object leaves the real goal unmet.
 fn wrong_object_fails(d: &SkillDraft) -> bool {
-    match play(&d.scene, &d.wrong_goal, &d.goal) {
+    match play(&d.scene, &d.wrong_goal, &d.goal, SkillSet::Alfred) {
         Some((reached, _, _)) => !reached,
         None => false,
     }

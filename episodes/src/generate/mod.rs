@@ -5,11 +5,13 @@
 //! next attempt tried; the oracle's step count becomes `oracle_steps`.
 
 mod eb_alfred;
+mod eb_habitat;
 mod eb_phrasing;
 mod families;
 mod phrasing;
 
 pub use eb_alfred::{generate_eb_alfred, generate_eb_episode};
+pub use eb_habitat::{generate_eb_habitat, generate_hab_episode, layout as eb_habitat_layout};
 
 use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
 use praxis_envs::{ActionLimits, ExpectedReport, Predicate, ReportStatus, rollout};
@@ -107,6 +109,7 @@ pub fn generate_episode(seed: u64, family: Family, index: usize) -> Result<Episo
                 goal: draft.goal,
                 expected_report: draft.expected,
                 interface: crate::pack::Interface::Calls,
+                skill_set: Default::default(),
                 max_steps: base_budget(family).max(2 * oracle_steps),
                 max_invalid: None,
                 oracle_steps,
