@@ -250,7 +250,7 @@ fn handle(
                 Some(reason) => EnvError::InvalidTask { task_id: task.id.clone(), reason },
                 None => convert::py_error(py, backend, "reset(task, seed)", e),
             })?;
-            *state = Episode { steps: 0, over: false, reset: true, runs_skills: state.runs_skills };
+            *state = Episode { steps: 0, over: false, reset: true, ..*state };
             let obs = convert::observation(&obs, 0).map_err(|m| bad("reset(task, seed)", m))?;
             let names = if state.runs_skills {
                 let list =

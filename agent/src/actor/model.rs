@@ -233,7 +233,8 @@ impl<C: ModelClient> ModelEpisode<C> {
     async fn decide_skills(&mut self, view: &View<'_>) -> Result<Decision, ActorError> {
         let settings = Arc::clone(&self.settings);
         let Some(state) = self.skills.as_mut() else { return Err(ActorError::Episode("no skill list".into())) };
-        if state.names.as_slice() != view.skills {
+        // The env's list, fixed from its reset for the whole episode: taken on the first turn.
+        if state.names.is_empty() && !view.skills.is_empty() {
             state.names = view.skills.to_vec();
             state.format = plan_format(state.names.len());
         }
@@ -371,8 +372,8 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
     ) {
         if let (Some(state), Action::Skill { id }) = (self.skills.as_mut(), action) {
             let name = state.names.get(*id as usize).cloned().unwrap_or_default();
-            let feedback =
-                feedback.map_or_else(|| crate::episode_loop::skill_feedback(valid, reason, None), str::to_string);
+            // The loop words every skill's feedback once (the backend's own, or praxis's).
+            let feedback = feedback.unwrap_or_default().to_string();
             state.history.push(SkillTurn { action_id: *id as usize, name, feedback });
         } else {
             self.history.push(PastStep { action: action.to_string(), valid, reason: reason.map(str::to_string) });

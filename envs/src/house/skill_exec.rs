@@ -157,11 +157,10 @@ impl SkillExecutor {
         &mut self,
         env: &mut dyn Env,
         id: &str,
-        what: &str,
+        category: &str,
         mut plan: std::collections::VecDeque<Action>,
         moves: &mut Vec<(Action, bool)>,
     ) -> Result<Result<(), String>, EnvError> {
-        let category = what;
         // A cell can be in reach with the target hidden (inside a cabinet seen from the side): then another cell,
         // a few times, as the oracle does.
         let mut bad = BTreeSet::new();

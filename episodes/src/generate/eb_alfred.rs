@@ -308,7 +308,7 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
             format!(
                 "{} There is {} {} {}, but leave it where it is. What I need is this: {} {} {}",
                 w::PREAMBLES.choose(rng)?,
-                article(&d.category),
+                w::article(&d.category),
                 d.category.replace('_', " "),
                 where_phrase(&scene, &d_support),
                 task,
@@ -353,10 +353,6 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
         tags.push("task:sliced".to_string());
     }
     Some(SkillDraft { scene, goal, instruction, wrong_goal, tags })
-}
-
-fn article(category: &str) -> &'static str {
-    if category.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" }
 }
 
 /// "on the table", "in the fridge".

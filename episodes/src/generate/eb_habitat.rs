@@ -11,7 +11,7 @@
 use praxis_envs::Predicate;
 use praxis_envs::house::catalogue::{Kind, category};
 use praxis_envs::house::generate::random_start;
-use praxis_envs::house::rearrange::{receptacle_label, receptacles};
+use praxis_envs::house::rearrange::{receptacle_label as label, receptacles};
 use praxis_envs::house::skills::SkillSet;
 use praxis_envs::house::{Scene, generate_scene};
 use rand::seq::{IndexedRandom, SliceRandom};
@@ -21,6 +21,7 @@ use sha2::{Digest, Sha256};
 
 use super::GenerateError;
 use super::eb_alfred::{Kept, add_item, play, skill_episode};
+use super::eb_phrasing::{article, capitalise, plural};
 use crate::pack::{Episode, Family};
 
 /// The fewest skills a long-horizon episode's oracle plan may take.
@@ -161,10 +162,6 @@ fn add_somewhere(scene: &mut Scene, cat: &str, avoid: &[&str], rng: &mut ChaCha8
     None
 }
 
-fn label(scene: &Scene, id: &str) -> String {
-    receptacle_label(scene, id)
-}
-
 fn draft(layout: &Scene, subset: Family, rng: &mut ChaCha8Rng) -> Option<Draft> {
     let mut scene = layout.clone();
     let mut pool: Vec<&str> = ITEMS.to_vec();
@@ -285,25 +282,4 @@ fn draft(layout: &Scene, subset: Family, rng: &mut ChaCha8Rng) -> Option<Draft> 
     };
     scene.agent = random_start(&scene, rng);
     Some(Draft { scene, goal, instruction, wrong_goal, tags })
-}
-
-fn article(cat: &str) -> &'static str {
-    if cat.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" }
-}
-
-fn plural(cat: &str) -> String {
-    match cat {
-        "knife" => "knives".into(),
-        "box" => "boxes".into(),
-        "potato" | "tomato" => format!("{cat}es"),
-        _ => format!("{cat}s"),
-    }
-}
-
-fn capitalise(text: &str) -> String {
-    let mut chars = text.chars();
-    match chars.next() {
-        Some(first) => first.to_uppercase().collect::<String>() + chars.as_str(),
-        None => String::new(),
-    }
 }

@@ -115,7 +115,16 @@ pub fn by_knowledge(t: &TaskWords) -> String {
 
 /// The plural of a category's name.
 pub fn plural(name: &str) -> String {
-    if name.ends_with("to") { format!("{name}es") } else { format!("{name}s") }
+    match name {
+        "knife" => "knives".into(),
+        _ if name.ends_with("to") || name.ends_with('x') => format!("{name}es"),
+        _ => format!("{name}s"),
+    }
+}
+
+/// "a" or "an" before a category's name.
+pub fn article(name: &str) -> &'static str {
+    if name.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" }
 }
 
 fn pronoun(plural: bool) -> &'static str {
