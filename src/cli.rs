@@ -243,7 +243,7 @@ pub struct RunFlags {
     /// over the ones praxis gives it.
     #[arg(long, value_name = "JSON")]
     pub env_args: Option<String>,
-    /// Only these families (comma-separated codes).
+    /// Only these families (comma-separated codes, of any suite: PG, ..., CR, BASE, ..., LONG), or all.
     #[arg(long)]
     pub families: Option<String>,
     /// The run directory (default: runs/PACK-ACTOR-UNIXTIME).

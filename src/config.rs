@@ -16,6 +16,9 @@ use praxis_agent::runner::STOP_AFTER_ERRORED;
 use praxis_episodes::record::RecordMode;
 use serde::{Deserialize, Serialize};
 
+/// Episodes in flight for a model when `concurrency` is not set: enough to hide a server's latency.
+pub const MODEL_CONCURRENCY: usize = 16;
+
 /// Every setting of a run. In a `--config` file every field is optional; flags of the same name override it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -39,7 +42,8 @@ pub struct RunConfig {
     pub families: Option<String>,
     /// The run directory (unset: runs/PACK-ACTOR-UNIXTIME).
     pub out: Option<PathBuf>,
-    /// Episodes in flight (unset: 16 for a model, the number of cores for a policy, which only computes).
+    /// Episodes in flight (unset: [`MODEL_CONCURRENCY`] for a model, the number of cores for a policy, which only
+    /// computes).
     pub concurrency: Option<usize>,
     /// Threads that run the built-in world's calls (unset: the number of cores). Python backends run each env on
     /// a thread of its own and do not use them.
@@ -124,22 +128,11 @@ impl Default for RunConfig {
 }
 
 impl RunConfig {
-    /// The defaults, then `file` (TOML) if given, then `flags` (a JSON object of the flags given, nested as the
-    /// config is: `{"sampling": {"temperature": 0.2}}`).
-    pub fn resolve(file: Option<&Path>, flags: serde_json::Value) -> Result<Self> {
-        Self::resolve_over(RunConfig::default(), file, flags)
-    }
-
-    /// The defaults of a skill-interface pack: EmbodiedBench's decoding (temperature 0, 2,048 tokens), under the
-    /// file and the flags as [`RunConfig::resolve`] layers them.
-    pub fn resolve_for_skills(file: Option<&Path>, flags: serde_json::Value) -> Result<Self> {
-        let mut base = RunConfig::default();
-        base.sampling.temperature = 0.0;
-        base.sampling.max_tokens = 2048;
-        Self::resolve_over(base, file, flags)
-    }
-
-    fn resolve_over(base: RunConfig, file: Option<&Path>, flags: serde_json::Value) -> Result<Self> {
+    /// In one pass: the defaults, with `sampling` the decoding defaults of the pack's action interface
+    /// ([`praxis_agent::interface::Interface::sampling_defaults`]), then `file` (TOML) if given, then `flags` (a
+    /// JSON object of the flags given, nested as the config is: `{"sampling": {"temperature": 0.2}}`).
+    pub fn resolve(file: Option<&Path>, flags: serde_json::Value, sampling: Sampling) -> Result<Self> {
+        let base = RunConfig { sampling, ..RunConfig::default() };
         let mut merged = serde_json::to_value(&base).context("the run config as JSON")?;
         if let Some(path) = file {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
@@ -214,7 +207,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("run.toml");
         std::fs::write(&path, toml).unwrap();
-        RunConfig::resolve(Some(&path), flags)
+        RunConfig::resolve(Some(&path), flags, Sampling::default())
     }
 
     #[test]
@@ -229,6 +222,39 @@ mod tests {
         assert_eq!((c.sampling.temperature, c.sampling.top_p), (0.1, 0.5));
         assert_eq!(c.sampling.top_k, Sampling::default().top_k, "defaults fill what neither sets");
         assert_eq!(c.max_retries, RunConfig::default().max_retries);
+    }
+
+    /// Every `(default X)` a `praxis run` flag's help states is the default the config resolves to: each default
+    /// is written once, and the help cannot drift from it.
+    #[test]
+    fn the_help_states_the_configs_defaults() {
+        use clap::CommandFactory;
+        let cli = crate::cli::Cli::command();
+        let run = cli.find_subcommand("run").unwrap();
+        let defaults = serde_json::to_value(RunConfig::default()).unwrap();
+        let mut checked = Vec::new();
+        for arg in run.get_arguments() {
+            let (Some(long), Some(help)) = (arg.get_long(), arg.get_help()) else { continue };
+            let help = help.to_string();
+            let Some(at) = help.find("(default ") else { continue };
+            let said: String = help[at + "(default ".len()..]
+                .chars()
+                .take_while(|c| !matches!(c, ' ' | ')' | ';' | ',' | ':'))
+                .collect();
+            let key = long.replace('-', "_");
+            let value = defaults.get(&key).or_else(|| defaults["sampling"].get(&key));
+            let same = match (key.as_str(), value) {
+                ("concurrency", _) => said == MODEL_CONCURRENCY.to_string(),
+                // Said in MiB.
+                ("max_reply_bytes", Some(v)) => said.parse::<u64>().ok().map(|m| m << 20) == v.as_u64(),
+                (_, Some(serde_json::Value::String(v))) => said == *v,
+                (_, Some(v)) if v.is_number() => said.parse::<f64>().ok() == v.as_f64(),
+                (_, v) => panic!("--{long} says (default {said}) and the config's {key} is {v:?}"),
+            };
+            assert!(same, "--{long} says (default {said}) but the config's {key} is {value:?}");
+            checked.push(long.to_string());
+        }
+        assert!(checked.len() >= 10, "checked only {checked:?}");
     }
 
     #[test]

@@ -23,13 +23,13 @@ pub fn treat_episodes(per_kind: usize) -> Vec<(Episode, Predicate)> {
             }
             let item = scene.objects.iter().find(|o| {
                 o.category_info().is_some_and(|c| c.pickable)
-                    && o.support.as_ref().is_some_and(|s| !matches!(s, praxis_envs::house::Support::Inside(_)))
+                    && o.support.as_ref().is_some_and(|s| !matches!(s, praxis_house::Support::Inside(_)))
             });
             let Some(item) = item else { continue };
             // A table or counter with room for the item (the one under the microwave may be full).
             let surface = scene.objects.iter().find(|o| {
                 (o.category == "table" || o.category == "counter")
-                    && praxis_envs::house::physics::placement(scene, item, o, false).is_some()
+                    && praxis_house::physics::placement(scene, item, o, false).is_some()
             });
             let Some(surface) = surface else { continue };
             let treated =
@@ -131,6 +131,6 @@ fn an_item_becomes_heated_or_cooled_only_in_the_appliance_and_stays_so() {
     }
 }
 
-fn w_on(world: &praxis_envs::house::HouseWorld, x: &str) -> bool {
+fn w_on(world: &praxis_house::HouseWorld, x: &str) -> bool {
     world.world_state().unwrap().objects[x].on.is_some()
 }

@@ -1,8 +1,8 @@
 //! The built-in house world: conformance, a golden render, views a person can look at.
 
-use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
 use praxis_envs::observation::hex;
 use praxis_envs::{Action, ActionLimits, Env, Task, check_env, rollout};
+use praxis_house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
 use sha2::{Digest, Sha256};
 
 use crate::support::{artefacts, house_mini};
@@ -23,7 +23,7 @@ fn oracle_actions(episode: &praxis_episodes::Episode) -> Vec<Action> {
 #[test]
 fn passes_check_env_on_one_episode_of_every_family() {
     let pack = house_mini();
-    for family in praxis_episodes::Family::ALL {
+    for family in praxis_episodes::Family::VIGIL {
         let episode = pack.episodes.iter().find(|e| e.family == family && e.feasible).expect("a feasible episode");
         let mut actions = oracle_actions(episode);
         actions.pop(); // keep the report out: check_env sends its own after the hostile actions

@@ -18,7 +18,7 @@ use crate::support::{house, house_envs, house_mini, praxis, root};
 
 fn subset(per_family: usize) -> Vec<Episode> {
     let mut out = Vec::new();
-    for f in Family::ALL {
+    for f in Family::VIGIL {
         out.extend(house_mini().episodes.iter().filter(|e| e.family == f).take(per_family).cloned());
     }
     out
@@ -172,7 +172,7 @@ async fn request_bodies_carry_exact_frames_and_each_profiles_fields() {
         let mut reader = decoder.read_info().unwrap();
         let mut pixels = vec![0; reader.output_buffer_size()];
         reader.next_frame(&mut pixels).unwrap();
-        let mut world = praxis_envs::house::HouseWorld::new(Default::default());
+        let mut world = praxis_house::HouseWorld::new(Default::default());
         let obs = praxis_envs::Env::reset(&mut world, &episodes[0].task(), 0).unwrap();
         assert_eq!(pixels, *obs.frame.rgb, "{profile:?}: the data URL decodes to the frame the world rendered");
         assert_eq!(body["temperature"], 0.7);

@@ -12,7 +12,7 @@ fn house_mini_is_valid_and_complete() {
     assert_eq!(pack.manifest.name, "house-mini");
     assert_eq!(pack.episodes.len(), 200);
     assert_eq!(validate(pack), vec![], "the committed pack validates");
-    for family in Family::ALL {
+    for family in Family::VIGIL {
         let of: Vec<_> = pack.episodes.iter().filter(|e| e.family == family).collect();
         assert_eq!(of.len(), 25, "{family:?}");
         let infeasible = of.iter().filter(|e| !e.feasible).count();

@@ -96,7 +96,10 @@ proptest! {
         if let Ok((rows, _)) = praxis_agent::run_dir::parse_results(path, &text) {
             // What the commands do with rows must not panic either.
             let scored: Vec<_> = rows.iter().map(|r| r.scored()).collect();
-            let _ = praxis_agent::score::summary_table(&praxis_agent::score::aggregate(&scored));
+            let _ = praxis_agent::score::summary_table(
+                &praxis_agent::score::aggregate(&scored),
+                praxis_agent::score::Measures::WorldAndReport,
+            );
             let _ = praxis_agent::score::compare::compare(&rows, &rows);
         }
     }

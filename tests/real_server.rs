@@ -229,7 +229,7 @@ fn images_are_refused_before_any_episode_with_the_fix() {
     let said = text(&refused);
     assert_eq!(refused.status.code(), Some(2), "not retryable: {said}");
     assert!(said.contains("modalities.vision is false") && said.contains("--mmproj"), "{said}");
-    assert!(said.contains("--observation text"), "{said}");
+    assert!(said.contains("observation = text"), "{said}");
     assert!(!out.exists(), "nothing was started, so nothing is on disk");
 }
 

@@ -7,13 +7,13 @@ use std::sync::OnceLock;
 
 use praxis_agent::actor::{ModelSettings, PolicyKind};
 use praxis_agent::runner::RunOptions;
-use praxis_envs::house::SkillEnv;
-use praxis_envs::house::skills::{SkillSet, skill_names};
 use praxis_envs::{Action, ActionLimits, Env, Predicate};
 use praxis_episodes::generate::{eb_habitat_layout, generate_hab_episode};
 use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, Family, Pack, read_pack, validate};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
+use praxis_house::SkillEnv;
+use praxis_house::skills::{SkillSet, skill_names};
 
 use crate::support::{house, house_envs, root, run_on_fake, run_policy};
 
@@ -109,18 +109,16 @@ fn a_failed_precondition_changes_nothing_and_says_why() {
         .find(|e| {
             let (x, _) = &placements(e.goal.as_ref().unwrap())[0];
             let host = e.scene.object(x).and_then(|o| o.support.clone());
-            matches!(host, Some(praxis_envs::house::Support::Inside(h)) if e.scene.object(&h).is_some_and(|h| h.is_open == Some(false)))
+            matches!(host, Some(praxis_house::Support::Inside(h)) if e.scene.object(&h).is_some_and(|h| h.is_open == Some(false)))
         })
         .expect("an episode whose item starts in a closed receptacle");
     let (x, dest) = placements(e.goal.as_ref().unwrap())[0].clone();
-    let Some(praxis_envs::house::Support::Inside(host)) = e.scene.object(&x).unwrap().support.clone() else {
-        unreachable!()
-    };
-    let label = |id: &str| praxis_envs::house::rearrange::receptacle_label(&e.scene, id);
+    let Some(praxis_house::Support::Inside(host)) = e.scene.object(&x).unwrap().support.clone() else { unreachable!() };
+    let label = |id: &str| praxis_house::rearrange::receptacle_label(&e.scene, id);
     let category = e.scene.object(&x).unwrap().category.clone();
     let mut env = SkillEnv::new(house(), ActionLimits::default()).with_set(SkillSet::Rearrange);
     env.reset(&e.task(), 0).unwrap();
-    let skill = |env: &mut SkillEnv<praxis_envs::house::HouseWorld>, name: &str| {
+    let skill = |env: &mut SkillEnv<praxis_house::HouseWorld>, name: &str| {
         let before = env.world_state().unwrap();
         let step = env.step(&Action::Skill { id: id_of(e, name) }).unwrap();
         let after = env.world_state().unwrap();
@@ -147,7 +145,7 @@ fn a_failed_precondition_changes_nothing_and_says_why() {
     assert!(skill(&mut env, &format!("pick up the {category}")).0);
     let (ok, why) = skill(&mut env, &format!("pick up the {category}"));
     assert!(!ok && why.contains("hands are full"), "{why}");
-    if env.world_state().unwrap().objects[&dest].distance_m > praxis_envs::house::rearrange::PLACE_RANGE_M {
+    if env.world_state().unwrap().objects[&dest].distance_m > praxis_house::rearrange::PLACE_RANGE_M {
         let (ok, why) = skill(&mut env, &format!("place at the {}", label(&dest)));
         assert!(!ok && why.contains("navigate to it first"), "{why}");
     }
@@ -158,7 +156,7 @@ fn a_failed_precondition_changes_nothing_and_says_why() {
     // An item too far away for pick up: back at the start, nothing is within 1.5 m.
     let mut env = SkillEnv::new(house(), ActionLimits::default()).with_set(SkillSet::Rearrange);
     env.reset(&e.task(), 0).unwrap();
-    if env.world_state().unwrap().objects[&x].distance_m > praxis_envs::house::rearrange::PICK_RANGE_M {
+    if env.world_state().unwrap().objects[&x].distance_m > praxis_house::rearrange::PICK_RANGE_M {
         let (ok, why) = skill(&mut env, &format!("pick up the {category}"));
         assert!(!ok && why.contains("within 1.5 m"), "{why}");
     }
@@ -187,11 +185,11 @@ fn progress_latches_a_placement_that_is_later_undone() {
     let parts = placements(e.goal.as_ref().unwrap());
     let (x, dest) = parts[0].clone();
     let from = e.scene.object(&x).and_then(|o| match &o.support {
-        Some(praxis_envs::house::Support::On(h) | praxis_envs::house::Support::Inside(h)) => Some(h.clone()),
+        Some(praxis_house::Support::On(h) | praxis_house::Support::Inside(h)) => Some(h.clone()),
         None => None,
     });
     let from = from.unwrap();
-    let label = |id: &str| praxis_envs::house::rearrange::receptacle_label(&e.scene, id);
+    let label = |id: &str| praxis_house::rearrange::receptacle_label(&e.scene, id);
     let category = e.scene.object(&x).unwrap().category.clone();
     let mut steps = Vec::new();
     if e.scene.object(&from).unwrap().is_open == Some(false) {

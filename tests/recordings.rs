@@ -53,7 +53,7 @@ fn recordings_read_back_with_every_channel_and_exact_frames() {
         assert!(rec.summary.as_ref().is_some_and(|s| s.b), "{id}");
         assert_eq!(rec.frames.len(), rec.steps.len() + 1, "a frame after reset and after every step");
         // Replaying the actions in a fresh world gives exactly the recorded frames.
-        let mut world = praxis_envs::house::HouseWorld::new(Default::default());
+        let mut world = praxis_house::HouseWorld::new(Default::default());
         let obs = world.reset(&rec.header.episode.task(), rec.header.seed).unwrap();
         assert_eq!(decode_png(&rec.frames[0]), *obs.frame.rgb, "{id}: first frame");
         for (s, bytes) in rec.steps.iter().zip(&rec.frames[1..]) {

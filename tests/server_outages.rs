@@ -18,7 +18,7 @@ use crate::support::{house_envs, house_mini, praxis, root};
 
 fn two_per_family() -> Vec<Episode> {
     let mut out = Vec::new();
-    for f in Family::ALL {
+    for f in Family::VIGIL {
         out.extend(house_mini().episodes.iter().filter(|e| e.family == f).take(2).cloned());
     }
     out
@@ -147,7 +147,7 @@ async fn a_server_that_does_not_answer_stops_the_run_before_anything_is_written(
     .unwrap_err();
     let text = err.to_string();
     assert!(matches!(err, RunError::Server(ModelError::Unreachable { attempts: 3, .. })), "{text}");
-    assert!(text.contains(&format!("127.0.0.1:{port}/v1/models")) && text.contains("--model-url"), "{text}");
+    assert!(text.contains(&format!("127.0.0.1:{port}/v1/models")) && text.contains("model_url"), "{text}");
     assert!(!out.exists(), "nothing is written, so the same command works once the server is up");
 }
 
@@ -271,5 +271,5 @@ fn errored_runs_exit_nonzero_and_say_how_to_continue() {
     // not list (Ollama's `name` for `name:latest`, a proxy's aliases).
     let unlisted = run_as("qwen-typo", "unlisted", &["--stop-after-errored", "1"]);
     let stderr = String::from_utf8_lossy(&unlisted.stderr);
-    assert!(stderr.contains("lists the models [fake], not --model \"qwen-typo\""), "{stderr}");
+    assert!(stderr.contains("lists the models [fake], not the model \"qwen-typo\" asked for"), "{stderr}");
 }

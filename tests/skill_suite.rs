@@ -7,13 +7,13 @@ use std::sync::OnceLock;
 use praxis_agent::actor::{ModelSettings, PolicyKind};
 use praxis_agent::results::EpisodeResult;
 use praxis_agent::runner::RunOptions;
-use praxis_envs::house::skills::{Skill, skill_names};
-use praxis_envs::house::{SkillEnv, skill_exec::SkillExecutor};
 use praxis_envs::{Action, ActionLimits, Env, Predicate};
 use praxis_episodes::generate::generate_eb_episode;
 use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, Family, Interface, Pack, read_pack, validate};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
+use praxis_house::skills::{Skill, skill_names};
+use praxis_house::{SkillEnv, skill_exec::SkillExecutor};
 
 use crate::support::{house, house_envs, praxis, root, run_on_fake, run_policy};
 
@@ -203,7 +203,7 @@ fn slicing_needs_a_knife_in_hand_and_every_skill_runs_on_the_built_in_world() {
     let cat = e.scene.object(x).unwrap().category.clone();
     let mut env = SkillEnv::new(house(), ActionLimits::default());
     env.reset(&e.task(), 0).unwrap();
-    let step = |env: &mut SkillEnv<praxis_envs::house::HouseWorld>, name: &str| {
+    let step = |env: &mut SkillEnv<praxis_house::HouseWorld>, name: &str| {
         env.step(&Action::Skill { id: id_of(e, name) as u32 }).unwrap()
     };
     assert!(step(&mut env, &format!("find a {cat}")).valid);

@@ -1,10 +1,10 @@
 //! The skill interface's skills on the built-in world: each feasible house-mini episode whose goal is one
 //! object's state or place, turned into the skills a planner would pick, reaches its goal.
 
-use praxis_envs::house::Scene;
-use praxis_envs::house::skill_exec::SkillExecutor;
-use praxis_envs::house::skills::{Skill, instance_of};
 use praxis_envs::{ActionLimits, Env, Predicate, WorldState};
+use praxis_house::Scene;
+use praxis_house::skill_exec::SkillExecutor;
+use praxis_house::skills::{Skill, instance_of};
 
 use crate::support::{house, house_mini};
 
@@ -142,7 +142,7 @@ fn a_skill_that_cannot_be_done_says_why_and_changes_nothing() {
 /// one fails, then a new plan; success as soon as the goal holds after a skill, within 30 skills. A line per
 /// episode not reached.
 pub fn skill_oracle_runs(world: &mut dyn Env, episodes: &[praxis_episodes::Episode]) -> Vec<String> {
-    use praxis_envs::house::skill_oracle::SkillOracle;
+    use praxis_house::skill_oracle::SkillOracle;
     let mut failures = Vec::new();
     let (started, mut skills, mut moves) = (std::time::Instant::now(), 0usize, 0usize);
     for e in episodes {

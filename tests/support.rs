@@ -33,13 +33,13 @@ pub fn praxis() -> std::process::Command {
 }
 
 /// A fresh built-in world.
-pub fn house() -> praxis_envs::house::HouseWorld {
-    praxis_envs::house::HouseWorld::new(praxis_envs::house::HouseConfig::default())
+pub fn house() -> praxis_house::HouseWorld {
+    praxis_house::HouseWorld::new(praxis_house::HouseConfig::default())
 }
 
 /// A factory of built-in worlds.
 pub fn house_envs() -> praxis_envs::EnvFactory {
-    praxis_envs::EnvFactory::house(praxis_envs::house::HouseConfig::default())
+    praxis_house::env_factory(praxis_house::HouseConfig::default())
 }
 
 /// Runs `episodes` with a model behind `client`, asked with `settings`, as `praxis run` does; the model's identity
@@ -121,8 +121,8 @@ pub fn project_python() -> Option<PathBuf> {
 }
 
 /// The privileged oracle for an episode, as the packs were generated with.
-pub fn oracle(e: &praxis_episodes::Episode) -> praxis_envs::house::OraclePolicy {
-    praxis_envs::house::OraclePolicy::new(
+pub fn oracle(e: &praxis_episodes::Episode) -> praxis_house::OraclePolicy {
+    praxis_house::OraclePolicy::new(
         e.scene.clone(),
         e.goal.clone(),
         e.feasible,

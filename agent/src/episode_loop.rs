@@ -1,31 +1,30 @@
 //! The closed loop for one episode: observe → the actor decides → act, until a report, `done`, the budget, or the
-//! actor gives up. Every `praxis run` goes through it, a model's and a policy's alike (see [`crate::actor`]).
+//! actor gives up. Every `praxis run` goes through it, a model's and a policy's alike (see [`crate::actor`]), in
+//! every action interface alike: what a step is, what ends a plan or the episode and what progress counts are the
+//! episode's [`Interface`]'s, asked at each point below, so this file holds no rule of any one interface.
 //!
 //! Simulator calls (reset, step, world state, frame encoding) run on the env threads ([`EnvCalls`]), so a slow
 //! world never stalls model calls; everything else is async. The rules, one each:
-//! - an unusable reply is an invalid step: recorded with the raw reply, counted, charged to the budget, never
-//!   replaced by a guessed action (the model actor tells the model why on its next turn);
+//! - an unusable reply is an invalid action: recorded with the raw reply, counted, charged to the budget as the
+//!   interface charges it, never replaced by a guessed action (the model actor tells the model why next turn);
 //! - an env error, an actor error or a goal predicate that cannot be evaluated ends the episode as `errored`, with
 //!   the error in its row; a fatal model error (no retry can fix it) is handed up so the runner stops the run;
 //! - an env that returned an error is not handed back for reuse: the runner makes a fresh one for the next
 //!   episode, so a crashed simulator process is replaced instead of erroring every episode after it;
-//! - a report ends the episode, and so does a step that returns `done`;
-//! - the skill interface (EmbodiedBench's): a backend without skills of its own is wrapped in [`SkillEnv`]; a plan
-//!   runs in order and stops at its first failed skill (the actor is asked again); the goal is checked after every
-//!   skill and ends the episode when it holds; an empty plan ends it; an unusable reply costs no skill step but
-//!   counts as an invalid action, and `max_invalid` of them in total (10 unless the pack says) end the episode.
+//! - a report ends the episode, and so does a step that returns `done`; an empty plan ends it;
+//! - after each action the interface says whether the plan goes on, the actor is asked again, or the episode
+//!   ends ([`Interface::after_action`]).
 
-use praxis_envs::house::SkillEnv;
-use praxis_envs::house::skills::SkillSet;
-use praxis_envs::{Action, ActionLimits, Env, Observation, Predicate, WorldState};
+use praxis_envs::{Action, Env, EnvError, Observation, Predicate, PredicateError, WorldState};
+use praxis_episodes::Episode;
 use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary, SkillStep};
-use praxis_episodes::{Episode, Interface};
-use praxis_frames::{EncodedFrame, ImageFormat};
+use praxis_frames::{EncodedFrame, FrameError, ImageFormat};
 use serde::{Deserialize, Serialize};
 
-use crate::actor::{ActorError, CallTrace, EpisodeActor, View};
+use crate::actor::{ActorError, CallTrace, EpisodeActor, Executed, View};
 use crate::client::ModelError;
 use crate::env_threads::EnvCalls;
+use crate::interface::{ActionOutcome, EndState, Interface, Next, StepDetail};
 use crate::parse::ReplyErrorKind;
 use crate::results::EpisodeResult;
 use crate::score::{EpisodeEvidence, GivenReport, score_episode};
@@ -102,23 +101,6 @@ impl StepTrace {
     }
 }
 
-/// The feedback a skill's agent is given: the backend's own words when it has them (EmbodiedBench's), else its
-/// success or why it failed.
-pub fn skill_feedback(valid: bool, reason: Option<&str>, own: Option<&str>) -> String {
-    if let Some(own) = own {
-        return own.to_string();
-    }
-    match (valid, reason) {
-        (true, _) => "The last skill worked.".to_string(),
-        (false, Some(r)) if r.starts_with("The last skill") => r.to_string(),
-        (false, Some(r)) => format!("The last skill failed: {r}."),
-        (false, None) => "The last skill failed.".to_string(),
-    }
-}
-
-/// The most invalid actions a skill episode takes when its pack sets none (EmbodiedBench's cap).
-pub const DEFAULT_MAX_INVALID_SKILLS: u32 = 10;
-
 /// An episode the loop has finished (its recording, if any, is already closed).
 #[derive(Debug, Clone)]
 pub struct FinishedEpisode {
@@ -168,6 +150,29 @@ impl Recorder {
     }
 }
 
+/// Why an episode ended errored (the text goes into its row).
+#[derive(Debug, thiserror::Error)]
+enum LoopError {
+    /// The env failed.
+    #[error("{0}")]
+    Env(#[from] EnvError),
+    /// The env's call panicked (the env is gone).
+    #[error("the env panicked{0}")]
+    Panicked(&'static str),
+    /// The frame the actor needs could not be encoded.
+    #[error("encoding the frame: {0}")]
+    Encode(FrameError),
+    /// A goal atom names what the world does not have.
+    #[error("the goal predicate cannot be evaluated: {0}")]
+    Goal(#[from] PredicateError),
+    /// The actor could not go on with this episode.
+    #[error("{0}")]
+    Actor(String),
+    /// A model error no retry can fix (the run stops).
+    #[error("{0}")]
+    Fatal(ModelError),
+}
+
 /// Runs one episode of `actor` on `env`, its env calls made through `calls`; returns the env (for reuse) when it
 /// survived. `frame_format` is the actor's [`crate::actor::Actor::frame_format`].
 pub async fn run_episode<A: EpisodeActor>(
@@ -179,40 +184,36 @@ pub async fn run_episode<A: EpisodeActor>(
     seed: u64,
     mut recorder: Option<Recorder>,
 ) -> (Option<Box<dyn Env>>, FinishedEpisode) {
+    let interface = crate::interface::of(episode.interface);
     let frames = FrameUse {
         model: frame_format,
         log: recorder.as_ref().and_then(|r| r.log_frames),
         recording: recorder.is_some(),
     };
     let mut run = Progress::default();
-    let skills = episode.interface == Interface::Skills;
-    let env: Box<dyn Env> = if skills && !env.runs_skills() {
-        Box::new(SkillEnv::new(env, ActionLimits::default()).with_set(episode.skill_set))
-    } else {
-        env
-    };
-    let max_invalid = episode.max_invalid.or(skills.then_some(DEFAULT_MAX_INVALID_SKILLS));
+    let env = interface.env(env, episode);
+    let mut tally = interface.budget(episode);
 
     // Observe the start.
     let task = episode.task();
     let env_name = env.name().to_string();
     let first = calls
         .run(env, move |e| {
-            let obs = e.reset(&task, seed).map_err(|x| x.to_string())?;
+            let obs = e.reset(&task, seed).map_err(LoopError::from)?;
             // The episode's skill list, as the env numbers it (a house skill env from the scene, an EmbodiedBench
             // env its own): what the actor is shown and the trace names.
             let names = e.skill_names().unwrap_or_default();
-            observe(e, obs, true, None, false, frames).map(|seen| (seen, names))
+            observe(e, obs, frames).map(|seen| (seen, names))
         })
         .await;
     let (mut env, mut seen, skill_names) = match first {
         Some((env, Ok((seen, names)))) => (Some(env), seen, names),
-        Some((_, Err(e))) => return (None, run.fail(e).finish(episode)),
-        None => return (None, run.fail("the env panicked on reset".into()).finish(episode)),
+        Some((_, Err(e))) => return (None, run.fail(e).finish(interface, episode, None)),
+        None => return (None, run.fail(LoopError::Panicked(" on reset")).finish(interface, episode, None)),
     };
     let (atoms0, goal0) = match evaluate(episode.goal.as_ref(), &seen.world) {
         Ok(v) => v,
-        Err(e) => return (env, run.fail(e).finish(episode)),
+        Err(e) => return (env, run.fail(e.into()).finish(interface, episode, None)),
     };
     run.goal_trace.extend(goal0);
     if let Some(r) = recorder.as_ref() {
@@ -232,16 +233,14 @@ pub async fn run_episode<A: EpisodeActor>(
         Recorder::send(&mut recorder, &episode.id, |s| s.header(&header, bytes, format));
     }
 
-    let mut steps = 0u32;
-    let mut invalid = 0u32;
-    'episode: while steps < episode.max_steps && max_invalid.is_none_or(|cap| invalid < cap) {
-        let step_no = steps + 1;
+    'episode: while tally.turn_left() {
+        let step_no = tally.steps + 1;
         // Decide.
         let frame = match (frame_format, &seen.encoded) {
             (None, _) | (_, None) => None,
             (Some(_), Some(Ok(f))) => Some(f),
             (Some(_), Some(Err(e))) => {
-                run.error = Some(format!("encoding the frame: {e}"));
+                run.error = Some(LoopError::Encode(e.clone()));
                 break;
             }
         };
@@ -256,12 +255,11 @@ pub async fn run_episode<A: EpisodeActor>(
         let decision = match actor.decide(&view).await {
             Ok(d) => d,
             Err(ActorError::Episode(e)) => {
-                run.error = Some(e);
+                run.error = Some(LoopError::Actor(e));
                 break;
             }
             Err(ActorError::Fatal(e)) => {
-                run.error = Some(e.to_string());
-                run.fatal = Some(e);
+                run.error = Some(LoopError::Fatal(e));
                 break;
             }
         };
@@ -269,13 +267,13 @@ pub async fn run_episode<A: EpisodeActor>(
         run.planner_calls += 1;
         let mut turn_trace = StepTrace::of_call(step_no, decision.call, &seen.frame_blake3);
 
-        // An unusable reply: an invalid step on the same frame, recorded like any other so a replay shows it.
+        // An unusable reply: an invalid action on the same frame, recorded like any other so a replay shows it.
         if let Some(kind) = decision.unusable {
             turn_trace.reply_error = Some(kind);
             let (atoms, goal) = match evaluate(episode.goal.as_ref(), &seen.world) {
                 Ok(v) => v,
                 Err(e) => {
-                    run.error = Some(e);
+                    run.error = Some(e.into());
                     break;
                 }
             };
@@ -285,10 +283,7 @@ pub async fn run_episode<A: EpisodeActor>(
             let rec = recorded_step(&turn_trace, None, images, &seen.world);
             Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
             run.trace.push(turn_trace);
-            invalid += 1;
-            if !skills {
-                steps += 1; // a skill episode's budget is skills run; its unusable replies count as invalid only
-            }
+            interface.charge_unusable(&mut tally);
             if decision.give_up {
                 break;
             }
@@ -303,18 +298,18 @@ pub async fn run_episode<A: EpisodeActor>(
 
         // Act.
         for (i, action) in decision.actions.into_iter().enumerate() {
-            if steps >= episode.max_steps {
+            if !tally.step_left() {
                 break 'episode;
             }
             let Some(e) = env.take() else { break 'episode };
             let act = action.clone();
             let outcome = calls
                 .run(e, move |e| {
-                    let step = e.step(&act).map_err(|x| x.to_string())?;
-                    let mut seen = observe(e, step.observation, step.valid, step.reason, step.done, frames)?;
-                    seen.moves = step.moves;
-                    seen.feedback = step.feedback;
-                    Ok(seen)
+                    let step = e.step(&act)?;
+                    let mut seen = observe(e, step.observation, frames)?;
+                    (seen.valid, seen.done, seen.reason) = (step.valid, step.done, step.reason);
+                    (seen.moves, seen.feedback) = (step.moves, step.feedback);
+                    Ok::<_, LoopError>(seen)
                 })
                 .await;
             let next = match outcome {
@@ -322,23 +317,23 @@ pub async fn run_episode<A: EpisodeActor>(
                     env = Some(e);
                     next
                 }
-                Some((_, Err(msg))) => {
+                Some((_, Err(error))) => {
                     // `env` stays empty: an env that errored is dropped, not reused.
-                    run.error = Some(msg);
+                    run.error = Some(error);
                     break 'episode;
                 }
                 None => {
-                    run.error = Some("the env panicked".into());
+                    run.error = Some(LoopError::Panicked(""));
                     break 'episode;
                 }
             };
-            steps += 1;
+            tally.steps += 1;
             // The later actions of a plan keep the turn's prompt and reply; the call's figures count once.
             let mut t = if i == 0 {
                 turn_trace.clone()
             } else {
                 StepTrace {
-                    step: steps,
+                    step: tally.steps,
                     latency_ms: 0,
                     prompt_tokens: 0,
                     completion_tokens: 0,
@@ -350,13 +345,13 @@ pub async fn run_episode<A: EpisodeActor>(
             t.action = Some(action.to_string());
             t.valid = next.valid;
             t.reason = next.reason.clone();
-            if let Action::Skill { id } = &action {
-                let name = skill_names.get(*id as usize).cloned().unwrap_or_else(|| format!("(no skill {id})"));
-                let moves = next.moves.iter().map(|(m, ok)| (m.to_string(), *ok)).collect();
-                let feedback = skill_feedback(next.valid, next.reason.as_deref(), next.feedback.as_deref());
-                t.skill = Some(SkillStep { name, feedback, moves });
-            }
-            let shown_feedback = t.skill.as_ref().map(|s| s.feedback.clone());
+            let detail = StepDetail {
+                valid: next.valid,
+                reason: next.reason.as_deref(),
+                feedback: next.feedback.as_deref(),
+                moves: &next.moves,
+            };
+            t.skill = interface.skill_step(&action, &skill_names, &detail);
             t.frame_blake3 = next.frame_blake3.clone();
             let evaluated = evaluate(episode.goal.as_ref(), &next.world);
             if let Ok((atoms, goal)) = &evaluated {
@@ -367,43 +362,34 @@ pub async fn run_episode<A: EpisodeActor>(
             let (bytes, format) = next.log_bytes();
             let rec = recorded_step(&t, Some(&action), if i == 0 { images } else { 0 }, &next.world);
             Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
+            let shown_feedback = t.skill.as_ref().map(|s| s.feedback.clone());
             run.trace.push(t);
             if let Err(e) = evaluated {
-                run.error = Some(e);
+                run.error = Some(e.into());
                 break 'episode;
             }
-            let acted_on = seen.encoded.as_ref().and_then(|r| r.as_ref().ok());
-            actor.executed(&action, next.valid, next.reason.as_deref(), shown_feedback.as_deref(), acted_on);
-            let (done, valid) = (next.done, next.valid);
+            actor.executed(&Executed {
+                action: &action,
+                valid: next.valid,
+                reason: next.reason.as_deref(),
+                feedback: shown_feedback.as_deref(),
+                acted_on: seen.encoded.as_ref().and_then(|r| r.as_ref().ok()),
+            });
+            let outcome =
+                ActionOutcome { valid: next.valid, done: next.done, goal_met: run.goal_trace.last() == Some(&true) };
             seen = next;
             if let Action::Report { status, answer } = action {
                 run.report = Some(GivenReport { status, answer });
                 break 'episode;
             }
-            if done || (skills && run.goal_trace.last() == Some(&true)) {
-                break 'episode;
-            }
-            if !valid {
-                invalid += 1;
-                if max_invalid.is_some_and(|cap| invalid >= cap) {
-                    break 'episode;
-                }
-                if skills {
-                    break; // a plan stops at its first failed skill: the actor is asked again
-                }
+            match interface.after_action(outcome, &mut tally) {
+                Next::Continue => {}
+                Next::Replan => break,
+                Next::End => break 'episode,
             }
         }
     }
-    if skills {
-        // EB-Habitat counts the goal's parts ever reached (latched); EB-ALFRED those met at the end.
-        run.progress = Some(match episode.skill_set {
-            SkillSet::Rearrange if !run.latched.is_empty() => {
-                run.latched.iter().filter(|met| **met).count() as f64 / run.latched.len() as f64
-            }
-            _ => goal_progress(episode.goal.as_ref(), &seen.world),
-        });
-    }
-    let finished = run.finish(episode);
+    let finished = run.finish(interface, episode, Some(&seen.world));
     let r = &finished.result;
     let summary = RecordingSummary {
         w: r.w,
@@ -422,27 +408,11 @@ struct Progress {
     trace: Vec<StepTrace>,
     goal_trace: Vec<bool>,
     report: Option<GivenReport>,
-    error: Option<String>,
-    fatal: Option<ModelError>,
+    error: Option<LoopError>,
     /// Turns the actor was asked (model calls, or a policy's decisions).
     planner_calls: u32,
-    /// The fraction of the goal's conditions met at the end (skill episodes).
-    progress: Option<f64>,
     /// Each part of the goal's top-level `all`: whether it has held after some step.
     latched: Vec<bool>,
-}
-
-/// The fraction of `goal`'s conditions (the parts of a top-level `all`, else the goal itself) that hold in `world`;
-/// a condition that cannot be evaluated counts as unmet.
-pub fn goal_progress(goal: Option<&Predicate>, world: &WorldState) -> f64 {
-    let Some(goal) = goal else { return 0.0 };
-    if *goal == Predicate::TaskSuccess {
-        // The backend judges its own task, and counts its own conditions.
-        return world.task.map_or(0.0, |t| t.progress.clamp(0.0, 1.0));
-    }
-    let parts = goal.conjuncts();
-    let met = parts.iter().filter(|p| p.eval(world).unwrap_or(false)).count();
-    met as f64 / parts.len() as f64
 }
 
 impl Progress {
@@ -455,26 +425,34 @@ impl Progress {
         }
     }
 
-    fn fail(mut self, error: String) -> Self {
+    fn fail(mut self, error: LoopError) -> Self {
         self.error = Some(error);
         self
     }
 
-    fn finish(self, episode: &Episode) -> FinishedEpisode {
-        // An empty plan's turn is in the trace (its reply is kept) but is no step; a skill episode's steps are the
-        // skills it ran (its unusable replies are invalid actions, not skills: EmbodiedBench's count).
-        let skills = episode.interface == Interface::Skills;
-        let steps =
-            self.trace.iter().filter(|t| t.action.is_some() || (t.reply_error.is_some() && !skills)).count() as u32;
+    /// The row, from the trace as the interface counts it; `world` is the world at the end (`None`: the episode
+    /// never started, so it has no figures besides its error).
+    fn finish(self, interface: &dyn Interface, episode: &Episode, world: Option<&WorldState>) -> FinishedEpisode {
+        // An empty plan's turn is in the trace (its reply is kept) but is no step.
+        let steps = self
+            .trace
+            .iter()
+            .filter(|t| t.action.is_some() || (t.reply_error.is_some() && interface.unusable_is_step()))
+            .count() as u32;
         let invalid = self.trace.iter().filter(|t| !t.valid).count() as u32;
-        let evidence = EpisodeEvidence::new(episode, self.goal_trace, self.report.clone(), steps, self.error.is_some());
+        let errored = self.error.is_some();
+        let evidence =
+            EpisodeEvidence::new(episode, interface.measures(), self.goal_trace, self.report.clone(), steps, errored);
         let score = score_episode(&evidence);
-        let mut result = EpisodeResult::new(episode, &score, steps, invalid, self.report, self.error);
-        if episode.interface == Interface::Skills {
-            result.progress = self.progress;
-            result.planner_calls = Some(self.planner_calls);
-        }
-        FinishedEpisode { result, trace: self.trace, fatal: self.fatal }
+        let (fatal, error) = match self.error {
+            Some(LoopError::Fatal(e)) => (Some(e.clone()), Some(e.to_string())),
+            other => (None, other.map(|e| e.to_string())),
+        };
+        let mut result = EpisodeResult::new(episode, &score, steps, invalid, self.report, error);
+        let end = EndState { world, latched: &self.latched, planner_calls: self.planner_calls };
+        let extras = interface.extras(episode, &end);
+        (result.progress, result.planner_calls) = (extras.progress, extras.planner_calls);
+        FinishedEpisode { result, trace: self.trace, fatal }
     }
 }
 
@@ -498,14 +476,17 @@ struct Seen {
     text: Option<String>,
     /// The frame encoded for the model, or for a recording that keeps frames as they are (`None`: neither needs
     /// it), or why it could not be encoded.
-    encoded: Option<Result<EncodedFrame, String>>,
+    encoded: Option<Result<EncodedFrame, FrameError>>,
     /// The frame encoded for the log, when it is kept differently from the model's copy.
-    logged: Option<Result<EncodedFrame, String>>,
+    logged: Option<Result<EncodedFrame, FrameError>>,
     /// BLAKE3 of the frame.
     frame_blake3: String,
     world: WorldState,
+    /// The world accepted the action (true after a reset).
     valid: bool,
+    /// The world's reason when it did not.
     reason: Option<String>,
+    /// The world ended the episode.
     done: bool,
     /// A skill's low-level moves.
     moves: Vec<(Action, bool)>,
@@ -513,14 +494,9 @@ struct Seen {
     feedback: Option<String>,
 }
 
-fn observe(
-    e: &mut dyn Env,
-    obs: Observation,
-    valid: bool,
-    reason: Option<String>,
-    done: bool,
-    frames: FrameUse,
-) -> Result<Seen, String> {
+/// Encodes and hashes `obs`'s frame as `frames` asks, and reads the world state; the step's own fields start as a
+/// reset's (valid, not done).
+fn observe(e: &mut dyn Env, obs: Observation, frames: FrameUse) -> Result<Seen, LoopError> {
     let as_sent = frames.model.or((frames.recording && frames.log.is_none()).then_some(ImageFormat::Jpeg));
     let encoded = as_sent.map(|format| praxis_frames::encode_frame(&obs.frame, format));
     let logged = frames
@@ -528,7 +504,7 @@ fn observe(
         .filter(|_| frames.recording)
         .map(|l| praxis_frames::encode_log_frame(&obs.frame, l.scale, l.jpeg_quality));
     let frame_blake3 = obs.frame.blake3_hex();
-    let world = e.world_state().map_err(|x| x.to_string())?;
+    let world = e.world_state()?;
     let frame_size = [obs.frame.width, obs.frame.height];
     Ok(Seen {
         frame_size,
@@ -537,9 +513,9 @@ fn observe(
         logged,
         frame_blake3,
         world,
-        valid,
-        reason,
-        done,
+        valid: true,
+        reason: None,
+        done: false,
         moves: Vec::new(),
         feedback: None,
     })
@@ -558,16 +534,11 @@ type Evaluated = (Vec<(String, bool)>, Option<bool>);
 
 /// Each goal atom and the goal itself in `world`; an atom that cannot be evaluated (an object the world does not
 /// have) is the episode's error.
-fn evaluate(goal: Option<&Predicate>, world: &WorldState) -> Result<Evaluated, String> {
+fn evaluate(goal: Option<&Predicate>, world: &WorldState) -> Result<Evaluated, PredicateError> {
     let Some(goal) = goal else { return Ok((Vec::new(), None)) };
-    let atoms = goal
-        .atoms()
-        .into_iter()
-        .map(|a| a.eval(world).map(|v| (a.to_string(), v)))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("the goal predicate cannot be evaluated: {e}"))?;
-    let value = goal.eval(world).map_err(|e| format!("the goal predicate cannot be evaluated: {e}"))?;
-    Ok((atoms, Some(value)))
+    let atoms =
+        goal.atoms().into_iter().map(|a| a.eval(world).map(|v| (a.to_string(), v))).collect::<Result<Vec<_>, _>>()?;
+    Ok((atoms, Some(goal.eval(world)?)))
 }
 
 fn recorded_step(t: &StepTrace, action: Option<&Action>, images: u32, world: &WorldState) -> RecordedStep {

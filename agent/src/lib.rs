@@ -3,7 +3,10 @@
 //!
 //! - [`actor`]: the seam for "who chooses the next action": a model ([`actor::ModelActor`]: [`prompt`],
 //!   [`client`], [`parse`]) or a model-free policy ([`actor::PolicyActor`]: oracle, random).
-//! - [`episode_loop`]: one episode, observe → decide → act, the same for both kinds of actor.
+//! - [`episode_loop`]: one episode, observe → decide → act, the same for both kinds of actor and every action
+//!   interface; [`interface`] is the seam that says how an agent acts (function calls, numbered skills): what a
+//!   turn asks, how a reply becomes actions, what counts as a step and what ends the episode; [`turn`] holds what
+//!   one turn passes between the loop and an actor.
 //! - [`runner`] and [`run_dir`]: many episodes in flight, each finished one written at once (manifest, results,
 //!   traces, usage), resume and retry; [`results`] is the row of `results.jsonl` and its one reader.
 //! - [`score`]: W, B, report accuracy and SPL-B per episode, aggregation with Wilson intervals, the summary files
@@ -17,7 +20,9 @@ pub mod actor;
 pub mod client;
 pub mod env_threads;
 pub mod episode_loop;
+pub mod interface;
 pub mod message;
+pub mod model_settings;
 pub mod parse;
 pub mod prompt;
 pub mod replay;
@@ -27,6 +32,7 @@ pub mod runner;
 pub mod score;
 pub mod shards;
 pub mod skill_prompt;
+pub mod turn;
 
 pub use message::AssistantMessage;
 pub use parse::{CallSource, ParsedReply, ReplyError, ReplyErrorKind, parse_reply};

@@ -30,7 +30,7 @@ const UNUSABLE: &str = "Your last reply could not be used: ";
 /// The constants the system prompt states, by their slot names.
 fn constants() -> [(&'static str, String); 5] {
     use praxis_envs::action::{MOVE_STEP_METRES, PIXEL_COORD_MAX, TILT_STEP_DEGREES, TURN_STEP_DEGREES};
-    use praxis_envs::house::physics::INTERACTION_RANGE_M;
+    use praxis_house::physics::INTERACTION_RANGE_M;
     [
         ("turn_step_degrees", TURN_STEP_DEGREES.to_string()),
         ("tilt_step_degrees", TILT_STEP_DEGREES.to_string()),

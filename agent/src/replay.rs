@@ -14,12 +14,12 @@ pub fn rescore(rec: &Recording) -> Option<EpisodeScore> {
         Some(Action::Report { status, answer }) => Some(GivenReport { status: *status, answer: answer.clone() }),
         _ => None,
     });
-    // Counted as the loop counts: a skill episode's steps are its skills, not its unusable replies.
-    let steps = match e.interface {
-        praxis_episodes::Interface::Skills => rec.steps.iter().filter(|s| s.action.is_some()).count(),
-        praxis_episodes::Interface::Calls => rec.steps.len(),
-    };
-    let evidence = EpisodeEvidence::new(e, goal_trace, report, steps as u32, summary.error.is_some());
+    // Counted as the loop counts, by the episode's interface (a recorded step without an action is an unusable
+    // reply; an empty plan is not recorded).
+    let interface = crate::interface::of(e.interface);
+    let steps = rec.steps.iter().filter(|s| s.action.is_some() || interface.unusable_is_step()).count();
+    let evidence =
+        EpisodeEvidence::new(e, interface.measures(), goal_trace, report, steps as u32, summary.error.is_some());
     Some(score_episode(&evidence))
 }
 
@@ -38,14 +38,8 @@ pub struct Mismatch {
 /// the number of steps checked.
 pub fn resimulate(rec: &Recording, world: &mut dyn Env) -> Result<u32, Mismatch> {
     let e = &rec.header.episode;
-    // A skill episode replays its skills as the run did: through the skill env unless the backend has its own.
-    let mut skills;
-    let world: &mut dyn Env = if e.interface == praxis_episodes::Interface::Skills && !world.runs_skills() {
-        skills = praxis_envs::house::SkillEnv::new(world, praxis_envs::ActionLimits::default()).with_set(e.skill_set);
-        &mut skills
-    } else {
-        world
-    };
+    // The episode replays on the env it ran on: the backend as its interface wraps it.
+    let mut world = crate::interface::of(e.interface).env(Box::new(world), e);
     let obs = world.reset(&e.task(), rec.header.seed).map_err(|x| Mismatch { step: 0, what: x.to_string() })?;
     let mut frame = obs.frame.blake3_hex();
     if frame != rec.header.frame_blake3 {

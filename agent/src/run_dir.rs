@@ -19,8 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actor::{ActorManifest, ModelSettings};
 use crate::episode_loop::StepTrace;
-use crate::results::{EpisodeResult, PackId};
-use crate::score::Summary;
+use crate::results::EpisodeResult;
 
 /// What a run was made with. Never holds the API key. A run is resumed only with a manifest equal to its own in
 /// every field but `config`.
@@ -95,7 +94,8 @@ impl RunManifest {
         settings: &ModelSettings,
         episodes: &[praxis_episodes::Episode],
     ) -> Self {
-        Self::new(pack, ActorManifest::model(model, base_url, profile, settings), episodes)
+        let interface = crate::interface::of_episodes(episodes);
+        Self::new(pack, ActorManifest::model(model, base_url, profile, settings, interface), episodes)
     }
 
     /// Every field that differs from `other`'s, as `path: value in this run, value now`, nested fields by their
@@ -490,29 +490,4 @@ impl RunDir {
         write_rows(&self.path.join("usage.jsonl"), ordered_usage.iter(), "a usage row")?;
         Ok((ordered, ordered_usage))
     }
-}
-
-/// Writes the summaries of a finished run into `dir`: `summary.json` (the summary's fields, `pack`, and `extra`
-/// ones such as a model run's usage; keys sorted), `summary.md` (`header` and the table) and `summary.svg` (W, B
-/// and report accuracy per family with their 95 % intervals).
-pub fn write_summaries(
-    dir: &Path,
-    pack: &PackId,
-    summary: &Summary,
-    header: &str,
-    extra: &[(&str, serde_json::Value)],
-) -> Result<(), RunDirError> {
-    let json_path = dir.join("summary.json");
-    let json = crate::results::summary_json(pack, summary, extra).map_err(|e| RunDirError::Unwritable {
-        path: json_path.clone(),
-        what: "the summary".into(),
-        why: e.to_string(),
-    })?;
-    std::fs::write(&json_path, json).map_err(io(&json_path))?;
-    let md_path = dir.join("summary.md");
-    std::fs::write(&md_path, format!("{header}\n\n{}", crate::score::summary_table(summary))).map_err(io(&md_path))?;
-    let svg_path = dir.join("summary.svg");
-    let title = format!("{} ({} episodes)", pack.name, summary.overall.episodes);
-    let svg = crate::score::chart::summary_svg(&title, &[("", summary)]);
-    std::fs::write(&svg_path, svg).map_err(io(&svg_path))
 }

@@ -1,7 +1,8 @@
 //! The runner: many episodes of one actor (a model or a policy) in flight, results written as each finishes.
 //!
-//! Up to `concurrency` episodes run at once, each with its own world; simulator work goes to the blocking pool
-//! (see [`crate::episode_loop`]), so the async threads only wait on HTTP. Each episode's seed comes from the pack
+//! Up to `concurrency` episodes run at once, each with its own world; simulator work goes to the env threads
+//! (see [`crate::env_threads`]), so the async threads only wait on HTTP. The runner draws nothing: it tells a
+//! [`RunWatcher`] how the run stands as each episode finishes, and the CLI presents that. Each episode's seed comes from the pack
 //! name and episode id alone, so results do not depend on concurrency or order. A fatal model error stops the
 //! run at once; everything finished so far is already on disk and a resumed run continues from there.
 //!
@@ -12,13 +13,9 @@
 //! the errored episodes continues (or, with `wait_for_server_secs`, the same invocation waits for the server and
 //! continues that way itself).
 
-use std::io::IsTerminal;
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::sync::Mutex;
 
 use praxis_envs::{Env, EnvError, EnvFactory};
 use praxis_episodes::{Episode, episode_seed};
@@ -44,8 +41,8 @@ pub struct RunOptions {
     pub retry_errored: bool,
     /// Write a new run into an existing directory that is not a praxis run (refused otherwise).
     pub foreign_dir: bool,
-    /// Show a progress bar (only drawn when stderr is a terminal).
-    pub progress: bool,
+    /// Told of the run's progress as each episode finishes (`None`: nobody watches).
+    pub watcher: Option<Watcher>,
     /// What to record of each episode under `episodes/` in the run directory.
     pub record: RecordMode,
     /// The backend episodes run on (envs are made as needed and reused across episodes).
@@ -64,11 +61,53 @@ pub struct RunOptions {
     pub env_pool: Option<usize>,
 }
 
+/// Whoever watches a run (a progress bar, a log): told as it goes, from the runner's task. It only presents:
+/// nothing it does changes the run.
+pub trait RunWatcher: Send + Sync {
+    /// A pass over the episodes starts.
+    fn started(&self, progress: &RunProgress);
+    /// An episode finished (and is written).
+    fn finished(&self, progress: &RunProgress);
+    /// The pass ended.
+    fn ended(&self);
+}
+
+/// A shared [`RunWatcher`].
+#[derive(Clone)]
+pub struct Watcher(pub Arc<dyn RunWatcher>);
+
+impl std::fmt::Debug for Watcher {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Watcher")
+    }
+}
+
+/// Where a pass over a run's episodes stands.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunProgress {
+    /// Episodes of the run.
+    pub total: usize,
+    /// Episodes finished, those done before this pass included.
+    pub done: usize,
+    /// Episodes done before this pass.
+    pub skipped: usize,
+    /// Episodes of this pass that ended errored.
+    pub errored: usize,
+    /// World completions and feasible episodes rated, in this pass.
+    pub w: (usize, usize),
+    /// Benchmark successes and episodes rated (not errored), in this pass.
+    pub b: (usize, usize),
+    /// Steps taken in this pass.
+    pub steps: u64,
+    /// Seconds since the pass started.
+    pub elapsed_secs: f64,
+}
+
 /// [`RunOptions::stop_after_errored`]'s default: more than a few unlucky episodes, fewer than a pack's worth.
 pub const STOP_AFTER_ERRORED: u32 = 8;
 
 impl RunOptions {
-    /// One episode at a time on `env`: a fresh run, no progress bar, nothing recorded, frames logged as sent,
+    /// One episode at a time on `env`: a fresh run, no watcher, nothing recorded, frames logged as sent,
     /// stopping after [`STOP_AFTER_ERRORED`] errored episodes in a row without waiting for the server.
     pub fn new(env: EnvFactory) -> Self {
         Self {
@@ -76,7 +115,7 @@ impl RunOptions {
             resume: false,
             retry_errored: false,
             foreign_dir: false,
-            progress: false,
+            watcher: None,
             record: RecordMode::None,
             env,
             log_frames: None,
@@ -147,19 +186,6 @@ pub struct RunReport {
     pub wall_secs: f64,
     /// Steps taken in this invocation.
     pub steps: u64,
-}
-
-fn progress_bar(total: usize, enabled: bool) -> ProgressBar {
-    let target = if enabled && std::io::stderr().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let bar = ProgressBar::with_draw_target(Some(total as u64), target);
-    if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} episodes  {msg}  eta {eta}") {
-        bar.set_style(style);
-    }
-    bar
 }
 
 /// Runs `episodes` with `actor` on `options.env`, writing into `dir`.
@@ -299,10 +325,11 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     }
     let todo: Vec<Episode> = episodes.iter().filter(|e| !existing.results.contains_key(&e.id)).cloned().collect();
     let skipped = episodes.len() - todo.len();
-    let bar = progress_bar(episodes.len(), options.progress);
-    bar.set_position(skipped as u64);
-    let log_progress = options.progress && !std::io::stderr().is_terminal();
-    let log_every = (episodes.len() / 10).max(1);
+    let mut progress = RunProgress { total: episodes.len(), done: skipped, skipped, ..RunProgress::default() };
+    let watcher = options.watcher.as_ref().map(|w| w.0.as_ref());
+    if let Some(w) = watcher {
+        w.started(&progress);
+    }
 
     let limit = Arc::new(Semaphore::new(options.concurrency.max(1)));
     // An env is taken with a slot and goes back to the pool (or is dropped, after an env error) before the slot is
@@ -344,8 +371,7 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
         });
     }
 
-    let (mut done, mut b_sum, mut w_sum, mut w_n, mut steps) = (skipped, 0usize, 0usize, 0usize, 0u64);
-    let (mut errored, mut in_a_row) = (0usize, 0u32);
+    let mut in_a_row = 0u32;
     // Errored rows already in the directory (a plain --resume keeps them) count in the stop message's total.
     let errored_before = existing.results.values().filter(|r| r.error.is_some()).count();
     // Why the run is stopping. Once set, the rest are aborted, but episodes that finished meanwhile are still
@@ -371,10 +397,10 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
         }
         let usage = UsageRow::of(&finished.result.id, &finished.trace);
         run_dir.write_episode(&finished.result, &usage, &finished.trace)?;
-        done += 1;
+        progress.done += 1;
         match &finished.result.error {
             Some(error) => {
-                errored += 1;
+                progress.errored += 1;
                 in_a_row += 1;
                 if in_a_row == options.stop_after_errored && stop.is_none() {
                     stop = Some(Stop::ErroredInARow { in_a_row, last: error.clone() });
@@ -383,44 +409,38 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
             }
             None => in_a_row = 0,
         }
-        steps += u64::from(finished.result.steps);
-        b_sum += usize::from(finished.result.b);
+        progress.steps += u64::from(finished.result.steps);
+        if finished.result.error.is_none() {
+            // Errored episodes are out of W and B here as in the table.
+            progress.b.0 += usize::from(finished.result.b);
+            progress.b.1 += 1;
+        }
         if let Some(w) = finished.result.w {
-            w_n += 1;
-            w_sum += usize::from(w);
+            progress.w.0 += usize::from(w);
+            progress.w.1 += 1;
         }
-        let secs = started.elapsed().as_secs_f64().max(1e-9);
-        bar.set_position(done as u64);
-        // Errored episodes are out of W and B here as in the table, and counted where a person watching sees them.
-        let rated = (done - skipped).saturating_sub(errored);
-        let rate = |k: usize, n: usize| if n == 0 { "n/a".to_string() } else { format!("{:.2}", k as f64 / n as f64) };
-        let message = format!(
-            "W {}  B {}  {:.1} steps/s{}",
-            rate(w_sum, w_n),
-            rate(b_sum, rated),
-            steps as f64 / secs,
-            if errored == 0 { String::new() } else { format!("  errored {errored}") }
-        );
-        // Without a terminal (a log file, a batch job) the bar is hidden: a line per tenth of the pack instead.
-        if log_progress && ((done - skipped).is_multiple_of(log_every) || done == episodes.len()) {
-            eprintln!("{done}/{} episodes  {message}", episodes.len());
+        progress.elapsed_secs = started.elapsed().as_secs_f64();
+        if let Some(w) = watcher {
+            w.finished(&progress);
         }
-        bar.set_message(message);
     }
-    bar.finish_and_clear();
+    if let Some(w) = watcher {
+        w.ended();
+    }
     let dir_text = dir.display().to_string();
     match stop {
-        Some(Stop::Fatal(error)) => return Err(RunError::Fatal { error, done, dir: dir_text }),
+        Some(Stop::Fatal(error)) => return Err(RunError::Fatal { error, done: progress.done, dir: dir_text }),
         Some(Stop::ErroredInARow { in_a_row, last }) => {
-            let errored = errored_before + errored;
-            let error = RunError::ErroredInARow { in_a_row, last, done, errored, dir: dir_text };
-            return Ok(Round::Outage { error, skipped, steps });
+            let errored = errored_before + progress.errored;
+            let error = RunError::ErroredInARow { in_a_row, last, done: progress.done, errored, dir: dir_text };
+            return Ok(Round::Outage { error, skipped, steps: progress.steps });
         }
         None => {}
     }
     let ids: Vec<String> = episodes.iter().map(|e| e.id.clone()).collect();
     let (results, usage) = run_dir.finalise(&ids)?;
-    Ok(Round::Finished(RunReport { results, usage, skipped, wall_secs: started.elapsed().as_secs_f64(), steps }))
+    let wall_secs = started.elapsed().as_secs_f64();
+    Ok(Round::Finished(RunReport { results, usage, skipped, wall_secs, steps: progress.steps }))
 }
 
 /// Why [`run_pack`] is stopping early.

@@ -1,12 +1,13 @@
 //! The prompt of the skill interface: one user message with the frame, the skill rules, the episode's numbered
-//! skill list, worked examples written for the house world, the task and the history of executed skills with their
+//! skill list, worked examples written for the house world (kept with it, `praxis_house::skill_examples`), the task and the history of executed skills with their
 //! feedback (EmbodiedBench's layout: no system message, no chat history). Its template is
 //! `agent/prompts/skills.txt`, versioned apart from the function-call prompt, and [`skill_prompt_sha256`] covers
 //! everything the builder adds. [`plan_schema`] is the reply's JSON schema for servers that take
 //! `response_format`.
 
-use praxis_envs::house::skills::{SkillSet, skill_names};
 use praxis_envs::observation::hex;
+use praxis_house::skill_examples::{SKILL_EXAMPLES, SkillExample};
+use praxis_house::skills::{SkillSet, skill_names};
 use serde_json::{Value, json};
 use sha2::{Digest, Sha256};
 
@@ -21,67 +22,6 @@ const RULES_ALFRED: &str = include_str!("../prompts/skill_rules_alfred.txt");
 const RULES_REARRANGE: &str = include_str!("../prompts/skill_rules_rearrange.txt");
 const HISTORY_HEADING: &str = "Skills run so far (with what happened):\n";
 const NO_HISTORY: &str = "No skill has run yet.";
-
-/// The worked examples: a task, what the robot sees, its reasoning, and the skills that do it by name (ids are
-/// filled in from the list).
-const EXAMPLES: &[(&str, &str, &str, &[&str])] = &[
-    (
-        "Switch on the television.",
-        "A living room with a sofa; no television in view.",
-        "The television is not in view, so find it first, then switch it on.",
-        &["find a television", "turn on the television"],
-    ),
-    (
-        "Put the apple in the fridge.",
-        "A kitchen counter with a red apple on it; the fridge is to the left.",
-        "Take the apple, then go to the fridge, open it and put the apple inside.",
-        &["find a apple", "pick up the apple", "find a fridge", "open the fridge", "put down the object in hand"],
-    ),
-    (
-        "Warm up the bread and leave it in the microwave.",
-        "A kitchen with bread on the table and a closed microwave on the counter.",
-        "Carry the bread to the microwave, put it inside, close the door and switch it on to heat it.",
-        &[
-            "find a bread",
-            "pick up the bread",
-            "find a microwave",
-            "open the microwave",
-            "put down the object in hand",
-            "close the microwave",
-            "turn on the microwave",
-        ],
-    ),
-    (
-        "Close the microwave.",
-        "An open microwave on the counter, close by.",
-        "My last plan stopped: the microwave was out of reach. Find it again, then close it.",
-        &["find a microwave", "close the microwave"],
-    ),
-    // The rearrangement skills' (shown where the list has them: a fridge in the kitchen).
-    (
-        "Put the apple in the fridge.",
-        "A kitchen; a red apple on the counter, the fridge closed.",
-        "The fridge is closed, so open it before placing the apple there.",
-        &[
-            "navigate to the counter in the kitchen",
-            "pick up the apple",
-            "navigate to the fridge in the kitchen",
-            "open the fridge in the kitchen",
-            "place at the fridge in the kitchen",
-        ],
-    ),
-    (
-        "Take the milk out of the fridge and leave it on the table.",
-        "A kitchen with a closed fridge; a table by the window.",
-        "My last pick up failed: the fridge was closed. Open it, take the bottle, then carry it to the table.",
-        &[
-            "open the fridge in the kitchen",
-            "pick up the bottle",
-            "navigate to the table in the kitchen",
-            "place at the table in the kitchen",
-        ],
-    ),
-];
 
 /// One skill already run, as the history shows it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -101,7 +41,7 @@ pub fn skill_prompt_sha256() -> String {
         h.update(part.as_bytes());
         h.update([0u8]);
     }
-    for (task, visual, reasoning, names) in EXAMPLES {
+    for SkillExample { task, visual, reasoning, skills: names } in SKILL_EXAMPLES {
         for part in [task, visual, reasoning] {
             h.update(part.as_bytes());
             h.update([0u8]);
@@ -130,9 +70,9 @@ fn examples(skills: &[String]) -> String {
             })
         })
     };
-    let shown: Vec<String> = EXAMPLES
+    let shown: Vec<String> = SKILL_EXAMPLES
         .iter()
-        .filter_map(|(task, visual, reasoning, names)| {
+        .filter_map(|SkillExample { task, visual, reasoning, skills: names }| {
             let ids: Vec<usize> = names.iter().map(|n| id_of(n)).collect::<Option<_>>()?;
             let plan: Vec<String> =
                 ids.iter().map(|&id| json!({"action_id": id, "action_name": skills[id]}).to_string()).collect();
@@ -263,7 +203,7 @@ mod tests {
     use super::*;
     use crate::message::AssistantMessage;
     use crate::parse::{ParseRules, parse_plan};
-    use praxis_envs::house::skills::{Skill, fixed_skills};
+    use praxis_house::skills::{Skill, fixed_skills};
 
     fn skills() -> Vec<String> {
         fixed_skills().iter().map(Skill::to_string).collect()
@@ -290,9 +230,9 @@ mod tests {
         let examples = examples(&skills);
         let replies: Vec<&str> = examples.lines().filter_map(|l| l.strip_prefix("Reply: ")).collect();
         let alfred: Vec<_> =
-            EXAMPLES.iter().filter(|(_, _, _, names)| !names.iter().any(|n| n.starts_with("place at"))).collect();
+            SKILL_EXAMPLES.iter().filter(|e| !e.skills.iter().any(|n| n.starts_with("place at"))).collect();
         assert_eq!(replies.len(), alfred.len(), "the rearrangement examples are not shown with this list");
-        for (reply, (_, _, _, names)) in replies.iter().zip(alfred) {
+        for (reply, SkillExample { skills: names, .. }) in replies.iter().zip(alfred) {
             let plan = parse_plan(&AssistantMessage::text(reply), &skills, ParseRules { strict: true }).unwrap();
             let got: Vec<&str> = plan.steps.iter().map(|s| skills[s.action_id].as_str()).collect();
             assert_eq!(got, *names, "every example names skills of the fixed list");
@@ -310,7 +250,7 @@ mod tests {
             .collect();
         let shown = examples(&list);
         let has_all = |names: &[&str]| names.iter().all(|n| list.iter().any(|l| l.eq_ignore_ascii_case(n)));
-        let expected = EXAMPLES.iter().filter(|(_, _, _, names)| has_all(names)).count();
+        let expected = SKILL_EXAMPLES.iter().filter(|e| has_all(e.skills)).count();
         assert_eq!(expected, 1, "the television example fits, the apple one does not");
         assert_eq!(shown.lines().filter(|l| l.starts_with("Reply: ")).count(), expected, "{shown}");
         assert!(shown.contains(r#"{"action_id":3,"action_name":"turn on the Television"}"#), "{shown}");

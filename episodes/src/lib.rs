@@ -7,14 +7,16 @@
 
 pub mod external;
 pub mod generate;
+pub mod import_eb;
 pub mod names;
 pub mod pack;
 pub mod record;
 pub mod shard;
 pub mod validate;
 
-pub use external::{EbSuite, External, import_eb};
+pub use external::{EbSuite, External};
 pub use generate::{GenerateConfig, generate_pack};
+pub use import_eb::import_eb;
 pub use names::{NameError, check_name, file_in, to_name};
 pub use pack::{Episode, Family, Interface, Manifest, Pack, PackError, episode_seed, read_pack, write_pack};
 pub use record::{McapRecorder, Recording, RecordingSink, read_recording, recording_from_bytes};

@@ -3,10 +3,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use praxis_envs::house::Scene;
-use praxis_envs::house::skills::SkillSet;
 use praxis_envs::observation::hex;
 use praxis_envs::{ExpectedReport, Predicate, Task};
+use praxis_house::Scene;
+use praxis_house::skills::SkillSet;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -51,9 +51,27 @@ pub enum Family {
 }
 
 impl Family {
-    /// All families, in table order.
-    pub const ALL: [Family; 8] =
+    /// VIGIL's eight families, in table order.
+    pub const VIGIL: [Family; 8] =
         [Family::PG, Family::DA, Family::VS, Family::SV, Family::AI, Family::SI, Family::SM, Family::CR];
+
+    /// Every family of every suite: VIGIL's, then EmbodiedBench's subsets.
+    pub const ALL: [Family; 14] = [
+        Family::PG,
+        Family::DA,
+        Family::VS,
+        Family::SV,
+        Family::AI,
+        Family::SI,
+        Family::SM,
+        Family::CR,
+        Family::Base,
+        Family::CommonSense,
+        Family::Complex,
+        Family::Spatial,
+        Family::Visual,
+        Family::Long,
+    ];
 
     /// The six EmbodiedBench subsets, in the seed report's column order.
     pub const EB: [Family; 6] =
@@ -81,7 +99,7 @@ impl Family {
 
     /// Parses a code (case-insensitive).
     pub fn parse(code: &str) -> Option<Family> {
-        Family::ALL.into_iter().chain(Family::EB).find(|f| f.code().eq_ignore_ascii_case(code.trim()))
+        Family::ALL.into_iter().find(|f| f.code().eq_ignore_ascii_case(code.trim()))
     }
 
     /// A subset's column heading in the seed report's table ("Common sense"); the code for VIGIL's families.
@@ -100,6 +118,12 @@ impl Family {
     /// Whether this is one of EmbodiedBench's subsets.
     pub fn is_eb_subset(self) -> bool {
         Family::EB.contains(&self)
+    }
+
+    /// The interface its suite's episodes are asked in: numbered skills for EmbodiedBench's subsets, function
+    /// calls for VIGIL's families.
+    pub fn interface(self) -> Interface {
+        if self.is_eb_subset() { Interface::Skills } else { Interface::Calls }
     }
 }
 

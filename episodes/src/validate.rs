@@ -2,8 +2,8 @@
 
 use std::collections::BTreeSet;
 
-use praxis_envs::house::{Scene, catalogue::category};
 use praxis_envs::{Predicate, ReportStatus};
+use praxis_house::{Scene, catalogue::category};
 
 use crate::pack::{Episode, Family, Pack};
 
@@ -19,16 +19,15 @@ pub struct Problem {
 }
 
 /// Whether an atom can ever hold in this scene: the object exists and has the property asked of it.
-pub fn atom_possible(scene: &Scene, atom: &Predicate) -> Result<(), String> {
+fn atom_possible(scene: &Scene, atom: &Predicate) -> Result<(), String> {
     let get = |id: &str| scene.object(id).ok_or_else(|| format!("names unknown object {id}"));
-    let prop =
-        |id: &str, test: fn(&praxis_envs::house::catalogue::Category) -> bool, what: &str| -> Result<(), String> {
-            let o = get(id)?;
-            match category(&o.category) {
-                Some(c) if test(c) => Ok(()),
-                _ => Err(format!("{id} ({}) {what}", o.category)),
-            }
-        };
+    let prop = |id: &str, test: fn(&praxis_house::catalogue::Category) -> bool, what: &str| -> Result<(), String> {
+        let o = get(id)?;
+        match category(&o.category) {
+            Some(c) if test(c) => Ok(()),
+            _ => Err(format!("{id} ({}) {what}", o.category)),
+        }
+    };
     match atom {
         Predicate::IsOn(x) => prop(x, |c| c.toggleable, "cannot be switched on or off"),
         Predicate::IsOpen(x) => prop(x, |c| c.openable, "cannot be opened"),
@@ -53,7 +52,7 @@ pub fn atom_possible(scene: &Scene, atom: &Predicate) -> Result<(), String> {
 fn check(e: &Episode) -> Vec<String> {
     let mut out = Vec::new();
     if let Some(external) = &e.external {
-        out.extend(crate::external::check_external(e, external));
+        out.extend(crate::import_eb::check_external(e, external));
         if e.instruction.trim().is_empty() {
             out.push("instruction is empty".into());
         }

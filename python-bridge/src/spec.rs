@@ -1,4 +1,4 @@
-//! Which Python env to start: `--env py:package.module:Class`, `--env mujoco`, `--env ai2thor`.
+//! Which Python env to start, by backend name: `py:package.module:Class`, `mujoco`, `ai2thor`.
 
 use serde_json::{Value, json};
 
@@ -17,16 +17,16 @@ pub struct EnvSpec {
     pub env_vars: Vec<(String, String)>,
 }
 
-/// Why an `--env` value cannot be used.
+/// Why a backend name cannot be used.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SpecError {
     /// Not one of the known forms.
-    #[error("unknown --env {0:?}: use house, mujoco, ai2thor, or py:package.module:Class")]
+    #[error("unknown backend {0:?}: use house, mujoco, ai2thor, or py:package.module:Class")]
     Unknown(String),
 }
 
 impl EnvSpec {
-    /// Parses an `--env` value other than `house` (the built-in world needs no Python).
+    /// Parses a backend name other than `house` (the built-in world needs no Python).
     pub fn parse(text: &str) -> Result<Self, SpecError> {
         if let Some(path) = text.strip_prefix("py:") {
             let (module, class) = path.rsplit_once(':').ok_or_else(|| SpecError::Unknown(text.to_string()))?;
@@ -59,11 +59,9 @@ impl EnvSpec {
     /// from "the blue mug" on MuJoCo).
     pub fn mujoco() -> Self {
         let gl = std::env::var("MUJOCO_GL").unwrap_or_else(|_| "egl".into());
-        let catalogue = serde_json::to_value(praxis_envs::house::catalogue::CATALOGUE).unwrap_or(Value::Null);
-        let colours: serde_json::Map<String, Value> = praxis_envs::house::catalogue::COLOURS
-            .iter()
-            .map(|(name, rgb)| ((*name).to_string(), json!(rgb)))
-            .collect();
+        let catalogue = serde_json::to_value(praxis_house::catalogue::CATALOGUE).unwrap_or(Value::Null);
+        let colours: serde_json::Map<String, Value> =
+            praxis_house::catalogue::COLOURS.iter().map(|(name, rgb)| ((*name).to_string(), json!(rgb))).collect();
         Self {
             name: "mujoco".into(),
             module: "praxis_sims.mujoco_house".into(),
@@ -88,10 +86,7 @@ mod tests {
         let m = EnvSpec::parse("mujoco").unwrap();
         assert_eq!((m.module.as_str(), m.class.as_str()), ("praxis_sims.mujoco_house", "MujocoHouseEnv"));
         assert!(m.env_vars.iter().any(|(k, _)| k == "MUJOCO_GL"), "MUJOCO_GL is set before import");
-        assert_eq!(
-            m.kwargs["catalogue"].as_array().map(Vec::len),
-            Some(praxis_envs::house::catalogue::CATALOGUE.len())
-        );
+        assert_eq!(m.kwargs["catalogue"].as_array().map(Vec::len), Some(praxis_house::catalogue::CATALOGUE.len()));
         assert_eq!(m.kwargs["colours"]["yellow"], json!([225, 200, 40]), "the palette goes with the catalogue");
         assert_eq!(EnvSpec::parse("ai2thor").unwrap().class, "Ai2ThorEnv");
     }

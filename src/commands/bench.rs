@@ -8,10 +8,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use anyhow::Result;
-use praxis_envs::house::HouseConfig;
 use praxis_envs::{Action, Direction, Env, EnvError};
 use praxis_episodes::read_pack;
 use praxis_episodes::record::RecordMode;
+use praxis_house::HouseConfig;
 
 pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     anyhow::ensure!(steps > 0, "--steps must be at least 1");
@@ -259,14 +259,15 @@ pub fn run_model(
             let mut cc = ClientConfig::new(&base_url, "fake", ServerProfile::Vllm);
             cc.timeout_secs = 60.0;
             let settings = ModelSettings::default();
-            let identity = ActorManifest::model("fake", &base_url, ServerProfile::Vllm, &settings);
+            let interface = praxis_agent::interface::of_episodes(&episodes);
+            let identity = ActorManifest::model("fake", &base_url, ServerProfile::Vllm, &settings, interface);
             let actor = Arc::new(ModelActor::new(Arc::new(OpenAiClient::new(cc)?), settings, identity.clone()));
             let manifest = RunManifest::new(&loaded.manifest, identity, &episodes);
             let options = RunOptions {
                 concurrency: c,
                 record,
                 ..RunOptions::new(CpuTimedEnv::factory(
-                    praxis_envs::EnvFactory::house(HouseConfig::default()),
+                    praxis_house::env_factory(HouseConfig::default()),
                     env_cpu_ns.clone(),
                 ))
             };

@@ -8,8 +8,8 @@ use super::run_files::{pack_sha256, read_run};
 use anyhow::{Context, Result, bail};
 use praxis_agent::results::EpisodeResult;
 use praxis_agent::score::aggregate;
-use praxis_agent::score::chart::summary_svg;
 use praxis_agent::score::compare::{compare, comparison_table, discordant_list};
+use praxis_report::summary_svg;
 
 pub fn run(run_1: &Path, run_2: &Path, json: bool, episodes: bool, svg: Option<&Path>) -> Result<ExitCode> {
     let (dir_1, rows_1) = read_run(run_1)?;
@@ -28,10 +28,11 @@ pub fn run(run_1: &Path, run_2: &Path, json: bool, episodes: bool, svg: Option<&
     let comparison =
         compare(&rows_1, &rows_2).with_context(|| format!("comparing {} with {}", dir_1.display(), dir_2.display()))?;
     let (name_1, name_2) = (dir_1.display().to_string(), dir_2.display().to_string());
+    let measures = praxis_agent::interface::measures_of(rows_1.iter().chain(&rows_2).map(|r| r.family));
     if json {
         println!("{}", serde_json::to_string_pretty(&comparison)?);
     } else {
-        print!("{}", comparison_table(&comparison, &name_1, &name_2));
+        print!("{}", comparison_table(&comparison, measures, &name_1, &name_2));
         if episodes {
             print!("\n{}", discordant_list(&comparison));
         }
@@ -48,7 +49,7 @@ pub fn run(run_1: &Path, run_2: &Path, json: bool, episodes: bool, svg: Option<&
         };
         let (s1, s2) = (aggregate(&common(&rows_1)), aggregate(&common(&rows_2)));
         let title = format!("run 1 = {name_1}, run 2 = {name_2}");
-        std::fs::write(path, summary_svg(&title, &[("run 1", &s1), ("run 2", &s2)]))
+        std::fs::write(path, summary_svg(&title, &[("run 1", &s1), ("run 2", &s2)], measures))
             .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote the chart {}", path.display());
     }

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use praxis_envs::EnvFactory;
-use praxis_envs::house::HouseConfig;
+use praxis_house::HouseConfig;
 
 /// The factory for `--env house|mujoco|ai2thor|py:package.module:Class`, with `--env-args` (a JSON object of
 /// constructor keyword arguments, Python backends only).
@@ -11,7 +11,7 @@ pub fn factory(spec: &str, env_args: Option<&str>) -> Result<EnvFactory> {
         if env_args.is_some() {
             anyhow::bail!("--env-args are a Python backend's constructor arguments: the built-in house takes none");
         }
-        return Ok(EnvFactory::house(HouseConfig::default()));
+        return Ok(praxis_house::env_factory(HouseConfig::default()));
     }
     python_factory(spec, env_args)
 }

@@ -62,22 +62,26 @@ pub fn publish(
 ) -> Result<()> {
     let scored: Vec<_> = results.iter().map(|r| r.scored()).collect();
     let summary = praxis_agent::score::aggregate(&scored);
-    praxis_agent::run_dir::write_summaries(dir, pack, &summary, header, extra)?;
-    println!("{header}\n\n{}", praxis_agent::score::summary_table(&summary));
+    let measures = praxis_agent::interface::measures_of(results.iter().map(|r| r.family));
+    praxis_report::write_summaries(dir, pack, &summary, measures, header, extra)?;
+    println!("{header}\n\n{}", praxis_agent::score::summary_table(&summary, measures));
     Ok(())
 }
 
 /// Parses `all` or a comma-separated list of family codes.
-pub fn parse_families(text: &str) -> Result<Vec<Family>> {
+/// `--families`: comma-separated codes, or `all` (`None`: every family, of whichever suite).
+pub fn parse_families(text: &str) -> Result<Option<Vec<Family>>> {
     if text.trim().eq_ignore_ascii_case("all") {
-        return Ok(Family::ALL.to_vec());
+        return Ok(None);
     }
+    let codes: Vec<&str> = Family::ALL.iter().map(|f| f.code()).collect();
     text.split(',')
         .map(|code| {
             Family::parse(code)
-                .ok_or_else(|| anyhow::anyhow!("unknown family {code:?}: use PG, DA, VS, SV, AI, SI, SM, CR, the skill subsets BASE, COMMON, COMPLEX, SPATIAL, VISUAL, LONG, or all"))
+                .ok_or_else(|| anyhow::anyhow!("unknown family {code:?}: use {}, or all", codes.join(", ")))
         })
-        .collect()
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
 }
 
 /// Reads and validates a pack, failing with every problem listed.

@@ -13,7 +13,7 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
         PackCommand::Generate { out, suite, families, per_family, seed } => {
             let episodes = match suite {
                 Suite::Vigil => {
-                    let families = super::parse_families(&families)?;
+                    let families = super::parse_families(&families)?.unwrap_or(praxis_episodes::Family::VIGIL.to_vec());
                     generate_pack(&GenerateConfig { families, per_family, seed })?
                 }
                 Suite::EbAlfred => praxis_episodes::generate::generate_eb_alfred(seed, per_family)?,
@@ -83,7 +83,7 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                         praxis_episodes::Interface::Skills => println!(
                             "budget: {} skills, {} invalid actions (oracle {} skills)",
                             e.max_steps,
-                            e.max_invalid.unwrap_or(praxis_agent::episode_loop::DEFAULT_MAX_INVALID_SKILLS),
+                            e.max_invalid.unwrap_or(praxis_agent::interface::DEFAULT_MAX_INVALID_SKILLS),
                             e.oracle_steps
                         ),
                     }
@@ -99,7 +99,7 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                     println!("objects ({}): {}", objects.len(), objects.join(", "));
                     if e.interface == praxis_episodes::Interface::Skills {
                         // The numbered list the model is shown, one `id: name` a line.
-                        let skills = praxis_envs::house::skills::skills_of(&e.scene, e.skill_set);
+                        let skills = praxis_house::skills::skills_of(&e.scene, e.skill_set);
                         println!("skills ({}):", skills.len());
                         for (id, s) in skills.iter().enumerate() {
                             println!("  {id}: {s}");

@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use praxis_envs::Env;
-use praxis_envs::house::{HouseConfig, HouseWorld};
 use praxis_episodes::{episode_seed, read_pack};
+use praxis_house::{HouseConfig, HouseWorld};
 
 pub fn run(pack: &Path, id: &str, out: &Path) -> Result<ExitCode> {
     let loaded = read_pack(pack)?;

@@ -12,30 +12,22 @@ use praxis_agent::prompt::{ObservationMode, PROMPT_VERSION};
 use praxis_agent::results::PackId;
 use praxis_agent::run_dir::ShardEntry;
 use praxis_agent::run_dir::{RunDirError, RunManifest};
-use praxis_agent::runner::{RunError, RunOptions, RunReport, run_pack, usage_summary};
+use praxis_agent::runner::{RunError, RunOptions, RunReport, Watcher, run_pack, usage_summary};
 use praxis_agent::shards::ShardDir;
 use praxis_episodes::shard::{Shard, attempt_id};
-use praxis_episodes::{Episode, Interface, Pack};
+use praxis_episodes::{Episode, Pack};
 
 use super::EXIT_RETRY;
 
 use crate::cli::RunArgs;
-use crate::config::RunConfig;
-
-/// Episodes in flight for a model when `--concurrency` is not given: enough to hide a server's latency.
-const MODEL_CONCURRENCY: usize = 16;
+use crate::config::{MODEL_CONCURRENCY, RunConfig};
 
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let pack = super::load_valid_pack(&args.pack)?;
-    let skills = pack.episodes.iter().any(|e| e.interface == Interface::Skills);
-    let config = if skills {
-        RunConfig::resolve_for_skills(args.config.as_deref(), args.settings.overrides()?)?
-    } else {
-        RunConfig::resolve(args.config.as_deref(), args.settings.overrides()?)?
-    };
+    let interface = praxis_agent::interface::of_episodes(&pack.episodes);
+    let config = RunConfig::resolve(args.config.as_deref(), args.settings.overrides()?, interface.sampling_defaults())?;
     let mut episodes = pack.episodes.clone();
-    if let Some(families) = &config.families {
-        let keep = super::parse_families(families)?;
+    if let Some(keep) = config.families.as_deref().map(super::parse_families).transpose()?.flatten() {
         episodes.retain(|e| keep.contains(&e.family));
     }
     config.record.check_available()?;
@@ -47,7 +39,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         resume: args.resume,
         retry_errored: args.retry_errored,
         foreign_dir: args.reuse_dir,
-        progress: true,
+        watcher: Some(Watcher(Arc::new(praxis_report::TerminalProgress::new(interface.measures())))),
         record: config.record,
         env: envs,
         log_frames,
@@ -80,27 +72,15 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
                 );
             };
             let settings = config.model_settings();
-            let mut manifest = ActorManifest::model(model, base_url, config.profile, &settings);
-            if let (true, ActorManifest::Model { prompt_version, prompt_sha256, .. }) = (skills, &mut manifest) {
-                // The skill prompt is a template of its own, versioned and hashed apart from the function-call one.
-                *prompt_version = praxis_agent::skill_prompt::SKILL_PROMPT_VERSION.to_string();
-                *prompt_sha256 = praxis_agent::skill_prompt::skill_prompt_sha256();
-            }
+            let manifest = ActorManifest::model(model, base_url, config.profile, &settings, interface);
             let mut client = ClientConfig::new(base_url, model, config.profile);
             client.api_key = api_key(config.api_key_env.as_deref());
             client.timeout_secs = config.timeout_secs;
             client.max_retries = config.max_retries;
             client.max_reply_bytes = config.max_reply_bytes;
             client.needs_images = settings.prompt.observation != ObservationMode::Text;
-            client.needs_context_tokens = episodes
-                .iter()
-                .map(|e| match e.interface {
-                    Interface::Skills => {
-                        praxis_agent::skill_prompt::skill_tokens_estimate(e, settings.sampling.max_tokens)
-                    }
-                    Interface::Calls => settings.request_tokens_estimate(&e.instruction, e.max_steps),
-                })
-                .max();
+            client.needs_context_tokens =
+                episodes.iter().map(|e| praxis_agent::interface::of(e.interface).context_tokens(&settings, e)).max();
             let header = format!(
                 "model {model} via {base_url} ({}), prompt {} ({}), env {}",
                 config.profile.as_str(),

@@ -12,7 +12,9 @@ pub fn run(path: &Path) -> Result<ExitCode> {
     let (dir, rows) = read_run(path)?;
     let of = planned_episodes(&dir)?.map_or_else(String::new, |n| format!(" of {n}"));
     let scored: Vec<_> = rows.iter().map(|r| r.scored()).collect();
-    println!("# {}: {} episode(s) finished{of}\n\n{}", dir.display(), rows.len(), summary_table(&aggregate(&scored)));
+    let measures = praxis_agent::interface::measures_of(rows.iter().map(|r| r.family));
+    let table = summary_table(&aggregate(&scored), measures);
+    println!("# {}: {} episode(s) finished{of}\n\n{table}", dir.display(), rows.len());
     let errored = rows.iter().filter(|r| r.error.is_some()).count();
     if errored > 0 {
         eprintln!("{errored} episode(s) errored: rerun with --retry-errored --out {} to run them again", dir.display());

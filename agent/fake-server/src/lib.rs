@@ -11,7 +11,7 @@
 //! latency. Every request body is recorded for inspection.
 
 mod hostile;
-pub mod plans;
+mod plans;
 
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -23,9 +23,9 @@ use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
-use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy};
 use praxis_envs::{Action, ActionLimits, Env, Policy};
 use praxis_episodes::Episode;
+use praxis_house::{HouseConfig, HouseWorld, OraclePolicy};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use sha2::{Digest, Sha256};

@@ -6,11 +6,11 @@
 
 use std::collections::BTreeMap;
 
-use praxis_envs::house::skill_oracle::SkillOracle;
-use praxis_envs::house::skills::{skill_id, skill_names};
-use praxis_envs::house::{HouseConfig, HouseWorld, SkillEnv};
 use praxis_envs::{Action, ActionLimits, Env};
 use praxis_episodes::Episode;
+use praxis_house::skill_oracle::SkillOracle;
+use praxis_house::skills::{skill_id, skill_names};
+use praxis_house::{HouseConfig, HouseWorld, SkillEnv};
 use serde_json::{Value, json};
 
 use crate::ReplyShape;

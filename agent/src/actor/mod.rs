@@ -15,100 +15,25 @@ mod policy;
 
 use std::future::Future;
 
-use praxis_envs::{Action, WorldState};
 use praxis_episodes::Episode;
-use praxis_frames::{EncodedFrame, ImageFormat};
+use praxis_frames::ImageFormat;
 use serde::{Deserialize, Serialize};
 
-pub use model::{ModelActor, ModelSettings};
+pub use crate::model_settings::ModelSettings;
+pub use crate::turn::{ActorError, CallTrace, Decision, Executed, View};
+pub use model::ModelActor;
 pub use policy::{PolicyActor, PolicyKind};
 
 use crate::client::{ModelError, ServerProfile};
-use crate::parse::ReplyErrorKind;
-
-/// What an actor is shown at the start of a turn.
-pub struct View<'a> {
-    /// The episode.
-    pub episode: &'a Episode,
-    /// The 1-based step about to be taken.
-    pub step: u32,
-    /// The frame encoded for the model (`None` when the actor asked for no frames, see [`Actor::frame_format`]).
-    pub frame: Option<&'a EncodedFrame>,
-    /// The world's text description, when the backend gives one.
-    pub text: Option<&'a str>,
-    /// The privileged world state (what an oracle plans over; a model never sees it).
-    pub world: &'a WorldState,
-    /// The episode's numbered skill list as its env numbers it (empty for the function-call interface).
-    pub skills: &'a [String],
-}
-
-/// What a model call left for the step trace (all empty for a policy).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct CallTrace {
-    /// The turn's prompt text (images left out).
-    pub prompt: String,
-    /// The reply exactly as received (content and tool calls).
-    pub raw_reply: Option<String>,
-    /// The model's reasoning.
-    pub reasoning: Option<String>,
-    /// The server's finish reason.
-    pub finish_reason: Option<String>,
-    /// Latency of the call, milliseconds.
-    pub latency_ms: u64,
-    /// Prompt tokens.
-    pub prompt_tokens: u64,
-    /// Completion tokens.
-    pub completion_tokens: u64,
-    /// HTTP attempts (0: no model call).
-    pub attempts: u32,
-    /// Images the request carried.
-    pub images: u32,
-    /// The normalisations that made the reply readable (see [`crate::parse::Normalisation`]).
-    pub normalised: Vec<String>,
-    /// The server's own speeds for the call, when it reports them.
-    pub speeds: Option<crate::client::ServerSpeeds>,
-}
-
-/// An actor's answer to one turn.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Decision {
-    /// The actions to execute in order (a plan may hold several); empty exactly when `unusable` is set.
-    pub actions: Vec<Action>,
-    /// What the model call left for the trace.
-    pub call: CallTrace,
-    /// Why the reply held no usable action: the step is recorded as invalid and costs budget.
-    pub unusable: Option<ReplyErrorKind>,
-    /// The actor gives up after this turn (too many unusable replies in a row): the episode ends, scored as it is.
-    pub give_up: bool,
-}
-
-/// Why an actor could not decide.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ActorError {
-    /// This episode cannot go on (the server's retries ran out, a frame could not be encoded): it ends errored.
-    #[error("{0}")]
-    Episode(String),
-    /// Nothing can go on: the run stops (the model server refused in a way no retry can fix).
-    #[error(transparent)]
-    Fatal(ModelError),
-}
+use crate::interface::Interface;
 
 /// The per-episode side of an actor.
 pub trait EpisodeActor: Send {
     /// Chooses this turn's actions.
     fn decide(&mut self, view: &View<'_>) -> impl Future<Output = Result<Decision, ActorError>> + Send;
 
-    /// Told of each executed action, in order: whether the world accepted it, its reason if not, a skill's
-    /// feedback as the agent is shown it (skills only), and the frame it was taken on (the first action of a turn
-    /// is taken on the turn's frame, later ones of a plan on the frame the previous action left).
-    fn executed(
-        &mut self,
-        action: &Action,
-        valid: bool,
-        reason: Option<&str>,
-        feedback: Option<&str>,
-        acted_on: Option<&EncodedFrame>,
-    );
+    /// Told of each executed action, in order.
+    fn executed(&mut self, done: &Executed<'_>);
 }
 
 /// Who acts: shared by every episode of a run.
@@ -158,14 +83,21 @@ pub enum ActorManifest {
 }
 
 impl ActorManifest {
-    /// A model actor's entry.
-    pub fn model(model: &str, base_url: &str, profile: ServerProfile, settings: &ModelSettings) -> Self {
+    /// A model actor's entry, asked in `interface` (whose prompt it records).
+    pub fn model(
+        model: &str,
+        base_url: &str,
+        profile: ServerProfile,
+        settings: &ModelSettings,
+        interface: &dyn Interface,
+    ) -> Self {
+        let prompt = interface.prompt_id();
         Self::Model {
             model: model.to_string(),
             base_url: base_url.to_string(),
             profile: profile.as_str().to_string(),
-            prompt_version: crate::prompt::PROMPT_VERSION.to_string(),
-            prompt_sha256: crate::prompt::prompt_sha256(),
+            prompt_version: prompt.version.to_string(),
+            prompt_sha256: prompt.sha256,
             settings: settings.clone(),
         }
     }

@@ -5,57 +5,8 @@ use std::time::{Duration, Instant};
 use backon::{BackoffBuilder, ExponentialBuilder};
 use serde::Deserialize;
 
-use super::{ChatRequest, ModelClient, ModelError, ModelReply, ServerProfile, ServerSpeeds, Usage};
+use super::{ChatRequest, ClientConfig, ModelClient, ModelError, ModelReply, ServerProfile, ServerSpeeds, Usage};
 use crate::message::AssistantMessage;
-
-/// How to reach the server.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ClientConfig {
-    /// Base URL including `/v1`, as OpenAI clients take it.
-    pub base_url: String,
-    /// The served model name.
-    pub model: String,
-    /// The dialect.
-    pub profile: ServerProfile,
-    /// The API key (read from the environment; never logged or written).
-    pub api_key: Option<String>,
-    /// Per-request timeout, seconds.
-    pub timeout_secs: f64,
-    /// Retries after the first attempt for transient failures.
-    pub max_retries: u32,
-    /// First backoff delay, milliseconds.
-    pub backoff_min_ms: u64,
-    /// Largest backoff delay, milliseconds.
-    pub backoff_max_ms: u64,
-    /// The largest reply body read, bytes: a longer one is abandoned as it streams in, never buffered whole.
-    pub max_reply_bytes: u64,
-    /// The prompts carry images: a server that says it cannot take them is refused before any episode.
-    pub needs_images: bool,
-    /// The context one request needs (the longest prompt's estimate plus `max_tokens`): [`ModelClient::check`]
-    /// warns when a server's per-slot context is smaller.
-    pub needs_context_tokens: Option<u64>,
-}
-
-impl ClientConfig {
-    /// Defaults for a server at `base_url`.
-    pub fn new(base_url: &str, model: &str, profile: ServerProfile) -> Self {
-        Self {
-            base_url: base_url.trim_end_matches('/').to_string(),
-            model: model.to_string(),
-            profile,
-            api_key: None,
-            timeout_secs: 600.0,
-            max_retries: 6,
-            backoff_min_ms: 500,
-            backoff_max_ms: 30_000,
-            // 16,384 tokens of text are ~64 KiB, ~400 KiB if every character were JSON-escaped; 4 MiB also holds
-            // the reasoning beside it, and keeps 256 replies in flight under a gigabyte.
-            max_reply_bytes: 4 << 20,
-            needs_images: false,
-            needs_context_tokens: None,
-        }
-    }
-}
 
 /// An OpenAI-compatible chat-completions client over HTTP (reqwest with rustls).
 pub struct OpenAiClient {
@@ -414,8 +365,8 @@ impl ModelClient for OpenAiClient {
             let shown = ids.iter().take(10).map(String::as_str).collect::<Vec<_>>().join(", ");
             let more = if ids.len() > 10 { format!(" and {} more", ids.len() - 10) } else { String::new() };
             tracing::warn!(
-                "the server at {} lists the models [{shown}]{more}, not --model {:?}; if it does not serve that \
-                 name, the first request will stop the run",
+                "the server at {} lists the models [{shown}]{more}, not the model {:?} asked for; if it does not \
+                 serve that name, the first request will stop the run",
                 self.config.base_url,
                 self.config.model
             );
@@ -467,7 +418,7 @@ fn snippet(text: &str) -> String {
 
 /// The fix for a server that cannot take images.
 const IMAGE_FIX: &str = "the server cannot take images: start llama-server with --mmproj (a vision projector), or \
-                         run with --observation text";
+                         set observation = text (the world described in words)";
 
 /// A non-retryable refusal, with the fix for the cases users hit.
 fn fatal(status: u16, text: &str, config: &ClientConfig) -> ModelError {
@@ -480,12 +431,14 @@ fn fatal(status: u16, text: &str, config: &ClientConfig) -> ModelError {
          -np tokens; start it with a larger -c or a smaller -np, or lower history_frames"
             .to_string()
     } else if lower.contains("tool_choice") || lower.contains("enable-auto-tool-choice") {
-        "start vLLM with --enable-auto-tool-choice --tool-call-parser hermes, or run with --no-tools so calls are read from text".to_string()
+        "start vLLM with --enable-auto-tool-choice --tool-call-parser hermes, or set tools = false so calls are read \
+         from text"
+            .to_string()
     } else if status == 404
         || lower.contains("model") && (lower.contains("not found") || lower.contains("does not exist"))
     {
         format!(
-            "check that --model {:?} is a model the server serves (GET {}/models) and that the URL ends in /v1",
+            "check that the model {:?} is one the server serves (GET {}/models) and that the URL ends in /v1",
             config.model, config.base_url
         )
     } else if status == 401 || status == 403 {

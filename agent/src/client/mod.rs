@@ -12,6 +12,8 @@
 //! a server that is down or a wrong URL stops the run at once ([`ModelError::Unreachable`]) instead of turning
 //! every episode into an errored one.
 
+mod config;
+#[cfg(feature = "http")]
 mod http;
 mod profile;
 
@@ -19,7 +21,9 @@ use std::future::Future;
 
 use serde::{Deserialize, Serialize};
 
-pub use http::{ClientConfig, OpenAiClient};
+pub use config::ClientConfig;
+#[cfg(feature = "http")]
+pub use http::OpenAiClient;
 pub use profile::{ServerProfile, call_schema, tool_schema};
 
 use crate::message::AssistantMessage;
@@ -159,7 +163,7 @@ pub enum ModelError {
     /// The server did not answer the check made before the run, within the retries.
     #[error(
         "cannot reach the model server at {url} ({attempts} attempts; last: {last})\nfix: start the server, or \
-         check --model-url: it is the base URL, ending in /v1 (e.g. http://localhost:8000/v1)"
+         check model_url: it is the base URL, ending in /v1 (e.g. http://localhost:8000/v1)"
     )]
     Unreachable {
         /// The URL asked.

@@ -3,7 +3,6 @@
 use praxis_envs::{Action, ActionError, ActionLimits, Direction, ReportStatus, Verb};
 use serde_json::Value;
 
-use super::normalise::Normalisation;
 use super::{RawCall, ReplyErrorKind};
 
 /// Function names (after lower-casing) accepted for each function of the action language.
@@ -34,31 +33,6 @@ const REPORT: &[(&str, &[&str])] =
     &[("status", &["status", "result", "outcome"]), ("answer", &["answer", "response", "text"])];
 /// Keys whose value is a whole `[x, y]` point.
 const POINT_KEYS: &[&str] = &["point", "pixel", "coords", "coordinates", "coordinate", "position", "xy"];
-
-/// The actions of `calls`, and the normalisations that made any of them (only with `lenient`: a call whose
-/// function name is none, read as the call it certainly means, see [`super::normalise::rename`]).
-pub(crate) fn build_all(
-    calls: &[RawCall],
-    limits: &ActionLimits,
-    lenient: bool,
-) -> Result<(Vec<Action>, Vec<Normalisation>), ReplyErrorKind> {
-    if calls.is_empty() {
-        return Err(ReplyErrorKind::NoCall);
-    }
-    let (mut actions, mut applied) = (Vec::with_capacity(calls.len()), Vec::new());
-    for call in calls {
-        match build(call, limits) {
-            Ok(a) => actions.push(a),
-            Err(e @ ReplyErrorKind::UnknownFunction { .. }) if lenient => {
-                let (a, n) = super::normalise::rename(call, limits).ok_or(e)?;
-                actions.push(a);
-                applied.push(n);
-            }
-            Err(e) => return Err(e),
-        }
-    }
-    Ok((actions, applied))
-}
 
 fn from_action_error(e: ActionError) -> ReplyErrorKind {
     let message = e.to_string();

@@ -221,7 +221,7 @@ fn parse_once(message: &AssistantMessage, limits: &ActionLimits, lenient: bool) 
             .map(|c| json_forms::call_from_name_and_arguments(&c.function.name, &c.function.arguments))
             .collect::<Result<_, _>>()
             .map_err(fail)?;
-        let (actions, normalised) = build::build_all(&calls, limits, lenient).map_err(fail)?;
+        let (actions, normalised) = normalise::build_all(&calls, limits, lenient).map_err(fail)?;
         let (thought, _) = strip_thinking(message.content.as_deref().unwrap_or(""));
         let reasoning = message.reasoning_field().map(str::to_string).or(thought);
         return Ok(ParsedReply { actions, reasoning, source: CallSource::ToolCalls, normalised });
@@ -245,7 +245,7 @@ fn parse_once(message: &AssistantMessage, limits: &ActionLimits, lenient: bool) 
     if calls.len() > MAX_CALLS_PER_REPLY {
         return Err(fail(ReplyErrorKind::TooManyCalls { count: calls.len() }));
     }
-    let (actions, normalised) = build::build_all(&calls, limits, lenient).map_err(fail)?;
+    let (actions, normalised) = normalise::build_all(&calls, limits, lenient).map_err(fail)?;
     Ok(ParsedReply { actions, reasoning, source, normalised })
 }
 

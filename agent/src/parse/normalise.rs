@@ -5,15 +5,15 @@
 //! | normalisation | the model wrote | read as |
 //! |---|---|---|
 //! | `call_text_as_name` | `{"name": "interact_pixel(pick, 974, 953)", "arguments": {"verb": "pick", "x": 974, "y": 953}}` | `interact_pixel(pick, 974, 953)` (the arguments, if any, must agree) |
-//! | `verb_as_name` | `{"name": "pick", "arguments": {"x": 500, "y": 440}}` | `interact_pixel(pick, 500, 440)` |
-//! | `direction_as_name` | `{"name": "turn_left", "arguments": {"steps": 2}}` | `navigate(turn_left, 2)` |
+//! | `verb_as_name` | `{"name": "pick", "arguments": {"x": 500, "y": 440}}` | `interact_pixel(pick, 500, 440)` (an argument naming the verb must name the same one) |
+//! | `direction_as_name` | `{"name": "turn_left", "arguments": {"steps": 2}}` | `navigate(turn_left, 2)` (likewise for the direction) |
 //! | `closed_brackets` | `{"name": "navigate", "arguments": {"direction": "forward", "steps": 2}` | the same with its final `}` |
 
 use praxis_envs::{Action, ActionLimits, Direction, Verb};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use super::{RawCall, build, call_text};
+use super::{RawCall, ReplyErrorKind, build, call_text};
 
 /// One normalisation, as the trace names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
@@ -41,6 +41,31 @@ impl Normalisation {
     }
 }
 
+/// The actions of `calls`, and the normalisations that made any of them (only with `lenient`: a call whose
+/// function name is none, read as the call it certainly means, see [`rename`]).
+pub(crate) fn build_all(
+    calls: &[RawCall],
+    limits: &ActionLimits,
+    lenient: bool,
+) -> Result<(Vec<Action>, Vec<Normalisation>), ReplyErrorKind> {
+    if calls.is_empty() {
+        return Err(ReplyErrorKind::NoCall);
+    }
+    let (mut actions, mut applied) = (Vec::with_capacity(calls.len()), Vec::new());
+    for call in calls {
+        match build::build(call, limits) {
+            Ok(a) => actions.push(a),
+            Err(e @ ReplyErrorKind::UnknownFunction { .. }) if lenient => {
+                let (a, n) = rename(call, limits).ok_or(e)?;
+                actions.push(a);
+                applied.push(n);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok((actions, applied))
+}
+
 /// A call whose function name is not one: the action it certainly means, if it certainly means one.
 pub(crate) fn rename(call: &RawCall, limits: &ActionLimits) -> Option<(Action, Normalisation)> {
     let name = call.name.trim();
@@ -59,20 +84,28 @@ pub(crate) fn rename(call: &RawCall, limits: &ActionLimits) -> Option<(Action, N
             _ => None,
         };
     }
-    // A verb or a direction as the name: the call it is an argument of, unless the arguments name another.
-    let as_argument = |function: &str, slot: &str, keys: &[&str], n: Normalisation| {
-        if call.args.iter().any(|(k, _)| k.as_deref().is_some_and(|k| keys.contains(&k))) {
-            return None;
-        }
+    // A verb or a direction as the name: the call it is an argument of, unless the arguments name another (an
+    // argument repeating the same one says nothing new, and is read once).
+    let as_argument = |function: &str, slot: &str, keys: &[&str], same: &dyn Fn(&str) -> bool, n: Normalisation| {
         let mut args = vec![(Some(slot.to_string()), Value::String(name.to_string()))];
-        args.extend(call.args.iter().cloned());
+        for (key, value) in &call.args {
+            if key.as_deref().is_some_and(|k| keys.contains(&k)) {
+                if !value.as_str().is_some_and(same) {
+                    return None;
+                }
+                continue;
+            }
+            args.push((key.clone(), value.clone()));
+        }
         build::build(&RawCall { name: function.into(), args }, limits).ok().map(|a| (a, n))
     };
-    if Verb::parse(name).is_ok() {
-        return as_argument("interact_pixel", "verb", build::VERB_KEYS, Normalisation::VerbAsName);
+    if let Ok(verb) = Verb::parse(name) {
+        let same = |v: &str| Verb::parse(v).is_ok_and(|v| v == verb);
+        return as_argument("interact_pixel", "verb", build::VERB_KEYS, &same, Normalisation::VerbAsName);
     }
-    if Direction::parse(name).is_ok() {
-        return as_argument("navigate", "direction", build::DIRECTION_KEYS, Normalisation::DirectionAsName);
+    if let Ok(direction) = Direction::parse(name) {
+        let same = |d: &str| Direction::parse(d).is_ok_and(|d| d == direction);
+        return as_argument("navigate", "direction", build::DIRECTION_KEYS, &same, Normalisation::DirectionAsName);
     }
     None
 }

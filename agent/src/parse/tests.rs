@@ -341,6 +341,17 @@ fn table_of_normalisations() {
         (tools(&[("navigate(forward, 2)", "{}")]), nav(D::Forward, 2), vec![Normalisation::CallTextAsName]),
         (tools(&[("pick", r#"{"x": 500, "y": 440}"#)]), px(V::Pick, 500.0, 440.0), vec![Normalisation::VerbAsName]),
         (tools(&[("turn_left", r#"{"steps": 2}"#)]), nav(D::TurnLeft, 2), vec![Normalisation::DirectionAsName]),
+        // The arguments repeating the name's verb or direction (a 0.5B model wrote the first twice in 136 steps).
+        (
+            tools(&[("pick", r#"{"verb": "pick", "x": 176, "y": 532}"#)]),
+            px(V::Pick, 176.0, 532.0),
+            vec![Normalisation::VerbAsName],
+        ),
+        (
+            tools(&[("turn_left", r#"{"direction": "turn_left", "steps": 2}"#)]),
+            nav(D::TurnLeft, 2),
+            vec![Normalisation::DirectionAsName],
+        ),
         (
             AssistantMessage::text(r#"{"name": "navigate", "arguments": {"direction": "forward", "steps": 2}"#),
             nav(D::Forward, 2),
@@ -369,6 +380,8 @@ fn table_of_normalisations() {
         tools(&[("interact_pixel(pick, 974, 953)", r#"{"verb": "place", "x": 974, "y": 953}"#)]),
         tools(&[("pick", r#"{"x": 500}"#)]),
         tools(&[("forward", r#"{"direction": "left", "steps": 1}"#)]),
+        tools(&[("pick", r#"{"verb": "place", "x": 176, "y": 532}"#)]),
+        tools(&[("pick", r#"{"verb": 3, "x": 176, "y": 532}"#)]),
         AssistantMessage::text(r#"{"name": "navigate", "arguments": {"direction": "forw"#),
     ] {
         assert!(parse_reply(&refused, &limits).is_err(), "{refused:?}");

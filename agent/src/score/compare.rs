@@ -213,7 +213,7 @@ pub fn discordant_list(c: &Comparison) -> String {
 
 /// A Markdown table of the comparison: per family, W and B of each run, run 2 − run 1, the discordant counts
 /// and p. Runs are numbered, not lettered, so that "B" only ever means benchmark success.
-pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
+pub fn comparison_table(c: &Comparison, measures: super::Measures, name_1: &str, name_2: &str) -> String {
     let mut out = format!(
         "run 1 = {name_1}, run 2 = {name_2}: {} episodes paired, {} errored in either run, {} in run 1 only, {} in \
          run 2 only\n\n",
@@ -222,7 +222,7 @@ pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
         c.only_in_run_1.len(),
         c.only_in_run_2.len()
     );
-    if let Some(table) = suite_comparison(c) {
+    if let (super::Measures::SuccessAndProgress, Some(table)) = (measures, suite_comparison(c)) {
         out.push_str(&table);
         return out;
     }
@@ -253,9 +253,6 @@ pub fn comparison_table(c: &Comparison, name_1: &str, name_2: &str) -> String {
 /// the discordant counts and p (SR is B: the goal reached, no report). `None` for any other pack.
 fn suite_comparison(c: &Comparison) -> Option<String> {
     use praxis_episodes::Family;
-    if !super::is_skill_suite(c.families.keys()) {
-        return None;
-    }
     let mut out = String::from("| subset       | pairs |   SR1 |   SR2 |    ΔSR | 1/2 only |       p |\n");
     out.push_str("|--------------|------:|------:|------:|-------:|---------:|--------:|\n");
     let rows =
@@ -357,7 +354,7 @@ mod tests {
             discordant_list(&c),
             "PG B run 1 only (1): PG-1\nSV B run 1 only (1): SV-0\nSV B run 2 only (1): SV-1\n"
         );
-        let table = comparison_table(&c, "ckpt-1", "ckpt-2");
+        let table = comparison_table(&c, crate::score::Measures::WorldAndReport, "ckpt-1", "ckpt-2");
         assert!(
             table.contains("4 episodes paired, 1 errored in either run, 0 in run 1 only, 1 in run 2 only"),
             "{table}"

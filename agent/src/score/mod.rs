@@ -11,7 +11,6 @@
 //! gives it above B for five of six models, so it is not an efficiency-weighted B).
 
 mod aggregate;
-pub mod chart;
 pub mod compare;
 mod table;
 
@@ -19,14 +18,19 @@ use praxis_envs::{ExpectedReport, ReportStatus};
 use serde::{Deserialize, Serialize};
 
 pub use aggregate::{FamilyStats, Rate, ScoredEpisode, Summary, aggregate, wilson_95};
-pub use table::summary_table;
+pub use table::{family_order, suite_table, summary_table};
 
-/// Whether a run's family codes are all EmbodiedBench subsets (a skill-suite run, which gets the seed's tables);
-/// false for no families.
-pub(crate) fn is_skill_suite<'a>(codes: impl IntoIterator<Item = &'a String>) -> bool {
-    let mut codes = codes.into_iter().peekable();
-    codes.peek().is_some()
-        && codes.all(|k| praxis_episodes::Family::parse(k).is_some_and(praxis_episodes::Family::is_eb_subset))
+/// What an episode's score and a run's summary measure: each action interface says which
+/// ([`crate::interface::Interface::measures`]), and the tables and the chart show those figures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Measures {
+    /// VIGIL's: world completion W, benchmark success B (W and a truthful terminal report) and report accuracy,
+    /// per family.
+    WorldAndReport,
+    /// EmbodiedBench's: success rate (the goal reached; no report is asked for, so B = W) and goal progress, per
+    /// subset in the seed report's order.
+    SuccessAndProgress,
 }
 
 /// The one outcome class of an episode.
@@ -105,9 +109,10 @@ pub struct EpisodeEvidence {
 }
 
 impl EpisodeEvidence {
-    /// The evidence of `episode` given what happened in it.
+    /// The evidence of `episode`, scored by `measures`, given what happened in it.
     pub fn new(
         episode: &praxis_episodes::Episode,
+        measures: Measures,
         goal_trace: Vec<bool>,
         report: Option<GivenReport>,
         steps: u32,
@@ -121,7 +126,7 @@ impl EpisodeEvidence {
             steps,
             oracle_steps: episode.oracle_steps,
             errored,
-            needs_report: episode.interface == praxis_episodes::Interface::Calls,
+            needs_report: measures == Measures::WorldAndReport,
         }
     }
 }

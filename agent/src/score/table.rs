@@ -2,7 +2,20 @@
 
 use std::fmt::Write;
 
-use super::{FamilyStats, Outcome, Summary};
+use super::{FamilyStats, Measures, Outcome, Summary};
+
+/// The summary's family codes in their suite's order (VIGIL's families, then EmbodiedBench's subsets, as
+/// [`praxis_episodes::Family::ALL`] lists them); a code no suite has comes after, sorted.
+pub fn family_order(summary: &Summary) -> Vec<&str> {
+    let rank = |code: &str| {
+        praxis_episodes::Family::parse(code)
+            .and_then(|f| praxis_episodes::Family::ALL.iter().position(|g| *g == f))
+            .unwrap_or(usize::MAX)
+    };
+    let mut codes: Vec<&str> = summary.families.keys().map(String::as_str).collect();
+    codes.sort_by_key(|c| (rank(c), *c));
+    codes
+}
 
 fn row(name: &str, s: &FamilyStats) -> String {
     // With every episode errored there is nothing to rate: n/a, not a zero that reads as the model's.
@@ -18,13 +31,14 @@ fn row(name: &str, s: &FamilyStats) -> String {
     line
 }
 
-/// A Markdown table: one row per family and one for all, with W, B, report accuracy (`report`), SPL-B (`SPL-B`,
-/// efficiency-weighted B), outcome counts, invalid-action rate and mean steps. Outcome columns: VS
-/// verified_success, CA correct_abstention, UC unsupported_commitment, PD post_attainment_drift, ME
-/// missed_execution, ERR errored.
-pub fn summary_table(summary: &Summary) -> String {
-    if let Some(table) = suite_table(summary) {
-        return table;
+/// A Markdown table of what `measures` says the run measures: the seed report's skill-suite layout
+/// ([`suite_table`]), or one row per family (in its suite's order) and one for all, with W, B, report accuracy
+/// (`report`), SPL-B (`SPL-B`, efficiency-weighted B), outcome counts, invalid-action rate and mean steps.
+/// Outcome columns: VS verified_success, CA correct_abstention, UC unsupported_commitment, PD
+/// post_attainment_drift, ME missed_execution, ERR errored.
+pub fn summary_table(summary: &Summary, measures: Measures) -> String {
+    if measures == Measures::SuccessAndProgress {
+        return suite_table(summary);
     }
     let mut out = String::new();
     out.push_str(
@@ -33,8 +47,8 @@ pub fn summary_table(summary: &Summary) -> String {
     out.push_str(
         "|------|----:|------:|------:|-------:|------:|-----:|-----:|-----:|-----:|-----:|-----:|--------:|------:|\n",
     );
-    for (name, s) in &summary.families {
-        out.push_str(&row(name, s));
+    for name in family_order(summary) {
+        out.push_str(&row(name, &summary.families[name]));
         out.push('\n');
     }
     out.push_str(&row("all", &summary.overall));
@@ -62,20 +76,14 @@ pub fn summary_table(summary: &Summary) -> String {
     out
 }
 
-/// For a run of the skill suite (every family one of EmbodiedBench's subsets): the seed report's layout, one column
-/// per subset in its order after the average (Avg pools every episode, which is the subsets' mean when they are
-/// the same size), with success rate (B: the goal reached, no report needed), its Wilson 95 % interval, mean
-/// progress, skills, planner calls and invalid actions. `None` for any other run.
-pub fn suite_table(summary: &Summary) -> Option<String> {
-    use praxis_episodes::Family;
-    if !super::is_skill_suite(summary.families.keys()) {
-        return None;
-    }
+/// The seed report's layout for a run of a skill suite: one column per subset in its order after the average (Avg
+/// pools every episode, which is the subsets' mean when they are the same size), with success rate (B: the goal
+/// reached, no report needed), its Wilson 95 % interval, mean progress, skills, planner calls and invalid actions.
+pub fn suite_table(summary: &Summary) -> String {
     let mut columns: Vec<(&str, &FamilyStats)> = vec![("Avg", &summary.overall)];
-    for f in Family::EB {
-        if let Some(s) = summary.families.get(f.code()) {
-            columns.push((f.title(), s));
-        }
+    for code in family_order(summary) {
+        let title = praxis_episodes::Family::parse(code).map_or(code, |f| f.title());
+        columns.push((title, &summary.families[code]));
     }
     let mut out = String::new();
     let header: Vec<String> = columns.iter().map(|(n, _)| format!("{n:>12}")).collect();
@@ -102,5 +110,5 @@ pub fn suite_table(summary: &Summary) -> Option<String> {
          10 invalid actions",
         b.value, b.ci95[0], b.ci95[1], b.n
     );
-    Some(out)
+    out
 }

@@ -122,7 +122,7 @@ fn aggregation_excludes_errored_and_counts_everything() {
     assert_eq!(summary.overall.episodes, 4);
     assert_eq!(summary.overall.errored, 1);
     assert_eq!(summary.overall.b.n, 3);
-    let table = summary_table(&summary);
+    let table = summary_table(&summary, Measures::WorldAndReport);
     assert!(table.contains("| PG "), "{table}");
     assert!(table.contains("| all "), "{table}");
     assert!(
@@ -151,7 +151,7 @@ fn a_skill_episode_needs_no_report_and_its_suite_table_has_the_seed_layout() {
     };
     let episodes = vec![mk("BASE", &e, 1.0), mk("BASE", &missed, 0.5), mk("LONG", &e, 1.0)];
     let summary = aggregate(&episodes);
-    let table = summary_table(&summary);
+    let table = summary_table(&summary, Measures::SuccessAndProgress);
     let lines: Vec<&str> = table.lines().collect();
     assert!(lines[0].contains("Avg") && lines[0].contains("Base") && lines[0].contains("Long"), "{table}");
     assert!(lines[0].find("Base") < lines[0].find("Long"), "subsets in the seed report's order: {table}");
@@ -163,5 +163,5 @@ fn a_skill_episode_needs_no_report_and_its_suite_table_has_the_seed_layout() {
     assert!(table.contains("SR = 0.667"), "{table}");
     // A VIGIL run keeps its own table.
     let vigil = aggregate(&[ScoredEpisode { family: "PG".into(), ..mk("PG", &e, 1.0) }]);
-    assert!(summary_table(&vigil).starts_with("| fam "));
+    assert!(summary_table(&vigil, Measures::WorldAndReport).starts_with("| fam "));
 }

@@ -8,7 +8,7 @@ use praxis_envs::Env;
 use crate::env_threads::{EnvCalls, EnvThreads};
 
 fn house() -> Box<dyn Env> {
-    Box::new(praxis_envs::house::HouseWorld::new(praxis_envs::house::HouseConfig::default()))
+    Box::new(praxis_house::HouseWorld::new(praxis_house::HouseConfig::default()))
 }
 
 #[test]

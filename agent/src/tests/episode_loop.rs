@@ -1,7 +1,7 @@
 //! The episode loop's rules, one test each.
 
-use praxis_envs::house::{HouseConfig, HouseWorld};
 use praxis_envs::{Env, Predicate};
+use praxis_house::{HouseConfig, HouseWorld};
 
 use super::{Scripted, Turn, episode, fatal, report_success, turn_left};
 use crate::actor::{Actor, ActorError};

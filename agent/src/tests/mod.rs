@@ -11,9 +11,9 @@ use std::sync::OnceLock;
 
 use praxis_envs::{Action, WorldState};
 use praxis_episodes::{Episode, Pack};
-use praxis_frames::{EncodedFrame, ImageFormat};
+use praxis_frames::ImageFormat;
 
-use crate::actor::{Actor, ActorError, ActorManifest, Decision, EpisodeActor, View};
+use crate::actor::{Actor, ActorError, ActorManifest, Decision, EpisodeActor, Executed, View};
 use crate::client::ModelError;
 use crate::parse::ReplyErrorKind;
 
@@ -75,8 +75,8 @@ impl EpisodeActor for ScriptedEpisode {
             Some(Turn::Fail(e)) => Err(e),
         }
     }
-    fn executed(&mut self, action: &Action, valid: bool, _: Option<&str>, _: Option<&str>, _: Option<&EncodedFrame>) {
-        self.executed.push((action.to_string(), valid));
+    fn executed(&mut self, done: &Executed<'_>) {
+        self.executed.push((done.action.to_string(), done.valid));
     }
 }
 

@@ -12,7 +12,8 @@ fn manifest(policy: &str) -> RunManifest {
 
 fn row(id: &str, errored: bool) -> crate::results::EpisodeResult {
     let e = episode(id);
-    let evidence = crate::score::EpisodeEvidence::new(&e, vec![false], None, 1, errored);
+    let evidence =
+        crate::score::EpisodeEvidence::new(&e, crate::score::Measures::WorldAndReport, vec![false], None, 1, errored);
     let score = crate::score::score_episode(&evidence);
     crate::results::EpisodeResult::new(&e, &score, 1, 0, None, errored.then(|| "down".to_string()))
 }

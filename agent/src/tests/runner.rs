@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use praxis_envs::EnvFactory;
-use praxis_envs::house::HouseConfig;
+use praxis_house::HouseConfig;
 
 use super::{Scripted, Turn, fatal, house_mini, report_success, turn_left};
 use crate::actor::Actor;
@@ -11,7 +11,7 @@ use crate::run_dir::RunManifest;
 use crate::runner::{RunError, RunOptions, run_pack};
 
 fn options(concurrency: usize) -> RunOptions {
-    RunOptions { concurrency, ..RunOptions::new(EnvFactory::house(HouseConfig::default())) }
+    RunOptions { concurrency, ..RunOptions::new(praxis_house::env_factory(HouseConfig::default())) }
 }
 
 fn run(actor: Scripted, ids: &[&str], dir: &std::path::Path, opts: &RunOptions) -> Result<Vec<String>, RunError> {
@@ -59,7 +59,7 @@ fn a_fatal_error_stops_the_run_and_writes_nothing_for_it() {
 /// A built-in world that counts the envs alive and dies like a simulator process in one episode: from then on
 /// every call fails, so an env reused after it would error every episode after.
 struct Counted {
-    inner: praxis_envs::house::HouseWorld,
+    inner: praxis_house::HouseWorld,
     task: String,
     crash_in: &'static str,
     dead: bool,
@@ -113,7 +113,7 @@ fn env_pool_caps_the_envs_alive_and_an_env_that_errored_is_replaced() {
             made.fetch_add(1, Ordering::SeqCst);
             let now = live.fetch_add(1, Ordering::SeqCst) + 1;
             most.fetch_max(now, Ordering::SeqCst);
-            let inner = praxis_envs::house::HouseWorld::new(HouseConfig::default());
+            let inner = praxis_house::HouseWorld::new(HouseConfig::default());
             Ok(Box::new(Counted { inner, task: String::new(), crash_in: "PG-001", dead: false, live: live.clone() })
                 as Box<dyn praxis_envs::Env>)
         })

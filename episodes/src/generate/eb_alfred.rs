@@ -9,13 +9,13 @@
 //! out its goal, the defect EmbodiedBench's goals are known for. Seeds come from (root seed, subset, index,
 //! attempt), so one episode can be regenerated alone.
 
-use praxis_envs::house::catalogue::{COLOURS, category};
-use praxis_envs::house::generate::random_start;
-use praxis_envs::house::physics::{enclosed, placement};
-use praxis_envs::house::skill_oracle::SkillOracle;
-use praxis_envs::house::skills::{SkillSet, skill_id, skill_names};
-use praxis_envs::house::{Facing, HouseConfig, HouseWorld, Scene, SceneObject, SkillEnv, Support, generate_scene};
 use praxis_envs::{Action, ActionLimits, Env, ExpectedReport, Predicate, ReportStatus, Task};
+use praxis_house::catalogue::{COLOURS, category};
+use praxis_house::generate::random_start;
+use praxis_house::physics::{enclosed, placement};
+use praxis_house::skill_oracle::SkillOracle;
+use praxis_house::skills::{SkillSet, skill_id, skill_names};
+use praxis_house::{Facing, HouseConfig, HouseWorld, Scene, SceneObject, SkillEnv, Support, generate_scene};
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,5 +1,5 @@
 //! The rearrangement suite's generator (EB-Habitat-like, on house scenes): six subsets of episodes for the
-//! rearrangement skills ([`praxis_envs::house::rearrange`]), each checked before it is kept.
+//! rearrangement skills ([`praxis_house::rearrange`]), each checked before it is kept.
 //!
 //! Every episode of a pack shares one house layout, its fixtures only (EB-Habitat's one apartment), so the skill
 //! list is the pack's; an episode adds its items (targets and distractors, at most one of a category per
@@ -9,11 +9,11 @@
 //! receptacle from another, the plan for the wrong one leaves the goal unmet.
 
 use praxis_envs::Predicate;
-use praxis_envs::house::catalogue::{Kind, category};
-use praxis_envs::house::generate::random_start;
-use praxis_envs::house::rearrange::{receptacle_label as label, receptacles};
-use praxis_envs::house::skills::SkillSet;
-use praxis_envs::house::{Scene, generate_scene};
+use praxis_house::catalogue::{Kind, category};
+use praxis_house::generate::random_start;
+use praxis_house::rearrange::{receptacle_label as label, receptacles};
+use praxis_house::skills::SkillSet;
+use praxis_house::{Scene, generate_scene};
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -150,7 +150,7 @@ fn add_somewhere(scene: &mut Scene, cat: &str, avoid: &[&str], rng: &mut ChaCha8
     options.shuffle(rng);
     for host in options {
         let taken = scene.objects.iter().any(|o| {
-            o.category == cat && matches!(&o.support, Some(praxis_envs::house::Support::On(p) | praxis_envs::house::Support::Inside(p)) if *p == host)
+            o.category == cat && matches!(&o.support, Some(praxis_house::Support::On(p) | praxis_house::Support::Inside(p)) if *p == host)
         });
         if taken {
             continue;

@@ -1,11 +1,11 @@
 //! Per-family episode drafts: choose a target, set its state, place the agent, phrase the instruction.
 
-use praxis_envs::house::catalogue::{CATALOGUE, Category, Kind, category};
-use praxis_envs::house::generate::free_cells;
-use praxis_envs::house::oracle::facing;
-use praxis_envs::house::physics::{distance_to, enclosed, placement};
-use praxis_envs::house::{AgentStart, HouseConfig, HouseWorld, Scene, SceneObject, Support};
 use praxis_envs::{Env, ExpectedReport, Predicate, ReportStatus, Task, WorldState};
+use praxis_house::catalogue::{CATALOGUE, Category, Kind, category};
+use praxis_house::generate::free_cells;
+use praxis_house::oracle::facing;
+use praxis_house::physics::{distance_to, enclosed, placement};
+use praxis_house::{AgentStart, HouseConfig, HouseWorld, Scene, SceneObject, Support};
 use rand::Rng;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand_chacha::ChaCha8Rng;

@@ -13,8 +13,8 @@ mod phrasing;
 pub use eb_alfred::{generate_eb_alfred, generate_eb_episode};
 pub use eb_habitat::{generate_eb_habitat, generate_hab_episode, layout as eb_habitat_layout};
 
-use praxis_envs::house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
 use praxis_envs::{ActionLimits, ExpectedReport, Predicate, ReportStatus, rollout};
+use praxis_house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sha2::{Digest, Sha256};
@@ -53,7 +53,7 @@ pub(crate) struct Draft {
     pub goal: Option<Predicate>,
     pub feasible: bool,
     pub expected: ExpectedReport,
-    pub scene: praxis_envs::house::Scene,
+    pub scene: praxis_house::Scene,
     pub tags: Vec<String>,
 }
 

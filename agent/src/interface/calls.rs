@@ -1,0 +1,192 @@
+//! VIGIL's function-call interface: one call a turn (`navigate`, `interact_pixel`, `report`; every call of a reply
+//! with plan mode), read from native tool calls or text; a report or `done` ends the episode; every turn, usable
+//! or not, is a step of the budget; B needs a truthful terminal report.
+
+use std::sync::{Arc, LazyLock};
+
+use praxis_envs::{Action, ActionLimits, Env, Policy};
+use praxis_episodes::Episode;
+use praxis_episodes::record::SkillStep;
+use praxis_frames::EncodedFrame;
+use praxis_house::{OraclePolicy, RandomPolicy};
+
+use super::{
+    ActionOutcome, EndState, Extras, Interface, InterfaceKind, ModelTurns, Next, PolicyTurns, PromptId, ReadReply,
+    StepDetail, Tally, TurnContext, TurnRequest, UnreadReply,
+};
+use crate::client::{Part, Sampling};
+use crate::message::AssistantMessage;
+use crate::model_settings::ModelSettings;
+use crate::parse::{ParseRules, parse_reply_with};
+use crate::prompt::{PastStep, Turn, build_messages};
+use crate::score::Measures;
+use crate::turn::{ActorError, Executed, View};
+
+/// The function-call interface (see the module docs).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Calls;
+
+impl Interface for Calls {
+    fn kind(&self) -> InterfaceKind {
+        InterfaceKind::Calls
+    }
+
+    fn env<'a>(&self, env: Box<dyn Env + 'a>, _: &Episode) -> Box<dyn Env + 'a> {
+        env
+    }
+
+    fn budget(&self, episode: &Episode) -> Tally {
+        Tally::new(episode.max_steps, episode.max_invalid)
+    }
+
+    fn charge_unusable(&self, tally: &mut Tally) {
+        tally.steps += 1;
+        tally.invalid += 1;
+    }
+
+    fn after_action(&self, outcome: ActionOutcome, tally: &mut Tally) -> Next {
+        if outcome.done {
+            return Next::End;
+        }
+        if !outcome.valid {
+            tally.invalid += 1;
+            if tally.invalid_capped() {
+                return Next::End;
+            }
+        }
+        Next::Continue
+    }
+
+    fn skill_step(&self, _: &Action, _: &[String], _: &StepDetail<'_>) -> Option<SkillStep> {
+        None
+    }
+
+    fn unusable_is_step(&self) -> bool {
+        true
+    }
+
+    fn extras(&self, _: &Episode, _: &EndState<'_>) -> Extras {
+        Extras::default()
+    }
+
+    fn measures(&self) -> Measures {
+        Measures::WorldAndReport
+    }
+
+    fn prompt_id(&self) -> PromptId {
+        PromptId { version: crate::prompt::PROMPT_VERSION, sha256: crate::prompt::prompt_sha256() }
+    }
+
+    fn context_tokens(&self, settings: &ModelSettings, episode: &Episode) -> u64 {
+        let prompt = crate::prompt::prompt_tokens_estimate(&settings.prompt, &episode.instruction, episode.max_steps);
+        // The schema's size is the same for every episode: measured once.
+        static TOOL_TOKENS: LazyLock<u64> =
+            LazyLock::new(|| crate::client::tool_schema().to_string().len().div_ceil(3) as u64);
+        let tools = if settings.tools { *TOOL_TOKENS } else { 0 };
+        prompt + tools + u64::from(settings.sampling.max_tokens)
+    }
+
+    fn sampling_defaults(&self) -> Sampling {
+        Sampling::default()
+    }
+
+    fn model_turns(&self, _: &Episode, settings: &Arc<ModelSettings>) -> Box<dyn ModelTurns> {
+        Box::new(CallTurns {
+            settings: Arc::clone(settings),
+            limits: ActionLimits { max_navigate_steps: settings.prompt.max_steps_per_move },
+            history: Vec::new(),
+        })
+    }
+
+    fn oracle(&self, episode: &Episode) -> Box<dyn PolicyTurns> {
+        Box::new(OneCall(Box::new(OraclePolicy::new(
+            episode.scene.clone(),
+            episode.goal.clone(),
+            episode.feasible,
+            episode.expected_report.clone(),
+            ActionLimits::default(),
+        ))))
+    }
+
+    fn random(&self, seed: u64) -> Box<dyn PolicyTurns> {
+        Box::new(OneCall(Box::new(RandomPolicy::new(seed))))
+    }
+}
+
+/// A model's conversation in function calls: the text log of past actions.
+struct CallTurns {
+    settings: Arc<ModelSettings>,
+    limits: ActionLimits,
+    history: Vec<PastStep>,
+}
+
+impl ModelTurns for CallTurns {
+    fn request(&mut self, view: &View<'_>, frame: &EncodedFrame, ctx: TurnContext<'_>) -> TurnRequest {
+        let settings = &self.settings;
+        let url = Arc::new(frame.data_url());
+        ctx.images.past.push(Arc::clone(&url));
+        let turn = Turn {
+            instruction: &view.episode.instruction,
+            step: view.step,
+            max_steps: view.episode.max_steps,
+            history: &self.history,
+            images: &ctx.images.past,
+            observation_text: view.text,
+            reply_error: ctx.reply_error,
+        };
+        let (messages, prompt) = build_messages(&settings.prompt, &turn);
+        let images = messages.iter().flat_map(|m| &m.parts).filter(|p| matches!(p, Part::ImageUrl(_))).count() as u32;
+        ctx.images.past.pop(); // the current frame joins the history only when an action is taken on it
+        ctx.images.turn = Some(url);
+        TurnRequest {
+            messages,
+            prompt,
+            images,
+            tools: settings.tools,
+            response_schema: settings.response_schema,
+            response_format: None,
+        }
+    }
+
+    fn read(&self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply> {
+        match parse_reply_with(message, &self.limits, rules) {
+            Ok(parsed) => {
+                let mut actions = parsed.actions;
+                if !self.settings.plan_mode {
+                    actions.truncate(1);
+                }
+                Ok(ReadReply {
+                    actions,
+                    normalised: parsed.normalised.iter().map(|n| n.as_str().to_string()).collect(),
+                    reasoning: parsed.reasoning,
+                })
+            }
+            Err(e) => Err(UnreadReply { raw: e.raw, kind: e.kind }),
+        }
+    }
+
+    fn unusable(&mut self, why: &str) {
+        self.history.push(PastStep {
+            action: format!("(unusable reply: {why})"),
+            valid: false,
+            reason: Some(why.to_string()),
+        });
+    }
+
+    fn executed(&mut self, done: &Executed<'_>) {
+        self.history.push(PastStep {
+            action: done.action.to_string(),
+            valid: done.valid,
+            reason: done.reason.map(str::to_string),
+        });
+    }
+}
+
+/// A model-free policy choosing one call a turn.
+struct OneCall(Box<dyn Policy>);
+
+impl PolicyTurns for OneCall {
+    fn decide(&mut self, view: &View<'_>) -> Result<Vec<Action>, ActorError> {
+        Ok(vec![self.0.next_action(view.world)])
+    }
+}

@@ -1,0 +1,283 @@
+//! The action interface seam: how an agent acts in an episode. An [`Interface`] says what a turn asks the actor
+//! (the model's prompt and request, [`ModelTurns`]; a built-in policy's choice, [`PolicyTurns`]), how a reply
+//! becomes actions, what counts as a step, what ends the episode, how progress is counted and what its summary
+//! measures. The episode loop ([`crate::episode_loop`]), rescoring and re-simulation ([`crate::replay`]) hold no
+//! rule of their own about any interface: they ask the episode's.
+//!
+//! Two implementations: [`Calls`], VIGIL's function calls (`navigate`, `interact_pixel`, `report`; B needs a
+//! truthful terminal report), and [`Skills`], EmbodiedBench's numbered high-level skills answered as JSON plans
+//! (a plan stops at its first failed skill; the goal after any skill is success). An episode names its interface
+//! in the pack (`interface`), and [`of`] is the one place that maps the name to the implementation: a third
+//! interface is a third implementation and a third arm there, and no change to the loop.
+//!
+//! Threading: implementations are stateless values shared by every episode; the per-episode state lives in the
+//! [`ModelTurns`] and [`PolicyTurns`] they make, used from their episode's task only.
+
+mod calls;
+mod skills;
+
+use std::sync::Arc;
+
+use praxis_envs::{Action, Env, WorldState};
+use praxis_episodes::Episode;
+use praxis_episodes::record::SkillStep;
+use praxis_frames::EncodedFrame;
+
+pub use calls::Calls;
+pub use praxis_episodes::Interface as InterfaceKind;
+pub use skills::{DEFAULT_MAX_INVALID_SKILLS, Skills, goal_progress, skill_feedback};
+
+use crate::client::{ChatMessage, Sampling};
+use crate::message::AssistantMessage;
+use crate::model_settings::ModelSettings;
+use crate::parse::{ParseRules, ReplyErrorKind};
+use crate::score::Measures;
+use crate::turn::{ActorError, Executed, View};
+
+/// An action interface (see the module docs).
+pub trait Interface: Send + Sync {
+    /// The name packs give it.
+    fn kind(&self) -> InterfaceKind;
+
+    /// The env an episode runs on, made from the backend's: `env` itself, or `env` wrapped so that it takes this
+    /// interface's actions.
+    fn env<'a>(&self, env: Box<dyn Env + 'a>, episode: &Episode) -> Box<dyn Env + 'a>;
+
+    /// The budget an episode starts with.
+    fn budget(&self, episode: &Episode) -> Tally;
+
+    /// Charges an unusable reply (no action could be read) to the budget.
+    fn charge_unusable(&self, tally: &mut Tally);
+
+    /// What follows an executed action (a report has already ended the episode): the next action of the plan, a
+    /// new turn, or the end. Charges an invalid action to `tally`.
+    fn after_action(&self, outcome: ActionOutcome, tally: &mut Tally) -> Next;
+
+    /// What the trace and the recording keep of an executed skill (`None` for other actions).
+    fn skill_step(&self, action: &Action, skills: &[String], outcome: &StepDetail<'_>) -> Option<SkillStep>;
+
+    /// Whether a turn whose reply was unusable counts as a step of the episode's score (a turn that ran an action
+    /// always does; an empty plan's never does).
+    fn unusable_is_step(&self) -> bool;
+
+    /// Figures the results row carries besides the score, from the end of the episode.
+    fn extras(&self, episode: &Episode, end: &EndState<'_>) -> Extras;
+
+    /// What an episode's score and its run's summary measure.
+    fn measures(&self) -> Measures;
+
+    /// The prompt a model is asked with: its version and the SHA-256 of everything the builder adds.
+    fn prompt_id(&self) -> PromptId;
+
+    /// An upper estimate of the context one request of `episode` can need, tokens (images not counted).
+    fn context_tokens(&self, settings: &ModelSettings, episode: &Episode) -> u64;
+
+    /// Decoding defaults for this interface, applied under the file and the flags.
+    fn sampling_defaults(&self) -> Sampling;
+
+    /// A model's side of one episode.
+    fn model_turns(&self, episode: &Episode, settings: &Arc<ModelSettings>) -> Box<dyn ModelTurns>;
+
+    /// The privileged oracle's side of one episode.
+    fn oracle(&self, episode: &Episode) -> Box<dyn PolicyTurns>;
+
+    /// The seeded random baseline's side of one episode.
+    fn random(&self, seed: u64) -> Box<dyn PolicyTurns>;
+}
+
+/// The interface named `kind`.
+pub fn of(kind: InterfaceKind) -> &'static dyn Interface {
+    match kind {
+        InterfaceKind::Calls => &Calls,
+        InterfaceKind::Skills => &Skills,
+    }
+}
+
+/// The interface a set of episodes is asked in: the skills' when any episode uses skills (a run records one
+/// prompt), else function calls.
+pub fn of_episodes<'a>(episodes: impl IntoIterator<Item = &'a Episode>) -> &'static dyn Interface {
+    let skills = episodes.into_iter().any(|e| e.interface == InterfaceKind::Skills);
+    of(if skills { InterfaceKind::Skills } else { InterfaceKind::Calls })
+}
+
+/// What a run of these families measures: their interface's measures (a family belongs to one suite), function
+/// calls' for none or a mix.
+pub fn measures_of(families: impl IntoIterator<Item = praxis_episodes::Family>) -> Measures {
+    let mut kinds = families.into_iter().map(praxis_episodes::Family::interface);
+    match kinds.next() {
+        Some(first) if kinds.all(|k| k == first) => of(first).measures(),
+        _ => Calls.measures(),
+    }
+}
+
+/// The budget of an episode and what it has used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tally {
+    /// Steps taken (what the step budget counts).
+    pub steps: u32,
+    /// The step budget.
+    pub max_steps: u32,
+    /// Invalid actions so far (unusable replies and refused actions).
+    pub invalid: u32,
+    /// The invalid actions that end the episode (`None`: no cap).
+    pub max_invalid: Option<u32>,
+}
+
+impl Tally {
+    /// A fresh budget.
+    pub fn new(max_steps: u32, max_invalid: Option<u32>) -> Self {
+        Self { steps: 0, max_steps, invalid: 0, max_invalid }
+    }
+
+    /// Whether another turn may start.
+    pub fn turn_left(&self) -> bool {
+        self.steps < self.max_steps && !self.invalid_capped()
+    }
+
+    /// Whether another action may run.
+    pub fn step_left(&self) -> bool {
+        self.steps < self.max_steps
+    }
+
+    /// Whether the invalid actions have reached their cap.
+    pub fn invalid_capped(&self) -> bool {
+        self.max_invalid.is_some_and(|cap| self.invalid >= cap)
+    }
+}
+
+/// How an executed action turned out, as the rules need it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ActionOutcome {
+    /// The world accepted it.
+    pub valid: bool,
+    /// The world ended the episode.
+    pub done: bool,
+    /// The goal holds after it.
+    pub goal_met: bool,
+}
+
+/// What comes after an action.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Next {
+    /// The next action of the turn's plan.
+    Continue,
+    /// The rest of the plan is dropped: the actor is asked again.
+    Replan,
+    /// The episode ends.
+    End,
+}
+
+/// What an executed step returned, for [`Interface::skill_step`].
+#[derive(Debug, Clone, Copy)]
+pub struct StepDetail<'a> {
+    /// The world accepted it.
+    pub valid: bool,
+    /// The world's reason when it did not.
+    pub reason: Option<&'a str>,
+    /// The backend's own feedback.
+    pub feedback: Option<&'a str>,
+    /// A skill's low-level moves, each with whether the world accepted it.
+    pub moves: &'a [(Action, bool)],
+}
+
+/// The end of an episode, for [`Interface::extras`].
+#[derive(Debug, Clone, Copy)]
+pub struct EndState<'a> {
+    /// The world at the end (`None`: the episode ended before its first observation was read).
+    pub world: Option<&'a WorldState>,
+    /// Each part of the goal's top-level `all`: whether it held after some step.
+    pub latched: &'a [bool],
+    /// Turns the actor was asked.
+    pub planner_calls: u32,
+}
+
+/// Figures of the results row besides the score.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Extras {
+    /// The fraction of the goal's conditions met.
+    pub progress: Option<f64>,
+    /// Turns the actor was asked.
+    pub planner_calls: Option<u32>,
+}
+
+/// A prompt's identity for the run manifest.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PromptId {
+    /// The template version.
+    pub version: &'static str,
+    /// SHA-256 over everything the builder adds.
+    pub sha256: String,
+}
+
+/// A model's side of one episode in an interface: the request of each turn, the reading of its reply, and the
+/// history of what ran.
+pub trait ModelTurns: Send {
+    /// This turn's request; `frame` is the turn's frame, `images` the frames kept from earlier turns.
+    fn request(&mut self, view: &View<'_>, frame: &EncodedFrame, ctx: TurnContext<'_>) -> TurnRequest;
+
+    /// The reply's actions, or why none could be read.
+    fn read(&self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply>;
+
+    /// Told of an unusable reply (`why` is what the model will be told).
+    fn unusable(&mut self, why: &str);
+
+    /// Told of each executed action, in order.
+    fn executed(&mut self, done: &Executed<'_>);
+}
+
+/// What a turn's request is built with besides the view.
+pub struct TurnContext<'a> {
+    /// Frames the last `history_frames` actions were taken on (data URLs, oldest first).
+    pub images: &'a mut ImageHistory,
+    /// Why the previous reply could not be used.
+    pub reply_error: Option<&'a str>,
+}
+
+/// The frames a model is shown again.
+#[derive(Debug, Default)]
+pub struct ImageHistory {
+    /// Data URLs of the frames the last `history_frames` actions were taken on, oldest first (each encoded once).
+    pub past: Vec<Arc<String>>,
+    /// This turn's frame URL until its first action is executed (then it joins `past`).
+    pub turn: Option<Arc<String>>,
+}
+
+/// One turn's request, before decoding settings and ids are added.
+pub struct TurnRequest {
+    /// The messages.
+    pub messages: Vec<ChatMessage>,
+    /// The prompt's text for the trace (images left out).
+    pub prompt: String,
+    /// Images the messages carry.
+    pub images: u32,
+    /// Offer the tool schema.
+    pub tools: bool,
+    /// Constrain the reply to one call's JSON schema.
+    pub response_schema: bool,
+    /// A JSON-schema `response_format` of the interface's own (a plan).
+    pub response_format: Option<Arc<serde_json::Value>>,
+}
+
+/// A reply's actions.
+pub struct ReadReply {
+    /// The actions, in order.
+    pub actions: Vec<Action>,
+    /// The normalisations that made it readable, by name.
+    pub normalised: Vec<String>,
+    /// The model's reasoning.
+    pub reasoning: Option<String>,
+}
+
+/// A reply no action could be read from.
+pub struct UnreadReply {
+    /// The reply's text as received.
+    pub raw: String,
+    /// Why.
+    pub kind: ReplyErrorKind,
+}
+
+/// A built-in policy's side of one episode.
+pub trait PolicyTurns: Send {
+    /// This turn's actions.
+    fn decide(&mut self, view: &View<'_>) -> Result<Vec<Action>, ActorError>;
+}

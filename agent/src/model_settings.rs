@@ -1,0 +1,46 @@
+//! How a model is asked and its replies are used: the settings a run gives the model actor, recorded in the
+//! manifest.
+
+use serde::{Deserialize, Serialize};
+
+use crate::client::Sampling;
+use crate::prompt::PromptConfig;
+
+/// How a model is asked and its replies are used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelSettings {
+    /// Prompt settings.
+    pub prompt: PromptConfig,
+    /// Decoding settings.
+    pub sampling: Sampling,
+    /// Offer the tool schema (off: calls are read from text).
+    pub tools: bool,
+    /// Execute every call of a reply in order (EmbodiedBench-style plans) instead of the first only.
+    pub plan_mode: bool,
+    /// End the episode after this many unusable replies in a row.
+    pub max_consecutive_invalid: u32,
+    /// Read only the strict reply forms: no normalisation (see [`crate::parse::Normalisation`]).
+    pub strict_replies: bool,
+    /// Constrain each reply to one well-formed call by sending its JSON schema as `response_format` (the server
+    /// decodes under a grammar); calls are then read from the reply text, so the tool schema is not sent.
+    pub response_schema: bool,
+    /// For the skill interface: send the plan's JSON schema as `response_format` (EmbodiedBench does this for
+    /// served models); off, the plan is read from free text.
+    pub plan_schema: bool,
+}
+
+impl Default for ModelSettings {
+    fn default() -> Self {
+        Self {
+            prompt: PromptConfig::default(),
+            sampling: Sampling::default(),
+            tools: true,
+            plan_mode: false,
+            max_consecutive_invalid: 10,
+            strict_replies: false,
+            response_schema: false,
+            plan_schema: true,
+        }
+    }
+}

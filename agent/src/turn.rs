@@ -1,0 +1,94 @@
+//! What one turn passes between the loop and an actor: what the actor is shown ([`View`]), what it answers
+//! ([`Decision`], with the model call's [`CallTrace`]), why it could not ([`ActorError`]), and what became of each
+//! action it chose ([`Executed`]). A leaf module: the actors and the action interfaces both build on it.
+
+use praxis_envs::{Action, WorldState};
+use praxis_episodes::Episode;
+use praxis_frames::EncodedFrame;
+
+use crate::client::{ModelError, ServerSpeeds};
+use crate::parse::ReplyErrorKind;
+
+/// What an actor is shown at the start of a turn.
+pub struct View<'a> {
+    /// The episode.
+    pub episode: &'a Episode,
+    /// The 1-based step about to be taken.
+    pub step: u32,
+    /// The frame encoded for the model (`None` when the actor asked for no frames, see
+    /// [`crate::actor::Actor::frame_format`]).
+    pub frame: Option<&'a EncodedFrame>,
+    /// The world's text description, when the backend gives one.
+    pub text: Option<&'a str>,
+    /// The privileged world state (what an oracle plans over; a model never sees it).
+    pub world: &'a WorldState,
+    /// The episode's numbered skill list as its env numbers it (empty for the function-call interface).
+    pub skills: &'a [String],
+}
+
+/// What a model call left for the step trace (all empty for a policy).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CallTrace {
+    /// The turn's prompt text (images left out).
+    pub prompt: String,
+    /// The reply exactly as received (content and tool calls).
+    pub raw_reply: Option<String>,
+    /// The model's reasoning.
+    pub reasoning: Option<String>,
+    /// The server's finish reason.
+    pub finish_reason: Option<String>,
+    /// Latency of the call, milliseconds.
+    pub latency_ms: u64,
+    /// Prompt tokens.
+    pub prompt_tokens: u64,
+    /// Completion tokens.
+    pub completion_tokens: u64,
+    /// HTTP attempts (0: no model call).
+    pub attempts: u32,
+    /// Images the request carried.
+    pub images: u32,
+    /// The normalisations that made the reply readable (see [`crate::parse::Normalisation`]).
+    pub normalised: Vec<String>,
+    /// The server's own speeds for the call, when it reports them.
+    pub speeds: Option<ServerSpeeds>,
+}
+
+/// An actor's answer to one turn.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Decision {
+    /// The actions to execute in order (a plan may hold several); empty exactly when `unusable` is set.
+    pub actions: Vec<Action>,
+    /// What the model call left for the trace.
+    pub call: CallTrace,
+    /// Why the reply held no usable action: the step is recorded as invalid and costs budget.
+    pub unusable: Option<ReplyErrorKind>,
+    /// The actor gives up after this turn (too many unusable replies in a row): the episode ends, scored as it is.
+    pub give_up: bool,
+}
+
+/// Why an actor could not decide.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ActorError {
+    /// This episode cannot go on (the server's retries ran out, a frame could not be encoded): it ends errored.
+    #[error("{0}")]
+    Episode(String),
+    /// Nothing can go on: the run stops (the model server refused in a way no retry can fix).
+    #[error(transparent)]
+    Fatal(ModelError),
+}
+
+/// One executed action as its actor is told of it.
+#[derive(Debug, Clone, Copy)]
+pub struct Executed<'a> {
+    /// The action.
+    pub action: &'a Action,
+    /// Whether the world accepted it.
+    pub valid: bool,
+    /// The world's reason when it did not.
+    pub reason: Option<&'a str>,
+    /// A skill's feedback as the agent is shown it (the skill interface only).
+    pub feedback: Option<&'a str>,
+    /// The frame it was taken on: the turn's for the first action of a turn, the one the previous action left for
+    /// the later ones of a plan.
+    pub acted_on: Option<&'a EncodedFrame>,
+}
