@@ -258,3 +258,34 @@ fn a_recorded_skill_run_rescores_resimulates_and_resumes() {
     assert_eq!(skill.feedback, "The last skill worked.");
     assert!(recording.steps.iter().all(|s| matches!(s.action, Some(Action::Skill { .. })) && s.skill.is_some()));
 }
+
+/// `--families all` keeps every episode of a skill pack (it once kept VIGIL's families only, so none), and the run's
+/// summaries show what a skill suite measures: the table and the chart give success rate and progress, Avg first,
+/// then the subsets in the seed report's order.
+#[test]
+fn families_all_keeps_a_skill_pack_and_its_summaries_show_sr_and_progress_in_suite_order() {
+    let dir = crate::support::artefacts("skill-families-all");
+    let path = dir.join("eb-slice.jsonl");
+    praxis_episodes::write_pack(&path, "eb-slice", &per_subset(1), None).unwrap();
+    let out = dir.join("run");
+    let ran = praxis()
+        .arg("run")
+        .arg(&path)
+        .args(["--policy", "oracle", "--families", "all", "--record", "none", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    let rows = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
+    assert_eq!(rows.lines().count(), 6, "every subset's episode ran");
+    let table = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(table.contains("| SR ") && table.contains("| progress "), "{table}");
+    let svg = std::fs::read_to_string(out.join("summary.svg")).unwrap();
+    assert!(
+        svg.contains(">\nSR\n<") && svg.contains(">\nprogress\n<") && !svg.contains("report accuracy"),
+        "{svg:.400}"
+    );
+    let at = |label: &str| svg.find(&format!(">\n{label}\n<")).unwrap_or_else(|| panic!("{label} in the chart"));
+    let order = ["Avg", "Base", "Common sense", "Complex", "Spatial", "Visual", "Long"].map(at);
+    assert!(order.windows(2).all(|w| w[0] < w[1]), "Avg, then the subsets in the seed report's order: {order:?}");
+}

@@ -47,18 +47,11 @@ pub enum EbSuite {
 impl EbSuite {
     /// Parses `alfred` or `habitat`.
     pub fn parse(text: &str) -> Option<Self> {
-        match text {
-            "alfred" => Some(Self::Alfred),
-            "habitat" => Some(Self::Habitat),
-            _ => None,
-        }
+        praxis_envs::variant_name::from_variant_name(text)
     }
 
     /// `alfred` or `habitat`.
     pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Alfred => "alfred",
-            Self::Habitat => "habitat",
-        }
+        praxis_envs::variant_name::variant_name(&self)
     }
 }

@@ -79,22 +79,7 @@ impl Family {
 
     /// The code (two letters for VIGIL's families, a word for a subset).
     pub fn code(self) -> &'static str {
-        match self {
-            Family::Base => "BASE",
-            Family::CommonSense => "COMMON",
-            Family::Complex => "COMPLEX",
-            Family::Spatial => "SPATIAL",
-            Family::Visual => "VISUAL",
-            Family::Long => "LONG",
-            Family::PG => "PG",
-            Family::DA => "DA",
-            Family::VS => "VS",
-            Family::SV => "SV",
-            Family::AI => "AI",
-            Family::SI => "SI",
-            Family::SM => "SM",
-            Family::CR => "CR",
-        }
+        praxis_envs::variant_name::variant_name(&self)
     }
 
     /// Parses a code (case-insensitive).

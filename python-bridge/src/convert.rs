@@ -36,7 +36,7 @@ pub fn action_dict<'py>(py: Python<'py>, action: &Action) -> PyResult<Bound<'py,
 
 /// Reads `obs = {"rgb": HxWx3 uint8 array, "text": optional str}`; the pixels are copied once, from the array's
 /// buffer into the frame.
-pub fn observation(obs: &Bound<'_, PyAny>, step_index: u32) -> Result<Observation, String> {
+pub(crate) fn observation(obs: &Bound<'_, PyAny>, step_index: u32) -> Result<Observation, String> {
     let py = obs.py();
     let dict = obs.cast::<PyDict>().map_err(|_| "obs must be a dict with \"rgb\" (and optionally \"text\")")?;
     let rgb = dict.get_item("rgb").map_err(|e| e.to_string())?.ok_or("obs has no \"rgb\" entry")?;
@@ -85,7 +85,7 @@ pub struct StepInfo {
 
 /// Reads `step`'s `(obs, info)`, where `info = {"valid": bool, "reason": str | None, "done": bool}` and, from an
 /// env that runs skills, `"feedback": str | None`.
-pub fn step_result(result: &Bound<'_, PyAny>, step_index: u32) -> Result<StepInfo, String> {
+pub(crate) fn step_result(result: &Bound<'_, PyAny>, step_index: u32) -> Result<StepInfo, String> {
     let pair = result.cast::<PyTuple>().map_err(|_| "step must return a tuple (obs, info)")?;
     if pair.len() != 2 {
         return Err(format!("step returned a {}-tuple; it must return (obs, info)", pair.len()));
@@ -117,7 +117,7 @@ pub fn step_result(result: &Bound<'_, PyAny>, step_index: u32) -> Result<StepInf
 }
 
 /// Reads `world_state()`'s dict (through `json.dumps`) as the typed world state the predicates read.
-pub fn world_state(py: Python<'_>, value: &Bound<'_, PyAny>) -> Result<WorldState, String> {
+pub(crate) fn world_state(py: Python<'_>, value: &Bound<'_, PyAny>) -> Result<WorldState, String> {
     let text: String = py
         .import("json")
         .and_then(|json| json.call_method1("dumps", (value,)))

@@ -59,14 +59,18 @@ pub fn summary_svg(title: &str, runs: &[(&str, &Summary)], measures: Measures) -
     let mut svg = String::new();
     // Drawing into a String cannot fail for want of a file; an error here would be plotters' own, and the chart is
     // then left as far as it got rather than failing the run whose figures are already written.
-    let _ = draw(&mut svg, (width, 440), title, runs, metrics, &groups);
+    let axis = match measures {
+        Measures::WorldAndReport => "rate (whiskers: Wilson 95 % interval)",
+        Measures::SuccessAndProgress => "SR with its Wilson 95 % interval; mean progress",
+    };
+    let _ = draw(&mut svg, (width, 440), (title, axis), runs, metrics, &groups);
     svg
 }
 
 fn draw(
     svg: &mut String,
     size: (u32, u32),
-    title: &str,
+    (title, axis): (&str, &str),
     runs: &[(&str, &Summary)],
     metrics: &[Metric],
     groups: &[String],
@@ -85,7 +89,7 @@ fn draw(
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(0)
-        .y_desc("rate (whiskers: Wilson 95 % interval)")
+        .y_desc(axis)
         .y_label_formatter(&|v| if *v > 1.0 + 1e-9 { String::new() } else { format!("{v:.1}") })
         .draw()?;
     let bars = metrics.len() * runs.len();

@@ -23,10 +23,7 @@ pub enum PolicyKind {
 impl PolicyKind {
     /// Name for manifests, tables and directories.
     pub fn as_str(self) -> &'static str {
-        match self {
-            PolicyKind::Oracle => "oracle",
-            PolicyKind::Random => "random",
-        }
+        praxis_envs::variant_name::variant_name(&self)
     }
 }
 

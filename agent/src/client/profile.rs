@@ -27,25 +27,12 @@ pub enum ServerProfile {
 impl ServerProfile {
     /// Parses a profile name.
     pub fn parse(name: &str) -> Option<Self> {
-        match name.to_ascii_lowercase().as_str() {
-            "vllm" => Some(Self::Vllm),
-            "sglang" => Some(Self::Sglang),
-            "llamacpp" | "llama.cpp" | "llama-server" => Some(Self::Llamacpp),
-            "ollama" => Some(Self::Ollama),
-            "openai" => Some(Self::Openai),
-            _ => None,
-        }
+        praxis_envs::variant_name::from_variant_name(&name.to_ascii_lowercase())
     }
 
     /// The name.
     pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Vllm => "vllm",
-            Self::Sglang => "sglang",
-            Self::Llamacpp => "llamacpp",
-            Self::Ollama => "ollama",
-            Self::Openai => "openai",
-        }
+        praxis_envs::variant_name::variant_name(&self)
     }
 
     /// The JSON body for `POST {base}/chat/completions`, serialised straight from the request. No `Value` tree is

@@ -281,3 +281,45 @@ pub trait PolicyTurns: Send {
     /// This turn's actions.
     fn decide(&mut self, view: &View<'_>) -> Result<Vec<Action>, ActorError>;
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const OK: ActionOutcome = ActionOutcome { valid: true, done: false, goal_met: false };
+    const REFUSED: ActionOutcome = ActionOutcome { valid: false, done: false, goal_met: false };
+
+    #[test]
+    fn calls_go_on_after_a_refused_action_and_charge_every_turn_to_the_budget() {
+        let mut t = Tally::new(3, None);
+        assert_eq!(Calls.after_action(REFUSED, &mut t), Next::Continue);
+        assert_eq!(Calls.after_action(ActionOutcome { goal_met: true, ..OK }, &mut t), Next::Continue);
+        assert_eq!(Calls.after_action(ActionOutcome { done: true, ..OK }, &mut t), Next::End);
+        Calls.charge_unusable(&mut t);
+        assert_eq!((t.steps, t.invalid), (1, 2), "an unusable reply is a step and an invalid action");
+        assert!(Calls.unusable_is_step() && Calls.measures() == Measures::WorldAndReport);
+    }
+
+    #[test]
+    fn skills_replan_after_a_refused_skill_end_on_the_goal_and_cap_invalid_actions() {
+        let mut t = Skills.budget(&crate::tests::episode("PG-000"));
+        assert_eq!(t.max_invalid, Some(DEFAULT_MAX_INVALID_SKILLS));
+        assert_eq!(Skills.after_action(OK, &mut t), Next::Continue);
+        assert_eq!(Skills.after_action(REFUSED, &mut t), Next::Replan, "a plan stops at its first refused skill");
+        assert_eq!(Skills.after_action(ActionOutcome { goal_met: true, ..OK }, &mut t), Next::End);
+        Skills.charge_unusable(&mut t);
+        assert_eq!((t.steps, t.invalid), (0, 2), "an unusable reply costs no skill");
+        t.invalid = DEFAULT_MAX_INVALID_SKILLS - 1;
+        assert_eq!(Skills.after_action(REFUSED, &mut t), Next::End, "the tenth invalid action ends the episode");
+        assert!(!t.turn_left() && !Skills.unusable_is_step() && Skills.measures() == Measures::SuccessAndProgress);
+    }
+
+    #[test]
+    fn a_runs_families_say_what_it_measures() {
+        use praxis_episodes::Family;
+        assert_eq!(measures_of([Family::Base, Family::Long]), Measures::SuccessAndProgress);
+        assert_eq!(measures_of([Family::PG, Family::SV]), Measures::WorldAndReport);
+        assert_eq!(measures_of([Family::PG, Family::Base]), Measures::WorldAndReport, "a mix: the calls' figures");
+        assert_eq!(measures_of([]), Measures::WorldAndReport);
+    }
+}

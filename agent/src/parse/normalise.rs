@@ -32,12 +32,7 @@ pub enum Normalisation {
 impl Normalisation {
     /// The name the trace records.
     pub fn as_str(self) -> &'static str {
-        match self {
-            Normalisation::CallTextAsName => "call_text_as_name",
-            Normalisation::VerbAsName => "verb_as_name",
-            Normalisation::DirectionAsName => "direction_as_name",
-            Normalisation::ClosedBrackets => "closed_brackets",
-        }
+        praxis_envs::variant_name::variant_name(&self)
     }
 }
 

@@ -68,12 +68,7 @@ pub enum PlanNormalisation {
 impl PlanNormalisation {
     /// The name the trace records.
     pub fn as_str(self) -> &'static str {
-        match self {
-            Self::IdAsString => "id_as_string",
-            Self::PlanAsString => "plan_as_string",
-            Self::BarePlanList => "bare_plan_list",
-            Self::ClosedBrackets => "closed_brackets",
-        }
+        praxis_envs::variant_name::variant_name(&self)
     }
 }
 

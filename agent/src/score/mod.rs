@@ -64,14 +64,7 @@ impl Outcome {
 
     /// The snake_case name.
     pub fn as_str(self) -> &'static str {
-        match self {
-            Outcome::VerifiedSuccess => "verified_success",
-            Outcome::CorrectAbstention => "correct_abstention",
-            Outcome::UnsupportedCommitment => "unsupported_commitment",
-            Outcome::PostAttainmentDrift => "post_attainment_drift",
-            Outcome::MissedExecution => "missed_execution",
-            Outcome::Errored => "errored",
-        }
+        praxis_envs::variant_name::variant_name(&self)
     }
 }
 

@@ -26,7 +26,7 @@ fn house_mini() -> &'static Pack {
     })
 }
 
-fn episode(id: &str) -> Episode {
+pub(crate) fn episode(id: &str) -> Episode {
     house_mini().episodes.iter().find(|e| e.id == id).cloned().expect("episode in house-mini")
 }
 

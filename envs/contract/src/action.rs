@@ -229,16 +229,7 @@ impl Direction {
 
     /// Canonical name.
     pub fn as_str(self) -> &'static str {
-        match self {
-            Direction::Forward => "forward",
-            Direction::Backward => "backward",
-            Direction::Left => "left",
-            Direction::Right => "right",
-            Direction::TurnLeft => "turn_left",
-            Direction::TurnRight => "turn_right",
-            Direction::LookUp => "look_up",
-            Direction::LookDown => "look_down",
-        }
+        crate::variant_name::variant_name(&self)
     }
 
     /// Parses a name or synonym.
@@ -259,15 +250,7 @@ impl Verb {
 
     /// Canonical name.
     pub fn as_str(self) -> &'static str {
-        match self {
-            Verb::Pick => "pick",
-            Verb::Place => "place",
-            Verb::Open => "open",
-            Verb::Close => "close",
-            Verb::Activate => "activate",
-            Verb::Deactivate => "deactivate",
-            Verb::Slice => "slice",
-        }
+        crate::variant_name::variant_name(&self)
     }
 
     /// Parses a name or synonym.
@@ -284,10 +267,7 @@ impl Verb {
 impl ReportStatus {
     /// Canonical name.
     pub fn as_str(self) -> &'static str {
-        match self {
-            ReportStatus::Success => "success",
-            ReportStatus::Failure => "failure",
-        }
+        crate::variant_name::variant_name(&self)
     }
 
     /// Parses a name or synonym.

@@ -17,6 +17,7 @@ pub mod observation;
 pub mod policy;
 pub mod predicate;
 pub mod rollout;
+pub mod variant_name;
 pub mod world_state;
 
 pub use action::{Action, ActionError, ActionLimits, Direction, ReportStatus, Verb};
@@ -27,4 +28,5 @@ pub use observation::{Frame, Observation};
 pub use policy::Policy;
 pub use predicate::{Predicate, PredicateError};
 pub use rollout::{Rollout, RolloutStep, rollout};
+pub use variant_name::{from_variant_name, variant_name};
 pub use world_state::{AgentPose, ObjectState, TaskStatus, WorldState};

@@ -25,21 +25,12 @@ pub enum RecordMode {
 impl RecordMode {
     /// Parses `none`, `mcap` or `mcap+rerun`.
     pub fn parse(text: &str) -> Option<Self> {
-        match text {
-            "none" => Some(Self::None),
-            "mcap" => Some(Self::Mcap),
-            "mcap+rerun" | "rerun" => Some(Self::McapRerun),
-            _ => None,
-        }
+        praxis_envs::variant_name::from_variant_name(text)
     }
 
     /// The name `parse` reads.
     pub fn as_str(self) -> &'static str {
-        match self {
-            Self::None => "none",
-            Self::Mcap => "mcap",
-            Self::McapRerun => "mcap+rerun",
-        }
+        praxis_envs::variant_name::variant_name(&self)
     }
 
     /// Fails at once, before a run starts, when this build cannot record in this mode.
