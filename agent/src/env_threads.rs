@@ -102,3 +102,8 @@ impl Drop for EnvThreads {
         }
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+#[path = "env_threads_tests.rs"]
+mod tests;

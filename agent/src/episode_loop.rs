@@ -562,3 +562,8 @@ fn recorded_step(t: &StepTrace, action: Option<&Action>, images: u32, world: &Wo
         skill: t.skill.clone(),
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+#[path = "episode_loop_tests.rs"]
+mod tests;

@@ -39,4 +39,4 @@ pub use parse::{CallSource, ParsedReply, ReplyError, ReplyErrorKind, parse_reply
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
-mod tests;
+mod test_fakes;

@@ -491,3 +491,8 @@ impl RunDir {
         Ok((ordered, ordered_usage))
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+#[path = "run_dir_tests.rs"]
+mod tests;

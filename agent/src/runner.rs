@@ -524,3 +524,8 @@ impl Env for Unavailable {
         Err(self.error.clone())
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+#[path = "runner_tests.rs"]
+mod tests;

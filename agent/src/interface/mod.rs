@@ -302,7 +302,7 @@ mod tests {
 
     #[test]
     fn skills_replan_after_a_refused_skill_end_on_the_goal_and_cap_invalid_actions() {
-        let mut t = Skills.budget(&crate::tests::episode("PG-000"));
+        let mut t = Skills.budget(&crate::test_fakes::episode("PG-000"));
         assert_eq!(t.max_invalid, Some(DEFAULT_MAX_INVALID_SKILLS));
         assert_eq!(Skills.after_action(OK, &mut t), Next::Continue);
         assert_eq!(Skills.after_action(REFUSED, &mut t), Next::Replan, "a plan stops at its first refused skill");

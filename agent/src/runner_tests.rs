@@ -5,10 +5,10 @@ use std::sync::Arc;
 use praxis_envs::EnvFactory;
 use praxis_house::HouseConfig;
 
-use super::{Scripted, Turn, fatal, house_mini, report_success, turn_left};
 use crate::actor::Actor;
 use crate::run_dir::RunManifest;
 use crate::runner::{RunError, RunOptions, run_pack};
+use crate::test_fakes::{Scripted, Turn, fatal, house_mini, report_success, turn_left};
 
 fn options(concurrency: usize) -> RunOptions {
     RunOptions { concurrency, ..RunOptions::new(praxis_house::env_factory(HouseConfig::default())) }

@@ -1,10 +1,6 @@
-//! Unit tests of the loop, the runner and the run directory with in-process fakes: a scripted actor and the
-//! built-in world (no HTTP, no model).
-
-mod env_threads;
-mod episode_loop;
-mod run_dir;
-mod runner;
+//! The in-process fakes the unit tests of the loop, the runner, the run directory and the interfaces share: a
+//! scripted actor, and house-mini's episodes on the built-in world (no HTTP, no model). Each module's tests sit
+//! beside it (`episode_loop_tests.rs` beside `episode_loop.rs`, ...).
 
 use std::collections::VecDeque;
 use std::sync::OnceLock;
@@ -18,7 +14,7 @@ use crate::client::ModelError;
 use crate::parse::ReplyErrorKind;
 
 /// The committed house-mini pack.
-fn house_mini() -> &'static Pack {
+pub(crate) fn house_mini() -> &'static Pack {
     static PACK: OnceLock<Pack> = OnceLock::new();
     PACK.get_or_init(|| {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../episodes/packs/house-mini.jsonl");
@@ -32,22 +28,22 @@ pub(crate) fn episode(id: &str) -> Episode {
 
 /// One scripted turn.
 #[derive(Debug, Clone)]
-enum Turn {
+pub(crate) enum Turn {
     Act(Vec<Action>),
     Unusable,
     Fail(ActorError),
 }
 
 /// An actor that plays the same script in every episode, recording what it was shown.
-struct Scripted {
-    turns: Vec<Turn>,
-    frames: Option<ImageFormat>,
+pub(crate) struct Scripted {
+    pub(crate) turns: Vec<Turn>,
+    pub(crate) frames: Option<ImageFormat>,
 }
 
-struct ScriptedEpisode {
-    turns: VecDeque<Turn>,
-    seen_frames: Vec<bool>,
-    executed: Vec<(String, bool)>,
+pub(crate) struct ScriptedEpisode {
+    pub(crate) turns: VecDeque<Turn>,
+    pub(crate) seen_frames: Vec<bool>,
+    pub(crate) executed: Vec<(String, bool)>,
 }
 
 impl Actor for Scripted {
@@ -80,14 +76,14 @@ impl EpisodeActor for ScriptedEpisode {
     }
 }
 
-fn turn_left() -> Action {
+pub(crate) fn turn_left() -> Action {
     Action::Navigate { direction: praxis_envs::Direction::TurnLeft, steps: 1 }
 }
 
-fn report_success() -> Action {
+pub(crate) fn report_success() -> Action {
     Action::Report { status: praxis_envs::ReportStatus::Success, answer: None }
 }
 
-fn fatal() -> ActorError {
+pub(crate) fn fatal() -> ActorError {
     ActorError::Fatal(ModelError::Fatal { status: 400, message: "no".into(), fix: "none".into() })
 }

@@ -3,10 +3,10 @@
 use praxis_envs::{Env, Predicate};
 use praxis_house::{HouseConfig, HouseWorld};
 
-use super::{Scripted, Turn, episode, fatal, report_success, turn_left};
 use crate::actor::{Actor, ActorError};
 use crate::episode_loop::{FinishedEpisode, run_episode};
 use crate::score::Outcome;
+use crate::test_fakes::{Scripted, Turn, episode, fatal, report_success, turn_left};
 
 fn run(actor: &Scripted, e: praxis_episodes::Episode, max_steps: u32) -> (FinishedEpisode, Vec<(String, bool)>) {
     let (finished, a) = run_with(actor, e, max_steps);
@@ -18,7 +18,7 @@ fn run_with(
     actor: &Scripted,
     mut e: praxis_episodes::Episode,
     max_steps: u32,
-) -> (FinishedEpisode, super::ScriptedEpisode) {
+) -> (FinishedEpisode, crate::test_fakes::ScriptedEpisode) {
     e.max_steps = max_steps;
     let env: Box<dyn Env> = Box::new(HouseWorld::new(HouseConfig::default()));
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();

@@ -3,7 +3,7 @@
 use crate::actor::ActorManifest;
 use crate::run_dir::{Reuse, RunDir, RunDirError, RunManifest, UsageRow};
 
-use super::{episode, house_mini};
+use crate::test_fakes::{episode, house_mini};
 
 fn manifest(policy: &str) -> RunManifest {
     let episodes = vec![episode("PG-000"), episode("PG-001")];
