@@ -156,9 +156,12 @@ enum LoopError {
     /// The env failed.
     #[error("{0}")]
     Env(#[from] EnvError),
-    /// The env's call panicked (the env is gone).
-    #[error("the env panicked{0}")]
-    Panicked(&'static str),
+    /// The env's reset panicked (the env is gone).
+    #[error("the env panicked on reset")]
+    PanickedOnReset,
+    /// The env's step panicked (the env is gone).
+    #[error("the env panicked")]
+    Panicked,
     /// The frame the actor needs could not be encoded.
     #[error("encoding the frame: {0}")]
     Encode(FrameError),
@@ -209,7 +212,7 @@ pub async fn run_episode<A: EpisodeActor>(
     let (mut env, mut seen, skill_names) = match first {
         Some((env, Ok((seen, names)))) => (Some(env), seen, names),
         Some((_, Err(e))) => return (None, run.fail(e).finish(interface, episode, None)),
-        None => return (None, run.fail(LoopError::Panicked(" on reset")).finish(interface, episode, None)),
+        None => return (None, run.fail(LoopError::PanickedOnReset).finish(interface, episode, None)),
     };
     let (atoms0, goal0) = match evaluate(episode.goal.as_ref(), &seen.world) {
         Ok(v) => v,
@@ -323,7 +326,7 @@ pub async fn run_episode<A: EpisodeActor>(
                     break 'episode;
                 }
                 None => {
-                    run.error = Some(LoopError::Panicked(""));
+                    run.error = Some(LoopError::Panicked);
                     break 'episode;
                 }
             };
@@ -445,7 +448,10 @@ impl Progress {
             EpisodeEvidence::new(episode, interface.measures(), self.goal_trace, self.report.clone(), steps, errored);
         let score = score_episode(&evidence);
         let (fatal, error) = match self.error {
-            Some(LoopError::Fatal(e)) => (Some(e.clone()), Some(e.to_string())),
+            Some(LoopError::Fatal(e)) => {
+                let text = e.to_string();
+                (Some(e), Some(text))
+            }
             other => (None, other.map(|e| e.to_string())),
         };
         let mut result = EpisodeResult::new(episode, &score, steps, invalid, self.report, error);
