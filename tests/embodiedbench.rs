@@ -270,12 +270,16 @@ fn eb_habitat_episodes_are_reached_by_walking_forward_and_a_goal_needs_a_backend
     std::fs::write(&pack, kept.join("\n") + "\n").unwrap();
     let log = dir.path().join("hab-calls.jsonl");
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let replies = vec![
-        plan(&[(FIND_FRIDGE, "find a Fridge"), (OPEN_FRIDGE, "open the Fridge")]),
-        plan(&[(FIND_FRIDGE, "find a Fridge")]),
-    ];
+    // Replies keyed by episode: the two subsets' envs run on their own threads in either order.
+    let replies = BTreeMap::from([
+        (
+            "eb-habitat-base-0002".to_string(),
+            vec![plan(&[(FIND_FRIDGE, "find a Fridge"), (OPEN_FRIDGE, "open the Fridge")])],
+        ),
+        ("eb-habitat-spatial_relationship-0000".to_string(), vec![plan(&[(FIND_FRIDGE, "find a Fridge")])]),
+    ]);
     let server = runtime
-        .block_on(FakeModelServer::start(FakeMode::Scripted { replies, cycle: false }, Faults::default(), 0, false))
+        .block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, false))
         .unwrap();
     let env_args = json!({
         "env_class": "praxis_sims.fake_embodiedbench:FakeEBHabEnv",
@@ -294,8 +298,9 @@ fn eb_habitat_episodes_are_reached_by_walking_forward_and_a_goal_needs_a_backend
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     let calls = log_lines(&log);
-    let resets: Vec<(String, u64)> =
+    let mut resets: Vec<(String, u64)> =
         calls.iter().filter_map(|c| Some((c["reset"].as_str()?.to_string(), c["index"].as_u64()?))).collect();
+    resets.sort();
     assert_eq!(resets, [("base".into(), 2), ("spatial_relationship".into(), 0)], "{calls:?}");
     assert!(calls.iter().any(|c| c.get("seed").is_some()), "the episode's seed reaches the env");
     let text = std::fs::read_to_string(out_dir.join("results.jsonl")).unwrap();
