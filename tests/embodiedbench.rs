@@ -1,6 +1,7 @@
-//! EmbodiedBench's own episodes: `praxis pack import-eb`, and a model run over HTTP through
-//! `--env py:praxis_sims.embodiedbench:EBAlfred` (and `:EBHabitat`) against the fake EmbodiedBench envs of
-//! `praxis_sims.fake_embodiedbench`, written from EmbodiedBench's documented interface.
+//! EmbodiedBench's own episodes: `praxis pack import-eb`, the exporter of EmbodiedBench's own order, and model runs
+//! over HTTP through `--env py:praxis_sims.embodiedbench:EBAlfred` (and `:EBHabitat`) against the fake
+//! `embodiedbench` package of python-bridge/fakes (a FAKE, written from EmbodiedBench's source and laid out as it
+//! is, so the adapter loads it by EmbodiedBench's own class paths).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -10,9 +11,16 @@ use praxis_episodes::{Family, Interface, read_pack, validate};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 use serde_json::{Value, json};
 
-use crate::support::praxis;
+use crate::support::{praxis, project_python, root};
 
-/// The fake env's global list (ids are positions; see fake_embodiedbench.GLOBAL_SKILLS).
+/// `praxis` with the fake `embodiedbench` package importable and its episodes in `data`.
+fn praxis_with_fake_eb(data: &Path) -> std::process::Command {
+    let mut command = praxis();
+    command.env("PYTHONPATH", root().join("python-bridge/fakes")).env("FAKE_EMBODIEDBENCH_DATA", data);
+    command
+}
+
+/// The fake EB-ALFRED env's global list (ids are positions; see its GLOBAL_SKILLS).
 const FIND_APPLE: u32 = 0;
 const FIND_FRIDGE: u32 = 1;
 const PICK_APPLE: u32 = 5;
@@ -130,8 +138,9 @@ fn log_lines(path: &Path) -> Vec<Value> {
 fn a_model_runs_eb_alfred_episodes_through_the_adapter_with_the_ids_it_chose_and_a_crash_errors_one_episode() {
     let dir = tempfile::tempdir().unwrap();
     let pack = import(dir.path(), &splits(), "alfred");
-    std::fs::write(dir.path().join("splits.json"), splits().to_string()).unwrap();
-    let log = dir.path().join("eb-calls.jsonl");
+    std::fs::create_dir_all(dir.path().join("eb_alfred")).unwrap();
+    std::fs::write(dir.path().join("eb_alfred/splits.json"), splits().to_string()).unwrap();
+    let log = dir.path().join("calls.jsonl");
     let runtime = tokio::runtime::Runtime::new().unwrap();
     let fridge = plan(&[(FIND_FRIDGE, "find a Fridge"), (OPEN_FRIDGE, "open the Fridge")]);
     let replies = BTreeMap::from([
@@ -162,14 +171,10 @@ fn a_model_runs_eb_alfred_episodes_through_the_adapter_with_the_ids_it_chose_and
     let server =
         runtime.block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, true)).unwrap();
     let out_dir = dir.path().join("run");
-    let env_args = json!({
-        "env_class": "praxis_sims.fake_embodiedbench:FakeEBAlfEnv",
-        "env_kwargs": {"splits_path": dir.path().join("splits.json"), "log_path": &log}
-    });
-    let out = praxis()
+    let out = praxis_with_fake_eb(dir.path())
         .arg("run")
         .arg(&pack)
-        .args(["--env", "py:praxis_sims.embodiedbench:EBAlfred", "--env-args", &env_args.to_string()])
+        .args(["--env", "py:praxis_sims.embodiedbench:EBAlfred"])
         .args(["--model-url", &server.base_url(), "--model", "fake", "--concurrency", "1", "--env-pool", "1"])
         .arg("--out")
         .arg(&out_dir)
@@ -216,7 +221,7 @@ fn a_model_runs_eb_alfred_episodes_through_the_adapter_with_the_ids_it_chose_and
     let first = bodies("eb-alfred-base-0000");
     assert!(first[0].contains("16: find a Cabinet_2") && first[0].contains("0: find a Apple"), "{}", first[0]);
     assert!(first[1].contains("Last action executed successfully."), "{}", first[1]);
-    assert!(first[1].contains("Last action is invalid. Robot cannot open the Fridge now."), "{}", first[1]);
+    assert!(first[1].contains("Last action is invalid. The fake cannot open the Fridge now."), "{}", first[1]);
     let other = bodies("eb-alfred-base-0002");
     assert!(!other[0].contains("Cabinet_2"), "the list is refreshed per episode");
     assert!(!other[0].contains("Last action"), "no history carried over from another episode");
@@ -240,71 +245,249 @@ fn a_model_runs_eb_alfred_episodes_through_the_adapter_with_the_ids_it_chose_and
     assert!(stdout.contains("SR"), "the suite table: {stdout}");
 }
 
-#[test]
-fn eb_habitat_episodes_are_reached_by_walking_forward_and_a_goal_needs_a_backend_verdict() {
-    let dir = tempfile::tempdir().unwrap();
-    let habitat = json!({
-        "base": [
-            {"instruction": "Move the apple to the sofa.", "fake_plan": ["find a Apple"]},
-            {"instruction": "Move the knife to the sofa.", "fake_plan": ["find a Knife"]},
-            {"instruction": "Open the fridge.", "fake_plan": ["find a Fridge", "open the Fridge"]}
-        ],
-        "spatial_relationship": [{"instruction": "Open the fridge.", "fake_plan": ["find a Fridge"]}],
-        "train": []
-    });
-    let pack_file = dir.path().join("splits-habitat.json");
-    std::fs::write(&pack_file, habitat.to_string()).unwrap();
-    let imported = dir.path().join("eb-habitat.jsonl");
+/// The fake EB-Habitat env's list (one for every episode; see its SKILLS).
+const NAV_SOFA: u32 = 3;
+const NAV_FRIDGE: u32 = 4;
+const PICK_APPLE_HAB: u32 = 6;
+const PLACE_SOFA: u32 = 12;
+const OPEN_FRIDGE_HAB: u32 = 15;
+
+/// The fake's dataset files (in file order, three scenes), and the plan that solves each episode.
+fn habitat_dataset(data: &Path) -> BTreeMap<String, (&'static str, Vec<(u32, &'static str)>)> {
+    let base = [
+        (
+            "b0",
+            "s1",
+            "Move the apple to the sofa.",
+            vec![
+                (NAV_FRIDGE, "navigate to the refrigerator"),
+                (PICK_APPLE_HAB, "pick up the apple"),
+                (NAV_SOFA, "navigate to the sofa"),
+                (PLACE_SOFA, "place at the sofa"),
+            ],
+        ),
+        (
+            "b1",
+            "s2",
+            "Open the fridge.",
+            vec![(NAV_FRIDGE, "navigate to the refrigerator"), (OPEN_FRIDGE_HAB, "open the refrigerator")],
+        ),
+        ("b2", "s1", "Go to the sofa.", vec![(NAV_SOFA, "navigate to the sofa")]),
+        ("b3", "s3", "Visit the fridge.", vec![(NAV_FRIDGE, "navigate to the refrigerator")]),
+        (
+            "b4",
+            "s2",
+            "Take the apple.",
+            vec![(NAV_FRIDGE, "navigate to the refrigerator"), (PICK_APPLE_HAB, "pick up the apple")],
+        ),
+    ];
+    let spatial = [("p0", "s1", "Go to the seat left of the table.", vec![(NAV_SOFA, "navigate to the sofa")])];
+    std::fs::create_dir_all(data.join("eb_habitat")).unwrap();
+    let mut plans = BTreeMap::new();
+    for (subset, list) in [("base", &base[..]), ("spatial_relationship", &spatial[..])] {
+        let entries: Vec<Value> = list
+            .iter()
+            .map(|(id, scene, text, plan)| {
+                plans.insert(text.to_string(), (*id, plan.clone()));
+                let names: Vec<&str> = plan.iter().map(|(_, n)| *n).collect();
+                json!({"episode_id": id, "scene_id": scene, "instruction": text, "fake_plan": names})
+            })
+            .collect();
+        std::fs::write(data.join(format!("eb_habitat/{subset}.json")), Value::from(entries).to_string()).unwrap();
+    }
+    plans
+}
+
+fn import_habitat(dir: &Path, splits: &Path, name: &str) -> std::path::PathBuf {
+    let pack = dir.join(format!("{name}.jsonl"));
     let out = praxis()
         .args(["pack", "import-eb"])
-        .arg(&pack_file)
+        .arg(splits)
         .args(["--suite", "habitat", "--out"])
-        .arg(&imported)
+        .arg(&pack)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    // A pack of the third base episode and the spatial one (no manifest: it is derived), so that the adapter
-    // has to walk base forward past the first two.
-    let pack = dir.path().join("eb-habitat-two.jsonl");
-    let kept: Vec<&str> = std::fs::read_to_string(&imported).unwrap().leak().lines().skip(2).collect();
-    std::fs::write(&pack, kept.join("\n") + "\n").unwrap();
-    let log = dir.path().join("hab-calls.jsonl");
+    pack
+}
+
+/// A pack of the first episode of `pack`.
+fn first_line(pack: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(pack).unwrap();
+    let one = pack.with_extension("first.jsonl");
+    std::fs::write(&one, format!("{}\n", text.lines().next().unwrap())).unwrap();
+    one
+}
+
+/// A pack of these lines.
+fn past_pack_of(lines: &[&str], dir: &Path, name: &str) -> std::path::PathBuf {
+    let path = dir.join(format!("{name}.jsonl"));
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    path
+}
+
+fn results(out_dir: &Path) -> Vec<Value> {
+    let text = std::fs::read_to_string(out_dir.join("results.jsonl")).unwrap_or_default();
+    text.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+#[test]
+fn eb_habitat_runs_in_the_envs_own_order_and_a_pack_in_file_order_or_past_the_end_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let plans = habitat_dataset(data);
+    let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
+
+    // 1. A splits file in the dataset file's order: the env shuffles, so the first episode it loads is another.
+    let file_order = json!({
+        "base": std::fs::read_to_string(data.join("eb_habitat/base.json")).map(|t| serde_json::from_str::<Value>(&t).unwrap()).unwrap(),
+    });
+    let file_order_path = data.join("file-order.json");
+    std::fs::write(&file_order_path, file_order.to_string()).unwrap();
+    let pack = first_line(&import_habitat(data, &file_order_path, "file-order"));
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    // Replies keyed by episode: the two subsets' envs run on their own threads in either order.
-    let replies = BTreeMap::from([
-        (
-            "eb-habitat-base-0002".to_string(),
-            vec![plan(&[(FIND_FRIDGE, "find a Fridge"), (OPEN_FRIDGE, "open the Fridge")])],
-        ),
-        ("eb-habitat-spatial_relationship-0000".to_string(), vec![plan(&[(FIND_FRIDGE, "find a Fridge")])]),
-    ]);
+    let server = runtime
+        .block_on(FakeModelServer::start(
+            FakeMode::Scripted { replies: vec![plan(&[])], cycle: true },
+            Faults::default(),
+            0,
+            false,
+        ))
+        .unwrap();
+    let model = ["--model-url", &server.base_url(), "--model", "fake"];
+    let out = praxis_with_fake_eb(data)
+        .arg("run")
+        .arg(&pack)
+        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat"])
+        .args(model)
+        .arg("--out")
+        .arg(data.join("run-file-order"))
+        .output()
+        .unwrap();
+    let rows = results(&data.join("run-file-order"));
+    let error = rows.first().and_then(|r| r["error"].as_str()).unwrap_or_default().to_string();
+    assert!(
+        error.contains("loaded another episode at base[0]")
+            && error.contains("'Move the apple to the sofa.'")
+            && error.contains("eb_export"),
+        "{error}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(server.recorded().len(), 0, "the model is not asked about an episode the env did not load");
+
+    // 2. The exporter walks the env's own order; its file imports and runs to SR 1 with a model that answers
+    //    each instruction's ids. The pack keeps the last three base episodes and the spatial one, so the adapter
+    //    walks base forward past two.
+    let splits = data.join("splits-habitat.json");
+    let out = std::process::Command::new(&python)
+        .args(["-m", "praxis_sims.eb_export", "--suite", "habitat", "--subsets", "base,spatial_relationship", "--out"])
+        .arg(&splits)
+        .env(
+            "PYTHONPATH",
+            format!(
+                "{}:{}",
+                root().join("python-bridge/python").display(),
+                root().join("python-bridge/fakes").display()
+            ),
+        )
+        .env("FAKE_EMBODIEDBENCH_DATA", data)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let exported: Value = serde_json::from_str(&std::fs::read_to_string(&splits).unwrap()).unwrap();
+    let order: Vec<&str> =
+        exported["base"].as_array().unwrap().iter().map(|e| e["episode_id"].as_str().unwrap()).collect();
+    assert_ne!(order, ["b0", "b1", "b2", "b3", "b4"], "habitat-lab's iterator shuffles: {order:?}");
+    let pack = import_habitat(data, &splits, "exported");
+    let kept: Vec<&str> = std::fs::read_to_string(&pack).unwrap().leak().lines().skip(2).collect();
+    let pack = data.join("exported-four.jsonl");
+    std::fs::write(&pack, kept.join("\n") + "\n").unwrap();
+    let mut replies = BTreeMap::new();
+    for line in &kept {
+        let e: Value = serde_json::from_str(line).unwrap();
+        let (_, steps) = &plans[e["instruction"].as_str().unwrap()];
+        replies.insert(e["id"].as_str().unwrap().to_string(), vec![plan(steps)]);
+    }
     let server = runtime
         .block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, false))
         .unwrap();
-    let env_args = json!({
-        "env_class": "praxis_sims.fake_embodiedbench:FakeEBHabEnv",
-        "env_kwargs": {"splits_path": &pack_file, "log_path": &log}
-    });
-    let out_dir = dir.path().join("run");
-    let out = praxis()
+    std::fs::remove_file(data.join("calls.jsonl")).unwrap();
+    let out_dir = data.join("run");
+    let out = praxis_with_fake_eb(data)
         .arg("run")
         .arg(&pack)
-        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat", "--env-args", &env_args.to_string()])
-        .args(["--model-url", &server.base_url(), "--model", "fake", "--concurrency", "1"])
+        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat"])
+        .args(["--model-url", &server.base_url(), "--model", "fake", "--concurrency", "2"])
         .arg("--out")
         .arg(&out_dir)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    let calls = log_lines(&log);
+    assert!(stdout.contains("SR = 1.000"), "{stdout}");
+    let rows = results(&out_dir);
+    assert_eq!(rows.len(), 4);
+    assert!(rows.iter().all(|r| r["w"] == true && r["progress"] == 1.0), "{rows:?}");
+    let calls = log_lines(&data.join("calls.jsonl"));
     let mut resets: Vec<(String, u64)> =
         calls.iter().filter_map(|c| Some((c["reset"].as_str()?.to_string(), c["index"].as_u64()?))).collect();
     resets.sort();
-    assert_eq!(resets, [("base".into(), 2), ("spatial_relationship".into(), 0)], "{calls:?}");
-    assert!(calls.iter().any(|c| c.get("seed").is_some()), "the episode's seed reaches the env");
-    let text = std::fs::read_to_string(out_dir.join("results.jsonl")).unwrap();
-    assert_eq!(text.lines().filter(|l| l.contains(r#""w":true"#)).count(), 2, "{text}");
+    let expected: Vec<(String, u64)> =
+        vec![("base".into(), 2), ("base".into(), 3), ("base".into(), 4), ("spatial_relationship".into(), 0)];
+    assert_eq!(resets, expected, "{calls:?}");
+    assert!(
+        calls.iter().all(|c| c.get("seed").is_none()),
+        "EmbodiedBench never seeds, and nor does the adapter unasked"
+    );
+    assert!(calls.iter().filter(|c| c.get("init").is_some()).all(|c| c["recording"] == false), "{calls:?}");
+
+    // Seeding is the user's choice, through --env-args.
+    let seeded = data.join("run-seeded");
+    let server = runtime
+        .block_on(FakeModelServer::start(
+            FakeMode::Scripted { replies: vec![plan(&[])], cycle: true },
+            Faults::default(),
+            0,
+            false,
+        ))
+        .unwrap();
+    let out = praxis_with_fake_eb(data)
+        .arg("run")
+        .arg(&past_pack_of(&kept[3..], data, "spatial"))
+        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat", "--env-args", r#"{"seed_episodes": true}"#])
+        .args(["--model-url", &server.base_url(), "--model", "fake"])
+        .arg("--out")
+        .arg(&seeded)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{:?}\n{}", results(&seeded), String::from_utf8_lossy(&out.stderr));
+    assert!(log_lines(&data.join("calls.jsonl")).iter().any(|c| c.get("seed").is_some()));
+
+    // 3. An index past the end is refused (EBHabEnv itself would cycle into another episode).
+    let past: Vec<String> = kept[3..]
+        .iter()
+        .map(|l| {
+            l.replace(r#""index":0"#, r#""index":1"#).replace("spatial_relationship-0000", "spatial_relationship-0001")
+        })
+        .collect();
+    let past_pack = data.join("past-the-end.jsonl");
+    std::fs::write(&past_pack, past.join("\n") + "\n").unwrap();
+    let out = praxis_with_fake_eb(data)
+        .arg("run")
+        .arg(&past_pack)
+        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat"])
+        .args(["--model-url", &server.base_url(), "--model", "fake"])
+        .arg("--out")
+        .arg(data.join("run-past"))
+        .output()
+        .unwrap();
+    let rows = results(&data.join("run-past"));
+    let error = rows.first().and_then(|r| r["error"].as_str()).unwrap_or_default().to_string();
+    assert!(
+        error.contains("spatial_relationship has 1 episodes, no index 1"),
+        "{error}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 
     // The built-in world cannot load another harness's episode: each is errored with the reason, nothing panics.
     let out = praxis()
@@ -316,5 +499,5 @@ fn eb_habitat_episodes_are_reached_by_walking_forward_and_a_goal_needs_a_backend
         .unwrap();
     let text = std::fs::read_to_string(dir.path().join("house/results.jsonl")).unwrap_or_default();
     let errored = text.lines().filter(|l| l.contains(r#""outcome":"errored""#)).count();
-    assert_eq!(errored, 2, "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(errored, 4, "{text}\n{}", String::from_utf8_lossy(&out.stderr));
 }

@@ -2,36 +2,61 @@
 
 Real use needs your own EmbodiedBench install (its repository, ``pip install -e .`` in its conda environment, and
 for EB-ALFRED AI2-THOR with an X server, for EB-Habitat Habitat 0.3 and its datasets); praxis does not ship or
-fetch any of it. In CI these adapters run against ``praxis_sims.fake_embodiedbench``, a fake written from
-EmbodiedBench's documented interface.
+fetch any of it. In CI these adapters run against the fake ``embodiedbench`` package of python-bridge/fakes,
+written from EmbodiedBench's source (b247936) and laid out as the real one.
 
 What praxis gets from EmbodiedBench, unchanged:
 
 - the episode: a pack made by ``praxis pack import-eb`` refers to each by subset (``eval_set``) and position
-  (``index``); ``reset`` loads exactly that one;
+  (``index``) in the env's own order; ``reset`` loads exactly that one, and then checks that the env's
+  ``episode_language_instruction`` is the pack's instruction (a mismatch errors the episode, naming both);
 - the skill list: the env's ``language_skill_set`` after the reset (EB-ALFRED appends the scene's instances per
   episode), returned by ``skill_names()``; praxis shows it numbered and sends the ids the model chose to
   ``step(action_id)`` as they are;
 - the frame (``obs["head_rgb"]``), the feedback text (``info["env_feedback"]``, shown to the model word for word),
   whether the skill worked (``info["last_action_success"]``), and the verdict (``info["task_success"]``,
-  ``info["task_progress"]``), which the pack's ``task_success`` goal reads through ``world_state()["task"]``.
+  ``info["task_progress"]`` as the env last reported it), which the pack's ``task_success`` goal reads through
+  ``world_state()["task"]``.
 
 praxis keeps its own loop, budgets (30 skills, 10 invalid actions), parsing, scoring, resume and recordings around
 it; EmbodiedBench's ``done`` is passed on, so its own caps agree.
 
 How an episode is addressed: EmbodiedBench takes a subset's episodes in order. The adapter keeps one
 EmbodiedBench env per subset and, to reach episode ``index``, sets EB-ALFRED's episode counter
-(``_current_episode_num``) before its ``reset()``; EB-Habitat's episodes can only be walked forward, so the adapter
-resets through the ones before ``index`` (as EmbodiedBench's own ``start_epi_index`` does), and starts the env
-again when asked for an earlier one. Episodes of a pack in order therefore cost one reset each.
+(``_current_episode_num``) before its ``reset()``; EB-Habitat's episodes come from habitat-lab's iterator, which
+shuffles them (seeded) at construction, so position i of the walk is not position i of the dataset file and
+the only way to episode i is to walk: the adapter resets through the ones before ``index`` (as EmbodiedBench's own
+``start_epi_index`` does), and starts the env again when asked for an earlier one. ``python -m
+praxis_sims.eb_export`` writes the splits file of that walk, which is what ``pack import-eb`` needs for
+EB-Habitat. Both suites refuse ``index >= number_of_episodes`` (EBHabEnv itself would cycle into another
+episode).
+
+Seeds: EmbodiedBench never seeds its envs, and neither does the adapter unless ``--env-args`` says
+``"seed_episodes": true`` (then each episode's praxis seed, its low 32 bits, goes to the env's ``seed()`` before its
+reset).
+
+Python-global state: habitat-lab seeds and shuffles with Python's global ``random`` (and numpy's global
+generator), so envs sharing one interpreter would draw from one stream in an order set by thread timing. Each
+adapter keeps its env's own copy of both generators' states and swaps it in around every call into the env,
+under one lock for the interpreter: each env sees the stream it would see alone in its own process, as
+EmbodiedBench runs it. The cost: calls into EmbodiedBench envs of one interpreter run one at a time (EmbodiedBench
+runs one env at a time anyway; praxis still overlaps the model calls). Other module-level state (caches) is still
+shared; a separate process per env is the cure for that.
 """
 
 import importlib
+import random
+import threading
+
+import numpy as np
 
 from .protocol import info
 
 ALFRED_CLASS = "embodiedbench.envs.eb_alfred.EBAlfEnv:EBAlfEnv"
 HABITAT_CLASS = "embodiedbench.envs.eb_habitat.EBHabEnv:EBHabEnv"
+
+# One interpreter-wide lock: while an env's generator states are swapped in, no other env may draw.
+_GLOBALS_LOCK = threading.Lock()
 
 
 def load(path):
@@ -44,6 +69,31 @@ def plain(value):
     return value.item() if hasattr(value, "item") else value
 
 
+class OwnGlobals:
+    """An env's own states of Python's and numpy's global generators, swapped in for the length of a ``with``.
+
+    A new env's states are those of generators seeded 0, so a run does not depend on what ran before it.
+    """
+
+    def __init__(self):
+        self.python = random.Random(0).getstate()
+        self.numpy = np.random.RandomState(0).get_state()
+
+    def __enter__(self):
+        _GLOBALS_LOCK.acquire()
+        self.outer = (random.getstate(), np.random.get_state())
+        random.setstate(self.python)
+        np.random.set_state(self.numpy)
+        return self
+
+    def __exit__(self, *exc):
+        self.python, self.numpy = random.getstate(), np.random.get_state()
+        random.setstate(self.outer[0])
+        np.random.set_state(self.outer[1])
+        _GLOBALS_LOCK.release()
+        return False
+
+
 class _EmbodiedBenchEnv:
     """The shared adapter; EBAlfred and EBHabitat differ only in the class they load and how they seek."""
 
@@ -51,7 +101,7 @@ class _EmbodiedBenchEnv:
     suite = ""
     default_class = ""
 
-    def __init__(self, env_class=None, resolution=500, exp_name="praxis", env_kwargs=None):
+    def __init__(self, env_class=None, resolution=500, exp_name="praxis", env_kwargs=None, seed_episodes=False):
         self.env_class = env_class or self.default_class
         try:
             self.cls = load(self.env_class)
@@ -63,7 +113,9 @@ class _EmbodiedBenchEnv:
         self.resolution = resolution
         self.exp_name = exp_name
         self.env_kwargs = dict(env_kwargs or {})
+        self.seed_episodes = bool(seed_episodes)
         self.env = None
+        self.globals = OwnGlobals()
         self.eval_set = None
         self.task = {"success": False, "progress": 0.0}
         self.frame = None
@@ -82,8 +134,21 @@ class _EmbodiedBenchEnv:
         eval_set, index = ref.get("eval_set"), ref.get("index")
         if not isinstance(eval_set, str) or not isinstance(index, int) or index < 0:
             raise ValueError("the reference needs \"eval_set\" (a subset name) and \"index\" (from 0)")
-        self.seek(eval_set, index, seed)
-        obs = self.env.reset()
+        with self.globals:
+            self.seek(eval_set, index)
+            if self.seed_episodes:
+                # Simulators' seeds are 32-bit (habitat-sim's, numpy's RandomState); praxis's are 64-bit.
+                self.env.seed(seed & 0xFFFFFFFF)
+            obs = self.env.reset()
+            loaded = str(getattr(self.env, "episode_language_instruction", "") or "").strip()
+        expected = str(task.get("instruction") or "").strip()
+        if loaded != expected:
+            raise ValueError(
+                f"EB-{self.suite}'s env loaded another episode at {eval_set}[{index}]: its instruction is "
+                f"{loaded!r}, the pack's is {expected!r}. The pack's positions are not the env's order; make the "
+                f"splits file from the env itself (python -m praxis_sims.eb_export --suite {self.suite} --out "
+                f"splits.json) and import that (praxis pack import-eb splits.json --suite {self.suite})"
+            )
         self.task = {"success": False, "progress": 0.0}
         self.frame = obs["head_rgb"]
         return {"rgb": self.frame, "text": None}
@@ -92,7 +157,8 @@ class _EmbodiedBenchEnv:
         if action.get("name") != "skill":
             # EmbodiedBench's high-level envs act by skill id only.
             return self.observation(), info(False, f"EB-{self.suite} acts by skill id only, not {action.get('name')}")
-        obs, _reward, done, step_info = self.env.step(int(action["id"]))
+        with self.globals:
+            obs, _reward, done, step_info = self.env.step(int(action["id"]))
         self.frame = obs["head_rgb"]
         self.task = {
             "success": bool(plain(step_info.get("task_success", 0.0))),
@@ -121,14 +187,25 @@ class _EmbodiedBenchEnv:
 
     def drop(self):
         if self.env is not None and hasattr(self.env, "close"):
-            self.env.close()
+            with self.globals:
+                self.env.close()
         self.env = None
 
     def start(self, eval_set, **extra):
-        self.drop()
+        """Makes the subset's env (called with the env's globals swapped in)."""
+        if self.env is not None and hasattr(self.env, "close"):
+            self.env.close()
         self.env = self.cls(eval_set=eval_set, exp_name=self.exp_name, resolution=self.resolution,
-                            **{**self.env_kwargs, **extra})
+                            **{**extra, **self.env_kwargs})
         self.eval_set = eval_set
+
+    def check_index(self, eval_set, index):
+        count = int(self.env.number_of_episodes)
+        if index >= count:
+            raise ValueError(
+                f"EB-{self.suite}'s {eval_set} has {count} episodes, no index {index} (EmbodiedBench's env would run "
+                "another episode in its place): the pack was made from another list of episodes"
+            )
 
 
 class EBAlfred(_EmbodiedBenchEnv):
@@ -137,12 +214,11 @@ class EBAlfred(_EmbodiedBenchEnv):
     suite = "alfred"
     default_class = ALFRED_CLASS
 
-    def seek(self, eval_set, index, seed):
+    def seek(self, eval_set, index):
         if self.env is None or self.eval_set != eval_set:
             # The whole subset (down_sample_ratio 1), so positions are the splits file's.
             self.start(eval_set, down_sample_ratio=1.0, selected_indexes=[])
-        if index >= self.env.number_of_episodes:
-            raise ValueError(f"EB-ALFRED's {eval_set} has {self.env.number_of_episodes} episodes, no index {index}")
+        self.check_index(eval_set, index)
         self.env._current_episode_num = index
 
 
@@ -152,12 +228,12 @@ class EBHabitat(_EmbodiedBenchEnv):
     suite = "habitat"
     default_class = HABITAT_CLASS
 
-    def seek(self, eval_set, index, seed):
+    def seek(self, eval_set, index):
         if self.env is None or self.eval_set != eval_set or self.env._current_episode_num > index:
-            self.start(eval_set, down_sample_ratio=1.0, start_epi_index=index)
+            # Habitat's own video of each episode is off: praxis records the frames.
+            self.start(eval_set, down_sample_ratio=1.0, start_epi_index=index, recording=False)
+        self.check_index(eval_set, index)
         # Walk forward to the episode, as EBHabEnv's own start_epi_index does.
         while self.env._current_episode_num < index:
             self.env.env.reset(return_info=False)
             self.env._current_episode_num += 1
-        if hasattr(self.env, "seed"):
-            self.env.seed(seed)

@@ -33,7 +33,7 @@ outcome in its own words, shown to the model as it is), and reports its own verd
 {"success": bool, "progress": float}``, which a ``"task_success"`` goal reads.
 """
 
-from typing import Any, Protocol
+from typing import Any, Optional, Protocol
 
 
 class PraxisEnv(Protocol):
@@ -48,6 +48,6 @@ class PraxisEnv(Protocol):
     def close(self) -> None: ...
 
 
-def info(valid: bool = True, reason: str | None = None, done: bool = False) -> dict[str, Any]:
+def info(valid: bool = True, reason: Optional[str] = None, done: bool = False) -> dict[str, Any]:
     """The ``info`` dict ``step`` returns."""
     return {"valid": valid, "reason": reason, "done": done}

@@ -14,6 +14,7 @@ jams on a neighbour (it is driven by its actuator, not pushed).
 
 import math
 from dataclasses import dataclass, field
+from typing import Optional
 
 AGENT_RADIUS_M = 0.17  # a hair under the built-in world's 0.18 m: never stricter than the plans made for it
 WALL_HALF_THICKNESS_M = 0.05
@@ -39,9 +40,9 @@ class ObjectInfo:
     local: list  # local extents [width, depth, height] (front is local +y)
     body: str
     geoms: list = field(default_factory=list)
-    joint: str | None = None  # the door's hinge or the drawer front's slide
+    joint: Optional[str] = None  # the door's hinge or the drawer front's slide
     joint_open: float = 0.0  # the joint value when fully open
-    actuator: str | None = None
+    actuator: Optional[str] = None
     indicator: list = field(default_factory=list)  # geoms that light up when on
     free: bool = False  # a free body (items)
 
