@@ -56,6 +56,14 @@ pub enum Command {
     Summary {
         /// The run directory (or its results.jsonl).
         run_dir: PathBuf,
+        /// `table`: praxis's table. `embodiedbench`: a skill run's figures in EmbodiedBench's layout, per subset
+        /// `SUBSET/results/episode_N_final_res.json` and `SUBSET/summary.json` (every key's mean, as its
+        /// summarize_result.py computes it), written under --out.
+        #[arg(long, value_enum, default_value = "table")]
+        format: SummaryFormat,
+        /// Where `--format embodiedbench` writes (default: RUN_DIR/embodiedbench).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Compare two runs of the same pack episode by episode (two checkpoints, prompts or servers): per family, W and
     /// B of each, run 2 − run 1, and an exact McNemar test on the episodes where they disagree.
@@ -121,6 +129,15 @@ pub enum Command {
         #[arg(long)]
         external_fake: bool,
     },
+}
+
+/// How `praxis summary` presents a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SummaryFormat {
+    /// praxis's table.
+    Table,
+    /// EmbodiedBench's files and keys.
+    Embodiedbench,
 }
 
 /// A generator's suite.

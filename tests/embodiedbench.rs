@@ -253,7 +253,10 @@ const PLACE_SOFA: u32 = 12;
 const OPEN_FRIDGE_HAB: u32 = 15;
 
 /// The fake's dataset files (in file order, three scenes), and the plan that solves each episode.
-fn habitat_dataset(data: &Path) -> BTreeMap<String, (&'static str, Vec<(u32, &'static str)>)> {
+/// A plan: skill ids with their names.
+type Plan = Vec<(u32, &'static str)>;
+
+fn habitat_dataset(data: &Path) -> BTreeMap<String, (&'static str, Plan)> {
     let base = [
         (
             "b0",
@@ -320,7 +323,7 @@ fn first_line(pack: &Path) -> std::path::PathBuf {
 }
 
 /// A pack of these lines.
-fn past_pack_of(lines: &[&str], dir: &Path, name: &str) -> std::path::PathBuf {
+fn pack_of(lines: &[&str], dir: &Path, name: &str) -> std::path::PathBuf {
     let path = dir.join(format!("{name}.jsonl"));
     std::fs::write(&path, lines.join("\n") + "\n").unwrap();
     path
@@ -453,7 +456,7 @@ fn eb_habitat_runs_in_the_envs_own_order_and_a_pack_in_file_order_or_past_the_en
         .unwrap();
     let out = praxis_with_fake_eb(data)
         .arg("run")
-        .arg(&past_pack_of(&kept[3..], data, "spatial"))
+        .arg(pack_of(&kept[3..], data, "spatial"))
         .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat", "--env-args", r#"{"seed_episodes": true}"#])
         .args(["--model-url", &server.base_url(), "--model", "fake"])
         .arg("--out")
@@ -500,4 +503,121 @@ fn eb_habitat_runs_in_the_envs_own_order_and_a_pack_in_file_order_or_past_the_en
     let text = std::fs::read_to_string(dir.path().join("house/results.jsonl")).unwrap_or_default();
     let errored = text.lines().filter(|l| l.contains(r#""outcome":"errored""#)).count();
     assert_eq!(errored, 4, "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// `average_json_values(dir, selected_key=None)` of EmbodiedBench's summarize_result.py, written here from its
+/// behaviour: every `*.json` in the folder, string values skipped, one-element lists unwrapped, each key's mean.
+const AVERAGE_JSON_VALUES: &str = r#"
+import glob, json, os, sys
+sums, counts = {}, {}
+for path in glob.glob(os.path.join(sys.argv[1], "*.json")):
+    for key, value in json.load(open(path)).items():
+        if isinstance(value, str):
+            continue
+        if isinstance(value, list) and len(value) == 1:
+            value = value[0]
+        sums[key] = sums.get(key, 0.0) + value
+        counts[key] = counts.get(key, 0) + 1
+print(json.dumps({key: sums[key] / counts[key] for key in sums}))
+"#;
+
+#[test]
+fn summary_in_embodiedbench_layout_matches_its_summarizer_and_its_progress_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let plans = habitat_dataset(data);
+    let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
+    let splits = data.join("splits.json");
+    let out = std::process::Command::new(&python)
+        .args(["-m", "praxis_sims.eb_export", "--suite", "habitat", "--subsets", "base", "--out"])
+        .arg(&splits)
+        .env(
+            "PYTHONPATH",
+            format!(
+                "{}:{}",
+                root().join("python-bridge/python").display(),
+                root().join("python-bridge/fakes").display()
+            ),
+        )
+        .env("FAKE_EMBODIEDBENCH_DATA", data)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let pack = import_habitat(data, &splits, "base");
+    // Five endings: solved; solved after a reply that is no JSON; one skill, then an empty plan (EmbodiedBench
+    // records progress 0); ten replies that are no JSON (the cap: progress 0); a wrong skill, then solved.
+    let mut episodes: Vec<(String, Vec<(u32, &str)>)> = std::fs::read_to_string(&pack)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let e: Value = serde_json::from_str(l).unwrap();
+            (e["id"].as_str().unwrap().to_string(), plans[e["instruction"].as_str().unwrap()].1.clone())
+        })
+        .collect();
+    episodes.sort_by_key(|(id, steps)| (std::cmp::Reverse(steps.len()), id.clone()));
+    let garbage = ScriptedReply::text("I would go to the fridge.");
+    let (partial, capped) = (episodes[0].0.clone(), episodes[1].0.clone());
+    let mut replies = BTreeMap::new();
+    replies.insert(partial.clone(), vec![plan(&episodes[0].1[..1]), plan(&[])]);
+    replies.insert(capped.clone(), vec![garbage.clone()]);
+    replies.insert(episodes[2].0.clone(), vec![garbage, plan(&episodes[2].1)]);
+    replies.insert(episodes[3].0.clone(), vec![plan(&[(PLACE_SOFA, "place at the sofa")]), plan(&episodes[3].1)]);
+    replies.insert(episodes[4].0.clone(), vec![plan(&episodes[4].1)]);
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let server = runtime
+        .block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, false))
+        .unwrap();
+    let run = data.join("run");
+    let out = praxis_with_fake_eb(data)
+        .arg("run")
+        .arg(&pack)
+        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat"])
+        .args(["--model-url", &server.base_url(), "--model", "fake", "--concurrency", "2"])
+        .arg("--out")
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows = results(&run);
+    let row = |id: &str| rows.iter().find(|r| r["id"] == id).unwrap().clone();
+    assert_eq!((row(&partial)["w"].clone(), row(&partial)["progress"].clone()), (json!(false), json!(0.0)));
+    assert_eq!((row(&capped)["invalid_actions"].clone(), row(&capped)["progress"].clone()), (json!(10), json!(0.0)));
+
+    let eb = data.join("eb");
+    let out = praxis().arg("summary").arg(&run).args(["--format", "embodiedbench", "--out"]).arg(&eb).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && stdout.contains("base"), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    let index = |id: &str| id.rsplit('-').next().unwrap().parse::<u32>().unwrap() + 1;
+    let record = |id: &str| -> Value {
+        let file = eb.join(format!("base/results/episode_{}_final_res.json", index(id)));
+        serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap()
+    };
+    let p = record(&partial);
+    assert_eq!(
+        (p["empty_plan"].clone(), p["task_progress"].clone(), p["num_steps"].clone()),
+        (json!(1), json!(0.0), json!(1))
+    );
+    let c = record(&capped);
+    assert_eq!(
+        (c["planner_output_error"].clone(), c["num_steps"].clone(), c["num_invalid_action_ratio"].clone()),
+        (json!(10), json!(0), json!(0.0))
+    );
+    let f = record(&episodes[3].0);
+    assert_eq!((f["task_success"].clone(), f["num_invalid_actions"].clone()), (json!(1.0), json!(1)));
+
+    // The summary is, key for key, what EmbodiedBench's summarizer computes over the same files.
+    let theirs = std::process::Command::new(&python)
+        .args(["-c", AVERAGE_JSON_VALUES])
+        .arg(eb.join("base/results"))
+        .output()
+        .unwrap();
+    assert!(theirs.status.success(), "{}", String::from_utf8_lossy(&theirs.stderr));
+    let theirs: BTreeMap<String, f64> = serde_json::from_slice(&theirs.stdout).unwrap();
+    let ours: BTreeMap<String, f64> =
+        serde_json::from_str(&std::fs::read_to_string(eb.join("base/summary.json")).unwrap()).unwrap();
+    assert_eq!(ours.keys().collect::<Vec<_>>(), theirs.keys().collect::<Vec<_>>());
+    for (key, value) in &ours {
+        assert!((value - theirs[key]).abs() < 1e-12, "{key}: {value} vs {}", theirs[key]);
+    }
+    assert_eq!(ours["task_success"], 0.6);
 }

@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 use crate::actor::{ActorError, CallTrace, EpisodeActor, Executed, View};
 use crate::client::ModelError;
 use crate::env_threads::EnvCalls;
-use crate::interface::{ActionOutcome, EndState, Interface, Next, StepDetail};
+use crate::interface::{ActionOutcome, EndState, Interface, LastTurn, Next, StepDetail};
 use crate::parse::ReplyErrorKind;
 use crate::results::EpisodeResult;
 use crate::score::{EpisodeEvidence, GivenReport, score_episode};
@@ -455,7 +455,13 @@ impl Progress {
             other => (None, other.map(|e| e.to_string())),
         };
         let mut result = EpisodeResult::new(episode, &score, steps, invalid, self.report, error);
-        let end = EndState { world, latched: &self.latched, planner_calls: self.planner_calls };
+        let last_turn = match self.trace.last() {
+            None => LastTurn::None,
+            Some(t) if t.action.is_some() => LastTurn::Acted,
+            Some(t) if t.reply_error.is_some() => LastTurn::Unusable,
+            Some(_) => LastTurn::EmptyPlan,
+        };
+        let end = EndState { world, latched: &self.latched, planner_calls: self.planner_calls, last_turn };
         let extras = interface.extras(episode, &end);
         (result.progress, result.planner_calls) = (extras.progress, extras.planner_calls);
         FinishedEpisode { result, trace: self.trace, fatal }

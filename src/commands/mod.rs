@@ -13,6 +13,7 @@ pub use run::Retryable;
 mod run_files;
 mod serve_fake;
 mod summary;
+mod summary_eb;
 
 use std::process::ExitCode;
 
@@ -29,7 +30,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
-        Command::Summary { run_dir } => summary::run(&run_dir),
+        Command::Summary { run_dir, format, out } => summary::run(&run_dir, format, out.as_deref()),
         Command::Merge { run_dir } => merge::run(&run_dir),
         Command::Compare { run_1, run_2, json, episodes, svg } => {
             compare::run(&run_1, &run_2, json, episodes, svg.as_deref())

@@ -7,9 +7,15 @@ use anyhow::Result;
 use praxis_agent::score::{aggregate, summary_table};
 
 use super::run_files::{planned_episodes, read_run};
+use crate::cli::SummaryFormat;
 
-pub fn run(path: &Path) -> Result<ExitCode> {
+pub fn run(path: &Path, format: SummaryFormat, out: Option<&Path>) -> Result<ExitCode> {
     let (dir, rows) = read_run(path)?;
+    if format == SummaryFormat::Embodiedbench {
+        let out = out.map_or_else(|| dir.join("embodiedbench"), Path::to_path_buf);
+        super::summary_eb::write(&dir, &rows, &out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let of = planned_episodes(&dir)?.map_or_else(String::new, |n| format!(" of {n}"));
     let scored: Vec<_> = rows.iter().map(|r| r.scored()).collect();
     let measures = praxis_agent::interface::measures_of(rows.iter().map(|r| r.family));

@@ -189,6 +189,21 @@ pub struct EndState<'a> {
     pub latched: &'a [bool],
     /// Turns the actor was asked.
     pub planner_calls: u32,
+    /// What the episode's last turn was.
+    pub last_turn: LastTurn,
+}
+
+/// What an episode's last turn was: EmbodiedBench's evaluator scores progress 0 when it was no skill.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LastTurn {
+    /// The episode had no turn.
+    None,
+    /// It ran an action.
+    Acted,
+    /// An empty plan: the model ended the episode.
+    EmptyPlan,
+    /// A reply that could not be used.
+    Unusable,
 }
 
 /// Figures of the results row besides the score.

@@ -16,8 +16,8 @@ use praxis_house::{RandomSkills, SkillEnv};
 use serde_json::Value;
 
 use super::{
-    ActionOutcome, EndState, Extras, Interface, InterfaceKind, ModelTurns, Next, PolicyTurns, PromptId, ReadReply,
-    StepDetail, Tally, TurnContext, TurnRequest, UnreadReply,
+    ActionOutcome, EndState, Extras, Interface, InterfaceKind, LastTurn, ModelTurns, Next, PolicyTurns, PromptId,
+    ReadReply, StepDetail, Tally, TurnContext, TurnRequest, UnreadReply,
 };
 use crate::client::Sampling;
 use crate::message::AssistantMessage;
@@ -86,6 +86,16 @@ impl Interface for Skills {
     }
 
     fn extras(&self, episode: &Episode, end: &EndState<'_>) -> Extras {
+        if episode.external.is_some() {
+            // EmbodiedBench's own episode: its env's last reported progress (EB-Habitat's env latches it), and 0
+            // when the last turn ran no skill (an empty plan, or an unusable reply at the cap), as its evaluator
+            // records it.
+            let progress = end.world.map(|world| match end.last_turn {
+                LastTurn::EmptyPlan | LastTurn::Unusable => 0.0,
+                LastTurn::None | LastTurn::Acted => goal_progress(episode.goal.as_ref(), world),
+            });
+            return Extras { progress, planner_calls: Some(end.planner_calls) };
+        }
         // EB-Habitat counts the goal's parts ever reached (latched); EB-ALFRED those met at the end.
         let progress = end.world.map(|world| match episode.skill_set {
             SkillSet::Rearrange if !end.latched.is_empty() => {

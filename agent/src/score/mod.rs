@@ -12,6 +12,7 @@
 
 mod aggregate;
 pub mod compare;
+pub mod embodiedbench;
 mod table;
 
 use praxis_envs::{ExpectedReport, ReportStatus};

@@ -1,0 +1,127 @@
+//! A run's figures in EmbodiedBench's own layout: per episode the keys its evaluators write to
+//! `results/episode_N_final_res.json`, and per subset their averages as its `summarize_result.py`
+//! (`average_json_values` over every numeric key) computes them, so a user can diff praxis's numbers with their
+//! own EmbodiedBench run key for key.
+
+use std::collections::BTreeMap;
+
+use praxis_episodes::Family;
+use praxis_episodes::external::EbSuite;
+use serde::Serialize;
+
+use crate::episode_loop::StepTrace;
+use crate::results::EpisodeResult;
+use crate::run_dir::UsageRow;
+
+/// One episode as EmbodiedBench's evaluator records it (its key order). Left out: `reward` (the mean of the env's
+/// rewards, which praxis's adapter does not keep), `subgoal_reward` (EB-Habitat's) and `instruction` (a string,
+/// which the summary skips).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EbEpisodeRecord {
+    /// Failed skills plus unusable replies.
+    pub num_invalid_actions: u32,
+    /// 1 when the episode ended on an empty plan.
+    pub empty_plan: u32,
+    /// 1.0 when the goal held.
+    pub task_success: f64,
+    /// The row's progress (for EmbodiedBench's own episodes its env's, 0 after an empty plan or the invalid cap).
+    pub task_progress: f64,
+    /// Skills run.
+    pub num_steps: u32,
+    /// Model calls.
+    pub planner_steps: u32,
+    /// Replies that could not be read.
+    pub planner_output_error: u32,
+    /// `num_invalid_actions / num_steps`, 0 without steps.
+    pub num_invalid_action_ratio: f64,
+    /// The model calls' time (praxis's rows keep no wall clock, so that they repeat byte for byte).
+    pub episode_elapsed_seconds: f64,
+}
+
+impl EbEpisodeRecord {
+    /// The record of a finished (not errored) episode from its row, its trace and its usage row.
+    pub fn of(row: &EpisodeResult, trace: &[StepTrace], usage: Option<&UsageRow>) -> Self {
+        let empty_plan = trace.last().is_some_and(|t| t.action.is_none() && t.reply_error.is_none());
+        Self {
+            num_invalid_actions: row.invalid_actions,
+            empty_plan: u32::from(empty_plan),
+            task_success: if row.w == Some(true) { 1.0 } else { 0.0 },
+            task_progress: row.progress.unwrap_or(0.0),
+            num_steps: row.steps,
+            planner_steps: row.planner_calls.unwrap_or(0),
+            planner_output_error: trace.iter().filter(|t| t.reply_error.is_some()).count() as u32,
+            num_invalid_action_ratio: if row.steps > 0 {
+                f64::from(row.invalid_actions) / f64::from(row.steps)
+            } else {
+                0.0
+            },
+            episode_elapsed_seconds: usage.map_or(0.0, |u| u.latency_ms_total as f64 / 1000.0),
+        }
+    }
+
+    fn values(&self) -> [(&'static str, f64); 9] {
+        [
+            ("num_invalid_actions", f64::from(self.num_invalid_actions)),
+            ("empty_plan", f64::from(self.empty_plan)),
+            ("task_success", self.task_success),
+            ("task_progress", self.task_progress),
+            ("num_steps", f64::from(self.num_steps)),
+            ("planner_steps", f64::from(self.planner_steps)),
+            ("planner_output_error", f64::from(self.planner_output_error)),
+            ("num_invalid_action_ratio", self.num_invalid_action_ratio),
+            ("episode_elapsed_seconds", self.episode_elapsed_seconds),
+        ]
+    }
+}
+
+/// The mean of every key over `records`, as `average_json_values(dir, selected_key=None)` gives it (sorted by key;
+/// empty without records).
+pub fn eb_averages(records: &[EbEpisodeRecord]) -> BTreeMap<&'static str, f64> {
+    let mut sums: BTreeMap<&'static str, f64> = BTreeMap::new();
+    for record in records {
+        for (key, value) in record.values() {
+            *sums.entry(key).or_default() += value;
+        }
+    }
+    let n = records.len() as f64;
+    sums.into_iter().map(|(k, v)| (k, v / n)).collect()
+}
+
+/// EmbodiedBench's subset name for a family of its suites (`None`: no EmbodiedBench subset).
+pub fn eb_subset(suite: EbSuite, family: Family) -> Option<&'static str> {
+    praxis_episodes::import_eb::subsets(suite).into_iter().find(|(_, f)| *f == family).map(|(name, _)| name)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn record(success: f64, progress: f64, steps: u32, invalid: u32) -> EbEpisodeRecord {
+        EbEpisodeRecord {
+            num_invalid_actions: invalid,
+            empty_plan: 0,
+            task_success: success,
+            task_progress: progress,
+            num_steps: steps,
+            planner_steps: 1,
+            planner_output_error: 0,
+            num_invalid_action_ratio: if steps > 0 { f64::from(invalid) / f64::from(steps) } else { 0.0 },
+            episode_elapsed_seconds: 0.5,
+        }
+    }
+
+    #[test]
+    fn averages_are_per_key_means_and_the_subsets_are_embodiedbenchs_names() {
+        let a = eb_averages(&[record(1.0, 1.0, 4, 0), record(0.0, 0.5, 10, 5)]);
+        assert_eq!(a["task_success"], 0.5);
+        assert_eq!(a["task_progress"], 0.75);
+        assert_eq!(a["num_steps"], 7.0);
+        assert_eq!(a["num_invalid_action_ratio"], 0.25);
+        assert_eq!(a.len(), 9);
+        assert!(eb_averages(&[]).is_empty());
+        assert_eq!(eb_subset(EbSuite::Alfred, Family::Spatial), Some("spatial"));
+        assert_eq!(eb_subset(EbSuite::Habitat, Family::Spatial), Some("spatial_relationship"));
+        assert_eq!(eb_subset(EbSuite::Habitat, Family::PG), None);
+    }
+}
