@@ -296,6 +296,11 @@ pub struct RunFlags {
     /// re-run the errored episodes and go on (default 0: stop at once). For unattended runs whose server restarts.
     #[arg(long, value_name = "SECS")]
     pub wait_for_server_secs: Option<u64>,
+    /// Stop the run once its model calls have used this many tokens in all (prompt and completion, as the server
+    /// counts them, across resumes), as an outage stops it: what finished is kept, and --resume with a higher cap
+    /// continues. A spend guard for paid APIs and runaway replies.
+    #[arg(long, value_name = "TOKENS")]
+    pub max_total_tokens: Option<u64>,
     /// Per-request timeout, seconds (default 600).
     #[arg(long)]
     pub timeout_secs: Option<f64>,

@@ -58,6 +58,8 @@ pub struct RunConfig {
     pub stop_after_errored: u32,
     /// Wait this long in all for a server that stopped answering, then go on.
     pub wait_for_server_secs: u64,
+    /// Stop once the run's model calls have used this many tokens in all (unset: no cap).
+    pub max_total_tokens: Option<u64>,
     /// Per-request timeout, seconds.
     pub timeout_secs: f64,
     /// Retries for transient server failures.
@@ -109,6 +111,7 @@ impl Default for RunConfig {
             log_frames: None,
             stop_after_errored: STOP_AFTER_ERRORED,
             wait_for_server_secs: 0,
+            max_total_tokens: None,
             timeout_secs: client.timeout_secs,
             max_retries: client.max_retries,
             max_reply_bytes: client.max_reply_bytes,

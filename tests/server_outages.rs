@@ -273,3 +273,49 @@ fn errored_runs_exit_nonzero_and_say_how_to_continue() {
     let stderr = String::from_utf8_lossy(&unlisted.stderr);
     assert!(stderr.contains("lists the models [fake], not the model \"qwen-typo\" asked for"), "{stderr}");
 }
+
+#[test]
+fn a_token_cap_stops_the_run_resumably_and_counts_what_the_directory_already_spent() {
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let server = runtime.block_on(oracle_server());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("capped");
+    let run = |extra: &[&str]| {
+        praxis()
+            .arg("run")
+            .arg(root().join("episodes/packs/house-mini.jsonl"))
+            .args(["--model-url", &server.base_url(), "--model", "fake", "--families", "PG", "--record", "none"])
+            .args(["--concurrency", "1", "--out"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let usage = || -> u64 {
+        lines(&out.join("usage.jsonl"))
+            .iter()
+            .map(|u| u["prompt_tokens"].as_u64().unwrap() + u["completion_tokens"].as_u64().unwrap())
+            .sum()
+    };
+    // The fake counts 1,040 tokens a call.
+    let capped = run(&["--max-total-tokens", "10000"]);
+    let stderr = String::from_utf8_lossy(&capped.stderr);
+    assert_eq!(capped.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("at or past its cap of 10000") && stderr.contains("higher --max-total-tokens"), "{stderr}");
+    let written = lines(&out.join("results.jsonl")).len();
+    assert!((1..25).contains(&written) && usage() >= 10_000, "{written} rows, {} tokens", usage());
+    let rows = lines(&out.join("usage.jsonl"));
+    let before_last: u64 = rows[..rows.len() - 1]
+        .iter()
+        .map(|u| u["prompt_tokens"].as_u64().unwrap() + u["completion_tokens"].as_u64().unwrap())
+        .sum();
+    assert!(before_last < 10_000, "stopped at the episode that reached the cap: {rows:?}");
+
+    // A resume under the same cap starts nothing; a higher one continues to the end.
+    let again = run(&["--resume", "--max-total-tokens", "10000"]);
+    assert_eq!(again.status.code(), Some(3), "{}", String::from_utf8_lossy(&again.stderr));
+    assert_eq!(lines(&out.join("results.jsonl")).len(), written);
+    let rest = run(&["--resume", "--max-total-tokens", "100000000"]);
+    assert!(rest.status.success(), "{}", String::from_utf8_lossy(&rest.stderr));
+    assert_eq!(lines(&out.join("results.jsonl")).len(), 25);
+}

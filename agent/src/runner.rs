@@ -59,6 +59,8 @@ pub struct RunOptions {
     /// The most envs alive at once (`None`: as many as episodes in flight). Episodes beyond it wait for a free env,
     /// so a model's concurrency cannot start more simulator processes than the machine holds.
     pub env_pool: Option<usize>,
+    /// Stop once the run's model calls (those already in the directory included) have used this many tokens.
+    pub max_total_tokens: Option<u64>,
 }
 
 /// Whoever watches a run (a progress bar, a log): told as it goes, from the runner's task. It only presents:
@@ -120,6 +122,7 @@ impl RunOptions {
             env,
             log_frames: None,
             stop_after_errored: STOP_AFTER_ERRORED,
+            max_total_tokens: None,
             env_threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             wait_for_server_secs: 0,
             env_pool: None,
@@ -144,6 +147,21 @@ pub enum RunError {
     /// The model server did not pass the check made before any episode started.
     #[error("{0}\nno episode was started")]
     Server(ModelError),
+    /// The run's model calls have used the tokens it may use.
+    #[error(
+        "the run's model calls have used {spent} tokens, at or past its cap of {cap}\n{done} finished episode(s) \
+         are saved in {dir}; the episodes in flight were stopped and are not written"
+    )]
+    TokenCap {
+        /// Tokens used (prompt and completion, every episode in the directory).
+        spent: u64,
+        /// The cap.
+        cap: u64,
+        /// Episodes finished in this pass.
+        done: usize,
+        /// The run directory.
+        dir: String,
+    },
     /// Episodes kept ending errored: the server (or the backend) has stopped working.
     #[error(
         "{in_a_row} episodes in a row ended errored; the last: {last}\n{done} finished episode(s) are saved in \
@@ -323,8 +341,15 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     if existing.repaired {
         tracing::warn!("repaired a torn last line in {}", dir.display());
     }
-    let todo: Vec<Episode> = episodes.iter().filter(|e| !existing.results.contains_key(&e.id)).cloned().collect();
+    let mut todo: Vec<Episode> = episodes.iter().filter(|e| !existing.results.contains_key(&e.id)).cloned().collect();
     let skipped = episodes.len() - todo.len();
+    // Tokens already used by the episodes in the directory count against the cap: a resume does not reset it.
+    let mut spent: u64 = existing.usage.values().map(|u| u.prompt_tokens + u.completion_tokens).sum();
+    let mut stop: Option<Stop> = None;
+    if let Some(cap) = options.max_total_tokens.filter(|cap| spent >= *cap && !todo.is_empty()) {
+        todo.clear();
+        stop = Some(Stop::TokenCap { cap });
+    }
     let mut progress = RunProgress { total: episodes.len(), done: skipped, skipped, ..RunProgress::default() };
     let watcher = options.watcher.as_ref().map(|w| w.0.as_ref());
     if let Some(w) = watcher {
@@ -376,7 +401,6 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     let errored_before = existing.results.values().filter(|r| r.error.is_some()).count();
     // Why the run is stopping. Once set, the rest are aborted, but episodes that finished meanwhile are still
     // written: their work is done and --resume would only repeat it.
-    let mut stop: Option<Stop> = None;
     while let Some(joined) = tasks.join_next().await {
         let finished = match joined {
             Ok(finished) => finished,
@@ -398,6 +422,11 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
         let usage = UsageRow::of(&finished.result.id, &finished.trace);
         run_dir.write_episode(&finished.result, &usage, &finished.trace)?;
         progress.done += 1;
+        spent += usage.prompt_tokens + usage.completion_tokens;
+        if let Some(cap) = options.max_total_tokens.filter(|cap| spent >= *cap && stop.is_none()) {
+            stop = Some(Stop::TokenCap { cap });
+            tasks.abort_all();
+        }
         match &finished.result.error {
             Some(error) => {
                 progress.errored += 1;
@@ -430,6 +459,9 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     let dir_text = dir.display().to_string();
     match stop {
         Some(Stop::Fatal(error)) => return Err(RunError::Fatal { error, done: progress.done, dir: dir_text }),
+        Some(Stop::TokenCap { cap }) => {
+            return Err(RunError::TokenCap { spent, cap, done: progress.done, dir: dir_text });
+        }
         Some(Stop::ErroredInARow { in_a_row, last }) => {
             let errored = errored_before + progress.errored;
             let error = RunError::ErroredInARow { in_a_row, last, done: progress.done, errored, dir: dir_text };
@@ -446,6 +478,7 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
 /// Why [`run_pack`] is stopping early.
 enum Stop {
     Fatal(ModelError),
+    TokenCap { cap: u64 },
     ErroredInARow { in_a_row: u32, last: String },
 }
 

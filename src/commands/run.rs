@@ -45,6 +45,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         log_frames,
         stop_after_errored: config.stop_after_errored,
         wait_for_server_secs: config.wait_for_server_secs,
+        max_total_tokens: config.max_total_tokens,
         env_threads: config.env_threads.unwrap_or(cores).max(1),
         env_pool: config.env_pool,
     };
@@ -267,6 +268,7 @@ fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
         RunError::Server(ModelError::Unreachable { .. } | ModelError::Exhausted { .. })
             | RunError::Env { .. }
             | RunError::ErroredInARow { .. }
+            | RunError::TokenCap { .. }
     );
     let dir = out.display();
     let fix = match &e {
@@ -277,6 +279,9 @@ fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
         }
         RunError::ErroredInARow { .. } => format!("rerun with --retry-errored --out {dir}"),
         RunError::Fatal { .. } => format!("rerun with --resume --out {dir}"),
+        RunError::TokenCap { .. } => {
+            format!("to go on, rerun with --resume --out {dir} and a higher --max-total-tokens")
+        }
         _ if retryable => return Retryable(e.into()).into(),
         _ => return e.into(),
     };
