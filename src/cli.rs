@@ -325,9 +325,19 @@ pub struct RunFlags {
     /// Previous frames sent besides the current one (default 0).
     #[arg(long)]
     pub history_frames: Option<usize>,
-    /// Frame encoding for the model (default jpeg).
+    /// Frame encoding for the model (default jpeg; png with --protocol embodiedbench).
     #[arg(long, value_enum)]
     pub image_format: Option<ImageFormat>,
+    /// Whose prompt and reply reading a skill run uses: praxis's own, or `embodiedbench`: the installed
+    /// EmbodiedBench's planner (its prompt, examples, message layout, JSON schema, temperature 0 and 2,048 tokens,
+    /// its strict reading), read from its package at run time (default praxis).
+    #[arg(long, value_enum)]
+    pub protocol: Option<crate::config::ProtocolName>,
+    /// EmbodiedBench's planner options as JSON: n_shots (10), env_feedback (true), language_only (false),
+    /// client (gpt, qwen2-vl-7b, qwen2-vl-72b, llama-3.2-90b, internvl, local; by default picked from --model as
+    /// EmbodiedBench picks it).
+    #[arg(long, value_name = "JSON")]
+    pub protocol_args: Option<String>,
     /// Offer the tool schema (the default).
     #[arg(long, overrides_with = "no_tools")]
     #[serde(skip)]

@@ -74,6 +74,10 @@ pub struct RunConfig {
     pub history_frames: usize,
     /// Frame encoding for the model.
     pub image_format: ImageFormat,
+    /// Whose prompt and reply reading a skill run uses.
+    pub protocol: ProtocolName,
+    /// EmbodiedBench's planner options (JSON), for `protocol = "embodiedbench"`.
+    pub protocol_args: Option<String>,
     /// Offer the tool schema (off: calls are read from the reply text).
     pub tools: bool,
     /// Execute every call of a reply in order.
@@ -119,6 +123,8 @@ impl Default for RunConfig {
             feedback: model.prompt.feedback,
             history_frames: model.prompt.history_frames,
             image_format: model.prompt.image_format,
+            protocol: ProtocolName::Praxis,
+            protocol_args: None,
             tools: model.tools,
             plan_mode: model.plan_mode,
             max_consecutive_invalid: model.max_consecutive_invalid,
@@ -130,12 +136,41 @@ impl Default for RunConfig {
     }
 }
 
+/// Whose prompt and reply reading a skill run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum ProtocolName {
+    /// praxis's own.
+    #[default]
+    Praxis,
+    /// The installed EmbodiedBench's planner.
+    Embodiedbench,
+}
+
 impl RunConfig {
+    /// The base EmbodiedBench's planner runs from: its decoding (temperature 0, 2,048 tokens, nothing else sent)
+    /// and its PNG frames.
+    pub fn embodiedbench_base() -> Self {
+        let sampling = Sampling {
+            temperature: 0.0,
+            top_p: None,
+            top_k: None,
+            max_tokens: 2048,
+            stop: Vec::new(),
+            enable_thinking: None,
+        };
+        RunConfig { sampling, image_format: ImageFormat::Png, protocol: ProtocolName::Embodiedbench, ..Self::default() }
+    }
+
     /// In one pass: the defaults, with `sampling` the decoding defaults of the pack's action interface
     /// ([`praxis_agent::interface::Interface::sampling_defaults`]), then `file` (TOML) if given, then `flags` (a
     /// JSON object of the flags given, nested as the config is: `{"sampling": {"temperature": 0.2}}`).
     pub fn resolve(file: Option<&Path>, flags: serde_json::Value, sampling: Sampling) -> Result<Self> {
-        let base = RunConfig { sampling, ..RunConfig::default() };
+        Self::resolve_over(RunConfig { sampling, ..RunConfig::default() }, file, flags)
+    }
+
+    /// [`RunConfig::resolve`] over another base.
+    pub fn resolve_over(base: RunConfig, file: Option<&Path>, flags: serde_json::Value) -> Result<Self> {
         let mut merged = serde_json::to_value(&base).context("the run config as JSON")?;
         if let Some(path) = file {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
@@ -177,6 +212,8 @@ impl RunConfig {
             strict_replies: self.strict_replies,
             response_schema: self.response_schema,
             plan_schema: self.plan_schema,
+            // EmbodiedBench's planner is made by `praxis run`, which reads it from the user's install.
+            ..ModelSettings::default()
         }
     }
 }
@@ -222,7 +259,7 @@ mod tests {
         .unwrap();
         assert!(!c.feedback, "--no-feedback turns off a true in the file");
         assert_eq!(c.concurrency, Some(8), "a flag not given leaves the file's value");
-        assert_eq!((c.sampling.temperature, c.sampling.top_p), (0.1, 0.5));
+        assert_eq!((c.sampling.temperature, c.sampling.top_p), (0.1, Some(0.5)));
         assert_eq!(c.sampling.top_k, Sampling::default().top_k, "defaults fill what neither sets");
         assert_eq!(c.max_retries, RunConfig::default().max_retries);
     }

@@ -621,3 +621,222 @@ fn summary_in_embodiedbench_layout_matches_its_summarizer_and_its_progress_rule(
     }
     assert_eq!(ours["task_success"], 0.6);
 }
+
+/// The request EmbodiedBench's planner and client would send for one turn, written here from their behaviour
+/// (`VLMPlanner.process_prompt` and `get_message`, `RemoteModel`'s client paths) over the fake package's texts:
+/// argv[1] is `{suite, subset, actions, instruction, history, n_shots, client}`; it prints the messages (the
+/// image as its data URL's label), the response format, the temperature and the token cap.
+const PLANNER_REQUEST: &str = r###"
+import json, os, sys
+import embodiedbench.evaluator.config.system_prompts as prompts
+from embodiedbench.planner.planner_config.generation_guide import vlm_generation_guide
+t = json.loads(sys.argv[1])
+folder = os.path.dirname(prompts.__file__)
+name = {"alfred": "alfred_long_horizon_examples.json" if t["subset"] == "long_horizon" else "alfred_examples.json",
+        "habitat": "habitat_examples.json"}[t["suite"]]
+examples = json.load(open(os.path.join(folder, name)))[: t["n_shots"]]
+system = getattr(prompts, t["suite"] + "_system_prompt")
+actions = t["actions"]
+last = len(actions) - 1
+listing = ", ".join("\naction id %d: %s" % (i, a) for i, a in enumerate(actions))
+instruction = t["instruction"].rstrip(".")
+def head(spacing):
+    shown = "\n\n".join("## FAKE example heading%s%d: \n %s" % (spacing, i, x) for i, x in enumerate(examples))
+    return system.format(last, listing, shown)
+if not t["history"]:
+    text = head(" ") + "\n\n## FAKE instruction line: %s." % instruction
+    text += " FAKE first-turn request, with the image (0 ~ %d)." % last
+else:
+    text = head("  ") + "\n\n## FAKE instruction line: %s." % instruction + "\n\n FAKE history heading:"
+    for i, (action, feedback) in enumerate(t["history"]):
+        text += "\nFAKE step %d, id %d, %s, feedback: %s" % (i, action, actions[action], feedback)
+    text += "\n\n FAKE re-plan request, with the image, for '%s', FAKE feedback clause (0 ~ %d)." % (instruction, last)
+label = "image/png" if t["client"] == "gpt" else "image/jpeg"
+print(json.dumps({
+    "messages": [{"role": "user", "content": [{"type": "image_url", "image_url": {"url": label}},
+                                               {"type": "text", "text": text}]}],
+    "response_format": {"type": "json_schema", "json_schema": {"name": "embodied_planning",
+                                                               "schema": vlm_generation_guide}},
+    "temperature": 0, "max_tokens": 2048}))
+"###;
+
+/// `body`'s fields that the planner decides, its image's data URL cut to its label (after checking the bytes are
+/// a PNG of the env's frame size).
+fn planner_fields(body: &Value) -> Value {
+    use base64::Engine;
+    let mut body = body.clone();
+    let content = body["messages"][0]["content"].as_array_mut().unwrap();
+    let url = content[0]["image_url"]["url"].as_str().unwrap().to_string();
+    let (label, data) = url.split_once(";base64,").unwrap();
+    let png = base64::engine::general_purpose::STANDARD.decode(data).unwrap();
+    assert!(png.starts_with(b"\x89PNG"), "the frame's bytes are a PNG, whatever the label");
+    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 500, "at EmbodiedBench's resolution");
+    content[0]["image_url"]["url"] = json!(label.trim_start_matches("data:"));
+    for absent in ["top_p", "top_k", "chat_template_kwargs", "tools"] {
+        assert!(body.get(absent).is_none(), "EmbodiedBench's client sends no {absent}: {}", body[absent]);
+    }
+    json!({
+        "messages": body["messages"],
+        "response_format": body["response_format"],
+        // Python writes its 0 as `0`, serde as `0.0`: the same JSON number.
+        "temperature": body["temperature"].as_f64(),
+        "max_tokens": body["max_tokens"],
+    })
+}
+
+#[test]
+fn embodiedbench_protocol_requests_are_what_its_planner_sends_in_both_suites() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
+    let python_path =
+        format!("{}:{}", root().join("python-bridge/python").display(), root().join("python-bridge/fakes").display());
+    let expected = |turn: Value| -> Value {
+        let out = std::process::Command::new(&python)
+            .args(["-c", PLANNER_REQUEST])
+            .arg(turn.to_string())
+            .env("PYTHONPATH", &python_path)
+            .env("FAKE_EMBODIEDBENCH_DATA", data)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let mut request: Value = serde_json::from_slice(&out.stdout).unwrap();
+        request["temperature"] = json!(request["temperature"].as_f64());
+        request
+    };
+    let fake_list = |module: &str, name: &str| -> Vec<String> {
+        let out = std::process::Command::new(&python)
+            .args(["-c", &format!("import json; from {module} import {name}; print(json.dumps({name}))")])
+            .env("PYTHONPATH", &python_path)
+            .output()
+            .unwrap();
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+
+    // EB-ALFRED, the Qwen2-VL-7B client (PNG bytes labelled JPEG): a fenced reply (strict JSON: an invalid action
+    // and no history line), a plan whose second skill fails, then the rest.
+    std::fs::create_dir_all(data.join("eb_alfred")).unwrap();
+    let alfred = json!({"long_horizon": [{"task": "t/trial_T0", "repeat_idx": 0, "instruction": "Chill an apple.",
+        "fake_plan": ["find a Apple", "pick up the Apple", "find a Fridge", "open the Fridge"]}]});
+    std::fs::write(data.join("eb_alfred/splits.json"), alfred.to_string()).unwrap();
+    let pack = import_suite(data, &alfred, "alfred");
+    let fenced = ScriptedReply::text(&format!("```json\n{}\n```", first_text(&plan(&[(FIND_APPLE, "find a Apple")]))));
+    let replies = BTreeMap::from([(
+        "eb-alfred-long_horizon-0000".to_string(),
+        vec![
+            fenced,
+            plan(&[(FIND_APPLE, "find a Apple"), (OPEN_FRIDGE, "open the Fridge")]),
+            plan(&[
+                (PICK_APPLE, "pick up the Apple"),
+                (FIND_FRIDGE, "find a Fridge"),
+                (OPEN_FRIDGE, "open the Fridge"),
+            ]),
+        ],
+    )]);
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let server =
+        runtime.block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, true)).unwrap();
+    let run = data.join("run-alfred");
+    let out = praxis_with_fake_eb(data)
+        .arg("run")
+        .arg(&pack)
+        .args(["--env", "py:praxis_sims.embodiedbench:EBAlfred", "--protocol", "embodiedbench"])
+        .args(["--model-url", &server.base_url(), "--model", "Qwen/Qwen2-VL-7B-Instruct"])
+        .arg("--out")
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows = results(&run);
+    assert_eq!((rows[0]["w"].clone(), rows[0]["invalid_actions"].clone()), (json!(true), json!(2)), "{rows:?}");
+    let actions = fake_list("embodiedbench.envs.eb_alfred.EBAlfEnv", "GLOBAL_SKILLS");
+    let turn = |history: Value| {
+        json!({"suite": "alfred", "subset": "long_horizon", "actions": actions, "instruction": "Chill an apple.",
+               "history": history, "n_shots": 10, "client": "qwen2-vl-7b"})
+    };
+    let sent: Vec<Value> = server.recorded().iter().map(|r| planner_fields(&r.body)).collect();
+    assert_eq!(sent.len(), 3);
+    assert_eq!(sent[0], expected(turn(json!([]))), "the first turn");
+    assert_eq!(sent[1], expected(turn(json!([]))), "a reply it could not read adds nothing to the history");
+    let history = json!([
+        [FIND_APPLE, "Last action executed successfully."],
+        [OPEN_FRIDGE, "Last action is invalid. The fake cannot open the Fridge now."]
+    ]);
+    assert_eq!(sent[2], expected(turn(history)), "a turn after feedback");
+    let manifest: Value = serde_json::from_str(&std::fs::read_to_string(run.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["actor"]["prompt_version"], "embodiedbench", "{manifest}");
+    assert_eq!(manifest["actor"]["settings"]["protocol"]["options"]["client"], "qwen2-vl-7b", "{manifest}");
+
+    // EB-Habitat, the gpt client (the PNG as labelled): the first turn and one after feedback.
+    let plans = habitat_dataset(data);
+    let splits = data.join("splits-hab.json");
+    let out = std::process::Command::new(&python)
+        .args(["-m", "praxis_sims.eb_export", "--suite", "habitat", "--subsets", "base", "--out"])
+        .arg(&splits)
+        .env("PYTHONPATH", &python_path)
+        .env("FAKE_EMBODIEDBENCH_DATA", data)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let instruction = "Open the fridge.";
+    let all = import_habitat(data, &splits, "hab");
+    let line = std::fs::read_to_string(&all).unwrap().lines().find(|l| l.contains(instruction)).unwrap().to_string();
+    let id = serde_json::from_str::<Value>(&line).unwrap()["id"].as_str().unwrap().to_string();
+    let pack = pack_of(&[&line], data, "hab-fridge");
+    let wrong = plan(&[(NAV_FRIDGE, "navigate to the refrigerator"), (PLACE_SOFA, "place at the sofa")]);
+    let replies = BTreeMap::from([(id.clone(), vec![wrong, plan(&plans[instruction].1[1..])])]);
+    let server =
+        runtime.block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, true)).unwrap();
+    let run = data.join("run-habitat");
+    let out = praxis_with_fake_eb(data)
+        .arg("run")
+        .arg(&pack)
+        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat", "--protocol", "embodiedbench"])
+        .args(["--model-url", &server.base_url(), "--model", "gpt-4o-mini"])
+        .arg("--out")
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(results(&run)[0]["w"], true);
+    let actions = fake_list("embodiedbench.envs.eb_habitat.EBHabEnv", "SKILLS");
+    let turn = |history: Value| {
+        json!({"suite": "habitat", "subset": "base", "actions": actions, "instruction": instruction,
+               "history": history, "n_shots": 10, "client": "gpt"})
+    };
+    let sent: Vec<Value> = server.recorded().iter().map(|r| planner_fields(&r.body)).collect();
+    assert_eq!(sent[0], expected(turn(json!([]))), "the first turn");
+    let history = json!([
+        [NAV_FRIDGE, "Last action executed successfully."],
+        [PLACE_SOFA, "Last action is invalid. The fake cannot place here, or holds nothing."]
+    ]);
+    assert_eq!(sent[1], expected(turn(history)), "a turn after feedback");
+
+    // A model name EmbodiedBench does not know is refused before any episode, naming the fix.
+    let out = praxis_with_fake_eb(data)
+        .arg("run")
+        .arg(&pack)
+        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat", "--protocol", "embodiedbench"])
+        .args(["--model-url", &server.base_url(), "--model", "capek-0.5", "--out"])
+        .arg(data.join("run-unknown"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains(r#"{"client": "qwen2-vl-7b"}"#), "{stderr}");
+}
+
+/// The text of a scripted reply.
+fn first_text(reply: &ScriptedReply) -> String {
+    reply.body["choices"][0]["message"]["content"].as_str().unwrap().to_string()
+}
+
+/// Imports a splits file of `suite` without the counts check of [`import`].
+fn import_suite(dir: &Path, splits: &Value, suite: &str) -> std::path::PathBuf {
+    let file = dir.join(format!("splits-{suite}-one.json"));
+    std::fs::write(&file, splits.to_string()).unwrap();
+    let pack = dir.join(format!("eb-{suite}-one.jsonl"));
+    let out =
+        praxis().args(["pack", "import-eb"]).arg(&file).args(["--suite", suite, "--out"]).arg(&pack).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    pack
+}

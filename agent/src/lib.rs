@@ -11,6 +11,8 @@
 //!   traces, usage), resume and retry; [`results`] is the row of `results.jsonl` and its one reader.
 //! - [`score`]: W, B, report accuracy and SPL-B per episode, aggregation with Wilson intervals, the summary files
 //!   and chart, and the paired comparison of two runs ([`score::compare`]).
+//! - [`eb_protocol`]: EmbodiedBench's own planner protocol (its prompt, message layout, decoding and reading), an
+//!   alternative to praxis's own for the skill interface.
 //! - [`replay`]: rescoring and re-simulation from recordings alone.
 //!
 //! It is not a simulator (praxis-envs), does not own the pack or recording formats (praxis-episodes), encodes no
@@ -18,6 +20,7 @@
 
 pub mod actor;
 pub mod client;
+pub mod eb_protocol;
 pub mod env_threads;
 pub mod episode_loop;
 pub mod interface;

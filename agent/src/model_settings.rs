@@ -3,7 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use std::sync::Arc;
+
 use crate::client::Sampling;
+use crate::eb_protocol::{EmbodiedBench, Protocol};
 use crate::prompt::PromptConfig;
 
 /// How a model is asked and its replies are used.
@@ -28,6 +31,22 @@ pub struct ModelSettings {
     /// For the skill interface: send the plan's JSON schema as `response_format` (EmbodiedBench does this for
     /// served models); off, the plan is read from free text.
     pub plan_schema: bool,
+    /// The protocol's record (praxis's own unless EmbodiedBench's; not written when praxis's).
+    #[serde(skip_serializing_if = "Protocol::is_praxis")]
+    pub protocol: Protocol,
+    /// EmbodiedBench's planner for `--protocol embodiedbench` (made by the CLI; not serialised, its record is).
+    #[serde(skip)]
+    pub embodiedbench: Option<EbRuntime>,
+}
+
+/// EmbodiedBench's planner as the settings carry it: shared, and equal only to itself.
+#[derive(Debug, Clone)]
+pub struct EbRuntime(pub Arc<EmbodiedBench>);
+
+impl PartialEq for EbRuntime {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
 }
 
 impl Default for ModelSettings {
@@ -41,6 +60,8 @@ impl Default for ModelSettings {
             strict_replies: false,
             response_schema: false,
             plan_schema: true,
+            protocol: Protocol::Praxis,
+            embodiedbench: None,
         }
     }
 }

@@ -10,11 +10,13 @@
 //! The embedded interpreter sees the project's virtual environment (from `PRAXIS_VENV`, `VIRTUAL_ENV` or `.venv`)
 //! and the bundled `praxis_sims` package (the MuJoCo house backend and the AI2-THOR adapter).
 
+mod call;
 mod convert;
 mod py_env;
 mod spec;
 mod venv;
 
+pub use call::{CallError, PyService, call_json};
 pub use py_env::{PyEnv, StartError};
 pub use spec::{EnvSpec, SpecError};
 pub use venv::{bundled_python_dir, site_packages};

@@ -306,6 +306,20 @@ fn is_invalid_task(py: Python<'_>, err: &PyErr) -> Option<String> {
     err.is_instance_of::<pyo3::exceptions::PyValueError>(py).then(|| err.value(py).to_string())
 }
 
+/// Puts the venv's packages and the bundled `praxis_sims` at the front of `sys.path`.
+pub(crate) fn put_packages_on_path(py: Python<'_>) -> PyResult<()> {
+    let sys_path = py.import("sys")?.getattr("path")?.cast_into::<PyList>()?;
+    let mut front = vec![bundled_python_dir()];
+    front.extend(site_packages());
+    for dir in front.iter().rev() {
+        let dir = dir.to_string_lossy().to_string();
+        if !sys_path.contains(&dir)? {
+            sys_path.insert(0, dir)?;
+        }
+    }
+    Ok(())
+}
+
 /// Imports the module (with the venv and the bundled package on `sys.path`) and constructs the class.
 fn construct<'py>(py: Python<'py>, spec: &EnvSpec) -> Result<Bound<'py, PyAny>, StartError> {
     let fail = |message: String, fix: String| StartError::Python {
@@ -325,16 +339,7 @@ fn construct<'py>(py: Python<'py>, spec: &EnvSpec) -> Result<Bound<'py, PyAny>, 
                 environ.set_item(k, v)?;
             }
         }
-        let sys_path = py.import("sys")?.getattr("path")?.cast_into::<PyList>()?;
-        let mut front = vec![bundled_python_dir()];
-        front.extend(site_packages());
-        for dir in front.iter().rev() {
-            let dir = dir.to_string_lossy().to_string();
-            if !sys_path.contains(&dir)? {
-                sys_path.insert(0, dir)?;
-            }
-        }
-        Ok(())
+        put_packages_on_path(py)
     };
     setup().map_err(|e| fail(traceback(e), "the embedded Python could not be configured".into()))?;
     let module = py.import(spec.module.as_str()).map_err(|e| {

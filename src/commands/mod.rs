@@ -5,6 +5,7 @@ mod compare;
 mod envs;
 mod merge;
 mod pack;
+mod protocol;
 mod render;
 mod replay;
 mod run;

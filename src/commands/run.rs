@@ -20,12 +20,17 @@ use praxis_episodes::{Episode, Pack};
 use super::EXIT_RETRY;
 
 use crate::cli::RunArgs;
-use crate::config::{MODEL_CONCURRENCY, RunConfig};
+use crate::config::{MODEL_CONCURRENCY, ProtocolName, RunConfig};
 
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let pack = super::load_valid_pack(&args.pack)?;
     let interface = praxis_agent::interface::of_episodes(&pack.episodes);
-    let config = RunConfig::resolve(args.config.as_deref(), args.settings.overrides()?, interface.sampling_defaults())?;
+    let flags = args.settings.overrides()?;
+    let mut config = RunConfig::resolve(args.config.as_deref(), flags.clone(), interface.sampling_defaults())?;
+    if config.protocol == ProtocolName::Embodiedbench {
+        // Its decoding and PNG frames are the defaults the file and the flags go over.
+        config = RunConfig::resolve_over(RunConfig::embodiedbench_base(), args.config.as_deref(), flags)?;
+    }
     let mut episodes = pack.episodes.clone();
     if let Some(keep) = config.families.as_deref().map(super::parse_families).transpose()?.flatten() {
         episodes.retain(|e| keep.contains(&e.family));
@@ -72,7 +77,8 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
                     "no model name: pass --model NAME, the name the server serves (GET {base_url}/models lists them)"
                 );
             };
-            let settings = config.model_settings();
+            let mut settings = config.model_settings();
+            super::protocol::apply(&config, model, &episodes, &mut settings)?;
             let manifest = ActorManifest::model(model, base_url, config.profile, &settings, interface);
             let mut client = ClientConfig::new(base_url, model, config.profile);
             client.api_key = api_key(config.api_key_env.as_deref());

@@ -73,7 +73,7 @@ pub enum ActorManifest {
         /// SHA-256 of everything the prompt builder adds (templates and the constants it fills in).
         prompt_sha256: String,
         /// Prompt, decoding and reply-handling settings.
-        settings: ModelSettings,
+        settings: Box<ModelSettings>,
     },
     /// A model-free policy.
     Policy {
@@ -91,14 +91,18 @@ impl ActorManifest {
         settings: &ModelSettings,
         interface: &dyn Interface,
     ) -> Self {
-        let prompt = interface.prompt_id();
+        // EmbodiedBench's planner writes its own prompt: its files' hash identifies it.
+        let prompt = match &settings.embodiedbench {
+            Some(planner) => crate::interface::PromptId { version: "embodiedbench", sha256: planner.0.sha256.clone() },
+            None => interface.prompt_id(),
+        };
         Self::Model {
             model: model.to_string(),
             base_url: base_url.to_string(),
             profile: profile.as_str().to_string(),
             prompt_version: prompt.version.to_string(),
             prompt_sha256: prompt.sha256,
-            settings: settings.clone(),
+            settings: Box::new(settings.clone()),
         }
     }
 

@@ -117,7 +117,7 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             return Err(ActorError::Episode("no frame was encoded for the model".into()));
         };
         let ctx = TurnContext { images: &mut self.images, reply_error: self.reply_error.as_deref() };
-        let turn = self.turns.request(view, frame, ctx);
+        let turn = self.turns.request(view, frame, ctx)?;
         let request = ChatRequest {
             messages: turn.messages,
             tools: turn.tools,

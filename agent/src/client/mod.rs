@@ -34,8 +34,8 @@ use crate::message::AssistantMessage;
 pub struct Sampling {
     /// Sampling temperature.
     pub temperature: f64,
-    /// Nucleus sampling.
-    pub top_p: f64,
+    /// Nucleus sampling (`null`: not sent).
+    pub top_p: Option<f64>,
     /// Top-k (not sent to servers that ignore it). Written as `null` when off, since a missing key takes the
     /// default.
     pub top_k: Option<u32>,
@@ -53,7 +53,7 @@ impl Default for Sampling {
     fn default() -> Self {
         Self {
             temperature: 0.7,
-            top_p: 0.95,
+            top_p: Some(0.95),
             top_k: Some(20),
             max_tokens: 16_384,
             stop: Vec::new(),

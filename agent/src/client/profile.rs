@@ -96,7 +96,8 @@ struct Body<'a> {
     tools: Option<&'static Value>,
     #[serde(skip_serializing_if = "Option::is_none")]
     top_k: Option<u32>,
-    top_p: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    top_p: Option<f64>,
 }
 
 #[derive(Serialize)]

@@ -121,7 +121,12 @@ struct CallTurns {
 }
 
 impl ModelTurns for CallTurns {
-    fn request(&mut self, view: &View<'_>, frame: &EncodedFrame, ctx: TurnContext<'_>) -> TurnRequest {
+    fn request(
+        &mut self,
+        view: &View<'_>,
+        frame: &EncodedFrame,
+        ctx: TurnContext<'_>,
+    ) -> Result<TurnRequest, ActorError> {
         let settings = &self.settings;
         let url = Arc::new(frame.data_url());
         ctx.images.past.push(Arc::clone(&url));
@@ -138,14 +143,14 @@ impl ModelTurns for CallTurns {
         let images = messages.iter().flat_map(|m| &m.parts).filter(|p| matches!(p, Part::ImageUrl(_))).count() as u32;
         ctx.images.past.pop(); // the current frame joins the history only when an action is taken on it
         ctx.images.turn = Some(url);
-        TurnRequest {
+        Ok(TurnRequest {
             messages,
             prompt,
             images,
             tools: settings.tools,
             response_schema: settings.response_schema,
             response_format: None,
-        }
+        })
     }
 
     fn read(&self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply> {

@@ -14,6 +14,7 @@
 //! [`ModelTurns`] and [`PolicyTurns`] they make, used from their episode's task only.
 
 mod calls;
+pub mod eb_planner;
 mod skills;
 
 use std::sync::Arc;
@@ -227,8 +228,14 @@ pub struct PromptId {
 /// A model's side of one episode in an interface: the request of each turn, the reading of its reply, and the
 /// history of what ran.
 pub trait ModelTurns: Send {
-    /// This turn's request; `frame` is the turn's frame, `images` the frames kept from earlier turns.
-    fn request(&mut self, view: &View<'_>, frame: &EncodedFrame, ctx: TurnContext<'_>) -> TurnRequest;
+    /// This turn's request; `frame` is the turn's frame, `images` the frames kept from earlier turns. An error
+    /// ends the episode (errored).
+    fn request(
+        &mut self,
+        view: &View<'_>,
+        frame: &EncodedFrame,
+        ctx: TurnContext<'_>,
+    ) -> Result<TurnRequest, ActorError>;
 
     /// The reply's actions, or why none could be read.
     fn read(&self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply>;

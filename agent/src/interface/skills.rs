@@ -125,7 +125,11 @@ impl Interface for Skills {
         Sampling { temperature: TEMPERATURE, max_tokens: MAX_TOKENS, ..Sampling::default() }
     }
 
-    fn model_turns(&self, _: &Episode, settings: &Arc<ModelSettings>) -> Box<dyn ModelTurns> {
+    fn model_turns(&self, episode: &Episode, settings: &Arc<ModelSettings>) -> Box<dyn ModelTurns> {
+        if let Some(planner) = &settings.embodiedbench {
+            // EmbodiedBench's own planner asks and reads instead of praxis's skill prompt and parser.
+            return Box::new(super::eb_planner::EbPlannerTurns::new(Arc::clone(&planner.0), episode));
+        }
         // The list is the env's, known after its reset: the first turn fills it in.
         Box::new(SkillTurns {
             settings: Arc::clone(settings),
@@ -188,7 +192,12 @@ struct SkillTurns {
 }
 
 impl ModelTurns for SkillTurns {
-    fn request(&mut self, view: &View<'_>, frame: &EncodedFrame, ctx: TurnContext<'_>) -> TurnRequest {
+    fn request(
+        &mut self,
+        view: &View<'_>,
+        frame: &EncodedFrame,
+        ctx: TurnContext<'_>,
+    ) -> Result<TurnRequest, ActorError> {
         // The env's list, fixed from its reset for the whole episode: taken on the first turn.
         if self.names.is_empty() && !view.skills.is_empty() {
             self.names = view.skills.to_vec();
@@ -219,14 +228,14 @@ impl ModelTurns for SkillTurns {
             frames.push(Arc::clone(&url));
             ctx.images.turn = Some(url);
         }
-        TurnRequest {
+        Ok(TurnRequest {
             images: frames.len() as u32,
             messages: skill_messages(frames, text.clone()),
             prompt: text,
             tools: false,
             response_schema: false,
             response_format: settings.plan_schema.then(|| Arc::clone(&self.format)),
-        }
+        })
     }
 
     fn read(&self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply> {

@@ -76,6 +76,18 @@ impl PlanNormalisation {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum PlanErrorKind {
+    /// EmbodiedBench's planner could not read it (strict JSON, its plan's shape): its `output_json_error`.
+    #[error("{why}: reply with the JSON object alone")]
+    NotEmbodiedBenchJson {
+        /// Why.
+        why: String,
+    },
+    /// EmbodiedBench's planner found the plan's first id outside the list (its -1, not an output error).
+    #[error("{why}")]
+    FirstIdOutOfRange {
+        /// Why.
+        why: String,
+    },
     /// No JSON object with an `executable_plan`.
     #[error(
         "no plan found: reply with one JSON object whose executable_plan lists {{\"action_id\", \"action_name\"}} steps"

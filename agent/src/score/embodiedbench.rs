@@ -10,6 +10,7 @@ use praxis_episodes::external::EbSuite;
 use serde::Serialize;
 
 use crate::episode_loop::StepTrace;
+use crate::parse::{PlanErrorKind, ReplyErrorKind};
 use crate::results::EpisodeResult;
 use crate::run_dir::UsageRow;
 
@@ -30,7 +31,7 @@ pub struct EbEpisodeRecord {
     pub num_steps: u32,
     /// Model calls.
     pub planner_steps: u32,
-    /// Replies that could not be read.
+    /// Replies that could not be read (but for a first id out of range, as EmbodiedBench counts them).
     pub planner_output_error: u32,
     /// `num_invalid_actions / num_steps`, 0 without steps.
     pub num_invalid_action_ratio: f64,
@@ -49,7 +50,8 @@ impl EbEpisodeRecord {
             task_progress: row.progress.unwrap_or(0.0),
             num_steps: row.steps,
             planner_steps: row.planner_calls.unwrap_or(0),
-            planner_output_error: trace.iter().filter(|t| t.reply_error.is_some()).count() as u32,
+            planner_output_error: trace.iter().filter(|t| t.reply_error.as_ref().is_some_and(is_output_error)).count()
+                as u32,
             num_invalid_action_ratio: if row.steps > 0 {
                 f64::from(row.invalid_actions) / f64::from(row.steps)
             } else {
@@ -72,6 +74,12 @@ impl EbEpisodeRecord {
             ("episode_elapsed_seconds", self.episode_elapsed_seconds),
         ]
     }
+}
+
+/// Whether EmbodiedBench's planner counts the reply as an output error: any unusable reply but a plan whose first
+/// id is out of range (its -1 without `output_json_error`).
+fn is_output_error(kind: &ReplyErrorKind) -> bool {
+    !matches!(kind, ReplyErrorKind::BadPlan { plan: PlanErrorKind::FirstIdOutOfRange { .. } })
 }
 
 /// The mean of every key over `records`, as `average_json_values(dir, selected_key=None)` gives it (sorted by key;

@@ -1,0 +1,110 @@
+//! `--protocol embodiedbench`: EmbodiedBench's planner, read from the user's install through the Python bridge and
+//! handed to the model actor's settings.
+
+use std::sync::Arc;
+
+use anyhow::{Context, Result, bail};
+use praxis_agent::actor::ModelSettings;
+use praxis_agent::eb_protocol::{EbClient, EbOptions};
+use praxis_episodes::{Episode, Interface};
+
+use crate::config::{ProtocolName, RunConfig};
+
+/// Sets `settings` up for the run's protocol: nothing for praxis's own; for EmbodiedBench's, its planner, schemas
+/// and templates read from the installed package, and their record.
+pub fn apply(config: &RunConfig, model: &str, episodes: &[Episode], settings: &mut ModelSettings) -> Result<()> {
+    if config.protocol == ProtocolName::Praxis {
+        if config.protocol_args.is_some() {
+            bail!("--protocol-args are EmbodiedBench's planner options: add --protocol embodiedbench");
+        }
+        return Ok(());
+    }
+    if let Some(e) = episodes.iter().find(|e| e.interface != Interface::Skills) {
+        bail!(
+            "--protocol embodiedbench asks in EmbodiedBench's skill protocol, and episode {} acts through function \
+             calls: run a skill pack (pack import-eb, or the eb-alf-house / eb-hab-house packs)",
+            e.id
+        );
+    }
+    let options: EbOptions = match config.protocol_args.as_deref() {
+        None => EbOptions::default(),
+        Some(text) => serde_json::from_str(text).with_context(|| {
+            "--protocol-args: not EmbodiedBench's planner options (a JSON object of n_shots, env_feedback, \
+             language_only, client)"
+        })?,
+    };
+    if options.chat_history || options.multistep > 0 {
+        bail!(
+            "--protocol-args: chat_history and multistep are not supported yet (EmbodiedBench's configs have both \
+             off, as its paper's runs): leave them out"
+        );
+    }
+    if config.image_format != praxis_agent::prompt::ImageFormat::Png && !options.language_only {
+        bail!("EmbodiedBench's planner sends PNG frames: leave --image-format at png with --protocol embodiedbench");
+    }
+    let client = match options.client.or_else(|| EbClient::from_model_name(model)) {
+        Some(c) => c,
+        None => bail!(
+            "EmbodiedBench picks its client by the model's name, and {model:?} is none it knows: pass \
+             --protocol-args '{{\"client\": \"qwen2-vl-7b\"}}' with the client whose requests to send (one of {})",
+            EbClient::NAMES
+        ),
+    };
+    build(options, client, settings)
+}
+
+#[cfg(feature = "python")]
+fn build(options: EbOptions, client: EbClient, settings: &mut ModelSettings) -> Result<()> {
+    use praxis_agent::eb_protocol::{EbTexts, EmbodiedBench};
+    use praxis_agent::model_settings::EbRuntime;
+
+    let read = |function: &str| {
+        praxis_python::call_json("praxis_sims.eb_protocol", function)
+            .with_context(|| "reading EmbodiedBench's planner from its installed package")
+    };
+    let texts: EbTexts = serde_json::from_value(read("read")?).context("praxis_sims.eb_protocol.read()")?;
+    let sha256 = read("fingerprint")?.as_str().unwrap_or_default().to_string();
+    if client.appends_template() && texts.templates.is_none() {
+        bail!(
+            "EmbodiedBench's {} client appends its output template, which could not be read from \
+             embodiedbench.planner.planner_utils: {}",
+            client.as_str(),
+            texts.templates_error.as_deref().unwrap_or("unknown error")
+        );
+    }
+    let kwargs = serde_json::json!({
+        "n_shots": options.n_shots,
+        "chat_history": options.chat_history,
+        "language_only": options.language_only,
+        "env_feedback": options.env_feedback,
+    });
+    let planner = praxis_python::PyService::start("praxis_sims.eb_protocol", "Planner", &kwargs)
+        .context("loading EmbodiedBench's planner")?;
+    let protocol = EmbodiedBench { options, client, texts, sha256, prompts: Arc::new(PyPlanner(planner)) };
+    settings.protocol = protocol.record();
+    settings.embodiedbench = Some(EbRuntime(Arc::new(protocol)));
+    Ok(())
+}
+
+#[cfg(not(feature = "python"))]
+fn build(_: EbOptions, _: EbClient, _: &mut ModelSettings) -> Result<()> {
+    bail!("--protocol embodiedbench reads EmbodiedBench's planner through Python: build praxis with --features python")
+}
+
+/// The installed planner's `process_prompt`, called through the bridge.
+#[cfg(feature = "python")]
+struct PyPlanner(praxis_python::PyService);
+
+#[cfg(feature = "python")]
+impl praxis_agent::eb_protocol::PlannerPrompts for PyPlanner {
+    fn prompt(
+        &self,
+        turn: &praxis_agent::eb_protocol::PlannerTurn<'_>,
+    ) -> Result<String, praxis_agent::eb_protocol::PlannerError> {
+        let args = serde_json::json!([turn.suite, turn.subset, turn.actions, turn.instruction, turn.history]);
+        let text = self.0.call("prompt", &args).map_err(|e| praxis_agent::eb_protocol::PlannerError(e.to_string()))?;
+        text.as_str()
+            .map(str::to_string)
+            .ok_or_else(|| praxis_agent::eb_protocol::PlannerError(format!("process_prompt returned {text}, no text")))
+    }
+}
