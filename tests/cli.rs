@@ -85,6 +85,7 @@ fn compare_pairs_two_runs_of_a_pack_and_refuses_two_packs() {
     let table = praxis().arg("compare").arg(&oracle).arg(&random).output().unwrap();
     let text = String::from_utf8_lossy(&table.stdout);
     assert!(table.status.success(), "{}", String::from_utf8_lossy(&table.stderr));
+    assert!(text.contains("- actor: policy oracle (run 1) vs policy random (run 2)"), "fingerprints first: {text}");
     assert!(
         text.contains("50 episodes paired, 0 errored in either run") && text.contains("| all  |    50 |"),
         "{text}"

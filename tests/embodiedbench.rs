@@ -812,6 +812,34 @@ fn embodiedbench_protocol_requests_are_what_its_planner_sends_in_both_suites() {
     ]);
     assert_eq!(sent[1], expected(turn(history)), "a turn after feedback");
 
+    // The same episode under praxis's own protocol: the fingerprints name what makes the two runs incomparable.
+    let replies = BTreeMap::from([(id.clone(), vec![plan(&plans[instruction].1)])]);
+    let server_2 =
+        runtime.block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, true)).unwrap();
+    let own = data.join("run-habitat-praxis");
+    let out = praxis_with_fake_eb(data)
+        .arg("run")
+        .arg(&pack)
+        .args(["--env", "py:praxis_sims.embodiedbench:EBHabitat"])
+        .args(["--model-url", &server_2.base_url(), "--model", "gpt-4o-mini", "--out"])
+        .arg(&own)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = praxis().arg("compare").arg(&run).arg(&own).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    for line in [
+        "- protocol: embodiedbench (gpt client) (run 1) vs praxis (run 2)",
+        "- image: png (run 1) vs jpeg (run 2)",
+        "- top_p: not sent (run 1) vs 0.95 (run 2)",
+        "- guided_decoding: json_schema embodied_planning (run 1) vs json_schema (a plan, for skill episodes) (run 2)",
+    ] {
+        assert!(text.contains(line), "{line}: {text}");
+    }
+    let out = praxis().arg("summary").arg(&run).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("examples 10 shots") && text.contains("temperature 0 · thinking not sent"), "{text}");
+
     // A model name EmbodiedBench does not know is refused before any episode, naming the fix.
     let out = praxis_with_fake_eb(data)
         .arg("run")

@@ -13,6 +13,7 @@
 //!   and chart, and the paired comparison of two runs ([`score::compare`]).
 //! - [`eb_protocol`]: EmbodiedBench's own planner protocol (its prompt, message layout, decoding and reading), an
 //!   alternative to praxis's own for the skill interface.
+//! - [`fingerprint`]: what decides whether two runs compare, from their manifests.
 //! - [`replay`]: rescoring and re-simulation from recordings alone.
 //!
 //! It is not a simulator (praxis-envs), does not own the pack or recording formats (praxis-episodes), encodes no
@@ -23,6 +24,7 @@ pub mod client;
 pub mod eb_protocol;
 pub mod env_threads;
 pub mod episode_loop;
+pub mod fingerprint;
 pub mod interface;
 pub mod message;
 pub mod model_settings;

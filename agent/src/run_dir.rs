@@ -53,6 +53,10 @@ pub struct RunManifest {
     /// The attempt's name, for a sharded run; not compared (each attempt has its own).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub attempt: Option<String>,
+    /// What decides whether another run's numbers compare with this one's ([`crate::fingerprint`]), for the
+    /// record; derived from the fields above, so not compared again on resume.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub fingerprint: std::collections::BTreeMap<String, String>,
 }
 
 /// One shard of a run, as its attempts' manifests record it.
@@ -82,6 +86,7 @@ impl RunManifest {
             episodes: episodes.iter().map(|e| e.id.clone()).collect(),
             shard: None,
             attempt: None,
+            fingerprint: std::collections::BTreeMap::new(),
         }
     }
 
@@ -99,7 +104,7 @@ impl RunManifest {
     }
 
     /// Every field that differs from `other`'s, as `path: value in this run, value now`, nested fields by their
-    /// dotted path; `config` and `attempt` are left out (see the type's docs).
+    /// dotted path; `config`, `attempt` and `fingerprint` are left out (see the type's docs).
     pub fn differences(&self, other: &RunManifest) -> Vec<String> {
         let mut out = Vec::new();
         if let (Ok(mut a), Ok(mut b)) = (serde_json::to_value(self), serde_json::to_value(other)) {
@@ -107,6 +112,7 @@ impl RunManifest {
                 if let Some(m) = v.as_object_mut() {
                     m.remove("config");
                     m.remove("attempt");
+                    m.remove("fingerprint");
                 }
             }
             diff_values(&a, &b, "", &mut out);

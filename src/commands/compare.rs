@@ -4,7 +4,7 @@ use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::ExitCode;
 
-use super::run_files::{pack_sha256, read_run};
+use super::run_files::{fingerprint, pack_sha256, read_run};
 use anyhow::{Context, Result, bail};
 use praxis_agent::results::EpisodeResult;
 use praxis_agent::score::aggregate;
@@ -24,6 +24,24 @@ pub fn run(run_1: &Path, run_2: &Path, json: bool, episodes: bool, svg: Option<&
         ),
         (Some(_), Some(_)) => {}
         _ => eprintln!("note: a run names no pack hash, so episodes are paired by id and checked field by field"),
+    }
+    // What decides comparability first: a difference here can explain any difference below.
+    if !json {
+        match (fingerprint(&dir_1)?, fingerprint(&dir_2)?) {
+            (Some(f1), Some(f2)) => {
+                let differ = praxis_agent::fingerprint::differences(&f1, &f2);
+                if differ.is_empty() {
+                    println!("The runs' fingerprints are the same (protocol, prompt, images, decoding, server).\n");
+                } else {
+                    println!("The runs differ in what decides comparability:");
+                    for line in &differ {
+                        println!("  - {line}");
+                    }
+                    println!();
+                }
+            }
+            _ => eprintln!("note: a run has no manifest.json, so its fingerprint is unknown"),
+        }
     }
     let comparison =
         compare(&rows_1, &rows_2).with_context(|| format!("comparing {} with {}", dir_1.display(), dir_2.display()))?;

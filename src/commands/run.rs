@@ -125,6 +125,8 @@ impl Job<'_> {
         manifest.env = options.env.name().to_string();
         manifest.git_revision = Some(env!("PRAXIS_GIT_REVISION").to_string()).filter(|s| !s.is_empty());
         manifest.config = serde_json::to_value(self.config)?;
+        manifest.fingerprint =
+            praxis_agent::fingerprint::fingerprint(&manifest).into_iter().map(|(k, v)| (k.to_string(), v)).collect();
         let out = self.config.out.clone().unwrap_or_else(|| default_out(&name, manifest.actor.name()));
         if let Some(shard) = self.shard {
             return self.run_shard(actor, shard, manifest, header, &out, options);

@@ -33,6 +33,19 @@ pub fn pack_sha256(dir: &Path) -> Result<Option<String>> {
     Ok(None)
 }
 
+/// The run's fingerprint ([`praxis_agent::fingerprint`]): the one its manifest.json records, or derived from it for
+/// runs from before praxis recorded one; `None` without a manifest.
+pub fn fingerprint(dir: &Path) -> Result<Option<praxis_agent::fingerprint::Fingerprint>> {
+    let path = dir.join("manifest.json");
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let manifest: praxis_agent::run_dir::RunManifest =
+        serde_json::from_str(&text).with_context(|| format!("{}: not a run manifest", path.display()))?;
+    Ok(Some(praxis_agent::fingerprint::fingerprint(&manifest)))
+}
+
 /// How many episodes the run is of, from manifest.json (model runs); `None` without one.
 pub fn planned_episodes(dir: &Path) -> Result<Option<usize>> {
     Ok(json_field(dir, "manifest.json", "/episodes")?.as_ref().and_then(|e| e.as_array()).map(Vec::len))
