@@ -301,6 +301,10 @@ pub struct RunFlags {
     /// continues. A spend guard for paid APIs and runaway replies.
     #[arg(long, value_name = "TOKENS")]
     pub max_total_tokens: Option<u64>,
+    /// End an episode once its model calls have used this many tokens: the turn that reaches it still runs, then
+    /// the episode ends as it stands (scored, its row's `ended_by` saying so). A guard against a reply loop.
+    #[arg(long, value_name = "TOKENS")]
+    pub max_episode_tokens: Option<u64>,
     /// Per-request timeout, seconds (default 600).
     #[arg(long)]
     pub timeout_secs: Option<f64>,

@@ -60,6 +60,8 @@ pub struct RunConfig {
     pub wait_for_server_secs: u64,
     /// Stop once the run's model calls have used this many tokens in all (unset: no cap).
     pub max_total_tokens: Option<u64>,
+    /// End an episode once its model calls have used this many tokens (unset: no cap).
+    pub max_episode_tokens: Option<u64>,
     /// Per-request timeout, seconds.
     pub timeout_secs: f64,
     /// Retries for transient server failures.
@@ -116,6 +118,7 @@ impl Default for RunConfig {
             stop_after_errored: STOP_AFTER_ERRORED,
             wait_for_server_secs: 0,
             max_total_tokens: None,
+            max_episode_tokens: None,
             timeout_secs: client.timeout_secs,
             max_retries: client.max_retries,
             max_reply_bytes: client.max_reply_bytes,
@@ -212,6 +215,7 @@ impl RunConfig {
             strict_replies: self.strict_replies,
             response_schema: self.response_schema,
             plan_schema: self.plan_schema,
+            max_episode_tokens: self.max_episode_tokens,
             // EmbodiedBench's planner is made by `praxis run`, which reads it from the user's install.
             ..ModelSettings::default()
         }

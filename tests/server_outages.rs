@@ -318,4 +318,24 @@ fn a_token_cap_stops_the_run_resumably_and_counts_what_the_directory_already_spe
     let rest = run(&["--resume", "--max-total-tokens", "100000000"]);
     assert!(rest.status.success(), "{}", String::from_utf8_lossy(&rest.stderr));
     assert_eq!(lines(&out.join("results.jsonl")).len(), 25);
+
+    // Per episode: the turn that reaches the cap runs, then the episode ends as it stands, its row saying so.
+    let out = dir.path().join("episode-capped");
+    let capped = praxis()
+        .arg("run")
+        .arg(root().join("episodes/packs/house-mini.jsonl"))
+        .args(["--model-url", &server.base_url(), "--model", "fake", "--families", "PG", "--record", "none"])
+        .args(["--max-episode-tokens", "3000", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(capped.status.success(), "{}", String::from_utf8_lossy(&capped.stderr));
+    let usage = lines(&out.join("usage.jsonl"));
+    assert!(usage.iter().all(|u| u["requests"].as_u64().unwrap() <= 3), "three calls of 1,040 tokens reach 3,000");
+    let rows = lines(&out.join("results.jsonl"));
+    let ended: Vec<&serde_json::Value> = rows.iter().filter(|r| r["ended_by"] == "max_episode_tokens").collect();
+    assert!(!ended.is_empty() && ended.iter().all(|r| r["error"].is_null()), "scored, not errored: {ended:?}");
+    let by_id = |id: &str| usage.iter().find(|u| u["id"] == id).unwrap()["requests"].as_u64().unwrap();
+    assert!(ended.iter().all(|r| by_id(r["id"].as_str().unwrap()) == 3), "{ended:?}");
+    assert!(rows.iter().filter(|r| r["ended_by"].is_null()).all(|r| r["w"] == true), "the others finished");
 }

@@ -28,6 +28,7 @@ use crate::interface::{ActionOutcome, EndState, Interface, LastTurn, Next, StepD
 use crate::parse::ReplyErrorKind;
 use crate::results::EpisodeResult;
 use crate::score::{EpisodeEvidence, GivenReport, score_episode};
+use crate::turn::GiveUp;
 
 /// One step of the trace.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -287,7 +288,8 @@ pub async fn run_episode<A: EpisodeActor>(
             Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
             run.trace.push(turn_trace);
             interface.charge_unusable(&mut tally);
-            if decision.give_up {
+            if let Some(why) = decision.give_up {
+                run.ended_by = Some(why);
                 break;
             }
             continue;
@@ -300,6 +302,7 @@ pub async fn run_episode<A: EpisodeActor>(
         }
 
         // Act.
+        let give_up = decision.give_up;
         for (i, action) in decision.actions.into_iter().enumerate() {
             if !tally.step_left() {
                 break 'episode;
@@ -391,6 +394,11 @@ pub async fn run_episode<A: EpisodeActor>(
                 Next::End => break 'episode,
             }
         }
+        if let Some(why) = give_up {
+            // The actor asked for no further turn (its token cap): the episode ends as it stands.
+            run.ended_by = Some(why);
+            break;
+        }
     }
     let finished = run.finish(interface, episode, Some(&seen.world));
     let r = &finished.result;
@@ -414,6 +422,8 @@ struct Progress {
     error: Option<LoopError>,
     /// Turns the actor was asked (model calls, or a policy's decisions).
     planner_calls: u32,
+    /// Why the actor asked for no further turn, if it did.
+    ended_by: Option<GiveUp>,
     /// Each part of the goal's top-level `all`: whether it has held after some step.
     latched: Vec<bool>,
 }
@@ -464,6 +474,8 @@ impl Progress {
         let end = EndState { world, latched: &self.latched, planner_calls: self.planner_calls, last_turn };
         let extras = interface.extras(episode, &end);
         (result.progress, result.planner_calls) = (extras.progress, extras.planner_calls);
+        // Only the spend guard is written: the rows of episodes that ended otherwise keep their bytes.
+        result.ended_by = (self.ended_by == Some(GiveUp::TokenCap)).then(|| "max_episode_tokens".to_string());
         FinishedEpisode { result, trace: self.trace, fatal }
     }
 }

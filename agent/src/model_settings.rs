@@ -31,6 +31,10 @@ pub struct ModelSettings {
     /// For the skill interface: send the plan's JSON schema as `response_format` (EmbodiedBench does this for
     /// served models); off, the plan is read from free text.
     pub plan_schema: bool,
+    /// End an episode once its model calls have used this many tokens (prompt and completion, as the server
+    /// counts them): the turn that reaches it still runs, then the episode ends as it stands, its row saying so.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_episode_tokens: Option<u64>,
     /// The protocol's record (praxis's own unless EmbodiedBench's; not written when praxis's).
     #[serde(skip_serializing_if = "Protocol::is_praxis")]
     pub protocol: Protocol,
@@ -60,6 +64,7 @@ impl Default for ModelSettings {
             strict_replies: false,
             response_schema: false,
             plan_schema: true,
+            max_episode_tokens: None,
             protocol: Protocol::Praxis,
             embodiedbench: None,
         }

@@ -46,6 +46,9 @@ pub struct EpisodeResult {
     /// How many times the actor was asked for a plan (skill-interface episodes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub planner_calls: Option<u32>,
+    /// What ended the episode before its goal, report or budget did: `max_episode_tokens` (the spend guard).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ended_by: Option<String>,
 }
 
 impl EpisodeResult {
@@ -75,6 +78,7 @@ impl EpisodeResult {
             error,
             progress: None,
             planner_calls: None,
+            ended_by: None,
         }
     }
 

@@ -66,7 +66,7 @@ impl EpisodeActor for ScriptedEpisode {
         match self.turns.pop_front() {
             Some(Turn::Act(actions)) => Ok(Decision { actions, ..Decision::default() }),
             Some(Turn::Unusable) | None => {
-                Ok(Decision { unusable: Some(ReplyErrorKind::NoCall), give_up: false, ..Decision::default() })
+                Ok(Decision { unusable: Some(ReplyErrorKind::NoCall), give_up: None, ..Decision::default() })
             }
             Some(Turn::Fail(e)) => Err(e),
         }

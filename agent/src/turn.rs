@@ -62,8 +62,17 @@ pub struct Decision {
     pub call: CallTrace,
     /// Why the reply held no usable action: the step is recorded as invalid and costs budget.
     pub unusable: Option<ReplyErrorKind>,
-    /// The actor gives up after this turn (too many unusable replies in a row): the episode ends, scored as it is.
-    pub give_up: bool,
+    /// The actor asks for no turn after this one: the episode ends once this turn's actions ran, scored as it is.
+    pub give_up: Option<GiveUp>,
+}
+
+/// Why an actor asks for no further turn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GiveUp {
+    /// `max_consecutive_invalid` unusable replies in a row.
+    UnusableReplies,
+    /// The episode's model calls reached `max_episode_tokens` (the row says so).
+    TokenCap,
 }
 
 /// Why an actor could not decide.

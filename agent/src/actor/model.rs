@@ -16,6 +16,7 @@ use crate::interface::{ImageHistory, ModelTurns, TurnContext};
 use crate::model_settings::ModelSettings;
 use crate::parse::{ParseRules, ReplyErrorKind};
 use crate::prompt::ObservationMode;
+use crate::turn::GiveUp;
 
 /// The most of one reply's text (or reasoning) a step's trace and recording keep, bytes.
 pub const KEPT_REPLY_BYTES: usize = 256 << 10;
@@ -67,6 +68,7 @@ impl<C: ModelClient> Actor for ModelActor<C> {
             images: ImageHistory::default(),
             reply_error: None,
             unusable_in_a_row: 0,
+            tokens_used: 0,
         }
     }
 
@@ -96,6 +98,8 @@ pub struct ModelEpisode<C> {
     /// Why the previous reply could not be used.
     reply_error: Option<String>,
     unusable_in_a_row: u32,
+    /// Prompt and completion tokens of the episode's calls so far, as the server counted them.
+    tokens_used: u64,
 }
 
 impl<C> ModelEpisode<C> {
@@ -106,7 +110,8 @@ impl<C> ModelEpisode<C> {
         self.turns.unusable(&why);
         self.reply_error = Some(why);
         self.unusable_in_a_row += 1;
-        let give_up = self.unusable_in_a_row >= self.settings.max_consecutive_invalid;
+        let give_up =
+            (self.unusable_in_a_row >= self.settings.max_consecutive_invalid).then_some(GiveUp::UnusableReplies);
         Decision { actions: Vec::new(), call, unusable: Some(kind), give_up }
     }
 }
@@ -141,6 +146,7 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             }
             Err(e) => return Err(ActorError::Episode(e.to_string())),
         };
+        self.tokens_used += reply.usage.prompt_tokens + reply.usage.completion_tokens;
         let mut call = CallTrace {
             prompt,
             raw_reply: None,
@@ -154,22 +160,28 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             normalised: Vec::new(),
             speeds: reply.speeds,
         };
-        match self.turns.read(&reply.message, ParseRules { strict: self.settings.strict_replies }) {
+        let capped = self.settings.max_episode_tokens.is_some_and(|cap| self.tokens_used >= cap);
+        let mut decision = match self.turns.read(&reply.message, ParseRules { strict: self.settings.strict_replies }) {
             Ok(read) => {
                 call.normalised = read.normalised;
                 call.raw_reply = Some(kept(crate::parse::raw_text(&reply.message)));
                 call.reasoning = read.reasoning.map(kept);
                 self.unusable_in_a_row = 0;
                 self.reply_error = None;
-                Ok(Decision { actions: read.actions, call, unusable: None, give_up: false })
+                Decision { actions: read.actions, call, unusable: None, give_up: None }
             }
             Err(unread) => {
                 call.raw_reply = Some(kept(unread.raw));
                 call.reasoning = reply.message.reasoning_field().map(|r| kept(r.to_string()));
                 let cut_off = reply.finish_reason.as_deref() == Some("length");
-                Ok(self.unusable(call, unread.kind, cut_off))
+                self.unusable(call, unread.kind, cut_off)
             }
+        };
+        if capped {
+            // A spend guard: this turn's actions still run (its tokens are spent), then the episode ends.
+            decision.give_up = Some(GiveUp::TokenCap);
         }
+        Ok(decision)
     }
 
     fn executed(&mut self, done: &Executed<'_>) {
