@@ -302,6 +302,7 @@ mod tests {
             error: None,
             progress: None,
             planner_calls: None,
+            ended_by: None,
         }
     }
 
