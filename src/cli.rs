@@ -338,8 +338,8 @@ pub struct RunFlags {
     #[arg(long, value_enum)]
     pub protocol: Option<crate::config::ProtocolName>,
     /// EmbodiedBench's planner options as JSON: n_shots (10), env_feedback (true), language_only (false),
-    /// client (gpt, qwen2-vl-7b, qwen2-vl-72b, llama-3.2-90b, internvl, local; by default picked from --model as
-    /// EmbodiedBench picks it).
+    /// chat_history (false), multistep (0), client (gpt, qwen2-vl-7b, qwen2-vl-72b, llama-3.2-90b, internvl,
+    /// local; by default picked from --model as EmbodiedBench picks it).
     #[arg(long, value_name = "JSON")]
     pub protocol_args: Option<String>,
     /// Offer the tool schema (the default).

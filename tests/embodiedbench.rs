@@ -868,3 +868,158 @@ fn import_suite(dir: &Path, splits: &Value, suite: &str) -> std::path::PathBuf {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     pack
 }
+
+/// Every request of one episode under EmbodiedBench's `chat_history` or `multistep`, written here from its
+/// planner's behaviour over the fake package's texts: argv[1] is `{suite, subset, actions, instruction, n_shots,
+/// client, chat_history, multistep, turns: [{history, reply}]}`; it prints one request per turn (images by label).
+const PLANNER_CONVERSATION: &str = r###"
+import json, os, sys
+import embodiedbench.evaluator.config.system_prompts as prompts
+from embodiedbench.planner.planner_config.generation_guide import vlm_generation_guide
+from embodiedbench.planner.planner_utils import template
+t = json.loads(sys.argv[1])
+folder = os.path.dirname(prompts.__file__)
+examples = json.load(open(os.path.join(folder, "alfred_examples.json")))[: t["n_shots"]]
+system = prompts.alfred_system_prompt
+actions = t["actions"]
+last = len(actions) - 1
+listing = ", ".join("\naction id %d: %s" % (i, a) for i, a in enumerate(actions))
+instruction = t["instruction"].rstrip(".")
+rewrites = t["client"] in ("qwen2-vl-72b", "llama-3.2-90b", "internvl")
+label = "image/png" if t["client"] in ("gpt", "local") else "image/jpeg"
+def head(spacing):
+    shown = "\n\n".join("## FAKE example heading%s%d: \n %s" % (spacing, i, x) for i, x in enumerate(examples))
+    return system.format(last, listing, shown)
+def prompt(history):
+    if not history:
+        text = head(" ") + "\n\n## FAKE instruction line: %s." % instruction
+        text += " FAKE first-turn request, with the image (0 ~ %d)." % last
+    else:
+        if t["chat_history"]:
+            text = "FAKE short instruction line: %s." % instruction
+        else:
+            text = head("  ") + "\n\n## FAKE instruction line: %s." % instruction
+        text += "\n\n FAKE history heading:"
+        for i, (action, feedback) in enumerate(history):
+            text += "\nFAKE step %d, id %d, %s, feedback: %s" % (i, action, actions[action], feedback)
+        text += "\n\n FAKE re-plan request, with the image, for '%s', FAKE feedback clause (0 ~ %d)." % (instruction, last)
+    if t["client"] in ("qwen2-vl-72b", "internvl"):
+        text += template
+    return text
+messages, out = [], []
+for turn in t["turns"]:
+    text = {"type": "text", "text": prompt(turn["history"])}
+    if t["multistep"]:
+        shown = min(t["multistep"], len(turn["history"]) + 1)
+        content = [text] + [{"type": "image_url", "image_url": {"url": label}}] * shown
+    else:
+        content = [{"type": "image_url", "image_url": {"url": label}}, text]
+    user = {"role": "user", "content": content}
+    sent = messages + [user] if t["chat_history"] else [user]
+    out.append({"messages": sent, "response_format": {"type": "json_schema", "json_schema": {
+        "name": "embodied_planning", "schema": vlm_generation_guide}}, "temperature": 0.0, "max_tokens": 2048})
+    reply = turn["reply"]
+    if rewrites:
+        reply = reply.replace("'", '"').replace('"s ', "'s ").replace("```json", "").replace("```", "")
+    messages = sent + [{"role": "assistant", "content": [{"type": "text", "text": reply}]}]
+print(json.dumps(out))
+"###;
+
+/// `body` with every image cut to its label, and the uniform shade of each image (the fake's frames are one
+/// colour).
+fn labelled(body: &Value) -> (Value, Vec<u8>) {
+    use base64::Engine;
+    let mut shades = Vec::new();
+    let mut body = body.clone();
+    for message in body["messages"].as_array_mut().unwrap() {
+        let Some(parts) = message["content"].as_array_mut() else { continue };
+        for part in parts {
+            let Some(url) = part["image_url"]["url"].as_str().map(str::to_string) else { continue };
+            let (label, data) = url.split_once(";base64,").unwrap();
+            let bytes = base64::engine::general_purpose::STANDARD.decode(data).unwrap();
+            let mut reader = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().unwrap();
+            let mut pixels = vec![0; reader.output_buffer_size()];
+            reader.next_frame(&mut pixels).unwrap();
+            shades.push(pixels[0]);
+            part["image_url"]["url"] = json!(label.trim_start_matches("data:"));
+        }
+    }
+    let fields = json!({
+        "messages": body["messages"],
+        "response_format": body["response_format"],
+        "temperature": body["temperature"].as_f64(),
+        "max_tokens": body["max_tokens"],
+    });
+    (fields, shades)
+}
+
+#[test]
+fn embodiedbench_protocol_keeps_its_chat_history_and_multistep_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
+    let python_path =
+        format!("{}:{}", root().join("python-bridge/python").display(), root().join("python-bridge/fakes").display());
+    std::fs::create_dir_all(data.join("eb_alfred")).unwrap();
+    let alfred = json!({"base": [{"task": "t/trial_T0", "repeat_idx": 0, "instruction": "Open the fridge.",
+        "fake_plan": ["find a Apple", "pick up the Apple", "find a Fridge", "open the Fridge"]}]});
+    std::fs::write(data.join("eb_alfred/splits.json"), alfred.to_string()).unwrap();
+    let pack = import_suite(data, &alfred, "alfred");
+    let actions: Vec<String> = {
+        let out = std::process::Command::new(&python)
+            .args(["-c", "import json; from embodiedbench.envs.eb_alfred.EBAlfEnv import GLOBAL_SKILLS as g; print(json.dumps(g))"])
+            .env("PYTHONPATH", &python_path)
+            .output()
+            .unwrap();
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let first = plan(&[(FIND_APPLE, "find a Apple"), (OPEN_FRIDGE, "open the Fridge")]);
+    let second =
+        plan(&[(PICK_APPLE, "pick up the Apple"), (FIND_FRIDGE, "find a Fridge"), (OPEN_FRIDGE, "open the Fridge")]);
+    let history = json!([
+        [FIND_APPLE, "Last action executed successfully."],
+        [OPEN_FRIDGE, "Last action is invalid. The fake cannot open the Fridge now."]
+    ]);
+    let turns =
+        json!([{"history": [], "reply": first_text(&first)}, {"history": history, "reply": first_text(&second)}]);
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    for (model, args, client, chat_history, multistep) in [
+        ("Qwen/Qwen2-VL-72B-Instruct", r#"{"chat_history": true}"#, "qwen2-vl-72b", true, 0),
+        ("gpt-4o", r#"{"multistep": 2}"#, "gpt", false, 2),
+    ] {
+        let replies = BTreeMap::from([("eb-alfred-base-0000".to_string(), vec![first.clone(), second.clone()])]);
+        let server = runtime
+            .block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, true))
+            .unwrap();
+        let run = data.join(format!("run-{client}"));
+        let out = praxis_with_fake_eb(data)
+            .arg("run")
+            .arg(&pack)
+            .args(["--env", "py:praxis_sims.embodiedbench:EBAlfred", "--protocol", "embodiedbench"])
+            .args(["--protocol-args", args, "--model-url", &server.base_url(), "--model", model, "--out"])
+            .arg(&run)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(results(&run)[0]["w"], true);
+        let spec = json!({"suite": "alfred", "subset": "base", "actions": actions, "instruction": "Open the fridge.",
+            "n_shots": 10, "client": client, "chat_history": chat_history, "multistep": multistep, "turns": turns});
+        let out = std::process::Command::new(&python)
+            .args(["-c", PLANNER_CONVERSATION])
+            .arg(spec.to_string())
+            .env("PYTHONPATH", &python_path)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let expected: Vec<Value> = serde_json::from_slice(&out.stdout).unwrap();
+        let sent: Vec<(Value, Vec<u8>)> = server.recorded().iter().map(|r| labelled(&r.body)).collect();
+        assert_eq!(sent.len(), 2, "{client}");
+        for (turn, ((got, _), want)) in sent.iter().zip(&expected).enumerate() {
+            assert_eq!(got, want, "{client}, turn {}", turn + 1);
+        }
+        if multistep > 0 {
+            // The frames after the last two steps, oldest first: the fake's shades 40 and 80 a step, 7 an episode.
+            assert_eq!(sent[1].1, [47, 87], "the frames of steps 1 and 2");
+        }
+    }
+}

@@ -6,8 +6,9 @@
 //! are read from the installed package once per run ([`EbTexts`]), and this module adds only the structure around
 //! them, as its source (b247936) has it:
 //!
-//! - the message: one user message, the frame as a PNG data URL before the text (text only when `language_only`);
-//!   some clients relabel the data URL as `image/jpeg` (its `convert_format_2gemini`);
+//! - the messages: one user message, the frame as a PNG data URL before the text (text only when `language_only`;
+//!   the text, then the frames of the last `multistep` steps; with `chat_history`, every earlier message and reply
+//!   before it); some clients relabel the data URL as `image/jpeg` (its `convert_format_2gemini`);
 //! - the decoding: temperature 0, 2,048 tokens, and for most clients `response_format = {type: json_schema,
 //!   json_schema: {name: "embodied_planning", schema: vlm_generation_guide}}` (`llm_generation_guide` when
 //!   language-only); no thinking switch, no top-p or top-k;
@@ -27,11 +28,11 @@ use serde_json::Value;
 pub struct EbOptions {
     /// Worked examples shown (the first `n_shots` of the subset's file).
     pub n_shots: usize,
-    /// Keep earlier turns in the messages (not supported yet: refused).
+    /// Keep earlier turns, the replies included, in the messages (its later prompts are then short).
     pub chat_history: bool,
     /// Text only: no frame, the language-only schema and wording.
     pub language_only: bool,
-    /// Frames of the last N steps (not supported yet: refused when above 0).
+    /// Send the frames of the last N steps, after the text (0: the current frame, before the text).
     pub multistep: u32,
     /// List each executed skill with the env's feedback.
     pub env_feedback: bool,
@@ -279,15 +280,20 @@ pub enum EbReading {
     },
 }
 
+/// A reply's content as `client` returns it to the planner (some rewrite quotes and fences).
+pub fn client_text(content: &str, client: EbClient) -> String {
+    if client.rewrites_reply() {
+        content.replace('\'', "\"").replace("\"s ", "'s ").replace("```json", "").replace("```", "")
+    } else {
+        content.to_string()
+    }
+}
+
 /// Reads a reply's content as EmbodiedBench's planner does, after its client's rewriting.
 pub fn read_reply(content: Option<&str>, actions: usize, client: EbClient) -> EbReading {
     let invalid = |why: String| EbReading::Invalid { why, json_error: true };
     let Some(content) = content else { return invalid("the reply has no text content".into()) };
-    let text = if client.rewrites_reply() {
-        content.replace('\'', "\"").replace("\"s ", "'s ").replace("```json", "").replace("```", "")
-    } else {
-        content.to_string()
-    };
+    let text = client_text(content, client);
     let value: Value = match serde_json::from_str(&text) {
         Ok(v) => v,
         Err(e) => return invalid(format!("the reply is not JSON ({e})")),

@@ -26,18 +26,20 @@ pub fn apply(config: &RunConfig, model: &str, episodes: &[Episode], settings: &m
             e.id
         );
     }
-    let options: EbOptions = match config.protocol_args.as_deref() {
+    let mut options: EbOptions = match config.protocol_args.as_deref() {
         None => EbOptions::default(),
         Some(text) => serde_json::from_str(text).with_context(|| {
             "--protocol-args: not EmbodiedBench's planner options (a JSON object of n_shots, env_feedback, \
              language_only, client)"
         })?,
     };
-    if options.chat_history || options.multistep > 0 {
-        bail!(
-            "--protocol-args: chat_history and multistep are not supported yet (EmbodiedBench's configs have both \
-             off, as its paper's runs): leave them out"
-        );
+    // Its evaluators' check_config_valid.
+    if options.chat_history && options.multistep > 0 {
+        bail!("--protocol-args: only one of multistep and chat_history can be on, as in EmbodiedBench");
+    }
+    if options.language_only && options.multistep > 0 {
+        eprintln!("note: language_only sends no frames, so multistep is off (as EmbodiedBench sets it)");
+        options.multistep = 0;
     }
     if config.image_format != praxis_agent::prompt::ImageFormat::Png && !options.language_only {
         bail!("EmbodiedBench's planner sends PNG frames: leave --image-format at png with --protocol embodiedbench");

@@ -65,8 +65,11 @@ impl Default for Sampling {
 /// One part of a user message.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Part {
-    /// Text.
+    /// Text (a message of text alone is sent as one string).
     Text(String),
+    /// Text sent as a typed part whatever else the message holds, as clients that always send a list of parts
+    /// (EmbodiedBench's) send it.
+    TypedText(String),
     /// An image as a data URL (`data:image/jpeg;base64,…`), shared: a frame's URL is ~80 KB and goes into the
     /// request of its own turn and of the next `history_frames` turns without being copied.
     ImageUrl(std::sync::Arc<String>),

@@ -125,7 +125,7 @@ impl Serialize for Content<'_> {
         let mut seq = serializer.serialize_seq(Some(self.0.len()))?;
         for part in self.0 {
             match part {
-                Part::Text(text) => seq.serialize_element(&TextPart { text, kind: "text" })?,
+                Part::Text(text) | Part::TypedText(text) => seq.serialize_element(&TextPart { text, kind: "text" })?,
                 Part::ImageUrl(url) => {
                     seq.serialize_element(&ImagePart { image_url: ImageUrl { url }, kind: "image_url" })?
                 }

@@ -153,7 +153,7 @@ impl ModelTurns for CallTurns {
         })
     }
 
-    fn read(&self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply> {
+    fn read(&mut self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply> {
         match parse_reply_with(message, &self.limits, rules) {
             Ok(parsed) => {
                 let mut actions = parsed.actions;

@@ -26,6 +26,10 @@ pub struct EbPlannerTurns {
     names: Vec<String>,
     history: Vec<(u32, String)>,
     format: Option<Arc<Value>>,
+    /// With `chat_history`: every message so far, the replies included.
+    messages: Vec<ChatMessage>,
+    /// With `multistep`: the frames the executed skills were run on (data URLs as the client labels them).
+    frames: Vec<Arc<String>>,
 }
 
 impl EbPlannerTurns {
@@ -43,7 +47,32 @@ impl EbPlannerTurns {
             }
         };
         let format = protocol.response_format().map(Arc::new);
-        Self { protocol, suite, subset, names: Vec::new(), history: Vec::new(), format }
+        Self {
+            protocol,
+            suite,
+            subset,
+            names: Vec::new(),
+            history: Vec::new(),
+            format,
+            messages: Vec::new(),
+            frames: Vec::new(),
+        }
+    }
+
+    /// `frame`'s data URL as the client sends it.
+    fn url(&self, frame: &EncodedFrame) -> Result<Arc<String>, ActorError> {
+        if frame.mime != "image/png" {
+            return Err(ActorError::Episode(format!(
+                "EmbodiedBench's planner sends PNG frames and this run encodes {}: leave the image format at png",
+                frame.mime
+            )));
+        }
+        let mut url = frame.data_url();
+        if self.protocol.client.relabels_as_jpeg() {
+            // Its convert_format_2gemini: the same PNG bytes, labelled JPEG.
+            url.replace_range(.."data:image/png".len(), "data:image/jpeg");
+        }
+        Ok(Arc::new(url))
     }
 }
 
@@ -68,25 +97,32 @@ impl ModelTurns for EbPlannerTurns {
         if let Some(template) = self.protocol.template() {
             text.push_str(template);
         }
-        let mut parts = Vec::new();
-        if !self.protocol.options.language_only {
-            if frame.mime != "image/png" {
-                return Err(ActorError::Episode(format!(
-                    "EmbodiedBench's planner sends PNG frames and this run encodes {}: leave the image format at png",
-                    frame.mime
-                )));
-            }
-            let mut url = frame.data_url();
-            if self.protocol.client.relabels_as_jpeg() {
-                // Its convert_format_2gemini: the same PNG bytes, labelled JPEG.
-                url.replace_range(.."data:image/png".len(), "data:image/jpeg");
-            }
-            parts.push(Part::ImageUrl(Arc::new(url)));
-        }
-        parts.push(Part::Text(text.clone()));
+        // Its get_message: text alone; or the text, then the frames of the last `multistep` steps; or the frame,
+        // then the text.
+        let options = &self.protocol.options;
+        let parts = if options.language_only {
+            vec![Part::TypedText(text.clone())]
+        } else if options.multistep > 0 {
+            let keep = (options.multistep as usize).saturating_sub(1);
+            let earlier = &self.frames[self.frames.len().saturating_sub(keep)..];
+            let mut parts = vec![Part::TypedText(text.clone())];
+            parts.extend(earlier.iter().cloned().map(Part::ImageUrl));
+            parts.push(Part::ImageUrl(self.url(frame)?));
+            parts
+        } else {
+            vec![Part::ImageUrl(self.url(frame)?), Part::TypedText(text.clone())]
+        };
+        let images = parts.iter().filter(|p| matches!(p, Part::ImageUrl(_))).count() as u32;
+        let message = ChatMessage { role: "user", parts };
+        let messages = if options.chat_history {
+            self.messages.push(message);
+            self.messages.clone()
+        } else {
+            vec![message]
+        };
         Ok(TurnRequest {
-            images: u32::from(!self.protocol.options.language_only),
-            messages: vec![ChatMessage { role: "user", parts }],
+            images,
+            messages,
             prompt: text,
             tools: false,
             response_schema: false,
@@ -94,10 +130,15 @@ impl ModelTurns for EbPlannerTurns {
         })
     }
 
-    fn read(&self, message: &AssistantMessage, _rules: ParseRules) -> Result<ReadReply, UnreadReply> {
+    fn read(&mut self, message: &AssistantMessage, _rules: ParseRules) -> Result<ReadReply, UnreadReply> {
         // Its client reads `choices[0].message.content` alone (tool calls and reasoning fields are not content).
         let content = message.content.as_deref();
         let raw = content.unwrap_or_default().to_string();
+        if self.protocol.options.chat_history {
+            // Its planner keeps every reply, readable or not, as its client returned it.
+            let kept = crate::eb_protocol::client_text(&raw, self.protocol.client);
+            self.messages.push(ChatMessage { role: "assistant", parts: vec![Part::TypedText(kept)] });
+        }
         match read_reply(content, self.names.len(), self.protocol.client) {
             EbReading::Plan(ids) => Ok(ReadReply {
                 actions: ids.into_iter().map(|id| Action::Skill { id }).collect(),
@@ -123,5 +164,11 @@ impl ModelTurns for EbPlannerTurns {
     fn executed(&mut self, done: &Executed<'_>) {
         let Action::Skill { id } = done.action else { return };
         self.history.push((*id, done.feedback.unwrap_or_default().to_string()));
+        if self.protocol.options.multistep > 0
+            && let Some(frame) = done.acted_on
+            && let Ok(url) = self.url(frame)
+        {
+            self.frames.push(url);
+        }
     }
 }

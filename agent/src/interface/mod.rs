@@ -238,7 +238,7 @@ pub trait ModelTurns: Send {
     ) -> Result<TurnRequest, ActorError>;
 
     /// The reply's actions, or why none could be read.
-    fn read(&self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply>;
+    fn read(&mut self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply>;
 
     /// Told of an unusable reply (`why` is what the model will be told).
     fn unusable(&mut self, why: &str);

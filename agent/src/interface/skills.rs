@@ -244,7 +244,7 @@ impl ModelTurns for SkillTurns {
         })
     }
 
-    fn read(&self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply> {
+    fn read(&mut self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply> {
         match parse_plan(message, &self.names, rules) {
             Ok(plan) => Ok(ReadReply {
                 actions: plan.steps.iter().map(|s| Action::Skill { id: s.action_id as u32 }).collect(),
