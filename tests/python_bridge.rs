@@ -306,6 +306,11 @@ fn the_oracle_heats_or_cools_an_item_and_then_places_it_on_mujoco() {
 }
 
 #[test]
+fn drop_lets_go_on_mujoco_as_on_the_built_in_world() {
+    crate::skill_suite::drop_lets_go_and_the_item_can_be_taken_again(mujoco());
+}
+
+#[test]
 fn the_skill_oracle_succeeds_on_mujoco_as_on_the_built_in_world() {
     let episodes = crate::skills::skill_oracle_episodes();
     let failures = crate::skills::skill_oracle_runs(&mut mujoco(), &episodes);

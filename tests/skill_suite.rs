@@ -40,6 +40,32 @@ fn id_of(e: &Episode, name: &str) -> usize {
     names(e).iter().position(|n| n == name).unwrap_or_else(|| panic!("{} has no skill {name:?}", e.id))
 }
 
+/// On `world` (either backend): a knife picked up and dropped lies on the floor just ahead of the agent, on
+/// nothing; a second drop has nothing to let go of; the knife can be found and taken again.
+pub fn drop_lets_go_and_the_item_can_be_taken_again<E: Env>(world: E) {
+    let e = pack().episodes.iter().find(|e| e.family == Family::Long).unwrap();
+    let mut env = SkillEnv::new(world, ActionLimits::default());
+    env.reset(&e.task(), 0).unwrap();
+    let mut step = |name: &str| env.step(&Action::Skill { id: id_of(e, name) as u32 }).unwrap();
+    for name in ["find a knife", "pick up the knife"] {
+        assert!(step(name).valid, "{name}");
+    }
+    let dropped = step("drop the object in hand");
+    assert!(dropped.valid && dropped.moves == [(Action::Drop, true)], "{dropped:?}");
+    let nothing = step("drop the object in hand");
+    assert!(!nothing.valid && nothing.reason.as_deref().unwrap().contains("nothing is held"), "{:?}", nothing.reason);
+    for name in ["find a knife", "pick up the knife"] {
+        let s = step(name);
+        assert!(s.valid, "{name} after the drop: {:?}", s.reason);
+    }
+    let again = step("drop the object in hand");
+    assert!(again.valid, "{again:?}");
+    let w = env.world_state().unwrap();
+    let knife = w.objects.values().find(|o| o.category == "knife").unwrap();
+    assert!(w.held.is_none() && knife.on.is_none() && knife.inside.is_none(), "{knife:?}");
+    assert!(knife.position[2] < 0.05, "on the floor: {knife:?}");
+}
+
 fn plan_reply(steps: &[(usize, &str)]) -> ScriptedReply {
     let plan: Vec<serde_json::Value> =
         steps.iter().map(|(id, name)| serde_json::json!({"action_id": id, "action_name": name})).collect();
@@ -217,6 +243,7 @@ fn slicing_needs_a_knife_in_hand_and_every_skill_runs_on_the_built_in_world() {
     assert!(env.world_state().unwrap().objects[x].sliced);
     let again = step(&mut env, &format!("slice the {cat}"));
     assert!(again.reason.as_deref().unwrap().contains("already sliced"), "{:?}", again.reason);
+    drop_lets_go_and_the_item_can_be_taken_again(house());
     let out_of_range = env.step(&Action::Skill { id: 9999 }).unwrap();
     assert!(!out_of_range.valid && out_of_range.reason.unwrap().contains("there is no skill 9999"));
     // The executor on its own gives the same feedback words the loop shows the model.

@@ -127,7 +127,7 @@ fn a_skill_that_cannot_be_done_says_why_and_changes_nothing() {
     let mut exec = SkillExecutor::new(episode.scene.clone(), ActionLimits::default(), Default::default());
     for (skill, why) in [
         (Skill::PutDown, "nothing is held"),
-        (Skill::Drop, "nothing can be dropped here"),
+        (Skill::Drop, "nothing is held"),
         (Skill::Find { category: "unicorn".into(), instance: None }, "there is no unicorn here"),
         (Skill::Open { category: "cabinet".into(), instance: Some(9) }, "there is no cabinet_9 here"),
     ] {

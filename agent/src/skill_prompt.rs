@@ -20,11 +20,6 @@ const TEMPLATE: &str = include_str!("../prompts/skills.txt");
 /// How the skills of each set work, as the prompt tells it.
 const RULES_ALFRED: &str = include_str!("../prompts/skill_rules_alfred.txt");
 const RULES_REARRANGE: &str = include_str!("../prompts/skill_rules_rearrange.txt");
-/// The house world's drop, as its rules text says it, and EmbodiedBench's EB-ALFRED's, said instead for its episodes.
-const HOUSE_DROP: &str =
-    "- \"drop the object in hand\" always fails here: put things down on or in something instead.\n";
-const EB_DROP: &str =
-    "- \"drop the object in hand\" lets go of what you hold where the robot stands, not into or onto anything.\n";
 const HISTORY_HEADING: &str = "Skills run so far (with what happened):\n";
 const NO_HISTORY: &str = "No skill has run yet.";
 
@@ -42,7 +37,7 @@ pub struct SkillTurn {
 /// SHA-256 over the template, the fragments and the examples (each followed by a zero byte).
 pub fn skill_prompt_sha256() -> String {
     let mut h = Sha256::new();
-    for part in [TEMPLATE, RULES_ALFRED, RULES_REARRANGE, EB_DROP, HISTORY_HEADING, NO_HISTORY] {
+    for part in [TEMPLATE, RULES_ALFRED, RULES_REARRANGE, HISTORY_HEADING, NO_HISTORY] {
         h.update(part.as_bytes());
         h.update([0u8]);
     }
@@ -100,28 +95,10 @@ fn examples(skills: &[String]) -> String {
     shown.join("\n\n")
 }
 
-/// Whose world the skills run in, where their rules differ: the house world's drop always fails, EB-ALFRED's lets
-/// go of what is held.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SkillWorld {
-    /// praxis's house world (built in, or MuJoCo).
-    House,
-    /// EmbodiedBench's own env.
-    Embodiedbench,
-}
-
-impl SkillWorld {
-    /// The world `episode` runs in.
-    pub fn of(episode: &praxis_episodes::Episode) -> Self {
-        if episode.external.is_some() { Self::Embodiedbench } else { Self::House }
-    }
-}
-
-/// The turn's text: the template filled with the set's rules (as they hold in `world`), the list, the examples,
-/// the task, the budget and the history.
+/// The turn's text: the template filled with the set's rules, the list, the examples, the task, the budget and the
+/// history.
 pub fn skill_turn_text(
     set: SkillSet,
-    world: SkillWorld,
     skills: &[String],
     instruction: &str,
     history: &[SkillTurn],
@@ -139,13 +116,12 @@ pub fn skill_turn_text(
         format!("{HISTORY_HEADING}{}", lines.join("\n"))
     };
     let steps_left = max_steps.saturating_sub(history.len() as u32);
-    let rules = match (set, world) {
-        (SkillSet::Alfred, SkillWorld::House) => RULES_ALFRED.to_string(),
-        (SkillSet::Alfred, SkillWorld::Embodiedbench) => RULES_ALFRED.replace(HOUSE_DROP, EB_DROP),
-        (SkillSet::Rearrange, _) => RULES_REARRANGE.to_string(),
+    let rules = match set {
+        SkillSet::Alfred => RULES_ALFRED,
+        SkillSet::Rearrange => RULES_REARRANGE,
     };
     let vars = [
-        ("skill_rules", rules),
+        ("skill_rules", rules.to_string()),
         ("skills", list.join("\n")),
         ("examples", examples(skills)),
         ("instruction", instruction.to_string()),
@@ -217,14 +193,7 @@ pub fn skill_tokens_estimate(episode: &praxis_episodes::Episode, max_tokens: u32
         feedback: format!("The last skill failed: {}.", "x".repeat(100)),
     };
     let history = vec![turn; episode.max_steps as usize];
-    let text = skill_turn_text(
-        episode.skill_set,
-        SkillWorld::of(episode),
-        &names,
-        &episode.instruction,
-        &history,
-        episode.max_steps,
-    );
+    let text = skill_turn_text(episode.skill_set, &names, &episode.instruction, &history, episode.max_steps);
     let schema = plan_schema(names.len()).to_string();
     (text.len() + schema.len()).div_ceil(3) as u64 + u64::from(max_tokens)
 }
@@ -244,7 +213,7 @@ mod tests {
     fn the_turn_lists_every_skill_by_id_and_the_history_with_its_feedback() {
         let history =
             [SkillTurn { action_id: 3, name: "find a box".into(), feedback: "The last skill worked.".into() }];
-        let text = skill_turn_text(SkillSet::Alfred, SkillWorld::House, &skills(), "Open the fridge.", &history, 30);
+        let text = skill_turn_text(SkillSet::Alfred, &skills(), "Open the fridge.", &history, 30);
         assert!(
             text.contains("0: find a apple\n")
                 && text.contains(&format!("{}: {}", skills().len() - 1, skills().last().unwrap()))
@@ -253,9 +222,7 @@ mod tests {
             text.contains("Task: Open the fridge.") && text.contains("1. [3] find a box -> The last skill worked.")
         );
         assert!(text.contains("You have 29 of 30 skill steps left.") && !text.contains("{{"), "{text}");
-        assert!(text.contains(HOUSE_DROP), "the house world's drop always fails, and the rules say so");
-        let eb = skill_turn_text(SkillSet::Alfred, SkillWorld::Embodiedbench, &skills(), "Open it.", &history, 30);
-        assert!(eb.contains(EB_DROP) && !eb.contains("always fails"), "EB-ALFRED's drop lets go: {eb}");
+        assert!(text.contains("\"drop the object in hand\" lets go") && !text.contains("always fails"), "{text}");
     }
 
     #[test]

@@ -446,6 +446,7 @@ fn arguments(action: &Action) -> Value {
             None => json!({"status": status.as_str()}),
         },
         Action::Skill { id } => json!({"id": id}),
+        Action::Drop => json!({}),
     }
 }
 

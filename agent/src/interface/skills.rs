@@ -25,7 +25,7 @@ use crate::model_settings::ModelSettings;
 use crate::parse::{ParseRules, ReplyErrorKind, parse_plan};
 use crate::prompt::ObservationMode;
 use crate::score::Measures;
-use crate::skill_prompt::{SkillTurn, SkillWorld, plan_format, skill_messages, skill_turn_text};
+use crate::skill_prompt::{SkillTurn, plan_format, skill_messages, skill_turn_text};
 use crate::turn::{ActorError, Executed, View};
 
 /// The most invalid actions a skill episode takes when its pack sets none (EmbodiedBench's cap).
@@ -205,14 +205,8 @@ impl ModelTurns for SkillTurns {
         }
         let settings = &self.settings;
         let episode = view.episode;
-        let mut text = skill_turn_text(
-            episode.skill_set,
-            SkillWorld::of(episode),
-            &self.names,
-            &episode.instruction,
-            &self.history,
-            episode.max_steps,
-        );
+        let mut text =
+            skill_turn_text(episode.skill_set, &self.names, &episode.instruction, &self.history, episode.max_steps);
         let observation = settings.prompt.observation;
         if observation == ObservationMode::Text {
             text = text.replacen("(the image above)", "(described in words below)", 1);

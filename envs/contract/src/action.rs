@@ -107,6 +107,9 @@ pub enum Action {
         /// The skill's index in the list.
         id: u32,
     },
+    /// Let go of what is held: it falls to the floor at the agent's feet. A skill's low-level action ("drop the
+    /// object in hand"), not in the function-call language.
+    Drop,
 }
 
 /// Bounds an action must respect to be well formed.
@@ -301,17 +304,18 @@ impl Action {
                 }
                 Ok(())
             }
-            Action::Report { .. } | Action::Skill { .. } => Ok(()),
+            Action::Report { .. } | Action::Skill { .. } | Action::Drop => Ok(()),
         }
     }
 
-    /// Canonical function name: `navigate`, `interact_pixel`, `report` or `skill`.
+    /// Canonical function name: `navigate`, `interact_pixel`, `report`, `skill` or `drop`.
     pub fn function_name(&self) -> &'static str {
         match self {
             Action::Navigate { .. } => "navigate",
             Action::InteractPixel { .. } => "interact_pixel",
             Action::Report { .. } => "report",
             Action::Skill { .. } => "skill",
+            Action::Drop => "drop",
         }
     }
 }
@@ -335,6 +339,7 @@ impl fmt::Display for Action {
                 write!(f, "report({}, {})", status.as_str(), serde_json::Value::String(answer.clone()))
             }
             Action::Skill { id } => write!(f, "skill({id})"),
+            Action::Drop => write!(f, "drop()"),
         }
     }
 }

@@ -9,7 +9,7 @@
 //!   reach, else on the nearest such instance;
 //! - **put down** places what is held into or onto the remembered instance;
 //! - **open/close** act on the named instance, else as pick up does;
-//! - **drop** fails: the house world has no dropping (an item is always put on or in something);
+//! - **drop** lets go of what is held: it lands on the floor at the agent's feet, on nothing;
 //! - the rearrangement skills (navigate to, pick up, place at, open, close a receptacle) keep EB-Habitat's
 //!   preconditions by distance (see [`crate::rearrange`]).
 //!
@@ -96,7 +96,18 @@ impl SkillExecutor {
                 }
                 (Some(_), Some(target)) => act(env, &world, &target, Verb::Place, &mut moves),
             },
-            Skill::Drop => Ok(Ran::Refused("nothing can be dropped here: put it down on or in something".to_string())),
+            Skill::Drop => match world.held.as_deref() {
+                None => Ok(Ran::Refused("nothing is held".to_string())),
+                Some(_) => {
+                    let step = env.step(&Action::Drop)?;
+                    moves.push((Action::Drop, step.valid));
+                    Ok(if step.valid {
+                        Ran::Done
+                    } else {
+                        Ran::Refused(step.reason.unwrap_or_else(|| "it could not be dropped here".into()))
+                    })
+                }
+            },
             Skill::Open { category, instance } | Skill::Close { category, instance } => {
                 let verb = if matches!(skill, Skill::Open { .. }) { Verb::Open } else { Verb::Close };
                 match instance {

@@ -18,6 +18,9 @@ use super::pose::GridPose;
 use super::render::{MIN_VISIBLE_PIXELS, RenderConfig, Rendered, render_into};
 use super::scene::{Scene, SceneObject, Support};
 
+/// How far ahead of the agent's feet a dropped item lands, metres (clear of the camera, within reach).
+const DROP_AHEAD_M: f64 = 0.4;
+
 /// Settings of the built-in world.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct HouseConfig {
@@ -168,7 +171,27 @@ impl Episode {
                 (true, None, false)
             }
             Action::Skill { .. } => (false, Some("skills run through the skill interface (SkillEnv)".into()), false),
+            Action::Drop => match self.drop_held() {
+                Ok(()) => (true, None, true),
+                Err(reason) => (false, Some(reason), false),
+            },
         }
+    }
+
+    /// Lets go of what is held: it lands on the floor just ahead of the agent's feet, on nothing.
+    fn drop_held(&mut self) -> Result<(), String> {
+        let held = self.held.clone().ok_or("nothing is held")?;
+        let index = self.scene.objects.iter().position(|o| o.id == held).ok_or("the held object is gone")?;
+        let yaw = f64::from(self.pose.yaw) * 30f64.to_radians();
+        let (x, y) = (self.pose.x + DROP_AHEAD_M * yaw.cos(), self.pose.y + DROP_AHEAD_M * yaw.sin());
+        let room = self.scene.room_at(x, y).or_else(|| self.scene.room_at(self.pose.x, self.pose.y));
+        let room = room.map(|r| r.name.clone()).ok_or("the agent stands in no room")?;
+        let o = &mut self.scene.objects[index];
+        o.position = [snap(x), snap(y), 0.0];
+        o.support = None;
+        o.room = room;
+        self.held = None;
+        Ok(())
     }
 
     fn navigate(&mut self, direction: Direction, steps: u32) -> (bool, Option<String>, bool) {

@@ -89,6 +89,8 @@ class Ai2ThorEnv:
             if verb not in VERBS:
                 return self.observation(), info(False, f"unknown verb {verb!r}")
             call = {"action": VERBS[verb], "x": float(action["x"]) / 1000.0, "y": float(action["y"]) / 1000.0}
+        elif name == "drop":
+            call = {"action": "DropHandObject"}
         else:
             return self.observation(), info(False, f"unknown action {name!r}")
         self.event = self.controller.step(**call)

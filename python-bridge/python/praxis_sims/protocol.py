@@ -16,6 +16,7 @@ A class with::
      "steps": int}
     {"name": "interact_pixel", "verb": "pick|place|open|close|activate|deactivate|slice", "x": float, "y": float}
     {"name": "report", "status": "success|failure", "answer": str (optional)}
+    {"name": "drop"}  (let go of what is held: it falls at the agent's feet; a skill's action, not a model's)
 
 with ``x``, ``y`` in 0..1000 image coordinates (0, 0 is the top-left corner). ``world_state()`` returns the facts
 the goal predicates read::

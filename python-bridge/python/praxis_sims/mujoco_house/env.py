@@ -28,6 +28,7 @@ INTERACTION_RANGE_M = 1.5
 MIN_VISIBLE_PIXELS = 12
 TILT_MIN, TILT_MAX = -1, 2  # in 30 degree steps; positive looks down
 HELD_Z_M = 1.0
+DROP_AHEAD_M = 0.4  # the built-in world's (envs/house/src/world.rs)
 SETTLE_STEPS = 250
 ACTUATE_MAX_STEPS = 2500
 
@@ -168,6 +169,9 @@ class MujocoHouseEnv:
         elif name == "report":
             self.over = True
             valid, reason, changed = True, None, False
+        elif name == "drop":
+            reason = self.drop()
+            valid, changed = reason is None, reason is None
         else:
             valid, reason, changed = False, f"unknown action {name!r}", False
         self.update_temperatures()
@@ -373,6 +377,24 @@ class MujocoHouseEnv:
         m.body_gravcomp[item.body_id] = 0.0
         angle = 0.0
         d.qpos[item.qpos_adr:item.qpos_adr + 7] = [spot[0], spot[1], spot[2] + 0.005, math.cos(angle / 2), 0, 0, math.sin(angle / 2)]
+        d.qvel[item.qvel_adr:item.qvel_adr + 6] = 0
+        self.held = None
+        self.settle(SETTLE_STEPS)
+        return None
+
+    def drop(self):
+        """Lets go of what is held: it falls to the floor just ahead of the agent's feet, as the built-in world drops
+        it (DROP_AHEAD_M), and settles."""
+        item = self.held
+        if item is None:
+            return "nothing is held"
+        m, d = self.model, self.data
+        for g, ct, ca, gr in zip(item.geom_ids, item.contype, item.conaffinity, item.group):
+            m.geom_contype[g], m.geom_conaffinity[g], m.geom_group[g] = ct, ca, gr
+        m.body_gravcomp[item.body_id] = 0.0
+        yaw = math.radians(self.yaw * 30.0)
+        x, y = self.x + DROP_AHEAD_M * math.cos(yaw), self.y + DROP_AHEAD_M * math.sin(yaw)
+        d.qpos[item.qpos_adr:item.qpos_adr + 7] = [x, y, 0.005, 1, 0, 0, 0]  # the body frame is at its base
         d.qvel[item.qvel_adr:item.qvel_adr + 6] = 0
         self.held = None
         self.settle(SETTLE_STEPS)
