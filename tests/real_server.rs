@@ -268,6 +268,11 @@ fn seeded_replies_repeat_and_a_text_run_is_recorded_rescored_and_resimulated() {
     };
     assert_eq!(replies(&one), replies(&two), "one request in flight and the same seeds: the same replies");
     assert_eq!(std::fs::read(one.join("results.jsonl")).unwrap(), std::fs::read(two.join("results.jsonl")).unwrap());
+    // The fingerprint holds what the server says of its build.
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(one.join("manifest.json")).unwrap()).unwrap();
+    let version = manifest["fingerprint"]["server_version"].as_str().unwrap_or_default().to_string();
+    assert!(version.starts_with("llamacpp b"), "{manifest}");
 
     let rescored = praxis().arg("rescore").arg(&one).output().unwrap();
     assert!(text(&rescored).contains("4 agree, 0 disagree"), "{}", text(&rescored));

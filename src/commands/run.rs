@@ -62,7 +62,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     if shard.is_some() && config.out.is_none() {
         bail!("a sharded run needs --out: the run directory every shard writes under (on a shared file system)");
     }
-    let job = Job { pack: &pack, episodes: &episodes, config: &config, shard };
+    let job = Job { pack: &pack, episodes: &episodes, config: &config, shard, server_version: None };
     match (config.policy, &config.model_url) {
         (Some(_), Some(_)) => bail!("choose one actor: --policy or --model-url, not both"),
         (Some(kind), None) => {
@@ -101,7 +101,10 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
                 },
                 options.env.name()
             );
-            let actor = ModelActor::new(Arc::new(OpenAiClient::new(client)?), settings, manifest);
+            let client = Arc::new(OpenAiClient::new(client)?);
+            let version = tokio::runtime::Runtime::new()?.block_on(client.server_version());
+            let job = Job { server_version: Some(version.unwrap_or_else(|| "not said".into())), ..job };
+            let actor = ModelActor::new(client, settings, manifest);
             job.run(Arc::new(actor), &header, &options)
         }
         (None, None) => bail!(
@@ -116,6 +119,8 @@ struct Job<'a> {
     episodes: &'a [Episode],
     config: &'a RunConfig,
     shard: Option<Shard>,
+    /// What the model server says its version is (for the fingerprint; `None` for a policy).
+    server_version: Option<String>,
 }
 
 impl Job<'_> {
@@ -125,8 +130,10 @@ impl Job<'_> {
         manifest.env = options.env.name().to_string();
         manifest.git_revision = Some(env!("PRAXIS_GIT_REVISION").to_string()).filter(|s| !s.is_empty());
         manifest.config = serde_json::to_value(self.config)?;
-        manifest.fingerprint =
-            praxis_agent::fingerprint::fingerprint(&manifest).into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+        manifest.fingerprint = praxis_agent::fingerprint::fingerprint(&manifest);
+        if let Some(version) = &self.server_version {
+            manifest.fingerprint.insert("server_version".into(), version.clone());
+        }
         let out = self.config.out.clone().unwrap_or_else(|| default_out(&name, manifest.actor.name()));
         if let Some(shard) = self.shard {
             return self.run_shard(actor, shard, manifest, header, &out, options);

@@ -43,7 +43,10 @@ pub fn fingerprint(dir: &Path) -> Result<Option<praxis_agent::fingerprint::Finge
     let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     let manifest: praxis_agent::run_dir::RunManifest =
         serde_json::from_str(&text).with_context(|| format!("{}: not a run manifest", path.display()))?;
-    Ok(Some(praxis_agent::fingerprint::fingerprint(&manifest)))
+    if manifest.fingerprint.is_empty() {
+        return Ok(Some(praxis_agent::fingerprint::fingerprint(&manifest)));
+    }
+    Ok(Some(manifest.fingerprint))
 }
 
 /// How many episodes the run is of, from manifest.json (model runs); `None` without one.

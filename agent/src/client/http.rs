@@ -263,6 +263,31 @@ impl OpenAiClient {
         Ok(())
     }
 
+    /// The server's version where its dialect has an endpoint that says it (vLLM's `/version`, SGLang's
+    /// `/get_server_info`, llama-server's `/props` build, Ollama's `/api/version`); `None` when it does not say
+    /// (hosted APIs, proxies, older builds). For the run's fingerprint: scores move with the serving stack.
+    pub async fn server_version(&self) -> Option<String> {
+        let root = self.config.base_url.strip_suffix("/v1").unwrap_or(&self.config.base_url);
+        let (path, field) = match self.config.profile {
+            ServerProfile::Vllm => ("/version", "version"),
+            ServerProfile::Sglang => ("/get_server_info", "version"),
+            ServerProfile::Llamacpp => ("/props", "build_info"),
+            ServerProfile::Ollama => ("/api/version", "version"),
+            ServerProfile::Openai => return None,
+        };
+        let response = self.quick_get(&format!("{root}{path}")).send().await.ok()?;
+        if !response.status().is_success() {
+            return None;
+        }
+        let text = read_capped(response, self.config.max_reply_bytes).await.ok()?;
+        let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+        let version = match value.get(field)? {
+            serde_json::Value::String(s) => s.clone(),
+            other => other.to_string(),
+        };
+        Some(format!("{} {version}", self.config.profile.as_str()))
+    }
+
     /// A GET of one of the server's own small answers (its model list, its properties), with the key. Those are
     /// instant on every server; a generation timeout (600 s by default) would let a hung server hold the run for an
     /// hour before it says so, so they get at most 30 s.
