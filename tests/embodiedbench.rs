@@ -875,9 +875,11 @@ fn import_suite(dir: &Path, splits: &Value, suite: &str) -> std::path::PathBuf {
 const PLANNER_CONVERSATION: &str = r###"
 import json, os, sys
 import embodiedbench.evaluator.config.system_prompts as prompts
-from embodiedbench.planner.planner_config.generation_guide import vlm_generation_guide
+from embodiedbench.planner.planner_config.generation_guide import vlm_generation_guide, llm_generation_guide
 from embodiedbench.planner.planner_utils import template
 t = json.loads(sys.argv[1])
+lang = t.get("language_only", False)
+request = "language only" if lang else "with the image"
 folder = os.path.dirname(prompts.__file__)
 examples = json.load(open(os.path.join(folder, "alfred_examples.json")))[: t["n_shots"]]
 system = prompts.alfred_system_prompt
@@ -893,7 +895,7 @@ def head(spacing):
 def prompt(history):
     if not history:
         text = head(" ") + "\n\n## FAKE instruction line: %s." % instruction
-        text += " FAKE first-turn request, with the image (0 ~ %d)." % last
+        text += " FAKE first-turn request, %s (0 ~ %d)." % (request, last)
     else:
         if t["chat_history"]:
             text = "FAKE short instruction line: %s." % instruction
@@ -902,14 +904,17 @@ def prompt(history):
         text += "\n\n FAKE history heading:"
         for i, (action, feedback) in enumerate(history):
             text += "\nFAKE step %d, id %d, %s, feedback: %s" % (i, action, actions[action], feedback)
-        text += "\n\n FAKE re-plan request, with the image, for '%s', FAKE feedback clause (0 ~ %d)." % (instruction, last)
+        text += "\n\n FAKE re-plan request, %s, for '%s', FAKE feedback clause (0 ~ %d)." % (
+            "language only" if lang else "with the image", instruction, last)
     if t["client"] in ("qwen2-vl-72b", "internvl"):
         text += template
     return text
 messages, out = [], []
 for turn in t["turns"]:
     text = {"type": "text", "text": prompt(turn["history"])}
-    if t["multistep"]:
+    if lang:
+        content = [text]
+    elif t["multistep"]:
         shown = min(t["multistep"], len(turn["history"]) + 1)
         content = [text] + [{"type": "image_url", "image_url": {"url": label}}] * shown
     else:
@@ -917,7 +922,8 @@ for turn in t["turns"]:
     user = {"role": "user", "content": content}
     sent = messages + [user] if t["chat_history"] else [user]
     out.append({"messages": sent, "response_format": {"type": "json_schema", "json_schema": {
-        "name": "embodied_planning", "schema": vlm_generation_guide}}, "temperature": 0.0, "max_tokens": 2048})
+        "name": "embodied_planning", "schema": llm_generation_guide if lang else vlm_generation_guide}},
+        "temperature": 0.0, "max_tokens": 2048})
     reply = turn["reply"]
     if rewrites:
         reply = reply.replace("'", '"').replace('"s ', "'s ").replace("```json", "").replace("```", "")
@@ -954,7 +960,7 @@ fn labelled(body: &Value) -> (Value, Vec<u8>) {
 }
 
 #[test]
-fn embodiedbench_protocol_keeps_its_chat_history_and_multistep_frames() {
+fn embodiedbench_protocol_keeps_its_chat_history_multistep_frames_and_language_only_text() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
     let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
@@ -983,15 +989,16 @@ fn embodiedbench_protocol_keeps_its_chat_history_and_multistep_frames() {
     let turns =
         json!([{"history": [], "reply": first_text(&first)}, {"history": history, "reply": first_text(&second)}]);
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    for (model, args, client, chat_history, multistep) in [
-        ("Qwen/Qwen2-VL-72B-Instruct", r#"{"chat_history": true}"#, "qwen2-vl-72b", true, 0),
-        ("gpt-4o", r#"{"multistep": 2}"#, "gpt", false, 2),
+    for (model, args, client, chat_history, multistep, language_only) in [
+        ("Qwen/Qwen2-VL-72B-Instruct", r#"{"chat_history": true}"#, "qwen2-vl-72b", true, 0, false),
+        ("gpt-4o", r#"{"multistep": 2}"#, "gpt", false, 2, false),
+        ("gpt-4o", r#"{"language_only": true}"#, "gpt", false, 0, true),
     ] {
         let replies = BTreeMap::from([("eb-alfred-base-0000".to_string(), vec![first.clone(), second.clone()])]);
         let server = runtime
             .block_on(FakeModelServer::start(FakeMode::PerEpisode { replies }, Faults::default(), 0, true))
             .unwrap();
-        let run = data.join(format!("run-{client}"));
+        let run = data.join(format!("run-{client}-{multistep}-{language_only}"));
         let out = praxis_with_fake_eb(data)
             .arg("run")
             .arg(&pack)
@@ -1003,7 +1010,8 @@ fn embodiedbench_protocol_keeps_its_chat_history_and_multistep_frames() {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         assert_eq!(results(&run)[0]["w"], true);
         let spec = json!({"suite": "alfred", "subset": "base", "actions": actions, "instruction": "Open the fridge.",
-            "n_shots": 10, "client": client, "chat_history": chat_history, "multistep": multistep, "turns": turns});
+            "n_shots": 10, "client": client, "chat_history": chat_history, "multistep": multistep, "turns": turns,
+            "language_only": language_only});
         let out = std::process::Command::new(&python)
             .args(["-c", PLANNER_CONVERSATION])
             .arg(spec.to_string())
