@@ -20,6 +20,26 @@ fn praxis_with_fake_eb(data: &Path) -> std::process::Command {
     command
 }
 
+/// The project's Python with praxis_sims and the fake `embodiedbench` importable and its episodes in `data`.
+fn fake_eb_python(data: &Path) -> std::process::Command {
+    let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
+    let path =
+        format!("{}:{}", root().join("python-bridge/python").display(), root().join("python-bridge/fakes").display());
+    let mut command = std::process::Command::new(python);
+    command.env("PYTHONPATH", path).env("FAKE_EMBODIEDBENCH_DATA", data);
+    command
+}
+
+/// `python -m praxis_sims.eb_export` of the fake EB-Habitat's `subsets` into `out`.
+fn export_habitat(data: &Path, subsets: &str, out: &Path) {
+    let done = fake_eb_python(data)
+        .args(["-m", "praxis_sims.eb_export", "--suite", "habitat", "--subsets", subsets, "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+}
+
 /// The fake EB-ALFRED env's global list (ids are positions; see its GLOBAL_SKILLS).
 const FIND_APPLE: u32 = 0;
 const FIND_FRIDGE: u32 = 1;
@@ -302,14 +322,14 @@ fn habitat_dataset(data: &Path) -> BTreeMap<String, (&'static str, Plan)> {
 }
 
 fn import_habitat(dir: &Path, splits: &Path, name: &str) -> std::path::PathBuf {
+    import_splits(dir, splits, "habitat", name)
+}
+
+/// `praxis pack import-eb` of the splits file `splits` of `suite` into `dir/NAME.jsonl`.
+fn import_splits(dir: &Path, splits: &Path, suite: &str, name: &str) -> std::path::PathBuf {
     let pack = dir.join(format!("{name}.jsonl"));
-    let out = praxis()
-        .args(["pack", "import-eb"])
-        .arg(splits)
-        .args(["--suite", "habitat", "--out"])
-        .arg(&pack)
-        .output()
-        .unwrap();
+    let out =
+        praxis().args(["pack", "import-eb"]).arg(splits).args(["--suite", suite, "--out"]).arg(&pack).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     pack
 }
@@ -339,7 +359,6 @@ fn eb_habitat_runs_in_the_envs_own_order_and_a_pack_in_file_order_or_past_the_en
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
     let plans = habitat_dataset(data);
-    let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
 
     // 1. A splits file in the dataset file's order: the env shuffles, so the first episode it loads is another.
     let file_order = json!({
@@ -382,21 +401,7 @@ fn eb_habitat_runs_in_the_envs_own_order_and_a_pack_in_file_order_or_past_the_en
     //    each instruction's ids. The pack keeps the last three base episodes and the spatial one, so the adapter
     //    walks base forward past two.
     let splits = data.join("splits-habitat.json");
-    let out = std::process::Command::new(&python)
-        .args(["-m", "praxis_sims.eb_export", "--suite", "habitat", "--subsets", "base,spatial_relationship", "--out"])
-        .arg(&splits)
-        .env(
-            "PYTHONPATH",
-            format!(
-                "{}:{}",
-                root().join("python-bridge/python").display(),
-                root().join("python-bridge/fakes").display()
-            ),
-        )
-        .env("FAKE_EMBODIEDBENCH_DATA", data)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    export_habitat(data, "base,spatial_relationship", &splits);
     let exported: Value = serde_json::from_str(&std::fs::read_to_string(&splits).unwrap()).unwrap();
     let order: Vec<&str> =
         exported["base"].as_array().unwrap().iter().map(|e| e["episode_id"].as_str().unwrap()).collect();
@@ -528,21 +533,7 @@ fn summary_in_embodiedbench_layout_matches_its_summarizer_and_its_progress_rule(
     let plans = habitat_dataset(data);
     let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
     let splits = data.join("splits.json");
-    let out = std::process::Command::new(&python)
-        .args(["-m", "praxis_sims.eb_export", "--suite", "habitat", "--subsets", "base", "--out"])
-        .arg(&splits)
-        .env(
-            "PYTHONPATH",
-            format!(
-                "{}:{}",
-                root().join("python-bridge/python").display(),
-                root().join("python-bridge/fakes").display()
-            ),
-        )
-        .env("FAKE_EMBODIEDBENCH_DATA", data)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    export_habitat(data, "base", &splits);
     let pack = import_habitat(data, &splits, "base");
     // Five endings: solved; solved after a reply that is no JSON; one skill, then an empty plan (EmbodiedBench
     // records progress 0); ten replies that are no JSON (the cap: progress 0); a wrong skill, then solved.
@@ -622,97 +613,15 @@ fn summary_in_embodiedbench_layout_matches_its_summarizer_and_its_progress_rule(
     assert_eq!(ours["task_success"], 0.6);
 }
 
-/// The request EmbodiedBench's planner and client would send for one turn, written here from their behaviour
-/// (`VLMPlanner.process_prompt` and `get_message`, `RemoteModel`'s client paths) over the fake package's texts:
-/// argv[1] is `{suite, subset, actions, instruction, history, n_shots, client}`; it prints the messages (the
-/// image as its data URL's label), the response format, the temperature and the token cap.
-const PLANNER_REQUEST: &str = r###"
-import json, os, sys
-import embodiedbench.evaluator.config.system_prompts as prompts
-from embodiedbench.planner.planner_config.generation_guide import vlm_generation_guide
-t = json.loads(sys.argv[1])
-folder = os.path.dirname(prompts.__file__)
-name = {"alfred": "alfred_long_horizon_examples.json" if t["subset"] == "long_horizon" else "alfred_examples.json",
-        "habitat": "habitat_examples.json"}[t["suite"]]
-examples = json.load(open(os.path.join(folder, name)))[: t["n_shots"]]
-system = getattr(prompts, t["suite"] + "_system_prompt")
-actions = t["actions"]
-last = len(actions) - 1
-listing = ", ".join("\naction id %d: %s" % (i, a) for i, a in enumerate(actions))
-instruction = t["instruction"].rstrip(".")
-def head(spacing):
-    shown = "\n\n".join("## FAKE example heading%s%d: \n %s" % (spacing, i, x) for i, x in enumerate(examples))
-    return system.format(last, listing, shown)
-if not t["history"]:
-    text = head(" ") + "\n\n## FAKE instruction line: %s." % instruction
-    text += " FAKE first-turn request, with the image (0 ~ %d)." % last
-else:
-    text = head("  ") + "\n\n## FAKE instruction line: %s." % instruction + "\n\n FAKE history heading:"
-    for i, (action, feedback) in enumerate(t["history"]):
-        text += "\nFAKE step %d, id %d, %s, feedback: %s" % (i, action, actions[action], feedback)
-    text += "\n\n FAKE re-plan request, with the image, for '%s', FAKE feedback clause (0 ~ %d)." % (instruction, last)
-label = "image/png" if t["client"] == "gpt" else "image/jpeg"
-print(json.dumps({
-    "messages": [{"role": "user", "content": [{"type": "image_url", "image_url": {"url": label}},
-                                               {"type": "text", "text": text}]}],
-    "response_format": {"type": "json_schema", "json_schema": {"name": "embodied_planning",
-                                                               "schema": vlm_generation_guide}},
-    "temperature": 0, "max_tokens": 2048}))
-"###;
-
-/// `body`'s fields that the planner decides, its image's data URL cut to its label (after checking the bytes are
-/// a PNG of the env's frame size).
-fn planner_fields(body: &Value) -> Value {
-    use base64::Engine;
-    let mut body = body.clone();
-    let content = body["messages"][0]["content"].as_array_mut().unwrap();
-    let url = content[0]["image_url"]["url"].as_str().unwrap().to_string();
-    let (label, data) = url.split_once(";base64,").unwrap();
-    let png = base64::engine::general_purpose::STANDARD.decode(data).unwrap();
-    assert!(png.starts_with(b"\x89PNG"), "the frame's bytes are a PNG, whatever the label");
-    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 500, "at EmbodiedBench's resolution");
-    content[0]["image_url"]["url"] = json!(label.trim_start_matches("data:"));
-    for absent in ["top_p", "top_k", "chat_template_kwargs", "tools"] {
-        assert!(body.get(absent).is_none(), "EmbodiedBench's client sends no {absent}: {}", body[absent]);
-    }
-    json!({
-        "messages": body["messages"],
-        "response_format": body["response_format"],
-        // Python writes its 0 as `0`, serde as `0.0`: the same JSON number.
-        "temperature": body["temperature"].as_f64(),
-        "max_tokens": body["max_tokens"],
-    })
-}
-
 #[test]
 fn embodiedbench_protocol_requests_are_what_its_planner_sends_in_both_suites() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
-    let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
-    let python_path =
-        format!("{}:{}", root().join("python-bridge/python").display(), root().join("python-bridge/fakes").display());
-    let expected = |turn: Value| -> Value {
-        let out = std::process::Command::new(&python)
-            .args(["-c", PLANNER_REQUEST])
-            .arg(turn.to_string())
-            .env("PYTHONPATH", &python_path)
-            .env("FAKE_EMBODIEDBENCH_DATA", data)
-            .output()
-            .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let mut request: Value = serde_json::from_slice(&out.stdout).unwrap();
-        request["temperature"] = json!(request["temperature"].as_f64());
-        request
+    // The request of one turn (no chat history, so each turn is one request of its own).
+    let expected = |mut spec: Value| -> Value {
+        spec["turns"] = json!([{"history": spec["history"].take(), "reply": ""}]);
+        planner_requests(data, &spec).remove(0)
     };
-    let fake_list = |module: &str, name: &str| -> Vec<String> {
-        let out = std::process::Command::new(&python)
-            .args(["-c", &format!("import json; from {module} import {name}; print(json.dumps({name}))")])
-            .env("PYTHONPATH", &python_path)
-            .output()
-            .unwrap();
-        serde_json::from_slice(&out.stdout).unwrap()
-    };
-
     // EB-ALFRED, the Qwen2-VL-7B client (PNG bytes labelled JPEG): a fenced reply (strict JSON: an invalid action
     // and no history line), a plan whose second skill fails, then the rest.
     std::fs::create_dir_all(data.join("eb_alfred")).unwrap();
@@ -749,12 +658,12 @@ fn embodiedbench_protocol_requests_are_what_its_planner_sends_in_both_suites() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let rows = results(&run);
     assert_eq!((rows[0]["w"].clone(), rows[0]["invalid_actions"].clone()), (json!(true), json!(2)), "{rows:?}");
-    let actions = fake_list("embodiedbench.envs.eb_alfred.EBAlfEnv", "GLOBAL_SKILLS");
+    let actions = fake_list(data, "embodiedbench.envs.eb_alfred.EBAlfEnv", "GLOBAL_SKILLS");
     let turn = |history: Value| {
         json!({"suite": "alfred", "subset": "long_horizon", "actions": actions, "instruction": "Chill an apple.",
                "history": history, "n_shots": 10, "client": "qwen2-vl-7b"})
     };
-    let sent: Vec<Value> = server.recorded().iter().map(|r| planner_fields(&r.body)).collect();
+    let sent: Vec<Value> = server.recorded().iter().map(|r| labelled(&r.body).0).collect();
     assert_eq!(sent.len(), 3);
     assert_eq!(sent[0], expected(turn(json!([]))), "the first turn");
     assert_eq!(sent[1], expected(turn(json!([]))), "a reply it could not read adds nothing to the history");
@@ -770,14 +679,7 @@ fn embodiedbench_protocol_requests_are_what_its_planner_sends_in_both_suites() {
     // EB-Habitat, the gpt client (the PNG as labelled): the first turn and one after feedback.
     let plans = habitat_dataset(data);
     let splits = data.join("splits-hab.json");
-    let out = std::process::Command::new(&python)
-        .args(["-m", "praxis_sims.eb_export", "--suite", "habitat", "--subsets", "base", "--out"])
-        .arg(&splits)
-        .env("PYTHONPATH", &python_path)
-        .env("FAKE_EMBODIEDBENCH_DATA", data)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    export_habitat(data, "base", &splits);
     let instruction = "Open the fridge.";
     let all = import_habitat(data, &splits, "hab");
     let line = std::fs::read_to_string(&all).unwrap().lines().find(|l| l.contains(instruction)).unwrap().to_string();
@@ -799,12 +701,12 @@ fn embodiedbench_protocol_requests_are_what_its_planner_sends_in_both_suites() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(results(&run)[0]["w"], true);
-    let actions = fake_list("embodiedbench.envs.eb_habitat.EBHabEnv", "SKILLS");
+    let actions = fake_list(data, "embodiedbench.envs.eb_habitat.EBHabEnv", "SKILLS");
     let turn = |history: Value| {
         json!({"suite": "habitat", "subset": "base", "actions": actions, "instruction": instruction,
                "history": history, "n_shots": 10, "client": "gpt"})
     };
-    let sent: Vec<Value> = server.recorded().iter().map(|r| planner_fields(&r.body)).collect();
+    let sent: Vec<Value> = server.recorded().iter().map(|r| labelled(&r.body).0).collect();
     assert_eq!(sent[0], expected(turn(json!([]))), "the first turn");
     let history = json!([
         [NAV_FRIDGE, "Last action executed successfully."],
@@ -862,16 +764,13 @@ fn first_text(reply: &ScriptedReply) -> String {
 fn import_suite(dir: &Path, splits: &Value, suite: &str) -> std::path::PathBuf {
     let file = dir.join(format!("splits-{suite}-one.json"));
     std::fs::write(&file, splits.to_string()).unwrap();
-    let pack = dir.join(format!("eb-{suite}-one.jsonl"));
-    let out =
-        praxis().args(["pack", "import-eb"]).arg(&file).args(["--suite", suite, "--out"]).arg(&pack).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    pack
+    import_splits(dir, &file, suite, &format!("eb-{suite}-one"))
 }
 
-/// Every request of one episode under EmbodiedBench's `chat_history` or `multistep`, written here from its
-/// planner's behaviour over the fake package's texts: argv[1] is `{suite, subset, actions, instruction, n_shots,
-/// client, chat_history, multistep, turns: [{history, reply}]}`; it prints one request per turn (images by label).
+/// Every request of one episode as EmbodiedBench's planner and client would send it, written here from their
+/// behaviour (`VLMPlanner.process_prompt` and `get_message`, `RemoteModel`'s client paths) over the fake package's
+/// texts: argv[1] is `{suite, subset, actions, instruction, n_shots, client, chat_history, multistep,
+/// language_only, turns: [{history, reply}]}`; it prints one request per turn (images by their data URL's label).
 const PLANNER_CONVERSATION: &str = r###"
 import json, os, sys
 import embodiedbench.evaluator.config.system_prompts as prompts
@@ -881,8 +780,10 @@ t = json.loads(sys.argv[1])
 lang = t.get("language_only", False)
 request = "language only" if lang else "with the image"
 folder = os.path.dirname(prompts.__file__)
-examples = json.load(open(os.path.join(folder, "alfred_examples.json")))[: t["n_shots"]]
-system = prompts.alfred_system_prompt
+name = {"alfred": "alfred_long_horizon_examples.json" if t["subset"] == "long_horizon" else "alfred_examples.json",
+        "habitat": "habitat_examples.json"}[t["suite"]]
+examples = json.load(open(os.path.join(folder, name)))[: t["n_shots"]]
+system = getattr(prompts, t["suite"] + "_system_prompt")
 actions = t["actions"]
 last = len(actions) - 1
 listing = ", ".join("\naction id %d: %s" % (i, a) for i, a in enumerate(actions))
@@ -897,7 +798,7 @@ def prompt(history):
         text = head(" ") + "\n\n## FAKE instruction line: %s." % instruction
         text += " FAKE first-turn request, %s (0 ~ %d)." % (request, last)
     else:
-        if t["chat_history"]:
+        if t.get("chat_history"):
             text = "FAKE short instruction line: %s." % instruction
         else:
             text = head("  ") + "\n\n## FAKE instruction line: %s." % instruction
@@ -914,13 +815,13 @@ for turn in t["turns"]:
     text = {"type": "text", "text": prompt(turn["history"])}
     if lang:
         content = [text]
-    elif t["multistep"]:
+    elif t.get("multistep"):
         shown = min(t["multistep"], len(turn["history"]) + 1)
         content = [text] + [{"type": "image_url", "image_url": {"url": label}}] * shown
     else:
         content = [{"type": "image_url", "image_url": {"url": label}}, text]
     user = {"role": "user", "content": content}
-    sent = messages + [user] if t["chat_history"] else [user]
+    sent = messages + [user] if t.get("chat_history") else [user]
     out.append({"messages": sent, "response_format": {"type": "json_schema", "json_schema": {
         "name": "embodied_planning", "schema": llm_generation_guide if lang else vlm_generation_guide}},
         "temperature": 0.0, "max_tokens": 2048})
@@ -931,7 +832,8 @@ for turn in t["turns"]:
 print(json.dumps(out))
 "###;
 
-/// `body` with every image cut to its label, and the uniform shade of each image (the fake's frames are one
+/// `body`'s fields that the planner decides, every image cut to its label (its bytes checked to be a PNG at
+/// EmbodiedBench's resolution, whatever the label), and the shade of each image (the fake's frames are one
 /// colour).
 fn labelled(body: &Value) -> (Value, Vec<u8>) {
     use base64::Engine;
@@ -944,41 +846,51 @@ fn labelled(body: &Value) -> (Value, Vec<u8>) {
             let (label, data) = url.split_once(";base64,").unwrap();
             let bytes = base64::engine::general_purpose::STANDARD.decode(data).unwrap();
             let mut reader = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().unwrap();
+            assert_eq!((reader.info().width, reader.info().height), (500, 500), "at EmbodiedBench's resolution");
             let mut pixels = vec![0; reader.output_buffer_size()];
             reader.next_frame(&mut pixels).unwrap();
             shades.push(pixels[0]);
             part["image_url"]["url"] = json!(label.trim_start_matches("data:"));
         }
     }
+    for absent in ["top_p", "top_k", "chat_template_kwargs", "tools"] {
+        assert!(body.get(absent).is_none(), "EmbodiedBench's client sends no {absent}: {}", body[absent]);
+    }
     let fields = json!({
         "messages": body["messages"],
         "response_format": body["response_format"],
+        // Python writes its 0 as `0`, serde as `0.0`: the same JSON number.
         "temperature": body["temperature"].as_f64(),
         "max_tokens": body["max_tokens"],
     });
     (fields, shades)
 }
 
+/// The requests of `spec`'s turns as EmbodiedBench would send them ([`PLANNER_CONVERSATION`]).
+fn planner_requests(data: &Path, spec: &Value) -> Vec<Value> {
+    let out = fake_eb_python(data).args(["-c", PLANNER_CONVERSATION]).arg(spec.to_string()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// A name list of the fake package, as JSON (`module`'s `name`).
+fn fake_list(data: &Path, module: &str, name: &str) -> Vec<String> {
+    let code = format!("import json; from {module} import {name}; print(json.dumps({name}))");
+    let out = fake_eb_python(data).args(["-c", &code]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn embodiedbench_protocol_keeps_its_chat_history_multistep_frames_and_language_only_text() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
-    let Some(python) = project_python() else { panic!("no .venv: run scripts/setup.sh") };
-    let python_path =
-        format!("{}:{}", root().join("python-bridge/python").display(), root().join("python-bridge/fakes").display());
     std::fs::create_dir_all(data.join("eb_alfred")).unwrap();
     let alfred = json!({"base": [{"task": "t/trial_T0", "repeat_idx": 0, "instruction": "Open the fridge.",
         "fake_plan": ["find a Apple", "pick up the Apple", "find a Fridge", "open the Fridge"]}]});
     std::fs::write(data.join("eb_alfred/splits.json"), alfred.to_string()).unwrap();
     let pack = import_suite(data, &alfred, "alfred");
-    let actions: Vec<String> = {
-        let out = std::process::Command::new(&python)
-            .args(["-c", "import json; from embodiedbench.envs.eb_alfred.EBAlfEnv import GLOBAL_SKILLS as g; print(json.dumps(g))"])
-            .env("PYTHONPATH", &python_path)
-            .output()
-            .unwrap();
-        serde_json::from_slice(&out.stdout).unwrap()
-    };
+    let actions = fake_list(data, "embodiedbench.envs.eb_alfred.EBAlfEnv", "GLOBAL_SKILLS");
     let first = plan(&[(FIND_APPLE, "find a Apple"), (OPEN_FRIDGE, "open the Fridge")]);
     let second =
         plan(&[(PICK_APPLE, "pick up the Apple"), (FIND_FRIDGE, "find a Fridge"), (OPEN_FRIDGE, "open the Fridge")]);
@@ -1012,14 +924,7 @@ fn embodiedbench_protocol_keeps_its_chat_history_multistep_frames_and_language_o
         let spec = json!({"suite": "alfred", "subset": "base", "actions": actions, "instruction": "Open the fridge.",
             "n_shots": 10, "client": client, "chat_history": chat_history, "multistep": multistep, "turns": turns,
             "language_only": language_only});
-        let out = std::process::Command::new(&python)
-            .args(["-c", PLANNER_CONVERSATION])
-            .arg(spec.to_string())
-            .env("PYTHONPATH", &python_path)
-            .output()
-            .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let expected: Vec<Value> = serde_json::from_slice(&out.stdout).unwrap();
+        let expected = planner_requests(data, &spec);
         let sent: Vec<(Value, Vec<u8>)> = server.recorded().iter().map(|r| labelled(&r.body)).collect();
         assert_eq!(sent.len(), 2, "{client}");
         for (turn, ((got, _), want)) in sent.iter().zip(&expected).enumerate() {

@@ -465,13 +465,12 @@ impl Progress {
             other => (None, other.map(|e| e.to_string())),
         };
         let mut result = EpisodeResult::new(episode, &score, steps, invalid, self.report, error);
-        let last_turn = match self.trace.last() {
-            None => LastTurn::None,
-            Some(t) if t.action.is_some() => LastTurn::Acted,
-            Some(t) if t.reply_error.is_some() => LastTurn::Unusable,
-            Some(_) => LastTurn::EmptyPlan,
+        let end = EndState {
+            world,
+            latched: &self.latched,
+            planner_calls: self.planner_calls,
+            last_turn: last_turn(&self.trace),
         };
-        let end = EndState { world, latched: &self.latched, planner_calls: self.planner_calls, last_turn };
         let extras = interface.extras(episode, &end);
         (result.progress, result.planner_calls) = (extras.progress, extras.planner_calls);
         // Only the spend guard is written: the rows of episodes that ended otherwise keep their bytes.
@@ -563,6 +562,17 @@ fn evaluate(goal: Option<&Predicate>, world: &WorldState) -> Result<Evaluated, P
     let atoms =
         goal.atoms().into_iter().map(|a| a.eval(world).map(|v| (a.to_string(), v))).collect::<Result<Vec<_>, _>>()?;
     Ok((atoms, Some(goal.eval(world)?)))
+}
+
+/// What an episode's last turn was, from its trace: a turn with an action acted, one with a reply error was
+/// unusable, any other (no action, no error) was an empty plan.
+pub fn last_turn(trace: &[StepTrace]) -> LastTurn {
+    match trace.last() {
+        None => LastTurn::None,
+        Some(t) if t.action.is_some() => LastTurn::Acted,
+        Some(t) if t.reply_error.is_some() => LastTurn::Unusable,
+        Some(_) => LastTurn::EmptyPlan,
+    }
 }
 
 fn recorded_step(t: &StepTrace, action: Option<&Action>, images: u32, world: &WorldState) -> RecordedStep {

@@ -32,33 +32,47 @@ pub enum CallError {
     },
 }
 
+/// The fix for a module that cannot be imported or a constructor that raises.
+const INSTALL_FIX: &str =
+    "install the package it imports into the Python praxis embeds (PRAXIS_VENV), or fix the error above";
+
+/// `e`, raised by `module.function`, with its traceback and `fix`.
+fn python_error(py: Python<'_>, module: &str, function: &str, e: PyErr, fix: &str) -> CallError {
+    CallError::Python {
+        module: module.to_string(),
+        function: function.to_string(),
+        traceback: crate::convert::py_error(py, module, function, e).to_string(),
+        fix: fix.to_string(),
+    }
+}
+
+/// What `module.function` returned, through `json.dumps`.
+fn returned_json(
+    py: Python<'_>,
+    value: Bound<'_, PyAny>,
+    module: &str,
+    function: &str,
+) -> Result<serde_json::Value, CallError> {
+    let text: String =
+        py.import("json").and_then(|json| json.getattr("dumps")?.call1((value,))?.extract()).map_err(|e| {
+            python_error(py, module, function, e, "it must return plain data (dicts, lists, strings, numbers)")
+        })?;
+    serde_json::from_str(&text).map_err(|e| CallError::NotJson {
+        module: module.to_string(),
+        function: function.to_string(),
+        reason: e.to_string(),
+    })
+}
+
 /// Calls `module.function()` in the embedded interpreter (the venv's packages and `praxis_sims` on its path) and
 /// returns its result through `json.dumps`.
 pub fn call_json(module: &str, function: &str) -> Result<serde_json::Value, CallError> {
     Python::attach(|py| {
-        let fail = |e: PyErr, fix: &str| CallError::Python {
-            module: module.to_string(),
-            function: function.to_string(),
-            traceback: crate::convert::py_error(py, module, function, e).to_string(),
-            fix: fix.to_string(),
-        };
+        let fail = |e: PyErr, fix: &str| python_error(py, module, function, e, fix);
         put_packages_on_path(py).map_err(|e| fail(e, "the embedded Python could not be configured"))?;
-        let imported = py.import(module).map_err(|e| {
-            fail(
-                e,
-                "install the package it imports into the Python praxis embeds (PRAXIS_VENV), or fix the error above",
-            )
-        })?;
+        let imported = py.import(module).map_err(|e| fail(e, INSTALL_FIX))?;
         let value = imported.getattr(function).and_then(|f| f.call0()).map_err(|e| fail(e, "see the traceback"))?;
-        let text: String = py
-            .import("json")
-            .and_then(|json| json.getattr("dumps")?.call1((value,))?.extract())
-            .map_err(|e| fail(e, "the function must return plain data (dicts, lists, strings, numbers)"))?;
-        serde_json::from_str(&text).map_err(|e| CallError::NotJson {
-            module: module.to_string(),
-            function: function.to_string(),
-            reason: e.to_string(),
-        })
+        returned_json(py, value, module, function)
     })
 }
 
@@ -74,14 +88,8 @@ pub struct PyService {
 impl PyService {
     /// Constructs `module.class(**kwargs)`; `kwargs` is a JSON object.
     pub fn start(module: &str, class: &str, kwargs: &serde_json::Value) -> Result<Self, CallError> {
-        let name = format!("{module}.{class}");
         Python::attach(|py| {
-            let fail = |e: PyErr, fix: &str| CallError::Python {
-                module: module.to_string(),
-                function: class.to_string(),
-                traceback: crate::convert::py_error(py, module, class, e).to_string(),
-                fix: fix.to_string(),
-            };
+            let fail = |e: PyErr, fix: &str| python_error(py, module, class, e, fix);
             put_packages_on_path(py).map_err(|e| fail(e, "the embedded Python could not be configured"))?;
             let kwargs = crate::convert::to_python(py, kwargs)
                 .and_then(|k| k.cast_into::<pyo3::types::PyDict>().map_err(PyErr::from))
@@ -90,37 +98,22 @@ impl PyService {
                 .import(module)
                 .and_then(|m| m.getattr(class))
                 .and_then(|c| c.call((), Some(&kwargs)))
-                .map_err(|e| {
-                    fail(e, "install the package it imports into the Python praxis embeds (PRAXIS_VENV), or fix the error above")
-                })?;
-            Ok(Self { object: object.unbind(), name })
+                .map_err(|e| fail(e, INSTALL_FIX))?;
+            Ok(Self { object: object.unbind(), name: format!("{module}.{class}") })
         })
     }
 
     /// Calls `method(*args)` (`args`: a JSON array) and returns its result through `json.dumps`.
     pub fn call(&self, method: &str, args: &serde_json::Value) -> Result<serde_json::Value, CallError> {
         Python::attach(|py| {
-            let fail = |e: PyErr, fix: &str| CallError::Python {
-                module: self.name.clone(),
-                function: method.to_string(),
-                traceback: crate::convert::py_error(py, &self.name, method, e).to_string(),
-                fix: fix.to_string(),
-            };
+            let fail = |e: PyErr, fix: &str| python_error(py, &self.name, method, e, fix);
             let args = crate::convert::to_python(py, args)
                 .and_then(|a| a.cast_into::<pyo3::types::PyList>().map_err(PyErr::from))
                 .map_err(|e| fail(e, "the arguments must be a JSON array"))?;
             let value = pyo3::types::PyTuple::new(py, args.iter())
                 .and_then(|args| self.object.bind(py).call_method1(method, args))
                 .map_err(|e| fail(e, "see the traceback"))?;
-            let text: String = py
-                .import("json")
-                .and_then(|json| json.getattr("dumps")?.call1((value,))?.extract())
-                .map_err(|e| fail(e, "the method must return plain data"))?;
-            serde_json::from_str(&text).map_err(|e| CallError::NotJson {
-                module: self.name.clone(),
-                function: method.to_string(),
-                reason: e.to_string(),
-            })
+            returned_json(py, value, &self.name, method)
         })
     }
 }

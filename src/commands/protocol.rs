@@ -6,6 +6,8 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use praxis_agent::actor::ModelSettings;
 use praxis_agent::eb_protocol::{EbClient, EbOptions};
+#[cfg(feature = "python")]
+use praxis_agent::eb_protocol::{PlannerError, PlannerPrompts, PlannerTurn};
 use praxis_episodes::{Episode, Interface};
 
 use crate::config::{ProtocolName, RunConfig};
@@ -98,15 +100,12 @@ fn build(_: EbOptions, _: EbClient, _: &mut ModelSettings) -> Result<()> {
 struct PyPlanner(praxis_python::PyService);
 
 #[cfg(feature = "python")]
-impl praxis_agent::eb_protocol::PlannerPrompts for PyPlanner {
-    fn prompt(
-        &self,
-        turn: &praxis_agent::eb_protocol::PlannerTurn<'_>,
-    ) -> Result<String, praxis_agent::eb_protocol::PlannerError> {
+impl PlannerPrompts for PyPlanner {
+    fn prompt(&self, turn: &PlannerTurn<'_>) -> Result<String, PlannerError> {
         let args = serde_json::json!([turn.suite, turn.subset, turn.actions, turn.instruction, turn.history]);
-        let text = self.0.call("prompt", &args).map_err(|e| praxis_agent::eb_protocol::PlannerError(e.to_string()))?;
+        let text = self.0.call("prompt", &args).map_err(|e| PlannerError(e.to_string()))?;
         text.as_str()
             .map(str::to_string)
-            .ok_or_else(|| praxis_agent::eb_protocol::PlannerError(format!("process_prompt returned {text}, no text")))
+            .ok_or_else(|| PlannerError(format!("process_prompt returned {text}, no text")))
     }
 }

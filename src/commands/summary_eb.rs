@@ -51,10 +51,9 @@ pub fn write(dir: &Path, rows: &[EpisodeResult], out: &Path) -> Result<()> {
                 .with_context(|| format!("writing {}", file.display()))?;
         }
         let only: Vec<EbEpisodeRecord> = records.iter().map(|(_, r)| r.clone()).collect();
-        let file = out.join(subset).join("summary.json");
-        std::fs::write(&file, serde_json::to_vec_pretty(&eb_averages(&only))?)
-            .with_context(|| format!("writing {}", file.display()))?;
         let a = eb_averages(&only);
+        let file = out.join(subset).join("summary.json");
+        std::fs::write(&file, serde_json::to_vec_pretty(&a)?).with_context(|| format!("writing {}", file.display()))?;
         println!(
             "{subset:<22} {:>3} episodes  task_success {:.3}  task_progress {:.3}  num_steps {:.2}",
             only.len(),

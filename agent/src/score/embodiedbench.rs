@@ -42,7 +42,7 @@ pub struct EbEpisodeRecord {
 impl EbEpisodeRecord {
     /// The record of a finished (not errored) episode from its row, its trace and its usage row.
     pub fn of(row: &EpisodeResult, trace: &[StepTrace], usage: Option<&UsageRow>) -> Self {
-        let empty_plan = trace.last().is_some_and(|t| t.action.is_none() && t.reply_error.is_none());
+        let empty_plan = crate::episode_loop::last_turn(trace) == crate::interface::LastTurn::EmptyPlan;
         Self {
             num_invalid_actions: row.invalid_actions,
             empty_plan: u32::from(empty_plan),
