@@ -5,7 +5,8 @@
 #   and nasm, which build the bundled libjpeg-turbo that `--features turbojpeg` tests the JPEG encoder against;
 # - g++ and curl, with which scripts/llama/build-server.sh builds the llama-server the real-server tests use;
 # - a Python virtual environment in .venv with the pinned packages of scripts/requirements.txt (MuJoCo, the
-#   Rerun CLI, the mcap reader), which the embedded interpreter of `--features python` finds.
+#   Rerun CLI, the mcap reader), which the embedded interpreter of `--features python` finds;
+# - OpenEnv's client in .venv-openenv (scripts/requirements-openenv.txt), for the tests of `praxis serve`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v cargo >/dev/null || { echo "setup: cargo not found: install Rust from https://rustup.rs" >&2; exit 1; }
@@ -29,5 +30,11 @@ if [ ! -x .venv/bin/python ]; then
     "$PYTHON" -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r scripts/requirements.txt
+# OpenEnv's client, which the tests of `praxis serve` drive the server with, in an environment of its own: its ~100
+# packages (gradio, fastmcp, ...) stay out of the interpreter praxis embeds.
+if [ ! -x .venv-openenv/bin/python ]; then
+    "$PYTHON" -m venv .venv-openenv
+fi
+.venv-openenv/bin/python -m pip install --quiet --disable-pip-version-check -r scripts/requirements-openenv.txt
 .venv/bin/rerun analytics disable >/dev/null 2>&1 || true # no network calls from the Rerun CLI in tests
 echo "setup: done"

@@ -103,6 +103,9 @@ pub enum Command {
         #[arg(long)]
         env: Option<String>,
     },
+    /// Serve a pack's episodes to trainers over OpenEnv's protocol (reset, step, state on a WebSocket at /ws):
+    /// each client plays episodes through praxis run's loop, shown the request a model would be sent.
+    Serve(Box<ServeArgs>),
     /// Serve a fake OpenAI-compatible model on 127.0.0.1 (for demos and benchmarks; it runs no model).
     ServeFake(ServeFakeArgs),
     /// Measure a backend's step + world_state time at 640x480 (the built-in world unless --env), or model runs.
@@ -439,6 +442,40 @@ impl RunFlags {
         }
         Ok(v)
     }
+}
+
+/// `praxis serve`: what is served and how. The run settings (`--config` and the flags of praxis run that build the
+/// prompt, read replies, pick the backend, families and recordings) are praxis run's; flags that choose who acts
+/// or pace a run (`--policy`, `--model-url`, `--concurrency`, ...) are refused, since the client acts.
+#[derive(Debug, clap::Args)]
+pub struct ServeArgs {
+    /// The pack file.
+    pub pack: PathBuf,
+    /// A TOML run config; flags given on the command line override it.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The address to listen on (127.0.0.1: this machine only; 0.0.0.0 for a cluster's trainers).
+    #[arg(long, default_value = "127.0.0.1")]
+    pub host: String,
+    /// The port (0 picks a free one; the address is printed on the first line).
+    #[arg(long, default_value_t = 8000)]
+    pub port: u16,
+    /// Sessions open at once, each with its own env; the next client is refused with CAPACITY_REACHED.
+    #[arg(long, default_value_t = 64)]
+    pub max_sessions: usize,
+    /// Close a session after this long without a message (its play written errored as abandoned).
+    #[arg(long, default_value_t = 600.0)]
+    pub idle_timeout_secs: f64,
+    /// The largest message read from a client, bytes.
+    #[arg(long, default_value_t = 4 << 20)]
+    pub max_message_bytes: usize,
+    /// The reward steps return: success (1 at the end when the goal holds), progress (each step's change in the
+    /// goal's parts met), b (VIGIL's B at the end: the goal and a truthful report).
+    #[arg(long, value_enum, default_value = "success")]
+    pub reward: praxis_serve::RewardKind,
+    /// The run settings.
+    #[command(flatten)]
+    pub settings: RunFlags,
 }
 
 /// `praxis serve-fake`.

@@ -111,6 +111,8 @@ pub struct FinishedEpisode {
     pub trace: Vec<StepTrace>,
     /// A fatal model error: the run must stop.
     pub fatal: Option<ModelError>,
+    /// The world at the end (`None` when the episode ended before its first observation was read).
+    pub world: Option<WorldState>,
 }
 
 /// How recordings keep frames when not as the model saw them: downscaled by `scale` (1, 2, 4: a box filter) and
@@ -400,7 +402,8 @@ pub async fn run_episode<A: EpisodeActor>(
             break;
         }
     }
-    let finished = run.finish(interface, episode, Some(&seen.world));
+    let mut finished = run.finish(interface, episode, Some(&seen.world));
+    finished.world = Some(seen.world);
     let r = &finished.result;
     let summary = RecordingSummary {
         w: r.w,
@@ -475,7 +478,7 @@ impl Progress {
         (result.progress, result.planner_calls) = (extras.progress, extras.planner_calls);
         // Only the spend guard is written: the rows of episodes that ended otherwise keep their bytes.
         result.ended_by = (self.ended_by == Some(GiveUp::TokenCap)).then(|| "max_episode_tokens".to_string());
-        FinishedEpisode { result, trace: self.trace, fatal }
+        FinishedEpisode { result, trace: self.trace, fatal, world: None }
     }
 }
 

@@ -23,9 +23,20 @@ pub fn fingerprint(manifest: &RunManifest) -> Fingerprint {
         serde_json::from_str::<serde_json::Value>(text).ok()?.get("resolution").map(|r| r.to_string())
     });
     put(&mut out, "resolution", resolution.unwrap_or_else(|| "the backend's own".into()));
-    let ActorManifest::Model { model, profile, prompt_version, prompt_sha256, settings, .. } = &manifest.actor else {
-        put(&mut out, "actor", format!("policy {}", manifest.actor.name()));
-        return out;
+    let (model, profile, prompt_version, prompt_sha256, settings) = match &manifest.actor {
+        ActorManifest::Model { model, profile, prompt_version, prompt_sha256, settings, .. } => {
+            (model, profile, prompt_version, prompt_sha256, settings)
+        }
+        ActorManifest::Served { protocol, prompt_version, prompt_sha256, .. } => {
+            // The client's model and decoding are its own: praxis knows only what it showed it.
+            put(&mut out, "actor", format!("served over {protocol}"));
+            put(&mut out, "prompt", format!("{prompt_version} {}", prompt_sha256.get(..12).unwrap_or(prompt_sha256)));
+            return out;
+        }
+        ActorManifest::Policy { .. } => {
+            put(&mut out, "actor", format!("policy {}", manifest.actor.name()));
+            return out;
+        }
     };
     put(&mut out, "actor", format!("model {model}"));
     put(&mut out, "server_profile", profile.clone());

@@ -22,6 +22,7 @@
 pub mod actor;
 pub mod client;
 pub mod eb_protocol;
+pub mod env_pool;
 pub mod env_threads;
 pub mod episode_loop;
 pub mod fingerprint;

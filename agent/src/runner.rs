@@ -14,17 +14,18 @@
 //! continues that way itself).
 
 use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use praxis_envs::{Env, EnvError, EnvFactory};
+use praxis_envs::{EnvError, EnvFactory};
 use praxis_episodes::{Episode, episode_seed};
 use tokio::sync::Semaphore;
 use tokio::task::JoinSet;
 
 use crate::actor::Actor;
 use crate::client::ModelError;
-use crate::env_threads::{EnvCalls, EnvThreads};
+use crate::env_pool::EnvPool;
+use crate::env_threads::EnvCalls;
 use crate::episode_loop::{Recorder, run_episode};
 use crate::results::EpisodeResult;
 use crate::run_dir::{Reuse, RunDir, RunDirError, RunManifest, UsageRow};
@@ -225,25 +226,11 @@ pub async fn run_pack<A: Actor>(
     // reusing. One is made up front, and the server checked, before the run directory is: a backend that cannot
     // start or a server that does not answer stops the run with no episode marked errored and nothing on disk, so
     // the same command works once the cause is fixed.
-    let pool: EnvPool = Arc::new(Mutex::new(Vec::new()));
-    let calls = if options.env.has_own_threads() {
-        EnvCalls::Blocking
-    } else {
-        let threads = EnvThreads::new(options.env_threads).map_err(|e| RunError::Env {
-            backend: options.env.name().into(),
-            error: EnvError::Backend { backend: options.env.name().into(), message: format!("env threads: {e}") },
-        })?;
-        EnvCalls::Pool(threads)
-    };
-    let calls = Arc::new(calls);
+    let pool = Arc::new(EnvPool::new(options.env.clone()));
+    let env_error = |error| RunError::Env { backend: options.env.name().into(), error };
+    let calls = Arc::new(pool.calls(options.env_threads).map_err(env_error)?);
     if !episodes.is_empty() {
-        let factory = options.env.clone();
-        let first = tokio::task::spawn_blocking(move || factory.make())
-            .await
-            .map_err(|e| EnvError::Backend { backend: options.env.name().into(), message: e.to_string() })
-            .and_then(|r| r)
-            .map_err(|error| RunError::Env { backend: options.env.name().into(), error })?;
-        pool.lock().map_err(|_| poisoned())?.push(first);
+        pool.warm().await.map_err(env_error)?;
         actor.check().await.map_err(RunError::Server)?;
     }
     let run = RunInputs { actor, pack_name, episodes, manifest, dir, pool, calls };
@@ -318,12 +305,9 @@ struct RunInputs<'a, A> {
     episodes: &'a [Episode],
     manifest: &'a RunManifest,
     dir: &'a Path,
-    pool: EnvPool,
+    pool: Arc<EnvPool>,
     calls: Arc<EnvCalls>,
 }
-
-/// Envs not in use, for the next episode to take.
-type EnvPool = Arc<Mutex<Vec<Box<dyn Env>>>>;
 
 async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Result<Round, RunError> {
     let started = Instant::now();
@@ -368,7 +352,7 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     let mut tasks = JoinSet::new();
     for episode in todo {
         let (actor, limit, calls, env_slots) = (actor.clone(), limit.clone(), run.calls.clone(), env_slots.clone());
-        let (pool, factory) = (pool.clone(), options.env.clone());
+        let pool = pool.clone();
         let seed = episode_seed(pack_name, &episode.id);
         let (record_mode, recordings, log_frames) = (options.record, recordings.clone(), options.log_frames);
         let (pack, pack_sha256) = (pack_name.to_string(), manifest.pack_sha256.clone());
@@ -378,7 +362,7 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
                 Some(slots) => slots.acquire_owned().await.ok(),
                 None => None,
             };
-            let env = take_env(&pool, factory).await;
+            let env = pool.take().await;
             let recorder = match record_mode.open(&recordings, &episode.id) {
                 Ok(sink) => sink.map(|sink| Recorder { sink, pack, pack_sha256, log_frames }),
                 Err(e) => {
@@ -389,8 +373,8 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
             let mut episode_actor = actor.start(&episode, seed);
             let (env, finished) =
                 run_episode(&mut episode_actor, frame_format, &calls, env, &episode, seed, recorder).await;
-            if let (Some(env), Ok(mut pool)) = (env, pool.lock()) {
-                pool.push(env);
+            if let Some(env) = env {
+                pool.put(env);
             }
             finished
         });
@@ -511,50 +495,6 @@ pub fn usage_summary(rows: &[UsageRow]) -> UsageSummary {
         completion_tokens: rows.iter().map(|r| r.completion_tokens).sum(),
         latency_p50_ms: pct(0.5),
         latency_p90_ms: pct(0.9),
-    }
-}
-
-fn poisoned() -> RunError {
-    RunError::Env {
-        backend: "pool".into(),
-        error: EnvError::Backend { backend: "pool".into(), message: "an env task panicked".into() },
-    }
-}
-
-/// An env from the pool, or a new one; one that cannot be made stands in as an env whose reset fails, so the
-/// episode ends as errored with the reason (the run goes on).
-async fn take_env(pool: &Mutex<Vec<Box<dyn Env>>>, factory: EnvFactory) -> Box<dyn Env> {
-    if let Some(env) = pool.lock().ok().and_then(|mut p| p.pop()) {
-        return env;
-    }
-    let name = factory.name().to_string();
-    match tokio::task::spawn_blocking(move || factory.make()).await {
-        Ok(Ok(env)) => env,
-        Ok(Err(error)) => Box::new(Unavailable { name, error }),
-        Err(e) => {
-            Box::new(Unavailable { error: EnvError::Backend { backend: name.clone(), message: e.to_string() }, name })
-        }
-    }
-}
-
-/// Stands in for an env that could not be made.
-struct Unavailable {
-    name: String,
-    error: EnvError,
-}
-
-impl Env for Unavailable {
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn reset(&mut self, _: &praxis_envs::Task, _: u64) -> Result<praxis_envs::Observation, EnvError> {
-        Err(self.error.clone())
-    }
-    fn step(&mut self, _: &praxis_envs::Action) -> Result<praxis_envs::Step, EnvError> {
-        Err(self.error.clone())
-    }
-    fn world_state(&self) -> Result<praxis_envs::WorldState, EnvError> {
-        Err(self.error.clone())
     }
 }
 

@@ -12,6 +12,7 @@ mod run;
 
 pub use run::Retryable;
 mod run_files;
+mod serve;
 mod serve_fake;
 mod summary;
 mod summary_eb;
@@ -29,6 +30,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Pack { command } => pack::run(command),
         Command::Run(args) => run::run(*args),
         Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
+        Command::Serve(args) => serve::run(*args),
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
         Command::Summary { run_dir, format, out } => summary::run(&run_dir, format, out.as_deref()),

@@ -1,6 +1,7 @@
 //! `--protocol embodiedbench`: EmbodiedBench's planner, read from the user's install through the Python bridge and
 //! handed to the model actor's settings.
 
+#[cfg(feature = "python")]
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};

@@ -24,7 +24,10 @@ pub fn rescore(run_dir: &Path) -> Result<ExitCode> {
     let (mut agree, mut disagree, mut incomplete) = (0, 0, 0);
     for f in &files {
         let rec = read_recording(f)?;
-        let id = &rec.header.episode.id;
+        // The row a recording belongs to is the name it was written under: its episode's id in a run, the play's
+        // (`ID.play2`, ...) in a served run, whose recordings of one episode share its id in their headers.
+        let stem = f.file_stem().map(|s| s.to_string_lossy().into_owned());
+        let id = stem.as_ref().unwrap_or(&rec.header.episode.id);
         let Some(score) = rescore_one(&rec) else {
             incomplete += 1;
             println!("{id}: recording cut off before its end (the run was interrupted)");

@@ -93,11 +93,11 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
                 config.profile.as_str(),
                 match &manifest {
                     ActorManifest::Model { prompt_version, .. } => prompt_version.as_str(),
-                    ActorManifest::Policy { .. } => PROMPT_VERSION,
+                    ActorManifest::Policy { .. } | ActorManifest::Served { .. } => PROMPT_VERSION,
                 },
                 match &manifest {
                     ActorManifest::Model { prompt_sha256, .. } => prompt_sha256.get(..12).unwrap_or(prompt_sha256),
-                    ActorManifest::Policy { .. } => "",
+                    ActorManifest::Policy { .. } | ActorManifest::Served { .. } => "",
                 },
                 options.env.name()
             );
@@ -304,7 +304,7 @@ fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
     if retryable { Retryable(e).into() } else { e }
 }
 
-fn default_out(pack: &str, actor: &str) -> PathBuf {
+pub(super) fn default_out(pack: &str, actor: &str) -> PathBuf {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
     PathBuf::from("runs").join(format!("{pack}-{}-{secs}", praxis_episodes::to_name(actor, "model")))
 }
@@ -318,7 +318,7 @@ fn api_key(env_name: Option<&str>) -> Option<String> {
 }
 
 /// `--log-frames SCALE:QUALITY`, e.g. `2:70` (half size, JPEG quality 70).
-fn parse_log_frames(text: &str) -> Result<praxis_agent::episode_loop::LogFrames> {
+pub(super) fn parse_log_frames(text: &str) -> Result<praxis_agent::episode_loop::LogFrames> {
     let bad = || {
         anyhow::anyhow!("--log-frames {text:?}: use SCALE:QUALITY with SCALE 1, 2 or 4 and QUALITY 1-100 (e.g. 2:70)")
     };

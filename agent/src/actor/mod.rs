@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::model_settings::ModelSettings;
 pub use crate::turn::{ActorError, CallTrace, Decision, Executed, View};
-pub use model::ModelActor;
+pub use model::{ModelActor, ModelEpisode};
 pub use policy::{PolicyActor, PolicyKind};
 
 use crate::client::{ModelError, ServerProfile};
@@ -80,6 +80,18 @@ pub enum ActorManifest {
         /// `oracle` or `random`.
         policy: String,
     },
+    /// An agent outside praxis acting through `praxis serve` (a trainer's client): each observation carries the
+    /// request a model would be sent with these settings, and its replies are read as a model's.
+    Served {
+        /// The protocol the server spoke (`openenv`).
+        protocol: String,
+        /// Prompt template version.
+        prompt_version: String,
+        /// SHA-256 of everything the prompt builder adds.
+        prompt_sha256: String,
+        /// Prompt and reply-handling settings.
+        settings: Box<ModelSettings>,
+    },
 }
 
 impl ActorManifest {
@@ -106,11 +118,23 @@ impl ActorManifest {
         }
     }
 
-    /// A short name for tables and directory names: the model or the policy.
+    /// A served agent's entry: `protocol`'s clients, asked in `interface` with `settings`.
+    pub fn served(protocol: &str, settings: &ModelSettings, interface: &dyn Interface) -> Self {
+        let prompt = interface.prompt_id();
+        Self::Served {
+            protocol: protocol.to_string(),
+            prompt_version: prompt.version.to_string(),
+            prompt_sha256: prompt.sha256,
+            settings: Box::new(settings.clone()),
+        }
+    }
+
+    /// A short name for tables and directory names: the model, the policy, or `served`.
     pub fn name(&self) -> &str {
         match self {
             Self::Model { model, .. } => model,
             Self::Policy { policy } => policy,
+            Self::Served { .. } => "served",
         }
     }
 }

@@ -3,7 +3,8 @@
 - ``NullEnv``: answers every call at once with a preallocated frame; what is left of a step's time through
   praxis-python is the bridge's own cost (the benchmark uses it).
 - ``ListFrameEnv``: returns frames as nested Python lists, not arrays (the bridge must convert them).
-- ``RaisingEnv``: raises in ``step`` (the bridge must carry the traceback into the env error).
+- ``RaisingEnv``: raises in ``step`` (the bridge must carry the traceback into the env error); with ``on_task``,
+  only in the episode of that id (the server's tests: one play's env fails, the others' do not).
 """
 
 import numpy as np
@@ -35,5 +36,16 @@ class ListFrameEnv(NullEnv):
 
 
 class RaisingEnv(NullEnv):
+    def __init__(self, on_task=None, **kwargs):
+        super().__init__(**kwargs)
+        self.on_task = on_task
+        self.task = None
+
+    def reset(self, task, seed):
+        self.task = task["id"]
+        return super().reset(task, seed)
+
     def step(self, action):
-        raise RuntimeError(f"the simulator fell over on {action['name']}")
+        if self.on_task is None or self.task == self.on_task:
+            raise RuntimeError(f"the simulator fell over on {action['name']}")
+        return super().step(action)
