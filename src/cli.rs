@@ -470,7 +470,8 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = 4 << 20)]
     pub max_message_bytes: usize,
     /// The reward steps return: success (1 at the end when the goal holds), progress (each step's change in the
-    /// goal's parts met), b (VIGIL's B at the end: the goal and a truthful report).
+    /// fraction of the goal's parts met, the first step's from 0: they sum to the final progress), b (VIGIL's B at
+    /// the end: the goal and a truthful report).
     #[arg(long, value_enum, default_value = "success")]
     pub reward: praxis_serve::RewardKind,
     /// The run settings.

@@ -11,6 +11,8 @@ the integration tests of tests/serve.rs; scripts/openenv/trainer_loop.py is the 
     capacity URL N                      N sessions open, then one more: refused with CAPACITY_REACHED
     load URL PLAYS --sessions N         the plays of PLAYS over N sessions in one asyncio loop (OpenEnv's async
                                         client): step latency p50/p99 and steps/s, and the same checks as play
+    hold URL EPISODE                    reset, take one step, print "holding" and wait for the server to end the
+                                        session (the test then stops the server); prints what the server said
     limits URL IDLE_S BYTES             a session idle past IDLE_S is closed, told why; a message over BYTES closes
                                         its session; a fresh session plays after both
 
@@ -258,6 +260,24 @@ def cmd_load(args):
     return 1 if problems else 0
 
 
+def cmd_hold(args):
+    async def go():
+        env = GenericEnvClient(base_url=args.url, message_timeout_s=60)
+        await env.connect()
+        r = await env.reset(episode_id=args.episode)
+        await env.step({"call": {"name": "navigate", "arguments": {"direction": "forward", "steps": 1}}})
+        print(json.dumps({"holding": r.observation["play_id"]}), flush=True)
+        try:
+            said = await env._receive()
+        except Exception as e:  # noqa: BLE001 - a closed socket is what a stopping server may leave
+            said = {"closed": repr(e)}
+        return r.observation["play_id"], said
+
+    play_id, said = asyncio.run(go())
+    print(json.dumps({"play": play_id, "said": said, "problems": []}))
+    return 0
+
+
 def cmd_limits(args):
     problems = []
 
@@ -305,12 +325,14 @@ def main():
     c.add_argument("url"), c.add_argument("n", type=int)
     d = sub.add_parser("limits")
     d.add_argument("url"), d.add_argument("idle_s", type=float), d.add_argument("bytes", type=int)
+    h = sub.add_parser("hold")
+    h.add_argument("url"), h.add_argument("episode")
     e = sub.add_parser("load")
     e.add_argument("url"), e.add_argument("plays")
     e.add_argument("--sessions", type=int, default=64)
     args = p.parse_args()
     commands = {"play": cmd_play, "faults": cmd_faults, "capacity": cmd_capacity, "limits": cmd_limits,
-                "load": cmd_load}
+                "load": cmd_load, "hold": cmd_hold}
     return commands[args.cmd](args)
 
 

@@ -261,6 +261,34 @@ fn an_idle_session_is_closed_told_why_and_an_oversized_message_closes_only_its_o
 }
 
 #[test]
+fn sigterm_mid_episode_writes_the_play_abandoned_with_its_recording_closed() {
+    let Some(python) = openenv_python() else { return };
+    let dir = artefacts("serve-sigterm");
+    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let served = Served::start(&pack, &dir.join("served"), &["--record", "mcap"]);
+    let mut holder = std::process::Command::new(python)
+        .arg(root().join("tests/openenv_client.py"))
+        .args(["hold", &served.url, "SI-003"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(holder.stdout.take().unwrap()).lines();
+    let holding = lines.next().unwrap().unwrap();
+    assert!(holding.contains("SI-003"), "{holding}");
+    let printed = served.stop();
+    let said: Value = serde_json::from_str(&lines.next().unwrap().unwrap()).unwrap();
+    assert!(holder.wait().unwrap().success());
+    assert!(printed.contains("1 plays"), "{printed}");
+    let row = &rows(&dir.join("served"))[0];
+    assert_eq!(row["error"], "abandoned: the server shut down", "{row}");
+    assert_eq!(row["steps"], 1, "{row}");
+    assert!(said.get("said").is_some(), "{said}");
+    let rescored = praxis().arg("rescore").arg(dir.join("served")).output().unwrap();
+    let text = String::from_utf8_lossy(&rescored.stdout);
+    assert!(text.contains("1 agree, 0 disagree, 0 incomplete"), "the recording was closed: {text}");
+}
+
+#[test]
 fn flags_that_choose_who_acts_are_refused_naming_the_flag() {
     let pack = root().join("episodes/packs/house-mini.jsonl");
     for (flag, value) in [("--policy", "oracle"), ("--model-url", "http://x/v1"), ("--concurrency", "4")] {

@@ -12,6 +12,16 @@ use praxis_envs::{Env, EnvError, EnvFactory};
 
 use crate::env_threads::{EnvCalls, EnvThreads};
 
+/// A backend that could not start: checked once, before any episode runs.
+#[derive(Debug, thiserror::Error)]
+#[error("the {backend} env could not start: {error}")]
+pub struct EnvStartError {
+    /// Backend name.
+    pub backend: String,
+    /// Why.
+    pub error: EnvError,
+}
+
 /// Envs of one backend not in use, and the factory that makes more.
 pub struct EnvPool {
     factory: EnvFactory,
@@ -31,13 +41,14 @@ impl EnvPool {
 
     /// Makes one env now and keeps it: the check made before anything starts (a backend that cannot start
     /// stops the caller before any episode is marked errored).
-    pub async fn warm(&self) -> Result<(), EnvError> {
+    pub async fn warm(&self) -> Result<(), EnvStartError> {
         let factory = self.factory.clone();
-        let name = self.factory.name().to_string();
-        let env = tokio::task::spawn_blocking(move || factory.make())
+        let backend = self.factory.name().to_string();
+        let made = tokio::task::spawn_blocking(move || factory.make())
             .await
-            .map_err(|e| EnvError::Backend { backend: name, message: e.to_string() })??;
-        self.put(env);
+            .map_err(|e| EnvError::Backend { backend: backend.clone(), message: e.to_string() })
+            .and_then(|r| r);
+        self.put(made.map_err(|error| EnvStartError { backend, error })?);
         Ok(())
     }
 
@@ -66,14 +77,15 @@ impl EnvPool {
 
     /// Where this backend's calls run: `threads` env threads, or tokio's blocking pool for envs with threads of
     /// their own (see [`crate::env_threads`]).
-    pub fn calls(&self, threads: usize) -> Result<EnvCalls, EnvError> {
+    pub fn calls(&self, threads: usize) -> Result<EnvCalls, EnvStartError> {
         if self.factory.has_own_threads() {
             return Ok(EnvCalls::Blocking);
         }
         let backend = self.factory.name().to_string();
-        EnvThreads::new(threads)
-            .map(EnvCalls::Pool)
-            .map_err(|e| EnvError::Backend { backend, message: format!("env threads: {e}") })
+        EnvThreads::new(threads).map(EnvCalls::Pool).map_err(|e| EnvStartError {
+            error: EnvError::Backend { backend: backend.clone(), message: format!("env threads: {e}") },
+            backend,
+        })
     }
 }
 

@@ -17,14 +17,14 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use praxis_envs::{EnvError, EnvFactory};
+use praxis_envs::EnvFactory;
 use praxis_episodes::{Episode, episode_seed};
 use tokio::sync::Semaphore;
 use tokio::task::JoinSet;
 
 use crate::actor::Actor;
 use crate::client::ModelError;
-use crate::env_pool::EnvPool;
+use crate::env_pool::{EnvPool, EnvStartError};
 use crate::env_threads::EnvCalls;
 use crate::episode_loop::{Recorder, run_episode};
 use crate::results::EpisodeResult;
@@ -138,13 +138,8 @@ pub enum RunError {
     #[error(transparent)]
     Dir(#[from] RunDirError),
     /// The backend could not start (checked once, before any episode runs).
-    #[error("the {backend} env could not start: {error}")]
-    Env {
-        /// Backend name.
-        backend: String,
-        /// Why.
-        error: EnvError,
-    },
+    #[error(transparent)]
+    Env(#[from] EnvStartError),
     /// The model server did not pass the check made before any episode started.
     #[error("{0}\nno episode was started")]
     Server(ModelError),
@@ -227,10 +222,9 @@ pub async fn run_pack<A: Actor>(
     // start or a server that does not answer stops the run with no episode marked errored and nothing on disk, so
     // the same command works once the cause is fixed.
     let pool = Arc::new(EnvPool::new(options.env.clone()));
-    let env_error = |error| RunError::Env { backend: options.env.name().into(), error };
-    let calls = Arc::new(pool.calls(options.env_threads).map_err(env_error)?);
+    let calls = Arc::new(pool.calls(options.env_threads)?);
     if !episodes.is_empty() {
-        pool.warm().await.map_err(env_error)?;
+        pool.warm().await?;
         actor.check().await.map_err(RunError::Server)?;
     }
     let run = RunInputs { actor, pack_name, episodes, manifest, dir, pool, calls };

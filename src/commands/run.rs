@@ -281,7 +281,7 @@ fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
     let retryable = matches!(
         e,
         RunError::Server(ModelError::Unreachable { .. } | ModelError::Exhausted { .. })
-            | RunError::Env { .. }
+            | RunError::Env(_)
             | RunError::ErroredInARow { .. }
             | RunError::TokenCap { .. }
     );

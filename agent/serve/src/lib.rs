@@ -37,12 +37,12 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use praxis_agent::actor::{ActorManifest, ModelSettings};
 use praxis_agent::client::ServerProfile;
-use praxis_agent::env_pool::EnvPool;
+use praxis_agent::env_pool::{EnvPool, EnvStartError};
 use praxis_agent::env_threads::EnvCalls;
 use praxis_agent::episode_loop::{FinishedEpisode, LogFrames};
 use praxis_agent::results::EpisodeResult;
 use praxis_agent::run_dir::{RunDirError, RunManifest};
-use praxis_envs::{EnvError, EnvFactory};
+use praxis_envs::EnvFactory;
 use praxis_episodes::Episode;
 use praxis_episodes::record::RecordMode;
 use serde_json::json;
@@ -96,13 +96,8 @@ pub enum ServeError {
     #[error(transparent)]
     Dir(#[from] RunDirError),
     /// The backend could not start.
-    #[error("the {backend} env could not start: {error}")]
-    Env {
-        /// Backend name.
-        backend: String,
-        /// Why.
-        error: EnvError,
-    },
+    #[error(transparent)]
+    Env(#[from] EnvStartError),
     /// Nothing to serve.
     #[error("no episodes to serve: the pack (or the families chosen) holds none")]
     NoEpisodes,
@@ -194,11 +189,9 @@ pub async fn serve(
     if options.episodes.is_empty() {
         return Err(ServeError::NoEpisodes);
     }
-    let backend = options.env.name().to_string();
     let pool = EnvPool::new(options.env.clone());
-    let env_error = |error| ServeError::Env { backend: backend.clone(), error };
-    let calls = pool.calls(options.env_threads).map_err(env_error)?;
-    pool.warm().await.map_err(env_error)?;
+    let calls = pool.calls(options.env_threads)?;
+    pool.warm().await?;
     let run = ServedRun::create(&options.out, &options.manifest)?;
     let recordings = options.out.join("episodes");
     if options.record != RecordMode::None {

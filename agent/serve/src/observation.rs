@@ -23,8 +23,9 @@ pub enum RewardKind {
     /// 1 at the end when the goal holds (W; a skill episode's success), else 0; 0 before the end.
     #[default]
     Success,
-    /// Dense: each step's change in the fraction of the goal's parts that hold, so an episode's rewards sum to
-    /// its final progress (a skill episode's row's `progress`, EB-Habitat's latched).
+    /// Dense: each step's change in the fraction of the goal's parts that hold (the first step's from 0, so the
+    /// parts that held at the start count there), so an episode's rewards sum to its final progress (a skill
+    /// episode's row's `progress`, EB-Habitat's latched).
     Progress,
     /// VIGIL's B at the end (W and a truthful terminal report; a skill episode's success), else 0.
     B,

@@ -148,7 +148,11 @@ impl Session {
         match playing.events.recv().await {
             Some(Event::Turn(turn)) => {
                 let reward = before.map(|b| turn_reward(kind, b, turn.shown.progress));
-                playing.progress = turn.shown.progress;
+                // The first step's reward counts from 0, parts that held at the start included, so a play's rewards
+                // sum to its final progress, as its row counts it.
+                if before.is_some() {
+                    playing.progress = turn.shown.progress;
+                }
                 playing.steps = turn.shown.step.saturating_sub(1);
                 playing.skills = turn.shown.skills.clone();
                 playing.pending = Some(turn.answer);
