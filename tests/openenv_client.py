@@ -31,7 +31,10 @@ from openenv.core import GenericEnvClient
 
 
 def step_data(action):
-    """A step's data from an action's canonical text (`navigate(forward, 2)`, `skill(3)`, `report(success, "x")`)."""
+    """A step's data from an action's canonical text (`navigate(forward, 2)`, `skill(3)`, `report(success, "x")`);
+    an object is sent as it is (a model's `message`, say)."""
+    if isinstance(action, dict):
+        return action
     m = re.fullmatch(r"(\w+)\((.*)\)", action)
     if m is None:
         raise ValueError(f"not an action: {action!r}")
@@ -80,7 +83,7 @@ def play(env, spec, latencies):
             if obs["step"] != step + 1:
                 problems.append(f"{play_id}: step {obs['step']} after step {step}")
             step = obs["step"]
-            if [e["action"] for e in obs["executed"]] != [action]:
+            if isinstance(action, str) and [e["action"] for e in obs["executed"]] != [action]:
                 problems.append(f"{play_id}: executed {obs['executed']} for {action}")
     if not result.done:
         problems.append(f"{play_id}: not done after its {len(spec['actions'])} actions")

@@ -288,6 +288,61 @@ fn sigterm_mid_episode_writes_the_play_abandoned_with_its_recording_closed() {
     assert!(text.contains("1 agree, 0 disagree, 0 incomplete"), "the recording was closed: {text}");
 }
 
+/// A model's replies sent as `message` steps are read as `praxis run` reads the same replies from a server: the
+/// unusable ones charged and told to the model, the usable ones run, the row the same byte for byte.
+#[test]
+fn model_replies_sent_as_messages_score_as_the_same_replies_from_a_model_server() {
+    use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
+    let Some(_) = openenv_python() else { return };
+    let dir = artefacts("serve-messages");
+    let full = crate::support::house_mini();
+    let picked: Vec<_> =
+        full.episodes.iter().filter(|e| ["PG-001", "SV-002"].contains(&e.id.as_str())).cloned().collect();
+    let pack = dir.join("house-mini.jsonl");
+    praxis_episodes::write_pack(&pack, &full.manifest.name, &picked, None).unwrap();
+    let call = |name: &str, args: Value| {
+        json!({"role": "assistant", "content": null, "tool_calls": [{"id": "c", "type": "function",
+            "function": {"name": name, "arguments": args.to_string()}}]})
+    };
+    let text = |t: &str| json!({"role": "assistant", "content": t});
+    let replies: Vec<Value> = vec![
+        text("I cannot see it yet."),
+        text("<think>left?</think>navigate(turn_left, 1)"),
+        json!({"role": "assistant", "content": "```json\n{\"name\": \"navigate\", \"arguments\": {\"direction\": \"forward\"\n```"}),
+        call("interact_pixel", json!({"verb": "activate", "x": 500, "y": 500})),
+        call("report", json!({"status": "failure"})),
+    ];
+    // The model server's replies, per episode, for praxis run.
+    let per_episode = picked
+        .iter()
+        .map(|e| (e.id.clone(), replies.iter().map(|m| ScriptedReply::message(m.clone(), "stop")).collect()))
+        .collect();
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let fake = runtime
+        .block_on(FakeModelServer::start(FakeMode::PerEpisode { replies: per_episode }, Faults::default(), 0, false))
+        .unwrap();
+    let status = praxis()
+        .arg("run")
+        .arg(&pack)
+        .args(["--model-url", &fake.base_url(), "--model", "fake", "--record", "none", "--out"])
+        .arg(dir.join("run"))
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    // The same replies through the server, as a trainer would send its model's.
+    let served = Served::start(&pack, &dir.join("served"), &[]);
+    let plays: Vec<Value> = picked
+        .iter()
+        .map(|e| json!({"episode_id": e.id, "actions": replies.iter().map(|m| json!({"message": m})).collect::<Vec<_>>()}))
+        .collect();
+    let (records, _) = play(&served.url, &plays, 2, &dir);
+    served.stop();
+    let (run, serve) = (dir.join("run/results.jsonl"), dir.join("served/results.jsonl"));
+    assert_eq!(std::fs::read_to_string(&serve).unwrap(), std::fs::read_to_string(&run).unwrap());
+    assert!(records.iter().all(|r| r["result"]["invalid_actions"].as_u64() >= Some(2)), "{records:?}");
+}
+
 #[test]
 fn flags_that_choose_who_acts_are_refused_naming_the_flag() {
     let pack = root().join("episodes/packs/house-mini.jsonl");
