@@ -354,6 +354,17 @@ fn flags_that_choose_who_acts_are_refused_naming_the_flag() {
     }
 }
 
+#[test]
+fn a_server_that_cannot_start_says_why_before_it_prints_an_address() {
+    let dir = artefacts("serve-no-start");
+    let pack = root().join("episodes/packs/house-mini.jsonl");
+    std::fs::write(dir.join("manifest.json"), "{}").unwrap();
+    let out = praxis().arg("serve").arg(&pack).args(["--port", "0", "--out"]).arg(&dir).output().unwrap();
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stdout.is_empty() && stderr.contains("already holds a run"), "{stdout}\n{stderr}");
+}
+
 /// A backend that fails in one play: that session is told, its env is replaced, every other play goes on.
 #[cfg(feature = "python")]
 #[test]

@@ -9,7 +9,7 @@ use anyhow::{Context, Result, bail};
 use praxis_agent::actor::ActorManifest;
 use praxis_agent::results::PackId;
 use praxis_agent::run_dir::RunManifest;
-use praxis_serve::{ServeOptions, serve};
+use praxis_serve::{ServeOptions, Server};
 
 use crate::cli::ServeArgs;
 use crate::config::{ProtocolName, RunConfig};
@@ -91,20 +91,21 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     let served = options.episodes.len();
     let reward = args.reward.as_str();
     let runtime = tokio::runtime::Runtime::new()?;
+    let backend = options.env.name().to_string();
     let report = runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind((args.host.as_str(), args.port))
             .await
             .with_context(|| format!("cannot listen on {}:{}", args.host, args.port))?;
         let addr = listener.local_addr()?;
-        // One line a script can read the address from, before anything else is printed.
+        let server = Server::new(options).await?;
+        // One line a script can read the address from, printed once the server can serve.
         println!(
             "praxis serve: OpenEnv sessions at ws://{addr}/ws (http://{addr}); pack {name}, {served} episodes, \
-             reward {reward}, env {}, run directory {}",
-            options.env.name(),
+             reward {reward}, env {backend}, run directory {}",
             out.display()
         );
         std::io::stdout().flush()?;
-        serve(listener, options, stop_signal()).await.map_err(anyhow::Error::from)
+        server.serve(listener, stop_signal()).await.map_err(anyhow::Error::from)
     })?;
     if report.sessions_left > 0 {
         eprintln!("{} session(s) did not close within 30 s; their plays may be missing", report.sessions_left);

@@ -179,67 +179,84 @@ impl Shared {
     }
 }
 
-/// Serves `options` on `listener` until `shutdown` resolves; then ends every play in progress (written errored
-/// as abandoned, recordings closed), waits up to 30 s for the sessions to go, and rewrites the rows in pack order.
-pub async fn serve(
-    listener: tokio::net::TcpListener,
-    options: ServeOptions,
-    shutdown: impl Future<Output = ()> + Send + 'static,
-) -> Result<ServedReport, ServeError> {
-    if options.episodes.is_empty() {
-        return Err(ServeError::NoEpisodes);
+/// A server ready to serve: its backend started (one env made) and its run directory made, so that whatever
+/// would stop it has stopped it before it says it is listening.
+pub struct Server {
+    shared: Arc<Shared>,
+    stop_tx: watch::Sender<bool>,
+}
+
+impl Server {
+    /// Checks `options`, makes one env and the run directory.
+    pub async fn new(options: ServeOptions) -> Result<Self, ServeError> {
+        if options.episodes.is_empty() {
+            return Err(ServeError::NoEpisodes);
+        }
+        let pool = EnvPool::new(options.env.clone());
+        let calls = pool.calls(options.env_threads)?;
+        pool.warm().await?;
+        let run = ServedRun::create(&options.out, &options.manifest)?;
+        let recordings = options.out.join("episodes");
+        if options.record != RecordMode::None {
+            std::fs::create_dir_all(&recordings)
+                .map_err(|source| RunDirError::Io { path: recordings.clone(), source })?;
+        }
+        let (stop_tx, stop) = watch::channel(false);
+        let by_id = options.episodes.iter().enumerate().map(|(i, e)| (e.id.clone(), i)).collect();
+        let max_sessions = options.max_sessions.max(1);
+        let shared = Arc::new(Shared {
+            pack_name: options.pack_name,
+            pack_sha256: options.pack_sha256,
+            episodes: options.episodes,
+            by_id,
+            next: AtomicUsize::new(0),
+            actor: options.manifest.actor.clone(),
+            settings: options.settings,
+            profile: options.profile,
+            model: options.model,
+            reward: options.reward,
+            pool,
+            calls,
+            record: options.record,
+            log_frames: options.log_frames,
+            recordings,
+            run: Mutex::new(run),
+            slots: Arc::new(Semaphore::new(max_sessions)),
+            max_sessions,
+            idle_timeout_secs: options.idle_timeout_secs,
+            max_message_bytes: options.max_message_bytes,
+            stop,
+        });
+        Ok(Self { shared, stop_tx })
     }
-    let pool = EnvPool::new(options.env.clone());
-    let calls = pool.calls(options.env_threads)?;
-    pool.warm().await?;
-    let run = ServedRun::create(&options.out, &options.manifest)?;
-    let recordings = options.out.join("episodes");
-    if options.record != RecordMode::None {
-        std::fs::create_dir_all(&recordings).map_err(|source| RunDirError::Io { path: recordings.clone(), source })?;
+
+    /// Serves on `listener` until `shutdown` resolves; then ends every play in progress (written errored as
+    /// abandoned, recordings closed), waits up to 30 s for the sessions to go, and rewrites the rows in pack order.
+    pub async fn serve(
+        self,
+        listener: tokio::net::TcpListener,
+        shutdown: impl Future<Output = ()> + Send + 'static,
+    ) -> Result<ServedReport, ServeError> {
+        let Self { shared, stop_tx } = self;
+        let max_sessions = shared.max_sessions;
+        let addr = listener.local_addr().map(|a| a.to_string()).unwrap_or_default();
+        axum::serve(listener, router(Arc::clone(&shared)))
+            .with_graceful_shutdown(async move {
+                shutdown.await;
+                let _ = stop_tx.send(true);
+            })
+            .await
+            .map_err(|source| ServeError::Io { addr, source })?;
+        // The sessions hold the slots: all back means every session has written its play and gone.
+        let all = u32::try_from(max_sessions).unwrap_or(u32::MAX);
+        let sessions_left = match tokio::time::timeout(Duration::from_secs(30), shared.slots.acquire_many(all)).await {
+            Ok(_) => 0,
+            Err(_) => max_sessions - shared.slots.available_permits(),
+        };
+        let results =
+            shared.run.lock().map_err(|_| RunDirError::Conflict("the run's writer panicked".into()))?.finalise()?;
+        Ok(ServedReport { results, sessions_left })
     }
-    let (stop_tx, stop) = watch::channel(false);
-    let by_id = options.episodes.iter().enumerate().map(|(i, e)| (e.id.clone(), i)).collect();
-    let max_sessions = options.max_sessions.max(1);
-    let shared = Arc::new(Shared {
-        pack_name: options.pack_name,
-        pack_sha256: options.pack_sha256,
-        episodes: options.episodes,
-        by_id,
-        next: AtomicUsize::new(0),
-        actor: options.manifest.actor.clone(),
-        settings: options.settings,
-        profile: options.profile,
-        model: options.model,
-        reward: options.reward,
-        pool,
-        calls,
-        record: options.record,
-        log_frames: options.log_frames,
-        recordings,
-        run: Mutex::new(run),
-        slots: Arc::new(Semaphore::new(max_sessions)),
-        max_sessions,
-        idle_timeout_secs: options.idle_timeout_secs,
-        max_message_bytes: options.max_message_bytes,
-        stop,
-    });
-    let addr = listener.local_addr().map(|a| a.to_string()).unwrap_or_default();
-    axum::serve(listener, router(Arc::clone(&shared)))
-        .with_graceful_shutdown(async move {
-            shutdown.await;
-            let _ = stop_tx.send(true);
-        })
-        .await
-        .map_err(|source| ServeError::Io { addr, source })?;
-    // The sessions hold the slots: all back means every session has written its play and gone.
-    let all = u32::try_from(max_sessions).unwrap_or(u32::MAX);
-    let sessions_left = match tokio::time::timeout(Duration::from_secs(30), shared.slots.acquire_many(all)).await {
-        Ok(_) => 0,
-        Err(_) => max_sessions - shared.slots.available_permits(),
-    };
-    let results =
-        shared.run.lock().map_err(|_| RunDirError::Conflict("the run's writer panicked".into()))?.finalise()?;
-    Ok(ServedReport { results, sessions_left })
 }
 
 fn router(shared: Arc<Shared>) -> Router {
