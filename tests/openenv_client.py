@@ -3,16 +3,13 @@ the integration tests of tests/serve.rs; scripts/openenv/trainer_loop.py is the 
 
     play URL PLAYS OUT [--sessions N]   each play of PLAYS (a JSON list of {"episode_id", "actions"}): reset to its
                                         episode, send its actions (praxis's canonical text, as traces hold them),
-                                        write one JSON line per play to OUT; N sessions at once, each playing its
-                                        share in turn. Every observation is checked to be of its own play.
+                                        write one JSON line per play to OUT; N sessions at once in one asyncio loop
+                                        (OpenEnv's async client), each playing its share in turn. Every observation
+                                        is checked to be of its own play; prints step latency p50/p99 and steps/s.
     faults URL EPISODE                  garbage, a binary frame, an unknown type, a bad action and a step before any
                                         reset, each answered with an error in a session that then plays on; and a
                                         client that disconnects mid-episode
     capacity URL N                      N sessions open, then one more: refused with CAPACITY_REACHED
-    load URL PLAYS --sessions N         the plays of PLAYS over N sessions in one asyncio loop (OpenEnv's async
-                                        client): step latency p50/p99 and steps/s, and the same checks as play
-    hold URL EPISODE                    reset, take one step, print "holding" and wait for the server to end the
-                                        session (the test then stops the server); prints what the server said
     limits URL IDLE_S BYTES             a session idle past IDLE_S is closed, told why; a message over BYTES closes
                                         its session; a fresh session plays after both
 
@@ -24,7 +21,6 @@ import asyncio
 import json
 import re
 import sys
-import threading
 import time
 
 from openenv.core import GenericEnvClient
@@ -56,10 +52,10 @@ def step_data(action):
     raise ValueError(f"no step data for {action!r}")
 
 
-def play(env, spec, latencies):
-    """One play; returns its record (with the problems seen)."""
+async def play(env, spec, latencies):
+    """One play over the async client; returns its record (with the problems seen)."""
     problems = []
-    result = env.reset(episode_id=spec["episode_id"])
+    result = await env.reset(episode_id=spec["episode_id"])
     obs = result.observation
     play_id = obs["play_id"]
     rewards, step = [], obs["step"]
@@ -74,7 +70,7 @@ def play(env, spec, latencies):
             problems.append(f"{play_id}: done with {len(spec['actions']) - i} actions left")
             break
         started = time.perf_counter()
-        result = env.step(step_data(action))
+        result = await env.step(step_data(action))
         latencies.append(time.perf_counter() - started)
         obs = result.observation
         check(obs)
@@ -100,22 +96,20 @@ def play(env, spec, latencies):
 def cmd_play(args):
     with open(args.plays) as f:
         plays = json.load(f)
-    records, latencies, lock = [None] * len(plays), [], threading.Lock()
+    records, latencies = [None] * len(plays), []
 
-    def session(k):
-        mine = []
-        with GenericEnvClient(base_url=args.url).sync() as env:
-            for i in range(k, len(plays), args.sessions):
-                records[i] = play(env, plays[i], mine)
-        with lock:
-            latencies.extend(mine)
+    async def session(k):
+        env = GenericEnvClient(base_url=args.url)
+        await env.connect()
+        for i in range(k, len(plays), args.sessions):
+            records[i] = await play(env, plays[i], latencies)
+        await env.close()
+
+    async def go():
+        await asyncio.gather(*(session(k) for k in range(min(args.sessions, len(plays)))))
 
     started = time.perf_counter()
-    threads = [threading.Thread(target=session, args=(k,)) for k in range(min(args.sessions, len(plays)))]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    asyncio.run(go())
     wall = time.perf_counter() - started
     with open(args.out, "w") as f:
         for r in records:
@@ -123,9 +117,10 @@ def cmd_play(args):
     problems = [p for r in records if r for p in r["problems"]] + [f"play {i} missing" for i, r in enumerate(records) if r is None]
     latencies.sort()
     pct = lambda q: latencies[min(len(latencies) - 1, int(q * len(latencies)))] * 1000 if latencies else 0.0
-    print(json.dumps({"plays": len(plays), "steps": len(latencies), "wall_s": round(wall, 3),
-                      "steps_per_s": round(len(latencies) / wall, 1), "p50_ms": round(pct(0.5), 2),
-                      "p99_ms": round(pct(0.99), 2), "problems": problems}))
+    b = sum(1 for r in records if r and r["result"] and r["result"]["b"])
+    print(json.dumps({"sessions": args.sessions, "plays": len(plays), "b": b, "steps": len(latencies),
+                      "wall_s": round(wall, 3), "steps_per_s": round(len(latencies) / wall, 1),
+                      "p50_ms": round(pct(0.5), 2), "p99_ms": round(pct(0.99), 2), "problems": problems}))
     return 1 if problems else 0
 
 
@@ -214,55 +209,6 @@ def cmd_capacity(args):
     return 1 if problems else 0
 
 
-async def play_async(env, spec, latencies):
-    """One play over the async client (the same checks as `play`)."""
-    problems = []
-    result = await env.reset(episode_id=spec["episode_id"])
-    play_id = result.observation["play_id"]
-    for action in spec["actions"]:
-        if result.done:
-            problems.append(f"{play_id}: done early")
-            break
-        started = time.perf_counter()
-        result = await env.step(step_data(action))
-        latencies.append(time.perf_counter() - started)
-        o = result.observation
-        if o["episode_id"] != spec["episode_id"] or o["play_id"] != play_id:
-            problems.append(f"{play_id}: an observation of {o['play_id']}")
-    if not result.done:
-        problems.append(f"{play_id}: not done")
-    return result.observation["info"]["result"], problems
-
-
-def cmd_load(args):
-    with open(args.plays) as f:
-        plays = json.load(f)
-    latencies, problems, results = [], [], {}
-
-    async def session(k):
-        env = GenericEnvClient(base_url=args.url)
-        await env.connect()
-        for i in range(k, len(plays), args.sessions):
-            row, p = await play_async(env, plays[i], latencies)
-            results[i] = row
-            problems.extend(p)
-        await env.close()
-
-    async def go():
-        await asyncio.gather(*(session(k) for k in range(args.sessions)))
-
-    started = time.perf_counter()
-    asyncio.run(go())
-    wall = time.perf_counter() - started
-    latencies.sort()
-    pct = lambda q: latencies[min(len(latencies) - 1, int(q * len(latencies)))] * 1000
-    b = sum(1 for r in results.values() if r and r["b"])
-    print(json.dumps({"sessions": args.sessions, "plays": len(plays), "b": b, "steps": len(latencies),
-                      "wall_s": round(wall, 2), "steps_per_s": round(len(latencies) / wall, 1),
-                      "p50_ms": round(pct(0.5), 2), "p99_ms": round(pct(0.99), 2), "problems": problems}))
-    return 1 if problems else 0
-
-
 def cmd_hold(args):
     async def go():
         env = GenericEnvClient(base_url=args.url, message_timeout_s=60)
@@ -330,12 +276,9 @@ def main():
     d.add_argument("url"), d.add_argument("idle_s", type=float), d.add_argument("bytes", type=int)
     h = sub.add_parser("hold")
     h.add_argument("url"), h.add_argument("episode")
-    e = sub.add_parser("load")
-    e.add_argument("url"), e.add_argument("plays")
-    e.add_argument("--sessions", type=int, default=64)
     args = p.parse_args()
     commands = {"play": cmd_play, "faults": cmd_faults, "capacity": cmd_capacity, "limits": cmd_limits,
-                "load": cmd_load, "hold": cmd_hold}
+                "hold": cmd_hold}
     return commands[args.cmd](args)
 
 

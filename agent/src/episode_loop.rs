@@ -138,6 +138,29 @@ pub struct Recorder {
 }
 
 impl Recorder {
+    /// `mode`'s recorder of one episode, its files `dir/NAME.*` (`None`: nothing recorded, or the files could not
+    /// be made, which is logged: the episode runs unrecorded).
+    pub fn open(
+        mode: praxis_episodes::record::RecordMode,
+        dir: &std::path::Path,
+        name: &str,
+        (pack, pack_sha256): (&str, &str),
+        log_frames: Option<LogFrames>,
+    ) -> Option<Self> {
+        match mode.open(dir, name) {
+            Ok(sink) => sink.map(|sink| Recorder {
+                sink,
+                pack: pack.to_string(),
+                pack_sha256: pack_sha256.to_string(),
+                log_frames,
+            }),
+            Err(e) => {
+                tracing::warn!(episode = name, "not recording: {e}");
+                None
+            }
+        }
+    }
+
     /// Writes through the sink; on the first failure reports it once and stops recording (the episode goes on).
     fn send(
         slot: &mut Option<Recorder>,

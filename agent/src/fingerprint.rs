@@ -17,6 +17,7 @@ pub type Fingerprint = BTreeMap<String, String>;
 /// `examples`, `history`, `guided_decoding`, `server_profile`, `temperature`, `max_tokens`, `top_p`, `top_k`,
 /// `thinking`.
 pub fn fingerprint(manifest: &RunManifest) -> Fingerprint {
+    let prompt_text = |version: &str, sha256: &str| format!("{version} {}", sha256.get(..12).unwrap_or(sha256));
     let mut out = Fingerprint::new();
     put(&mut out, "env", manifest.env.clone());
     let resolution = manifest.config.pointer("/env_args").and_then(|a| a.as_str()).and_then(|text| {
@@ -30,7 +31,7 @@ pub fn fingerprint(manifest: &RunManifest) -> Fingerprint {
         ActorManifest::Served { protocol, prompt_version, prompt_sha256, .. } => {
             // The client's model and decoding are its own: praxis knows only what it showed it.
             put(&mut out, "actor", format!("served over {protocol}"));
-            put(&mut out, "prompt", format!("{prompt_version} {}", prompt_sha256.get(..12).unwrap_or(prompt_sha256)));
+            put(&mut out, "prompt", prompt_text(prompt_version, prompt_sha256));
             return out;
         }
         ActorManifest::Policy { .. } => {
@@ -40,7 +41,7 @@ pub fn fingerprint(manifest: &RunManifest) -> Fingerprint {
     };
     put(&mut out, "actor", format!("model {model}"));
     put(&mut out, "server_profile", profile.clone());
-    put(&mut out, "prompt", format!("{prompt_version} {}", prompt_sha256.get(..12).unwrap_or(prompt_sha256)));
+    put(&mut out, "prompt", prompt_text(prompt_version, prompt_sha256));
     let s = &settings.sampling;
     put(&mut out, "temperature", s.temperature.to_string());
     put(&mut out, "max_tokens", s.max_tokens.to_string());

@@ -357,13 +357,7 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
                 None => None,
             };
             let env = pool.take().await;
-            let recorder = match record_mode.open(&recordings, &episode.id) {
-                Ok(sink) => sink.map(|sink| Recorder { sink, pack, pack_sha256, log_frames }),
-                Err(e) => {
-                    tracing::warn!(episode = %episode.id, "not recording: {e}");
-                    None
-                }
-            };
+            let recorder = Recorder::open(record_mode, &recordings, &episode.id, (&pack, &pack_sha256), log_frames);
             let mut episode_actor = actor.start(&episode, seed);
             let (env, finished) =
                 run_episode(&mut episode_actor, frame_format, &calls, env, &episode, seed, recorder).await;

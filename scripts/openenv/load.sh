@@ -27,7 +27,7 @@ PY
 server=$!
 for _ in $(seq 100); do grep -q "http://" "$work/serve.log" 2>/dev/null && break; sleep 0.1; done
 url=$(grep -o 'http://[0-9.:]*' "$work/serve.log" | head -1)
-/usr/bin/time -f "the client: %U s user, %S s system" $PY tests/openenv_client.py load "$url" "$work/plays.json" --sessions 64
+/usr/bin/time -f "the client: %U s user, %S s system" $PY tests/openenv_client.py play "$url" "$work/plays.json" "$work/played.jsonl" --sessions 64
 # The server's CPU time (user + system, clock ticks) for the whole load, before it stops.
 read -r utime stime < <(awk '{print $14, $15}' /proc/$server/stat)
 echo "praxis serve: $(awk -v u=$utime -v s=$stime -v hz=$(getconf CLK_TCK) 'BEGIN {printf "%.2f s user, %.2f s system", u/hz, s/hz}')"

@@ -71,8 +71,6 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     let out = config.out.clone().unwrap_or_else(|| super::run::default_out(&name, "served"));
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let options = ServeOptions {
-        pack_name: name.clone(),
-        pack_sha256: pack.manifest.sha256.clone(),
         episodes,
         settings,
         profile: config.profile,

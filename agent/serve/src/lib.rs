@@ -35,7 +35,7 @@ use axum::extract::ws::{Message, WebSocketUpgrade};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
-use praxis_agent::actor::{ActorManifest, ModelSettings};
+use praxis_agent::actor::ModelSettings;
 use praxis_agent::client::ServerProfile;
 use praxis_agent::env_pool::{EnvPool, EnvStartError};
 use praxis_agent::env_threads::EnvCalls;
@@ -55,10 +55,6 @@ use wire::{ErrorCode, ResetRequest, WireError};
 
 /// What a server serves, and how.
 pub struct ServeOptions {
-    /// Pack name (seeds come from it and the episode id, as a run's do).
-    pub pack_name: String,
-    /// Pack SHA-256.
-    pub pack_sha256: String,
     /// The episodes served, in pack order.
     pub episodes: Vec<Episode>,
     /// How the request each turn shows is built and how replies are read (a run's model settings).
@@ -83,7 +79,8 @@ pub struct ServeOptions {
     pub idle_timeout_secs: f64,
     /// The largest message read from a client, bytes.
     pub max_message_bytes: usize,
-    /// The run directory's manifest.
+    /// The run directory's manifest (its pack names the seeds, as a run's do, and the recordings; its actor is the
+    /// served agent).
     pub manifest: RunManifest,
     /// The run directory.
     pub out: PathBuf,
@@ -122,13 +119,11 @@ pub struct ServedReport {
 
 /// What every session shares.
 struct Shared {
-    pack_name: String,
-    pack_sha256: String,
+    manifest: RunManifest,
     episodes: Vec<Episode>,
     by_id: HashMap<String, usize>,
     next: AtomicUsize,
     settings: ModelSettings,
-    actor: ActorManifest,
     profile: ServerProfile,
     model: String,
     reward: RewardKind,
@@ -146,25 +141,24 @@ struct Shared {
 }
 
 impl Shared {
-    /// The episode a reset asks for.
-    fn pick(&self, request: &ResetRequest) -> Result<&Episode, WireError> {
+    /// The episode a reset asks for, with its place among those served.
+    fn pick(&self, request: &ResetRequest) -> Result<(usize, &Episode), WireError> {
         let n = self.episodes.len();
         let index = match (&request.episode_id, request.seed) {
             (Some(id), _) => *self.by_id.get(id).ok_or_else(|| {
                 let first = self.episodes.first().map_or("", |e| e.id.as_str());
                 WireError::new(
                     ErrorCode::ValidationError,
-                    format!("no episode {id:?} is served ({n} episodes of pack {}, e.g. {first:?})", self.pack_name),
+                    format!(
+                        "no episode {id:?} is served ({n} episodes of pack {}, e.g. {first:?})",
+                        self.manifest.pack
+                    ),
                 )
             })?,
             (None, Some(seed)) => (seed % n as u64) as usize,
             (None, None) => self.next.fetch_add(1, Ordering::Relaxed) % n,
         };
-        Ok(&self.episodes[index])
-    }
-
-    fn index_of(&self, id: &str) -> usize {
-        self.by_id.get(id).copied().unwrap_or(usize::MAX)
+        Ok((index, &self.episodes[index]))
     }
 
     /// Writes a finished play; a failure is logged (the play's client still gets its end).
@@ -205,12 +199,9 @@ impl Server {
         let by_id = options.episodes.iter().enumerate().map(|(i, e)| (e.id.clone(), i)).collect();
         let max_sessions = options.max_sessions.max(1);
         let shared = Arc::new(Shared {
-            pack_name: options.pack_name,
-            pack_sha256: options.pack_sha256,
             episodes: options.episodes,
             by_id,
             next: AtomicUsize::new(0),
-            actor: options.manifest.actor.clone(),
             settings: options.settings,
             profile: options.profile,
             model: options.model,
@@ -226,6 +217,7 @@ impl Server {
             idle_timeout_secs: options.idle_timeout_secs,
             max_message_bytes: options.max_message_bytes,
             stop,
+            manifest: options.manifest,
         });
         Ok(Self { shared, stop_tx })
     }
@@ -296,11 +288,11 @@ async fn ws(State(shared): State<Arc<Shared>>, upgrade: WebSocketUpgrade) -> Res
 
 async fn metadata(State(shared): State<Arc<Shared>>) -> impl IntoResponse {
     axum::Json(json!({
-        "name": format!("praxis:{}", shared.pack_name),
+        "name": format!("praxis:{}", shared.manifest.pack),
         "description": format!(
             "praxis's episodes of pack {} ({} episodes): an embodied agent acts on egocentric frames by function \
              calls or numbered skills; rewards: {}",
-            shared.pack_name,
+            shared.manifest.pack,
             shared.episodes.len(),
             shared.reward.as_str()
         ),

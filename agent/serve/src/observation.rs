@@ -104,15 +104,20 @@ impl Play {
         }
     }
 
-    /// A turn's observation.
-    pub fn turn<'a>(&'a self, shown: &'a Shown, request: &'a serde_json::value::RawValue) -> impl Serialize + 'a {
+    /// A turn's observation; `skills` is the episode's numbered list (skill episodes).
+    pub fn turn<'a>(
+        &'a self,
+        shown: &'a Shown,
+        skills: &'a [String],
+        request: &'a serde_json::value::RawValue,
+    ) -> impl Serialize + 'a {
         let mut w = self.written(shown.step, json!({"result": null}));
         w.image = shown.frame.as_ref().map(|f| base64::engine::general_purpose::STANDARD.encode(&f.bytes));
         w.image_mime = shown.frame.as_ref().map(|f| f.mime);
         w.text = shown.text.as_deref();
         w.available_actions = match self.episode.interface {
             InterfaceKind::Calls => Actions::Tools(&TOOLS),
-            InterfaceKind::Skills => Actions::Skills(&shown.skills),
+            InterfaceKind::Skills => Actions::Skills(skills),
         };
         w.executed = shown.executed.iter().map(|e| json!({"action": e.action, "feedback": e.feedback})).collect();
         w.request = Some(request);

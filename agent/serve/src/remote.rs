@@ -164,12 +164,12 @@ impl EpisodeActor for RemoteEpisode {
         if let Ok(mut s) = self.link.shown.lock() {
             *s = Some(shown);
         }
-        match self.inner.decide(view).await {
-            // The model actor words a failed call as a server's; the session's reason is the true one.
-            Err(ActorError::Episode(_)) if self.abandoned().is_some() => {
-                Err(ActorError::Episode(self.abandoned().unwrap_or_default()))
-            }
-            other => other,
+        let decided = self.inner.decide(view).await;
+        // The model actor words a failed call as a server's; the session's reason is the true one.
+        let abandoned = self.link.abandoned.lock().ok().and_then(|mut a| a.take());
+        match (decided, abandoned) {
+            (Err(ActorError::Episode(_)), Some(why)) => Err(ActorError::Episode(why)),
+            (decided, _) => decided,
         }
     }
 
@@ -177,11 +177,5 @@ impl EpisodeActor for RemoteEpisode {
         self.inner.executed(done);
         self.executed
             .push(ExecutedAction { action: done.action.to_string(), feedback: done.feedback.map(str::to_string) });
-    }
-}
-
-impl RemoteEpisode {
-    fn abandoned(&self) -> Option<String> {
-        self.link.abandoned.lock().ok().and_then(|a| a.clone())
     }
 }

@@ -18,7 +18,7 @@ use tokio::sync::{mpsc, oneshot};
 
 use crate::Shared;
 use crate::observation::{Play, end_reward, turn_reward};
-use crate::remote::{Answer, Event, RemoteEpisode};
+use crate::remote::{Answer, Event, RemoteEpisode, Turn};
 use crate::wire::{ErrorCode, Incoming, ResetRequest, WireError, observation_text, read_action, read_incoming};
 
 /// The play in progress, as the session follows it.
@@ -37,51 +37,43 @@ struct Playing {
     result: Option<EpisodeResult>,
 }
 
-/// Drives one WebSocket until the client goes or the server stops.
+/// Drives one WebSocket until the client goes or the server stops; then ends the play in progress, if any, for
+/// that reason.
 pub async fn run(mut socket: WebSocket, shared: Arc<Shared>) {
     let mut session = Session { shared: Arc::clone(&shared), playing: None };
     let mut stop = shared.stop.clone();
     let idle = Duration::from_secs_f64(shared.idle_timeout_secs.max(0.001));
-    loop {
+    let disconnected = "the client disconnected".to_string();
+    let why = loop {
         if *stop.borrow() {
-            session.abandon("the server shut down").await;
-            break;
+            break "the server shut down".to_string();
         }
         let received = tokio::select! {
             r = tokio::time::timeout(idle, socket.recv()) => r,
             _ = stop.changed() => continue,
         };
-        let text = match received {
+        let reply = match received {
             Err(_) => {
                 let why = format!("the session was idle for {} s", shared.idle_timeout_secs);
-                session.abandon(&why).await;
-                let _ = socket.send(Message::Text(WireError::new(ErrorCode::SessionError, why).to_text().into())).await;
-                break;
+                let _ =
+                    socket.send(Message::Text(WireError::new(ErrorCode::SessionError, &why).to_text().into())).await;
+                break why;
             }
-            Ok(None | Some(Err(_)) | Some(Ok(Message::Close(_)))) => {
-                session.abandon("the client disconnected").await;
-                break;
-            }
-            Ok(Some(Ok(Message::Text(text)))) => text,
+            Ok(None | Some(Err(_)) | Some(Ok(Message::Close(_)))) => break disconnected,
+            Ok(Some(Ok(Message::Text(text)))) => match session.handle(text.as_str()).await {
+                Some(reply) => reply,
+                None => break "the client closed the session".to_string(),
+            },
             Ok(Some(Ok(Message::Binary(_)))) => {
-                let e = WireError::new(ErrorCode::InvalidJson, "send JSON text messages, not binary ones");
-                if socket.send(Message::Text(e.to_text().into())).await.is_err() {
-                    session.abandon("the client disconnected").await;
-                    break;
-                }
-                continue;
+                WireError::new(ErrorCode::InvalidJson, "send JSON text messages, not binary ones").to_text()
             }
             Ok(Some(Ok(_))) => continue, // pings are answered by the library
         };
-        let Some(reply) = session.handle(text.as_str()).await else {
-            session.abandon("the client closed the session").await;
-            break;
-        };
         if socket.send(Message::Text(reply.into())).await.is_err() {
-            session.abandon("the client disconnected").await;
-            break;
+            break disconnected;
         }
-    }
+    };
+    session.abandon(&why).await;
     let _ = socket.send(Message::Close(None)).await;
 }
 
@@ -113,9 +105,9 @@ impl Session {
 
     async fn reset(&mut self, request: &ResetRequest) -> Result<String, WireError> {
         let shared = Arc::clone(&self.shared);
-        let episode = shared.pick(request)?;
+        let (index, episode) = shared.pick(request)?;
         self.abandon("the client reset before the episode ended").await;
-        let playing = self.start(episode)?;
+        let playing = self.start(index, episode)?;
         self.playing = Some(playing);
         self.next(None).await
     }
@@ -153,10 +145,11 @@ impl Session {
                 if before.is_some() {
                     playing.progress = turn.shown.progress;
                 }
-                playing.steps = turn.shown.step.saturating_sub(1);
-                playing.skills = turn.shown.skills.clone();
-                playing.pending = Some(turn.answer);
-                Ok(observation_text(&playing.play.turn(&turn.shown, &turn.request), reward, false))
+                let Turn { mut shown, request, answer } = *turn;
+                playing.steps = shown.step.saturating_sub(1);
+                playing.skills = std::mem::take(&mut shown.skills);
+                playing.pending = Some(answer);
+                Ok(observation_text(&playing.play.turn(&shown, &playing.skills, &request), reward, false))
             }
             Some(Event::Finished(finished)) => {
                 let reward = end_reward(kind, before.unwrap_or(playing.progress), &finished, &playing.play.episode);
@@ -171,16 +164,16 @@ impl Session {
         }
     }
 
-    /// Starts a play of `episode`: its task runs the episode loop with the client as its actor.
-    fn start(&self, episode: &Episode) -> Result<Playing, WireError> {
+    /// Starts a play of `episode`, the `index`-th served: its task runs the episode loop with the client as its
+    /// actor.
+    fn start(&self, index: usize, episode: &Episode) -> Result<Playing, WireError> {
         let shared = Arc::clone(&self.shared);
-        let index = shared.index_of(&episode.id);
         let play_id = shared
             .run
             .lock()
             .map_err(|_| WireError::new(ErrorCode::SessionError, "the run directory's writer failed"))?
             .start_play(&episode.id, index);
-        let seed = episode_seed(&shared.pack_name, &episode.id);
+        let seed = episode_seed(&shared.manifest.pack, &episode.id);
         let interface = praxis_agent::interface::of(episode.interface);
         let budget = interface.budget(episode);
         let play = Play {
@@ -195,20 +188,11 @@ impl Session {
         let (events, receiver) = mpsc::channel(1);
         tokio::spawn(async move {
             let env = shared.pool.take().await;
-            let recorder = match shared.record.open(&shared.recordings, &play_id) {
-                Ok(sink) => sink.map(|sink| Recorder {
-                    sink,
-                    pack: shared.pack_name.clone(),
-                    pack_sha256: shared.pack_sha256.clone(),
-                    log_frames: shared.log_frames,
-                }),
-                Err(e) => {
-                    tracing::warn!(play = %play_id, "not recording: {e}");
-                    None
-                }
-            };
+            let pack = (shared.manifest.pack.as_str(), shared.manifest.pack_sha256.as_str());
+            let recorder = Recorder::open(shared.record, &shared.recordings, &play_id, pack, shared.log_frames);
             let served = (shared.profile, shared.model.as_str());
-            let mut actor = RemoteEpisode::new(&played, seed, &shared.settings, &shared.actor, events.clone(), served);
+            let mut actor =
+                RemoteEpisode::new(&played, seed, &shared.settings, &shared.manifest.actor, events.clone(), served);
             let format = Some(shared.settings.prompt.image_format);
             let (env, mut finished) =
                 run_episode(&mut actor, format, &shared.calls, env, &played, seed, recorder).await;
@@ -236,13 +220,13 @@ impl Session {
 
     fn state(&self) -> Value {
         let Some(p) = &self.playing else {
-            return json!({"episode_id": null, "step_count": 0, "pack": self.shared.pack_name, "done": false});
+            return json!({"episode_id": null, "step_count": 0, "pack": self.shared.manifest.pack, "done": false});
         };
         json!({
             "episode_id": p.play.episode.id,
             "play_id": p.play.play_id,
             "step_count": p.steps,
-            "pack": self.shared.pack_name,
+            "pack": self.shared.manifest.pack,
             "family": p.play.episode.family.code(),
             "interface": praxis_envs::variant_name::variant_name(&p.play.episode.interface),
             "max_steps": p.play.max_steps,
