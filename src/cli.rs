@@ -52,6 +52,12 @@ pub enum Command {
         /// The run directory the shards share.
         run_dir: PathBuf,
     },
+    /// Write a run as the files trainers read.
+    Export {
+        /// What to export.
+        #[command(subcommand)]
+        what: ExportCommand,
+    },
     /// Print a run's per-family table from its results.jsonl: a run still going, stopped or finished.
     Summary {
         /// The run directory (or its results.jsonl).
@@ -132,6 +138,44 @@ pub enum Command {
         #[arg(long)]
         external_fake: bool,
     },
+}
+
+/// What `praxis export` writes.
+#[derive(Debug, clap::Subcommand)]
+pub enum ExportCommand {
+    /// Every model turn of a run made with --record-tokens, as the token ids and logprobs the server gave, never
+    /// tokenised again: praxis's JSONL (one episode a line; turns, images by hash, rewards B, W, progress, each
+    /// step's validity, and the whole episode as one sequence with its loss mask when its turns extend each other),
+    /// TRL's or verifiers' rows, or chat transcripts for SFT. Frames are written once each into FILE's stem +
+    /// `.frames/`, from the run's recordings.
+    Rollouts(ExportRolloutsArgs),
+}
+
+/// `praxis export rollouts`.
+#[derive(Debug, clap::Args)]
+pub struct ExportRolloutsArgs {
+    /// The run directory.
+    pub run: PathBuf,
+    /// The layout.
+    #[arg(long, value_enum, default_value = "jsonl")]
+    pub format: praxis_export::ExportFormat,
+    /// The file written.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Only these families (comma-separated codes, or all).
+    #[arg(long)]
+    pub families: Option<String>,
+    /// Only these outcomes (comma-separated: verified_success, correct_abstention, unsupported_commitment,
+    /// post_attainment_drift, missed_execution, errored; default every one but errored, and for `messages` the
+    /// B = 1 episodes).
+    #[arg(long)]
+    pub outcomes: Option<String>,
+    /// The reward each row carries.
+    #[arg(long, value_enum, default_value = "b")]
+    pub reward: praxis_export::RewardChoice,
+    /// Write no frame files (images keep their hashes).
+    #[arg(long)]
+    pub no_frames: bool,
 }
 
 /// How `praxis summary` presents a run.
@@ -332,6 +376,17 @@ pub struct RunFlags {
     /// Previous frames sent besides the current one (default 0).
     #[arg(long)]
     pub history_frames: Option<usize>,
+    /// How a function-call prompt shows earlier turns: `log` (VIGIL's: each turn one user message listing the
+    /// actions so far; the default) or `chat` (one conversation that grows, each reply kept as an assistant message
+    /// and each frame in its own message; needs --no-tools and no --history-frames).
+    #[arg(long, value_enum)]
+    pub history: Option<praxis_agent::prompt::HistoryLayout>,
+    /// Record every model turn's prompt and completion token ids and logprobs as the server gave them (vLLM,
+    /// SGLang, llama-server), with the append-only check of a conversation that grows; for `praxis export
+    /// rollouts`.
+    #[arg(long)]
+    #[serde(skip)]
+    pub record_tokens: bool,
     /// Frame encoding for the model (default jpeg; png with --protocol embodiedbench).
     #[arg(long, value_enum)]
     pub image_format: Option<ImageFormat>,
@@ -437,6 +492,7 @@ impl RunFlags {
         v["response_schema"] = either(self.response_schema, self.no_response_schema);
         v["plan_schema"] = either(self.plan_schema, self.no_plan_schema);
         v["sampling"]["enable_thinking"] = either(self.sampling.thinking, self.sampling.no_thinking);
+        v["record_tokens"] = either(self.record_tokens, false);
         if self.rerun {
             v["record"] = serde_json::to_value(RecordMode::McapRerun)?;
         }
@@ -488,6 +544,10 @@ pub struct ServeFakeArgs {
     /// Reply shape: tool_calls, reasoning_content, hermes, qwen_xml, answer_text, fenced_json.
     #[arg(long, default_value = "tool_calls")]
     pub shape: String,
+    /// In the token fields a request asks for, template the conversation as Qwen3's template does: earlier
+    /// replies' `<think>` blocks dropped (a history rewrite for the append-only check to find).
+    #[arg(long)]
+    pub rewrite_history: bool,
     /// Or replay this JSON file of scripted replies ([{"status": 200, "body": {...}, "delay_ms": 0}]), cycling.
     #[arg(long)]
     pub script: Option<PathBuf>,

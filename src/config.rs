@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use praxis_agent::actor::{ModelSettings, PolicyKind};
 use praxis_agent::client::{ClientConfig, Sampling, ServerProfile};
-use praxis_agent::prompt::{ImageFormat, ObservationMode, PromptConfig};
+use praxis_agent::prompt::{HistoryLayout, ImageFormat, ObservationMode, PromptConfig};
 use praxis_agent::runner::STOP_AFTER_ERRORED;
 use praxis_episodes::record::RecordMode;
 use serde::{Deserialize, Serialize};
@@ -74,6 +74,10 @@ pub struct RunConfig {
     pub feedback: bool,
     /// Previous frames sent besides the current one.
     pub history_frames: usize,
+    /// How a function-call prompt shows earlier turns.
+    pub history: HistoryLayout,
+    /// Record each model turn's token ids and logprobs.
+    pub record_tokens: bool,
     /// Frame encoding for the model.
     pub image_format: ImageFormat,
     /// Whose prompt and reply reading a skill run uses.
@@ -125,6 +129,8 @@ impl Default for RunConfig {
             observation: model.prompt.observation,
             feedback: model.prompt.feedback,
             history_frames: model.prompt.history_frames,
+            history: model.prompt.history,
+            record_tokens: model.record_tokens,
             image_format: model.prompt.image_format,
             protocol: ProtocolName::Praxis,
             protocol_args: None,
@@ -194,7 +200,35 @@ impl RunConfig {
                  fix: add --no-tools (the prompt describes the calls; the schema holds the reply to one)"
             );
         }
+        config.check_tokens_and_history()?;
         Ok(config)
+    }
+
+    /// Settings that cannot go together, refused with the fix.
+    fn check_tokens_and_history(&self) -> Result<()> {
+        if self.history == HistoryLayout::Chat && self.tools {
+            anyhow::bail!(
+                "history = chat keeps each reply as an assistant message, and a tool call there would need a tool \
+                 result message praxis does not send\nfix: add --no-tools (calls are read from the reply text)"
+            );
+        }
+        if self.history == HistoryLayout::Chat && self.history_frames > 0 {
+            anyhow::bail!(
+                "history = chat keeps every frame in its own message, so history_frames does not apply\nfix: drop \
+                 --history-frames"
+            );
+        }
+        if self.record_tokens {
+            if self.policy.is_some() {
+                anyhow::bail!(
+                    "--record-tokens records model calls, and a policy makes none\nfix: drop --record-tokens"
+                );
+            }
+            if let Err(why) = self.profile.token_capture() {
+                anyhow::bail!("--record-tokens: {why}\nfix: {}", praxis_agent::client::TOKENS_FIX);
+            }
+        }
+        Ok(())
     }
 
     /// The model actor's settings.
@@ -202,6 +236,7 @@ impl RunConfig {
         let prompt = PromptConfig {
             observation: self.observation,
             history_frames: self.history_frames,
+            history: self.history,
             feedback: self.feedback,
             image_format: self.image_format,
             ..PromptConfig::default()
@@ -216,6 +251,7 @@ impl RunConfig {
             response_schema: self.response_schema,
             plan_schema: self.plan_schema,
             max_episode_tokens: self.max_episode_tokens,
+            record_tokens: self.record_tokens,
             // EmbodiedBench's planner is made by `praxis run`, which reads it from the user's install.
             ..ModelSettings::default()
         }

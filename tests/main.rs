@@ -20,6 +20,7 @@ mod rearrange;
 mod recordings;
 #[cfg(feature = "rerun")]
 mod rerun_replay;
+mod rollouts;
 mod serve;
 mod server_outages;
 mod sharding;

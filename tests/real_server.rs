@@ -28,16 +28,29 @@ fn server_binary() -> &'static Path {
 /// The tiny model, made once per test run (the same bytes every time: the writer is seeded).
 fn tiny_model() -> &'static Path {
     static MODEL: OnceLock<PathBuf> = OnceLock::new();
-    MODEL.get_or_init(|| {
-        let python = project_python().expect("the .venv from scripts/setup.sh (it has the gguf package)");
-        let dir = root().join("target").join("llama-test");
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("tiny-qwen2.gguf");
-        let out =
-            Command::new(python).arg(root().join("scripts/llama/make-tiny-qwen2.py")).arg(&path).output().unwrap();
-        assert!(out.status.success(), "making the model: {}", String::from_utf8_lossy(&out.stderr));
-        path
-    })
+    MODEL.get_or_init(|| make_model("tiny-qwen2.gguf", &[]))
+}
+
+/// The tiny model with byte tokens only (`--merges 0`): every text has one tokenisation, so a reply's text
+/// tokenised again is the ids it was sampled as, and what breaks a token prefix is the template alone.
+fn byte_model() -> &'static Path {
+    static MODEL: OnceLock<PathBuf> = OnceLock::new();
+    MODEL.get_or_init(|| make_model("tiny-qwen2-bytes.gguf", &["--merges", "0"]))
+}
+
+fn make_model(name: &str, args: &[&str]) -> PathBuf {
+    let python = project_python().expect("the .venv from scripts/setup.sh (it has the gguf package)");
+    let dir = root().join("target").join("llama-test");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    let out = Command::new(python)
+        .arg(root().join("scripts/llama/make-tiny-qwen2.py"))
+        .arg(&path)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "making the model: {}", String::from_utf8_lossy(&out.stderr));
+    path
 }
 
 /// A llama-server child on 127.0.0.1, killed when dropped.
@@ -48,14 +61,21 @@ struct LlamaServer {
 }
 
 impl LlamaServer {
-    /// Starts a server with a context of `ctx` tokens over `slots` slots, and waits until it is ready.
+    /// Starts a server of the tiny model with a context of `ctx` tokens over `slots` slots, and waits until it is
+    /// ready.
     fn start(ctx: u32, slots: u32, log_name: &str) -> Self {
+        Self::start_with(tiny_model(), ctx, slots, &[], log_name)
+    }
+
+    /// [`LlamaServer::start`] of `model`, with `extra` arguments.
+    fn start_with(model: &Path, ctx: u32, slots: u32, extra: &[&str], log_name: &str) -> Self {
         let port = TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
         let log = root().join("target").join("llama-test").join(format!("{log_name}.log"));
         std::fs::create_dir_all(log.parent().unwrap()).unwrap();
         let child = Command::new(server_binary())
             .arg("-m")
-            .arg(tiny_model())
+            .arg(model)
+            .args(extra)
             .args(["--alias", "tiny-qwen2", "--host", "127.0.0.1", "--port", &port.to_string()])
             .args(["-c", &ctx.to_string(), "-np", &slots.to_string(), "-t", "1", "--no-webui"])
             .stdin(Stdio::null())
@@ -281,4 +301,133 @@ fn seeded_replies_repeat_and_a_text_run_is_recorded_rescored_and_resimulated() {
         let resim = praxis().arg("replay").arg(&mcap).arg("--resim").output().unwrap();
         assert!(resim.status.success() && text(&resim).contains("re-simulation matches"), "{id}: {}", text(&resim));
     }
+}
+
+/// `POST path` of a JSON body to the server (its own endpoints, beside `/v1`), read as JSON.
+fn post(server: &LlamaServer, path: &str, body: &serde_json::Value) -> serde_json::Value {
+    let port = server.base_url.trim_end_matches("/v1").rsplit(':').next().unwrap().parse::<u16>().unwrap();
+    let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    let body = body.to_string();
+    let head = format!(
+        "POST {path} HTTP/1.0\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(head.as_bytes()).unwrap();
+    stream.write_all(body.as_bytes()).unwrap();
+    let mut reply = String::new();
+    stream.read_to_string(&mut reply).unwrap();
+    let (status, json) = reply.split_once("\r\n\r\n").unwrap();
+    assert!(status.contains(" 200 "), "{path}: {reply}");
+    serde_json::from_str(json).unwrap()
+}
+
+/// A recorded message in the form the server takes (text only: these runs are text).
+fn wire_messages(tokens: &serde_json::Value) -> serde_json::Value {
+    let messages: Vec<serde_json::Value> = tokens["messages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| {
+            let text: Vec<&str> =
+                m["content"].as_array().unwrap().iter().map(|p| p["text"].as_str().unwrap()).collect();
+            serde_json::json!({"role": m["role"], "content": text.join("\n")})
+        })
+        .collect();
+    serde_json::Value::Array(messages)
+}
+
+/// A template written for this test: ChatML, as Qwen2.5's, but every earlier reply is shown as a note instead of
+/// its text (templates that drop earlier reasoning, as Qwen3's does, rewrite history the same way).
+const REWRITING_TEMPLATE: &str = "{%- for message in messages %}<|im_start|>{{ message.role }}\n\
+{%- if message.role == 'assistant' %}\n(an earlier reply){%- else %}\n{{ message.content }}{%- endif %}<|im_end|>\n\
+{% endfor %}{%- if add_generation_prompt %}<|im_start|>assistant\n{% endif %}";
+
+#[test]
+fn recorded_tokens_are_the_servers_and_the_append_only_check_tells_a_kept_history_from_a_rewritten_one() {
+    // Byte tokens: a reply's text tokenises back to its ids, so a broken prefix can only be the template's.
+    let server = LlamaServer::start_with(byte_model(), 32768, 1, &[], "tokens-kept");
+    let dir = tempfile::tempdir().unwrap();
+    let pack = small_pack(dir.path());
+    let out = dir.path().join("kept");
+    let chat = ["--record-tokens", "--history", "chat"];
+    let done = server.run(&pack, &out, &[SCHEMA, TEXT, &chat].concat());
+    assert!(done.status.success(), "{}", text(&done));
+    assert!(!text(&done).contains("do not begin with"), "Qwen2.5's template keeps the history: {}", text(&done));
+    let mut turns = 0;
+    for (id, steps) in traces(&out) {
+        // The previous turn's prompt then completion: a prompt that extends it keeps only what follows.
+        let mut before: Vec<serde_json::Value> = Vec::new();
+        for (i, step) in steps.iter().filter(|s| s["tokens"].is_object()).enumerate() {
+            let t = &step["tokens"];
+            let shared = t["prompt_shared"].as_u64().unwrap_or(0) as usize;
+            let mut prompt = before[..shared].to_vec();
+            prompt.extend(t["prompt_ids"].as_array().unwrap().iter().cloned());
+            before = prompt.clone();
+            before.extend(t["completion_ids"].as_array().unwrap().iter().cloned());
+            let ids: Vec<u64> = t["completion_ids"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+            let lps = t["completion_logprobs"].as_array().unwrap();
+            assert_eq!(lps.len(), ids.len(), "{id}: one logprob per sampled token");
+            assert!(lps.iter().all(|l| l.as_f64().unwrap() <= 0.0), "{id}: {lps:?}");
+            assert_eq!(ids.len() as u64, step["completion_tokens"].as_u64().unwrap(), "{id}: the server's count");
+            // The ids spell the text the model generated; the server's reply is that text with its whitespace and any
+            // Markdown fence taken off.
+            let spelled = post(&server, "/detokenize", &serde_json::json!({"tokens": ids}));
+            let generated = t["completion_text"].as_str().unwrap();
+            assert_eq!(spelled["content"].as_str().unwrap(), format!("{generated}<|im_end|>"), "{id} step {i}");
+            let reply = step["raw_reply"].as_str().unwrap().trim();
+            assert!(!reply.is_empty() && generated.contains(reply), "{id} step {i}: {generated:?} vs {reply:?}");
+            // The prompt ids are the server's own tokenisation of its own template of the messages sent, and as many
+            // as it counted.
+            let templated = post(
+                &server,
+                "/apply-template",
+                &serde_json::json!({"messages": wire_messages(t), "chat_template_kwargs": {"enable_thinking": false}}),
+            );
+            let tokenized = post(
+                &server,
+                "/tokenize",
+                &serde_json::json!({"content": templated["prompt"], "add_special": true, "parse_special": true}),
+            );
+            assert_eq!(tokenized["tokens"], serde_json::Value::Array(prompt.clone()), "{id} step {i}");
+            assert_eq!(prompt.len() as u64, step["prompt_tokens"].as_u64().unwrap(), "{id}: the server's count");
+            if i > 0 {
+                assert_eq!(t["prefix"]["holds"], serde_json::Value::Bool(true), "{id} step {i}: {}", t["prefix"]);
+            }
+            turns += 1;
+        }
+    }
+    assert!(turns > traces(&out).len(), "conversations of several turns: {turns}");
+    let file = dir.path().join("rollouts.jsonl");
+    let exported = praxis().args(["export", "rollouts"]).arg(&out).arg("--out").arg(&file).output().unwrap();
+    assert!(exported.status.success() && text(&exported).contains("4 as one sequence"), "{}", text(&exported));
+
+    // The same run under a template that rewrites earlier replies: said once, recorded at the turn it broke.
+    let template = dir.path().join("rewriting.jinja");
+    std::fs::write(&template, REWRITING_TEMPLATE).unwrap();
+    let rewriting = LlamaServer::start_with(
+        byte_model(),
+        32768,
+        1,
+        &["--chat-template-file", template.to_str().unwrap()],
+        "tokens-rewritten",
+    );
+    let out = dir.path().join("rewritten");
+    let done = rewriting.run(&pack, &out, &[SCHEMA, TEXT, &chat].concat());
+    let said = text(&done);
+    assert!(done.status.success(), "{said}");
+    assert_eq!(said.matches("do not begin with the previous turn's prompt").count(), 1, "once a run: {said}");
+    let broken: Vec<(String, u64)> = traces(&out)
+        .into_iter()
+        .flat_map(|(id, steps)| {
+            steps
+                .into_iter()
+                .filter(|s| s["tokens"]["prefix"]["holds"] == false)
+                .map(move |s| (id.clone(), s["step"].as_u64().unwrap()))
+        })
+        .collect();
+    let multi_turn =
+        traces(&out).iter().filter(|(_, s)| s.iter().filter(|t| t["tokens"].is_object()).count() > 1).count();
+    assert!(!broken.is_empty() && broken.len() >= multi_turn, "every later turn of a conversation: {broken:?}");
+    // The first episode to finish with a break is named, with its turn.
+    assert!(broken.iter().any(|(id, step)| said.contains(&format!("episode {id} step {step}:"))), "{said}");
 }

@@ -17,7 +17,9 @@
 
 use praxis_envs::{Action, Env, EnvError, Observation, Predicate, PredicateError, WorldState};
 use praxis_episodes::Episode;
-use praxis_episodes::record::{EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary, SkillStep};
+use praxis_episodes::record::{
+    EpisodeHeader, ModelExchange, RecordedStep, RecordingSink, RecordingSummary, SkillStep, TurnTokens,
+};
 use praxis_frames::{EncodedFrame, FrameError, ImageFormat};
 use serde::{Deserialize, Serialize};
 
@@ -74,6 +76,9 @@ pub struct StepTrace {
     /// A skill's name, feedback and low-level moves (the skill interface).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub skill: Option<SkillStep>,
+    /// The call as tokens (`--record-tokens`), on the step of its first action.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tokens: Option<Box<TurnTokens>>,
 }
 
 impl StepTrace {
@@ -98,6 +103,7 @@ impl StepTrace {
             normalised: call.normalised,
             speeds: call.speeds,
             skill: None,
+            tokens: call.tokens,
         }
     }
 }
@@ -359,9 +365,11 @@ pub async fn run_episode<A: EpisodeActor>(
                 }
             };
             tally.steps += 1;
-            // The later actions of a plan keep the turn's prompt and reply; the call's figures count once.
+            // The later actions of a plan keep the turn's prompt and reply; the call's figures count once (its
+            // tokens are taken, not copied, onto the first action's step).
             let mut t = if i == 0 {
-                turn_trace.clone()
+                let tokens = turn_trace.tokens.take();
+                StepTrace { tokens, ..turn_trace.clone() }
             } else {
                 StepTrace {
                     step: tally.steps,
@@ -618,6 +626,7 @@ fn recorded_step(t: &StepTrace, action: Option<&Action>, images: u32, world: &Wo
             reasoning: t.reasoning.clone(),
             finish_reason: t.finish_reason.clone(),
             reply_error: t.reply_error.as_ref().map(|k| k.to_string()),
+            tokens: t.tokens.clone(),
         }),
         skill: t.skill.clone(),
     }

@@ -57,7 +57,11 @@ pub fn fingerprint(manifest: &RunManifest) -> Fingerprint {
             put(&mut out, "protocol", "praxis".into());
             put(&mut out, "image", image);
             put(&mut out, "examples", "praxis's".into());
-            put(&mut out, "history", format!("{} earlier frames", settings.prompt.history_frames));
+            let history = match settings.prompt.history {
+                crate::prompt::HistoryLayout::Log => format!("{} earlier frames", settings.prompt.history_frames),
+                crate::prompt::HistoryLayout::Chat => "one growing conversation (chat)".to_string(),
+            };
+            put(&mut out, "history", history);
             let guided = if settings.response_schema {
                 "json_schema (one call)"
             } else if settings.plan_schema {
@@ -79,6 +83,10 @@ pub fn fingerprint(manifest: &RunManifest) -> Fingerprint {
             let schema = o.client.is_some_and(|c| c.sends_schema());
             put(&mut out, "guided_decoding", if schema { "json_schema embodied_planning" } else { "none" }.into());
         }
+    }
+    if settings.record_tokens {
+        // The request asks for more (its token fields), so two runs that differ in it are told apart.
+        put(&mut out, "token_capture", "token ids and logprobs asked for".into());
     }
     out
 }

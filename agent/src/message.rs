@@ -17,6 +17,11 @@ pub struct AssistantMessage {
     /// Reasoning text as SGLang, llama.cpp and older vLLM name it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reasoning_content: Option<String>,
+    /// The reply as the model generated it, when the server's token record spells it out (llama-server's logprob
+    /// bytes, with `--record-tokens`): servers trim the content they return, and a conversation that sends the
+    /// trimmed text back is no longer the one the model continued. Not part of the wire format.
+    #[serde(skip)]
+    pub generated: Option<String>,
 }
 
 /// One native tool call.

@@ -35,6 +35,10 @@ pub struct ModelSettings {
     /// counts them): the turn that reaches it still runs, then the episode ends as it stands, its row saying so.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_episode_tokens: Option<u64>,
+    /// Record each turn's prompt and completion token ids and logprobs as the server gave them (`--record-tokens`;
+    /// not written when off, so other runs' manifests keep their bytes).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub record_tokens: bool,
     /// The protocol's record (praxis's own unless EmbodiedBench's; not written when praxis's).
     #[serde(skip_serializing_if = "Protocol::is_praxis")]
     pub protocol: Protocol,
@@ -65,6 +69,7 @@ impl Default for ModelSettings {
             response_schema: false,
             plan_schema: true,
             max_episode_tokens: None,
+            record_tokens: false,
             protocol: Protocol::Praxis,
             embodiedbench: None,
         }

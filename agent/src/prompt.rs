@@ -86,6 +86,29 @@ pub struct PromptConfig {
     pub image_format: ImageFormat,
     /// The navigate step cap.
     pub max_steps_per_move: u32,
+    /// How earlier turns are shown (not written when `log`, so other runs' manifests keep their bytes).
+    #[serde(skip_serializing_if = "HistoryLayout::is_log")]
+    pub history: HistoryLayout,
+}
+
+/// How a function-call prompt shows earlier turns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "snake_case")]
+pub enum HistoryLayout {
+    /// Each turn is the system message and one user message whose text lists the actions so far (VIGIL's).
+    #[default]
+    Log,
+    /// One conversation that grows: each turn adds the model's reply as an assistant message, then a user message
+    /// with the new frame and text. Every frame stays in its own message, so `history_frames` does not apply;
+    /// replies are read from their text (tools off), since a tool call in history needs a tool result message.
+    Chat,
+}
+
+impl HistoryLayout {
+    fn is_log(&self) -> bool {
+        *self == Self::Log
+    }
 }
 
 impl Default for PromptConfig {
@@ -96,6 +119,7 @@ impl Default for PromptConfig {
             feedback: false,
             image_format: ImageFormat::Jpeg,
             max_steps_per_move: 5,
+            history: HistoryLayout::Log,
         }
     }
 }
@@ -149,7 +173,8 @@ pub fn system_prompt(config: &PromptConfig) -> String {
 
 /// The turn's text (also what the step trace records: the prompt without images).
 pub fn turn_text(config: &PromptConfig, turn: &Turn<'_>) -> String {
-    let history = if turn.history.is_empty() {
+    // A conversation shows earlier turns as its own messages, not as a log.
+    let history = if turn.history.is_empty() || config.history == HistoryLayout::Chat {
         String::new()
     } else {
         let lines: Vec<String> = turn

@@ -369,6 +369,8 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     }
 
     let mut in_a_row = 0u32;
+    // A chat template that rewrites history is said once a run; every turn's check is in its trace.
+    let mut rewrite_said = false;
     // Errored rows already in the directory (a plain --resume keeps them) count in the stop message's total.
     let errored_before = existing.results.values().filter(|r| r.error.is_some()).count();
     // Why the run is stopping. Once set, the rest are aborted, but episodes that finished meanwhile are still
@@ -390,6 +392,19 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
                 tasks.abort_all();
             }
             continue;
+        }
+        if !rewrite_said && let Some((step, check)) = first_prefix_break(&finished.trace) {
+            rewrite_said = true;
+            tracing::warn!(
+                "episode {} step {step}: the prompt's token ids do not begin with the previous turn's prompt and \
+                 completion ids (from token {}: expected {:?}, got {:?}); the chat template rewrote the history, or \
+                 the reply's text was tokenised again differently, so masks over the episode as one sequence would \
+                 be wrong; each turn's check is in its trace (tokens.prefix)",
+                finished.result.id,
+                check.at.unwrap_or_default(),
+                check.expected,
+                check.got
+            );
         }
         let usage = UsageRow::of(&finished.result.id, &finished.trace);
         run_dir.write_episode(&finished.result, &usage, &finished.trace)?;
@@ -469,6 +484,16 @@ pub struct UsageSummary {
     pub latency_p50_ms: u64,
     /// 90th percentile latency, milliseconds.
     pub latency_p90_ms: u64,
+}
+
+/// The first turn of `trace` whose prompt tokens should extend the previous turn's and do not.
+pub fn first_prefix_break(
+    trace: &[crate::episode_loop::StepTrace],
+) -> Option<(u32, &praxis_episodes::record::PrefixCheck)> {
+    trace.iter().find_map(|t| {
+        let check = t.tokens.as_ref()?.prefix.as_ref()?;
+        (!check.holds).then_some((t.step, check))
+    })
 }
 
 /// Sums usage rows.

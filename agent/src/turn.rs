@@ -51,6 +51,8 @@ pub struct CallTrace {
     pub normalised: Vec<String>,
     /// The server's own speeds for the call, when it reports them.
     pub speeds: Option<ServerSpeeds>,
+    /// The turn as tokens (`--record-tokens`).
+    pub tokens: Option<Box<praxis_episodes::record::TurnTokens>>,
 }
 
 /// An actor's answer to one turn.

@@ -7,7 +7,12 @@ tool-call tokens) and the real Qwen2.5 instruct chat template (qwen2.5-instruct.
 with Qwen2.5-7B-Instruct), so llama-server renders prompts and parses `<tool_call>` replies as it does for Qwen.
 Its replies are noise; only a grammar (a JSON schema) makes them calls. The same arguments write the same bytes.
 
-usage: make-tiny-qwen2.py OUT.gguf [--seed N]
+With `--merges 0` the vocabulary is the byte tokens alone (and one merge of two control bytes, since llama.cpp wants
+one) and `<|im_end|>` the one end of turn, so every text has one tokenisation: a reply's text
+tokenised again gives back the ids it was sampled as (what the append-only test of token records needs to tell a
+template's rewrite from a re-tokenisation).
+
+usage: make-tiny-qwen2.py OUT.gguf [--seed N] [--merges N]
 """
 
 import argparse
@@ -91,14 +96,22 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("out", type=pathlib.Path)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--merges", type=int, default=320, help="BPE merges learnt (0: byte tokens only)")
     args = parser.parse_args()
 
     byte_tokens = [bytes_to_unicode()[b] for b in range(256)]
-    merges = learn_merges(CORPUS.replace("\n", " "), 320)
+    merges = learn_merges(CORPUS.replace("\n", " "), args.merges)
+    if not merges:
+        # llama.cpp refuses a BPE vocabulary without merges: one of two control bytes no prompt or reply holds.
+        table = bytes_to_unicode()
+        merges = [(table[0], table[1])]
     tokens = byte_tokens + [a + b for a, b in merges]
     tokens = list(dict.fromkeys(tokens))  # a merge can make a token that exists already
     types = [gguf.TokenType.NORMAL] * len(tokens)
-    for text, kind in SPECIAL:
+    # Byte tokens only: <|endoftext|> is left out, so <|im_end|> is the one end of turn (the template's), and a
+    # reply never ends on a token the template does not write.
+    specials = [(t, k) for t, k in SPECIAL if args.merges > 0 or t != "<|endoftext|>"]
+    for text, kind in specials:
         tokens.append(text)
         types.append(kind)
     n_vocab = len(tokens)
@@ -130,8 +143,8 @@ def main():
     writer.add_token_types(types)
     writer.add_token_merges([f"{a} {b}" for a, b in merges])
     writer.add_eos_token_id(ids["<|im_end|>"])
-    writer.add_pad_token_id(ids["<|endoftext|>"])
-    writer.add_bos_token_id(ids["<|endoftext|>"])
+    writer.add_pad_token_id(ids.get("<|endoftext|>", ids["<|im_end|>"]))
+    writer.add_bos_token_id(ids.get("<|endoftext|>", ids["<|im_end|>"]))
     writer.add_add_bos_token(False)
     writer.add_chat_template((HERE / "qwen2.5-instruct.jinja").read_text())
 

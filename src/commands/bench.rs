@@ -124,6 +124,7 @@ impl Parts {
             seed: 0,
             episode_id: String::new(),
             step: 1,
+            record_tokens: false,
         };
         let t = Instant::now();
         std::hint::black_box(ServerProfile::Vllm.body_bytes("bench", &request).map(|b| b.len()).unwrap_or(0));

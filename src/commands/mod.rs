@@ -3,6 +3,7 @@
 mod bench;
 mod compare;
 mod envs;
+mod export;
 mod merge;
 mod pack;
 mod protocol;
@@ -33,6 +34,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Serve(args) => serve::run(*args),
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
+        Command::Export { what } => export::run(what),
         Command::Summary { run_dir, format, out } => summary::run(&run_dir, format, out.as_deref()),
         Command::Merge { run_dir } => merge::run(&run_dir),
         Command::Compare { run_1, run_2, json, episodes, svg } => {

@@ -15,7 +15,7 @@ use crate::cli::ServeArgs;
 use crate::config::{ProtocolName, RunConfig};
 
 /// Flags of `praxis run` that choose who acts or pace a run: the client acts, at its own pace.
-const RUN_ONLY: [&str; 11] = [
+const RUN_ONLY: [&str; 12] = [
     "policy",
     "model_url",
     "concurrency",
@@ -27,6 +27,8 @@ const RUN_ONLY: [&str; 11] = [
     "max_retries",
     "max_reply_bytes",
     "protocol_args",
+    // The client's own server gave the tokens, if any: a trainer keeps them on its side.
+    "record_tokens",
 ];
 
 pub fn run(args: ServeArgs) -> Result<ExitCode> {
@@ -46,6 +48,9 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
              Python bridge, which praxis serve does not load; serve praxis's own protocol, or run the model with \
              praxis run --protocol embodiedbench"
         );
+    }
+    if config.record_tokens {
+        bail!("record_tokens records a model server's tokens; praxis serve's client keeps its own: drop it");
     }
     if config.policy.is_some() || config.model_url.is_some() {
         bail!("the config file names an actor (policy or model_url): praxis serve's agent is its client; drop them");

@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use praxis_fake_server::{FakeMode, FakeModelServer, Faults, Hostile, ReplyShape, ScriptedReply};
+use praxis_fake_server::{FakeMode, FakeModelServer, FakeTokens, Faults, Hostile, ReplyShape, ScriptedReply};
 
 use crate::cli::ServeFakeArgs;
 
@@ -33,8 +33,10 @@ pub fn run(args: ServeFakeArgs) -> Result<ExitCode> {
     let faults = Faults { rate: args.fault_rate, latency_ms: args.latency_ms, stall_ms: 2_000 };
     let runtime = tokio::runtime::Runtime::new()?;
     runtime.block_on(async {
-        let server =
-            FakeModelServer::start(mode, faults, args.port, false).await.context("starting the fake server")?;
+        let tokens = FakeTokens { rewrite_history: args.rewrite_history, ..FakeTokens::default() };
+        let server = FakeModelServer::start_with_tokens(mode, faults, args.port, false, tokens)
+            .await
+            .context("starting the fake server")?;
         eprintln!("FakeModelServer (no model) listening on {} ; stop with Ctrl-C", server.base_url());
         tokio::signal::ctrl_c().await.ok();
         Ok::<_, anyhow::Error>(())

@@ -8,10 +8,13 @@
 //! rendered in a chosen reply shape, so a run through HTTP reaches W = B = 1; for an episode of the skill interface
 //! it answers the skill oracle's JSON plans instead ([`plans`]). **Faults** inject 500s, 429s and
 //! stalls at a fixed rate (decided by hashing episode, step and attempt, so reproducible) on top of a fixed
-//! latency. Every request body is recorded for inspection.
+//! latency. Every request body is recorded for inspection. In every mode, a request that asks for token ids gets
+//! them ([`tokens`]: a fake byte tokenizer and ChatML template, in vLLM's, SGLang's or llama-server's fields), and
+//! llama-server's `/apply-template`, `/tokenize` and `/detokenize` answer.
 
 mod hostile;
 mod plans;
+pub mod tokens;
 
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -31,6 +34,7 @@ use serde_json::{Value, json};
 use sha2::{Digest, Sha256};
 
 pub use hostile::Hostile;
+pub use tokens::FakeTokens;
 
 /// How the oracle's actions are written out, covering the shapes real servers send.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -170,6 +174,7 @@ struct Shared {
     oracles: Mutex<BTreeMap<String, Arc<Mutex<Played>>>>,
     recorded: Mutex<Vec<RecordedRequest>>,
     record_bodies: bool,
+    tokens: FakeTokens,
 }
 
 /// A running fake server; it stops when dropped.
@@ -183,6 +188,17 @@ pub struct FakeModelServer {
 impl FakeModelServer {
     /// Starts on 127.0.0.1 (port 0 picks a free port). `record_bodies` keeps every request body in memory.
     pub async fn start(mode: FakeMode, faults: Faults, port: u16, record_bodies: bool) -> std::io::Result<Self> {
+        Self::start_with_tokens(mode, faults, port, record_bodies, FakeTokens::default()).await
+    }
+
+    /// [`FakeModelServer::start`], with the tokens mode's template set by `tokens` (see [`tokens`]).
+    pub async fn start_with_tokens(
+        mode: FakeMode,
+        faults: Faults,
+        port: u16,
+        record_bodies: bool,
+        tokens: FakeTokens,
+    ) -> std::io::Result<Self> {
         let shared = Arc::new(Shared {
             mode,
             faults,
@@ -191,10 +207,14 @@ impl FakeModelServer {
             oracles: Mutex::new(BTreeMap::new()),
             recorded: Mutex::new(Vec::new()),
             record_bodies,
+            tokens,
         });
         let app = Router::new()
             .route("/v1/chat/completions", post(chat))
             .route("/v1/models", get(models))
+            .route("/apply-template", post(apply_template))
+            .route("/tokenize", post(tokenize))
+            .route("/detokenize", post(detokenize))
             .with_state(shared.clone());
         // Request bodies carry frames (~80 KB each, more with history frames): axum's 2 MB default is kept.
         let listener = tokio::net::TcpListener::bind(("127.0.0.1", port)).await?;
@@ -248,7 +268,53 @@ fn unit_hash(parts: &[&str]) -> f64 {
     (u64::from_le_bytes(b) >> 11) as f64 / (1u64 << 53) as f64
 }
 
+/// A JSON body, or the 400 a server sends for one that is not.
+fn json_body(body: &[u8]) -> Result<Value, Response> {
+    serde_json::from_slice(body).map_err(|e| {
+        (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": format!("invalid JSON: {e}")}})))
+            .into_response()
+    })
+}
+
+async fn apply_template(State(shared): State<Arc<Shared>>, body: axum::body::Bytes) -> Response {
+    match json_body(&body) {
+        Ok(v) => axum::Json(tokens::apply_template(&v, shared.tokens)).into_response(),
+        Err(r) => r,
+    }
+}
+
+async fn tokenize(body: axum::body::Bytes) -> Response {
+    match json_body(&body) {
+        Ok(v) => axum::Json(tokens::tokenize_endpoint(&v)).into_response(),
+        Err(r) => r,
+    }
+}
+
+async fn detokenize(body: axum::body::Bytes) -> Response {
+    match json_body(&body) {
+        Ok(v) => axum::Json(tokens::detokenize_endpoint(&v)).into_response(),
+        Err(r) => r,
+    }
+}
+
 async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum::body::Bytes) -> Response {
+    // The tokens mode: a request that asks for token ids gets them with every 200 reply.
+    let asked = tokens::asked(&body).filter(|_| !shared.tokens.ignore_requests);
+    let token_request = match asked {
+        Some(asked) => match json_body(&body) {
+            Ok(v) => Some((asked, v)),
+            Err(r) => return r,
+        },
+        None => None,
+    };
+    let respond = |status: StatusCode, reply: Value| -> Response {
+        match &token_request {
+            Some((asked, request)) if status == StatusCode::OK => {
+                axum::Json(tokens::with_tokens(reply, request, *asked, shared.tokens)).into_response()
+            }
+            _ => (status, axum::Json(reply)).into_response(),
+        }
+    };
     let episode = header(&headers, "x-praxis-episode").map(str::to_string);
     let step = header(&headers, "x-praxis-step").and_then(|s| s.parse::<u32>().ok());
     let attempt = header(&headers, "x-praxis-attempt").unwrap_or("1").to_string();
@@ -314,7 +380,7 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
                 tokio::time::sleep(Duration::from_millis(reply.delay_ms)).await;
             }
             let status = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
-            (status, axum::Json(reply.body)).into_response()
+            respond(status, reply.body)
         }
         FakeMode::PerEpisode { replies } => {
             let script = episode.as_ref().and_then(|id| replies.get(id));
@@ -333,7 +399,7 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
             match script.get(n.min(script.len().saturating_sub(1))) {
                 Some(reply) => {
                     let status = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
-                    (status, axum::Json(reply.body.clone())).into_response()
+                    respond(status, reply.body.clone())
                 }
                 None => (StatusCode::INTERNAL_SERVER_ERROR, "an empty script").into_response(),
             }
@@ -354,7 +420,7 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
                         Answer::Call(action) => render(action, shape),
                         Answer::Plan(plan) => plans::render_plan(plan, shape),
                     };
-                    axum::Json(completion(message, finish)).into_response()
+                    respond(StatusCode::OK, completion(message, finish))
                 }
                 Ok(Err(msg)) => {
                     (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": msg}}))).into_response()

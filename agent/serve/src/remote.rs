@@ -107,6 +107,7 @@ impl ModelClient for TurnLink {
                         latency_ms: 0,
                         attempts: 1,
                         speeds: None,
+                        tokens: None,
                     });
                 }
                 Ok(Answer::Abandon(why)) => why,

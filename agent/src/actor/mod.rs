@@ -12,6 +12,7 @@
 
 mod model;
 mod policy;
+mod turn_tokens;
 
 use std::future::Future;
 

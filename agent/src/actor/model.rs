@@ -69,6 +69,7 @@ impl<C: ModelClient> Actor for ModelActor<C> {
             reply_error: None,
             unusable_in_a_row: 0,
             tokens_used: 0,
+            previous_ids: None,
         }
     }
 
@@ -100,6 +101,9 @@ pub struct ModelEpisode<C> {
     unusable_in_a_row: u32,
     /// Prompt and completion tokens of the episode's calls so far, as the server counted them.
     tokens_used: u64,
+    /// With `--record-tokens`: the previous turn's prompt then completion ids, which a turn that extends it should
+    /// begin with.
+    previous_ids: Option<Vec<u32>>,
 }
 
 impl<C> ModelEpisode<C> {
@@ -132,21 +136,32 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             seed: self.seed.wrapping_add(u64::from(view.step)),
             episode_id: self.episode_id.clone(),
             step: view.step,
+            record_tokens: self.settings.record_tokens,
         };
-        let (prompt, images) = (turn.prompt, turn.images);
+        let (prompt, images, extends_previous) = (turn.prompt, turn.images, turn.extends_previous);
         // A refusal no retry can fix is fatal, a reply the server could not read is unusable, any other failure
         // ends the episode.
-        let reply = match self.client.complete(&request).await {
+        let mut reply = match self.client.complete(&request).await {
             Ok(r) => r,
-            Err(e @ ModelError::Fatal { .. }) => return Err(ActorError::Fatal(e)),
+            Err(e @ (ModelError::Fatal { .. } | ModelError::NoTokens(_))) => return Err(ActorError::Fatal(e)),
             Err(ModelError::UnreadReply(message)) => {
-                // The model did reply; the server could not parse it: an unusable reply, not a server failure.
+                // The model did reply; the server could not parse it: an unusable reply, not a server failure. Its
+                // tokens are not known, so the next turn has nothing to extend.
+                self.previous_ids = None;
                 let call = CallTrace { prompt, images, ..CallTrace::default() };
                 return Ok(self.unusable(call, ReplyErrorKind::UnreadByServer { message }, false));
             }
             Err(e) => return Err(ActorError::Episode(e.to_string())),
         };
         self.tokens_used += reply.usage.prompt_tokens + reply.usage.completion_tokens;
+        let tokens = reply.tokens.take().map(|t| {
+            let mut ids = t.prompt_ids.clone();
+            ids.extend_from_slice(&t.completion_ids);
+            let record =
+                super::turn_tokens::turn_tokens(&request.messages, t, extends_previous, self.previous_ids.as_deref());
+            self.previous_ids = Some(ids);
+            Box::new(record)
+        });
         let mut call = CallTrace {
             prompt,
             raw_reply: None,
@@ -159,6 +174,7 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             images,
             normalised: Vec::new(),
             speeds: reply.speeds,
+            tokens,
         };
         let capped = self.settings.max_episode_tokens.is_some_and(|cap| self.tokens_used >= cap);
         let mut decision = match self.turns.read(&reply.message, ParseRules { strict: self.settings.strict_replies }) {

@@ -5,7 +5,11 @@ use std::time::{Duration, Instant};
 use backon::{BackoffBuilder, ExponentialBuilder};
 use serde::Deserialize;
 
-use super::{ChatRequest, ClientConfig, ModelClient, ModelError, ModelReply, ServerProfile, ServerSpeeds, Usage};
+use super::tokens::{ChoiceTokens, CompletionTokens, read_reply_tokens};
+use super::{
+    ChatRequest, ClientConfig, LLAMACPP_MEDIA_MARKER, ModelClient, ModelError, ModelReply, ServerProfile, ServerSpeeds,
+    Usage,
+};
 use crate::message::AssistantMessage;
 
 /// An OpenAI-compatible chat-completions client over HTTP (reqwest with rustls).
@@ -34,6 +38,9 @@ struct Completion {
     /// llama.cpp's llama-server adds its own speeds (not part of the OpenAI API; other servers send none).
     #[serde(default)]
     timings: Option<TimingsBody>,
+    /// Token ids where the dialect puts them at the top level.
+    #[serde(flatten)]
+    tokens: CompletionTokens,
 }
 
 #[derive(Deserialize)]
@@ -49,6 +56,9 @@ struct Choice {
     message: AssistantMessage,
     #[serde(default)]
     finish_reason: Option<String>,
+    /// Token ids and logprobs where the dialect puts them in the choice.
+    #[serde(flatten)]
+    tokens: ChoiceTokens,
 }
 
 #[derive(Deserialize)]
@@ -140,14 +150,132 @@ impl OpenAiClient {
             prompt_tokens_per_s: t.prompt_per_second.filter(|v| v.is_finite()),
             completion_tokens_per_s: t.predicted_per_second.filter(|v| v.is_finite()),
         });
+        let latency_ms = started.elapsed().as_millis() as u64;
+        let tokens = if request.record_tokens {
+            let prompt = if self.config.profile == ServerProfile::Llamacpp {
+                match self.llamacpp_prompt(body, usage.prompt_tokens).await {
+                    Ok(p) => Some(p),
+                    Err(stop) => return stop,
+                }
+            } else {
+                None
+            };
+            let (prompt_ids, places, mut gaps) = match prompt {
+                Some((ids, places, gaps)) => (Some(ids), places, gaps),
+                None => (None, Vec::new(), Vec::new()),
+            };
+            match read_reply_tokens(
+                self.config.profile,
+                completion.tokens,
+                choice.tokens,
+                usage.completion_tokens,
+                prompt_ids,
+            ) {
+                Ok(mut t) => {
+                    t.image_places = places;
+                    t.gaps.append(&mut gaps);
+                    Some(t)
+                }
+                Err(missing) => return Attempt::Stop(ModelError::NoTokens(missing.0)),
+            }
+        } else {
+            None
+        };
+        let mut message = choice.message;
+        message.generated = tokens.as_ref().and_then(|t| t.completion_text.clone());
         Attempt::Done(ModelReply {
             speeds,
-            message: choice.message,
+            message,
             finish_reason: choice.finish_reason,
             usage,
-            latency_ms: started.elapsed().as_millis() as u64,
+            latency_ms,
             attempts,
+            tokens,
         })
+    }
+
+    /// llama-server's prompt ids for a request body: its own `/apply-template` of the body, then `/tokenize` of the
+    /// text as its chat completions tokenise it (`add_special` and `parse_special` on). With images the template
+    /// holds one media marker per image; the text between markers is tokenised piece by piece, as llama-server's
+    /// multimodal path does, and each image's place (and its token count, when the prompt's count tells it) is
+    /// returned beside the ids. An `Err` is the attempt's outcome.
+    async fn llamacpp_prompt(
+        &self,
+        body: &bytes::Bytes,
+        prompt_tokens: u64,
+    ) -> Result<(Vec<u32>, Vec<(u32, Option<u32>)>, Vec<String>), Attempt<ModelReply>> {
+        #[derive(Deserialize)]
+        struct Templated {
+            prompt: String,
+        }
+        #[derive(Deserialize)]
+        struct Tokenized {
+            tokens: Vec<u32>,
+        }
+        let root = self.config.base_url.strip_suffix("/v1").unwrap_or(&self.config.base_url);
+        let templated: Templated = self.post_json(&format!("{root}/apply-template"), body.clone()).await?;
+        let pieces: Vec<&str> = templated.prompt.split(LLAMACPP_MEDIA_MARKER).collect();
+        let (mut ids, mut places) = (Vec::new(), Vec::new());
+        for (i, piece) in pieces.iter().enumerate() {
+            if i > 0 {
+                places.push((ids.len() as u32, None));
+            }
+            if piece.is_empty() {
+                continue;
+            }
+            let ask = serde_json::json!({"content": piece, "add_special": i == 0, "parse_special": true});
+            let tokenized: Tokenized =
+                self.post_json(&format!("{root}/tokenize"), bytes::Bytes::from(ask.to_string())).await?;
+            ids.extend(tokenized.tokens);
+        }
+        let mut gaps = Vec::new();
+        if !places.is_empty() {
+            // Frames of one run are one size, so each image takes the same share of what the text did not.
+            let images = places.len() as u64;
+            let rest = prompt_tokens.saturating_sub(ids.len() as u64);
+            if rest > 0 && rest.is_multiple_of(images) {
+                places.iter_mut().for_each(|p| p.1 = Some((rest / images) as u32));
+            } else {
+                gaps.push(format!(
+                    "the server counted {prompt_tokens} prompt tokens, {} of them text: the {images} images' token                      counts cannot be told apart",
+                    ids.len()
+                ));
+            }
+        }
+        Ok((ids, places, gaps))
+    }
+
+    /// One POST of a JSON body to one of the server's own endpoints, read as `T`; a failure is the attempt's
+    /// outcome (transport trouble retried, anything else stops).
+    async fn post_json<T: serde::de::DeserializeOwned>(
+        &self,
+        url: &str,
+        body: bytes::Bytes,
+    ) -> Result<T, Attempt<ModelReply>> {
+        let mut req = self.http.post(url).header(reqwest::header::CONTENT_TYPE, "application/json").body(body);
+        if let Some(key) = &self.config.api_key {
+            req = req.bearer_auth(key);
+        }
+        let response =
+            req.send().await.map_err(|e| Attempt::Retry { why: format!("{url}: {}", without_url(e)), after: None })?;
+        let status = response.status();
+        let text = match read_capped(response, self.config.max_reply_bytes).await {
+            Ok(t) => t,
+            Err(Unread::Transport(why)) => return Err(Attempt::Retry { why, after: None }),
+            Err(Unread::Stop(e)) => return Err(Attempt::Stop(e)),
+        };
+        if status.as_u16() == 429 || status.is_server_error() {
+            return Err(Attempt::Retry { why: format!("{url}: HTTP {status}: {}", snippet(&text)), after: None });
+        }
+        if !status.is_success() {
+            return Err(Attempt::Stop(ModelError::NoTokens(format!(
+                "{url} answered HTTP {status} ({}); --record-tokens reads the prompt's ids from llama-server's \
+                 /apply-template and /tokenize",
+                snippet(&text)
+            ))));
+        }
+        serde_json::from_str(&text)
+            .map_err(|e| Attempt::Stop(ModelError::BadReply(format!("{url}: {e}: {}", snippet(&text)))))
     }
 }
 

@@ -16,6 +16,7 @@ mod config;
 #[cfg(feature = "http")]
 mod http;
 mod profile;
+mod tokens;
 
 use std::future::Future;
 
@@ -25,6 +26,7 @@ pub use config::ClientConfig;
 #[cfg(feature = "http")]
 pub use http::OpenAiClient;
 pub use profile::{ServerProfile, call_schema, tool_schema};
+pub use tokens::{LLAMACPP_MEDIA_MARKER, ReplyTokens, TOKENS_FIX};
 
 use crate::message::AssistantMessage;
 
@@ -105,6 +107,8 @@ pub struct ChatRequest {
     pub episode_id: String,
     /// Step index, 1-based.
     pub step: u32,
+    /// Ask for the turn's token ids and logprobs (`--record-tokens`), in the dialect's own fields.
+    pub record_tokens: bool,
 }
 
 /// Token usage reported by the server.
@@ -131,6 +135,8 @@ pub struct ModelReply {
     pub attempts: u32,
     /// The server's own speeds for the call, when it reports them (llama-server's `timings`).
     pub speeds: Option<ServerSpeeds>,
+    /// The turn's tokens, when the request asked for them.
+    pub tokens: Option<ReplyTokens>,
 }
 
 /// Speeds a server reports for one call (llama.cpp's `timings`).
@@ -198,6 +204,10 @@ pub enum ModelError {
     /// The reply was not a chat completion.
     #[error("the model server's reply is not a chat completion: {0}")]
     BadReply(String),
+    /// `--record-tokens` was asked and the server's reply does not carry them: every reply would lack them, so the
+    /// run stops.
+    #[error("{0}\nfix: {TOKENS_FIX}")]
+    NoTokens(String),
     /// The request could not be written as JSON (a bug in praxis, not in the server or the pack).
     #[error("cannot serialise the chat request: {0}")]
     Request(String),

@@ -55,21 +55,27 @@ impl ServerProfile {
     fn body_of<'a>(self, model: &'a str, request: &'a ChatRequest) -> Body<'a> {
         let s = &request.sampling;
         let extras = matches!(self, Self::Vllm | Self::Sglang | Self::Llamacpp);
+        let tokens = request.record_tokens;
         Body {
             chat_template_kwargs: s
                 .enable_thinking
                 .filter(|_| extras)
                 .map(|enable_thinking| TemplateKwargs { enable_thinking }),
+            logprobs: tokens.then_some(true),
             max_tokens: s.max_tokens,
             messages: request.messages.iter().map(|m| Message { role: m.role, content: Content(&m.parts) }).collect(),
             model,
             response_format: request.plan_format.as_deref().or(request.response_schema.then(|| &*CALL_FORMAT)),
+            return_prompt_token_ids: (tokens && self == Self::Sglang).then_some(true),
+            return_token_ids: (tokens && matches!(self, Self::Vllm | Self::Sglang)).then_some(true),
             seed: request.seed,
             stop: (!s.stop.is_empty()).then_some(s.stop.as_slice()),
             temperature: s.temperature,
             tool_choice: (request.tools && self == Self::Llamacpp).then_some("auto"),
             tools: request.tools.then(|| &*TOOL_SCHEMA),
             top_k: s.top_k.filter(|_| extras),
+            // llama-server gives logprobs only with at least one alternative asked for.
+            top_logprobs: (tokens && self == Self::Llamacpp).then_some(1),
             top_p: s.top_p,
         }
     }
@@ -81,11 +87,17 @@ impl ServerProfile {
 struct Body<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     chat_template_kwargs: Option<TemplateKwargs>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    logprobs: Option<bool>,
     max_tokens: u32,
     messages: Vec<Message<'a>>,
     model: &'a str,
     #[serde(skip_serializing_if = "Option::is_none")]
     response_format: Option<&'a Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    return_prompt_token_ids: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    return_token_ids: Option<bool>,
     seed: u64,
     #[serde(skip_serializing_if = "Option::is_none")]
     stop: Option<&'a [String]>,
@@ -96,6 +108,8 @@ struct Body<'a> {
     tools: Option<&'static Value>,
     #[serde(skip_serializing_if = "Option::is_none")]
     top_k: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    top_logprobs: Option<u32>,
     #[serde(skip_serializing_if = "Option::is_none")]
     top_p: Option<f64>,
 }
@@ -248,6 +262,7 @@ mod tests {
             seed: 7,
             episode_id: "e".into(),
             step: 1,
+            record_tokens: false,
         }
     }
 
@@ -298,6 +313,26 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The fields `--record-tokens` adds, per dialect, as each server's source names them (see `tokens.rs`).
+    #[test]
+    fn recording_tokens_asks_each_dialect_for_its_own_token_fields() {
+        let mut req = request(false, Vec::new());
+        req.record_tokens = true;
+        let asked = |profile: ServerProfile, req: &ChatRequest| {
+            let body: Value = serde_json::from_slice(&profile.body_bytes("m", req).unwrap()).unwrap();
+            let keys = ["logprobs", "return_prompt_token_ids", "return_token_ids", "top_logprobs"];
+            keys.iter().filter(|k| body.get(**k).is_some()).map(|k| format!("{k}={}", body[*k])).collect::<Vec<_>>()
+        };
+        assert_eq!(asked(ServerProfile::Vllm, &req), ["logprobs=true", "return_token_ids=true"]);
+        assert_eq!(
+            asked(ServerProfile::Sglang, &req),
+            ["logprobs=true", "return_prompt_token_ids=true", "return_token_ids=true"]
+        );
+        assert_eq!(asked(ServerProfile::Llamacpp, &req), ["logprobs=true", "top_logprobs=1"]);
+        req.record_tokens = false;
+        assert!(asked(ServerProfile::Vllm, &req).is_empty() && asked(ServerProfile::Llamacpp, &req).is_empty());
     }
 
     #[test]

@@ -14,11 +14,11 @@ use super::{
     ActionOutcome, EndState, Extras, Interface, InterfaceKind, ModelTurns, Next, PolicyTurns, PromptId, ReadReply,
     StepDetail, Tally, TurnContext, TurnRequest, UnreadReply,
 };
-use crate::client::{Part, Sampling};
+use crate::client::{ChatMessage, Part, Sampling};
 use crate::message::AssistantMessage;
 use crate::model_settings::ModelSettings;
 use crate::parse::{ParseRules, parse_reply_with};
-use crate::prompt::{PastStep, Turn, build_messages};
+use crate::prompt::{HistoryLayout, PastStep, Turn, build_messages};
 use crate::score::Measures;
 use crate::turn::{ActorError, Executed, View};
 
@@ -83,7 +83,12 @@ impl Interface for Calls {
         static TOOL_TOKENS: LazyLock<u64> =
             LazyLock::new(|| crate::client::tool_schema().to_string().len().div_ceil(3) as u64);
         let tools = if settings.tools { *TOOL_TOKENS } else { 0 };
-        prompt + tools + u64::from(settings.sampling.max_tokens)
+        let reply = u64::from(settings.sampling.max_tokens);
+        if settings.prompt.history == HistoryLayout::Chat {
+            // The last turn holds every earlier turn's text and reply (each at most the longest turn's).
+            return prompt * u64::from(episode.max_steps.max(1)) + tools + reply * u64::from(episode.max_steps.max(1));
+        }
+        prompt + tools + reply
     }
 
     fn sampling_defaults(&self) -> Sampling {
@@ -95,6 +100,7 @@ impl Interface for Calls {
             settings: Arc::clone(settings),
             limits: ActionLimits { max_navigate_steps: settings.prompt.max_steps_per_move },
             history: Vec::new(),
+            conversation: Vec::new(),
         })
     }
 
@@ -113,11 +119,14 @@ impl Interface for Calls {
     }
 }
 
-/// A model's conversation in function calls: the text log of past actions.
+/// A model's conversation in function calls: the text log of past actions, and with the chat layout the
+/// conversation so far.
 struct CallTurns {
     settings: Arc<ModelSettings>,
     limits: ActionLimits,
     history: Vec<PastStep>,
+    /// The chat layout's messages so far, the last reply included (empty with the log layout).
+    conversation: Vec<ChatMessage>,
 }
 
 impl ModelTurns for CallTurns {
@@ -139,10 +148,20 @@ impl ModelTurns for CallTurns {
             observation_text: view.text,
             reply_error: ctx.reply_error,
         };
-        let (messages, prompt) = build_messages(&settings.prompt, &turn);
-        let images = messages.iter().flat_map(|m| &m.parts).filter(|p| matches!(p, Part::ImageUrl(_))).count() as u32;
+        let (mut messages, prompt) = build_messages(&settings.prompt, &turn);
         ctx.images.past.pop(); // the current frame joins the history only when an action is taken on it
         ctx.images.turn = Some(url);
+        let extends_previous = settings.prompt.history == HistoryLayout::Chat && !self.conversation.is_empty();
+        if settings.prompt.history == HistoryLayout::Chat {
+            // The conversation so far, then this turn's user message (its system message is the first turn's).
+            let user = messages.pop();
+            if self.conversation.is_empty() {
+                self.conversation = messages;
+            }
+            self.conversation.extend(user);
+            messages = self.conversation.clone();
+        }
+        let images = messages.iter().flat_map(|m| &m.parts).filter(|p| matches!(p, Part::ImageUrl(_))).count() as u32;
         Ok(TurnRequest {
             messages,
             prompt,
@@ -150,10 +169,17 @@ impl ModelTurns for CallTurns {
             tools: settings.tools,
             response_schema: settings.response_schema,
             response_format: None,
+            extends_previous,
         })
     }
 
     fn read(&mut self, message: &AssistantMessage, rules: ParseRules) -> Result<ReadReply, UnreadReply> {
+        if self.settings.prompt.history == HistoryLayout::Chat {
+            // The reply, readable or not: as the model generated it when the server's tokens spell it out (servers
+            // trim what they return), else its content as returned, which is what a chat client sends back.
+            let content = message.generated.clone().or_else(|| message.content.clone()).unwrap_or_default();
+            self.conversation.push(ChatMessage { role: "assistant", parts: vec![Part::Text(content)] });
+        }
         match parse_reply_with(message, &self.limits, rules) {
             Ok(parsed) => {
                 let mut actions = parsed.actions;

@@ -114,6 +114,7 @@ impl ModelTurns for EbPlannerTurns {
         };
         let images = parts.iter().filter(|p| matches!(p, Part::ImageUrl(_))).count() as u32;
         let message = ChatMessage { role: "user", parts };
+        let extends_previous = options.chat_history && !self.messages.is_empty();
         let messages = if options.chat_history {
             self.messages.push(message);
             self.messages.clone()
@@ -121,6 +122,7 @@ impl ModelTurns for EbPlannerTurns {
             vec![message]
         };
         Ok(TurnRequest {
+            extends_previous,
             images,
             messages,
             prompt: text,

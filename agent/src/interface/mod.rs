@@ -278,6 +278,9 @@ pub struct TurnRequest {
     pub response_schema: bool,
     /// A JSON-schema `response_format` of the interface's own (a plan).
     pub response_format: Option<Arc<serde_json::Value>>,
+    /// The messages are the previous turn's, its reply, then new ones (a conversation that grows): the prompt's
+    /// tokens should extend the previous turn's prompt and completion (checked with `--record-tokens`).
+    pub extends_previous: bool,
 }
 
 /// A reply's actions.

@@ -229,6 +229,7 @@ impl ModelTurns for SkillTurns {
             ctx.images.turn = Some(url);
         }
         Ok(TurnRequest {
+            extends_previous: false,
             images: frames.len() as u32,
             messages: skill_messages(frames, text.clone()),
             prompt: text,

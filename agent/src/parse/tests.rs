@@ -33,6 +33,7 @@ fn tools(calls: &[(&str, &str)]) -> AssistantMessage {
             .collect(),
         reasoning: Some("I see the lamp".into()),
         reasoning_content: None,
+        generated: None,
     }
 }
 

@@ -26,6 +26,9 @@ const TOPICS: &[(&str, &str)] = &[
     ("/episode/summary", "praxis.EpisodeSummary"),
 ];
 
+/// A turn's token ids (`--record-tokens`); its channel is added when first written.
+const TOKENS_TOPIC: &str = "/model/tokens";
+
 /// Writes one episode to an MCAP file.
 pub struct McapRecorder {
     path: PathBuf,
@@ -53,6 +56,25 @@ impl McapRecorder {
             channels.insert(*topic, id);
         }
         Ok(Self { path: path.to_path_buf(), writer: Some(writer), channels, sequence: 0 })
+    }
+
+    /// The `/model/tokens` channel, added the first time a turn has tokens: a recording without them keeps the
+    /// bytes it had before the channel existed.
+    fn tokens_channel(&mut self) -> Result<(), RecordError> {
+        if self.channels.contains_key(TOKENS_TOPIC) {
+            return Ok(());
+        }
+        let path = self.path.clone();
+        let mcap_err = |e: mcap::McapError| RecordError::Mcap { path: path.clone(), message: e.to_string() };
+        let writer = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| RecordError::Mcap { path: path.clone(), message: "already finished".into() })?;
+        let schema = json!({"title": "praxis.TurnTokens", "type": "object"}).to_string();
+        let schema_id = writer.add_schema("praxis.TurnTokens", "jsonschema", schema.as_bytes()).map_err(mcap_err)?;
+        let id = writer.add_channel(schema_id, TOKENS_TOPIC, "json", &BTreeMap::new()).map_err(mcap_err)?;
+        self.channels.insert(TOKENS_TOPIC, id);
+        Ok(())
     }
 
     fn write(&mut self, topic: &'static str, step: u32, message: &impl Serialize) -> Result<(), RecordError> {
@@ -110,6 +132,10 @@ impl RecordingSink for McapRecorder {
         if let Some(m) = &step.model {
             self.write("/model/request", s, &json!({"step": s, "text": m.request_text, "images": (0..m.images).map(|i| format!("image:{i}")).collect::<Vec<_>>()}))?;
             self.write("/model/reply", s, &json!({"step": s, "raw": m.raw_reply, "reasoning": m.reasoning, "finish_reason": m.finish_reason, "reply_error": m.reply_error}))?;
+            if let Some(tokens) = &m.tokens {
+                self.tokens_channel()?;
+                self.write(TOKENS_TOPIC, s, tokens)?;
+            }
         }
         let mut action = json!({"step": s, "action": step.action, "text": step.action.as_ref().map(|a| a.to_string()), "valid": step.valid, "reason": step.reason, "frame_blake3": step.frame_blake3});
         if let Some(skill) = &step.skill {
@@ -215,6 +241,7 @@ fn parse_recording(path: &Path, bytes: &[u8]) -> Result<Recording, RecordError> 
     let mut predicates: BTreeMap<u64, Value> = BTreeMap::new();
     let mut requests: BTreeMap<u64, Value> = BTreeMap::new();
     let mut replies: BTreeMap<u64, Value> = BTreeMap::new();
+    let mut tokens: BTreeMap<u64, super::tokens::TurnTokens> = BTreeMap::new();
     for message in stream {
         let Ok(message) = message else { break }; // a torn tail: keep what came before
         let topic = message.channel.topic.clone();
@@ -240,6 +267,9 @@ fn parse_recording(path: &Path, bytes: &[u8]) -> Result<Recording, RecordError> 
             "/model/reply" => {
                 replies.insert(step, value);
             }
+            TOKENS_TOPIC => {
+                tokens.insert(step, serde_json::from_value(value).map_err(|e| bad(e.to_string()))?);
+            }
             _ => {}
         }
     }
@@ -259,6 +289,7 @@ fn parse_recording(path: &Path, bytes: &[u8]) -> Result<Recording, RecordError> 
             reasoning: replies.get(step).and_then(|v| from_json(&v["reasoning"])),
             finish_reason: replies.get(step).and_then(|v| from_json(&v["finish_reason"])),
             reply_error: replies.get(step).and_then(|v| from_json(&v["reply_error"])),
+            tokens: tokens.remove(step).map(Box::new),
         });
         steps.push(RecordedStep {
             step: *step as u32,

@@ -3,7 +3,8 @@
 //! [`RecordingSink`] is the seam the loop writes through; [`McapRecorder`] is the real sink. Channels (JSON
 //! messages, each with a JSON Schema; the camera as `foxglove.CompressedImage` so Foxglove shows it):
 //! `/episode/header` (the whole episode: pack, id, family, instruction, goal, expected report, scene, seed),
-//! `/camera/image`, `/agent/action`, `/model/request`, `/model/reply`, `/world/predicates`, `/episode/summary`.
+//! `/camera/image`, `/agent/action`, `/model/request`, `/model/reply`, `/world/predicates`, `/episode/summary`, and
+//! `/model/tokens` (a turn's token ids, added at the first turn that has them, so other recordings keep their bytes).
 //! Log times are the step index in seconds, so a recording's bytes do not depend on the wall clock. The file
 //! is flushed (its chunk closed) after every step, so a killed run leaves a file readable up to its last step.
 
@@ -11,12 +12,14 @@ mod mcap_file;
 mod mode;
 #[cfg(feature = "rerun")]
 mod rerun_file;
+mod tokens;
 mod types;
 
 pub use mcap_file::{McapRecorder, read_recording, recording_from_bytes};
 pub use mode::{RecordMode, Tee};
 #[cfg(feature = "rerun")]
 pub use rerun_file::{RerunRecorder, write_rrd};
+pub use tokens::{ImageRef, PrefixCheck, RecordedMessage, RecordedPart, TurnTokens};
 pub use types::{EpisodeHeader, ModelExchange, RecordedStep, Recording, RecordingSummary, SkillStep};
 
 /// Why a recording cannot be written or read.

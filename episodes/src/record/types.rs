@@ -48,6 +48,9 @@ pub struct ModelExchange {
     pub finish_reason: Option<String>,
     /// Why the reply could not be used.
     pub reply_error: Option<String>,
+    /// The turn as tokens (`--record-tokens`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tokens: Option<Box<super::tokens::TurnTokens>>,
 }
 
 /// One recorded step.

@@ -1,0 +1,58 @@
+//! `praxis export rollouts`: a run as the files trainers read (praxis-export does the work).
+
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use praxis_agent::score::Outcome;
+
+use crate::cli::{ExportCommand, ExportRolloutsArgs};
+
+pub fn run(command: ExportCommand) -> Result<ExitCode> {
+    match command {
+        ExportCommand::Rollouts(args) => rollouts(&args),
+    }
+}
+
+fn rollouts(args: &ExportRolloutsArgs) -> Result<ExitCode> {
+    let (dir, rows) = super::run_files::read_run(&args.run)?;
+    let families = args.families.as_deref().map(super::parse_families).transpose()?.flatten();
+    let outcomes = args.outcomes.as_deref().map(parse_outcomes).transpose()?;
+    let options = praxis_export::ExportOptions {
+        format: args.format,
+        out: args.out.clone(),
+        families,
+        outcomes,
+        reward: args.reward,
+        no_frames: args.no_frames,
+    };
+    let report = praxis_export::export(&dir, &rows, &options)
+        .with_context(|| format!("exporting {} to {}", dir.display(), args.out.display()))?;
+    let frames = if report.frames > 0 {
+        format!(", {} frames in {}", report.frames, praxis_export::frames_dir_of(&args.out).display())
+    } else {
+        String::new()
+    };
+    println!(
+        "wrote {} rows of {} episodes ({} as one sequence; {} left out by the filters) to {}{frames}",
+        report.rows,
+        report.episodes,
+        report.sequences,
+        report.left_out,
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn parse_outcomes(text: &str) -> Result<Vec<Outcome>> {
+    let names: Vec<&str> = Outcome::ALL.iter().map(|o| o.as_str()).collect();
+    text.split(',')
+        .map(|name| {
+            let name = name.trim();
+            Outcome::ALL
+                .iter()
+                .copied()
+                .find(|o| o.as_str() == name)
+                .ok_or_else(|| anyhow::anyhow!("unknown outcome {name:?}: use {}", names.join(", ")))
+        })
+        .collect()
+}
