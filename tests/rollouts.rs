@@ -231,6 +231,18 @@ fn token_capture_is_refused_where_no_ids_come_and_a_server_that_ignores_it_stops
         assert_eq!(out.status.code(), Some(2), "{}", text(&out));
         assert!(text(&out).contains(said) && text(&out).contains("fix:"), "{}", text(&out));
     }
+    let skills = praxis()
+        .arg("run")
+        .arg(root().join("episodes/packs/eb-alf-house.jsonl"))
+        .args(["--model-url", "http://127.0.0.1:9/v1", "--model", "m", "--history", "chat", "--no-tools", "--out"])
+        .arg(dir.join("s"))
+        .output()
+        .unwrap();
+    assert!(
+        text(&skills).contains("is a skill episode") && text(&skills).contains("chat_history"),
+        "{}",
+        text(&skills)
+    );
     let policy = praxis()
         .arg("run")
         .arg(&pack)

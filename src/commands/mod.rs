@@ -74,6 +74,21 @@ pub fn publish(
     Ok(())
 }
 
+/// `history = chat` is the function-call prompt's: a skill episode's history is its protocol's (EmbodiedBench's
+/// `chat_history`), so asking for it there is refused rather than ignored.
+pub fn check_history(config: &crate::config::RunConfig, episodes: &[praxis_episodes::Episode]) -> Result<()> {
+    let chat = config.history == praxis_agent::prompt::HistoryLayout::Chat;
+    if chat && let Some(e) = episodes.iter().find(|e| e.interface == praxis_episodes::Interface::Skills) {
+        anyhow::bail!(
+            "--history chat shapes function-call prompts, and episode {} is a skill episode, whose planner keeps its \
+             own history\nfix: drop --history, or for EmbodiedBench's planner pass --protocol-args \
+             '{{\"chat_history\": true}}'",
+            e.id
+        );
+    }
+    Ok(())
+}
+
 /// Parses `all` or a comma-separated list of family codes.
 /// `--families`: comma-separated codes, or `all` (`None`: every family, of whichever suite).
 pub fn parse_families(text: &str) -> Result<Option<Vec<Family>>> {

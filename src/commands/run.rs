@@ -35,6 +35,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     if let Some(keep) = config.families.as_deref().map(super::parse_families).transpose()?.flatten() {
         episodes.retain(|e| keep.contains(&e.family));
     }
+    super::check_history(&config, &episodes)?;
     config.record.check_available()?;
     let log_frames = config.log_frames.as_deref().map(parse_log_frames).transpose()?;
     let envs = super::envs::factory(&config.env, config.env_args.as_deref())?;

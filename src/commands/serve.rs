@@ -59,6 +59,7 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     if let Some(keep) = config.families.as_deref().map(super::parse_families).transpose()?.flatten() {
         episodes.retain(|e| keep.contains(&e.family));
     }
+    super::check_history(&config, &episodes)?;
     config.record.check_available()?;
     let log_frames = config.log_frames.as_deref().map(super::run::parse_log_frames).transpose()?;
     let env = super::envs::factory(&config.env, config.env_args.as_deref())?;

@@ -162,7 +162,9 @@ pub fn export(dir: &Path, rows: &[EpisodeResult], options: &ExportOptions) -> Re
         report.episodes += 1;
         report.sequences += usize::from(rollout.sequence.is_some());
         let lines = match options.format {
-            ExportFormat::Jsonl => vec![serde_json::to_value(&rollout).unwrap_or_default()],
+            ExportFormat::Jsonl => vec![
+                serde_json::to_value(&rollout).map_err(|e| ExportError::Io { path: tmp.clone(), source: e.into() })?,
+            ],
             ExportFormat::Trl => layouts::trl_rows(&rollout),
             ExportFormat::Verifiers => layouts::verifiers_rows(&rollout),
             ExportFormat::Messages => layouts::messages_rows(&rollout),

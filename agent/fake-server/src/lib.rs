@@ -298,15 +298,23 @@ async fn detokenize(body: axum::body::Bytes) -> Response {
 }
 
 async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum::body::Bytes) -> Response {
-    // The tokens mode: a request that asks for token ids gets them with every 200 reply.
-    let asked = tokens::asked(&body).filter(|_| !shared.tokens.ignore_requests);
-    let token_request = match asked {
-        Some(asked) => match json_body(&body) {
-            Ok(v) => Some((asked, v)),
-            Err(r) => return r,
-        },
-        None => None,
+    // The body is always checked to be JSON (read once for the token fields it may ask for), but built into a value
+    // only when it is recorded or asks for tokens: the other replies do not depend on it, and a frame's data URL is
+    // ~80 KB to copy and free per request, CPU the benchmark's fake would take from the runtime it measures.
+    let asked = match tokens::asked(&body) {
+        Ok(asked) => asked.filter(|_| !shared.tokens.ignore_requests),
+        Err(r) => return r,
     };
+    let parsed = if shared.record_bodies || asked.is_some() {
+        match json_body(&body) {
+            Ok(v) => Some(v),
+            Err(r) => return r,
+        }
+    } else {
+        None
+    };
+    // The tokens mode: a request that asks for token ids gets them with every 200 reply.
+    let token_request = asked.zip(parsed.clone());
     let respond = |status: StatusCode, reply: Value| -> Response {
         match &token_request {
             Some((asked, request)) if status == StatusCode::OK => {
@@ -318,21 +326,7 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
     let episode = header(&headers, "x-praxis-episode").map(str::to_string);
     let step = header(&headers, "x-praxis-step").and_then(|s| s.parse::<u32>().ok());
     let attempt = header(&headers, "x-praxis-attempt").unwrap_or("1").to_string();
-    // The body is always checked to be JSON, but built into a value only when it is recorded: the replies do not
-    // depend on it, and a frame's data URL is ~80 KB to copy and free per request, CPU the benchmark's fake would
-    // take from the runtime it measures.
-    let parsed = if shared.record_bodies {
-        serde_json::from_slice::<Value>(&body).map(Some)
-    } else {
-        serde_json::from_slice::<serde::de::IgnoredAny>(&body).map(|_| None)
-    };
-    let parsed = match parsed {
-        Ok(v) => v,
-        Err(e) => {
-            return (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": format!("invalid JSON: {e}")}})))
-                .into_response();
-        }
-    };
+    let parsed = parsed.filter(|_| shared.record_bodies);
     if let Some(body) = parsed
         && let Ok(mut r) = shared.recorded.lock()
     {

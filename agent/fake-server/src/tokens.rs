@@ -57,15 +57,19 @@ struct Ask {
     return_prompt_token_ids: Option<bool>,
 }
 
-/// What `body` asks for, if it asks for tokens.
-pub fn asked(body: &[u8]) -> Option<Asked> {
-    let ask: Ask = serde_json::from_slice(body).ok()?;
-    match (ask.return_prompt_token_ids, ask.return_token_ids, ask.logprobs, ask.top_logprobs) {
+/// What `body` asks for, if it asks for tokens; `Err` is the 400 for a body that is not a JSON object.
+pub fn asked(body: &[u8]) -> Result<Option<Asked>, axum::response::Response> {
+    use axum::response::IntoResponse;
+    let ask: Ask = serde_json::from_slice(body).map_err(|e| {
+        let message = format!("invalid JSON: {e}");
+        (axum::http::StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": message}}))).into_response()
+    })?;
+    Ok(match (ask.return_prompt_token_ids, ask.return_token_ids, ask.logprobs, ask.top_logprobs) {
         (Some(true), Some(true), _, _) => Some(Asked::Sglang),
         (_, Some(true), _, _) => Some(Asked::Vllm),
         (_, _, Some(true), Some(n)) if n > 0 => Some(Asked::Llamacpp),
         _ => None,
-    }
+    })
 }
 
 /// The template's text of `request`'s messages, with the generation prompt; images as `image` says.

@@ -7,7 +7,8 @@
 //! Failure rules: a transient failure (connect error, timeout, 429, 5xx) is retried with bounded exponential
 //! backoff and jitter, honouring `Retry-After`; when the retries run out the episode ends as `errored` and the
 //! run goes on. A failure that will not change on retry (bad request, unknown model, image input not supported,
-//! bad key) is [`ModelError::Fatal`]: the runner stops the whole run at once with the server's message and a fix.
+//! bad key) is [`ModelError::Fatal`]: the runner stops the whole run at once with the server's message and a fix,
+//! as it does for [`ModelError::NoTokens`] (`--record-tokens` asked of a server whose reply carries none).
 //! Before any episode starts, [`ModelClient::check`] asks the server for its model list with the same retries, so
 //! a server that is down or a wrong URL stops the run at once ([`ModelError::Unreachable`]) instead of turning
 //! every episode into an errored one.
