@@ -321,11 +321,9 @@ fn post(server: &LlamaServer, path: &str, body: &serde_json::Value) -> serde_jso
     serde_json::from_str(json).unwrap()
 }
 
-/// A recorded message in the form the server takes (text only: these runs are text).
-fn wire_messages(tokens: &serde_json::Value) -> serde_json::Value {
-    let messages: Vec<serde_json::Value> = tokens["messages"]
-        .as_array()
-        .unwrap()
+/// Recorded messages in the form the server takes (text only: these runs are text).
+fn wire_messages(recorded: &[serde_json::Value]) -> serde_json::Value {
+    let messages: Vec<serde_json::Value> = recorded
         .iter()
         .map(|m| {
             let text: Vec<&str> =
@@ -356,7 +354,8 @@ fn recorded_tokens_are_the_servers_and_the_append_only_check_tells_a_kept_histor
     let mut turns = 0;
     for (id, steps) in traces(&out) {
         // The previous turn's prompt then completion: a prompt that extends it keeps only what follows.
-        let mut before: Vec<serde_json::Value> = Vec::new();
+        // (messages likewise: a turn that extends the previous one keeps only the messages it adds).
+        let (mut before, mut said): (Vec<serde_json::Value>, Vec<serde_json::Value>) = (Vec::new(), Vec::new());
         for (i, step) in steps.iter().filter(|s| s["tokens"].is_object()).enumerate() {
             let t = &step["tokens"];
             let shared = t["prompt_shared"].as_u64().unwrap_or(0) as usize;
@@ -364,6 +363,8 @@ fn recorded_tokens_are_the_servers_and_the_append_only_check_tells_a_kept_histor
             prompt.extend(t["prompt_ids"].as_array().unwrap().iter().cloned());
             before = prompt.clone();
             before.extend(t["completion_ids"].as_array().unwrap().iter().cloned());
+            said.truncate(t["messages_shared"].as_u64().unwrap_or(0) as usize);
+            said.extend(t["messages"].as_array().unwrap().iter().cloned());
             let ids: Vec<u64> = t["completion_ids"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
             let lps = t["completion_logprobs"].as_array().unwrap();
             assert_eq!(lps.len(), ids.len(), "{id}: one logprob per sampled token");
@@ -381,7 +382,7 @@ fn recorded_tokens_are_the_servers_and_the_append_only_check_tells_a_kept_histor
             let templated = post(
                 &server,
                 "/apply-template",
-                &serde_json::json!({"messages": wire_messages(t), "chat_template_kwargs": {"enable_thinking": false}}),
+                &serde_json::json!({"messages": wire_messages(&said), "chat_template_kwargs": {"enable_thinking": false}}),
             );
             let tokenized = post(
                 &server,

@@ -183,11 +183,11 @@ pub fn rollout(
         records.push(tokens);
         turns.push(turn_of(step, tokens, frame_path));
     }
-    // The trace keeps a prompt that extends the previous turn as the ids after it: rebuilt whole here.
-    let whole = TurnTokens::whole_prompts(records.iter().copied())
+    // The trace keeps a turn that extends the previous one as what it adds: rebuilt whole here.
+    let whole = TurnTokens::whole(records.iter().copied())
         .ok_or_else(|| RolloutError::Shared { episode: result.id.clone() })?;
-    for (turn, prompt) in turns.iter_mut().zip(whole) {
-        turn.prompt_ids = prompt;
+    for (turn, (prompt, messages)) in turns.iter_mut().zip(whole) {
+        (turn.prompt_ids, turn.messages) = (prompt, messages);
     }
     let sequence = sequence_of(&turns);
     let b = f64::from(u8::from(result.b));

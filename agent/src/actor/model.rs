@@ -70,6 +70,7 @@ impl<C: ModelClient> Actor for ModelActor<C> {
             unusable_in_a_row: 0,
             tokens_used: 0,
             previous_ids: None,
+            hashes: super::turn_tokens::ImageHashes::default(),
         }
     }
 
@@ -102,8 +103,10 @@ pub struct ModelEpisode<C> {
     /// Prompt and completion tokens of the episode's calls so far, as the server counted them.
     tokens_used: u64,
     /// With `--record-tokens`: the previous turn's prompt then completion ids, which a turn that extends it should
-    /// begin with.
-    previous_ids: Option<Vec<u32>>,
+    /// begin with, and how many messages it sent.
+    previous_ids: Option<(Vec<u32>, usize)>,
+    /// With `--record-tokens`: the hashes of the images sent so far.
+    hashes: super::turn_tokens::ImageHashes,
 }
 
 impl<C> ModelEpisode<C> {
@@ -157,9 +160,13 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
         let tokens = reply.tokens.take().map(|t| {
             let mut ids = t.prompt_ids.clone();
             ids.extend_from_slice(&t.completion_ids);
+            let previous = self
+                .previous_ids
+                .as_ref()
+                .map(|(ids, messages)| super::turn_tokens::Previous { ids, messages: *messages });
             let record =
-                super::turn_tokens::turn_tokens(&request.messages, t, extends_previous, self.previous_ids.as_deref());
-            self.previous_ids = Some(ids);
+                super::turn_tokens::turn_tokens(&request.messages, t, extends_previous, previous, &mut self.hashes);
+            self.previous_ids = Some((ids, request.messages.len()));
             Box::new(record)
         });
         let mut call = CallTrace {

@@ -1,6 +1,8 @@
 //! A model turn's token record (`--record-tokens`): the server's ids with the request's messages and images by
 //! hash, and the append-only check of a conversation that grows.
 
+use std::sync::Arc;
+
 use praxis_episodes::record::{ImageRef, PrefixCheck, RecordedMessage, RecordedPart, TurnTokens};
 
 use crate::client::{ChatMessage, Part, ReplyTokens};
@@ -9,17 +11,50 @@ use crate::client::{ChatMessage, Part, ReplyTokens};
 /// a frame dozens to hundreds of tokens, and text seldom repeats one token this often.
 const MIN_IMAGE_RUN: usize = 16;
 
-/// The record of one turn: `reply`'s ids for `messages`; `previous` is the previous turn's prompt then completion
-/// ids, when this turn's messages extend that turn's (`None`: they do not, or that turn has no tokens).
+/// What a turn's record is checked against and shares: the previous turn's prompt then completion ids, and how many
+/// messages it sent.
+pub struct Previous<'a> {
+    /// Its prompt then completion ids.
+    pub ids: &'a [u32],
+    /// Its messages' count.
+    pub messages: usize,
+}
+
+/// The hashes of the images an episode has sent, by the URL they were sent as: a frame goes out again in later
+/// turns (every turn of a conversation resends them all), and its ~80 KB are decoded and hashed once.
+#[derive(Default)]
+pub struct ImageHashes(Vec<(Arc<String>, String, String)>);
+
+impl ImageHashes {
+    /// The most kept: more than any conversation resends, few enough to scan.
+    const KEPT: usize = 256;
+
+    /// `url`'s MIME type and BLAKE3.
+    fn of(&mut self, url: &Arc<String>) -> (String, String) {
+        if let Some((_, mime, hash)) = self.0.iter().find(|(u, ..)| Arc::ptr_eq(u, url)) {
+            return (mime.clone(), hash.clone());
+        }
+        let (mime, hash) = image_hash(url);
+        if self.0.len() == Self::KEPT {
+            self.0.remove(0);
+        }
+        self.0.push((Arc::clone(url), mime.clone(), hash.clone()));
+        (mime, hash)
+    }
+}
+
+/// The record of one turn: `reply`'s ids for `messages`; `previous` is the previous turn's, when this turn's
+/// messages extend that turn's (`None`: they do not, or that turn has no tokens).
 pub fn turn_tokens(
     messages: &[ChatMessage],
     reply: ReplyTokens,
     extends_previous: bool,
-    previous: Option<&[u32]>,
+    previous: Option<Previous<'_>>,
+    hashes: &mut ImageHashes,
 ) -> TurnTokens {
     let mut gaps = reply.gaps;
     let mut images: Vec<ImageRef> = Vec::new();
-    let recorded = messages
+    let recorded: Vec<RecordedMessage> = messages
         .iter()
         .map(|m| RecordedMessage {
             role: m.role.to_string(),
@@ -29,7 +64,7 @@ pub fn turn_tokens(
                 .map(|p| match p {
                     Part::Text(text) | Part::TypedText(text) => RecordedPart::Text { text: text.clone() },
                     Part::ImageUrl(url) => {
-                        let (mime, blake3) = image_hash(url);
+                        let (mime, blake3) = hashes.of(url);
                         images.push(ImageRef { blake3: blake3.clone(), mime, offset: None, len: None, in_ids: true });
                         RecordedPart::Image { blake3 }
                     }
@@ -58,9 +93,12 @@ pub fn turn_tokens(
             }
         }
     }
-    let prefix = previous.filter(|_| extends_previous).map(|p| PrefixCheck::of(p, &reply.prompt_ids));
-    // What the previous turn's record holds is not repeated.
-    let shared = prefix.as_ref().filter(|p| p.holds).and(previous).map_or(0, <[u32]>::len);
+    let previous = previous.filter(|_| extends_previous);
+    let prefix = previous.as_ref().map(|p| PrefixCheck::of(p.ids, &reply.prompt_ids));
+    // What the previous turn's record holds is not repeated: its messages (the layout extends them), and its ids
+    // when the prompt's begin with them.
+    let shared = prefix.as_ref().filter(|p| p.holds).and(previous.as_ref()).map_or(0, |p| p.ids.len());
+    let messages_shared = previous.as_ref().map_or(0, |p| p.messages.min(recorded.len()));
     TurnTokens {
         source: reply.source.to_string(),
         prompt_ids: reply.prompt_ids[shared..].to_vec(),
@@ -69,7 +107,8 @@ pub fn turn_tokens(
         completion_logprobs: reply.completion_logprobs,
         completion_text: reply.completion_text,
         images,
-        messages: recorded,
+        messages: recorded[messages_shared..].to_vec(),
+        messages_shared: (messages_shared > 0).then_some(messages_shared as u32),
         extends_previous,
         prefix,
         gaps,
@@ -132,7 +171,7 @@ mod tests {
         prompt.extend([151655; 20]);
         prompt.push(3);
         prompt.extend([151655; 20]);
-        let t = turn_tokens(&messages, reply(prompt), false, None);
+        let t = turn_tokens(&messages, reply(prompt), false, None, &mut ImageHashes::default());
         let want = blake3::hash(b"jpeg bytes").to_hex().to_string();
         assert_eq!(
             t.images.iter().map(|i| (i.blake3 == want, i.offset, i.len)).collect::<Vec<_>>(),
@@ -140,18 +179,23 @@ mod tests {
         );
         assert_eq!(t.messages[0].content[0], RecordedPart::Image { blake3: want });
         // Placeholder runs that do not match the images are not guessed at.
-        let t = turn_tokens(&messages, reply(vec![1, 2, 3]), false, None);
+        let t = turn_tokens(&messages, reply(vec![1, 2, 3]), false, None, &mut ImageHashes::default());
         assert!(t.images.iter().all(|i| i.offset.is_none()) && t.gaps[0].contains("2 images"), "{:?}", t.gaps);
     }
 
     #[test]
     fn the_prefix_is_checked_only_for_a_turn_that_extends_the_previous_one() {
         let messages = vec![ChatMessage { role: "user", parts: vec![Part::Text("go".into())] }];
-        let t = turn_tokens(&messages, reply(vec![1, 2, 3]), true, Some(&[1, 2]));
+        let previous = || Some(Previous { ids: &[1, 2], messages: 1 });
+        let t = turn_tokens(&messages, reply(vec![1, 2, 3]), true, previous(), &mut ImageHashes::default());
         assert!(t.prefix.unwrap().holds);
         assert_eq!((t.prompt_shared, t.prompt_ids), (Some(2), vec![3]), "the shared ids are not kept twice");
-        let t = turn_tokens(&messages, reply(vec![1, 5, 3]), true, Some(&[1, 2]));
+        assert_eq!((t.messages_shared, t.messages.len()), (Some(1), 0), "nor the shared messages");
+        let t = turn_tokens(&messages, reply(vec![1, 5, 3]), true, previous(), &mut ImageHashes::default());
         assert_eq!(t.prefix.unwrap().at, Some(1));
-        assert!(turn_tokens(&messages, reply(vec![1]), false, Some(&[1, 2])).prefix.is_none());
+        assert_eq!(t.prompt_ids, vec![1, 5, 3], "a prompt that does not extend the previous one is kept whole");
+        assert!(
+            turn_tokens(&messages, reply(vec![1]), false, previous(), &mut ImageHashes::default()).prefix.is_none()
+        );
     }
 }

@@ -17,7 +17,7 @@ pub struct TurnTokens {
     pub prompt_ids: Vec<u32>,
     /// When the prompt begins with the previous turn's prompt and completion ids: how many those are. They are not
     /// repeated here (a conversation's record grows with its length, not its square): the whole prompt is the
-    /// previous turn's whole prompt, its completion, then `prompt_ids`. [`TurnTokens::whole_prompts`] rebuilds it.
+    /// previous turn's whole prompt, its completion, then `prompt_ids`. [`TurnTokens::whole`] rebuilds it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prompt_shared: Option<u32>,
     /// The sampled tokens, the end-of-turn token included when the server sampled one.
@@ -32,8 +32,13 @@ pub struct TurnTokens {
     /// The images of the request, in prompt order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub images: Vec<ImageRef>,
-    /// The request's messages, images by hash: the conversation the prompt ids were made from.
+    /// The request's messages, images by hash: the conversation the prompt ids were made from, after its first
+    /// `messages_shared`.
     pub messages: Vec<RecordedMessage>,
+    /// When the turn extends the previous one: how many of its messages are the previous turn's, not repeated here
+    /// (the whole list is the previous turn's whole list, then `messages`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub messages_shared: Option<u32>,
     /// The turn's messages are the previous turn's, its reply and a new message (a conversation that grows), so
     /// its prompt ids should begin with the previous turn's prompt and completion ids.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
@@ -48,20 +53,21 @@ pub struct TurnTokens {
 }
 
 impl TurnTokens {
-    /// Every turn's whole prompt ids, in order, from an episode's records (`prompt_shared` expanded); `None` when a
-    /// turn shares more ids than the turn before it had.
-    pub fn whole_prompts<'a>(turns: impl IntoIterator<Item = &'a TurnTokens>) -> Option<Vec<Vec<u32>>> {
-        let mut out: Vec<Vec<u32>> = Vec::new();
+    /// Every turn's whole prompt ids and messages, in order, from an episode's records (`prompt_shared` and
+    /// `messages_shared` expanded); `None` when a turn shares more than the turn before it had.
+    pub fn whole<'a>(turns: impl IntoIterator<Item = &'a TurnTokens>) -> Option<Vec<(Vec<u32>, Vec<RecordedMessage>)>> {
+        let mut out: Vec<(Vec<u32>, Vec<RecordedMessage>)> = Vec::new();
         let mut before: Vec<u32> = Vec::new(); // the previous turn's prompt then completion
+        let mut said: Vec<RecordedMessage> = Vec::new(); // the previous turn's messages
         for t in turns {
-            let mut whole = match t.prompt_shared {
-                Some(n) => before.get(..n as usize)?.to_vec(),
-                None => Vec::new(),
-            };
-            whole.extend_from_slice(&t.prompt_ids);
-            before = whole.clone();
+            let mut prompt = before.get(..t.prompt_shared.unwrap_or(0) as usize)?.to_vec();
+            prompt.extend_from_slice(&t.prompt_ids);
+            let mut messages = said.get(..t.messages_shared.unwrap_or(0) as usize)?.to_vec();
+            messages.extend_from_slice(&t.messages);
+            before = prompt.clone();
             before.extend_from_slice(&t.completion_ids);
-            out.push(whole);
+            said = messages.clone();
+            out.push((prompt, messages));
         }
         Some(out)
     }
@@ -163,13 +169,15 @@ mod tests {
             completion_text: None,
             images: Vec::new(),
             messages: Vec::new(),
+            messages_shared: None,
             extends_previous: shared.is_some(),
             prefix: None,
             gaps: Vec::new(),
         };
         let turns = [turn(vec![1, 2], None, vec![3]), turn(vec![4], Some(3), vec![5]), turn(vec![9], None, vec![])];
-        assert_eq!(TurnTokens::whole_prompts(&turns).unwrap(), vec![vec![1, 2], vec![1, 2, 3, 4], vec![9]]);
-        assert!(TurnTokens::whole_prompts(&[turn(vec![1], Some(5), vec![])]).is_none());
+        let prompts: Vec<Vec<u32>> = TurnTokens::whole(&turns).unwrap().into_iter().map(|(p, _)| p).collect();
+        assert_eq!(prompts, vec![vec![1, 2], vec![1, 2, 3, 4], vec![9]]);
+        assert!(TurnTokens::whole(&[turn(vec![1], Some(5), vec![])]).is_none());
     }
 
     #[test]
