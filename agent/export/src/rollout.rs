@@ -64,6 +64,8 @@ pub struct TurnRollout {
     pub messages: Vec<RecordedMessage>,
     /// The reply as received.
     pub reply: String,
+    /// The server's finish reason (`length`: cut off at max_tokens, which trainers often mask).
+    pub finish_reason: Option<String>,
     /// The turn's messages extend the previous turn's.
     pub extends_previous: bool,
     /// Its prompt ids begin with the previous turn's prompt and completion ids (`None`: not checked).
@@ -225,6 +227,7 @@ fn turn_of(step: &StepTrace, tokens: &TurnTokens, frame_path: &dyn Fn(&ImageRef)
         images: tokens.images.iter().map(|i| ImageFile { place: i.clone(), path: frame_path(i) }).collect(),
         messages: tokens.messages.clone(),
         reply: step.raw_reply.clone().unwrap_or_default(),
+        finish_reason: step.finish_reason.clone(),
         extends_previous: tokens.extends_previous,
         prefix_holds: tokens.prefix.as_ref().map(|p| p.holds),
         reply_error: step.reply_error.as_ref().map(ToString::to_string),

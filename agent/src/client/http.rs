@@ -383,7 +383,7 @@ impl OpenAiClient {
             tracing::warn!(
                 "llama-server's per-slot context is {slot} tokens (-c {} over -np {slots}), and this run's longest \
                  request needs about {needed} (prompt and max_tokens): requests may be refused or replies cut \
-                 off; start llama-server with -c {} or more, or lower -np, max_tokens or history_frames",
+                 off; start llama-server with -c {} or more, or lower -np, max_tokens or history_frames (or use --history log)",
                 slot * slots,
                 needed * slots
             );
