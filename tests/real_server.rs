@@ -10,7 +10,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-use crate::support::{praxis, project_python, root};
+use crate::support::{praxis, project_python, root, small_pack, text};
 
 /// The llama-server binary: `PRAXIS_LLAMA_SERVER` (scripts/test.sh sets it), else built now (cached).
 fn server_binary() -> &'static Path {
@@ -134,26 +134,10 @@ fn health_ok(port: u16) -> bool {
     reply.starts_with("HTTP/1.1 200") || reply.starts_with("HTTP/1.0 200")
 }
 
-/// A pack of three pixel-grounding and two approach-and-interact episodes, generated into `dir`.
-fn small_pack(dir: &Path) -> PathBuf {
-    let pack = dir.join("small.jsonl");
-    let out = praxis()
-        .args(["pack", "generate", "--families", "PG,AI", "--per-family", "2", "--out"])
-        .arg(&pack)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    pack
-}
-
 /// Replies held to one call by its JSON schema, room for the call in max_tokens.
 const SCHEMA: &[&str] = &["--no-tools", "--response-schema", "--max-tokens", "256"];
 /// The world's text description instead of the frame (the tiny model has no vision).
 const TEXT: &[&str] = &["--observation", "text"];
-
-fn text(out: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
-}
 
 /// Every trace line of a run directory, per episode in file-name order.
 fn traces(dir: &Path) -> Vec<(String, Vec<serde_json::Value>)> {

@@ -8,19 +8,7 @@ use std::process::Output;
 use praxis_fake_server::{FakeMode, FakeModelServer, FakeTokens, Faults, ReplyShape};
 use serde_json::Value;
 
-use crate::support::{artefacts, praxis, root};
-
-/// A pack of two pixel-grounding and two approach-and-interact episodes, generated into `dir`.
-fn small_pack(dir: &Path) -> PathBuf {
-    let pack = dir.join("small.jsonl");
-    let out = praxis()
-        .args(["pack", "generate", "--families", "PG,AI", "--per-family", "2", "--out"])
-        .arg(&pack)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    pack
-}
+use crate::support::{artefacts, praxis, root, small_pack, text};
 
 /// The fake (oracle answers in Hermes text, which carries `<think>` in its content) on a runtime kept alive with it.
 fn fake(pack: &Path, tokens: FakeTokens) -> (tokio::runtime::Runtime, FakeModelServer) {
@@ -41,10 +29,6 @@ fn run(pack: &Path, url: &str, out: &Path, extra: &[&str]) -> Output {
         .args(extra)
         .output()
         .unwrap()
-}
-
-fn text(out: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
 }
 
 /// Every model turn's `tokens` in a run directory, by episode, in step order.

@@ -130,3 +130,20 @@ pub fn oracle(e: &praxis_episodes::Episode) -> praxis_house::OraclePolicy {
         praxis_envs::ActionLimits::default(),
     )
 }
+
+/// A pack of two pixel-grounding and two approach-and-interact episodes, generated into `dir`.
+pub fn small_pack(dir: &std::path::Path) -> PathBuf {
+    let pack = dir.join("small.jsonl");
+    let out = praxis()
+        .args(["pack", "generate", "--families", "PG,AI", "--per-family", "2", "--out"])
+        .arg(&pack)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    pack
+}
+
+/// A command's stdout then stderr, as text.
+pub fn text(out: &std::process::Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
+}

@@ -48,10 +48,7 @@ fn parse_outcomes(text: &str) -> Result<Vec<Outcome>> {
     text.split(',')
         .map(|name| {
             let name = name.trim();
-            Outcome::ALL
-                .iter()
-                .copied()
-                .find(|o| o.as_str() == name)
+            praxis_envs::variant_name::from_variant_name::<Outcome>(name)
                 .ok_or_else(|| anyhow::anyhow!("unknown outcome {name:?}: use {}", names.join(", ")))
         })
         .collect()

@@ -169,28 +169,44 @@ pub fn rollout(
     reward: RewardChoice,
     frame_path: &dyn Fn(&ImageRef) -> Option<String>,
 ) -> Result<EpisodeRollout, RolloutError> {
-    let mut turns: Vec<TurnRollout> = Vec::new();
-    let mut records: Vec<&TurnTokens> = Vec::new();
+    // A turn's trace step, with the plan's later actions that ran after it.
+    let mut taken: Vec<(&StepTrace, &TurnTokens, Vec<StepRun>)> = Vec::new();
     for step in trace {
         if step.attempts == 0 {
             // A later action of a plan: it belongs to the turn before it.
-            if let (Some(turn), Some(action)) = (turns.last_mut(), &step.action) {
-                turn.steps.push(StepRun { step: step.step, action: action.clone(), valid: step.valid });
+            if let (Some((.., steps)), Some(action)) = (taken.last_mut(), &step.action) {
+                steps.push(StepRun { step: step.step, action: action.clone(), valid: step.valid });
             }
             continue;
         }
         let Some(tokens) = step.tokens.as_deref() else {
             return Err(RolloutError::NoTokens { episode: result.id.clone(), step: step.step });
         };
-        records.push(tokens);
-        turns.push(turn_of(step, tokens, frame_path));
+        let first = step.action.iter().map(|a| StepRun { step: step.step, action: a.clone(), valid: step.valid });
+        taken.push((step, tokens, first.collect()));
     }
     // The trace keeps a turn that extends the previous one as what it adds: rebuilt whole here.
-    let whole = TurnTokens::whole(records.iter().copied())
+    let whole = TurnTokens::whole(taken.iter().map(|(_, t, _)| *t))
         .ok_or_else(|| RolloutError::Shared { episode: result.id.clone() })?;
-    for (turn, (prompt, messages)) in turns.iter_mut().zip(whole) {
-        (turn.prompt_ids, turn.messages) = (prompt, messages);
-    }
+    let turns: Vec<TurnRollout> = taken
+        .into_iter()
+        .zip(whole)
+        .map(|((step, tokens, steps), (prompt_ids, messages))| TurnRollout {
+            step: step.step,
+            prompt_ids,
+            completion_ids: tokens.completion_ids.clone(),
+            completion_logprobs: tokens.completion_logprobs.clone(),
+            images: tokens.images.iter().map(|i| ImageFile { place: i.clone(), path: frame_path(i) }).collect(),
+            messages,
+            reply: step.raw_reply.clone().unwrap_or_default(),
+            finish_reason: step.finish_reason.clone(),
+            extends_previous: tokens.extends_previous,
+            prefix_holds: tokens.prefix.as_ref().map(|p| p.holds),
+            reply_error: step.reply_error.as_ref().map(ToString::to_string),
+            steps,
+            gaps: tokens.gaps.clone(),
+        })
+        .collect();
     let sequence = sequence_of(&turns);
     let b = f64::from(u8::from(result.b));
     let w = result.w.map(|w| f64::from(u8::from(w)));
@@ -216,24 +232,6 @@ pub fn rollout(
         turns,
         sequence,
     })
-}
-
-fn turn_of(step: &StepTrace, tokens: &TurnTokens, frame_path: &dyn Fn(&ImageRef) -> Option<String>) -> TurnRollout {
-    TurnRollout {
-        step: step.step,
-        prompt_ids: tokens.prompt_ids.clone(),
-        completion_ids: tokens.completion_ids.clone(),
-        completion_logprobs: tokens.completion_logprobs.clone(),
-        images: tokens.images.iter().map(|i| ImageFile { place: i.clone(), path: frame_path(i) }).collect(),
-        messages: tokens.messages.clone(),
-        reply: step.raw_reply.clone().unwrap_or_default(),
-        finish_reason: step.finish_reason.clone(),
-        extends_previous: tokens.extends_previous,
-        prefix_holds: tokens.prefix.as_ref().map(|p| p.holds),
-        reply_error: step.reply_error.as_ref().map(ToString::to_string),
-        steps: step.action.iter().map(|a| StepRun { step: step.step, action: a.clone(), valid: step.valid }).collect(),
-        gaps: tokens.gaps.clone(),
-    }
 }
 
 /// The episode as one sequence, when every turn after the first extends the previous one token for token.

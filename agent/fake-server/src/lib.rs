@@ -270,10 +270,12 @@ fn unit_hash(parts: &[&str]) -> f64 {
 
 /// A JSON body, or the 400 a server sends for one that is not.
 fn json_body(body: &[u8]) -> Result<Value, Response> {
-    serde_json::from_slice(body).map_err(|e| {
-        (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": format!("invalid JSON: {e}")}})))
-            .into_response()
-    })
+    serde_json::from_slice(body).map_err(bad_json)
+}
+
+/// The 400 a server sends for a body that is not JSON.
+fn bad_json(e: serde_json::Error) -> Response {
+    (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": format!("invalid JSON: {e}")}}))).into_response()
 }
 
 async fn apply_template(State(shared): State<Arc<Shared>>, body: axum::body::Bytes) -> Response {
@@ -303,7 +305,7 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
     // ~80 KB to copy and free per request, CPU the benchmark's fake would take from the runtime it measures.
     let asked = match tokens::asked(&body) {
         Ok(asked) => asked.filter(|_| !shared.tokens.ignore_requests),
-        Err(r) => return r,
+        Err(e) => return bad_json(e),
     };
     let parsed = if shared.record_bodies || asked.is_some() {
         match json_body(&body) {

@@ -57,13 +57,9 @@ struct Ask {
     return_prompt_token_ids: Option<bool>,
 }
 
-/// What `body` asks for, if it asks for tokens; `Err` is the 400 for a body that is not a JSON object.
-pub fn asked(body: &[u8]) -> Result<Option<Asked>, axum::response::Response> {
-    use axum::response::IntoResponse;
-    let ask: Ask = serde_json::from_slice(body).map_err(|e| {
-        let message = format!("invalid JSON: {e}");
-        (axum::http::StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": message}}))).into_response()
-    })?;
+/// What `body` asks for, if it asks for tokens; `Err` when it is not a JSON object.
+pub fn asked(body: &[u8]) -> Result<Option<Asked>, serde_json::Error> {
+    let ask: Ask = serde_json::from_slice(body)?;
     Ok(match (ask.return_prompt_token_ids, ask.return_token_ids, ask.logprobs, ask.top_logprobs) {
         (Some(true), Some(true), _, _) => Some(Asked::Sglang),
         (_, Some(true), _, _) => Some(Asked::Vllm),
@@ -180,13 +176,12 @@ pub fn with_tokens(mut reply: Value, request: &Value, asked: Asked, options: Fak
             }
         })
         .collect();
+    // Each image as the run of placeholder ids vLLM and SGLang expand it to; llama-server counts its image tokens the
+    // same, so one prompt serves every dialect's count.
     let pad: String = "\u{0}".repeat(IMAGE_TOKENS); // stands for the run of placeholder ids, replaced below
     let text = template(request, options, &pad);
     let prompt: Vec<u32> = tokenize(&text, true).into_iter().map(|id| if id == 0 { IMAGE_PAD } else { id }).collect();
-    let llama_prompt = tokenize(&template(request, options, MEDIA_MARKER), true).len()
-        - MEDIA_MARKER.len() * images_in(request)
-        + IMAGE_TOKENS * images_in(request);
-    let prompt_len = if asked == Asked::Llamacpp { llama_prompt } else { prompt.len() };
+    let prompt_len = prompt.len();
     reply["usage"] = json!({"prompt_tokens": prompt_len, "completion_tokens": completion.len(),
         "total_tokens": prompt_len + completion.len()});
     let choice = &mut reply["choices"][0];
@@ -203,17 +198,6 @@ pub fn with_tokens(mut reply: Value, request: &Value, asked: Asked, options: Fak
         Asked::Llamacpp => {}
     }
     reply
-}
-
-fn images_in(request: &Value) -> usize {
-    request["messages"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(|m| m["content"].as_array())
-        .flatten()
-        .filter(|p| p["type"] == "image_url")
-        .count()
 }
 
 /// llama-server's `POST /apply-template`: `{"prompt": TEXT}`.
