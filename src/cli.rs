@@ -114,6 +114,10 @@ pub enum Command {
     Serve(Box<ServeArgs>),
     /// Serve a fake OpenAI-compatible model on 127.0.0.1 (for demos and benchmarks; it runs no model).
     ServeFake(ServeFakeArgs),
+    /// A worker process holding Python envs for a run, a server or a bench (--env-workers): started by praxis
+    /// itself, with its socket as stdin.
+    #[command(hide = true)]
+    EnvWorker(EnvWorkerArgs),
     /// Measure a backend's step + world_state time at 640x480 (the built-in world unless --env), or model runs.
     Bench {
         /// Steps to time.
@@ -137,7 +141,28 @@ pub enum Command {
         /// Run the fake server as a child process, so the CPU per step measured is the runtime's alone.
         #[arg(long)]
         external_fake: bool,
+        /// Instead, the throughput of 1, 2, ... N envs stepped at once, in process and each in a worker process
+        /// (a Python backend's scaling over cores).
+        #[arg(long, value_name = "N", conflicts_with = "model_concurrency")]
+        env_workers: Option<usize>,
     },
+}
+
+/// `praxis env-worker`: what its parent passes it.
+#[derive(Debug, clap::Args)]
+pub struct EnvWorkerArgs {
+    /// The backend its envs are.
+    #[arg(long)]
+    pub env: String,
+    /// Their constructor's keyword arguments, a JSON object.
+    #[arg(long)]
+    pub env_args: Option<String>,
+    /// The Python whose packages they import.
+    #[arg(long)]
+    pub env_python: Option<PathBuf>,
+    /// The worker's address-space limit, MiB.
+    #[arg(long)]
+    pub memory_mb: Option<u64>,
 }
 
 /// What `praxis export` writes.
@@ -324,6 +349,23 @@ pub struct RunFlags {
     /// Python backend, episodes beyond it wait for a free env instead of starting more simulator processes.
     #[arg(long)]
     pub env_pool: Option<usize>,
+    /// Worker processes Python backends run in, each a `praxis env-worker` with its envs: a native crash costs
+    /// the episodes in that worker, not the run, and each worker has its own interpreter (default auto: one per env
+    /// in flight, up to the cores; 0: in praxis's own process).
+    #[arg(long, value_name = "N|auto")]
+    pub env_workers: Option<crate::config::EnvWorkers>,
+    /// The Python whose packages a Python backend imports (a conda env's or venv's bin/python, of the Python
+    /// version this praxis embeds); default the project's .venv.
+    #[arg(long, value_name = "PATH")]
+    pub env_python: Option<PathBuf>,
+    /// Each env worker's memory limit, MiB (its address space): a backend that allocates past it fails its
+    /// episode with MemoryError instead of waking the system's OOM killer.
+    #[arg(long, value_name = "MIB")]
+    pub env_worker_memory_mb: Option<u64>,
+    /// The program env workers run as (default: this praxis), e.g. a praxis built against another Python for a
+    /// backend that needs it (PYO3_PYTHON=/path/to/python cargo build --features python).
+    #[arg(long, value_name = "PATH")]
+    pub env_worker_exe: Option<PathBuf>,
     /// What to record per episode (default mcap; files in OUT/episodes/).
     #[arg(long, value_enum)]
     pub record: Option<RecordMode>,

@@ -50,6 +50,15 @@ pub struct RunConfig {
     pub env_threads: Option<usize>,
     /// The most envs alive at once (unset: one per episode in flight).
     pub env_pool: Option<usize>,
+    /// Worker processes Python backends run in (`auto`: one per env in flight, up to the cores; 0: in praxis's own
+    /// process). The manifest records the number resolved.
+    pub env_workers: EnvWorkers,
+    /// The Python whose environment (site-packages) a Python backend imports from, when not the project's venv.
+    pub env_python: Option<PathBuf>,
+    /// Each env worker's address-space limit, MiB (unset: none).
+    pub env_worker_memory_mb: Option<u64>,
+    /// The program env workers run as (unset: this praxis): a praxis built against another Python.
+    pub env_worker_exe: Option<PathBuf>,
     /// What to record per episode.
     pub record: RecordMode,
     /// Recorded frames kept smaller than the model's: SCALE:QUALITY.
@@ -117,6 +126,10 @@ impl Default for RunConfig {
             concurrency: None,
             env_threads: None,
             env_pool: None,
+            env_workers: EnvWorkers::Auto,
+            env_python: None,
+            env_worker_memory_mb: None,
+            env_worker_exe: None,
             record: RecordMode::default(),
             log_frames: None,
             stop_after_errored: STOP_AFTER_ERRORED,
@@ -141,6 +154,65 @@ impl Default for RunConfig {
             response_schema: model.response_schema,
             plan_schema: model.plan_schema,
             sampling: model.sampling,
+        }
+    }
+}
+
+/// How many worker processes Python backends run in: `auto`, or a number (0: in praxis's own process).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EnvWorkers {
+    /// One per env in flight, up to the number of cores.
+    #[default]
+    Auto,
+    /// This many (0: none, envs in process).
+    Count(usize),
+}
+
+impl EnvWorkers {
+    /// The number of workers for `envs_in_flight` envs on `cores` cores.
+    pub fn resolve(self, envs_in_flight: usize, cores: usize) -> usize {
+        match self {
+            Self::Auto => envs_in_flight.clamp(1, cores.max(1)),
+            Self::Count(n) => n,
+        }
+    }
+}
+
+impl std::str::FromStr for EnvWorkers {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            _ => s.parse().map(Self::Count).map_err(|_| {
+                anyhow::anyhow!(
+                    "env workers {s:?}: give a number of worker processes (0 runs Python envs in praxis's own \
+                     process) or auto"
+                )
+            }),
+        }
+    }
+}
+
+impl Serialize for EnvWorkers {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            Self::Auto => s.serialize_str("auto"),
+            Self::Count(n) => s.serialize_u64(*n as u64),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for EnvWorkers {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Given {
+            Count(usize),
+            Word(String),
+        }
+        match Given::deserialize(d)? {
+            Given::Count(n) => Ok(Self::Count(n)),
+            Given::Word(w) => w.parse().map_err(serde::de::Error::custom),
         }
     }
 }
@@ -335,6 +407,20 @@ mod tests {
             checked.push(long.to_string());
         }
         assert!(checked.len() >= 10, "checked only {checked:?}");
+    }
+
+    #[test]
+    fn env_workers_are_a_number_or_auto_in_the_file_and_on_the_command_line() {
+        assert_eq!(resolve("env_workers = 3\n", serde_json::Value::Null).unwrap().env_workers, EnvWorkers::Count(3));
+        let c = resolve("env_workers = 3\n", serde_json::json!({"env_workers": "auto"})).unwrap();
+        assert_eq!(c.env_workers, EnvWorkers::Auto, "a flag goes over the file");
+        assert_eq!(RunConfig::default().env_workers, EnvWorkers::Auto);
+        let e = format!("{:#}", resolve("env_workers = \"many\"\n", serde_json::Value::Null).unwrap_err());
+        assert!(e.contains("run.toml") && e.contains("0 runs Python envs in praxis's own"), "{e}");
+        assert_eq!(EnvWorkers::Auto.resolve(16, 2), 2, "auto: up to the cores");
+        assert_eq!(EnvWorkers::Auto.resolve(1, 64), 1, "auto: one per env in flight");
+        assert_eq!(EnvWorkers::Count(0).resolve(16, 2), 0);
+        assert_eq!(serde_json::to_value(EnvWorkers::Count(2)).unwrap(), serde_json::json!(2));
     }
 
     #[test]

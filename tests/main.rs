@@ -6,6 +6,7 @@ mod support;
 mod cli;
 #[cfg(feature = "python")]
 mod embodiedbench;
+mod env_workers;
 mod heat_cool;
 mod hostile_inputs;
 mod house_world;

@@ -235,12 +235,12 @@ pub struct Pack {
 #[derive(Debug, thiserror::Error)]
 pub enum PackError {
     /// The file cannot be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The error.
-        source: std::io::Error,
+        /// The error (not a `source`: the message holds it, and a chain would print it twice).
+        error: std::io::Error,
     },
     /// A line is not a valid episode.
     #[error("{path}:{line}: {reason}")]
@@ -322,7 +322,7 @@ pub fn write_pack(
     generator: Option<GeneratorInfo>,
 ) -> Result<Manifest, PackError> {
     fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PackError + '_ {
-        move |source| PackError::Io { path: path.to_path_buf(), source }
+        move |error| PackError::Io { path: path.to_path_buf(), error }
     }
     let body = to_jsonl(episodes)?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -340,12 +340,12 @@ pub fn write_pack(
 /// Reads a pack: every line parsed (the first bad line is reported with its number and nothing is returned), the
 /// manifest checked against the file's hash.
 pub fn read_pack(path: &Path) -> Result<Pack, PackError> {
-    let bytes = std::fs::read(path).map_err(|source| PackError::Io { path: path.to_path_buf(), source })?;
+    let bytes = std::fs::read(path).map_err(|error| PackError::Io { path: path.to_path_buf(), error })?;
     let (episodes, lines) = parse_episodes(path, &bytes)?;
     let mpath = manifest_path(path);
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let manifest = if mpath.exists() {
-        let mtext = std::fs::read_to_string(&mpath).map_err(|source| PackError::Io { path: mpath.clone(), source })?;
+        let mtext = std::fs::read_to_string(&mpath).map_err(|error| PackError::Io { path: mpath.clone(), error })?;
         let m: Manifest = serde_json::from_str(&mtext)
             .map_err(|e| PackError::Manifest { path: mpath.clone(), reason: format!("not a valid manifest: {e}") })?;
         let actual = sha256_hex(&bytes);

@@ -8,15 +8,18 @@
 //! (no module, MuJoCo without its GL library) are returned by [`PyEnv::start`] with the fix, within a timeout.
 //!
 //! The embedded interpreter sees the project's virtual environment (from `PRAXIS_VENV`, `VIRTUAL_ENV` or `.venv`)
-//! and the bundled `praxis_sims` package (the MuJoCo house backend and the AI2-THOR adapter).
+//! and the bundled `praxis_sims` package (the MuJoCo house backend and the AI2-THOR adapter), or, given
+//! [`use_interpreter`] (`--env-python`), another Python environment's packages instead of the venv's.
 
 mod call;
 mod convert;
+mod interpreter;
 mod py_env;
 mod spec;
 mod venv;
 
 pub use call::{CallError, PyService, call_json};
+pub use interpreter::{InterpreterError, use_interpreter};
 pub use py_env::{PyEnv, StartError};
 pub use spec::{EnvSpec, SpecError};
 pub use venv::{bundled_python_dir, site_packages};

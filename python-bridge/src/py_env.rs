@@ -310,7 +310,11 @@ fn is_invalid_task(py: Python<'_>, err: &PyErr) -> Option<String> {
 pub(crate) fn put_packages_on_path(py: Python<'_>) -> PyResult<()> {
     let sys_path = py.import("sys")?.getattr("path")?.cast_into::<PyList>()?;
     let mut front = vec![bundled_python_dir()];
-    front.extend(site_packages());
+    // --env-python's environment instead of the project's venv, not beside it: two numpys must not mix.
+    match crate::interpreter::interpreter_paths() {
+        Some(paths) => front.extend(paths.iter().cloned()),
+        None => front.extend(site_packages()),
+    }
     for dir in front.iter().rev() {
         let dir = dir.to_string_lossy().to_string();
         if !sys_path.contains(&dir)? {

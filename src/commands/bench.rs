@@ -17,7 +17,7 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     anyhow::ensure!(steps > 0, "--steps must be at least 1");
     let loaded = read_pack(pack)?;
     anyhow::ensure!(!loaded.episodes.is_empty(), "{} holds no episodes to step", pack.display());
-    let factory = super::envs::factory(env, None)?;
+    let factory = super::envs::factory(env, None, &super::envs::Placement::in_process())?;
     let mut world = factory.make()?;
     let mut parts = Parts::default();
     let mut done = 0;
@@ -75,6 +75,72 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     let reset = percentile(&mut parts.reset_us, 0.5).unwrap_or(0.0);
     println!("  {:<24} median {reset:>6.0}  (once per episode, not in the sum)", "env reset");
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--env-workers N`: throughput of 1, 2, ... N envs stepped at once, each on its own thread, in praxis's process
+/// and each in a worker process of its own, with each figure's ratio to one env's. The schedule is `run`'s; envs
+/// are made before the clock starts.
+pub fn run_workers(steps: usize, pack: &Path, env: &str, max_workers: usize) -> Result<ExitCode> {
+    anyhow::ensure!(steps > 0, "--steps must be at least 1");
+    anyhow::ensure!(max_workers > 0, "--env-workers must be at least 1 for a scaling bench");
+    anyhow::ensure!(env != "house", "--env-workers measures Python backends: give --env mujoco or py:module:Class");
+    let loaded = read_pack(pack)?;
+    anyhow::ensure!(!loaded.episodes.is_empty(), "{} holds no episodes to step", pack.display());
+    let tasks: Vec<praxis_envs::Task> = loaded.episodes.iter().map(|e| e.task()).collect();
+    println!(
+        "{env}: {steps} steps per env (reset every 24), envs stepped at once; {}build; LP_NUM_THREADS={}",
+        if cfg!(debug_assertions) { "debug " } else { "release " },
+        std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "unset".into())
+    );
+    println!("  {:<8} {:>22} {:>22}", "envs", "in process, steps/s", "workers, steps/s");
+    let mut base: [Option<f64>; 2] = [None, None];
+    for n in 1..=max_workers {
+        let mut row = Vec::new();
+        for (i, workers) in [0, n].into_iter().enumerate() {
+            let placement = super::envs::Placement { workers, ..super::envs::Placement::in_process() };
+            let factory = super::envs::factory(env, None, &placement)?;
+            let rate = throughput(&factory, n, steps, &tasks)?;
+            let ratio = rate / *base[i].get_or_insert(rate);
+            row.push(format!("{rate:>10.1} ({ratio:>4.2}x)"));
+        }
+        println!("  {n:<8} {:>22} {:>22}", row[0], row[1]);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Steps per second of `n` envs of `factory`, each stepping `steps` times on its own thread.
+fn throughput(factory: &praxis_envs::EnvFactory, n: usize, steps: usize, tasks: &[praxis_envs::Task]) -> Result<f64> {
+    let envs = (0..n).map(|_| factory.make()).collect::<Result<Vec<_>, _>>()?;
+    let start = Arc::new(std::sync::Barrier::new(n + 1));
+    let threads: Vec<_> = envs
+        .into_iter()
+        .enumerate()
+        .map(|(k, mut world)| {
+            let (start, tasks) = (start.clone(), tasks.to_vec());
+            std::thread::spawn(move || -> Result<(), EnvError> {
+                start.wait();
+                let mut episode = k;
+                let mut done = 0;
+                while done < steps {
+                    world.reset(&tasks[episode % tasks.len()], 0)?;
+                    episode += n;
+                    for i in 0..24.min(steps - done) {
+                        let direction = if i % 4 == 3 { Direction::Forward } else { Direction::TurnLeft };
+                        world.step(&Action::Navigate { direction, steps: 1 })?;
+                        world.world_state()?;
+                        done += 1;
+                    }
+                }
+                Ok(())
+            })
+        })
+        .collect();
+    start.wait();
+    let t = Instant::now();
+    for thread in threads {
+        thread.join().map_err(|_| anyhow::anyhow!("a bench thread panicked"))??;
+    }
+    Ok((n * steps) as f64 / t.elapsed().as_secs_f64())
 }
 
 /// The `p` quantile of `times` (sorted in place), nearest rank below; `None` when empty.

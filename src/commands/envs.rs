@@ -1,23 +1,70 @@
-//! `--env`: which backend episodes run on.
+//! `--env`: which backend episodes run on, and where a Python backend's envs live (`--env-workers`).
+
+use std::path::PathBuf;
 
 use anyhow::Result;
 use praxis_envs::EnvFactory;
 use praxis_house::HouseConfig;
 
+use crate::config::{EnvWorkers, RunConfig};
+
+/// Where a Python backend's envs live, and what they import.
+#[derive(Debug, Clone, Default)]
+pub struct Placement {
+    /// Worker processes (0: in praxis's own process).
+    pub workers: usize,
+    /// `--env-python`.
+    pub python: Option<PathBuf>,
+    /// `--env-worker-memory-mb`.
+    pub memory_mb: Option<u64>,
+    /// `--env-worker-exe`.
+    pub exe: Option<PathBuf>,
+}
+
+impl Placement {
+    /// In praxis's own process.
+    pub fn in_process() -> Self {
+        Self::default()
+    }
+
+    /// A run's or a server's, with `envs_in_flight` envs alive at most. The built-in world always runs in process
+    /// (pure Rust on praxis's env threads: nothing to isolate and no interpreter lock to escape).
+    pub fn of(config: &RunConfig, envs_in_flight: usize) -> Result<Self> {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let workers = if config.env == "house" {
+            if matches!(config.env_workers, EnvWorkers::Count(n) if n > 0) {
+                anyhow::bail!(
+                    "--env-workers is for Python backends: the built-in house runs on praxis's own env threads \
+                     (--env-threads), with nothing native to crash and no interpreter lock; drop --env-workers"
+                );
+            }
+            0
+        } else {
+            config.env_workers.resolve(envs_in_flight, cores)
+        };
+        Ok(Self {
+            workers,
+            python: config.env_python.clone(),
+            memory_mb: config.env_worker_memory_mb,
+            exe: config.env_worker_exe.clone(),
+        })
+    }
+}
+
 /// The factory for `--env house|mujoco|ai2thor|py:package.module:Class`, with `--env-args` (a JSON object of
-/// constructor keyword arguments, Python backends only).
-pub fn factory(spec: &str, env_args: Option<&str>) -> Result<EnvFactory> {
+/// constructor keyword arguments, Python backends only), placed as `placement` says.
+pub fn factory(spec: &str, env_args: Option<&str>, placement: &Placement) -> Result<EnvFactory> {
     if spec == "house" {
         if env_args.is_some() {
             anyhow::bail!("--env-args are a Python backend's constructor arguments: the built-in house takes none");
         }
         return Ok(praxis_house::env_factory(HouseConfig::default()));
     }
-    python_factory(spec, env_args)
+    python_factory(spec, env_args, placement)
 }
 
 #[cfg(feature = "python")]
-fn python_factory(spec: &str, env_args: Option<&str>) -> Result<EnvFactory> {
+fn python_factory(spec: &str, env_args: Option<&str>, placement: &Placement) -> Result<EnvFactory> {
     use anyhow::Context;
     use praxis_envs::{Env, EnvError};
     use praxis_python::{EnvSpec, PyEnv};
@@ -32,6 +79,13 @@ fn python_factory(spec: &str, env_args: Option<&str>) -> Result<EnvFactory> {
             kwargs.extend(args);
         }
     }
+    if let Some(python) = &placement.python {
+        // Checked here too, so a wrong path or version stops the run before its first worker starts.
+        praxis_python::use_interpreter(python)?;
+    }
+    if placement.workers > 0 {
+        return Ok(worker_pool(spec, env_args, &parsed.name, placement)?.factory());
+    }
     let name = parsed.name.clone();
     Ok(EnvFactory::new(&name, move || {
         PyEnv::start(&parsed)
@@ -41,8 +95,40 @@ fn python_factory(spec: &str, env_args: Option<&str>) -> Result<EnvFactory> {
     .with_own_threads())
 }
 
+/// `placement.workers` worker processes, each `praxis env-worker` with the run's backend.
+#[cfg(feature = "python")]
+fn worker_pool(
+    spec: &str,
+    env_args: Option<&str>,
+    name: &str,
+    placement: &Placement,
+) -> Result<std::sync::Arc<praxis_env_worker::WorkerPool>> {
+    use anyhow::Context;
+    let program = match &placement.exe {
+        Some(exe) => exe.clone(),
+        None => std::env::current_exe().context("finding this praxis, to start env workers from it")?,
+    };
+    let mut args: Vec<std::ffi::OsString> = vec!["env-worker".into(), "--env".into(), spec.into()];
+    if let Some(a) = env_args {
+        args.extend(["--env-args".into(), a.into()]);
+    }
+    if let Some(p) = &placement.python {
+        args.extend(["--env-python".into(), p.into()]);
+    }
+    if let Some(mb) = placement.memory_mb {
+        args.extend(["--memory-mb".into(), mb.to_string().into()]);
+    }
+    // A native crash then prints the Python stack it happened under, which the episode's error quotes.
+    let envs = match std::env::var_os("PYTHONFAULTHANDLER") {
+        None => vec![("PYTHONFAULTHANDLER".into(), "1".into())],
+        Some(_) => Vec::new(),
+    };
+    let command = praxis_env_worker::WorkerCommand { program, args, envs, memory_mb: placement.memory_mb };
+    Ok(praxis_env_worker::WorkerPool::new(command, name, placement.workers))
+}
+
 #[cfg(not(feature = "python"))]
-fn python_factory(spec: &str, _env_args: Option<&str>) -> Result<EnvFactory> {
+fn python_factory(spec: &str, _env_args: Option<&str>, _placement: &Placement) -> Result<EnvFactory> {
     anyhow::bail!(
         "--env {spec} runs on Python: this praxis was built without the `python` feature; rebuild with \
          `cargo build --features python` after scripts/setup.sh"

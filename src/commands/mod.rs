@@ -2,6 +2,7 @@
 
 mod bench;
 mod compare;
+mod env_worker;
 mod envs;
 mod export;
 mod merge;
@@ -43,6 +44,8 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Replay { recording, resim, png, rrd, spawn, env } => {
             replay::replay(&recording, resim, png.as_deref(), rrd.as_deref(), spawn, env.as_deref())
         }
+        Command::EnvWorker(args) => env_worker::run(args),
+        Command::Bench { steps, pack, env, env_workers: Some(n), .. } => bench::run_workers(steps, &pack, &env, n),
         Command::Bench { steps, pack, env, model_concurrency: None, .. } => bench::run(steps, &pack, &env),
         Command::Bench { pack, model_concurrency: Some(levels), latency_ms, record, external_fake, .. } => {
             record.check_available()?;

@@ -81,7 +81,7 @@ pub fn replay(
     let rec = read_recording(path)?;
     let backend = env.unwrap_or(&rec.header.env).to_string();
     let make_env = || -> Result<Box<dyn praxis_envs::Env>> {
-        super::envs::factory(&backend, None)?
+        super::envs::factory(&backend, None, &super::envs::Placement::in_process())?
             .make()
             .with_context(|| format!("starting the {backend} env to re-simulate"))
     };

@@ -20,7 +20,7 @@ use praxis_episodes::{Episode, Pack};
 use super::EXIT_RETRY;
 
 use crate::cli::RunArgs;
-use crate::config::{MODEL_CONCURRENCY, ProtocolName, RunConfig};
+use crate::config::{EnvWorkers, MODEL_CONCURRENCY, ProtocolName, RunConfig};
 
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let pack = super::load_valid_pack(&args.pack)?;
@@ -38,10 +38,14 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     super::check_history(&config, &episodes)?;
     config.record.check_available()?;
     let log_frames = config.log_frames.as_deref().map(parse_log_frames).transpose()?;
-    let envs = super::envs::factory(&config.env, config.env_args.as_deref())?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut options = RunOptions {
-        concurrency: config.concurrency.unwrap_or(MODEL_CONCURRENCY),
+    // A policy only computes: more episodes in flight than cores gains nothing.
+    let concurrency = config.concurrency.unwrap_or(if config.policy.is_some() { cores } else { MODEL_CONCURRENCY });
+    let placement = super::envs::Placement::of(&config, config.env_pool.unwrap_or(concurrency).min(concurrency))?;
+    config.env_workers = EnvWorkers::Count(placement.workers);
+    let envs = super::envs::factory(&config.env, config.env_args.as_deref(), &placement)?;
+    let options = RunOptions {
+        concurrency,
         resume: args.resume,
         retry_errored: args.retry_errored,
         foreign_dir: args.reuse_dir,
@@ -67,8 +71,6 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     match (config.policy, &config.model_url) {
         (Some(_), Some(_)) => bail!("choose one actor: --policy or --model-url, not both"),
         (Some(kind), None) => {
-            // A policy only computes: more episodes in flight than cores gains nothing.
-            options.concurrency = config.concurrency.unwrap_or(cores);
             let header = format!("policy {}, env {}", kind.as_str(), options.env.name());
             job.run(Arc::new(PolicyActor::new(kind)), &header, &options)
         }

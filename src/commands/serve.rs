@@ -41,7 +41,7 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
             given.replace('_', "-")
         );
     }
-    let config = RunConfig::resolve(args.config.as_deref(), flags, interface.sampling_defaults())?;
+    let mut config = RunConfig::resolve(args.config.as_deref(), flags, interface.sampling_defaults())?;
     if config.protocol == ProtocolName::Embodiedbench {
         bail!(
             "--protocol embodiedbench is not served yet: its prompt comes from EmbodiedBench's planner through the \
@@ -62,7 +62,9 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     super::check_history(&config, &episodes)?;
     config.record.check_available()?;
     let log_frames = config.log_frames.as_deref().map(super::run::parse_log_frames).transpose()?;
-    let env = super::envs::factory(&config.env, config.env_args.as_deref())?;
+    let placement = super::envs::Placement::of(&config, args.max_sessions)?;
+    config.env_workers = crate::config::EnvWorkers::Count(placement.workers);
+    let env = super::envs::factory(&config.env, config.env_args.as_deref(), &placement)?;
     let settings = config.model_settings();
     let interface = praxis_agent::interface::of_episodes(&episodes);
     let actor = ActorManifest::served("openenv", &settings, interface);

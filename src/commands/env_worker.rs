@@ -1,0 +1,16 @@
+//! `praxis env-worker`: the worker process `--env-workers` starts, serving its parent the envs of one backend.
+
+use std::process::ExitCode;
+
+use anyhow::Result;
+
+use crate::cli::EnvWorkerArgs;
+
+pub fn run(args: EnvWorkerArgs) -> Result<ExitCode> {
+    // The envs live in this process, so they are made in process; the house backend is served too, which lets
+    // the protocol be tested without Python.
+    let placement = super::envs::Placement { python: args.env_python, ..super::envs::Placement::in_process() };
+    let factory = super::envs::factory(&args.env, args.env_args.as_deref(), &placement)?;
+    praxis_env_worker::serve(factory, praxis_env_worker::Limits { memory_mb: args.memory_mb })?;
+    Ok(ExitCode::SUCCESS)
+}
