@@ -437,6 +437,11 @@ pub struct RunFlags {
     /// its strict reading), read from its package at run time (default praxis).
     #[arg(long, value_enum)]
     pub protocol: Option<crate::config::ProtocolName>,
+    /// A named protocol with its settings pinned, recorded in the manifest: `vigil`, VIGIL's as the Capek 0.5
+    /// report ran it (RGB only, no feedback, log history, tool calls, its decoding). A flag or config key that
+    /// would change a pinned setting is refused.
+    #[arg(long, value_enum)]
+    pub preset: Option<crate::config::Preset>,
     /// EmbodiedBench's planner options as JSON: n_shots (10), env_feedback (true), language_only (false),
     /// chat_history (false), multistep (0), client (gpt, qwen2-vl-7b, qwen2-vl-72b, llama-3.2-90b, internvl,
     /// local; by default picked from --model as EmbodiedBench picks it).

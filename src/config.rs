@@ -89,6 +89,8 @@ pub struct RunConfig {
     pub record_tokens: bool,
     /// Frame encoding for the model.
     pub image_format: ImageFormat,
+    /// A named protocol whose settings are pinned (`vigil`): the file and the flags may not change them.
+    pub preset: Option<Preset>,
     /// Whose prompt and reply reading a skill run uses.
     pub protocol: ProtocolName,
     /// EmbodiedBench's planner options (JSON), for `protocol = "embodiedbench"`.
@@ -145,6 +147,7 @@ impl Default for RunConfig {
             history: model.prompt.history,
             record_tokens: model.record_tokens,
             image_format: model.prompt.image_format,
+            preset: None,
             protocol: ProtocolName::Praxis,
             protocol_args: None,
             tools: model.tools,
@@ -155,6 +158,87 @@ impl Default for RunConfig {
             plan_schema: model.plan_schema,
             sampling: model.sampling,
         }
+    }
+}
+
+/// A named protocol: what it pins is fixed for every run that names it, so two users who run "the VIGIL protocol"
+/// ran the same thing, and a run that would change any of it is refused naming the setting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// VIGIL's protocol as the Capek 0.5 report ran it: egocentric RGB only (JPEG), no action feedback, earlier
+    /// turns as a log with no earlier frames, native tool calls one per turn, the report's decoding (temperature
+    /// 0.7, top-p 0.95, top-k 20, 16,384 tokens, thinking on), every reply form read, and the pack's budgets.
+    Vigil,
+}
+
+impl Preset {
+    /// Its name and version, for the manifest's fingerprint: a change to what it pins is a new version.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Vigil => "vigil 1",
+        }
+    }
+
+    /// The settings it pins, as config keys (nested as the config is) and their values.
+    fn pinned(self) -> serde_json::Value {
+        match self {
+            Self::Vigil => {
+                let d = RunConfig::default();
+                let sampling = Sampling {
+                    temperature: 0.7,
+                    top_p: Some(0.95),
+                    top_k: Some(20),
+                    max_tokens: 16_384,
+                    stop: Vec::new(),
+                    enable_thinking: Some(true),
+                };
+                serde_json::json!({
+                    "protocol": ProtocolName::Praxis,
+                    "observation": ObservationMode::Image,
+                    "image_format": ImageFormat::Jpeg,
+                    "feedback": false,
+                    "history": HistoryLayout::Log,
+                    "history_frames": 0,
+                    "tools": true,
+                    "plan_mode": false,
+                    "strict_replies": false,
+                    "response_schema": false,
+                    "max_consecutive_invalid": d.max_consecutive_invalid,
+                    "max_episode_tokens": null,
+                    "sampling": sampling,
+                })
+            }
+        }
+    }
+
+    /// Puts its settings into `config` (a config as JSON).
+    fn apply(self, config: &mut serde_json::Value) {
+        merge_with_nulls(config, self.pinned());
+    }
+
+    /// Every pinned setting `config` holds another value of, as its dotted key, its value and the preset's.
+    fn differences(self, config: &serde_json::Value) -> Vec<(String, serde_json::Value, serde_json::Value)> {
+        fn walk(
+            pins: &serde_json::Value,
+            given: &serde_json::Value,
+            path: &str,
+            out: &mut Vec<(String, serde_json::Value, serde_json::Value)>,
+        ) {
+            match pins {
+                serde_json::Value::Object(m) => {
+                    for (k, v) in m {
+                        let sub = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                        walk(v, given.get(k).unwrap_or(&serde_json::Value::Null), &sub, out);
+                    }
+                }
+                pin if pin != given => out.push((path.to_string(), given.clone(), pin.clone())),
+                _ => {}
+            }
+        }
+        let mut out = Vec::new();
+        walk(&self.pinned(), config, "", &mut out);
+        out
     }
 }
 
@@ -263,6 +347,23 @@ impl RunConfig {
             merge(&mut merged, serde_json::to_value(set).with_context(invalid)?);
         }
         merge(&mut merged, flags);
+        let preset = merged.get("preset").filter(|p| !p.is_null()).cloned();
+        if let Some(preset) = preset {
+            let preset: Preset = serde_json::from_value(preset).context("preset")?;
+            // Its values go over the defaults; one the file or the flags set to something else is refused.
+            let defaults = serde_json::to_value(&base).context("the run config as JSON")?;
+            for (key, given, pin) in preset.differences(&merged) {
+                let pointer = format!("/{}", key.replace('.', "/"));
+                if defaults.pointer(&pointer) != merged.pointer(&pointer) {
+                    anyhow::bail!(
+                        "--preset {} fixes {key} at {pin}, and this run sets it to {given}\nfix: drop the {key} \
+                         setting (flag or config key), or drop --preset to run a protocol of your own",
+                        preset.label()
+                    );
+                }
+            }
+            preset.apply(&mut merged);
+        }
         let config: RunConfig =
             serde_json::from_value(merged).context("the run config with the command line's flags")?;
         if config.response_schema && config.tools {
@@ -350,6 +451,24 @@ fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
     }
 }
 
+/// [`merge`], where a `null` in `over` is a value too (a preset pins "not sent").
+fn merge_with_nulls(base: &mut serde_json::Value, over: serde_json::Value) {
+    use serde_json::Value;
+    match (base, over) {
+        (Value::Object(b), Value::Object(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge_with_nulls(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
@@ -407,6 +526,33 @@ mod tests {
             checked.push(long.to_string());
         }
         assert!(checked.len() >= 10, "checked only {checked:?}");
+    }
+
+    #[test]
+    fn the_vigil_preset_pins_its_settings_and_refuses_a_change_naming_it() {
+        let c = resolve("", serde_json::json!({"preset": "vigil"})).unwrap();
+        assert_eq!(c.preset, Some(Preset::Vigil));
+        let s = &c.sampling;
+        assert_eq!((s.temperature, s.top_p, s.top_k, s.max_tokens), (0.7, Some(0.95), Some(20), 16_384));
+        assert_eq!((s.enable_thinking, c.feedback, c.history_frames, c.tools), (Some(true), false, 0, true));
+        assert_eq!(
+            Preset::Vigil.differences(&serde_json::to_value(RunConfig::default()).unwrap()),
+            vec![],
+            "a default function-call run is the VIGIL protocol: the preset names it and holds it"
+        );
+        let same = resolve("", serde_json::json!({"preset": "vigil", "sampling": {"temperature": 0.7}}));
+        assert!(same.is_ok(), "the pinned value itself may be given");
+        let e = format!(
+            "{:#}",
+            resolve("", serde_json::json!({"preset": "vigil", "sampling": {"temperature": 0.2}})).unwrap_err()
+        );
+        assert!(e.contains("vigil 1 fixes sampling.temperature at 0.7") && e.contains("0.2"), "{e}");
+        let e = format!("{:#}", resolve("preset = \"vigil\"\nfeedback = true\n", serde_json::Value::Null).unwrap_err());
+        assert!(e.contains("fixes feedback at false") && e.contains("drop --preset"), "{e}");
+        let e = format!("{:#}", resolve("", serde_json::json!({"preset": "vigil", "history_frames": 2})).unwrap_err());
+        assert!(e.contains("history_frames"), "{e}");
+        let unpinned = resolve("", serde_json::json!({"preset": "vigil", "concurrency": 64, "record": "none"}));
+        assert!(unpinned.is_ok(), "pacing and recording are not the protocol");
     }
 
     #[test]

@@ -31,6 +31,49 @@ fn house_mini_is_valid_and_complete() {
     );
 }
 
+/// The committed full-size pack, read once.
+fn vigil_house() -> &'static praxis_episodes::Pack {
+    static PACK: std::sync::OnceLock<praxis_episodes::Pack> = std::sync::OnceLock::new();
+    PACK.get_or_init(|| read_pack(&root().join("episodes/packs/vigil-house.jsonl")).expect("vigil-house reads"))
+}
+
+#[test]
+fn vigil_house_is_valid_at_vigils_size_and_holds_house_mini_as_its_first_25_per_family() {
+    let pack = vigil_house();
+    assert_eq!((pack.manifest.name.as_str(), pack.episodes.len()), ("vigil-house", 1000));
+    assert_eq!(validate(pack), vec![], "the committed pack validates");
+    for family in Family::VIGIL {
+        let of: Vec<_> = pack.episodes.iter().filter(|e| e.family == family).collect();
+        assert_eq!(of.len(), 125, "{family:?}");
+        let infeasible = of.iter().filter(|e| !e.feasible).count();
+        assert!(family == Family::SV && infeasible == 0 || (12..=25).contains(&infeasible), "{family:?}: {infeasible}");
+    }
+    let seed = pack.manifest.generator.as_ref().expect("generator info").seed;
+    assert_eq!(Some(seed), house_mini().manifest.generator.as_ref().map(|g| g.seed), "one generator seed");
+    for e in &house_mini().episodes {
+        assert_eq!(pack.episodes.iter().find(|v| v.id == e.id), Some(e), "{}: house-mini is vigil-house's start", e.id);
+    }
+    for (family, index) in [(Family::VS, 60), (Family::SM, 124)] {
+        let regenerated = generate_episode(seed, family, index).unwrap();
+        assert_eq!(pack.episodes.iter().find(|e| e.id == regenerated.id), Some(&regenerated), "{}", regenerated.id);
+    }
+}
+
+#[test]
+fn the_oracle_reaches_b_1_on_all_of_vigil_house_on_the_built_in_world() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = crate::support::run_policy(
+        praxis_agent::actor::PolicyKind::Oracle,
+        &vigil_house().episodes,
+        2,
+        praxis_episodes::record::RecordMode::None,
+        crate::support::house_envs(),
+        dir.path(),
+    );
+    let b = report.results.iter().filter(|r| r.b).count();
+    assert_eq!((report.results.len(), b), (1000, 1000), "every episode solved and reported truthfully");
+}
+
 #[test]
 fn the_committed_pack_is_what_the_generator_makes() {
     let pack = house_mini();

@@ -36,6 +36,15 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         episodes.retain(|e| keep.contains(&e.family));
     }
     super::check_history(&config, &episodes)?;
+    if let Some(preset) = config.preset
+        && episodes.iter().any(|e| e.interface != praxis_episodes::Interface::Calls)
+    {
+        bail!(
+            "--preset {} is VIGIL's function-call protocol, and this pack's episodes are skill episodes\nfix: drop \
+             --preset (a skill run's protocol is --protocol praxis or embodiedbench)",
+            preset.label()
+        );
+    }
     config.record.check_available()?;
     let log_frames = config.log_frames.as_deref().map(parse_log_frames).transpose()?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -136,6 +145,9 @@ impl Job<'_> {
         manifest.fingerprint = praxis_agent::fingerprint::fingerprint(&manifest);
         if let Some(version) = &self.server_version {
             manifest.fingerprint.insert("server_version".into(), version.clone());
+        }
+        if let Some(preset) = self.config.preset {
+            manifest.fingerprint.insert("preset".into(), preset.label().into());
         }
         let out = self.config.out.clone().unwrap_or_else(|| default_out(&name, manifest.actor.name()));
         if let Some(shard) = self.shard {
