@@ -39,6 +39,9 @@ pub enum Command {
         /// Output folder.
         #[arg(long, default_value = "renders")]
         out: PathBuf,
+        /// Category text on the frame (off: ID-nolabels.png).
+        #[arg(long, value_enum, default_value = "on")]
+        labels: crate::config::Labels,
     },
     /// Recompute every episode's W, B, outcome and Score from the MCAP recordings alone; exit 1 on any disagreement
     /// with results.jsonl.
@@ -163,6 +166,9 @@ pub struct EnvWorkerArgs {
     /// The worker's address-space limit, MiB.
     #[arg(long)]
     pub memory_mb: Option<u64>,
+    /// Category text on the frames.
+    #[arg(long, value_enum, default_value = "on")]
+    pub labels: crate::config::Labels,
 }
 
 /// What `praxis export` writes.
@@ -332,6 +338,10 @@ pub struct RunFlags {
     /// over the ones praxis gives it.
     #[arg(long, value_name = "JSON")]
     pub env_args: Option<String>,
+    /// Category text on the frames, on the backends that draw it (house, mujoco): off, objects are told apart by
+    /// sight alone, as in AI2-THOR's frames; the world and its text description are the same (default on).
+    #[arg(long, value_enum)]
+    pub labels: Option<crate::config::Labels>,
     /// Only these families (comma-separated codes, of any suite: PG, ..., CR, BASE, ..., LONG), or all.
     #[arg(long)]
     pub families: Option<String>,
@@ -438,7 +448,7 @@ pub struct RunFlags {
     #[arg(long, value_enum)]
     pub protocol: Option<crate::config::ProtocolName>,
     /// A named protocol with its settings pinned, recorded in the manifest: `vigil`, VIGIL's as the Capek 0.5
-    /// report ran it (RGB only, no feedback, log history, tool calls, its decoding). A flag or config key that
+    /// report ran it (RGB only and no labels, no feedback, log history, tool calls, its decoding). A flag or config key that
     /// would change a pinned setting is refused.
     #[arg(long, value_enum)]
     pub preset: Option<crate::config::Preset>,

@@ -38,6 +38,8 @@ pub struct RunConfig {
     pub env: String,
     /// Keyword arguments for a Python backend's constructor, a JSON object in a string.
     pub env_args: Option<String>,
+    /// Category text on the frames (house, mujoco).
+    pub labels: Labels,
     /// Only these families (comma-separated codes, or `all`).
     pub families: Option<String>,
     /// The run directory (unset: runs/PACK-ACTOR-UNIXTIME).
@@ -123,6 +125,7 @@ impl Default for RunConfig {
             api_key_env: None,
             env: "house".into(),
             env_args: None,
+            labels: Labels::On,
             families: None,
             out: None,
             concurrency: None,
@@ -161,12 +164,24 @@ impl Default for RunConfig {
     }
 }
 
+/// Whether frames carry category text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Labels {
+    /// Each visible object's category above it, and the held object's name.
+    #[default]
+    On,
+    /// No text: objects told apart by sight alone.
+    Off,
+}
+
 /// A named protocol: what it pins is fixed for every run that names it, so two users who run "the VIGIL protocol"
 /// ran the same thing, and a run that would change any of it is refused naming the setting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
-    /// VIGIL's protocol as the Capek 0.5 report ran it: egocentric RGB only (JPEG), no action feedback, earlier
+    /// VIGIL's protocol as the Capek 0.5 report ran it: egocentric RGB only (JPEG, no labels: VIGIL's AI2-THOR
+    /// frames carry no text), no action feedback, earlier
     /// turns as a log with no earlier frames, native tool calls one per turn, the report's decoding (temperature
     /// 0.7, top-p 0.95, top-k 20, 16,384 tokens, thinking on), every reply form read, and the pack's budgets.
     Vigil,
@@ -194,6 +209,7 @@ impl Preset {
                     enable_thinking: Some(true),
                 };
                 serde_json::json!({
+                    "labels": Labels::Off,
                     "protocol": ProtocolName::Praxis,
                     "observation": ObservationMode::Image,
                     "image_format": ImageFormat::Jpeg,
@@ -535,11 +551,13 @@ mod tests {
         let s = &c.sampling;
         assert_eq!((s.temperature, s.top_p, s.top_k, s.max_tokens), (0.7, Some(0.95), Some(20), 16_384));
         assert_eq!((s.enable_thinking, c.feedback, c.history_frames, c.tools), (Some(true), false, 0, true));
-        assert_eq!(
-            Preset::Vigil.differences(&serde_json::to_value(RunConfig::default()).unwrap()),
-            vec![],
-            "a default function-call run is the VIGIL protocol: the preset names it and holds it"
-        );
+        let off_default: Vec<String> = Preset::Vigil
+            .differences(&serde_json::to_value(RunConfig::default()).unwrap())
+            .into_iter()
+            .map(|(key, ..)| key)
+            .collect();
+        assert_eq!(off_default, ["labels"], "a default function-call run is VIGIL's protocol but for the labels");
+        assert_eq!(c.labels, Labels::Off);
         let same = resolve("", serde_json::json!({"preset": "vigil", "sampling": {"temperature": 0.7}}));
         assert!(same.is_ok(), "the pinned value itself may be given");
         let e = format!(

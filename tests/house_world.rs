@@ -125,3 +125,56 @@ fn writes_views_for_people() {
         assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 1000, "{name} is a real PNG");
     }
 }
+
+/// The built-in world with its labels on or off.
+fn house_labelled(labels: bool) -> praxis_house::HouseWorld {
+    let mut config = praxis_house::HouseConfig::default();
+    config.render.labels = labels;
+    praxis_house::HouseWorld::new(config)
+}
+
+/// The facts of a world state, without what depends on which pixels show an object (a label covers some).
+fn facts(w: &praxis_envs::WorldState) -> praxis_envs::WorldState {
+    let mut w = w.clone();
+    for o in w.objects.values_mut() {
+        o.view_point = None;
+    }
+    w
+}
+
+/// A description's lines without their pixel coordinates, sorted: where a label covered part of an object, the
+/// nearest pixel that shows it moves when the label goes, and with it the object's place in the left-to-right
+/// order.
+fn words(text: &Option<String>) -> Vec<String> {
+    let mut lines: Vec<String> = text
+        .as_deref()
+        .unwrap_or("")
+        .lines()
+        .map(|line| match line.split_once(" at (").and_then(|(head, tail)| Some((head, tail.split_once(')')?.1))) {
+            Some((head, tail)) => format!("{head}{tail}"),
+            None => line.to_string(),
+        })
+        .collect();
+    lines.sort();
+    lines
+}
+
+#[test]
+fn labels_off_change_pixels_but_not_the_world_its_description_or_the_oracles_result() {
+    let (mut frames_differ, mut episodes) = (0, 0);
+    for e in crate::support::house_mini().episodes.iter().step_by(3) {
+        episodes += 1;
+        let (mut on, mut off) = (house_labelled(true), house_labelled(false));
+        let (a, b) = (on.reset(&e.task(), 1).unwrap(), off.reset(&e.task(), 1).unwrap());
+        assert_eq!(words(&a.text), words(&b.text), "{}: the description is the world's, not the frame's", e.id);
+        frames_differ += usize::from(a.frame != b.frame);
+        assert_eq!(facts(&on.world_state().unwrap()), facts(&off.world_state().unwrap()), "{}", e.id);
+        let goal = e.goal.as_ref();
+        let with = rollout(&mut on, &mut crate::support::oracle(e), &e.task(), 1, goal, e.max_steps);
+        let without = rollout(&mut off, &mut crate::support::oracle(e), &e.task(), 1, goal, e.max_steps);
+        // The same goal and report: the oracle's clicks aim at the nearest visible pixel, which a label can move,
+        // so its path may differ by a step (CR-023 of house-mini: 12 steps with labels, 11 without).
+        assert_eq!((without.goal_trace.last(), &without.report), (with.goal_trace.last(), &with.report), "{}", e.id);
+    }
+    assert!(frames_differ * 5 >= episodes * 4, "labels show in most first views: {frames_differ} of {episodes}");
+}

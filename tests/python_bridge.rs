@@ -62,6 +62,28 @@ fn the_oracle_solves_every_family_of_house_mini_on_mujoco() {
 }
 
 #[test]
+fn mujoco_with_labels_off_draws_no_text_and_keeps_the_world() {
+    let e = episode("AI-000");
+    let mut spec = EnvSpec::mujoco();
+    spec.kwargs["labels"] = serde_json::json!(false);
+    let mut off = PyEnv::start(&spec).unwrap_or_else(|e| panic!("{e}"));
+    let mut on = mujoco();
+    let (a, b) = (on.reset(&e.task(), 1).unwrap(), off.reset(&e.task(), 1).unwrap());
+    assert_ne!(a.frame, b.frame, "the labels were in view, and are gone");
+    std::fs::write(artefacts("mujoco-labels").join("AI-000-nolabels.png"), b.frame.to_png().unwrap()).unwrap();
+    let (x, y) = (on.world_state().unwrap(), off.world_state().unwrap());
+    for (id, o) in &x.objects {
+        let p = &y.objects[id];
+        assert_eq!(
+            (&o.category, o.position, o.is_on, o.is_open),
+            (&p.category, p.position, p.is_on, p.is_open),
+            "{id}"
+        );
+    }
+    assert_eq!((x.agent, x.held), (y.agent, y.held));
+}
+
+#[test]
 fn a_mujoco_frame_of_a_house_mini_scene_renders_to_png() {
     let e = episode("AI-000");
     let mut env = mujoco();

@@ -204,3 +204,27 @@ fn the_python_mcap_package_reads_every_channel() {
         assert_eq!(v["schemas"]["/camera/image"], "foxglove.CompressedImage");
     }
 }
+
+#[test]
+fn a_run_with_labels_off_records_it_and_resimulates_without_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let pack = crate::support::small_pack(dir.path());
+    let run = dir.path().join("run");
+    let out = praxis()
+        .arg("run")
+        .arg(&pack)
+        .args(["--policy", "oracle", "--labels", "off", "--out"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", crate::support::text(&out));
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["config"]["labels"], "off");
+    assert!(manifest["fingerprint"]["labels"].as_str().is_some_and(|l| l.starts_with("off")), "{manifest}");
+    let mcap = run.join("episodes/PG-000.mcap");
+    let rec = praxis_episodes::record::read_recording(&mcap).unwrap();
+    assert_eq!(rec.header.env_made_with, Some(serde_json::json!({"labels": "off"})));
+    let resim = praxis().args(["replay", "--resim"]).arg(&mcap).output().unwrap();
+    assert!(resim.status.success(), "the same frames without labels: {}", crate::support::text(&resim));
+}

@@ -141,6 +141,8 @@ pub struct Recorder {
     pub pack_sha256: String,
     /// Frames for the log as the model saw them (`None`), or smaller.
     pub log_frames: Option<LogFrames>,
+    /// What the backend was made with besides its name (`EnvFactory::made_with`), for the header.
+    pub env_made_with: Option<serde_json::Value>,
 }
 
 impl Recorder {
@@ -159,6 +161,7 @@ impl Recorder {
                 pack: pack.to_string(),
                 pack_sha256: pack_sha256.to_string(),
                 log_frames,
+                env_made_with: None,
             }),
             Err(e) => {
                 tracing::warn!(episode = name, "not recording: {e}");
@@ -256,6 +259,7 @@ pub async fn run_episode<A: EpisodeActor>(
             pack: r.pack.clone(),
             pack_sha256: r.pack_sha256.clone(),
             env: env_name,
+            env_made_with: r.env_made_with.clone(),
             seed,
             frame_blake3: seen.frame_blake3.clone(),
             predicates: atoms0,

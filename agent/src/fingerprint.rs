@@ -13,7 +13,7 @@ use crate::run_dir::RunManifest;
 /// The fingerprint, by key, sorted.
 pub type Fingerprint = BTreeMap<String, String>;
 
-/// `manifest`'s fingerprint. Keys: `actor`, `env`, `resolution`, and for a model `protocol`, `prompt`, `image`,
+/// `manifest`'s fingerprint. Keys: `actor`, `env`, `resolution`, `labels` when off, and for a model `protocol`, `prompt`, `image`,
 /// `examples`, `history`, `guided_decoding`, `server_profile`, `temperature`, `max_tokens`, `top_p`, `top_k`,
 /// `thinking`.
 pub fn fingerprint(manifest: &RunManifest) -> Fingerprint {
@@ -24,6 +24,10 @@ pub fn fingerprint(manifest: &RunManifest) -> Fingerprint {
         serde_json::from_str::<serde_json::Value>(text).ok()?.get("resolution").map(|r| r.to_string())
     });
     put(&mut out, "resolution", resolution.unwrap_or_else(|| "the backend's own".into()));
+    if manifest.config.pointer("/labels").and_then(|l| l.as_str()) == Some("off") {
+        // Only when off, so runs from before the setting (all with labels) keep their fingerprints.
+        put(&mut out, "labels", "off (objects told apart by sight alone)".into());
+    }
     let (model, profile, prompt_version, prompt_sha256, settings) = match &manifest.actor {
         ActorManifest::Model { model, profile, prompt_version, prompt_sha256, settings, .. } => {
             (model, profile, prompt_version, prompt_sha256, settings)

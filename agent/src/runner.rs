@@ -357,7 +357,8 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
                 None => None,
             };
             let env = pool.take().await;
-            let recorder = Recorder::open(record_mode, &recordings, &episode.id, (&pack, &pack_sha256), log_frames);
+            let recorder = Recorder::open(record_mode, &recordings, &episode.id, (&pack, &pack_sha256), log_frames)
+                .map(|r| Recorder { env_made_with: pool.factory().made_with().cloned(), ..r });
             let mut episode_actor = actor.start(&episode, seed);
             let (env, finished) =
                 run_episode(&mut episode_actor, frame_format, &calls, env, &episode, seed, recorder).await;

@@ -17,7 +17,7 @@ pub fn run(steps: usize, pack: &Path, env: &str) -> Result<ExitCode> {
     anyhow::ensure!(steps > 0, "--steps must be at least 1");
     let loaded = read_pack(pack)?;
     anyhow::ensure!(!loaded.episodes.is_empty(), "{} holds no episodes to step", pack.display());
-    let factory = super::envs::factory(env, None, &super::envs::Placement::in_process())?;
+    let factory = super::envs::factory(env, None, &super::envs::EnvSetup::in_process())?;
     let mut world = factory.make()?;
     let mut parts = Parts::default();
     let mut done = 0;
@@ -97,8 +97,8 @@ pub fn run_workers(steps: usize, pack: &Path, env: &str, max_workers: usize) -> 
     for n in 1..=max_workers {
         let mut row = Vec::new();
         for (i, workers) in [0, n].into_iter().enumerate() {
-            let placement = super::envs::Placement { workers, ..super::envs::Placement::in_process() };
-            let factory = super::envs::factory(env, None, &placement)?;
+            let setup = super::envs::EnvSetup { workers, ..super::envs::EnvSetup::in_process() };
+            let factory = super::envs::factory(env, None, &setup)?;
             let rate = throughput(&factory, n, steps, &tasks)?;
             let ratio = rate / *base[i].get_or_insert(rate);
             row.push(format!("{rate:>10.1} ({ratio:>4.2}x)"));

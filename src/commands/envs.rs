@@ -6,11 +6,13 @@ use anyhow::Result;
 use praxis_envs::EnvFactory;
 use praxis_house::HouseConfig;
 
-use crate::config::{EnvWorkers, RunConfig};
+use crate::config::{EnvWorkers, Labels, RunConfig};
 
-/// Where a Python backend's envs live, and what they import.
-#[derive(Debug, Clone, Default)]
-pub struct Placement {
+/// How a run's envs are made: what they draw, where a Python backend's live, and what they import.
+#[derive(Debug, Clone)]
+pub struct EnvSetup {
+    /// `--labels`: category text on the frames (the backends that draw it: house, mujoco).
+    pub labels: bool,
     /// Worker processes (0: in praxis's own process).
     pub workers: usize,
     /// `--env-python`.
@@ -21,8 +23,14 @@ pub struct Placement {
     pub exe: Option<PathBuf>,
 }
 
-impl Placement {
-    /// In praxis's own process.
+impl Default for EnvSetup {
+    fn default() -> Self {
+        Self { labels: true, workers: 0, python: None, memory_mb: None, exe: None }
+    }
+}
+
+impl EnvSetup {
+    /// In praxis's own process, with labels.
     pub fn in_process() -> Self {
         Self::default()
     }
@@ -43,6 +51,7 @@ impl Placement {
             config.env_workers.resolve(envs_in_flight, cores)
         };
         Ok(Self {
+            labels: config.labels == Labels::On,
             workers,
             python: config.env_python.clone(),
             memory_mb: config.env_worker_memory_mb,
@@ -52,23 +61,51 @@ impl Placement {
 }
 
 /// The factory for `--env house|mujoco|ai2thor|py:package.module:Class`, with `--env-args` (a JSON object of
-/// constructor keyword arguments, Python backends only), placed as `placement` says.
-pub fn factory(spec: &str, env_args: Option<&str>, placement: &Placement) -> Result<EnvFactory> {
+/// constructor keyword arguments, Python backends only), placed as `setup` says.
+pub fn factory(spec: &str, env_args: Option<&str>, setup: &EnvSetup) -> Result<EnvFactory> {
+    let made = backend(spec, env_args, setup)?;
+    // What a recording must say for re-simulation to make the same env (see `made_with_of`).
+    let mut with = serde_json::Map::new();
+    if !setup.labels {
+        with.insert("labels".into(), "off".into());
+    }
+    if let Some(args) = env_args {
+        with.insert("env_args".into(), args.into());
+    }
+    Ok(if with.is_empty() { made } else { made.with_made_with(with.into()) })
+}
+
+/// A recording's `env_made_with` read back: its `--env-args` and whether frames had labels.
+pub fn made_with_of(made_with: Option<&serde_json::Value>) -> (Option<String>, bool) {
+    let args = made_with.and_then(|m| m.get("env_args")).and_then(|a| a.as_str()).map(str::to_string);
+    let labels = made_with.and_then(|m| m.get("labels")).and_then(|l| l.as_str()) != Some("off");
+    (args, labels)
+}
+
+fn backend(spec: &str, env_args: Option<&str>, setup: &EnvSetup) -> Result<EnvFactory> {
     if spec == "house" {
         if env_args.is_some() {
             anyhow::bail!("--env-args are a Python backend's constructor arguments: the built-in house takes none");
         }
-        return Ok(praxis_house::env_factory(HouseConfig::default()));
+        let mut house = HouseConfig::default();
+        house.render.labels = setup.labels;
+        return Ok(praxis_house::env_factory(house));
     }
-    python_factory(spec, env_args, placement)
+    python_factory(spec, env_args, setup)
 }
 
 #[cfg(feature = "python")]
-fn python_factory(spec: &str, env_args: Option<&str>, placement: &Placement) -> Result<EnvFactory> {
+fn python_factory(spec: &str, env_args: Option<&str>, setup: &EnvSetup) -> Result<EnvFactory> {
     use anyhow::Context;
     use praxis_envs::{Env, EnvError};
     use praxis_python::{EnvSpec, PyEnv};
     let mut parsed = EnvSpec::parse(spec)?;
+    if !setup.labels && spec == "mujoco" {
+        // The backends that draw labels are praxis's own; AI2-THOR's frames have none to take off.
+        if let Some(kwargs) = parsed.kwargs.as_object_mut() {
+            kwargs.insert("labels".into(), false.into());
+        }
+    }
     if let Some(text) = env_args {
         let args: serde_json::Value = serde_json::from_str(text)
             .with_context(|| format!("--env-args {text:?} is not JSON: give an object, '{{\"key\": value}}'"))?;
@@ -79,12 +116,12 @@ fn python_factory(spec: &str, env_args: Option<&str>, placement: &Placement) -> 
             kwargs.extend(args);
         }
     }
-    if let Some(python) = &placement.python {
+    if let Some(python) = &setup.python {
         // Checked here too, so a wrong path or version stops the run before its first worker starts.
         praxis_python::use_interpreter(python)?;
     }
-    if placement.workers > 0 {
-        return Ok(worker_pool(spec, env_args, &parsed.name, placement)?.factory());
+    if setup.workers > 0 {
+        return Ok(worker_pool(spec, env_args, &parsed.name, setup)?.factory());
     }
     let name = parsed.name.clone();
     Ok(EnvFactory::new(&name, move || {
@@ -95,16 +132,16 @@ fn python_factory(spec: &str, env_args: Option<&str>, placement: &Placement) -> 
     .with_own_threads())
 }
 
-/// `placement.workers` worker processes, each `praxis env-worker` with the run's backend.
+/// `setup.workers` worker processes, each `praxis env-worker` with the run's backend.
 #[cfg(feature = "python")]
 fn worker_pool(
     spec: &str,
     env_args: Option<&str>,
     name: &str,
-    placement: &Placement,
+    setup: &EnvSetup,
 ) -> Result<std::sync::Arc<praxis_env_worker::WorkerPool>> {
     use anyhow::Context;
-    let program = match &placement.exe {
+    let program = match &setup.exe {
         Some(exe) => exe.clone(),
         None => std::env::current_exe().context("finding this praxis, to start env workers from it")?,
     };
@@ -112,23 +149,26 @@ fn worker_pool(
     if let Some(a) = env_args {
         args.extend(["--env-args".into(), a.into()]);
     }
-    if let Some(p) = &placement.python {
+    if let Some(p) = &setup.python {
         args.extend(["--env-python".into(), p.into()]);
     }
-    if let Some(mb) = placement.memory_mb {
+    if let Some(mb) = setup.memory_mb {
         args.extend(["--memory-mb".into(), mb.to_string().into()]);
+    }
+    if !setup.labels {
+        args.extend(["--labels".into(), "off".into()]);
     }
     // A native crash then prints the Python stack it happened under, which the episode's error quotes.
     let envs = match std::env::var_os("PYTHONFAULTHANDLER") {
         None => vec![("PYTHONFAULTHANDLER".into(), "1".into())],
         Some(_) => Vec::new(),
     };
-    let command = praxis_env_worker::WorkerCommand { program, args, envs, memory_mb: placement.memory_mb };
-    Ok(praxis_env_worker::WorkerPool::new(command, name, placement.workers))
+    let command = praxis_env_worker::WorkerCommand { program, args, envs, memory_mb: setup.memory_mb };
+    Ok(praxis_env_worker::WorkerPool::new(command, name, setup.workers))
 }
 
 #[cfg(not(feature = "python"))]
-fn python_factory(spec: &str, _env_args: Option<&str>, _placement: &Placement) -> Result<EnvFactory> {
+fn python_factory(spec: &str, _env_args: Option<&str>, _setup: &EnvSetup) -> Result<EnvFactory> {
     anyhow::bail!(
         "--env {spec} runs on Python: this praxis was built without the `python` feature; rebuild with \
          `cargo build --features python` after scripts/setup.sh"

@@ -31,7 +31,9 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Pack { command } => pack::run(command),
         Command::Run(args) => run::run(*args),
-        Command::Render { pack, episode, out } => render::run(&pack, &episode, &out),
+        Command::Render { pack, episode, out, labels } => {
+            render::run(&pack, &episode, &out, labels == crate::config::Labels::On)
+        }
         Command::Serve(args) => serve::run(*args),
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),

@@ -80,8 +80,12 @@ pub fn replay(
 ) -> Result<ExitCode> {
     let rec = read_recording(path)?;
     let backend = env.unwrap_or(&rec.header.env).to_string();
+    let (env_args, labels) = super::envs::made_with_of(rec.header.env_made_with.as_ref());
+    // Constructor arguments are the recorded backend's; on another backend only the labels setting carries over.
+    let env_args = env_args.filter(|_| backend == rec.header.env);
+    let setup = super::envs::EnvSetup { labels, ..super::envs::EnvSetup::in_process() };
     let make_env = || -> Result<Box<dyn praxis_envs::Env>> {
-        super::envs::factory(&backend, None, &super::envs::Placement::in_process())?
+        super::envs::factory(&backend, env_args.as_deref(), &setup)?
             .make()
             .with_context(|| format!("starting the {backend} env to re-simulate"))
     };

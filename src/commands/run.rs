@@ -50,9 +50,9 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     // A policy only computes: more episodes in flight than cores gains nothing.
     let concurrency = config.concurrency.unwrap_or(if config.policy.is_some() { cores } else { MODEL_CONCURRENCY });
-    let placement = super::envs::Placement::of(&config, config.env_pool.unwrap_or(concurrency).min(concurrency))?;
-    config.env_workers = EnvWorkers::Count(placement.workers);
-    let envs = super::envs::factory(&config.env, config.env_args.as_deref(), &placement)?;
+    let setup = super::envs::EnvSetup::of(&config, config.env_pool.unwrap_or(concurrency).min(concurrency))?;
+    config.env_workers = EnvWorkers::Count(setup.workers);
+    let envs = super::envs::factory(&config.env, config.env_args.as_deref(), &setup)?;
     let options = RunOptions {
         concurrency,
         resume: args.resume,

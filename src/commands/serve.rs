@@ -62,9 +62,9 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     super::check_history(&config, &episodes)?;
     config.record.check_available()?;
     let log_frames = config.log_frames.as_deref().map(super::run::parse_log_frames).transpose()?;
-    let placement = super::envs::Placement::of(&config, args.max_sessions)?;
-    config.env_workers = crate::config::EnvWorkers::Count(placement.workers);
-    let env = super::envs::factory(&config.env, config.env_args.as_deref(), &placement)?;
+    let setup = super::envs::EnvSetup::of(&config, args.max_sessions)?;
+    config.env_workers = crate::config::EnvWorkers::Count(setup.workers);
+    let env = super::envs::factory(&config.env, config.env_args.as_deref(), &setup)?;
     let settings = config.model_settings();
     let interface = praxis_agent::interface::of_episodes(&episodes);
     let actor = ActorManifest::served("openenv", &settings, interface);

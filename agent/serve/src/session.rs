@@ -189,7 +189,8 @@ impl Session {
         tokio::spawn(async move {
             let env = shared.pool.take().await;
             let pack = (shared.manifest.pack.as_str(), shared.manifest.pack_sha256.as_str());
-            let recorder = Recorder::open(shared.record, &shared.recordings, &play_id, pack, shared.log_frames);
+            let recorder = Recorder::open(shared.record, &shared.recordings, &play_id, pack, shared.log_frames)
+                .map(|r| Recorder { env_made_with: shared.pool.factory().made_with().cloned(), ..r });
             let served = (shared.profile, shared.model.as_str());
             let mut actor =
                 RemoteEpisode::new(&played, seed, &shared.settings, &shared.manifest.actor, events.clone(), served);

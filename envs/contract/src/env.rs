@@ -141,12 +141,25 @@ pub struct EnvFactory {
     name: String,
     make: std::sync::Arc<dyn Fn() -> Result<Box<dyn Env>, EnvError> + Send + Sync>,
     own_threads: bool,
+    made_with: Option<serde_json::Value>,
 }
 
 impl EnvFactory {
     /// A factory named `name` (what manifests and recordings record as the backend).
     pub fn new(name: &str, make: impl Fn() -> Result<Box<dyn Env>, EnvError> + Send + Sync + 'static) -> Self {
-        Self { name: name.to_string(), make: std::sync::Arc::new(make), own_threads: false }
+        Self { name: name.to_string(), make: std::sync::Arc::new(make), own_threads: false, made_with: None }
+    }
+
+    /// Records what the envs were made with besides the backend's name (a JSON object of the settings that change
+    /// what they do or show), so a recording can say it and re-simulation can make the same env.
+    pub fn with_made_with(mut self, settings: serde_json::Value) -> Self {
+        self.made_with = Some(settings);
+        self
+    }
+
+    /// What the envs were made with besides the backend's name, when it is more than the name.
+    pub fn made_with(&self) -> Option<&serde_json::Value> {
+        self.made_with.as_ref()
     }
 
     /// Marks the envs as running on threads of their own (the Python bridge's: each env is a thread with its

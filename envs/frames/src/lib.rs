@@ -253,7 +253,7 @@ mod tests {
         for (seed, (w, h)) in
             (0..12).zip([(640, 480), (320, 240), (97, 61), (640, 480), (33, 18), (1, 1)].iter().cycle())
         {
-            let config = RenderConfig { width: *w, height: *h, hfov_deg: 90.0 };
+            let config = RenderConfig { width: *w, height: *h, ..RenderConfig::default() };
             let scene = generate_scene(seed, None);
             for yaw in [0, 5] {
                 let frame =

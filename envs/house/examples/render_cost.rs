@@ -9,7 +9,7 @@ use praxis_house::render::{RenderConfig, render, render_into};
 fn main() {
     let scenes: Vec<_> = (0..20).map(|s| generate_scene(s, None)).collect();
     for (w, h) in [(64, 48), (320, 240), (640, 480)] {
-        let config = RenderConfig { width: w, height: h, hfov_deg: 90.0 };
+        let config = RenderConfig { width: w, height: h, ..RenderConfig::default() };
         let pose = |scene: &praxis_house::Scene, yaw| praxis_house::GridPose {
             x: scene.agent.x,
             y: scene.agent.y,

@@ -15,6 +15,10 @@ pub struct EpisodeHeader {
     /// The backend that ran it (`house`, `mujoco`, ...): what re-simulation must use.
     #[serde(default = "house")]
     pub env: String,
+    /// What the backend was made with besides its name (`labels`, `env_args`), when more than the name: what
+    /// re-simulation makes it with.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub env_made_with: Option<serde_json::Value>,
     /// The episode's seed.
     pub seed: u64,
     /// BLAKE3 of the first frame.

@@ -35,11 +35,15 @@ pub struct RenderConfig {
     pub height: u32,
     /// Horizontal field of view, degrees.
     pub hfov_deg: f64,
+    /// Text on the frame: each visible object's category above it, and the held object's name. Off, objects are
+    /// told apart by sight alone (colour, shape, size, place), as in AI2-THOR's frames; the world, its ids under
+    /// each pixel where no label covers them, and the text description are the same either way.
+    pub labels: bool,
 }
 
 impl Default for RenderConfig {
     fn default() -> Self {
-        Self { width: 640, height: 480, hfov_deg: 90.0 }
+        Self { width: 640, height: 480, hfov_deg: 90.0, labels: true }
     }
 }
 
@@ -260,8 +264,24 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     cov.resize(scene.objects.len(), Coverage::default());
     canvas.resolve(cov);
 
+    if config.labels {
+        draw_labels(canvas, cov, scene, eye3, w);
+    }
+    if let Some(held_id) = held
+        && let Some(o) = scene.object(held_id)
+    {
+        let name = o.category.replace('_', " ");
+        overlay::held(canvas, cov, config.labels.then_some(name.as_str()), o.rgb());
+    }
+    // Hand the finished pixels to the view (the pool gets them back once observers drop them) and keep the ids as
+    // runs; the dense ids go straight back to the pool.
+    finish(out, w, h);
+}
+
+/// Category labels above the visible objects, covering the ids under them.
+fn draw_labels(canvas: &mut Canvas, cov: &mut [Coverage], scene: &Scene, eye3: Vec3, w: usize) {
     // Labels, far to near so nearer labels sit on top.
-    let before = cov.clone();
+    let before = cov.to_vec();
     let mut visible: Vec<(usize, f32)> = before
         .iter()
         .enumerate()
@@ -298,13 +318,12 @@ pub fn render_into(out: &mut Rendered, scene: &Scene, pose: &GridPose, held: Opt
     for (name, x, y, scale) in labels.into_iter().rev() {
         overlay::label(canvas, cov, &name, x, y, scale);
     }
-    if let Some(held_id) = held
-        && let Some(o) = scene.object(held_id)
-    {
-        overlay::held(canvas, cov, &o.category.replace('_', " "), o.rgb());
-    }
-    // Hand the finished pixels to the view (the pool gets them back once observers drop them) and keep the ids as
-    // runs; the dense ids go straight back to the pool.
+}
+
+/// Hands the finished pixels to the view (the pool gets them back once observers drop them) and keeps the ids as
+/// runs; the dense ids go straight back to the pool.
+fn finish(out: &mut Rendered, w: usize, h: usize) {
+    let canvas = &mut out.canvas;
     out.frame.width = w as u32;
     out.frame.height = h as u32;
     out.frame.rgb = pool::FRAMES.give(std::mem::take(&mut canvas.rgb));

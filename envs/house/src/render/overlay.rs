@@ -59,8 +59,8 @@ pub fn fill_rect(
     }
 }
 
-/// The held object, drawn at the bottom centre of the view with its name.
-pub fn held(canvas: &mut Canvas, cov: &mut [Coverage], name: &str, colour: [u8; 3]) {
+/// The held object, drawn at the bottom centre of the view, with its name when there is one.
+pub fn held(canvas: &mut Canvas, cov: &mut [Coverage], name: Option<&str>, colour: [u8; 3]) {
     let (w, h) = (canvas.width as i32, canvas.height as i32);
     let bw = (w / 5).max(24);
     let bh = (h / 8).max(12);
@@ -68,6 +68,7 @@ pub fn held(canvas: &mut Canvas, cov: &mut [Coverage], name: &str, colour: [u8; 
     let y = h - bh - 4;
     fill_rect(canvas, cov, x - 3, y - 3, bw + 6, bh + 6, [15, 15, 15], 1.0);
     fill_rect(canvas, cov, x, y, bw, bh, colour, 1.0);
+    let Some(name) = name else { return };
     let text = format!("holding {name}");
     let scale = if w >= 480 { 2 } else { 1 };
     let tw = text.len() as i32 * 8 * scale + 4;

@@ -55,14 +55,17 @@ SETTLE_DRIFT_M = 0.02
 class MujocoHouseEnv:
     """The praxis env protocol over a MuJoCo model rebuilt from each task's house scene."""
 
-    def __init__(self, catalogue, colours=None, width=640, height=480, hfov_deg=90.0, max_navigate_steps=10):
+    def __init__(
+        self, catalogue, colours=None, width=640, height=480, hfov_deg=90.0, max_navigate_steps=10, labels=True
+    ):
         self.catalogue = {c["name"]: c for c in catalogue}
         self.catalogue_list = catalogue
         self.colours = colours or {}
         self.width, self.height = width, height
         self.fovy = math.degrees(2 * math.atan(math.tan(math.radians(hfov_deg) / 2) * height / width))
         self.max_navigate_steps = max_navigate_steps
-        self.labels = label_files(self.catalogue)
+        # Off: no category text on any object, so objects are told apart by sight alone (--labels off).
+        self.labels = label_files(self.catalogue) if labels else {}
         self.model = None
         self.renderer = None  # an OffscreenCamera, made at the first reset: on the thread that will use it
         self.support_cache = None
