@@ -10,6 +10,8 @@ use std::process::{Child, Command, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
+use praxis_envs::Env;
+
 use crate::support::{praxis, project_python, root, small_pack, text};
 
 /// The llama-server binary: `PRAXIS_LLAMA_SERVER` (scripts/test.sh sets it), else built now (cached).
@@ -36,6 +38,17 @@ fn tiny_model() -> &'static Path {
 fn byte_model() -> &'static Path {
     static MODEL: OnceLock<PathBuf> = OnceLock::new();
     MODEL.get_or_init(|| make_model("tiny-qwen2-bytes.gguf", &["--merges", "0"]))
+}
+
+/// The tiny model and its vision projector (`--mmproj`): llama-server then takes images, 16 tokens each.
+fn vision_model() -> &'static (PathBuf, PathBuf) {
+    static MODEL: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let mmproj = root().join("target").join("llama-test").join("tiny-qwen2-mmproj.gguf");
+        std::fs::create_dir_all(mmproj.parent().unwrap()).unwrap();
+        let model = make_model("tiny-qwen2-vision.gguf", &["--mmproj", mmproj.to_str().unwrap()]);
+        (model, mmproj)
+    })
 }
 
 fn make_model(name: &str, args: &[&str]) -> PathBuf {
@@ -136,7 +149,7 @@ fn health_ok(port: u16) -> bool {
 
 /// Replies held to one call by its JSON schema, room for the call in max_tokens.
 const SCHEMA: &[&str] = &["--no-tools", "--response-schema", "--max-tokens", "256"];
-/// The world's text description instead of the frame (the tiny model has no vision).
+/// The world's text description instead of the frame (the tiny model without its projector has no vision).
 const TEXT: &[&str] = &["--observation", "text"];
 
 /// Every trace line of a run directory, per episode in file-name order.
@@ -235,6 +248,53 @@ fn images_are_refused_before_any_episode_with_the_fix() {
     assert!(said.contains("modalities.vision is false") && said.contains("--mmproj"), "{said}");
     assert!(said.contains("observation = text"), "{said}");
     assert!(!out.exists(), "nothing was started, so nothing is on disk");
+}
+
+#[test]
+fn images_reach_a_real_server_with_a_projector_as_jpeg_and_png_with_earlier_frames_and_replay() {
+    let (model, mmproj) = vision_model();
+    let server = LlamaServer::start_with(model, 8192, 1, &["--mmproj", mmproj.to_str().unwrap()], "vision");
+    // The server's own count: one frame in a request adds its image tokens to the prompt.
+    let frame = crate::support::house().reset(&crate::support::house_mini().episodes[0].task(), 1).unwrap().frame;
+    let url = format!(
+        "data:image/png;base64,{}",
+        base64::Engine::encode(&base64::engine::general_purpose::STANDARD, frame.to_png().unwrap())
+    );
+    let ask = |content: serde_json::Value| {
+        let body = serde_json::json!({"model": "tiny-qwen2", "max_tokens": 1, "messages": [{"role": "user", "content": content}]});
+        post(&server, "/v1/chat/completions", &body)["usage"]["prompt_tokens"].as_u64().unwrap()
+    };
+    let with_image =
+        ask(serde_json::json!([{"type": "image_url", "image_url": {"url": url}}, {"type": "text", "text": "hi"}]));
+    let without = ask(serde_json::json!([{"type": "text", "text": "hi"}]));
+    assert_eq!(with_image - without, 16, "a 56x56 projector in 14-pixel patches: 16 image tokens a frame");
+
+    let dir = tempfile::tempdir().unwrap();
+    let pack = small_pack(dir.path());
+    for format in ["jpeg", "png"] {
+        let out = dir.path().join(format);
+        let args = [SCHEMA, &["--observation", "image", "--image-format", format, "--history-frames", "2"]].concat();
+        let done = server.run(&pack, &out, &args);
+        assert!(done.status.success(), "{format}: the vision check passes and every episode runs: {}", text(&done));
+        let rows = results(&out);
+        assert_eq!(rows.len(), 4, "{format}");
+        assert!(rows.iter().all(|r| r["outcome"] != "errored"), "{format}: {rows:?}");
+        let mut images = Vec::new();
+        for (id, _) in traces(&out) {
+            let rec = praxis_episodes::read_recording(&out.join("episodes").join(format!("{id}.mcap"))).unwrap();
+            images.extend(rec.steps.iter().filter_map(|s| s.model.as_ref()).map(|m| m.images));
+        }
+        assert_eq!(images.first(), Some(&1), "{format}: the first turn sends its frame");
+        assert!(images.contains(&3), "{format}: later turns send two earlier frames too: {images:?}");
+        assert!(images.iter().all(|&n| (1..=3).contains(&n)), "{format}: {images:?}");
+        let rescored = praxis().arg("rescore").arg(&out).output().unwrap();
+        assert!(text(&rescored).contains("4 agree, 0 disagree"), "{format}: {}", text(&rescored));
+        for (id, _) in traces(&out) {
+            let mcap = out.join("episodes").join(format!("{id}.mcap"));
+            let resim = praxis().arg("replay").arg(&mcap).arg("--resim").output().unwrap();
+            assert!(resim.status.success(), "{format} {id}: {}", text(&resim));
+        }
+    }
 }
 
 #[test]

@@ -12,7 +12,12 @@ one) and `<|im_end|>` the one end of turn, so every text has one tokenisation: a
 tokenised again gives back the ids it was sampled as (what the append-only test of token records needs to tell a
 template's rewrite from a re-tokenisation).
 
-usage: make-tiny-qwen2.py OUT.gguf [--seed N] [--merges N]
+With `--mmproj MMPROJ.gguf` it also writes a vision projector for it, as llama.cpp's mtmd loads one (tools/mtmd:
+clip.cpp's loader, models/llava.cpp's graph): a two-layer CLIP-style ViT on 56x56 images in 14-pixel patches and
+LLaVA's MLP projector ("mlp": mm.0, GELU, mm.2) into the text model's 64 dimensions, random weights too, so
+llama-server accepts images for the tiny model (16 image tokens each) and the image path is tested for real.
+
+usage: make-tiny-qwen2.py OUT.gguf [--seed N] [--merges N] [--mmproj MMPROJ.gguf]
 """
 
 import argparse
@@ -97,7 +102,10 @@ def main():
     parser.add_argument("out", type=pathlib.Path)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--merges", type=int, default=320, help="BPE merges learnt (0: byte tokens only)")
+    parser.add_argument("--mmproj", type=pathlib.Path, help="also write a vision projector for it here")
     args = parser.parse_args()
+    if args.mmproj:
+        write_mmproj(args.mmproj, args.seed, text_embd=64)
 
     byte_tokens = [bytes_to_unicode()[b] for b in range(256)]
     merges = learn_merges(CORPUS.replace("\n", " "), args.merges)
@@ -172,6 +180,62 @@ def main():
     writer.close()
     tmp.replace(args.out)
     print(f"{args.out}: qwen2, {n_vocab} tokens ({len(merges)} merges), {n_layer} layers of {n_embd}")
+
+
+def write_mmproj(out, seed, text_embd):
+    """A LLaVA-style projector ("mlp") with a CLIP ViT encoder, named and shaped as mtmd's clip loader reads them."""
+    image_size, patch, n_embd, n_ff, n_head, n_layer, proj = 56, 14, 32, 64, 2, 2, 64
+    n_pos = (image_size // patch) ** 2
+    rng = np.random.default_rng(seed + 1)
+
+    def w(*shape):
+        return (rng.standard_normal(shape) * 0.02).astype(np.float32)
+
+    tmp = out.with_name(out.name + ".tmp")
+    writer = gguf.GGUFWriter(str(tmp), "clip")
+    writer.add_name("praxis tiny projector (random weights)")
+    writer.add_file_type(gguf.LlamaFileType.ALL_F32)
+    writer.add_bool("clip.has_vision_encoder", True)
+    writer.add_string("clip.projector_type", "mlp")
+    writer.add_bool("clip.use_gelu", True)
+    writer.add_uint32("clip.vision.image_size", image_size)
+    writer.add_uint32("clip.vision.patch_size", patch)
+    writer.add_uint32("clip.vision.embedding_length", n_embd)
+    writer.add_uint32("clip.vision.feed_forward_length", n_ff)
+    writer.add_uint32("clip.vision.block_count", n_layer)
+    writer.add_uint32("clip.vision.projection_dim", proj)
+    writer.add_uint32("clip.vision.attention.head_count", n_head)
+    writer.add_float32("clip.vision.attention.layer_norm_epsilon", 1e-6)
+    writer.add_array("clip.vision.image_mean", [0.5, 0.5, 0.5])
+    writer.add_array("clip.vision.image_std", [0.5, 0.5, 0.5])
+    # numpy shapes are ggml's reversed: a conv kernel (out, in, h, w), a linear layer (out, in).
+    writer.add_tensor("v.patch_embd.weight", w(n_embd, 3, patch, patch).astype(np.float16))
+    writer.add_tensor("v.patch_embd.bias", w(n_embd))
+    writer.add_tensor("v.position_embd.weight", w(n_pos, n_embd))
+    writer.add_tensor("v.pre_ln.weight", np.ones(n_embd, np.float32))
+    writer.add_tensor("v.pre_ln.bias", np.zeros(n_embd, np.float32))
+    for i in range(n_layer):
+        p = f"v.blk.{i}."
+        for norm in ("ln1", "ln2"):
+            writer.add_tensor(p + norm + ".weight", np.ones(n_embd, np.float32))
+            writer.add_tensor(p + norm + ".bias", np.zeros(n_embd, np.float32))
+        for name in ("attn_q", "attn_k", "attn_v", "attn_out"):
+            writer.add_tensor(p + name + ".weight", w(n_embd, n_embd))
+            writer.add_tensor(p + name + ".bias", w(n_embd))
+        writer.add_tensor(p + "ffn_up.weight", w(n_ff, n_embd))
+        writer.add_tensor(p + "ffn_up.bias", w(n_ff))
+        writer.add_tensor(p + "ffn_down.weight", w(n_embd, n_ff))
+        writer.add_tensor(p + "ffn_down.bias", w(n_embd))
+    writer.add_tensor("mm.0.weight", w(proj, n_embd))
+    writer.add_tensor("mm.0.bias", w(proj))
+    writer.add_tensor("mm.2.weight", w(text_embd, proj))
+    writer.add_tensor("mm.2.bias", w(text_embd))
+    writer.write_header_to_file()
+    writer.write_kv_data_to_file()
+    writer.write_tensors_to_file()
+    writer.close()
+    tmp.replace(out)
+    print(f"{out}: clip projector (mlp), {image_size}px images in {n_pos} patches, into {text_embd} dims")
 
 
 if __name__ == "__main__":
