@@ -268,6 +268,17 @@ fn images_reach_a_real_server_with_a_projector_as_jpeg_and_png_with_earlier_fram
         ask(serde_json::json!([{"type": "image_url", "image_url": {"url": url}}, {"type": "text", "text": "hi"}]));
     let without = ask(serde_json::json!([{"type": "text", "text": "hi"}]));
     assert_eq!(with_image - without, 16, "a 56x56 projector in 14-pixel patches: 16 image tokens a frame");
+    drop(server);
+
+    // The context check counts them as the server does: a slot too small is warned of with the images' share.
+    let small = LlamaServer::start_with(model, 512, 1, &["--mmproj", mmproj.to_str().unwrap()], "vision-small");
+    let dir = tempfile::tempdir().unwrap();
+    let pack = small_pack(dir.path());
+    let args = [SCHEMA, &["--observation", "image", "--history-frames", "2"]].concat();
+    let said = text(&small.run(&pack, &dir.path().join("small"), &args));
+    assert!(said.contains("48 of them for 3 frames of 16 image tokens by the server's count"), "{said}");
+    drop(small);
+    let server = LlamaServer::start_with(model, 8192, 1, &["--mmproj", mmproj.to_str().unwrap()], "vision");
 
     let dir = tempfile::tempdir().unwrap();
     let pack = small_pack(dir.path());

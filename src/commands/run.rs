@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use anyhow::{Result, bail};
 use praxis_agent::actor::{Actor, ActorManifest, ModelActor, PolicyActor};
-use praxis_agent::client::{ClientConfig, ModelError, OpenAiClient};
+use praxis_agent::client::{ClientConfig, ImageProbe, ModelError, OpenAiClient};
 use praxis_agent::prompt::{ObservationMode, PROMPT_VERSION};
 use praxis_agent::results::PackId;
 use praxis_agent::run_dir::ShardEntry;
@@ -100,6 +100,9 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             client.needs_images = settings.prompt.observation != ObservationMode::Text;
             client.needs_context_tokens =
                 episodes.iter().map(|e| praxis_agent::interface::of(e.interface).context_tokens(&settings, e)).max();
+            if client.needs_images {
+                client.image_probe = image_probe(&settings, &episodes);
+            }
             let header = format!(
                 "model {model} via {base_url} ({}), prompt {} ({}), env {}",
                 config.profile.as_str(),
@@ -344,4 +347,17 @@ pub(super) fn parse_log_frames(text: &str) -> Result<praxis_agent::episode_loop:
         return Err(bad());
     }
     Ok(praxis_agent::episode_loop::LogFrames { scale, jpeg_quality })
+}
+
+/// A frame as the run sends it (640x480, every backend's default size, black: a server's image token count depends
+/// on the size and the encoding, not the pixels), and the most one request carries: the frame and its
+/// `history_frames` earlier ones, or with `--history chat` every frame of the longest episode.
+fn image_probe(settings: &praxis_agent::actor::ModelSettings, episodes: &[Episode]) -> Option<ImageProbe> {
+    let frame = praxis_envs::Frame::black(640, 480);
+    let encoded = praxis_frames::encode_frame(&frame, settings.prompt.image_format).ok()?;
+    let per_request = match settings.prompt.history {
+        praxis_agent::prompt::HistoryLayout::Log => settings.prompt.history_frames as u32 + 1,
+        praxis_agent::prompt::HistoryLayout::Chat => episodes.iter().map(|e| e.max_steps).max().unwrap_or(1),
+    };
+    Some(ImageProbe { data_url: encoded.data_url(), per_request })
 }

@@ -28,6 +28,18 @@ pub struct ClientConfig {
     /// The context one request needs (the longest prompt's estimate plus `max_tokens`): [`ModelClient::check`]
     /// warns when a server's per-slot context is smaller.
     pub needs_context_tokens: Option<u64>,
+    /// A frame as the run sends it (a data URL) and the most a request carries, for llama-server's check to count
+    /// the image tokens the server itself gives a frame and add them to `needs_context_tokens`.
+    pub image_probe: Option<ImageProbe>,
+}
+
+/// A frame as a run sends it, and how many one request carries at most.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ImageProbe {
+    /// The frame's data URL (the run's size and encoding: a server's image token count depends on both).
+    pub data_url: String,
+    /// Frames in the longest request.
+    pub per_request: u32,
 }
 
 impl ClientConfig {
@@ -47,6 +59,7 @@ impl ClientConfig {
             max_reply_bytes: 4 << 20,
             needs_images: false,
             needs_context_tokens: None,
+            image_probe: None,
         }
     }
 }

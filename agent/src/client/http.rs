@@ -376,19 +376,62 @@ impl OpenAiClient {
             });
         }
         let slot = props.default_generation_settings.and_then(|s| s.n_ctx);
-        if let (Some(slot), Some(needed)) = (slot, self.config.needs_context_tokens)
-            && slot < needed
+        let images = match &self.config.image_probe {
+            Some(probe) if self.config.needs_images && slot.is_some() => {
+                self.image_tokens(&probe.data_url).await.map(|each| (each, probe.per_request))
+            }
+            _ => None,
+        };
+        let image_need = images.map_or(0, |(each, n)| each * u64::from(n));
+        if let (Some(slot), Some(text_need)) = (slot, self.config.needs_context_tokens)
+            && slot < text_need + image_need
         {
+            let needed = text_need + image_need;
             let slots = props.total_slots.unwrap_or(1).max(1);
+            let of_images = images.map_or(String::new(), |(each, n)| {
+                format!(", {image_need} of them for {n} frames of {each} image tokens by the server's count")
+            });
             tracing::warn!(
                 "llama-server's per-slot context is {slot} tokens (-c {} over -np {slots}), and this run's longest \
-                 request needs about {needed} (prompt and max_tokens): requests may be refused or replies cut \
-                 off; start llama-server with -c {} or more, or lower -np, max_tokens or history_frames (or use --history log)",
+                 request needs about {needed} (prompt and max_tokens{of_images}): requests may be refused or \
+                 replies cut off; start llama-server with -c {} or more, or lower -np, max_tokens or history_frames \
+                 (or use --history log)",
                 slot * slots,
                 needed * slots
             );
         }
         Ok(())
+    }
+
+    /// The tokens llama-server gives one frame: the prompt count of a one-token request with the frame, less that
+    /// of the same request without it. `None` when either request fails (the first turn will tell).
+    async fn image_tokens(&self, data_url: &str) -> Option<u64> {
+        let url = format!("{}/chat/completions", self.config.base_url);
+        let count = |content: serde_json::Value| {
+            let body = serde_json::json!({
+                "model": self.config.model,
+                "max_tokens": 1,
+                "messages": [{"role": "user", "content": content}],
+            });
+            let req = self.http.post(&url).json(&body);
+            let req = match &self.config.api_key {
+                Some(key) => req.bearer_auth(key),
+                None => req,
+            };
+            async move {
+                let response = req.send().await.ok()?;
+                if !response.status().is_success() {
+                    return None;
+                }
+                let text = read_capped(response, self.config.max_reply_bytes).await.ok()?;
+                serde_json::from_str::<serde_json::Value>(&text).ok()?["usage"]["prompt_tokens"].as_u64()
+            }
+        };
+        let text = serde_json::json!({"type": "text", "text": "x"});
+        let image = serde_json::json!({"type": "image_url", "image_url": {"url": data_url}});
+        let with = count(serde_json::json!([image, text])).await?;
+        let without = count(serde_json::json!([text])).await?;
+        with.checked_sub(without)
     }
 
     /// The server's version where its dialect has an endpoint that says it (vLLM's `/version`, SGLang's

@@ -23,7 +23,7 @@ use std::future::Future;
 
 use serde::{Deserialize, Serialize};
 
-pub use config::ClientConfig;
+pub use config::{ClientConfig, ImageProbe};
 #[cfg(feature = "http")]
 pub use http::OpenAiClient;
 pub use profile::{ServerProfile, call_schema, tool_schema};
