@@ -70,7 +70,8 @@ fn mujoco_with_labels_off_draws_no_text_and_keeps_the_world() {
     let mut on = mujoco();
     let (a, b) = (on.reset(&e.task(), 1).unwrap(), off.reset(&e.task(), 1).unwrap());
     assert_ne!(a.frame, b.frame, "the labels were in view, and are gone");
-    std::fs::write(artefacts("mujoco-labels").join("AI-000-nolabels.png"), b.frame.to_png().unwrap()).unwrap();
+    let looked_at = artefacts("mujoco-labels");
+    std::fs::write(looked_at.join("AI-000-nolabels.png"), b.frame.to_png().unwrap()).unwrap();
     let (x, y) = (on.world_state().unwrap(), off.world_state().unwrap());
     for (id, o) in &x.objects {
         let p = &y.objects[id];
@@ -81,6 +82,14 @@ fn mujoco_with_labels_off_draws_no_text_and_keeps_the_world() {
         );
     }
     assert_eq!((x.agent, x.held), (y.agent, y.held));
+    // A kettle beside another kettle (a handle and a spout), a drawer beside a cabinet-like fridge (two fronts with
+    // bars, against a door with an upright handle), for a person to look at.
+    let vigil = praxis_episodes::read_pack(&crate::support::root().join("episodes/packs/vigil-house.jsonl")).unwrap();
+    for id in ["PG-000", "PG-049"] {
+        let e = vigil.episodes.iter().find(|e| e.id == id).unwrap();
+        let frame = off.reset(&e.task(), 1).unwrap().frame;
+        std::fs::write(looked_at.join(format!("{id}-nolabels.png")), frame.to_png().unwrap()).unwrap();
+    }
 }
 
 #[test]

@@ -78,10 +78,17 @@ impl Local<'_> {
         self.add([1.0, 1.0 + 0.05], [-door_len, 0.0], [0.02, 0.98], scale(colour, 0.85), false);
     }
 
-    /// A box closed at the front, with a handle.
+    /// A box closed at the front, with a handle: upright at the left edge of a door (a fridge, a cabinet), or, for
+    /// a drawer, two fronts one above the other with a bar across each, so a drawer is told from a cabinet by sight.
     fn closed_front(&mut self, colour: [u8; 3]) {
         self.solid(colour);
-        self.add([0.08, 0.14], [-0.06, 0.0], [0.35, 0.75], DARK, false);
+        if self.o.category == "drawer" {
+            self.add([0.0, 1.0], [-0.02, 0.0], [0.48, 0.52], scale(colour, 0.6), false);
+            self.add([0.3, 0.7], [-0.06, 0.0], [0.7, 0.78], DARK, false);
+            self.add([0.3, 0.7], [-0.06, 0.0], [0.22, 0.3], DARK, false);
+        } else {
+            self.add([0.08, 0.14], [-0.06, 0.0], [0.35, 0.75], DARK, false);
+        }
     }
 
     /// Open-topped container: floor plus four rims (a bowl, a sink).
@@ -182,9 +189,20 @@ pub fn object_parts(scene: &Scene, o: &SceneObject, id: u16, out: &mut Vec<Part>
         }
         "toaster" | "coffee_machine" | "kettle" => {
             l.solid(colour);
-            if on && o.category == "toaster" {
-                l.add([0.2, 0.8], [0.3, 0.4], [1.0, 1.02], [255, 120, 30], true);
-                l.add([0.2, 0.8], [0.6, 0.7], [1.0, 1.02], [255, 120, 30], true);
+            if o.category == "kettle" {
+                // A handle at one side and a spout at the other: a kettle is told from a toaster by sight.
+                l.add([1.0, 1.25], [0.35, 0.65], [0.3, 0.85], scale(colour, 0.8), false);
+                l.add([-0.3, 0.0], [0.4, 0.6], [0.55, 0.7], scale(colour, 0.8), false);
+            }
+            if o.category == "toaster" {
+                // Its two slots on top, glowing when on; dark when off, so a toaster is seen as one either way.
+                let slot = if on { [255, 120, 30] } else { DARK };
+                l.add([0.2, 0.8], [0.3, 0.4], [1.0, 1.02], slot, on);
+                l.add([0.2, 0.8], [0.6, 0.7], [1.0, 1.02], slot, on);
+            }
+            if o.category == "coffee_machine" {
+                // The dark recess at the front where the cup goes: told from a toaster by sight.
+                l.add([0.25, 0.75], [-0.02, 0.0], [0.08, 0.55], DARK, false);
             }
             l.indicator(on);
         }

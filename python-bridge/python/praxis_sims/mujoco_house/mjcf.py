@@ -175,12 +175,24 @@ class Builder:
             door_geom = f"{name}_door"
             info.geoms.append(door_geom)
             door_colour = rgba([min(255, c + 25) for c in self.colours.get(o["colour"], [128, 128, 128])])
+            dark = "0.08 0.08 0.08 1"
+
+            def cue(part, centre, half, col=dark):
+                # What tells a drawer from a cabinet by sight (as the built-in world draws them): out of the physics.
+                gname = f"{name}_{part}"
+                info.geoms.append(gname)
+                return self.geom(gname, centre, half, col, 0, 0, mass=0.001)
+
             if o["category"] == "drawer":
                 info.joint_open = 0.6 * ld
+                face = t / 2 + 0.01
                 children = (
                     f'<body name="{name}_front" pos="0 {fmt(ld / 2 + t / 2)} 0">'
                     f'<joint name="{joint}" type="slide" axis="0 1 0" range="0 {fmt(info.joint_open)}" damping="40"/>'
                     + self.geom(door_geom, [0, 0, (floor + lh) / 2], [lw / 2, t / 2, (lh - floor) / 2], door_colour, 4, 4, mass=2.0)
+                    + cue("split", [0, t / 2 + 0.002, lh * 0.5], [lw / 2, 0.003, lh * 0.02])
+                    + cue("bar_top", [0, face, lh * 0.74], [lw * 0.2, 0.01, lh * 0.04])
+                    + cue("bar_low", [0, face, lh * 0.26], [lw * 0.2, 0.01, lh * 0.04])
                     + label
                     + "</body>"
                 )
@@ -193,6 +205,7 @@ class Builder:
                     f'<body name="{name}_door_body" pos="{fmt(-lw / 2, ld / 2 + t / 2, 0)}">'
                     f'<joint name="{joint}" type="hinge" axis="0 0 1" range="0 {DOOR_OPEN_RAD}" damping="3"/>'
                     + self.geom(door_geom, [lw / 2, 0, (floor + lh) / 2], [lw / 2, t / 2, (lh - floor) / 2], door_colour, 4, 4, mass=2.0)
+                    + cue("handle", [lw * 0.89, t / 2 + 0.01, lh * 0.55], [lw * 0.03, 0.01, lh * 0.2])
                     + label
                     + "</body>"
                 )
@@ -220,6 +233,18 @@ class Builder:
             add("back", [0, -0.4 * ld, lh / 2], [lw / 2, 0.1 * ld, lh / 2])
         else:
             add("body", [0, 0, lh / 2], [lw / 2, ld / 2, lh / 2], mass=0.3 if is_item else None)
+            if o["category"] == "kettle":
+                # A handle at one side and a spout at the other, as the built-in world draws a kettle: told from a
+                # toaster by sight. Out of the physics, and all but massless.
+                shade = rgba([int(c * 0.8) for c in self.colours.get(o["colour"], [128, 128, 128])])
+                add("handle", [lw * 0.62, 0, lh * 0.575], [lw * 0.12, ld * 0.15, lh * 0.275], shade, 0, 0, mass=0.001)
+                add("spout", [-lw * 0.65, 0, lh * 0.625], [lw * 0.15, ld * 0.1, lh * 0.075], shade, 0, 0, mass=0.001)
+            elif o["category"] == "toaster":
+                # Its two slots on top, and a coffee machine's cup recess below: each told from the other by sight.
+                for k, v in enumerate((-0.15, 0.15)):
+                    add(f"slot{k}", [0, v * ld, lh + 0.002], [lw * 0.3, ld * 0.05, 0.003], "0.08 0.08 0.08 1", 0, 0, mass=0.001)
+            elif o["category"] == "coffee_machine":
+                add("recess", [0, ld / 2 + 0.003, lh * 0.315], [lw * 0.25, 0.004, lh * 0.235], "0.08 0.08 0.08 1", 0, 0, mass=0.001)
 
         if cat["toggleable"]:
             off = "0.12 0.12 0.12 1"
