@@ -199,7 +199,8 @@ impl Preset {
     fn pinned(self) -> serde_json::Value {
         match self {
             Self::Vigil => {
-                let d = RunConfig::default();
+                // Written out, not taken from the defaults: the preset stays what it names if a default moves (a
+                // test checks that today's defaults are the preset but for the labels).
                 let sampling = Sampling {
                     temperature: 0.7,
                     top_p: Some(0.95),
@@ -220,7 +221,7 @@ impl Preset {
                     "plan_mode": false,
                     "strict_replies": false,
                     "response_schema": false,
-                    "max_consecutive_invalid": d.max_consecutive_invalid,
+                    "max_consecutive_invalid": 10,
                     "max_episode_tokens": null,
                     "sampling": sampling,
                 })
@@ -449,38 +450,29 @@ impl RunConfig {
 
 /// Writes `over` onto `base`, object by object; `null`s in `over` (flags not given) change nothing.
 fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
+    merge_into(base, over, false);
+}
+
+/// [`merge`], where a `null` in `over` is a value too (a preset pins "not sent").
+fn merge_with_nulls(base: &mut serde_json::Value, over: serde_json::Value) {
+    merge_into(base, over, true);
+}
+
+fn merge_into(base: &mut serde_json::Value, over: serde_json::Value, nulls: bool) {
     use serde_json::Value;
     match (base, over) {
         (Value::Object(b), Value::Object(o)) => {
             for (k, v) in o {
                 match b.get_mut(&k) {
-                    Some(slot) => merge(slot, v),
-                    None if !v.is_null() => {
+                    Some(slot) => merge_into(slot, v, nulls),
+                    None if nulls || !v.is_null() => {
                         b.insert(k, v);
                     }
                     None => {}
                 }
             }
         }
-        (_, Value::Null) => {}
-        (slot, v) => *slot = v,
-    }
-}
-
-/// [`merge`], where a `null` in `over` is a value too (a preset pins "not sent").
-fn merge_with_nulls(base: &mut serde_json::Value, over: serde_json::Value) {
-    use serde_json::Value;
-    match (base, over) {
-        (Value::Object(b), Value::Object(o)) => {
-            for (k, v) in o {
-                match b.get_mut(&k) {
-                    Some(slot) => merge_with_nulls(slot, v),
-                    None => {
-                        b.insert(k, v);
-                    }
-                }
-            }
-        }
+        (_, Value::Null) if !nulls => {}
         (slot, v) => *slot = v,
     }
 }

@@ -24,25 +24,15 @@ pub struct WorkerEnv {
 impl WorkerEnv {
     /// Opens a new env in `worker`, which already counts it among its live envs.
     pub(crate) fn open(worker: Arc<Worker>) -> Result<Self, EnvError> {
-        let opened = worker.call(Request::Open);
-        let reply = match opened {
-            Ok(reply) => reply,
-            Err(e) => {
-                worker.live.fetch_sub(1, Ordering::Relaxed);
-                return Err(e);
-            }
+        let opened = match worker.call(Request::Open) {
+            Ok(Reply::Opened { env, name, runs_skills, frames_fd }) => Ok((env, name, runs_skills, frames_fd)),
+            Ok(Reply::Error(e)) => Err(e.into()),
+            Ok(other) => Err(unexpected(&worker, "open", &other)),
+            Err(e) => Err(e),
         };
-        let (id, name, runs_skills, frames_fd) = match reply {
-            Reply::Opened { env, name, runs_skills, frames_fd } => (env, name, runs_skills, frames_fd),
-            Reply::Error(e) => {
-                worker.live.fetch_sub(1, Ordering::Relaxed);
-                return Err(e.into());
-            }
-            other => {
-                worker.live.fetch_sub(1, Ordering::Relaxed);
-                return Err(unexpected(&worker, "open", &other));
-            }
-        };
+        let (id, name, runs_skills, frames_fd) = opened.inspect_err(|_| {
+            worker.live.fetch_sub(1, Ordering::Relaxed);
+        })?;
         let frames = frames_fd.and_then(|fd| FrameReader::open(worker.pid(), fd));
         if frames.is_none() {
             let _ = worker.send(0, Request::FramesInline { env: id });

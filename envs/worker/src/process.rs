@@ -113,6 +113,7 @@ impl Worker {
             }
             Ok(Some(Envelope { body: Reply::Hello { protocol, praxis_version }, .. })) => {
                 let _ = rustix::process::kill_process_group(pgid(pid), rustix::process::Signal::KILL);
+                died(&shared); // reaped, so no zombie stays behind
                 return Err(fail(format!(
                     "the env worker {} is praxis {praxis_version}, speaking worker protocol {protocol}; this praxis \
                      speaks {PROTOCOL}: use a worker build of the same praxis version",
