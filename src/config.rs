@@ -1,200 +1,19 @@
-//! The one run configuration: every setting of `praxis run` in one serde type ([`RunConfig`]), read from a
-//! `--config` TOML file and overridden by the flags given on the command line.
-//!
-//! Each default is written once, in [`RunConfig::default`], which takes the model's from
-//! [`ModelSettings::default`] and the client's from [`ClientConfig::new`]. Resolution is three layers merged key
-//! by key: the defaults, the file (TOML, unknown keys refused with their line), the flags (only those given). The
-//! resolved value is what the run manifest records.
+//! Resolving a run's settings: the defaults, then a `--config` TOML file, then the flags given, merged key by key
+//! (unknown keys in the file refused with their line), with a named preset's pinned settings refused if changed;
+//! and the values of settings that are praxis's own types (labels, presets, worker counts, protocols). Which
+//! settings there are, with their defaults, docs and flags, is `settings.rs`'s table. The resolved value is what
+//! the run manifest records.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result};
-use praxis_agent::actor::{ModelSettings, PolicyKind};
-use praxis_agent::client::{ClientConfig, Sampling, ServerProfile};
-use praxis_agent::prompt::{HistoryLayout, ImageFormat, ObservationMode, PromptConfig};
-use praxis_agent::runner::STOP_AFTER_ERRORED;
-use praxis_episodes::record::RecordMode;
-use serde::{Deserialize, Serialize};
+use praxis_agent::client::Sampling;
+use praxis_agent::prompt::{HistoryLayout, ImageFormat, ObservationMode};
 
-/// Episodes in flight for a model when `concurrency` is not set: enough to hide a server's latency.
-pub const MODEL_CONCURRENCY: usize = 16;
-
-/// Every setting of a run. In a `--config` file every field is optional; flags of the same name override it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RunConfig {
-    /// A built-in policy acts instead of a model.
-    pub policy: Option<PolicyKind>,
-    /// The model server's base URL, including /v1.
-    pub model_url: Option<String>,
-    /// The served model name.
-    pub model: Option<String>,
-    /// The server's dialect.
-    pub profile: ServerProfile,
-    /// The environment variable holding the API key (unset: PRAXIS_API_KEY, then OPENAI_API_KEY). The key itself
-    /// is never written anywhere.
-    pub api_key_env: Option<String>,
-    /// The backend: house, mujoco, ai2thor or py:package.module:Class.
-    pub env: String,
-    /// Keyword arguments for a Python backend's constructor, a JSON object in a string.
-    pub env_args: Option<String>,
-    /// Category text on the frames (house, mujoco).
-    pub labels: Labels,
-    /// Only these families (comma-separated codes, or `all`).
-    pub families: Option<String>,
-    /// The run directory (unset: runs/PACK-ACTOR-UNIXTIME).
-    pub out: Option<PathBuf>,
-    /// Episodes in flight (unset: [`MODEL_CONCURRENCY`] for a model, the number of cores for a policy, which only
-    /// computes).
-    pub concurrency: Option<usize>,
-    /// Threads that run the built-in world's calls (unset: the number of cores). Python backends run each env on
-    /// a thread of its own and do not use them.
-    pub env_threads: Option<usize>,
-    /// The most envs alive at once (unset: one per episode in flight).
-    pub env_pool: Option<usize>,
-    /// Worker processes Python backends run in (`auto`: one per env in flight, up to the cores; 0: in praxis's own
-    /// process). The manifest records the number resolved.
-    pub env_workers: EnvWorkers,
-    /// The Python whose environment (site-packages) a Python backend imports from, when not the project's venv.
-    pub env_python: Option<PathBuf>,
-    /// Each env worker's address-space limit, MiB (unset: none).
-    pub env_worker_memory_mb: Option<u64>,
-    /// The program env workers run as (unset: this praxis): a praxis built against another Python.
-    pub env_worker_exe: Option<PathBuf>,
-    /// What to record per episode.
-    pub record: RecordMode,
-    /// Recorded frames kept smaller than the model's: SCALE:QUALITY.
-    pub log_frames: Option<String>,
-    /// Stop after this many episodes in a row end errored (0: never).
-    pub stop_after_errored: u32,
-    /// Wait this long in all for a server that stopped answering, then go on.
-    pub wait_for_server_secs: u64,
-    /// Stop once the run's model calls have used this many tokens in all (unset: no cap).
-    pub max_total_tokens: Option<u64>,
-    /// End an episode once its model calls have used this many tokens (unset: no cap).
-    pub max_episode_tokens: Option<u64>,
-    /// Per-request timeout, seconds.
-    pub timeout_secs: f64,
-    /// Retries for transient server failures.
-    pub max_retries: u32,
-    /// The largest model reply read, bytes (a longer one ends its episode as errored).
-    pub max_reply_bytes: u64,
-    /// What the model sees.
-    pub observation: ObservationMode,
-    /// Tell the model whether each action worked.
-    pub feedback: bool,
-    /// Previous frames sent besides the current one.
-    pub history_frames: usize,
-    /// How a function-call prompt shows earlier turns.
-    pub history: HistoryLayout,
-    /// Record each model turn's token ids and logprobs.
-    pub record_tokens: bool,
-    /// Frame encoding for the model.
-    pub image_format: ImageFormat,
-    /// A named protocol whose settings are pinned (`vigil`): the file and the flags may not change them.
-    pub preset: Option<Preset>,
-    /// Whose prompt and reply reading a skill run uses.
-    pub protocol: ProtocolName,
-    /// EmbodiedBench's planner options (JSON), for `protocol = "embodiedbench"`.
-    pub protocol_args: Option<String>,
-    /// Offer the tool schema (off: calls are read from the reply text).
-    pub tools: bool,
-    /// Execute every call of a reply in order.
-    pub plan_mode: bool,
-    /// End an episode after this many unusable replies in a row.
-    pub max_consecutive_invalid: u32,
-    /// Read only the strict reply forms (no normalisations).
-    pub strict_replies: bool,
-    /// Constrain replies to one call with a JSON schema sent as `response_format` (needs `tools = false`).
-    pub response_schema: bool,
-    /// Skill interface: send the plan's JSON schema as `response_format`.
-    pub plan_schema: bool,
-    /// Decoding.
-    pub sampling: Sampling,
-}
-
-impl Default for RunConfig {
-    fn default() -> Self {
-        let model = ModelSettings::default();
-        let client = ClientConfig::new("", "", ServerProfile::Vllm);
-        Self {
-            policy: None,
-            model_url: None,
-            model: None,
-            profile: client.profile,
-            api_key_env: None,
-            env: "house".into(),
-            env_args: None,
-            labels: Labels::On,
-            families: None,
-            out: None,
-            concurrency: None,
-            env_threads: None,
-            env_pool: None,
-            env_workers: EnvWorkers::Auto,
-            env_python: None,
-            env_worker_memory_mb: None,
-            env_worker_exe: None,
-            record: RecordMode::default(),
-            log_frames: None,
-            stop_after_errored: STOP_AFTER_ERRORED,
-            wait_for_server_secs: 0,
-            max_total_tokens: None,
-            max_episode_tokens: None,
-            timeout_secs: client.timeout_secs,
-            max_retries: client.max_retries,
-            max_reply_bytes: client.max_reply_bytes,
-            observation: model.prompt.observation,
-            feedback: model.prompt.feedback,
-            history_frames: model.prompt.history_frames,
-            history: model.prompt.history,
-            record_tokens: model.record_tokens,
-            image_format: model.prompt.image_format,
-            preset: None,
-            protocol: ProtocolName::Praxis,
-            protocol_args: None,
-            tools: model.tools,
-            plan_mode: model.plan_mode,
-            max_consecutive_invalid: model.max_consecutive_invalid,
-            strict_replies: model.strict_replies,
-            response_schema: model.response_schema,
-            plan_schema: model.plan_schema,
-            sampling: model.sampling,
-        }
-    }
-}
-
-/// Whether frames carry category text.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum Labels {
-    /// Each visible object's category above it, and the held object's name.
-    #[default]
-    On,
-    /// No text: objects told apart by sight alone.
-    Off,
-}
-
-/// A named protocol: what it pins is fixed for every run that names it, so two users who run "the VIGIL protocol"
-/// ran the same thing, and a run that would change any of it is refused naming the setting.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum Preset {
-    /// VIGIL's protocol as the Capek 0.5 report ran it: egocentric RGB only (JPEG, no labels: VIGIL's AI2-THOR
-    /// frames carry no text), no action feedback, earlier
-    /// turns as a log with no earlier frames, native tool calls one per turn, the report's decoding (temperature
-    /// 0.7, top-p 0.95, top-k 20, 16,384 tokens, thinking on), every reply form read, and the pack's budgets.
-    Vigil,
-}
+pub use crate::setting_values::{EnvWorkers, Labels, Preset, ProtocolName};
+pub use crate::settings::{MODEL_CONCURRENCY, RunConfig};
 
 impl Preset {
-    /// Its name and version, for the manifest's fingerprint: a change to what it pins is a new version.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::Vigil => "vigil 1",
-        }
-    }
-
     /// The settings it pins, as config keys (nested as the config is) and their values.
     fn pinned(self) -> serde_json::Value {
         match self {
@@ -257,76 +76,6 @@ impl Preset {
         walk(&self.pinned(), config, "", &mut out);
         out
     }
-}
-
-/// How many worker processes Python backends run in: `auto`, or a number (0: in praxis's own process).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum EnvWorkers {
-    /// One per env in flight, up to the number of cores.
-    #[default]
-    Auto,
-    /// This many (0: none, envs in process).
-    Count(usize),
-}
-
-impl EnvWorkers {
-    /// The number of workers for `envs_in_flight` envs on `cores` cores.
-    pub fn resolve(self, envs_in_flight: usize, cores: usize) -> usize {
-        match self {
-            Self::Auto => envs_in_flight.clamp(1, cores.max(1)),
-            Self::Count(n) => n,
-        }
-    }
-}
-
-impl std::str::FromStr for EnvWorkers {
-    type Err = anyhow::Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "auto" => Ok(Self::Auto),
-            _ => s.parse().map(Self::Count).map_err(|_| {
-                anyhow::anyhow!(
-                    "env workers {s:?}: give a number of worker processes (0 runs Python envs in praxis's own \
-                     process) or auto"
-                )
-            }),
-        }
-    }
-}
-
-impl Serialize for EnvWorkers {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        match self {
-            Self::Auto => s.serialize_str("auto"),
-            Self::Count(n) => s.serialize_u64(*n as u64),
-        }
-    }
-}
-
-impl<'de> Deserialize<'de> for EnvWorkers {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Given {
-            Count(usize),
-            Word(String),
-        }
-        match Given::deserialize(d)? {
-            Given::Count(n) => Ok(Self::Count(n)),
-            Given::Word(w) => w.parse().map_err(serde::de::Error::custom),
-        }
-    }
-}
-
-/// Whose prompt and reply reading a skill run uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum ProtocolName {
-    /// praxis's own.
-    #[default]
-    Praxis,
-    /// The installed EmbodiedBench's planner.
-    Embodiedbench,
 }
 
 impl RunConfig {
@@ -420,32 +169,6 @@ impl RunConfig {
         }
         Ok(())
     }
-
-    /// The model actor's settings.
-    pub fn model_settings(&self) -> ModelSettings {
-        let prompt = PromptConfig {
-            observation: self.observation,
-            history_frames: self.history_frames,
-            history: self.history,
-            feedback: self.feedback,
-            image_format: self.image_format,
-            ..PromptConfig::default()
-        };
-        ModelSettings {
-            prompt,
-            sampling: self.sampling.clone(),
-            tools: self.tools,
-            plan_mode: self.plan_mode,
-            max_consecutive_invalid: self.max_consecutive_invalid,
-            strict_replies: self.strict_replies,
-            response_schema: self.response_schema,
-            plan_schema: self.plan_schema,
-            max_episode_tokens: self.max_episode_tokens,
-            record_tokens: self.record_tokens,
-            // EmbodiedBench's planner is made by `praxis run`, which reads it from the user's install.
-            ..ModelSettings::default()
-        }
-    }
 }
 
 /// Writes `over` onto `base`, object by object; `null`s in `over` (flags not given) change nothing.
@@ -481,6 +204,9 @@ fn merge_into(base: &mut serde_json::Value, over: serde_json::Value, nulls: bool
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+    use praxis_agent::actor::PolicyKind;
+    use praxis_agent::client::ServerProfile;
+    use praxis_episodes::record::RecordMode;
 
     fn resolve(toml: &str, flags: serde_json::Value) -> Result<RunConfig> {
         let dir = tempfile::tempdir().unwrap();
@@ -501,39 +227,6 @@ mod tests {
         assert_eq!((c.sampling.temperature, c.sampling.top_p), (0.1, Some(0.5)));
         assert_eq!(c.sampling.top_k, Sampling::default().top_k, "defaults fill what neither sets");
         assert_eq!(c.max_retries, RunConfig::default().max_retries);
-    }
-
-    /// Every `(default X)` a `praxis run` flag's help states is the default the config resolves to: each default
-    /// is written once, and the help cannot drift from it.
-    #[test]
-    fn the_help_states_the_configs_defaults() {
-        use clap::CommandFactory;
-        let cli = crate::cli::Cli::command();
-        let run = cli.find_subcommand("run").unwrap();
-        let defaults = serde_json::to_value(RunConfig::default()).unwrap();
-        let mut checked = Vec::new();
-        for arg in run.get_arguments() {
-            let (Some(long), Some(help)) = (arg.get_long(), arg.get_help()) else { continue };
-            let help = help.to_string();
-            let Some(at) = help.find("(default ") else { continue };
-            let said: String = help[at + "(default ".len()..]
-                .chars()
-                .take_while(|c| !matches!(c, ' ' | ')' | ';' | ',' | ':'))
-                .collect();
-            let key = long.replace('-', "_");
-            let value = defaults.get(&key).or_else(|| defaults["sampling"].get(&key));
-            let same = match (key.as_str(), value) {
-                ("concurrency", _) => said == MODEL_CONCURRENCY.to_string(),
-                // Said in MiB.
-                ("max_reply_bytes", Some(v)) => said.parse::<u64>().ok().map(|m| m << 20) == v.as_u64(),
-                (_, Some(serde_json::Value::String(v))) => said == *v,
-                (_, Some(v)) if v.is_number() => said.parse::<f64>().ok() == v.as_f64(),
-                (_, v) => panic!("--{long} says (default {said}) and the config's {key} is {v:?}"),
-            };
-            assert!(same, "--{long} says (default {said}) but the config's {key} is {value:?}");
-            checked.push(long.to_string());
-        }
-        assert!(checked.len() >= 10, "checked only {checked:?}");
     }
 
     #[test]

@@ -1,8 +1,12 @@
 //! The `praxis` command line: parse arguments, run the command, report an error once.
 
+#[cfg(test)]
+mod architecture_tests;
 mod cli;
 mod commands;
 mod config;
+mod setting_values;
+mod settings;
 
 use clap::Parser;
 

@@ -204,8 +204,8 @@ enum LoopError {
     #[error("the goal predicate cannot be evaluated: {0}")]
     Goal(#[from] PredicateError),
     /// The actor could not go on with this episode.
-    #[error("{0}")]
-    Actor(String),
+    #[error(transparent)]
+    Actor(crate::turn::EpisodeFault),
     /// A model error no retry can fix (the run stops).
     #[error("{0}")]
     Fatal(ModelError),

@@ -71,9 +71,14 @@ fn a_goal_that_cannot_be_evaluated_errors_the_episode_with_the_reason() {
 
 #[test]
 fn actor_errors_end_the_episode_and_only_a_fatal_one_is_handed_up() {
-    let actor = Scripted { turns: vec![Turn::Fail(ActorError::Episode("server gone".into()))], frames: None };
+    let actor = Scripted {
+        turns: vec![Turn::Fail(ActorError::Episode(crate::turn::EpisodeFault::Abandoned {
+            why: "server gone".into(),
+        }))],
+        frames: None,
+    };
     let (done, _) = run(&actor, episode("PG-000"), 10);
-    assert_eq!((done.result.error.as_deref(), done.fatal.is_some()), (Some("server gone"), false));
+    assert_eq!((done.result.error.as_deref(), done.fatal.is_some()), (Some("abandoned: server gone"), false));
     let actor = Scripted { turns: vec![Turn::Fail(fatal())], frames: None };
     let (done, _) = run(&actor, episode("PG-000"), 10);
     assert!(done.fatal.is_some() && done.result.outcome == Outcome::Errored);

@@ -9,8 +9,8 @@
 //!   one turn passes between the loop and an actor.
 //! - [`runner`] and [`run_dir`]: many episodes in flight, each finished one written at once (manifest, results,
 //!   traces, usage), resume and retry; [`results`] is the row of `results.jsonl` and its one reader.
-//! - [`score`]: W, B, report accuracy and SPL-B per episode, aggregation with Wilson intervals, the summary files
-//!   and chart, and the paired comparison of two runs ([`score::compare`]).
+//! - [`score`]: W, B, report accuracy and SPL-B per episode, aggregation with Wilson intervals, the tables, and
+//!   the paired comparison of two runs ([`score::compare`]); the summary files and chart are praxis-report's.
 //! - [`eb_protocol`]: EmbodiedBench's own planner protocol (its prompt, message layout, decoding and reading), an
 //!   alternative to praxis's own for the skill interface.
 //! - [`fingerprint`]: what decides whether two runs compare, from their manifests.

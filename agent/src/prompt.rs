@@ -112,15 +112,9 @@ impl HistoryLayout {
 }
 
 impl Default for PromptConfig {
+    /// The model settings' prompt part, whose defaults are declared in the settings table.
     fn default() -> Self {
-        Self {
-            observation: ObservationMode::Image,
-            history_frames: 0,
-            feedback: false,
-            image_format: ImageFormat::Jpeg,
-            max_steps_per_move: 5,
-            history: HistoryLayout::Log,
-        }
+        crate::model_settings::ModelSettings::default().prompt
     }
 }
 

@@ -216,9 +216,39 @@ pub enum RunDirError {
         /// The link.
         path: PathBuf,
     },
-    /// The directory holds another run, or cannot be resumed with these settings.
-    #[error("{0}")]
-    Conflict(String),
+    /// The directory's manifest is not a praxis run's.
+    #[error("{}: not a praxis run manifest: {why}", path.display())]
+    NotAManifest {
+        /// The manifest.
+        path: PathBuf,
+        /// What the reader said.
+        why: String,
+    },
+    /// The run cannot be resumed with these settings.
+    #[error(
+        "cannot resume {}: the run was made with different settings:\n  {}\nuse the same pack, actor and settings{}, \
+         or start a new run in another directory",
+        path.display(), differences.join("\n  "), build_hint
+    )]
+    OtherSettings {
+        /// The run directory.
+        path: PathBuf,
+        /// Each difference, as `key: value in the run, value now`.
+        differences: Vec<String>,
+        /// Which build matches, when the JPEG encoder differs (else empty).
+        build_hint: String,
+    },
+    /// An episode's id cannot be a file name.
+    #[error("episode id {id:?} {why}: it cannot name a trace file")]
+    UnnamableEpisode {
+        /// The id.
+        id: String,
+        /// Why not.
+        why: String,
+    },
+    /// The run's writer panicked while another task held it.
+    #[error("the run's writer panicked")]
+    WriterPanicked,
     /// A value cannot be written as JSON that reads back (a NaN, which JSON has no word for).
     #[error("{path}: cannot write {what}: {why}")]
     Unwritable {
@@ -319,15 +349,41 @@ fn read_rows<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<(Vec<T>, bool)
     Ok((parsed.rows, repaired))
 }
 
-/// Reads a results.jsonl without changing it, as a run still being written may be read: a half-written last line
-/// is left out (its line number is returned), any other line that is not a row is an error naming it.
+/// Reads a results.jsonl without changing it (see [`read_jsonl`]).
 pub fn read_results(path: &Path) -> Result<(Vec<EpisodeResult>, Option<usize>), RunDirError> {
-    let text = std::fs::read_to_string(path).map_err(io(path))?;
-    parse_results(path, &text)
+    read_jsonl(path)
 }
 
 /// [`read_results`] of text already read (`path` names it in errors).
 pub fn parse_results(path: &Path, text: &str) -> Result<(Vec<EpisodeResult>, Option<usize>), RunDirError> {
+    parse_jsonl(path, text)
+}
+
+/// A run's usage rows by episode id ([`read_jsonl`]; none when the run has no usage.jsonl).
+pub fn read_usage(dir: &Path) -> Result<BTreeMap<String, UsageRow>, RunDirError> {
+    let path = dir.join("usage.jsonl");
+    if !path.exists() {
+        return Ok(BTreeMap::new());
+    }
+    Ok(read_jsonl::<UsageRow>(&path)?.0.into_iter().map(|u| (u.id.clone(), u)).collect())
+}
+
+/// An episode's trace, `traces/ID.jsonl` ([`read_jsonl`]).
+pub fn read_trace(path: &Path) -> Result<Vec<StepTrace>, RunDirError> {
+    Ok(read_jsonl(path)?.0)
+}
+
+/// The one reader of a run's JSON-lines files (results, usage, traces), which never changes the file, as a run still
+/// being written may be read: a half-written last line is left out (its line number is returned), any other line
+/// that is not a row is an error naming the file and line. (The run directory's writer, resuming, repairs its own
+/// files instead: [`RunDir::open`].)
+pub fn read_jsonl<T: DeserializeOwned>(path: &Path) -> Result<(Vec<T>, Option<usize>), RunDirError> {
+    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    parse_jsonl(path, &text)
+}
+
+/// [`read_jsonl`] of text already read (`path` names it in errors).
+pub fn parse_jsonl<T: DeserializeOwned>(path: &Path, text: &str) -> Result<(Vec<T>, Option<usize>), RunDirError> {
     let parsed = parse_rows(text);
     let mut rows = parsed.rows;
     let Some((line, why)) = parsed.stopped_at else { return Ok((rows, None)) };
@@ -406,7 +462,7 @@ impl RunDir {
             }
             let text = std::fs::read_to_string(&mpath).map_err(io(&mpath))?;
             let mut old: RunManifest = serde_json::from_str(&text)
-                .map_err(|e| RunDirError::Conflict(format!("{}: not a praxis run manifest: {e}", mpath.display())))?;
+                .map_err(|e| RunDirError::NotAManifest { path: mpath.clone(), why: e.to_string() })?;
             // An encoder that wrote the same bytes under another name (libjpeg-turbo itself) is the same setting.
             if praxis_frames::same_jpeg_bytes(&old.jpeg_encoder) {
                 old.jpeg_encoder.clone_from(&manifest.jpeg_encoder);
@@ -423,12 +479,11 @@ impl RunDir {
                         old.jpeg_encoder, manifest.jpeg_encoder
                     )
                 };
-                return Err(RunDirError::Conflict(format!(
-                    "cannot resume {}: the run was made with different settings:\n  {}\nuse the same pack, actor and \
-                     settings{encoder_hint}, or start a new run in another directory",
-                    path.display(),
-                    differing.join("\n  "),
-                )));
+                return Err(RunDirError::OtherSettings {
+                    path: path.to_path_buf(),
+                    differences: differing,
+                    build_hint: encoder_hint,
+                });
             }
             let (rows, repaired) = read_rows::<EpisodeResult>(&path.join("results.jsonl"))?;
             let (usage, repaired_usage) = read_rows::<UsageRow>(&path.join("usage.jsonl"))?;
@@ -470,9 +525,8 @@ impl RunDir {
         let (rpath, upath) = (self.path.join("results.jsonl"), self.path.join("usage.jsonl"));
         let result_line = json_line(result, &rpath, "a results row")?;
         let usage_line = json_line(usage, &upath, "a usage row")?;
-        let tpath = praxis_episodes::file_in(&self.path.join("traces"), &result.id, "jsonl").map_err(|why| {
-            RunDirError::Conflict(format!("episode id {:?} {why}: it cannot name a trace file", result.id))
-        })?;
+        let tpath = praxis_episodes::file_in(&self.path.join("traces"), &result.id, "jsonl")
+            .map_err(|why| RunDirError::UnnamableEpisode { id: result.id.clone(), why: why.to_string() })?;
         write_rows(&tpath, trace.iter(), "a trace step")?;
         self.usage.write_all(usage_line.as_bytes()).map_err(io(&upath))?;
         // Usage first: a result row on disk always has its usage row, whenever the process dies.

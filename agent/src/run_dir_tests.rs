@@ -29,11 +29,12 @@ fn an_existing_run_is_refused_without_resume_and_with_other_settings() {
     d.write_episode(&row("PG-000", false), &usage("PG-000"), &[]).unwrap();
     let before = std::fs::read(dir.path().join("results.jsonl")).unwrap();
     assert!(matches!(RunDir::open(dir.path(), &manifest("oracle"), Reuse::default()), Err(RunDirError::Exists { .. })));
-    let Err(RunDirError::Conflict(why)) =
+    let Err(refused @ RunDirError::OtherSettings { .. }) =
         RunDir::open(dir.path(), &manifest("random"), Reuse { resume: true, ..Reuse::default() })
     else {
         panic!("another actor must be refused")
     };
+    let why = refused.to_string();
     assert!(why.contains("actor.policy: \"oracle\" in the run, \"random\" now"), "{why}");
     assert_eq!(std::fs::read(dir.path().join("results.jsonl")).unwrap(), before, "a refusal changes nothing");
 }

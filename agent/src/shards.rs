@@ -173,14 +173,9 @@ fn finished_rows(dir: &Path) -> Result<Vec<EpisodeResult>, ShardsError> {
     Ok(read_results(&path)?.0)
 }
 
-/// An attempt's usage rows by episode id (rows that do not parse are left out: usage is not scored).
+/// An attempt's usage rows by episode id.
 fn usage_rows(dir: &Path) -> Result<BTreeMap<String, UsageRow>, ShardsError> {
-    let path = dir.join("usage.jsonl");
-    if !path.exists() {
-        return Ok(BTreeMap::new());
-    }
-    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    Ok(text.lines().filter_map(|l| serde_json::from_str::<UsageRow>(l).ok()).map(|u| (u.id.clone(), u)).collect())
+    Ok(crate::run_dir::read_usage(dir)?)
 }
 
 /// What a merge wrote.

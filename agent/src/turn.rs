@@ -80,12 +80,47 @@ pub enum GiveUp {
 /// Why an actor could not decide.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ActorError {
-    /// This episode cannot go on (the server's retries ran out, a frame could not be encoded): it ends errored.
-    #[error("{0}")]
-    Episode(String),
+    /// This episode cannot go on: it ends errored.
+    #[error(transparent)]
+    Episode(EpisodeFault),
     /// Nothing can go on: the run stops (the model server refused in a way no retry can fix).
     #[error(transparent)]
     Fatal(ModelError),
+}
+
+/// Why one episode cannot go on, each cause with what its message is made of.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EpisodeFault {
+    /// The model server failed, its retries spent.
+    #[error(transparent)]
+    Model(ModelError),
+    /// The model needs a frame, and none was encoded.
+    #[error("no frame was encoded for the model")]
+    NoFrame,
+    /// The skill oracle was asked of an episode without a house scene.
+    #[error(
+        "the skill oracle plans over a house scene, and this episode is another harness's (it has none): run it \
+         with a model, or the random policy"
+    )]
+    NoScene,
+    /// EmbodiedBench's planner sends PNG frames, and this run encodes another format.
+    #[error("EmbodiedBench's planner sends PNG frames and this run encodes {mime}: leave the image format at png")]
+    NotPng {
+        /// The run's frames' type.
+        mime: String,
+    },
+    /// EmbodiedBench's planner could not build the prompt.
+    #[error("EmbodiedBench's planner could not build the prompt: {message}")]
+    Planner {
+        /// What the planner said.
+        message: String,
+    },
+    /// The agent that acts went away (a served session that closed or was ended).
+    #[error("abandoned: {why}")]
+    Abandoned {
+        /// What ended it.
+        why: String,
+    },
 }
 
 /// One executed action as its actor is told of it.

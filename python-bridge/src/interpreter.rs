@@ -30,7 +30,7 @@ print(json.dumps({"version": list(sys.version_info[:2]), "paths": [p for p in sy
 pub enum InterpreterError {
     /// It could not be run.
     #[error(
-        "--env-python {python}: could not run it ({source}); give the path of the environment's python executable (its bin/python)"
+        "the env Python {python}: could not run it ({source}); give the path of the environment's python executable (its bin/python)"
     )]
     Run {
         /// The path given.
@@ -39,7 +39,7 @@ pub enum InterpreterError {
         source: std::io::Error,
     },
     /// It ran but did not answer.
-    #[error("--env-python {python}: it did not answer as a Python does ({message})")]
+    #[error("the env Python {python}: it did not answer as a Python does ({message})")]
     Answer {
         /// The path given.
         python: PathBuf,
@@ -48,10 +48,10 @@ pub enum InterpreterError {
     },
     /// Another minor version than the embedded one.
     #[error(
-        "--env-python {python} is Python {theirs}; this praxis embeds Python {ours}, and one build embeds one \
+        "the env Python {python} is Python {theirs}; this praxis embeds Python {ours}, and one build embeds one \
          libpython (its ABI is compiled in)\nfix: install the backend's packages into a Python {ours} environment \
          and give its python, or build a praxis against that Python (PYO3_PYTHON={python} cargo build --release \
-         --features python) and give that build as --env-worker-exe, so the backend's workers embed it"
+         --features python) and give that build as the env worker program (env_worker_exe), so the backend's workers embed it"
     )]
     Version {
         /// The path given.

@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
 """Import circles between the modules of one crate: exits 1 naming each circle.
 
-Usage: scripts/check/module-cycles.py SRC_DIR...   (no arguments: every crate of the workspace)
+Usage: scripts/check/module-cycles.py SRC_DIR...   (no arguments: every crate of the workspace, from cargo metadata)
 A module's edges are the crate paths it names (`use crate::a::b`, `super::x`, `crate::a::f(...)`), resolved to the
 module files that exist; an edge to a module's own ancestor or descendant is not counted (a parent declares its
 children, and children use their parent's types), and `#[cfg(test)]` code is left out. A circle is a strongly
 connected set of two or more modules.
 """
 import os,re,sys,glob
+from rust_source import code_without_tests
 def modules(src):
     mods={}
     for f in glob.glob(src+'/**/*.rs',recursive=True):
@@ -22,11 +23,7 @@ def resolve(mods,path):
 def edges(src):
     mods=modules(src); g={m:set() for m in mods}
     for m,f in mods.items():
-        text=open(f).read()
-        text=re.sub(r'//[^\n]*','',text)
-        # cut test modules
-        i=text.find('#[cfg(test)]')
-        if i>=0: text=text[:i]
+        text=code_without_tests(f)
         # expand use trees crudely: collect paths starting with crate:: or super::
         for mt in re.finditer(r'\b((?:crate|super)(?:::(?:super|[A-Za-z_][A-Za-z0-9_]*))+)',text):
             parts=mt.group(1).split('::')
@@ -70,11 +67,15 @@ def sccs(g):
     for v in g:
         if v not in index: sc(v)
     return out
-CRATES = ["src", "envs/contract/src", "envs/house/src", "envs/frames/src", "agent/src", "agent/fake-server/src",
-          "agent/report/src", "episodes/src", "python-bridge/src"]
+def workspace_crates(root):
+    """Every workspace crate's src folder, as `cargo metadata` lists them."""
+    import json, subprocess
+    meta = json.loads(subprocess.check_output(
+        ["cargo", "metadata", "--format-version", "1", "--no-deps", "--offline"], cwd=root))
+    return sorted(os.path.join(os.path.dirname(p["manifest_path"]), "src") for p in meta["packages"])
 bad=0
 root=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
-for src in (sys.argv[1:] or [os.path.join(root, c) for c in CRATES]):
+for src in (sys.argv[1:] or workspace_crates(root)):
     for c in sccs(edges(src)):
         bad+=1; print(os.path.relpath(src, root), ' <-> '.join('::'.join(x) or 'lib' for x in c))
 print('module-cycles: %d import circle(s)' % bad)

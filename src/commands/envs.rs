@@ -118,7 +118,15 @@ fn python_factory(spec: &str, env_args: Option<&str>, setup: &EnvSetup) -> Resul
     }
     if let Some(python) = &setup.python {
         // Checked here too, so a wrong path or version stops the run before its first worker starts.
-        praxis_python::use_interpreter(python)?;
+        praxis_python::use_interpreter(python).map_err(|e| {
+            let flags = match e {
+                praxis_python::InterpreterError::Version { .. } => {
+                    "--env-python (a build for it goes in --env-worker-exe)"
+                }
+                _ => "--env-python",
+            };
+            anyhow::Error::new(e).context(flags)
+        })?;
     }
     if setup.workers > 0 {
         return Ok(worker_pool(spec, env_args, &parsed.name, setup)?.factory());

@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use praxis_agent::score::Outcome;
 
 use crate::cli::{ExportCommand, ExportRolloutsArgs};
@@ -10,6 +10,16 @@ use crate::cli::{ExportCommand, ExportRolloutsArgs};
 pub fn run(command: ExportCommand) -> Result<ExitCode> {
     match command {
         ExportCommand::Rollouts(args) => rollouts(&args),
+    }
+}
+
+/// The flags that give the export what it lacks (the library says what in words).
+fn flags_that_fix(e: &praxis_export::ExportError) -> &'static str {
+    use praxis_export::{ExportError, RolloutError};
+    match e {
+        ExportError::Rollout(RolloutError::NoTokens { .. }) => " (run praxis run with --record-tokens)",
+        ExportError::MissingFrame { .. } => " (run with --record mcap and no --log-frames, or export with --no-frames)",
+        _ => "",
     }
 }
 
@@ -25,8 +35,10 @@ fn rollouts(args: &ExportRolloutsArgs) -> Result<ExitCode> {
         reward: args.reward,
         no_frames: args.no_frames,
     };
-    let report = praxis_export::export(&dir, &rows, &options)
-        .with_context(|| format!("exporting {} to {}", dir.display(), args.out.display()))?;
+    let report = praxis_export::export(&dir, &rows, &options).map_err(|e| {
+        let flags = flags_that_fix(&e);
+        anyhow::Error::new(e).context(format!("exporting {} to {}{flags}", dir.display(), args.out.display()))
+    })?;
     let frames = if report.frames > 0 {
         format!(", {} frames in {}", report.frames, praxis_export::frames_dir_of(&args.out).display())
     } else {

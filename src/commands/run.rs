@@ -25,7 +25,7 @@ use crate::config::{EnvWorkers, MODEL_CONCURRENCY, ProtocolName, RunConfig};
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let pack = super::load_valid_pack(&args.pack)?;
     let interface = praxis_agent::interface::of_episodes(&pack.episodes);
-    let flags = args.settings.overrides()?;
+    let flags = args.settings.overrides();
     let mut config = RunConfig::resolve(args.config.as_deref(), flags.clone(), interface.sampling_defaults())?;
     if config.protocol == ProtocolName::Embodiedbench {
         // Its decoding and PNG frames are the defaults the file and the flags go over.
@@ -306,7 +306,9 @@ fn with_flags(e: RunError, out: &Path) -> anyhow::Error {
     let dir = out.display();
     let fix = match &e {
         RunError::Dir(RunDirError::Exists { .. }) => "pass --resume to continue it, or choose another --out".into(),
-        RunError::Dir(RunDirError::Conflict(_)) => "for a new run, choose another --out".into(),
+        RunError::Dir(RunDirError::NotAManifest { .. } | RunDirError::OtherSettings { .. }) => {
+            "for a new run, choose another --out".into()
+        }
         RunError::Dir(RunDirError::NotARun { .. }) => {
             "choose a new or empty --out, or pass --reuse-dir to write the run into it anyway".into()
         }

@@ -34,7 +34,7 @@ const RUN_ONLY: [&str; 12] = [
 pub fn run(args: ServeArgs) -> Result<ExitCode> {
     let pack = super::load_valid_pack(&args.pack)?;
     let interface = praxis_agent::interface::of_episodes(&pack.episodes);
-    let flags = args.settings.overrides()?;
+    let flags = args.settings.overrides();
     if let Some(given) = RUN_ONLY.iter().find(|k| !flags[**k].is_null()) {
         bail!(
             "--{} is a praxis run setting: praxis serve's agent is its client, which acts and paces itself",

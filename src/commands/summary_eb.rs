@@ -11,15 +11,13 @@ use praxis_agent::results::EpisodeResult;
 use praxis_agent::run_dir::UsageRow;
 use praxis_agent::score::embodiedbench::{EbEpisodeRecord, eb_averages, eb_subset};
 use praxis_episodes::external::EbSuite;
-use serde::de::DeserializeOwned;
 
 pub fn write(dir: &Path, rows: &[EpisodeResult], out: &Path) -> Result<()> {
     // The suite decides one subset's name (EB-ALFRED's `spatial`, EB-Habitat's `spatial_relationship`): the ids
     // of `pack import-eb` and of the EB-Habitat-like generator say which.
     let habitat = rows.iter().any(|r| r.id.starts_with("eb-habitat-") || r.id.starts_with("HAB-"));
     let suite = if habitat { EbSuite::Habitat } else { EbSuite::Alfred };
-    let usage: BTreeMap<String, UsageRow> =
-        json_lines::<UsageRow>(&dir.join("usage.jsonl"))?.into_iter().map(|u| (u.id.clone(), u)).collect();
+    let usage: BTreeMap<String, UsageRow> = praxis_agent::run_dir::read_usage(dir)?;
     let mut subsets: BTreeMap<&str, Vec<(u32, EbEpisodeRecord)>> = BTreeMap::new();
     let mut errored = 0;
     for (position, row) in rows.iter().enumerate() {
@@ -38,7 +36,8 @@ pub fn write(dir: &Path, rows: &[EpisodeResult], out: &Path) -> Result<()> {
         }
         let trace_file = praxis_episodes::file_in(&dir.join("traces"), &row.id, "jsonl")
             .with_context(|| format!("episode id {:?}", row.id))?;
-        let trace = json_lines::<StepTrace>(&trace_file)?;
+        let trace: Vec<StepTrace> =
+            if trace_file.exists() { praxis_agent::run_dir::read_trace(&trace_file)? } else { Vec::new() };
         let index = row.id.rsplit('-').next().and_then(|n| n.parse::<u32>().ok()).unwrap_or(position as u32);
         subsets.entry(subset).or_default().push((index, EbEpisodeRecord::of(row, &trace, usage.get(&row.id))));
     }
@@ -67,17 +66,4 @@ pub fn write(dir: &Path, rows: &[EpisodeResult], out: &Path) -> Result<()> {
         eprintln!("{errored} errored episode(s) left out (EmbodiedBench's harness would have retried them)");
     }
     Ok(())
-}
-
-/// The rows of a JSON-lines file, each error naming the file and line; no file is no rows.
-fn json_lines<T: DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
-    if !path.exists() {
-        return Ok(Vec::new());
-    }
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| serde_json::from_str(l).with_context(|| format!("{}:{}: not a row", path.display(), i + 1)))
-        .collect()
 }

@@ -79,16 +79,9 @@ pub enum ExportError {
         /// The error.
         source: std::io::Error,
     },
-    /// A trace line is not a step.
-    #[error("{path}:{line}: not a trace step: {message}")]
-    Trace {
-        /// The trace file.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// Why.
-        message: String,
-    },
+    /// A file of the run cannot be read (a trace line that is not a step, say).
+    #[error(transparent)]
+    Run(praxis_agent::run_dir::RunDirError),
     /// An episode id that cannot name a file.
     #[error("episode id {0:?} cannot name a trace file")]
     Name(String),
@@ -105,8 +98,8 @@ pub enum ExportError {
     },
     /// An image the prompt sent is not among the recording's frames.
     #[error(
-        "episode {episode}: image {blake3} of its prompts is not in {recording}{why}\nfix: record the run with \
-         --record mcap and frames as the model saw them (no --log-frames), or export with --no-frames"
+        "episode {episode}: image {blake3} of its prompts is not in {recording}{why}\nfix: record the run as \
+         MCAP with frames as the model saw them (record = mcap, no log_frames), or export without frames"
     )]
     MissingFrame {
         /// The episode.
@@ -190,18 +183,7 @@ pub fn frames_dir_of(out: &Path) -> PathBuf {
 
 fn read_trace(dir: &Path, id: &str) -> Result<Vec<StepTrace>, ExportError> {
     let path = praxis_episodes::file_in(&dir.join("traces"), id, "jsonl").map_err(|_| ExportError::Name(id.into()))?;
-    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| {
-            serde_json::from_str(l).map_err(|e| ExportError::Trace {
-                path: path.clone(),
-                line: i + 1,
-                message: e.to_string(),
-            })
-        })
-        .collect()
+    praxis_agent::run_dir::read_trace(&path).map_err(ExportError::Run)
 }
 
 /// The bytes and file extension of every image the episode's prompts sent, by hash, from its recording.

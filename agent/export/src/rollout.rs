@@ -123,8 +123,8 @@ pub enum RolloutError {
     },
     /// A model turn without tokens.
     #[error(
-        "episode {episode} step {step}: the trace has no tokens for this model turn; export needs a run made with \
-         --record-tokens"
+        "episode {episode} step {step}: the trace has no tokens for this model turn; export needs a run that \
+         recorded tokens (record_tokens)"
     )]
     NoTokens {
         /// The episode.
@@ -337,7 +337,7 @@ mod tests {
         );
         let lacking = [step(1, 1, "navigate(forward, 1)", serde_json::Value::Null)];
         let e = rollout(&result(), &lacking, RewardChoice::B, &|_| None).unwrap_err();
-        assert!(e.to_string().contains("episode PG-000 step 1") && e.to_string().contains("--record-tokens"), "{e}");
+        assert!(e.to_string().contains("episode PG-000 step 1") && e.to_string().contains("recorded tokens"), "{e}");
         let cut = [step(1, 1, "report(success)", tokens(&[5], Some(4), &[6], Some(true)))];
         assert_eq!(
             rollout(&result(), &cut, RewardChoice::B, &|_| None).unwrap_err(),

@@ -418,7 +418,8 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
                     };
                     respond(StatusCode::OK, completion(message, finish))
                 }
-                Ok(Err(msg)) => {
+                Ok(Err(fault)) => {
+                    let msg = fault.to_string();
                     (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": msg}}))).into_response()
                 }
                 Err(_) => (StatusCode::INTERNAL_SERVER_ERROR, "oracle task failed").into_response(),
@@ -434,21 +435,65 @@ fn next_scripted(shared: &Shared, replies: &[ScriptedReply], cycle: bool) -> Opt
     replies.get(i).cloned()
 }
 
+/// Why the oracle fake has no answer for a request.
+#[derive(Debug, thiserror::Error)]
+pub enum OracleFault {
+    /// The fake's own copy of the world failed.
+    #[error(transparent)]
+    World(#[from] praxis_envs::EnvError),
+    /// The request names an episode the pack does not hold.
+    #[error("unknown episode {id}")]
+    UnknownEpisode {
+        /// The id asked for.
+        id: String,
+    },
+    /// A skill episode without a goal.
+    #[error("{id} has no goal to plan for")]
+    NoGoal {
+        /// The episode.
+        id: String,
+    },
+    /// The skill oracle planned a skill the episode's list does not hold.
+    #[error("no skill {skill}")]
+    NoSkill {
+        /// The skill.
+        skill: String,
+    },
+    /// No plan of the oracle's starts at the step asked for.
+    #[error("no plan starts at skill step {step}")]
+    NoPlan {
+        /// The skill step, from 1.
+        step: u32,
+    },
+    /// The oracle's episode ended before the step asked for.
+    #[error("no oracle answer for step {step}")]
+    NoAnswer {
+        /// The step, from 1.
+        step: u32,
+    },
+    /// A thread panicked while it held the fake's state.
+    #[error("lock poisoned")]
+    Poisoned,
+}
+
 /// The oracle's action (or plan) for (episode, step), computed once and cached.
-fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> Result<Answer, String> {
+fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> Result<Answer, OracleFault> {
     let slot = {
-        let mut map = shared.oracles.lock().map_err(|_| "lock poisoned".to_string())?;
+        let mut map = shared.oracles.lock().map_err(|_| OracleFault::Poisoned)?;
         if let Some(s) = map.get(id) {
             s.clone()
         } else {
-            let e = episodes.iter().find(|e| e.id == id).ok_or_else(|| format!("unknown episode {id}"))?;
+            let e = episodes
+                .iter()
+                .find(|e| e.id == id)
+                .ok_or_else(|| OracleFault::UnknownEpisode { id: id.to_string() })?;
             if e.interface == praxis_episodes::Interface::Skills {
                 let s = Arc::new(Mutex::new(Played::Plans(plans::PlanEpisode::start(e)?)));
                 map.insert(id.to_string(), s.clone());
                 return plan_answer(&s, step);
             }
             let mut world = HouseWorld::new(HouseConfig::default());
-            world.reset(&e.task(), 0).map_err(|x| x.to_string())?;
+            world.reset(&e.task(), 0)?;
             let oracle = OraclePolicy::new(
                 e.scene.clone(),
                 e.goal.clone(),
@@ -469,14 +514,14 @@ fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> 
     plan_answer(&slot, step)
 }
 
-fn plan_answer(slot: &Mutex<Played>, step: u32) -> Result<Answer, String> {
-    let mut played = slot.lock().map_err(|_| "lock poisoned".to_string())?;
+fn plan_answer(slot: &Mutex<Played>, step: u32) -> Result<Answer, OracleFault> {
+    let mut played = slot.lock().map_err(|_| OracleFault::Poisoned)?;
     let ep = match &mut *played {
         Played::Plans(p) => return p.plan_at(step).map(Answer::Plan),
         Played::Calls(ep) => ep,
     };
     while ep.next_step <= step {
-        let state = ep.world.world_state().map_err(|x| x.to_string())?;
+        let state = ep.world.world_state()?;
         let action = ep.oracle.next_action(&state);
         let step_result = ep.world.step(&action);
         let n = ep.next_step;
@@ -486,7 +531,7 @@ fn plan_answer(slot: &Mutex<Played>, step: u32) -> Result<Answer, String> {
             break;
         }
     }
-    ep.answers.get(&step).cloned().map(Answer::Call).ok_or_else(|| format!("no oracle answer for step {step}"))
+    ep.answers.get(&step).cloned().map(Answer::Call).ok_or(OracleFault::NoAnswer { step })
 }
 
 fn completion(message: Value, finish_reason: &str) -> Value {

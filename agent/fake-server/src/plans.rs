@@ -13,7 +13,7 @@ use praxis_house::skills::{skill_id, skill_names};
 use praxis_house::{HouseConfig, HouseWorld, SkillEnv};
 use serde_json::{Value, json};
 
-use crate::ReplyShape;
+use crate::{OracleFault, ReplyShape};
 
 /// One planned skill: its id and name.
 pub type PlannedSkill = (u32, String);
@@ -30,27 +30,28 @@ pub struct PlanEpisode {
 
 impl PlanEpisode {
     /// Starts `episode` in the fake's own world.
-    pub fn start(episode: &Episode) -> Result<Self, String> {
+    pub fn start(episode: &Episode) -> Result<Self, OracleFault> {
         let set = episode.skill_set;
         let mut env = SkillEnv::new(HouseWorld::new(HouseConfig::default()), ActionLimits::default()).with_set(set);
-        env.reset(&episode.task(), 0).map_err(|e| e.to_string())?;
-        let goal = episode.goal.clone().ok_or_else(|| format!("{} has no goal to plan for", episode.id))?;
+        env.reset(&episode.task(), 0)?;
+        let goal = episode.goal.clone().ok_or_else(|| OracleFault::NoGoal { id: episode.id.clone() })?;
         let oracle = SkillOracle::new(episode.scene.clone(), goal, set);
         Ok(Self { env, oracle, names: skill_names(&episode.scene, set), answers: BTreeMap::new(), next_step: 1 })
     }
 
     /// The plan answered at skill step `step` (1-based), computed once and kept.
-    pub fn plan_at(&mut self, step: u32) -> Result<Vec<PlannedSkill>, String> {
+    pub fn plan_at(&mut self, step: u32) -> Result<Vec<PlannedSkill>, OracleFault> {
         while self.next_step <= step {
-            let world = self.env.world_state().map_err(|e| e.to_string())?;
+            let world = self.env.world_state()?;
             let plan = self.oracle.next_plan(&world);
             let mut planned = Vec::new();
             for skill in &plan {
-                let id = skill_id(&self.names, skill).ok_or_else(|| format!("no skill {skill}"))?;
+                let id =
+                    skill_id(&self.names, skill).ok_or_else(|| OracleFault::NoSkill { skill: skill.to_string() })?;
                 planned.push((id, skill.to_string()));
             }
             for (id, _) in &planned {
-                self.env.step(&Action::Skill { id: *id }).map_err(|e| e.to_string())?;
+                self.env.step(&Action::Skill { id: *id })?;
             }
             let len = planned.len().max(1) as u32;
             self.answers.insert(self.next_step, planned);
@@ -59,7 +60,7 @@ impl PlanEpisode {
                 break;
             }
         }
-        self.answers.get(&step).cloned().ok_or_else(|| format!("no plan starts at skill step {step}"))
+        self.answers.get(&step).cloned().ok_or(OracleFault::NoPlan { step })
     }
 }
 

@@ -245,8 +245,7 @@ impl Server {
             Ok(_) => 0,
             Err(_) => max_sessions - shared.slots.available_permits(),
         };
-        let results =
-            shared.run.lock().map_err(|_| RunDirError::Conflict("the run's writer panicked".into()))?.finalise()?;
+        let results = shared.run.lock().map_err(|_| RunDirError::WriterPanicked)?.finalise()?;
         Ok(ServedReport { results, sessions_left })
     }
 }
@@ -271,7 +270,7 @@ async fn ws(State(shared): State<Arc<Shared>>, upgrade: WebSocketUpgrade) -> Res
             let (active, max) = (shared.max_sessions, shared.max_sessions);
             let text = wire::error_text(
                 ErrorCode::CapacityReached,
-                &format!("Server at capacity: {active}/{max} sessions are open (praxis serve --max-sessions)"),
+                &format!("Server at capacity: {active}/{max} sessions are open (the server's session limit)"),
                 Some(json!({"active_sessions": active, "max_sessions": max})),
             );
             let _ = socket.send(Message::Text(text.into())).await;

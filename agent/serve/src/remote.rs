@@ -169,7 +169,9 @@ impl EpisodeActor for RemoteEpisode {
         // The model actor words a failed call as a server's; the session's reason is the true one.
         let abandoned = self.link.abandoned.lock().ok().and_then(|mut a| a.take());
         match (decided, abandoned) {
-            (Err(ActorError::Episode(_)), Some(why)) => Err(ActorError::Episode(why)),
+            (Err(ActorError::Episode(_)), Some(why)) => {
+                Err(ActorError::Episode(praxis_agent::actor::EpisodeFault::Abandoned { why }))
+            }
             (decided, _) => decided,
         }
     }

@@ -211,7 +211,7 @@ impl Session {
     async fn abandon(&mut self, why: &str) {
         let Some(mut playing) = self.playing.take() else { return };
         let Some(pending) = playing.pending.take() else { return };
-        let _ = pending.send(Answer::Abandon(format!("abandoned: {why}")));
+        let _ = pending.send(Answer::Abandon(why.to_string()));
         while let Some(event) = playing.events.recv().await {
             if let Event::Finished(_) = event {
                 break;

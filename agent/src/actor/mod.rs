@@ -21,7 +21,7 @@ use praxis_frames::ImageFormat;
 use serde::{Deserialize, Serialize};
 
 pub use crate::model_settings::ModelSettings;
-pub use crate::turn::{ActorError, CallTrace, Decision, Executed, View};
+pub use crate::turn::{ActorError, CallTrace, Decision, EpisodeFault, Executed, View};
 pub use model::{ModelActor, ModelEpisode};
 pub use policy::{PolicyActor, PolicyKind};
 

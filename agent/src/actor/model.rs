@@ -126,7 +126,7 @@ impl<C> ModelEpisode<C> {
 impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
     async fn decide(&mut self, view: &View<'_>) -> Result<Decision, ActorError> {
         let Some(frame) = view.frame else {
-            return Err(ActorError::Episode("no frame was encoded for the model".into()));
+            return Err(ActorError::Episode(crate::turn::EpisodeFault::NoFrame));
         };
         let ctx = TurnContext { images: &mut self.images, reply_error: self.reply_error.as_deref() };
         let turn = self.turns.request(view, frame, ctx)?;
@@ -154,7 +154,7 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
                 let call = CallTrace { prompt, images, ..CallTrace::default() };
                 return Ok(self.unusable(call, ReplyErrorKind::UnreadByServer { message }, false));
             }
-            Err(e) => return Err(ActorError::Episode(e.to_string())),
+            Err(e) => return Err(ActorError::Episode(crate::turn::EpisodeFault::Model(e))),
         };
         self.tokens_used += reply.usage.prompt_tokens + reply.usage.completion_tokens;
         let tokens = reply.tokens.take().map(|t| {

@@ -89,7 +89,7 @@ impl OpenAiClient {
             .timeout(Duration::from_secs_f64(config.timeout_secs.max(0.001)))
             .pool_max_idle_per_host(1024)
             .build()
-            .map_err(|e| ModelError::BadReply(format!("cannot build the HTTP client: {e}")))?;
+            .map_err(|e| ModelError::ClientStart { message: e.to_string() })?;
         Ok(Self { http, config, warned_unanswered: std::sync::atomic::AtomicBool::new(false) })
     }
 
@@ -269,7 +269,7 @@ impl OpenAiClient {
         }
         if !status.is_success() {
             return Err(Attempt::Stop(ModelError::NoTokens(format!(
-                "{url} answered HTTP {status} ({}); --record-tokens reads the prompt's ids from llama-server's \
+                "{url} answered HTTP {status} ({}); recording tokens reads the prompt's ids from llama-server's \
                  /apply-template and /tokenize",
                 snippet(&text)
             ))));
@@ -395,7 +395,7 @@ impl OpenAiClient {
                 "llama-server's per-slot context is {slot} tokens (-c {} over -np {slots}), and this run's longest \
                  request needs about {needed} (prompt and max_tokens{of_images}): requests may be refused or \
                  replies cut off; start llama-server with -c {} or more, or lower -np, max_tokens or history_frames \
-                 (or use --history log)",
+                 (or use the log history)",
                 slot * slots,
                 needed * slots
             );

@@ -17,6 +17,8 @@ mod config;
 #[cfg(feature = "http")]
 mod http;
 mod profile;
+// Reading a reply's token fields is the HTTP client's; without it (the fuzz target's build) only the types are used.
+#[cfg_attr(not(feature = "http"), allow(dead_code))]
 mod tokens;
 
 use std::future::Future;
@@ -209,6 +211,12 @@ pub enum ModelError {
     /// run stops.
     #[error("{0}\nfix: {TOKENS_FIX}")]
     NoTokens(String),
+    /// The HTTP client could not start (its TLS stack, on this machine): no request was sent.
+    #[error("cannot start the HTTP client: {message}")]
+    ClientStart {
+        /// What the HTTP library said.
+        message: String,
+    },
     /// The request could not be written as JSON (a bug in praxis, not in the server or the pack).
     #[error("cannot serialise the chat request: {0}")]
     Request(String),

@@ -60,9 +60,9 @@ impl ServerProfile {
     }
 }
 
-/// The fix named when `--record-tokens` is refused.
+/// The fix named when recording tokens is refused.
 pub const TOKENS_FIX: &str = "serve the model with vLLM (0.10.2 or later), SGLang or llama.cpp's llama-server, and \
-                              set the matching --profile; or run without --record-tokens";
+                              set the matching profile; or run without recording tokens (record_tokens)";
 
 /// The token fields of a chat completion, as each dialect writes them (unknown ones ignored).
 #[derive(Debug, Default, Deserialize)]
@@ -131,7 +131,7 @@ pub(super) fn read_reply_tokens(
     };
     let what = |field: &str| {
         MissingTokens(format!(
-            "the {} server's reply has no {field}, which --record-tokens needs{}",
+            "the {} server's reply has no {field}, which recording tokens needs{}",
             profile.as_str(),
             match profile {
                 ServerProfile::Vllm => " (vLLM returns them from 0.10.2 on, for return_token_ids)",

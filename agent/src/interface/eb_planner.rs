@@ -62,10 +62,7 @@ impl EbPlannerTurns {
     /// `frame`'s data URL as the client sends it.
     fn url(&self, frame: &EncodedFrame) -> Result<Arc<String>, ActorError> {
         if frame.mime != "image/png" {
-            return Err(ActorError::Episode(format!(
-                "EmbodiedBench's planner sends PNG frames and this run encodes {}: leave the image format at png",
-                frame.mime
-            )));
+            return Err(ActorError::Episode(crate::turn::EpisodeFault::NotPng { mime: frame.mime.to_string() }));
         }
         let mut url = frame.data_url();
         if self.protocol.client.relabels_as_jpeg() {
@@ -93,7 +90,11 @@ impl ModelTurns for EbPlannerTurns {
             instruction: &view.episode.instruction,
             history: &self.history,
         };
-        let mut text = self.protocol.prompts.prompt(&turn).map_err(|e| ActorError::Episode(e.to_string()))?;
+        let mut text = self
+            .protocol
+            .prompts
+            .prompt(&turn)
+            .map_err(|e| ActorError::Episode(crate::turn::EpisodeFault::Planner { message: e.0 }))?;
         if let Some(template) = self.protocol.template() {
             text.push_str(template);
         }

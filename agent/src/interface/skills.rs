@@ -281,11 +281,7 @@ struct NoOracle;
 
 impl PolicyTurns for NoOracle {
     fn decide(&mut self, _: &View<'_>) -> Result<Vec<Action>, ActorError> {
-        Err(ActorError::Episode(
-            "the skill oracle plans over a house scene, and this episode is another harness's (it has none): run it \
-             with a model, or the random policy"
-                .into(),
-        ))
+        Err(ActorError::Episode(crate::turn::EpisodeFault::NoScene))
     }
 }
 

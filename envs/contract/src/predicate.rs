@@ -73,7 +73,7 @@ pub enum PredicateError {
     /// A `task_success` goal on a backend that reports no verdict of its own.
     #[error(
         "the goal is \"task_success\" but the backend reports no task status: such goals need a backend that judges \
-         its own task (--env py:praxis_sims.embodiedbench:EBAlfred or :EBHabitat)"
+         its own task (the env py:praxis_sims.embodiedbench:EBAlfred or :EBHabitat)"
     )]
     NoTaskStatus,
 }

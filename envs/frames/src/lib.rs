@@ -55,23 +55,47 @@ impl EncodedFrame {
 /// Why a frame could not be encoded.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum FrameError {
-    /// The frame's size is outside what a JPEG holds, or its buffer does not match its size.
-    #[error("{0}")]
-    Size(String),
+    /// The frame's size is outside what a JPEG holds.
+    #[error("a JPEG is 1 to 65535 pixels a side, not {width}x{height}")]
+    OutOfRange {
+        /// Its width, pixels.
+        width: usize,
+        /// Its height, pixels.
+        height: usize,
+    },
+    /// The frame's buffer does not match its size.
+    #[error("frame of {width}x{height} has {have} bytes, not {need}")]
+    BufferSize {
+        /// Its width, pixels.
+        width: usize,
+        /// Its height, pixels.
+        height: usize,
+        /// The bytes it has.
+        have: usize,
+        /// The bytes its size needs (three a pixel).
+        need: usize,
+    },
     /// The PNG encoder failed.
-    #[error("{0}")]
-    Png(String),
+    #[error("{message}")]
+    Png {
+        /// The encoder's message (its error type is neither `Clone` nor `Eq`).
+        message: String,
+    },
     /// libjpeg-turbo failed.
-    #[error("{0}")]
-    Turbo(String),
+    #[error("{message}")]
+    Turbo {
+        /// libjpeg-turbo's message.
+        message: String,
+    },
 }
 
 /// Encodes a frame as JPEG or PNG.
 pub fn encode_frame(frame: &Frame, format: ImageFormat) -> Result<EncodedFrame, FrameError> {
     match format {
-        ImageFormat::Png => {
-            Ok(EncodedFrame { mime: "image/png", bytes: frame.to_png().map_err(|e| FrameError::Png(e.to_string()))? })
-        }
+        ImageFormat::Png => Ok(EncodedFrame {
+            mime: "image/png",
+            bytes: frame.to_png().map_err(|e| FrameError::Png { message: e.to_string() })?,
+        }),
         // Quality 85 keeps 8 px labels legible.
         ImageFormat::Jpeg => encode_jpeg(frame, 85),
     }
@@ -143,11 +167,11 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, FrameErro
 fn jpeg_size(frame: &Frame) -> Result<(usize, usize), FrameError> {
     let (width, height) = (frame.width as usize, frame.height as usize);
     if width == 0 || height == 0 || width > 65_535 || height > 65_535 {
-        return Err(FrameError::Size(format!("a JPEG is 1 to 65535 pixels a side, not {width}x{height}")));
+        return Err(FrameError::OutOfRange { width, height });
     }
     if frame.rgb.len() != width * height * 3 {
         let (have, need) = (frame.rgb.len(), width * height * 3);
-        return Err(FrameError::Size(format!("frame of {width}x{height} has {have} bytes, not {need}")));
+        return Err(FrameError::BufferSize { width, height, have, need });
     }
     Ok((width, height))
 }
@@ -173,7 +197,7 @@ pub fn encode_with_libjpeg_turbo(frame: &Frame, quality: u8) -> Result<EncodedFr
         height,
         format: turbojpeg::PixelFormat::RGB,
     };
-    let turbo = |e: turbojpeg::Error| FrameError::Turbo(e.to_string());
+    let turbo = |e: turbojpeg::Error| FrameError::Turbo { message: e.to_string() };
     COMPRESSOR.with(|cell| {
         let mut slot = cell.borrow_mut();
         let compressor = match slot.as_mut() {

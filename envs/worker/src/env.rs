@@ -63,7 +63,7 @@ fn error(worker: &Worker, e: WireError) -> EnvError {
     match (EnvError::from(e), worker.memory_mb()) {
         (EnvError::Backend { backend, message }, Some(mb)) if message.contains("MemoryError") => EnvError::Backend {
             backend,
-            message: format!("{message}\n(the env worker's memory limit is {mb} MiB: --env-worker-memory-mb)"),
+            message: format!("{message}\n(the env worker's memory limit is {mb} MiB: env_worker_memory_mb)"),
         },
         (e, _) => e,
     }
@@ -93,7 +93,8 @@ impl Env for WorkerEnv {
         self.skill_names = None;
         match self.worker.call(Request::Reset { env: self.id, task: task.clone(), seed })? {
             Reply::Observation { observation, skill_names } => {
-                let o = observation.into_observation(self.frames.as_ref()).map_err(|m| self.bad("reset", m))?;
+                let o =
+                    observation.into_observation(self.frames.as_ref()).map_err(|m| self.bad("reset", m.to_string()))?;
                 self.skill_names = skill_names;
                 Ok(o)
             }
@@ -104,7 +105,7 @@ impl Env for WorkerEnv {
 
     fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
         match self.worker.call(Request::Step { env: self.id, action: action.clone() })? {
-            Reply::Step(s) => s.into_step(self.frames.as_ref()).map_err(|m| self.bad("step", m)),
+            Reply::Step(s) => s.into_step(self.frames.as_ref()).map_err(|m| self.bad("step", m.to_string())),
             Reply::Error(e) => Err(error(&self.worker, e)),
             other => Err(unexpected(&self.worker, "step", &other)),
         }

@@ -8,7 +8,7 @@ use std::fs::File;
 use std::os::fd::AsRawFd;
 use std::os::unix::fs::FileExt;
 
-use crate::wire::Pixels;
+use serde::{Deserialize, Serialize};
 
 /// The worker's side: one env's frame memory.
 pub struct FrameWriter {
@@ -74,6 +74,18 @@ impl FrameReader {
         self.memory.read_exact_at(&mut out, 0)?;
         Ok(out)
     }
+}
+
+/// Where a frame's pixels are.
+#[derive(Debug, Serialize, Deserialize)]
+pub enum Pixels {
+    /// In the env's shared memory, from its start.
+    Shared {
+        /// Bytes.
+        len: u64,
+    },
+    /// In the message.
+    Inline(#[serde(with = "serde_bytes")] Vec<u8>),
 }
 
 #[cfg(test)]

@@ -290,7 +290,7 @@ pub(crate) fn describe(pid: u32, status: Option<ExitStatus>, memory_mb: Option<u
         .any(|l| ["MemoryError", "bad_alloc", "out of memory", "memory allocation"].iter().any(|m| l.contains(m)));
     let out_of_memory = said_memory || status.and_then(|s| s.signal()) == Some(9);
     let limit = match memory_mb {
-        Some(mb) if out_of_memory => format!(" (its memory limit is {mb} MiB: --env-worker-memory-mb)"),
+        Some(mb) if out_of_memory => format!(" (its memory limit is {mb} MiB: env_worker_memory_mb)"),
         None if status.and_then(|s| s.signal()) == Some(9) => " (SIGKILL: the system's OOM killer?)".into(),
         _ => String::new(),
     };

@@ -27,7 +27,7 @@ use crate::wire::{self, Envelope, PROTOCOL, Reply, Request, WireObservation, Wir
 pub enum ServeError {
     /// Its stdin is not the socket praxis gives it.
     #[error(
-        "praxis env-worker is started by praxis itself (run, serve or bench with --env-workers) and speaks over \
+        "praxis env-worker is started by praxis itself (a run, a server or a bench with env workers) and speaks over \
          the socket on its stdin; it is not run by hand"
     )]
     NotStartedByPraxis,
@@ -196,7 +196,7 @@ fn wire_observation(o: Observation, frames: Option<&mut FrameWriter>) -> WireObs
     let rgb = Arc::try_unwrap(o.frame.rgb).unwrap_or_else(|shared| shared.as_ref().clone());
     let pixels = match frames {
         Some(f) => f.put(rgb),
-        None => wire::Pixels::Inline(rgb),
+        None => crate::frames::Pixels::Inline(rgb),
     };
     WireObservation { width, height, pixels, text: o.text, step_index: o.step_index }
 }

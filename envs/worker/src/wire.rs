@@ -8,7 +8,7 @@ use praxis_envs::{Action, EnvError, Observation, Step, Task, WorldState};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::frames::FrameReader;
+use crate::frames::{FrameReader, Pixels};
 
 /// The protocol's version: a worker says it first, and praxis refuses one that speaks another.
 pub const PROTOCOL: u32 = 1;
@@ -101,18 +101,6 @@ pub enum Reply {
     Error(WireError),
 }
 
-/// Where a frame's pixels are.
-#[derive(Debug, Serialize, Deserialize)]
-pub enum Pixels {
-    /// In the env's shared memory, from its start.
-    Shared {
-        /// Bytes.
-        len: u64,
-    },
-    /// In the message.
-    Inline(#[serde(with = "serde_bytes")] Vec<u8>),
-}
-
 /// An observation as it crosses.
 #[derive(Debug, Serialize, Deserialize)]
 pub struct WireObservation {
@@ -192,21 +180,22 @@ impl From<WireError> for EnvError {
 
 impl WireObservation {
     /// The observation back, its pixels read from `frames` when they are shared.
-    pub fn into_observation(self, frames: Option<&FrameReader>) -> Result<Observation, String> {
-        let expected = self.width as usize * self.height as usize * 3;
+    pub fn into_observation(self, frames: Option<&FrameReader>) -> Result<Observation, BadFrame> {
+        let (width, height) = (self.width, self.height);
+        let expected = width as usize * height as usize * 3;
         let rgb = match self.pixels {
             Pixels::Inline(bytes) => bytes,
             Pixels::Shared { len } => {
-                let reader = frames.ok_or("a shared frame, but the env's frames were asked inline")?;
-                let len = usize::try_from(len).map_err(|_| format!("a shared frame of {len} bytes"))?;
+                let reader = frames.ok_or(BadFrame::NotShared)?;
+                let len = usize::try_from(len).map_err(|_| BadFrame::TooLong { len })?;
                 if len != expected {
-                    return Err(format!("a {}x{} frame of {len} bytes", self.width, self.height));
+                    return Err(BadFrame::Length { width, height, len, expected });
                 }
-                reader.read(len).map_err(|e| format!("reading the shared frame: {e}"))?
+                reader.read(len).map_err(BadFrame::Read)?
             }
         };
         if rgb.len() != expected {
-            return Err(format!("a {}x{} frame of {} bytes (RGB8 is {expected})", self.width, self.height, rgb.len()));
+            return Err(BadFrame::Length { width, height, len: rgb.len(), expected });
         }
         Ok(Observation {
             frame: praxis_envs::Frame::new(self.width, self.height, rgb),
@@ -218,7 +207,7 @@ impl WireObservation {
 
 impl WireStep {
     /// The step back (see [`WireObservation::into_observation`]).
-    pub fn into_step(self, frames: Option<&FrameReader>) -> Result<Step, String> {
+    pub fn into_step(self, frames: Option<&FrameReader>) -> Result<Step, BadFrame> {
         Ok(Step {
             observation: self.observation.into_observation(frames)?,
             valid: self.valid,
@@ -228,6 +217,35 @@ impl WireStep {
             feedback: self.feedback,
         })
     }
+}
+
+/// Why a frame that crossed cannot be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum BadFrame {
+    /// The worker shared a frame the env asked for inline.
+    #[error("a shared frame, but the env's frames were asked inline")]
+    NotShared,
+    /// A shared frame longer than this machine addresses.
+    #[error("a shared frame of {len} bytes")]
+    TooLong {
+        /// Its length, bytes.
+        len: u64,
+    },
+    /// A frame whose bytes are not its size's.
+    #[error("a {width}x{height} frame of {len} bytes (RGB8 is {expected})")]
+    Length {
+        /// Its width, pixels.
+        width: u32,
+        /// Its height, pixels.
+        height: u32,
+        /// The bytes it has.
+        len: usize,
+        /// The bytes its size needs.
+        expected: usize,
+    },
+    /// The shared memory could not be read.
+    #[error("reading the shared frame: {0}")]
+    Read(std::io::Error),
 }
 
 /// Why a message could not be read or written.
@@ -339,7 +357,7 @@ mod tests {
     fn short_frames_and_long_lengths_are_refused() {
         let obs =
             WireObservation { width: 2, height: 2, pixels: Pixels::Inline(vec![0; 5]), text: None, step_index: 0 };
-        assert!(obs.into_observation(None).unwrap_err().contains("2x2 frame of 5 bytes"));
+        assert!(obs.into_observation(None).unwrap_err().to_string().contains("2x2 frame of 5 bytes"));
         let mut bad = (MAX_MESSAGE_BYTES + 1).to_le_bytes().to_vec();
         bad.extend([0; 8]);
         assert!(matches!(read_message::<Request>(&mut bad.as_slice()), Err(WireFault::TooLong(_))));
