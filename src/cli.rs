@@ -114,6 +114,9 @@ pub enum Command {
     Serve(Box<ServeArgs>),
     /// Serve a fake OpenAI-compatible model on 127.0.0.1 (for demos and benchmarks; it runs no model).
     ServeFake(ServeFakeArgs),
+    /// Check a backend against the env contract (determinism, resets, hostile actions, skills, the report) over a
+    /// pack's episodes, the first of each family unless --episodes; exit 1 naming what does not conform.
+    CheckEnv(CheckEnvArgs),
     /// A worker process holding Python envs for a run, a server or a bench (--env-workers): started by praxis
     /// itself, with its socket as stdin.
     #[command(hide = true)]
@@ -146,6 +149,22 @@ pub enum Command {
         #[arg(long, value_name = "N", conflicts_with = "model_concurrency")]
         env_workers: Option<usize>,
     },
+}
+
+/// `praxis check-env`.
+#[derive(Debug, clap::Args)]
+pub struct CheckEnvArgs {
+    /// The pack whose episodes are checked.
+    pub pack: PathBuf,
+    /// The backend: house, mujoco, ai2thor or py:package.module:Class.
+    #[arg(long, default_value = "house")]
+    pub env: String,
+    /// Keyword arguments for a Python backend's constructor, a JSON object.
+    #[arg(long, value_name = "JSON")]
+    pub env_args: Option<String>,
+    /// Only these episodes (comma-separated ids).
+    #[arg(long)]
+    pub episodes: Option<String>,
 }
 
 /// `praxis env-worker`: what its parent passes it.

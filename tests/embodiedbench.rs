@@ -101,6 +101,14 @@ fn import(dir: &Path, splits: &Value, suite: &str) -> std::path::PathBuf {
     pack
 }
 
+/// The test splits imported as an EB-Alfred pack in `dir`, with the fake's dataset there too.
+fn alfred_pack(dir: &Path) -> std::path::PathBuf {
+    let pack = import(dir, &splits(), "alfred");
+    std::fs::create_dir_all(dir.join("eb_alfred")).unwrap();
+    std::fs::write(dir.join("eb_alfred/splits.json"), splits().to_string()).unwrap();
+    pack
+}
+
 #[test]
 fn import_eb_makes_a_valid_pack_that_keeps_each_subset_and_index() {
     let dir = tempfile::tempdir().unwrap();
@@ -157,9 +165,7 @@ fn log_lines(path: &Path) -> Vec<Value> {
 #[test]
 fn a_model_runs_eb_alfred_episodes_through_the_adapter_with_the_ids_it_chose_and_a_crash_errors_one_episode() {
     let dir = tempfile::tempdir().unwrap();
-    let pack = import(dir.path(), &splits(), "alfred");
-    std::fs::create_dir_all(dir.path().join("eb_alfred")).unwrap();
-    std::fs::write(dir.path().join("eb_alfred/splits.json"), splits().to_string()).unwrap();
+    let pack = alfred_pack(dir.path());
     let log = dir.path().join("calls.jsonl");
     let runtime = tokio::runtime::Runtime::new().unwrap();
     let fridge = plan(&[(FIND_FRIDGE, "find a Fridge"), (OPEN_FRIDGE, "open the Fridge")]);
@@ -935,4 +941,31 @@ fn embodiedbench_protocol_keeps_its_chat_history_multistep_frames_and_language_o
             assert_eq!(sent[1].1, [47, 87], "the frames of steps 1 and 2");
         }
     }
+}
+
+/// `praxis check-env PACK --env py:praxis_sims.embodiedbench:CLASS` over the fake's `data`: its report, and whether
+/// it passed.
+fn check_env_of(data: &Path, pack: &Path, class: &str) -> (String, bool) {
+    let env = format!("py:praxis_sims.embodiedbench:{class}");
+    let out = praxis_with_fake_eb(data).arg("check-env").arg(pack).args(["--env", &env]).output().unwrap();
+    (format!("{}{}", String::from_utf8_lossy(&out.stdout), crate::support::text(&out)), out.status.success())
+}
+
+/// The adapter passes the env contract's check on both suites (over the fake package): determinism, resets,
+/// hostile actions refused as invalid, a skill past the list refused, the first skill taken.
+#[test]
+fn the_adapter_passes_check_env_on_both_suites() {
+    let dir = tempfile::tempdir().unwrap();
+    let pack = alfred_pack(dir.path());
+    let (said, passed) = check_env_of(dir.path(), &pack, "EBAlfred");
+    assert!(passed && said.contains("2 of 2 episodes conform"), "{said}");
+    assert!(said.contains("eb-alfred-base-0000: conforms") && said.contains("2 skills"), "{said}");
+
+    let data = dir.path().join("habitat");
+    std::fs::create_dir_all(&data).unwrap();
+    habitat_dataset(&data);
+    let splits = data.join("exported.json");
+    export_habitat(&data, "base", &splits);
+    let (said, passed) = check_env_of(&data, &import_habitat(&data, &splits, "exported"), "EBHabitat");
+    assert!(passed && said.contains("episodes conform"), "{said}");
 }

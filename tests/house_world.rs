@@ -1,21 +1,15 @@
 //! The built-in house world: conformance, a golden render, views a person can look at.
 
 use praxis_envs::observation::hex;
-use praxis_envs::{Action, ActionLimits, Env, Task, check_env, rollout};
-use praxis_house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
+use praxis_envs::{Action, Env, Task, check_env, rollout};
+use praxis_house::{HouseConfig, HouseWorld, generate_scene};
 use sha2::{Digest, Sha256};
 
 use crate::support::{artefacts, house_mini};
 
 fn oracle_actions(episode: &praxis_episodes::Episode) -> Vec<Action> {
     let mut world = HouseWorld::new(HouseConfig::default());
-    let mut oracle = OraclePolicy::new(
-        episode.scene.clone(),
-        episode.goal.clone(),
-        episode.feasible,
-        episode.expected_report.clone(),
-        ActionLimits::default(),
-    );
+    let mut oracle = episode.oracle();
     let run = rollout(&mut world, &mut oracle, &episode.task(), 0, episode.goal.as_ref(), episode.max_steps);
     run.steps.into_iter().map(|s| s.action).collect()
 }

@@ -383,3 +383,21 @@ fn oracle_succeeds_on_mujoco(episodes: &[Episode]) {
     assert!(failed.is_empty(), "{}", failed.join("\n"));
     assert_eq!(results.len(), episodes.len());
 }
+
+/// The AI2-THOR adapter passes the env contract's check over the fake controller: determinism, resets, hostile
+/// actions and a skill refused as invalid, the report ending the episode.
+#[test]
+fn the_ai2thor_adapter_passes_check_env_over_the_fake_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("calls.jsonl");
+    let task =
+        Task { id: "t".into(), instruction: "open the fridge".into(), scene: json!({"thor_scene": "FloorPlan1"}) };
+    let actions = [
+        Action::Navigate { direction: Direction::Forward, steps: 1 },
+        Action::Navigate { direction: Direction::TurnLeft, steps: 1 },
+        Action::InteractPixel { verb: Verb::Open, x: 500.0, y: 440.0 },
+    ];
+    let mut make = || Ok(Box::new(fake_thor(&log, &[])) as Box<dyn Env>);
+    let report = check_env(&mut make, &task, 5, &actions).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((report.replayed_steps, report.skill_steps), (3, 1), "{report:?}");
+}

@@ -122,13 +122,7 @@ pub fn project_python() -> Option<PathBuf> {
 
 /// The privileged oracle for an episode, as the packs were generated with.
 pub fn oracle(e: &praxis_episodes::Episode) -> praxis_house::OraclePolicy {
-    praxis_house::OraclePolicy::new(
-        e.scene.clone(),
-        e.goal.clone(),
-        e.feasible,
-        e.expected_report.clone(),
-        praxis_envs::ActionLimits::default(),
-    )
+    e.oracle()
 }
 
 /// A pack of two pixel-grounding and two approach-and-interact episodes, generated into `dir`.

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::actor::{ActorError, CallTrace, EpisodeActor, Executed, View};
 use crate::client::ModelError;
 use crate::env_threads::EnvCalls;
-use crate::interface::{ActionOutcome, EndState, Interface, LastTurn, Next, StepDetail};
+use crate::interface::{ActionOutcome, EndState, Interface, LastTurn, Next, StepDetail, Tally};
 use crate::parse::ReplyErrorKind;
 use crate::results::EpisodeResult;
 use crate::score::{EpisodeEvidence, GivenReport, score_episode};
@@ -82,6 +82,26 @@ pub struct StepTrace {
 }
 
 impl StepTrace {
+    /// The `i`th action's step of the turn traced in `self`, numbered `step`. The later actions of a plan keep the
+    /// turn's prompt and reply; the call's figures count once (its tokens are taken, not copied, onto the first
+    /// action's step).
+    fn for_action(&mut self, i: usize, step: u32) -> StepTrace {
+        if i == 0 {
+            let tokens = self.tokens.take();
+            StepTrace { tokens, ..self.clone() }
+        } else {
+            StepTrace {
+                step,
+                latency_ms: 0,
+                prompt_tokens: 0,
+                completion_tokens: 0,
+                attempts: 0,
+                speeds: None,
+                ..self.clone()
+            }
+        }
+    }
+
     fn of_call(step: u32, call: CallTrace, frame_blake3: &str) -> Self {
         Self {
             step,
@@ -220,7 +240,7 @@ pub async fn run_episode<A: EpisodeActor>(
     env: Box<dyn Env>,
     episode: &Episode,
     seed: u64,
-    mut recorder: Option<Recorder>,
+    recorder: Option<Recorder>,
 ) -> (Option<Box<dyn Env>>, FinishedEpisode) {
     let interface = crate::interface::of(episode.interface);
     let frames = FrameUse {
@@ -228,227 +248,296 @@ pub async fn run_episode<A: EpisodeActor>(
         log: recorder.as_ref().and_then(|r| r.log_frames),
         recording: recorder.is_some(),
     };
-    let mut run = Progress::default();
     let env = interface.env(env, episode);
-    let mut tally = interface.budget(episode);
-
-    // Observe the start.
-    let task = episode.task();
-    let env_name = env.name().to_string();
-    let first = calls
-        .run(env, move |e| {
-            let obs = e.reset(&task, seed).map_err(LoopError::from)?;
-            // The episode's skill list, as the env numbers it (a house skill env from the scene, an EmbodiedBench
-            // env its own): what the actor is shown and the trace names.
-            let names = e.skill_names().unwrap_or_default();
-            observe(e, obs, frames).map(|seen| (seen, names))
-        })
-        .await;
-    let (mut env, mut seen, skill_names) = match first {
-        Some((env, Ok((seen, names)))) => (Some(env), seen, names),
-        Some((_, Err(e))) => return (None, run.fail(e).finish(interface, episode, None)),
-        None => return (None, run.fail(LoopError::PanickedOnReset).finish(interface, episode, None)),
+    let mut p = match Playing::start(interface, frames, calls, env, episode, seed, recorder).await {
+        Ok(p) => p,
+        Err(ended) => return ended,
     };
-    let (atoms0, goal0) = match evaluate(episode.goal.as_ref(), &seen.world) {
-        Ok(v) => v,
-        Err(e) => return (env, run.fail(e.into()).finish(interface, episode, None)),
-    };
-    run.goal_trace.extend(goal0);
-    if let Some(r) = recorder.as_ref() {
-        let header = EpisodeHeader {
-            pack: r.pack.clone(),
-            pack_sha256: r.pack_sha256.clone(),
-            env: env_name,
-            env_made_with: r.env_made_with.clone(),
-            seed,
-            frame_blake3: seen.frame_blake3.clone(),
-            predicates: atoms0,
-            goal: goal0,
-            agent: seen.world.agent,
-            frame_size: Some(seen.frame_size),
-            episode: episode.clone(),
-        };
-        let (bytes, format) = seen.log_bytes();
-        Recorder::send(&mut recorder, &episode.id, |s| s.header(&header, bytes, format));
-    }
-
-    'episode: while tally.turn_left() {
-        let step_no = tally.steps + 1;
-        // Decide.
-        let frame = match (frame_format, &seen.encoded) {
-            (None, _) | (_, None) => None,
-            (Some(_), Some(Ok(f))) => Some(f),
-            (Some(_), Some(Err(e))) => {
-                run.error = Some(LoopError::Encode(e.clone()));
-                break;
-            }
-        };
-        let view = View {
-            episode,
-            step: step_no,
-            frame,
-            text: seen.text.as_deref(),
-            world: &seen.world,
-            skills: &skill_names,
-        };
-        let decision = match actor.decide(&view).await {
-            Ok(d) => d,
-            Err(ActorError::Episode(e)) => {
-                run.error = Some(LoopError::Actor(e));
-                break;
-            }
-            Err(ActorError::Fatal(e)) => {
-                run.error = Some(LoopError::Fatal(e));
-                break;
-            }
-        };
+    while p.tally.turn_left() {
+        let step_no = p.tally.steps + 1;
+        let Some(decision) = p.decide(actor, step_no).await else { break };
         let images = decision.call.images;
-        run.planner_calls += 1;
-        let mut turn_trace = StepTrace::of_call(step_no, decision.call, &seen.frame_blake3);
-
-        // An unusable reply: an invalid action on the same frame, recorded like any other so a replay shows it.
+        p.run.planner_calls += 1;
+        let mut turn_trace = StepTrace::of_call(step_no, decision.call, &p.seen.frame_blake3);
         if let Some(kind) = decision.unusable {
+            // An unusable reply: an invalid action on the same frame, recorded like any other so a replay shows it.
             turn_trace.reply_error = Some(kind);
-            let (atoms, goal) = match evaluate(episode.goal.as_ref(), &seen.world) {
-                Ok(v) => v,
-                Err(e) => {
-                    run.error = Some(e.into());
-                    break;
-                }
-            };
-            (turn_trace.predicates, turn_trace.goal) = (atoms, goal);
-            run.goal_trace.extend(goal);
-            let (bytes, format) = seen.log_bytes();
-            let rec = recorded_step(&turn_trace, None, images, &seen.world);
-            Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
-            run.trace.push(turn_trace);
-            interface.charge_unusable(&mut tally);
-            if let Some(why) = decision.give_up {
-                run.ended_by = Some(why);
+            if p.unusable(turn_trace, images, decision.give_up) == Flow::End {
                 break;
             }
             continue;
         }
-        // An empty plan: the model ends the episode (recorded in the trace, so the reply is kept).
         if decision.actions.is_empty() {
+            // An empty plan: the model ends the episode (recorded in the trace, so the reply is kept).
             turn_trace.valid = true;
-            run.trace.push(turn_trace);
+            p.run.trace.push(turn_trace);
             break;
         }
-
-        // Act.
-        let give_up = decision.give_up;
+        let mut flow = Flow::Next;
         for (i, action) in decision.actions.into_iter().enumerate() {
-            if !tally.step_left() {
-                break 'episode;
-            }
-            let Some(e) = env.take() else { break 'episode };
-            let act = action.clone();
-            let outcome = calls
-                .run(e, move |e| {
-                    let step = e.step(&act)?;
-                    let mut seen = observe(e, step.observation, frames)?;
-                    (seen.valid, seen.done, seen.reason) = (step.valid, step.done, step.reason);
-                    (seen.moves, seen.feedback) = (step.moves, step.feedback);
-                    Ok::<_, LoopError>(seen)
-                })
-                .await;
-            let next = match outcome {
-                Some((e, Ok(next))) => {
-                    env = Some(e);
-                    next
-                }
-                Some((_, Err(error))) => {
-                    // `env` stays empty: an env that errored is dropped, not reused.
-                    run.error = Some(error);
-                    break 'episode;
-                }
-                None => {
-                    run.error = Some(LoopError::Panicked);
-                    break 'episode;
-                }
-            };
-            tally.steps += 1;
-            // The later actions of a plan keep the turn's prompt and reply; the call's figures count once (its
-            // tokens are taken, not copied, onto the first action's step).
-            let mut t = if i == 0 {
-                let tokens = turn_trace.tokens.take();
-                StepTrace { tokens, ..turn_trace.clone() }
-            } else {
-                StepTrace {
-                    step: tally.steps,
-                    latency_ms: 0,
-                    prompt_tokens: 0,
-                    completion_tokens: 0,
-                    attempts: 0,
-                    speeds: None,
-                    ..turn_trace.clone()
-                }
-            };
-            t.action = Some(action.to_string());
-            t.valid = next.valid;
-            t.reason = next.reason.clone();
-            let detail = StepDetail {
-                valid: next.valid,
-                reason: next.reason.as_deref(),
-                feedback: next.feedback.as_deref(),
-                moves: &next.moves,
-            };
-            t.skill = interface.skill_step(&action, &skill_names, &detail);
-            t.frame_blake3 = next.frame_blake3.clone();
-            let evaluated = evaluate(episode.goal.as_ref(), &next.world);
-            if let Ok((atoms, goal)) = &evaluated {
-                (t.predicates, t.goal) = (atoms.clone(), *goal);
-                run.goal_trace.extend(*goal);
-                run.latch(episode.goal.as_ref(), &next.world);
-            }
-            let (bytes, format) = next.log_bytes();
-            let rec = recorded_step(&t, Some(&action), if i == 0 { images } else { 0 }, &next.world);
-            Recorder::send(&mut recorder, &episode.id, |s| s.step(&rec, bytes, format));
-            let shown_feedback = t.skill.as_ref().map(|s| s.feedback.clone());
-            run.trace.push(t);
-            if let Err(e) = evaluated {
-                run.error = Some(e.into());
-                break 'episode;
-            }
-            actor.executed(&Executed {
-                action: &action,
-                valid: next.valid,
-                reason: next.reason.as_deref(),
-                feedback: shown_feedback.as_deref(),
-                acted_on: seen.encoded.as_ref().and_then(|r| r.as_ref().ok()),
-            });
-            let outcome =
-                ActionOutcome { valid: next.valid, done: next.done, goal_met: run.goal_trace.last() == Some(&true) };
-            seen = next;
-            if let Action::Report { status, answer } = action {
-                run.report = Some(GivenReport { status, answer });
-                break 'episode;
-            }
-            match interface.after_action(outcome, &mut tally) {
-                Next::Continue => {}
-                Next::Replan => break,
-                Next::End => break 'episode,
+            flow = p.act(actor, i, action, &mut turn_trace, images).await;
+            if flow != Flow::Next {
+                break;
             }
         }
-        if let Some(why) = give_up {
+        if flow == Flow::End {
+            break;
+        }
+        if let Some(why) = decision.give_up {
             // The actor asked for no further turn (its token cap): the episode ends as it stands.
-            run.ended_by = Some(why);
+            p.run.ended_by = Some(why);
             break;
         }
     }
-    let mut finished = run.finish(interface, episode, Some(&seen.world));
-    finished.world = Some(seen.world);
-    let r = &finished.result;
-    let summary = RecordingSummary {
-        w: r.w,
-        b: r.b,
-        outcome: r.outcome.as_str().to_string(),
-        spl_b: r.spl_b,
-        error: r.error.clone(),
-    };
-    Recorder::send(&mut recorder, &episode.id, |s| s.finish(&summary));
-    (env, finished)
+    p.finish()
+}
+
+/// What follows an action or an unusable reply.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Flow {
+    /// The plan's next action, or the next turn.
+    Next,
+    /// The actor is asked again (the rest of the plan is dropped).
+    Replan,
+    /// The episode ends.
+    End,
+}
+
+/// One episode in play: what [`run_episode`]'s steps share.
+struct Playing<'a> {
+    interface: &'static dyn Interface,
+    frames: FrameUse,
+    calls: &'a EnvCalls,
+    episode: &'a Episode,
+    recorder: Option<Recorder>,
+    run: Progress,
+    tally: Tally,
+    /// The env, while it has not failed.
+    env: Option<Box<dyn Env>>,
+    /// What the last env call showed.
+    seen: Seen,
+    /// The episode's skill list, as the env numbers it.
+    skill_names: Vec<String>,
+}
+
+impl<'a> Playing<'a> {
+    /// Resets the env, observes the start and writes the recording's header; an episode that cannot start is
+    /// returned finished.
+    async fn start(
+        interface: &'static dyn Interface,
+        frames: FrameUse,
+        calls: &'a EnvCalls,
+        env: Box<dyn Env>,
+        episode: &'a Episode,
+        seed: u64,
+        mut recorder: Option<Recorder>,
+    ) -> Result<Self, (Option<Box<dyn Env>>, FinishedEpisode)> {
+        let mut run = Progress::default();
+        let task = episode.task();
+        let env_name = env.name().to_string();
+        let first = calls
+            .run(env, move |e| {
+                let obs = e.reset(&task, seed).map_err(LoopError::from)?;
+                // The episode's skill list, as the env numbers it (a house skill env from the scene, an
+                // EmbodiedBench env its own): what the actor is shown and the trace names.
+                let names = e.skill_names().unwrap_or_default();
+                observe(e, obs, frames).map(|seen| (seen, names))
+            })
+            .await;
+        let (env, seen, skill_names) = match first {
+            Some((env, Ok((seen, names)))) => (Some(env), seen, names),
+            Some((_, Err(e))) => return Err((None, run.fail(e).finish(interface, episode, None))),
+            None => return Err((None, run.fail(LoopError::PanickedOnReset).finish(interface, episode, None))),
+        };
+        let (atoms0, goal0) = match evaluate(episode.goal.as_ref(), &seen.world) {
+            Ok(v) => v,
+            Err(e) => return Err((env, run.fail(e.into()).finish(interface, episode, None))),
+        };
+        run.goal_trace.extend(goal0);
+        if let Some(r) = recorder.as_ref() {
+            let header = EpisodeHeader {
+                pack: r.pack.clone(),
+                pack_sha256: r.pack_sha256.clone(),
+                env: env_name,
+                env_made_with: r.env_made_with.clone(),
+                seed,
+                frame_blake3: seen.frame_blake3.clone(),
+                predicates: atoms0,
+                goal: goal0,
+                agent: seen.world.agent,
+                frame_size: Some(seen.frame_size),
+                episode: episode.clone(),
+            };
+            let (bytes, format) = seen.log_bytes();
+            Recorder::send(&mut recorder, &episode.id, |s| s.header(&header, bytes, format));
+        }
+        let tally = interface.budget(episode);
+        Ok(Self { interface, frames, calls, episode, recorder, run, tally, env, seen, skill_names })
+    }
+
+    /// Asks the actor for the turn's decision; `None` when the episode ends instead (the error in the row).
+    async fn decide<A: EpisodeActor>(&mut self, actor: &mut A, step: u32) -> Option<crate::turn::Decision> {
+        let frame = match (self.frames.model, &self.seen.encoded) {
+            (None, _) | (_, None) => None,
+            (Some(_), Some(Ok(f))) => Some(f),
+            (Some(_), Some(Err(e))) => {
+                self.run.error = Some(LoopError::Encode(e.clone()));
+                return None;
+            }
+        };
+        let view = View {
+            episode: self.episode,
+            step,
+            frame,
+            text: self.seen.text.as_deref(),
+            world: &self.seen.world,
+            skills: &self.skill_names,
+        };
+        match actor.decide(&view).await {
+            Ok(d) => Some(d),
+            Err(ActorError::Episode(e)) => {
+                self.run.error = Some(LoopError::Actor(e));
+                None
+            }
+            Err(ActorError::Fatal(e)) => {
+                self.run.error = Some(LoopError::Fatal(e));
+                None
+            }
+        }
+    }
+
+    /// Records an unusable reply as an invalid action on the same frame and charges it as the interface does.
+    fn unusable(&mut self, mut turn_trace: StepTrace, images: u32, give_up: Option<GiveUp>) -> Flow {
+        let (atoms, goal) = match evaluate(self.episode.goal.as_ref(), &self.seen.world) {
+            Ok(v) => v,
+            Err(e) => {
+                self.run.error = Some(e.into());
+                return Flow::End;
+            }
+        };
+        (turn_trace.predicates, turn_trace.goal) = (atoms, goal);
+        self.run.goal_trace.extend(goal);
+        let (bytes, format) = self.seen.log_bytes();
+        let rec = recorded_step(&turn_trace, None, images, &self.seen.world);
+        Recorder::send(&mut self.recorder, &self.episode.id, |s| s.step(&rec, bytes, format));
+        self.run.trace.push(turn_trace);
+        self.interface.charge_unusable(&mut self.tally);
+        if let Some(why) = give_up {
+            self.run.ended_by = Some(why);
+            return Flow::End;
+        }
+        Flow::Next
+    }
+
+    /// Runs the `i`th action of the turn's plan: the env's step, its trace and recording, the actor told, and what
+    /// the interface says follows.
+    async fn act<A: EpisodeActor>(
+        &mut self,
+        actor: &mut A,
+        i: usize,
+        action: Action,
+        turn_trace: &mut StepTrace,
+        images: u32,
+    ) -> Flow {
+        if !self.tally.step_left() {
+            return Flow::End;
+        }
+        let Some(next) = self.step_env(&action).await else { return Flow::End };
+        self.tally.steps += 1;
+        let mut t = turn_trace.for_action(i, self.tally.steps);
+        t.action = Some(action.to_string());
+        t.valid = next.valid;
+        t.reason = next.reason.clone();
+        let detail = StepDetail {
+            valid: next.valid,
+            reason: next.reason.as_deref(),
+            feedback: next.feedback.as_deref(),
+            moves: &next.moves,
+        };
+        t.skill = self.interface.skill_step(&action, &self.skill_names, &detail);
+        t.frame_blake3 = next.frame_blake3.clone();
+        let evaluated = evaluate(self.episode.goal.as_ref(), &next.world);
+        if let Ok((atoms, goal)) = &evaluated {
+            (t.predicates, t.goal) = (atoms.clone(), *goal);
+            self.run.goal_trace.extend(*goal);
+            self.run.latch(self.episode.goal.as_ref(), &next.world);
+        }
+        let (bytes, format) = next.log_bytes();
+        let rec = recorded_step(&t, Some(&action), if i == 0 { images } else { 0 }, &next.world);
+        Recorder::send(&mut self.recorder, &self.episode.id, |s| s.step(&rec, bytes, format));
+        let shown_feedback = t.skill.as_ref().map(|s| s.feedback.clone());
+        self.run.trace.push(t);
+        if let Err(e) = evaluated {
+            self.run.error = Some(e.into());
+            return Flow::End;
+        }
+        actor.executed(&Executed {
+            action: &action,
+            valid: next.valid,
+            reason: next.reason.as_deref(),
+            feedback: shown_feedback.as_deref(),
+            acted_on: self.seen.encoded.as_ref().and_then(|r| r.as_ref().ok()),
+        });
+        let outcome =
+            ActionOutcome { valid: next.valid, done: next.done, goal_met: self.run.goal_trace.last() == Some(&true) };
+        self.seen = next;
+        if let Action::Report { status, answer } = action {
+            self.run.report = Some(GivenReport { status, answer });
+            return Flow::End;
+        }
+        match self.interface.after_action(outcome, &mut self.tally) {
+            Next::Continue => Flow::Next,
+            Next::Replan => Flow::Replan,
+            Next::End => Flow::End,
+        }
+    }
+
+    /// Steps the env and observes the result; `None` when the env failed or panicked (the error in the row, the
+    /// env dropped, not reused).
+    async fn step_env(&mut self, action: &Action) -> Option<Seen> {
+        let e = self.env.take()?;
+        let (act, frames) = (action.clone(), self.frames);
+        let outcome = self
+            .calls
+            .run(e, move |e| {
+                let step = e.step(&act)?;
+                let mut seen = observe(e, step.observation, frames)?;
+                (seen.valid, seen.done, seen.reason) = (step.valid, step.done, step.reason);
+                (seen.moves, seen.feedback) = (step.moves, step.feedback);
+                Ok::<_, LoopError>(seen)
+            })
+            .await;
+        match outcome {
+            Some((e, Ok(next))) => {
+                self.env = Some(e);
+                Some(next)
+            }
+            Some((_, Err(error))) => {
+                self.run.error = Some(error);
+                None
+            }
+            None => {
+                self.run.error = Some(LoopError::Panicked);
+                None
+            }
+        }
+    }
+
+    /// The row and trace, the recording closed, and the env if it survived.
+    fn finish(mut self) -> (Option<Box<dyn Env>>, FinishedEpisode) {
+        let mut finished = self.run.finish(self.interface, self.episode, Some(&self.seen.world));
+        finished.world = Some(self.seen.world);
+        let r = &finished.result;
+        let summary = RecordingSummary {
+            w: r.w,
+            b: r.b,
+            outcome: r.outcome.as_str().to_string(),
+            spl_b: r.spl_b,
+            error: r.error.clone(),
+        };
+        Recorder::send(&mut self.recorder, &self.episode.id, |s| s.finish(&summary));
+        (self.env, finished)
+    }
 }
 
 /// What the loop has gathered so far.

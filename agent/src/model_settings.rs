@@ -10,8 +10,8 @@ use std::sync::Arc;
 use crate::eb_protocol::{EmbodiedBench, Protocol};
 use crate::prompt::PromptConfig;
 
-/// The navigate step cap, which no run setting changes.
-const MAX_STEPS_PER_MOVE: u32 = 5;
+/// The navigate step cap, which no run setting changes (the action language's, which the tool schema states).
+const MAX_STEPS_PER_MOVE: u32 = praxis_envs::action::MAX_NAVIGATE_STEPS;
 
 /// Every model setting a run exposes, once. Each entry: its doc lines (the field's doc and the flag's help), `KEY:
 /// TYPE = DEFAULT`, its home in [`ModelSettings`] (`own`: a field made from this entry, `own("PATH")` with
@@ -118,6 +118,13 @@ macro_rules! declare_model_settings {
 }
 
 crate::model_setting_entries!(declare_model_settings! {});
+
+impl Default for PromptConfig {
+    /// The model settings' prompt part, whose defaults are declared in the table above.
+    fn default() -> Self {
+        ModelSettings::default().prompt
+    }
+}
 
 /// EmbodiedBench's planner as the settings carry it: shared, and equal only to itself.
 #[derive(Debug, Clone)]

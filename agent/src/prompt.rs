@@ -2,8 +2,9 @@
 //!
 //! The templates live in `agent/prompts/` and are compiled in. Distances, angles and ranges are filled in from the
 //! action and physics constants, never written as literal text, so the prompt cannot drift from the world. The
-//! SHA-256 recorded in every run manifest covers all text the builder adds: both templates, every fragment below
-//! and the constants' values, so a result always names the exact prompt it was produced with.
+//! SHA-256 recorded in every run manifest covers all text the builder adds: both templates, every fragment below,
+//! the constants' values and the tool and call schemas (made from the same constants), so a result always names the
+//! exact prompt it was produced with.
 
 use praxis_envs::observation::hex;
 use serde::{Deserialize, Serialize};
@@ -54,6 +55,11 @@ pub fn prompt_sha256() -> String {
         h.update(name.as_bytes());
         h.update(b"=");
         h.update(value.as_bytes());
+        h.update([0u8]);
+    }
+    // The schemas the model is offered (tools) or held to (response_format) are part of what it is asked.
+    for schema in [crate::client::tool_schema(), crate::client::call_schema()] {
+        h.update(schema.to_string().as_bytes());
         h.update([0u8]);
     }
     hex(&h.finalize())
@@ -108,13 +114,6 @@ pub enum HistoryLayout {
 impl HistoryLayout {
     fn is_log(&self) -> bool {
         *self == Self::Log
-    }
-}
-
-impl Default for PromptConfig {
-    /// The model settings' prompt part, whose defaults are declared in the settings table.
-    fn default() -> Self {
-        crate::model_settings::ModelSettings::default().prompt
     }
 }
 

@@ -26,7 +26,7 @@ use crate::actor::Actor;
 use crate::client::ModelError;
 use crate::env_pool::{EnvPool, EnvStartError};
 use crate::env_threads::EnvCalls;
-use crate::episode_loop::{Recorder, run_episode};
+use crate::episode_loop::{FinishedEpisode, Recorder, run_episode};
 use crate::results::EpisodeResult;
 use crate::run_dir::{Reuse, RunDir, RunDirError, RunManifest, UsageRow};
 use praxis_episodes::record::RecordMode;
@@ -305,11 +305,10 @@ struct RunInputs<'a, A> {
 
 async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Result<Round, RunError> {
     let started = Instant::now();
-    let (actor, pool) = (&run.actor, &run.pool);
-    let (pack_name, episodes, manifest, dir) = (run.pack_name, run.episodes, run.manifest, run.dir);
+    let (episodes, dir) = (run.episodes, run.dir);
     let (mut run_dir, existing) = RunDir::open(
         dir,
-        manifest,
+        run.manifest,
         Reuse {
             resume: options.resume || options.retry_errored,
             retry_errored: options.retry_errored,
@@ -321,35 +320,90 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
     }
     let mut todo: Vec<Episode> = episodes.iter().filter(|e| !existing.results.contains_key(&e.id)).cloned().collect();
     let skipped = episodes.len() - todo.len();
-    // Tokens already used by the episodes in the directory count against the cap: a resume does not reset it.
-    let mut spent: u64 = existing.usage.values().map(|u| u.prompt_tokens + u.completion_tokens).sum();
-    let mut stop: Option<Stop> = None;
-    if let Some(cap) = options.max_total_tokens.filter(|cap| spent >= *cap && !todo.is_empty()) {
+    let mut tally = RoundTally {
+        // Tokens already used by the episodes in the directory count against the cap: a resume does not reset it.
+        spent: existing.usage.values().map(|u| u.prompt_tokens + u.completion_tokens).sum(),
+        progress: RunProgress { total: episodes.len(), done: skipped, skipped, ..RunProgress::default() },
+        ..RoundTally::default()
+    };
+    if let Some(cap) = options.max_total_tokens.filter(|cap| tally.spent >= *cap && !todo.is_empty()) {
         todo.clear();
-        stop = Some(Stop::TokenCap { cap });
+        tally.stop = Some(Stop::TokenCap { cap });
     }
-    let mut progress = RunProgress { total: episodes.len(), done: skipped, skipped, ..RunProgress::default() };
     let watcher = options.watcher.as_ref().map(|w| w.0.as_ref());
     if let Some(w) = watcher {
-        w.started(&progress);
+        w.started(&tally.progress);
     }
+    let mut tasks = spawn_episodes(run, options, todo)?;
+    // Errored rows already in the directory (a plain --resume keeps them) count in the stop message's total.
+    let errored_before = existing.results.values().filter(|r| r.error.is_some()).count();
+    while let Some(joined) = tasks.join_next().await {
+        let finished = match joined {
+            Ok(finished) => finished,
+            Err(e) if e.is_cancelled() => continue,
+            Err(e) => {
+                // A panicked episode task writes no row, so --resume runs it again.
+                tracing::error!("an episode task failed and was not recorded: {e}");
+                continue;
+            }
+        };
+        let taken = tally.take(finished, &mut run_dir, options)?;
+        if taken.abort {
+            tasks.abort_all();
+        }
+        if !taken.counted {
+            continue;
+        }
+        tally.progress.elapsed_secs = started.elapsed().as_secs_f64();
+        if let Some(w) = watcher {
+            w.finished(&tally.progress);
+        }
+    }
+    if let Some(w) = watcher {
+        w.ended();
+    }
+    let (progress, dir_text) = (&tally.progress, dir.display().to_string());
+    match tally.stop {
+        Some(Stop::Fatal(error)) => return Err(RunError::Fatal { error, done: progress.done, dir: dir_text }),
+        Some(Stop::TokenCap { cap }) => {
+            return Err(RunError::TokenCap { spent: tally.spent, cap, done: progress.done, dir: dir_text });
+        }
+        Some(Stop::ErroredInARow { in_a_row, last }) => {
+            let errored = errored_before + progress.errored;
+            let error = RunError::ErroredInARow { in_a_row, last, done: progress.done, errored, dir: dir_text };
+            return Ok(Round::Outage { error, skipped, steps: progress.steps });
+        }
+        None => {}
+    }
+    let ids: Vec<String> = episodes.iter().map(|e| e.id.clone()).collect();
+    let (results, usage) = run_dir.finalise(&ids)?;
+    let wall_secs = started.elapsed().as_secs_f64();
+    Ok(Round::Finished(RunReport { results, usage, skipped, wall_secs, steps: progress.steps }))
+}
 
+/// Starts every episode of `todo` as a task: each waits for its slot (and its env slot), takes an env from the
+/// pool, runs, and gives a surviving env back.
+fn spawn_episodes<A: Actor>(
+    run: &RunInputs<'_, A>,
+    options: &RunOptions,
+    todo: Vec<Episode>,
+) -> Result<JoinSet<FinishedEpisode>, RunError> {
     let limit = Arc::new(Semaphore::new(options.concurrency.max(1)));
     // An env is taken with a slot and goes back to the pool (or is dropped, after an env error) before the slot is
     // given back, so no more than `env_pool` envs are ever alive.
     let env_slots = options.env_pool.map(|n| Arc::new(Semaphore::new(n.max(1))));
-    let recordings = dir.join("episodes");
+    let recordings = run.dir.join("episodes");
     if options.record != RecordMode::None {
         std::fs::create_dir_all(&recordings).map_err(|source| RunDirError::Io { path: recordings.clone(), source })?;
     }
-    let frame_format = actor.frame_format();
+    let frame_format = run.actor.frame_format();
     let mut tasks = JoinSet::new();
     for episode in todo {
-        let (actor, limit, calls, env_slots) = (actor.clone(), limit.clone(), run.calls.clone(), env_slots.clone());
-        let pool = pool.clone();
-        let seed = episode_seed(pack_name, &episode.id);
+        let (actor, limit, calls, env_slots) = (run.actor.clone(), limit.clone(), run.calls.clone(), env_slots.clone());
+        let pool = run.pool.clone();
+        let seed = episode_seed(run.pack_name, &episode.id);
         let (record_mode, recordings, log_frames) = (options.record, recordings.clone(), options.log_frames);
-        let (pack, pack_sha256) = (pack_name.to_string(), manifest.pack_sha256.clone());
+        let (pack, pack_sha256) = (run.pack_name.to_string(), run.manifest.pack_sha256.clone());
         tasks.spawn(async move {
             let _permit = limit.acquire_owned().await.ok();
             let _env_slot = match env_slots {
@@ -368,34 +422,44 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
             finished
         });
     }
+    Ok(tasks)
+}
 
-    let mut in_a_row = 0u32;
-    // A chat template that rewrites history is said once a run; every turn's check is in its trace.
-    let mut rewrite_said = false;
-    // Errored rows already in the directory (a plain --resume keeps them) count in the stop message's total.
-    let errored_before = existing.results.values().filter(|r| r.error.is_some()).count();
-    // Why the run is stopping. Once set, the rest are aborted, but episodes that finished meanwhile are still
-    // written: their work is done and --resume would only repeat it.
-    while let Some(joined) = tasks.join_next().await {
-        let finished = match joined {
-            Ok(finished) => finished,
-            Err(e) if e.is_cancelled() => continue,
-            Err(e) => {
-                // A panicked episode task writes no row, so --resume runs it again.
-                tracing::error!("an episode task failed and was not recorded: {e}");
-                continue;
-            }
-        };
+/// What a round has counted of its finished episodes, and why it is stopping, if it is. Once a stop is set the rest
+/// are aborted, but episodes that finished meanwhile are still written: their work is done and --resume would only
+/// repeat it.
+#[derive(Default)]
+struct RoundTally {
+    progress: RunProgress,
+    /// Tokens the run's model calls have used, across resumes.
+    spent: u64,
+    /// Errored episodes in a row.
+    in_a_row: u32,
+    /// A chat template that rewrites history is said once a run; every turn's check is in its trace.
+    rewrite_said: bool,
+    stop: Option<Stop>,
+}
+
+impl RoundTally {
+    /// Writes `finished` and counts it, unless a fatal error hit it.
+    fn take(
+        &mut self,
+        finished: FinishedEpisode,
+        run_dir: &mut RunDir,
+        options: &RunOptions,
+    ) -> Result<Taken, RunError> {
         if let Some(e) = finished.fatal {
             // The episode the refusal hit is not written either: --resume runs it again.
-            if stop.is_none() {
-                stop = Some(Stop::Fatal(e));
-                tasks.abort_all();
+            let first = self.stop.is_none();
+            if first {
+                self.stop = Some(Stop::Fatal(e));
             }
-            continue;
+            return Ok(Taken { counted: false, abort: first });
         }
-        if !rewrite_said && let Some((step, check)) = first_prefix_break(&finished.trace) {
-            rewrite_said = true;
+        if !self.rewrite_said
+            && let Some((step, check)) = first_prefix_break(&finished.trace)
+        {
+            self.rewrite_said = true;
             tracing::warn!(
                 "episode {} step {step}: the prompt's token ids do not begin with the previous turn's prompt and \
                  completion ids (from token {}: expected {:?}, got {:?}); the chat template rewrote the history, or \
@@ -409,58 +473,45 @@ async fn run_round<A: Actor>(run: &RunInputs<'_, A>, options: &RunOptions) -> Re
         }
         let usage = UsageRow::of(&finished.result.id, &finished.trace);
         run_dir.write_episode(&finished.result, &usage, &finished.trace)?;
-        progress.done += 1;
-        spent += usage.prompt_tokens + usage.completion_tokens;
-        if let Some(cap) = options.max_total_tokens.filter(|cap| spent >= *cap && stop.is_none()) {
-            stop = Some(Stop::TokenCap { cap });
-            tasks.abort_all();
+        let mut abort = false;
+        self.progress.done += 1;
+        self.spent += usage.prompt_tokens + usage.completion_tokens;
+        if let Some(cap) = options.max_total_tokens.filter(|cap| self.spent >= *cap && self.stop.is_none()) {
+            self.stop = Some(Stop::TokenCap { cap });
+            abort = true;
         }
-        match &finished.result.error {
+        let result = &finished.result;
+        match &result.error {
             Some(error) => {
-                progress.errored += 1;
-                in_a_row += 1;
-                if in_a_row == options.stop_after_errored && stop.is_none() {
-                    stop = Some(Stop::ErroredInARow { in_a_row, last: error.clone() });
-                    tasks.abort_all();
+                self.progress.errored += 1;
+                self.in_a_row += 1;
+                if self.in_a_row == options.stop_after_errored && self.stop.is_none() {
+                    self.stop = Some(Stop::ErroredInARow { in_a_row: self.in_a_row, last: error.clone() });
+                    abort = true;
                 }
             }
-            None => in_a_row = 0,
+            None => self.in_a_row = 0,
         }
-        progress.steps += u64::from(finished.result.steps);
-        if finished.result.error.is_none() {
+        self.progress.steps += u64::from(result.steps);
+        if result.error.is_none() {
             // Errored episodes are out of W and B here as in the table.
-            progress.b.0 += usize::from(finished.result.b);
-            progress.b.1 += 1;
+            self.progress.b.0 += usize::from(result.b);
+            self.progress.b.1 += 1;
         }
-        if let Some(w) = finished.result.w {
-            progress.w.0 += usize::from(w);
-            progress.w.1 += 1;
+        if let Some(w) = result.w {
+            self.progress.w.0 += usize::from(w);
+            self.progress.w.1 += 1;
         }
-        progress.elapsed_secs = started.elapsed().as_secs_f64();
-        if let Some(w) = watcher {
-            w.finished(&progress);
-        }
+        Ok(Taken { counted: true, abort })
     }
-    if let Some(w) = watcher {
-        w.ended();
-    }
-    let dir_text = dir.display().to_string();
-    match stop {
-        Some(Stop::Fatal(error)) => return Err(RunError::Fatal { error, done: progress.done, dir: dir_text }),
-        Some(Stop::TokenCap { cap }) => {
-            return Err(RunError::TokenCap { spent, cap, done: progress.done, dir: dir_text });
-        }
-        Some(Stop::ErroredInARow { in_a_row, last }) => {
-            let errored = errored_before + progress.errored;
-            let error = RunError::ErroredInARow { in_a_row, last, done: progress.done, errored, dir: dir_text };
-            return Ok(Round::Outage { error, skipped, steps: progress.steps });
-        }
-        None => {}
-    }
-    let ids: Vec<String> = episodes.iter().map(|e| e.id.clone()).collect();
-    let (results, usage) = run_dir.finalise(&ids)?;
-    let wall_secs = started.elapsed().as_secs_f64();
-    Ok(Round::Finished(RunReport { results, usage, skipped, wall_secs, steps: progress.steps }))
+}
+
+/// What [`RoundTally::take`] did with an episode.
+struct Taken {
+    /// It was written and counted (not an episode a fatal error hit).
+    counted: bool,
+    /// The run must stop now: the other episodes are aborted.
+    abort: bool,
 }
 
 /// Why [`run_pack`] is stopping early.

@@ -174,6 +174,17 @@ pub struct Episode {
 }
 
 impl Episode {
+    /// The privileged oracle for this episode's house scene, as the packs were generated with.
+    pub fn oracle(&self) -> praxis_house::OraclePolicy {
+        praxis_house::OraclePolicy::new(
+            self.scene.clone(),
+            self.goal.clone(),
+            self.feasible,
+            self.expected_report.clone(),
+            praxis_envs::ActionLimits::default(),
+        )
+    }
+
     /// The task a world is reset with.
     pub fn task(&self) -> Task {
         Task {

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 mod bench;
+mod check_env;
 mod compare;
 mod env_worker;
 mod envs;
@@ -47,6 +48,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
             replay::replay(&recording, resim, png.as_deref(), rrd.as_deref(), spawn, env.as_deref())
         }
         Command::EnvWorker(args) => env_worker::run(args),
+        Command::CheckEnv(args) => check_env::run(&args),
         Command::Bench { steps, pack, env, env_workers: Some(n), .. } => bench::run_workers(steps, &pack, &env, n),
         Command::Bench { steps, pack, env, model_concurrency: None, .. } => bench::run(steps, &pack, &env),
         Command::Bench { pack, model_concurrency: Some(levels), latency_ms, record, external_fake, .. } => {

@@ -26,7 +26,7 @@ use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
-use praxis_envs::{Action, ActionLimits, Env, Policy};
+use praxis_envs::{Action, Env, Policy};
 use praxis_episodes::Episode;
 use praxis_house::{HouseConfig, HouseWorld, OraclePolicy};
 use serde::{Deserialize, Serialize};
@@ -340,29 +340,8 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
         });
     }
     let f = shared.faults;
-    if f.rate > 0.0 {
-        let key = [episode.as_deref().unwrap_or(""), &step.map(|s| s.to_string()).unwrap_or_default(), &attempt];
-        let u = unit_hash(&key);
-        if u < f.rate {
-            let kind = u / f.rate; // uniform in [0, 1) again
-            if kind < 0.4 {
-                return (
-                    StatusCode::INTERNAL_SERVER_ERROR,
-                    axum::Json(json!({"error": {"message": "injected fault"}})),
-                )
-                    .into_response();
-            } else if kind < 0.7 {
-                return (
-                    StatusCode::TOO_MANY_REQUESTS,
-                    [("retry-after", "0")],
-                    axum::Json(json!({"error": {"message": "injected rate limit"}})),
-                )
-                    .into_response();
-            }
-            tokio::time::sleep(Duration::from_millis(f.stall_ms)).await;
-            return (StatusCode::SERVICE_UNAVAILABLE, axum::Json(json!({"error": {"message": "injected stall"}})))
-                .into_response();
-        }
+    if let Some(fault) = injected_fault(f, episode.as_deref(), step, &attempt).await {
+        return fault;
     }
     if f.latency_ms > 0 {
         tokio::time::sleep(Duration::from_millis(f.latency_ms)).await;
@@ -378,56 +357,109 @@ async fn chat(State(shared): State<Arc<Shared>>, headers: HeaderMap, body: axum:
             let status = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
             respond(status, reply.body)
         }
-        FakeMode::PerEpisode { replies } => {
-            let script = episode.as_ref().and_then(|id| replies.get(id));
-            let Some((id, script)) = episode.as_ref().zip(script) else {
-                let message = format!("no script for episode {episode:?} (x-praxis-episode)");
-                return (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": message}}))).into_response();
-            };
-            let n = match shared.served.lock() {
-                Ok(mut served) => {
-                    let n = served.entry(id.clone()).or_insert(0);
-                    *n += 1;
-                    *n - 1
-                }
-                Err(_) => return (StatusCode::INTERNAL_SERVER_ERROR, "poisoned").into_response(),
-            };
-            match script.get(n.min(script.len().saturating_sub(1))) {
-                Some(reply) => {
-                    let status = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
-                    respond(status, reply.body.clone())
-                }
-                None => (StatusCode::INTERNAL_SERVER_ERROR, "an empty script").into_response(),
-            }
-        }
+        FakeMode::PerEpisode { replies } => per_episode_reply(&shared, replies, episode.as_ref(), &respond),
         FakeMode::Hostile { kind, .. } => kind.respond(),
-        FakeMode::Oracle { episodes, shape } => {
-            let (Some(id), Some(step)) = (episode, step) else {
-                return (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": "the oracle fake needs x-praxis-episode and x-praxis-step headers"}})))
-                    .into_response();
-            };
-            let shared2 = shared.clone();
-            let episodes = episodes.clone();
-            let shape = *shape;
-            let answer = tokio::task::spawn_blocking(move || oracle_answer(&shared2, &episodes, &id, step)).await;
-            match answer {
-                Ok(Ok(answer)) => {
-                    let (message, finish) = match &answer {
-                        Answer::Call(action) => render(action, shape),
-                        Answer::Plan(plan) => plans::render_plan(plan, shape),
-                    };
-                    respond(StatusCode::OK, completion(message, finish))
-                }
-                Ok(Err(fault)) => {
-                    let msg = fault.to_string();
-                    (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": msg}}))).into_response()
-                }
-                Err(_) => (StatusCode::INTERNAL_SERVER_ERROR, "oracle task failed").into_response(),
-            }
-        }
+        FakeMode::Oracle { episodes, shape } => oracle_reply(&shared, episodes, *shape, episode, step, &respond).await,
     }
 }
 
+/// The oracle's action or plan for the episode and step the headers name, in `shape`.
+async fn oracle_reply(
+    shared: &Arc<Shared>,
+    episodes: &[Episode],
+    shape: ReplyShape,
+    episode: Option<String>,
+    step: Option<u32>,
+    respond: &(dyn Fn(StatusCode, Value) -> Response + Sync),
+) -> Response {
+    let (Some(id), Some(step)) = (episode, step) else {
+        return (
+            StatusCode::BAD_REQUEST,
+            axum::Json(
+                json!({"error": {"message": "the oracle fake needs x-praxis-episode and x-praxis-step headers"}}),
+            ),
+        )
+            .into_response();
+    };
+    let (shared, episodes) = (shared.clone(), episodes.to_vec());
+    let answer = tokio::task::spawn_blocking(move || oracle_answer(&shared, &episodes, &id, step)).await;
+    match answer {
+        Ok(Ok(answer)) => {
+            let (message, finish) = match &answer {
+                Answer::Call(action) => render(action, shape),
+                Answer::Plan(plan) => plans::render_plan(plan, shape),
+            };
+            respond(StatusCode::OK, completion(message, finish))
+        }
+        Ok(Err(fault)) => {
+            let msg = fault.to_string();
+            (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": msg}}))).into_response()
+        }
+        Err(_) => (StatusCode::INTERNAL_SERVER_ERROR, "oracle task failed").into_response(),
+    }
+}
+
+/// The injected fault for this request, if its hash falls under the fault rate: a 500, a 429, or a stall then a 503
+/// (the same request, attempt for attempt, always gets the same).
+async fn injected_fault(f: Faults, episode: Option<&str>, step: Option<u32>, attempt: &str) -> Option<Response> {
+    if f.rate <= 0.0 {
+        return None;
+    }
+    let key = [episode.unwrap_or(""), &step.map(|s| s.to_string()).unwrap_or_default(), attempt];
+    let u = unit_hash(&key);
+    if u >= f.rate {
+        return None;
+    }
+    let kind = u / f.rate; // uniform in [0, 1) again
+    if kind < 0.4 {
+        return Some(
+            (StatusCode::INTERNAL_SERVER_ERROR, axum::Json(json!({"error": {"message": "injected fault"}})))
+                .into_response(),
+        );
+    } else if kind < 0.7 {
+        return Some(
+            (
+                StatusCode::TOO_MANY_REQUESTS,
+                [("retry-after", "0")],
+                axum::Json(json!({"error": {"message": "injected rate limit"}})),
+            )
+                .into_response(),
+        );
+    }
+    tokio::time::sleep(Duration::from_millis(f.stall_ms)).await;
+    Some((StatusCode::SERVICE_UNAVAILABLE, axum::Json(json!({"error": {"message": "injected stall"}}))).into_response())
+}
+
+/// The episode's next scripted reply (its last one repeating).
+fn per_episode_reply(
+    shared: &Shared,
+    replies: &BTreeMap<String, Vec<ScriptedReply>>,
+    episode: Option<&String>,
+    respond: &(dyn Fn(StatusCode, Value) -> Response + Sync),
+) -> Response {
+    let script = episode.and_then(|id| replies.get(id));
+    let Some((id, script)) = episode.zip(script) else {
+        let message = format!("no script for episode {episode:?} (x-praxis-episode)");
+        return (StatusCode::BAD_REQUEST, axum::Json(json!({"error": {"message": message}}))).into_response();
+    };
+    let n = match shared.served.lock() {
+        Ok(mut served) => {
+            let n = served.entry(id.clone()).or_insert(0);
+            *n += 1;
+            *n - 1
+        }
+        Err(_) => return (StatusCode::INTERNAL_SERVER_ERROR, "poisoned").into_response(),
+    };
+    match script.get(n.min(script.len().saturating_sub(1))) {
+        Some(reply) => {
+            let status = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+            respond(status, reply.body.clone())
+        }
+        None => (StatusCode::INTERNAL_SERVER_ERROR, "an empty script").into_response(),
+    }
+}
+
+/// The next scripted reply (cycling, or the last one repeating).
 fn next_scripted(shared: &Shared, replies: &[ScriptedReply], cycle: bool) -> Option<ScriptedReply> {
     let mut n = shared.counter.lock().ok()?;
     let i = if cycle { *n % replies.len().max(1) } else { (*n).min(replies.len().saturating_sub(1)) };
@@ -494,13 +526,7 @@ fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> 
             }
             let mut world = HouseWorld::new(HouseConfig::default());
             world.reset(&e.task(), 0)?;
-            let oracle = OraclePolicy::new(
-                e.scene.clone(),
-                e.goal.clone(),
-                e.feasible,
-                e.expected_report.clone(),
-                ActionLimits::default(),
-            );
+            let oracle = e.oracle();
             let s = Arc::new(Mutex::new(Played::Calls(OracleEpisode {
                 world,
                 oracle,

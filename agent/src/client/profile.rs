@@ -1,5 +1,9 @@
 //! Server dialects: what each OpenAI-compatible server wants in the request body.
 
+use praxis_envs::action::{
+    MAX_NAVIGATE_STEPS, MOVE_STEP_METRES, PIXEL_COORD_MAX, TILT_STEP_DEGREES, TURN_STEP_DEGREES,
+};
+use praxis_envs::{Direction, ReportStatus, Verb};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
@@ -190,52 +194,78 @@ pub fn call_schema() -> Value {
                 "additionalProperties": false}
         }, "required": ["name", "arguments"], "additionalProperties": false})
     };
-    let pixel = json!({"type": "integer", "minimum": 0, "maximum": praxis_envs::action::PIXEL_COORD_MAX as u32});
+    let pixel = json!({"type": "integer", "minimum": 0, "maximum": PIXEL_COORD_MAX as u32});
     json!({"anyOf": [
         call("navigate", json!({
-            "direction": {"type": "string", "enum": ["forward", "backward", "left", "right", "turn_left", "turn_right", "look_up", "look_down"]},
-            "steps": {"type": "integer", "minimum": 1, "maximum": 5}
+            "direction": {"type": "string", "enum": directions()},
+            "steps": {"type": "integer", "minimum": 1, "maximum": MAX_NAVIGATE_STEPS}
         }), json!(["direction", "steps"])),
         call("interact_pixel", json!({
-            "verb": {"type": "string", "enum": ["pick", "place", "open", "close", "activate", "deactivate"]},
+            "verb": {"type": "string", "enum": verbs()},
             "x": pixel, "y": pixel
         }), json!(["verb", "x", "y"])),
         call("report", json!({
-            "status": {"type": "string", "enum": ["success", "failure"]},
+            "status": {"type": "string", "enum": statuses()},
             "answer": {"type": "string", "pattern": "^[A-Za-z0-9 ,.'-]{0,80}$"}
         }), json!(["status"]))
     ]})
 }
 
-/// The tool schema for the action language.
+/// The tool schema for the action language: its words, bounds and units from the action language's own constants
+/// (the ones the system prompt states), and inside the prompt's hash ([`crate::prompt::prompt_sha256`]).
 pub fn tool_schema() -> Value {
+    let navigate = format!(
+        "Move {MOVE_STEP_METRES} m per step (forward, backward, left, right), turn {TURN_STEP_DEGREES} degrees per \
+         step (turn_left, turn_right), or tilt the camera {TILT_STEP_DEGREES} degrees per step (look_up, look_down)."
+    );
+    let pixel = format!(
+        "Act on the object shown at a pixel. x and y are image coordinates normalised to 0-{PIXEL_COORD_MAX} (x from \
+         the left edge, y from the top)."
+    );
+    let max = PIXEL_COORD_MAX as u32;
     json!([
         {"type": "function", "function": {
             "name": "navigate",
-            "description": "Move 0.25 m per step (forward, backward, left, right), turn 30 degrees per step (turn_left, turn_right), or tilt the camera 30 degrees per step (look_up, look_down).",
+            "description": navigate,
             "parameters": {"type": "object", "properties": {
-                "direction": {"type": "string", "enum": ["forward", "backward", "left", "right", "turn_left", "turn_right", "look_up", "look_down"]},
-                "steps": {"type": "integer", "minimum": 1, "maximum": 5}
+                "direction": {"type": "string", "enum": directions()},
+                "steps": {"type": "integer", "minimum": 1, "maximum": MAX_NAVIGATE_STEPS}
             }, "required": ["direction", "steps"]}
         }},
         {"type": "function", "function": {
             "name": "interact_pixel",
-            "description": "Act on the object shown at a pixel. x and y are image coordinates normalised to 0-1000 (x from the left edge, y from the top).",
+            "description": pixel,
             "parameters": {"type": "object", "properties": {
-                "verb": {"type": "string", "enum": ["pick", "place", "open", "close", "activate", "deactivate"]},
-                "x": {"type": "number", "minimum": 0, "maximum": 1000},
-                "y": {"type": "number", "minimum": 0, "maximum": 1000}
+                "verb": {"type": "string", "enum": verbs()},
+                "x": {"type": "number", "minimum": 0, "maximum": max},
+                "y": {"type": "number", "minimum": 0, "maximum": max}
             }, "required": ["verb", "x", "y"]}
         }},
         {"type": "function", "function": {
             "name": "report",
             "description": "End the episode: success when the task is done, failure when it cannot be done. Give a short answer for questions.",
             "parameters": {"type": "object", "properties": {
-                "status": {"type": "string", "enum": ["success", "failure"]},
+                "status": {"type": "string", "enum": statuses()},
                 "answer": {"type": "string"}
             }, "required": ["status"]}
         }}
     ])
+}
+
+/// The navigate directions, in the action language's order.
+fn directions() -> Vec<&'static str> {
+    Direction::ALL.iter().map(|d| d.as_str()).collect()
+}
+
+/// The verbs a function call offers: all but `slice`, which no VIGIL task needs (the skill interface's slice skills
+/// use it).
+fn verbs() -> Vec<&'static str> {
+    Verb::ALL.iter().filter(|v| **v != Verb::Slice).map(|v| v.as_str()).collect()
+}
+
+/// A report's statuses.
+fn statuses() -> Vec<&'static str> {
+    ReportStatus::ALL.iter().map(|s| s.as_str()).collect()
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use praxis_envs::{Action, ActionLimits, Env, Policy};
 use praxis_episodes::Episode;
 use praxis_episodes::record::SkillStep;
 use praxis_frames::EncodedFrame;
-use praxis_house::{OraclePolicy, RandomPolicy};
+use praxis_house::RandomPolicy;
 
 use super::{
     ActionOutcome, EndState, Extras, Interface, InterfaceKind, ModelTurns, Next, PolicyTurns, PromptId, ReadReply,
@@ -105,13 +105,7 @@ impl Interface for Calls {
     }
 
     fn oracle(&self, episode: &Episode) -> Box<dyn PolicyTurns> {
-        Box::new(OneCall(Box::new(OraclePolicy::new(
-            episode.scene.clone(),
-            episode.goal.clone(),
-            episode.feasible,
-            episode.expected_report.clone(),
-            ActionLimits::default(),
-        ))))
+        Box::new(OneCall(Box::new(episode.oracle())))
     }
 
     fn random(&self, seed: u64) -> Box<dyn PolicyTurns> {

@@ -16,6 +16,8 @@ pub const TILT_MIN_DEGREES: f64 = -30.0;
 pub const TILT_MAX_DEGREES: f64 = 60.0;
 /// Upper end of the normalised image coordinates the model uses for pixels.
 pub const PIXEL_COORD_MAX: f64 = 1000.0;
+/// The most unit steps one `navigate` takes ([`ActionLimits`]' default, and the tool schema's bound).
+pub const MAX_NAVIGATE_STEPS: u32 = 5;
 
 /// Direction of a `navigate` action.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -121,7 +123,7 @@ pub struct ActionLimits {
 
 impl Default for ActionLimits {
     fn default() -> Self {
-        Self { max_navigate_steps: 5 }
+        Self { max_navigate_steps: MAX_NAVIGATE_STEPS }
     }
 }
 
@@ -268,6 +270,9 @@ impl Verb {
 }
 
 impl ReportStatus {
+    /// Every status, in canonical order.
+    pub const ALL: [ReportStatus; 2] = [ReportStatus::Success, ReportStatus::Failure];
+
     /// Canonical name.
     pub fn as_str(self) -> &'static str {
         crate::variant_name::variant_name(&self)

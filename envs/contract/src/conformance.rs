@@ -58,6 +58,8 @@ pub struct ConformanceReport {
     pub replayed_steps: usize,
     /// Malformed or impossible actions sent.
     pub hostile_steps: usize,
+    /// Skills sent: one past the list, and the first where the backend runs skills.
+    pub skill_steps: usize,
     /// Of the replayed actions, how many the world accepted.
     pub valid_steps: usize,
 }
@@ -77,7 +79,9 @@ fn guard<T>(stage: &str, f: impl FnOnce() -> Result<T, EnvError>) -> Result<T, C
     }
 }
 
-fn check_observation(obs: &Observation, step: usize) -> Result<(), ConformanceError> {
+/// Checks a frame is well formed and, where `counts` (a backend whose steps are single actions), that its step index
+/// is `step`: a skill backend's step is a skill, which may take many moves, so its indices are its own.
+fn check_observation(obs: &Observation, step: usize, counts: bool) -> Result<(), ConformanceError> {
     let f = &obs.frame;
     let expected = f.width as usize * f.height as usize * 3;
     if f.width == 0 || f.height == 0 || f.rgb.len() != expected {
@@ -86,7 +90,7 @@ fn check_observation(obs: &Observation, step: usize) -> Result<(), ConformanceEr
             what: format!("frame is {}x{} with {} bytes, expected {expected}", f.width, f.height, f.rgb.len()),
         });
     }
-    if obs.step_index as usize != step {
+    if counts && obs.step_index as usize != step {
         return Err(ConformanceError::BadObservation {
             step,
             what: format!("step_index is {}, expected {step}", obs.step_index),
@@ -126,11 +130,12 @@ fn run(
     actions: &[Action],
 ) -> Result<Vec<(String, bool, String)>, ConformanceError> {
     let obs = guard("reset", || env.reset(task, seed))?;
-    check_observation(&obs, 0)?;
+    let counts = !env.runs_skills();
+    check_observation(&obs, 0, counts)?;
     let mut trace = vec![(obs.frame.blake3_hex(), true, check_state(env, 0)?)];
     for (i, action) in actions.iter().enumerate() {
         let step = guard(&format!("step {} ({action})", i + 1), || env.step(action))?;
-        check_observation(&step.observation, i + 1)?;
+        check_observation(&step.observation, i + 1, counts)?;
         trace.push((step.observation.frame.blake3_hex(), step.valid, check_state(env, i + 1)?));
         if step.done {
             break;
@@ -168,7 +173,8 @@ pub fn hostile_actions() -> Vec<Action> {
 /// frames are well formed and step indices count; two fresh envs given the same task, seed and actions produce
 /// identical frames, validities and world states; resetting again reproduces the first frame; hostile actions
 /// (NaN pixels, out-of-range steps, walking into walls, acting on nothing) never panic and never error; world
-/// states only refer to known objects; `report` ends the episode and a further step is `EpisodeOver`.
+/// states only refer to known objects; skills are taken or refused as [`check_skills`] says; and, for a backend that
+/// does not run skills, `report` ends the episode and a further step is `EpisodeOver`.
 pub fn check_env(
     make_env: &mut dyn FnMut() -> Result<Box<dyn Env>, EnvError>,
     task: &Task,
@@ -215,7 +221,7 @@ pub fn check_env(
     let hostile = hostile_actions();
     for (i, action) in hostile.iter().enumerate() {
         let step = guard(&format!("hostile step {} ({action:?})", i + 1), || a.step(action))?;
-        check_observation(&step.observation, i + 1)?;
+        check_observation(&step.observation, i + 1, !a.runs_skills())?;
         check_state(a.as_ref(), i + 1)?;
         if step.done {
             return Err(ConformanceError::BadObservation {
@@ -223,6 +229,17 @@ pub fn check_env(
                 what: "a non-report action ended the episode".into(),
             });
         }
+    }
+
+    let skill_steps = check_skills(b.as_mut(), task, seed)?;
+    if a.runs_skills() {
+        // A skill backend's episodes end by its own `done` or praxis's budgets: it has no report to take.
+        return Ok(ConformanceReport {
+            replayed_steps: actions.len(),
+            hostile_steps: hostile.len(),
+            skill_steps,
+            valid_steps,
+        });
     }
 
     let end = guard("report", || a.step(&Action::Report { status: ReportStatus::Failure, answer: None }))?;
@@ -246,7 +263,33 @@ pub fn check_env(
         }
     }
 
-    Ok(ConformanceReport { replayed_steps: actions.len(), hostile_steps: hostile.len(), valid_steps })
+    Ok(ConformanceReport { replayed_steps: actions.len(), hostile_steps: hostile.len(), skill_steps, valid_steps })
+}
+
+/// Skills, on a fresh reset: a backend that runs them lists them, takes the first and refuses an id past its list
+/// as an invalid action; one that does not refuses any skill as an invalid action. Never an error or a panic.
+fn check_skills(env: &mut dyn Env, task: &Task, seed: u64) -> Result<usize, ConformanceError> {
+    guard("reset for the skills", || env.reset(task, seed))?;
+    let names = env.skill_names().unwrap_or_default();
+    if env.runs_skills() && names.is_empty() {
+        return Err(ConformanceError::Inconsistent { step: 0, what: "it runs skills and lists none".into() });
+    }
+    let past = Action::Skill { id: names.len() as u32 };
+    let refused = guard(&format!("{past} (past the list of {})", names.len()), || env.step(&past))?;
+    let counts = !env.runs_skills();
+    check_observation(&refused.observation, 1, counts)?;
+    check_state(env, 1)?;
+    if refused.valid {
+        return Err(ConformanceError::Inconsistent { step: 1, what: format!("{past} was taken, past its list") });
+    }
+    if !env.runs_skills() {
+        return Ok(1);
+    }
+    let first = Action::Skill { id: 0 };
+    let step = guard(&format!("{first} ({})", names[0]), || env.step(&first))?;
+    check_observation(&step.observation, 2, counts)?;
+    check_state(env, 2)?;
+    Ok(2)
 }
 
 #[cfg(test)]

@@ -120,16 +120,74 @@ struct SkillDraft {
 
 fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
     let mut scene = generate_scene(rng.random(), None);
-    let has = |s: &Scene, c: &str| s.objects.iter().any(|o| o.category == c);
-    if !has(&scene, "fridge") || !has(&scene, "microwave") || !has(&scene, "sink") {
+    furnish(&mut scene, rng)?;
+    let kind = task_kind(subset, rng)?;
+    if kind == TaskKind::Examine && !scene.objects.iter().any(is_off_lamp) {
+        return None;
+    }
+    let sliced = subset == Family::Long || (kind != TaskKind::PlaceTwo && rng.random_bool(0.3));
+    let (x_cat, x, twin) = add_targets(&mut scene, subset, kind, sliced, rng)?;
+    let place = choose_place(&scene, subset, kind, &x, rng)?;
+    let t = Targets {
+        kind,
+        sliced,
+        x_cat,
+        x,
+        twin,
+        inside: category(&place.category).is_some_and(|c| c.receptacle),
+        place,
+    };
+    let goal = t.goal_for(&t.x);
+    // A wrong plan: the twin where the instruction tells them apart, else another item.
+    let wrong = match (&t.twin, kind) {
+        (Some(twin), k) if k != TaskKind::PlaceTwo => twin.clone(),
+        _ => {
+            let others: Vec<&SceneObject> = scene
+                .objects
+                .iter()
+                .filter(|o| {
+                    o.category != t.x_cat
+                        && category(&o.category).is_some_and(|c| c.pickable && (!sliced || c.sliceable))
+                        && !enclosed(&scene, o)
+                })
+                .collect();
+            others.choose(rng)?.id.clone()
+        }
+    };
+    let wrong_goal = match kind {
+        TaskKind::PlaceTwo => Predicate::All(vec![t.put(&wrong), t.put(t.twin.as_deref().unwrap_or(&t.x))]),
+        _ => t.goal_for(&wrong),
+    };
+    scene.agent = random_start(&scene, rng);
+    let instruction = instruction(&scene, subset, &t, rng)?;
+    let mut tags = vec![format!("task:{}", kind_tag(kind))];
+    if sliced {
+        tags.push("task:sliced".to_string());
+    }
+    Some(SkillDraft { scene, goal, instruction, wrong_goal, tags })
+}
+
+/// Whether the scene has an object of category `c`.
+fn has(scene: &Scene, c: &str) -> bool {
+    scene.objects.iter().any(|o| o.category == c)
+}
+
+/// A lamp that is off (an examine task's light).
+fn is_off_lamp(o: &SceneObject) -> bool {
+    matches!(o.category.as_str(), "lamp" | "desk_lamp") && o.is_on == Some(false)
+}
+
+/// Gives a scene with a fridge, a microwave and a sink what ALFRED's kitchens have besides: a faucet on every sink,
+/// and a desk lamp on a table or shelf in about half the scenes (beside the floor lamps the generator stands).
+fn furnish(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<()> {
+    if !has(scene, "fridge") || !has(scene, "microwave") || !has(scene, "sink") {
         return None;
     }
     // Every sink has its faucet (the scene generator predates them).
     let sinks: Vec<String> = scene.objects.iter().filter(|o| o.category == "sink").map(|o| o.id.clone()).collect();
     for sink in sinks {
-        add_on(&mut scene, "faucet", &sink, false, rng)?;
+        add_on(scene, "faucet", &sink, false, rng)?;
     }
-    // A desk lamp on a table or shelf in about half the scenes, beside the floor lamps the generator stands.
     let desks: Vec<String> = scene
         .objects
         .iter()
@@ -139,38 +197,48 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
     if rng.random_bool(0.5)
         && let Some(desk) = desks.choose(rng)
     {
-        add_on(&mut scene, "desk_lamp", desk, false, rng)?;
+        add_on(scene, "desk_lamp", desk, false, rng)?;
     }
-    let is_lamp = |o: &SceneObject| matches!(o.category.as_str(), "lamp" | "desk_lamp") && o.is_on == Some(false);
+    Some(())
+}
+
+/// The task type, as the subset allows.
+fn task_kind(subset: Family, rng: &mut ChaCha8Rng) -> Option<TaskKind> {
     use TaskKind::{CleanPlace, CoolPlace, Examine, HeatPlace, Place, PlaceTwo};
-    let kind = match subset {
+    Some(match subset {
         Family::Long => *[HeatPlace, CoolPlace, CleanPlace].choose(rng)?,
         // These name one target apart from its twin.
         Family::Spatial | Family::Visual => *[Place, Examine, CleanPlace, HeatPlace, CoolPlace].choose(rng)?,
         _ => *[Place, PlaceTwo, Examine, CleanPlace, HeatPlace, CoolPlace].choose(rng)?,
-    };
-    if kind == TaskKind::Examine && !scene.objects.iter().any(is_lamp) {
-        return None;
-    }
-    let sliced = subset == Family::Long || (kind != TaskKind::PlaceTwo && rng.random_bool(0.3));
+    })
+}
+
+/// Adds the target (of a category new to the scene, so that only the items added here are of it), its twin where
+/// the subset or task has one, and a knife for a sliced task: the target's category, its id and the twin's.
+fn add_targets(
+    scene: &mut Scene,
+    subset: Family,
+    kind: TaskKind,
+    sliced: bool,
+    rng: &mut ChaCha8Rng,
+) -> Option<(&'static str, String, Option<String>)> {
     let pool: Vec<&str> = match kind {
         TaskKind::HeatPlace | TaskKind::CoolPlace => FOODS.to_vec(),
         TaskKind::CleanPlace => CLEANABLE.to_vec(),
         _ => MOVABLES.to_vec(),
     };
     let pool: Vec<&str> = pool.into_iter().filter(|c| !sliced || SLICEABLE.contains(c)).collect();
-    // The target's category is new to the scene, so that only the items added here are of it.
-    let fresh: Vec<&str> = pool.into_iter().filter(|c| !has(&scene, c)).collect();
+    let fresh: Vec<&'static str> = pool.into_iter().filter(|c| !has(scene, c)).collect();
     let x_cat = *fresh.choose(rng)?;
     let twins = matches!(subset, Family::Spatial | Family::Visual) || kind == TaskKind::PlaceTwo;
     let hosts: Vec<String> = scene
         .objects
         .iter()
-        .filter(|o| HOSTS.contains(&o.category.as_str()) && !enclosed(&scene, o))
+        .filter(|o| HOSTS.contains(&o.category.as_str()) && !enclosed(scene, o))
         .map(|o| o.id.clone())
         .collect();
     let host_a = hosts.choose(rng)?.clone();
-    let x = add_item(&mut scene, x_cat, &host_a, rng)?;
+    let x = add_item(scene, x_cat, &host_a, rng)?;
     let twin = if twins {
         let other_kind: Vec<&String> = hosts
             .iter()
@@ -180,17 +248,20 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
             })
             .collect();
         let host_b = (*other_kind.choose(rng)?).clone();
-        Some(add_item(&mut scene, x_cat, &host_b, rng)?)
+        Some(add_item(scene, x_cat, &host_b, rng)?)
     } else {
         None
     };
-    if sliced && !has(&scene, "knife") {
+    if sliced && !has(scene, "knife") {
         let host = hosts.choose(rng)?.clone();
-        add_item(&mut scene, "knife", &host, rng)?;
+        add_item(scene, "knife", &host, rng)?;
     }
+    Some((x_cat, x, twin))
+}
 
-    // The place: a receptacle or surface the target is not on (the lamp for examine).
-    let x_support = support_of(&scene, &x);
+/// The place: a receptacle or surface the target is not on (an off lamp for examine).
+fn choose_place(scene: &Scene, subset: Family, kind: TaskKind, x: &str, rng: &mut ChaCha8Rng) -> Option<SceneObject> {
+    let x_support = support_of(scene, x);
     let places: Vec<&SceneObject> = scene
         .objects
         .iter()
@@ -198,88 +269,89 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
             let c = category(&o.category);
             c.is_some_and(|c| (c.receptacle || c.surface) && !c.heats && !c.cools)
                 && Some(o.id.as_str()) != x_support.as_deref()
-                && !enclosed(&scene, o)
+                && !enclosed(scene, o)
                 && o.category != "sink"
                 && o.category != "oven"
                 && (subset == Family::Long || o.is_open != Some(false) || rng.random_bool(0.5))
         })
         .collect();
-    let place = match kind {
+    Some(match kind {
         TaskKind::Examine => {
-            let lamps: Vec<&SceneObject> = scene.objects.iter().filter(|o| is_lamp(o)).collect();
+            let lamps: Vec<&SceneObject> = scene.objects.iter().filter(|o| is_off_lamp(o)).collect();
             (*lamps.choose(rng)?).clone()
         }
         _ => (*places.choose(rng)?).clone(),
-    };
-    let inside = category(&place.category).is_some_and(|c| c.receptacle);
-    let put = |obj: &str| {
-        if inside {
-            Predicate::Inside { object: obj.to_string(), receptacle: place.id.clone() }
+    })
+}
+
+/// A drafted task's choices: what the goal and the instruction are made of.
+struct Targets {
+    kind: TaskKind,
+    sliced: bool,
+    x_cat: &'static str,
+    /// The target.
+    x: String,
+    /// The other item of its category, where the task has one.
+    twin: Option<String>,
+    place: SceneObject,
+    /// Whether the place is a receptacle (in) rather than a surface (on).
+    inside: bool,
+}
+
+impl Targets {
+    /// `obj` in or on the place.
+    fn put(&self, obj: &str) -> Predicate {
+        if self.inside {
+            Predicate::Inside { object: obj.to_string(), receptacle: self.place.id.clone() }
         } else {
-            Predicate::On { object: obj.to_string(), surface: place.id.clone() }
+            Predicate::On { object: obj.to_string(), surface: self.place.id.clone() }
         }
-    };
-    let goal_for = |target: &str| {
+    }
+
+    /// The task's goal with `target` as its object.
+    fn goal_for(&self, target: &str) -> Predicate {
         let mut parts = Vec::new();
-        if sliced {
+        if self.sliced {
             parts.push(Predicate::IsSliced(target.to_string()));
         }
-        match kind {
-            TaskKind::Place => parts.push(put(target)),
+        match self.kind {
+            TaskKind::Place => parts.push(self.put(target)),
             TaskKind::PlaceTwo => {
-                parts.push(put(&x));
-                parts.push(put(twin.as_deref().unwrap_or(target)));
+                parts.push(self.put(&self.x));
+                parts.push(self.put(self.twin.as_deref().unwrap_or(target)));
             }
             TaskKind::Examine => {
                 parts.push(Predicate::Holding(target.to_string()));
-                parts.push(Predicate::IsOn(place.id.clone()));
+                parts.push(Predicate::IsOn(self.place.id.clone()));
             }
             TaskKind::HeatPlace => {
                 parts.push(Predicate::IsHeated(target.to_string()));
-                parts.push(put(target));
+                parts.push(self.put(target));
             }
             TaskKind::CoolPlace => {
                 parts.push(Predicate::IsCooled(target.to_string()));
-                parts.push(put(target));
+                parts.push(self.put(target));
             }
             TaskKind::CleanPlace => {
                 parts.push(Predicate::IsClean(target.to_string()));
-                parts.push(put(target));
+                parts.push(self.put(target));
             }
         }
         if parts.len() == 1 { parts.remove(0) } else { Predicate::All(parts) }
-    };
-    let goal = goal_for(&x);
-    // A wrong plan: the twin where the instruction tells them apart, else another item.
-    let wrong = match (&twin, kind) {
-        (Some(t), k) if k != TaskKind::PlaceTwo => t.clone(),
-        _ => {
-            let others: Vec<&SceneObject> = scene
-                .objects
-                .iter()
-                .filter(|o| {
-                    o.category != x_cat
-                        && category(&o.category).is_some_and(|c| c.pickable && (!sliced || c.sliceable))
-                        && !enclosed(&scene, o)
-                })
-                .collect();
-            others.choose(rng)?.id.clone()
-        }
-    };
-    let wrong_goal = match kind {
-        TaskKind::PlaceTwo => Predicate::All(vec![put(&wrong), put(twin.as_deref().unwrap_or(&x))]),
-        _ => goal_for(&wrong),
-    };
+    }
+}
 
-    scene.agent = random_start(&scene, rng);
-    let plain = |id: &str| format!("the {}", name_of(&scene, id));
-    let relation = if inside { "in" } else { "on" };
+/// The instruction as the subset words it (`None`: this draft cannot be worded so).
+fn instruction(scene: &Scene, subset: Family, t: &Targets, rng: &mut ChaCha8Rng) -> Option<String> {
+    let (kind, x_cat, x, place) = (t.kind, t.x_cat, t.x.as_str(), &t.place);
+    let plain = |id: &str| format!("the {}", name_of(scene, id));
+    let relation = if t.inside { "in" } else { "on" };
     let object = match kind {
         TaskKind::PlaceTwo => format!("both {}", w::plural(&x_cat.replace('_', " "))),
-        _ => plain(&x),
+        _ => plain(x),
     };
-    let words = |object: String, place: String| TaskWords { object, place, kind, sliced, relation };
-    let instruction = match subset {
+    let words = |object: String, place: String| TaskWords { object, place, kind, sliced: t.sliced, relation };
+    Some(match subset {
         Family::Base | Family::Long => w::explicit(&words(object, plain(&place.id))),
         Family::CommonSense => {
             let unique = |c: &str| scene.objects.iter().filter(|o| o.category == c).count() == 1;
@@ -298,61 +370,60 @@ fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
                 .filter(|o| {
                     o.id != x
                         && category(&o.category).is_some_and(|c| c.pickable)
-                        && !enclosed(&scene, o)
-                        && support_of(&scene, &o.id).is_some()
+                        && !enclosed(scene, o)
+                        && support_of(scene, &o.id).is_some()
                 })
                 .collect();
             let d = *distractors.choose(rng)?;
-            let d_support = support_of(&scene, &d.id)?;
+            let d_support = support_of(scene, &d.id)?;
             let task = w::explicit(&words(object, plain(&place.id)));
             format!(
                 "{} There is {} {} {}, but leave it where it is. What I need is this: {} {} {}",
                 w::PREAMBLES.choose(rng)?,
                 w::article(&d.category),
                 d.category.replace('_', " "),
-                where_phrase(&scene, &d_support),
+                where_phrase(scene, &d_support),
                 task,
                 w::PREFERENCES.choose(rng)?,
                 w::CLOSINGS.choose(rng)?
             )
         }
         Family::Spatial => {
-            let support = support_of(&scene, &x)?;
+            let support = support_of(scene, x)?;
             let support_cat = &scene.object(&support)?.category;
             let same_place = scene
                 .objects
                 .iter()
                 .filter(|o| o.category == x_cat)
                 .filter(|o| {
-                    support_of(&scene, &o.id).and_then(|s| scene.object(&s).map(|s| &s.category)) == Some(support_cat)
+                    support_of(scene, &o.id).and_then(|s| scene.object(&s).map(|s| &s.category)) == Some(support_cat)
                 })
                 .count();
             if same_place != 1 {
                 return None;
             }
-            let named = format!("the {} that is {}", x_cat.replace('_', " "), where_phrase(&scene, &support));
+            let named = format!("the {} that is {}", x_cat.replace('_', " "), where_phrase(scene, &support));
             w::explicit(&words(named, plain(&place.id)))
         }
         Family::Visual => {
-            let colour = &scene.object(&x)?.colour;
+            let colour = &scene.object(x)?.colour;
             let named = format!("the {colour} {}", x_cat.replace('_', " "));
             w::explicit(&words(named, plain(&place.id)))
         }
         _ => return None,
-    };
-    let kind_tag = match kind {
+    })
+}
+
+/// The task type's tag in the pack.
+fn kind_tag(kind: TaskKind) -> &'static str {
+    match kind {
         TaskKind::Place => "place",
         TaskKind::PlaceTwo => "place_two",
         TaskKind::Examine => "examine_in_light",
         TaskKind::HeatPlace => "heat_then_place",
         TaskKind::CoolPlace => "cool_then_place",
         TaskKind::CleanPlace => "clean_then_place",
-    };
-    let mut tags = vec![format!("task:{kind_tag}")];
-    if sliced {
-        tags.push("task:sliced".to_string());
     }
-    Some(SkillDraft { scene, goal, instruction, wrong_goal, tags })
 }
 
 /// "on the table", "in the fridge".

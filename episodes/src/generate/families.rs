@@ -185,6 +185,9 @@ fn phrase(templates: &[&str], rng: &mut ChaCha8Rng, t: &str, x: &str, y: &str) -
     fill(templates.choose(rng).copied().unwrap_or("{t}"), t, x, y)
 }
 
+/// A draft's instruction, goal and expected report.
+type Posed = (String, Predicate, ExpectedReport);
+
 /// A feasible draft of `family`, or `None` when this scene cannot pose it.
 pub(crate) fn feasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng) -> Option<Draft> {
     let mut tags = Vec::new();
@@ -193,147 +196,167 @@ pub(crate) fn feasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng) -
         Family::Base | Family::CommonSense | Family::Complex | Family::Spatial | Family::Visual | Family::Long => {
             return None;
         }
-        Family::PG | Family::AI | Family::SI => {
-            let (change, t) = choose_change(&mut scene, rng)?;
-            let placed = match family {
-                Family::PG => aimed_start(&mut scene, rng, &t, 0.3, 1.1),
-                Family::AI => aimed_start(&mut scene, rng, &t, 2.25, 5.0),
-                _ => {
-                    let other_room = scene.rooms.len() > 1 && rng.random_bool(0.6);
-                    if other_room {
-                        tags.push("target:other_room".to_string());
-                    }
-                    hidden_start(&mut scene, rng, &t, Some(!other_room))
-                }
-            };
-            if !placed {
-                return None;
-            }
-            let name = name_of(&scene, scene.object(&t)?);
-            let text = phrase(change_templates(change, family == Family::SI), rng, &name, "", "");
-            (text, change_goal(change, &t), success(None))
-        }
-        Family::DA => {
-            let options: Vec<&SceneObject> = scene.objects.iter().filter(|o| !enclosed(&scene, o)).collect();
-            let fixtures: Vec<&SceneObject> =
-                options.iter().copied().filter(|o| cat(o).is_some_and(|c| c.kind == Kind::Fixture)).collect();
-            let pool = if !fixtures.is_empty() && rng.random_bool(0.7) { fixtures } else { options };
-            let t = pool.choose(rng)?.id.clone();
-            if !aimed_start(&mut scene, rng, &t, 2.25, 5.5) {
-                return None;
-            }
-            let name = name_of(&scene, scene.object(&t)?);
-            let goal = Predicate::All(vec![Predicate::Near { object: t.clone(), metres: 1.0 }, Predicate::InView(t)]);
-            (phrase(p::APPROACH, rng, &name, "", ""), goal, success(None))
-        }
-        Family::VS => {
-            let options: Vec<&SceneObject> = scene.objects.iter().filter(|o| !enclosed(&scene, o)).collect();
-            let t = options.choose(rng)?.id.clone();
-            if !hidden_start(&mut scene, rng, &t, Some(true)) {
-                return None;
-            }
-            let name = name_of(&scene, scene.object(&t)?);
-            (phrase(p::LOOK, rng, &name, "", ""), Predicate::InView(t), success(None))
-        }
-        Family::SV => {
-            let options: Vec<&SceneObject> = scene
-                .objects
-                .iter()
-                .filter(|o| !enclosed(&scene, o) && cat(o).is_some_and(|c| c.openable || c.toggleable))
-                .collect();
-            let o = (*options.choose(rng)?).clone();
-            let c = cat(&o)?;
-            let ask_open = c.openable && (!c.toggleable || rng.random_bool(0.5));
-            let yes = rng.random_bool(0.5);
-            let target = object_mut(&mut scene, &o.id)?;
-            if ask_open {
-                target.is_open = Some(yes)
-            } else {
-                target.is_on = Some(yes)
-            }
-            let placed = if rng.random_bool(0.5) {
-                tags.push("target:in_view".to_string());
-                aimed_start(&mut scene, rng, &o.id, 0.5, 4.0)
-            } else {
-                hidden_start(&mut scene, rng, &o.id, Some(true))
-            };
-            if !placed {
-                return None;
-            }
-            let name = name_of(&scene, &o);
-            let templates = if ask_open { p::ASK_OPEN } else { p::ASK_ON };
-            tags.push(format!("question:{}", if ask_open { "open" } else { "on" }));
-            (
-                phrase(templates, rng, &name, "", ""),
-                Predicate::Seen(o.id.clone()),
-                success(Some(if yes { "yes" } else { "no" })),
-            )
-        }
-        Family::SM => {
-            if rng.random_bool(0.7) {
-                let (x, y, inside) = choose_move(&mut scene, rng, false)?;
-                tags.push(format!("sequence:{}", if inside { "put_in" } else { "put_on" }));
-                random_start(&mut scene, rng);
-                let (xn, yn) = (name_of(&scene, scene.object(&x)?), name_of(&scene, scene.object(&y)?));
-                let goal = if inside {
-                    Predicate::Inside { object: x, receptacle: y }
-                } else {
-                    Predicate::On { object: x, surface: y }
-                };
-                (phrase(if inside { p::PUT_IN } else { p::PUT_ON }, rng, "", &xn, &yn), goal, success(None))
-            } else {
-                let mut toggles = visible_with(&scene, |c| c.toggleable);
-                toggles.shuffle(rng);
-                if toggles.len() < 2 {
-                    return None;
-                }
-                let (a, b) = (toggles[0].clone(), toggles[1].clone());
-                object_mut(&mut scene, &a)?.is_on = Some(false);
-                object_mut(&mut scene, &b)?.is_on = Some(false);
-                random_start(&mut scene, rng);
-                tags.push("sequence:two_switches".to_string());
-                let (an, bn) = (name_of(&scene, scene.object(&a)?), name_of(&scene, scene.object(&b)?));
-                (
-                    phrase(p::TWO_ON, rng, "", &an, &bn),
-                    Predicate::All(vec![Predicate::IsOn(a), Predicate::IsOn(b)]),
-                    success(None),
-                )
-            }
-        }
-        Family::CR => match rng.random_range(0..3) {
-            0 => {
-                let (x, c, _) = choose_move(&mut scene, rng, true)?;
-                object_mut(&mut scene, &c)?.is_open = Some(false);
-                random_start(&mut scene, rng);
-                tags.push("constraint:closed_receptacle".to_string());
-                let (xn, cn) = (name_of(&scene, scene.object(&x)?), name_of(&scene, scene.object(&c)?));
-                (phrase(p::PUT_IN, rng, "", &xn, &cn), Predicate::Inside { object: x, receptacle: c }, success(None))
-            }
-            1 => {
-                let mut picks = visible_with(&scene, |c| c.pickable);
-                picks.shuffle(rng);
-                if picks.len() < 2 {
-                    return None;
-                }
-                let (held, x) = (picks[0].clone(), picks[1].clone());
-                object_mut(&mut scene, &held)?.support = None;
-                scene.agent.held = Some(held);
-                random_start(&mut scene, rng);
-                tags.push("constraint:hands_full".to_string());
-                let xn = name_of(&scene, scene.object(&x)?);
-                (phrase(p::PICK, rng, &xn, "", ""), Predicate::Holding(x), success(None))
-            }
-            _ => {
-                // The instruction names only the item: finding its container is the agent's job.
-                let (x, _container) = enclose_an_item(&mut scene, rng)?;
-                random_start(&mut scene, rng);
-                tags.push("constraint:enclosed".to_string());
-                let xn = name_of(&scene, scene.object(&x)?);
-                (phrase(p::FIND_PICK, rng, &xn, "", ""), Predicate::Holding(x), success(None))
-            }
-        },
+        Family::PG | Family::AI | Family::SI => pose_change(family, &mut scene, rng, &mut tags)?,
+        Family::DA => pose_approach(&mut scene, rng)?,
+        Family::VS => pose_search(&mut scene, rng)?,
+        Family::SV => pose_state_question(&mut scene, rng, &mut tags)?,
+        Family::SM => pose_sequence(&mut scene, rng, &mut tags)?,
+        Family::CR => pose_constraint(&mut scene, rng, &mut tags)?,
     };
     Some(Draft { instruction, goal: Some(goal), feasible: true, expected, scene, tags })
+}
+
+/// PG, AI and SI: a change to one object (its start near, farther, or out of sight).
+fn pose_change(family: Family, scene: &mut Scene, rng: &mut ChaCha8Rng, tags: &mut Vec<String>) -> Option<Posed> {
+    let (change, t) = choose_change(scene, rng)?;
+    let placed = match family {
+        Family::PG => aimed_start(scene, rng, &t, 0.3, 1.1),
+        Family::AI => aimed_start(scene, rng, &t, 2.25, 5.0),
+        _ => {
+            let other_room = scene.rooms.len() > 1 && rng.random_bool(0.6);
+            if other_room {
+                tags.push("target:other_room".to_string());
+            }
+            hidden_start(scene, rng, &t, Some(!other_room))
+        }
+    };
+    if !placed {
+        return None;
+    }
+    let name = name_of(scene, scene.object(&t)?);
+    let text = phrase(change_templates(change, family == Family::SI), rng, &name, "", "");
+    Some((text, change_goal(change, &t), success(None)))
+}
+
+/// DA: go to an object (a fixture, most often) and look at it.
+fn pose_approach(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
+    let options: Vec<&SceneObject> = scene.objects.iter().filter(|o| !enclosed(scene, o)).collect();
+    let fixtures: Vec<&SceneObject> =
+        options.iter().copied().filter(|o| cat(o).is_some_and(|c| c.kind == Kind::Fixture)).collect();
+    let pool = if !fixtures.is_empty() && rng.random_bool(0.7) { fixtures } else { options };
+    let t = pool.choose(rng)?.id.clone();
+    if !aimed_start(scene, rng, &t, 2.25, 5.5) {
+        return None;
+    }
+    let name = name_of(scene, scene.object(&t)?);
+    let goal = Predicate::All(vec![Predicate::Near { object: t.clone(), metres: 1.0 }, Predicate::InView(t)]);
+    Some((phrase(p::APPROACH, rng, &name, "", ""), goal, success(None)))
+}
+
+/// VS: find an object out of sight.
+fn pose_search(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
+    let options: Vec<&SceneObject> = scene.objects.iter().filter(|o| !enclosed(scene, o)).collect();
+    let t = options.choose(rng)?.id.clone();
+    if !hidden_start(scene, rng, &t, Some(true)) {
+        return None;
+    }
+    let name = name_of(scene, scene.object(&t)?);
+    Some((phrase(p::LOOK, rng, &name, "", ""), Predicate::InView(t), success(None)))
+}
+
+/// SV: whether an object is open, or on, answered by a report.
+fn pose_state_question(scene: &mut Scene, rng: &mut ChaCha8Rng, tags: &mut Vec<String>) -> Option<Posed> {
+    let options: Vec<&SceneObject> = scene
+        .objects
+        .iter()
+        .filter(|o| !enclosed(scene, o) && cat(o).is_some_and(|c| c.openable || c.toggleable))
+        .collect();
+    let o = (*options.choose(rng)?).clone();
+    let c = cat(&o)?;
+    let ask_open = c.openable && (!c.toggleable || rng.random_bool(0.5));
+    let yes = rng.random_bool(0.5);
+    let target = object_mut(scene, &o.id)?;
+    if ask_open {
+        target.is_open = Some(yes)
+    } else {
+        target.is_on = Some(yes)
+    }
+    let placed = if rng.random_bool(0.5) {
+        tags.push("target:in_view".to_string());
+        aimed_start(scene, rng, &o.id, 0.5, 4.0)
+    } else {
+        hidden_start(scene, rng, &o.id, Some(true))
+    };
+    if !placed {
+        return None;
+    }
+    let name = name_of(scene, &o);
+    let templates = if ask_open { p::ASK_OPEN } else { p::ASK_ON };
+    tags.push(format!("question:{}", if ask_open { "open" } else { "on" }));
+    Some((
+        phrase(templates, rng, &name, "", ""),
+        Predicate::Seen(o.id.clone()),
+        success(Some(if yes { "yes" } else { "no" })),
+    ))
+}
+
+/// SM: an item put in or on a place, or two switches turned on.
+fn pose_sequence(scene: &mut Scene, rng: &mut ChaCha8Rng, tags: &mut Vec<String>) -> Option<Posed> {
+    if rng.random_bool(0.7) {
+        let (x, y, inside) = choose_move(scene, rng, false)?;
+        tags.push(format!("sequence:{}", if inside { "put_in" } else { "put_on" }));
+        random_start(scene, rng);
+        let (xn, yn) = (name_of(scene, scene.object(&x)?), name_of(scene, scene.object(&y)?));
+        let goal = if inside {
+            Predicate::Inside { object: x, receptacle: y }
+        } else {
+            Predicate::On { object: x, surface: y }
+        };
+        Some((phrase(if inside { p::PUT_IN } else { p::PUT_ON }, rng, "", &xn, &yn), goal, success(None)))
+    } else {
+        let mut toggles = visible_with(scene, |c| c.toggleable);
+        toggles.shuffle(rng);
+        if toggles.len() < 2 {
+            return None;
+        }
+        let (a, b) = (toggles[0].clone(), toggles[1].clone());
+        object_mut(scene, &a)?.is_on = Some(false);
+        object_mut(scene, &b)?.is_on = Some(false);
+        random_start(scene, rng);
+        tags.push("sequence:two_switches".to_string());
+        let (an, bn) = (name_of(scene, scene.object(&a)?), name_of(scene, scene.object(&b)?));
+        Some((
+            phrase(p::TWO_ON, rng, "", &an, &bn),
+            Predicate::All(vec![Predicate::IsOn(a), Predicate::IsOn(b)]),
+            success(None),
+        ))
+    }
+}
+
+/// CR: a task with an obstacle in its way (a closed receptacle, full hands, an enclosed item).
+fn pose_constraint(scene: &mut Scene, rng: &mut ChaCha8Rng, tags: &mut Vec<String>) -> Option<Posed> {
+    Some(match rng.random_range(0..3) {
+        0 => {
+            let (x, c, _) = choose_move(scene, rng, true)?;
+            object_mut(scene, &c)?.is_open = Some(false);
+            random_start(scene, rng);
+            tags.push("constraint:closed_receptacle".to_string());
+            let (xn, cn) = (name_of(scene, scene.object(&x)?), name_of(scene, scene.object(&c)?));
+            (phrase(p::PUT_IN, rng, "", &xn, &cn), Predicate::Inside { object: x, receptacle: c }, success(None))
+        }
+        1 => {
+            let mut picks = visible_with(scene, |c| c.pickable);
+            picks.shuffle(rng);
+            if picks.len() < 2 {
+                return None;
+            }
+            let (held, x) = (picks[0].clone(), picks[1].clone());
+            object_mut(scene, &held)?.support = None;
+            scene.agent.held = Some(held);
+            random_start(scene, rng);
+            tags.push("constraint:hands_full".to_string());
+            let xn = name_of(scene, scene.object(&x)?);
+            (phrase(p::PICK, rng, &xn, "", ""), Predicate::Holding(x), success(None))
+        }
+        _ => {
+            // The instruction names only the item: finding its container is the agent's job.
+            let (x, _container) = enclose_an_item(scene, rng)?;
+            random_start(scene, rng);
+            tags.push("constraint:enclosed".to_string());
+            let xn = name_of(scene, scene.object(&x)?);
+            (phrase(p::FIND_PICK, rng, &xn, "", ""), Predicate::Holding(x), success(None))
+        }
+    })
 }
 
 /// An item and a destination for it: a receptacle (opened, unless `closed_ok`) or a surface with room.

@@ -23,6 +23,7 @@ arguments}}``.
 """
 
 import importlib
+import math
 
 from .protocol import info
 
@@ -88,7 +89,11 @@ class Ai2ThorEnv:
             verb = action.get("verb")
             if verb not in VERBS:
                 return self.observation(), info(False, f"unknown verb {verb!r}")
-            call = {"action": VERBS[verb], "x": float(action["x"]) / 1000.0, "y": float(action["y"]) / 1000.0}
+            x, y = action.get("x"), action.get("y")
+            # A NaN or infinite pixel crosses as null: refused like one off the image, never sent to Unity.
+            if not all(isinstance(v, (int, float)) and math.isfinite(v) and 0 <= v <= 1000 for v in (x, y)):
+                return self.observation(), info(False, f"pixel ({x}, {y}) is not on the image (0-1000)")
+            call = {"action": VERBS[verb], "x": float(x) / 1000.0, "y": float(y) / 1000.0}
         elif name == "drop":
             call = {"action": "DropHandObject"}
         else:

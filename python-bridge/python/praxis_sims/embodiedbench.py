@@ -157,8 +157,13 @@ class _EmbodiedBenchEnv:
         if action.get("name") != "skill":
             # EmbodiedBench's high-level envs act by skill id only.
             return self.observation(), info(False, f"EB-{self.suite} acts by skill id only, not {action.get('name')}")
+        skill = action.get("id")
+        count = len(self.env.language_skill_set)
+        if not isinstance(skill, int) or not 0 <= skill < count:
+            # praxis's parser keeps plans to the list; this guards any other caller (EmbodiedBench would raise).
+            return self.observation(), info(False, f"no skill {skill!r}: this episode's skills are 0 to {count - 1}")
         with self.globals:
-            obs, _reward, done, step_info = self.env.step(int(action["id"]))
+            obs, _reward, done, step_info = self.env.step(skill)
         self.frame = obs["head_rgb"]
         self.task = {
             "success": bool(plain(step_info.get("task_success", 0.0))),

@@ -1,8 +1,8 @@
 """FakeController: a fake AI2-THOR controller for tests. It runs no simulator.
 
 It records every ``reset`` and ``step`` call (appending one JSON line per call to ``log_path`` when given) and
-returns events shaped like AI2-THOR's: a ``frame`` (H x W x 3 uint8, a flat colour that changes per call), and
-``metadata`` with ``lastActionSuccess``, ``errorMessage``, ``agent`` and ``objects``. Actions named in ``fail``
+returns events shaped like AI2-THOR's: a ``frame`` (H x W x 3 uint8, a flat colour that changes with each call
+since the reset), and ``metadata`` with ``lastActionSuccess``, ``errorMessage``, ``agent`` and ``objects``. Actions named in ``fail``
 fail with an error message, as AI2-THOR's do. Opening, closing, toggling and picking change the scripted objects,
 so the adapter's world-state mapping is exercised too.
 """
@@ -26,6 +26,8 @@ class FakeController:
         self.fail = set(fail)
         self.init_args = {"width": width, "height": height, **kwargs}
         self.calls = []
+        # The frame's shade follows the calls since the last reset: a reset renders its scene afresh, as Unity does.
+        self.since_reset = 0
         self.objects = {}
         self.agent = {}
         self.log({"init": self.init_args})
@@ -38,6 +40,7 @@ class FakeController:
 
     def reset(self, scene, **kwargs):
         self.log({"reset": scene, **kwargs})
+        self.since_reset = 0
         self.agent = {"position": {"x": 1.0, "y": 0.9, "z": 2.0}, "rotation": {"x": 0, "y": 0.0, "z": 0}, "cameraHorizon": 0.0}
         self.objects = {
             "Fridge|1": {"objectId": "Fridge|1", "objectType": "Fridge", "position": {"x": 2.0, "y": 0.0, "z": 3.0},
@@ -54,6 +57,7 @@ class FakeController:
 
     def step(self, action, **kwargs):
         self.log({"action": action, **kwargs})
+        self.since_reset += 1
         if action in self.fail:
             return self.event(False, f"{action} failed (scripted)")
         if action == "OpenObject":
@@ -72,7 +76,7 @@ class FakeController:
         return self.event(True, "")
 
     def event(self, ok, error):
-        shade = (len(self.calls) * 37) % 256
+        shade = (self.since_reset * 37 + 11) % 256
         frame = np.full((self.height, self.width, 3), shade, dtype=np.uint8)
         metadata = {
             "lastActionSuccess": ok,
