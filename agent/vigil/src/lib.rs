@@ -1,0 +1,21 @@
+//! praxis-vigil: VIGIL's rules, as VIGIL's own code states them (repository `xpeng-robotics/VIGIL`, commit
+//! a68cc89), for the VIGIL benchmark's implementation of praxis's seams: its four skills with their arguments,
+//! enums, aliases and validation ([`actions`], from `vigil/actions.py`), its reading of a model's reply
+//! ([`parser`], from `vigil/agent/parser.py`), its pixel coordinates ([`coordinates`], from
+//! `vigil/coordinates.py`), each step's judgement and the episode's settlement ([`judge`], from `vigil/eval/judge.py`), an
+//! episode's figures and primary Score from its settlement ([`score`], from
+//! `vigil/eval/scoring.py`), and the Python semantics those rules lean on ([`python`]: `float()`, `round()`,
+//! `str()`, truthiness). It holds no VIGIL text and no world: inputs are JSON values and numbers, outputs typed.
+//! Each rule names the file it comes from; where praxis cannot do what VIGIL's Python does, the item says so.
+
+pub mod actions;
+pub mod coordinates;
+pub mod judge;
+pub mod parser;
+pub mod python;
+pub mod score;
+
+pub use actions::{Intent, LookDirection, NavigateMode, ProtocolFailure, ReportStatus, VigilAction, validate};
+pub use judge::{EnvOutcome, Judge, StepJudgement, Verdict, report_outcome};
+pub use parser::{ParseError, ParsedReply, parse_reply};
+pub use score::{EpisodeFigures, Settlement, figures};
