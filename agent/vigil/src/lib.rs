@@ -1,14 +1,18 @@
 //! praxis-vigil: VIGIL's rules, as VIGIL's own code states them (repository `xpeng-robotics/VIGIL`, commit
-//! a68cc89), for the VIGIL benchmark's implementation of praxis's seams: its four skills with their arguments,
-//! enums, aliases and validation ([`actions`], from `vigil/actions.py`), its reading of a model's reply
-//! ([`parser`], from `vigil/agent/parser.py`), its pixel coordinates ([`coordinates`], from
-//! `vigil/coordinates.py`), each step's judgement and the episode's settlement ([`judge`], from `vigil/eval/judge.py`), an
-//! episode's figures and primary Score from its settlement ([`score`], from
-//! `vigil/eval/scoring.py`), and the Python semantics those rules lean on ([`python`]: `float()`, `round()`,
-//! `str()`, truthiness). It holds no VIGIL text and no world: inputs are JSON values and numbers, outputs typed.
-//! Each rule names the file it comes from; where praxis cannot do what VIGIL's Python does, the item says so.
+//! a68cc89), for the VIGIL benchmark's implementation of praxis's seams:
+//! - its four skills with their arguments, enums, aliases and validation ([`actions`], `vigil/actions.py`);
+//! - its reading of a model's reply ([`parser`], `vigil/agent/parser.py`);
+//! - its pixel coordinates ([`coordinates`], `vigil/coordinates.py`);
+//! - its success conditions over a world state in its shape ([`conditions`], `vigil/data/conditions.py`);
+//! - each step's judgement and the episode's settlement ([`judge`], `vigil/eval/judge.py`);
+//! - an episode's figures and primary Score from its settlement ([`score`], `vigil/eval/scoring.py`);
+//! - the Python semantics those rules lean on ([`python`]: `float()`, `round()`, `==`, `str()`, truthiness).
+//!
+//! It holds no VIGIL text and no world: inputs are JSON values and numbers, outputs are typed. Each rule names the
+//! file it comes from; where praxis cannot do what VIGIL's Python does, the item says so.
 
 pub mod actions;
+pub mod conditions;
 pub mod coordinates;
 pub mod judge;
 pub mod parser;

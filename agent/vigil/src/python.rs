@@ -48,6 +48,26 @@ pub fn round_to_int(x: f64) -> Option<i64> {
     (r.is_finite() && r.abs() < 9.2e18).then_some(r as i64)
 }
 
+/// Python's `==` of two decoded JSON values: numbers by value, a boolean as the integer it is (`True == 1`),
+/// lists and dicts item by item.
+pub fn eq(a: &Value, b: &Value) -> bool {
+    let number = |v: &Value| match v {
+        Value::Number(n) => n.as_f64(),
+        Value::Bool(b) => Some(if *b { 1.0 } else { 0.0 }),
+        _ => None,
+    };
+    match (a, b) {
+        (Value::Array(x), Value::Array(y)) => x.len() == y.len() && x.iter().zip(y).all(|(x, y)| eq(x, y)),
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| eq(v, w)))
+        }
+        _ => match (number(a), number(b)) {
+            (Some(x), Some(y)) => x == y,
+            _ => a == b,
+        },
+    }
+}
+
 /// Python's truthiness of a decoded JSON value.
 pub fn truthy(value: &Value) -> bool {
     match value {
@@ -169,5 +189,7 @@ mod tests {
         assert_eq!(to_str(&json!(["a", null])), "['a', None]");
         assert_eq!(to_str(&json!({"k": "it's"})), "{'k': \"it's\"}");
         assert!(!truthy(&json!(0)) && !truthy(&json!("")) && truthy(&json!("0")) && !truthy(&json!({})));
+        assert!(eq(&json!(true), &json!(1)) && eq(&json!(1), &json!(1.0)) && !eq(&json!("1"), &json!(1)));
+        assert!(eq(&json!([false, {"a": 2}]), &json!([0, {"a": 2.0}])) && !eq(&json!(null), &json!(false)));
     }
 }
