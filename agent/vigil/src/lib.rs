@@ -5,13 +5,15 @@
 //! - its pixel coordinates ([`coordinates`], `vigil/coordinates.py`);
 //! - its success conditions over a world state in its shape ([`conditions`], `vigil/data/conditions.py`);
 //! - each step's judgement and the episode's settlement ([`judge`], `vigil/eval/judge.py`);
-//! - an episode's figures and primary Score from its settlement ([`score`], `vigil/eval/scoring.py`);
+//! - an episode's figures and primary Score from its settlement ([`score`], `vigil/eval/scoring.py`), and a
+//!   run's aggregates by family, capability, template, target group and difficulty ([`aggregate`], the same file);
 //! - the Python semantics those rules lean on ([`python`]: `float()`, `round()`, `==`, `str()`, truthiness).
 //!
 //! It holds no VIGIL text and no world: inputs are JSON values and numbers, outputs are typed. Each rule names the
 //! file it comes from; where praxis cannot do what VIGIL's Python does, the item says so.
 
 pub mod actions;
+pub mod aggregate;
 pub mod conditions;
 pub mod coordinates;
 pub mod judge;
