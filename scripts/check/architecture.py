@@ -41,7 +41,7 @@ ALLOWED = {
     "praxis-python": {"praxis-envs", "praxis-house"},
     "praxis-report": {"praxis-agent", "praxis-envs", "praxis-episodes"},
     "praxis-serve": {"praxis-agent", "praxis-envs", "praxis-episodes", "praxis-frames"},
-    "praxis-vigil": set(),
+    "praxis-vigil": {"praxis-envs"},
 }
 LIBRARY_EXEMPT = {"praxis"}  # the binary: anyhow, flags, presentation
 

@@ -7,9 +7,11 @@
 //! - each step's judgement and the episode's settlement ([`judge`], `vigil/eval/judge.py`);
 //! - an episode's figures and primary Score from its settlement ([`score`], `vigil/eval/scoring.py`), and a
 //!   run's aggregates by family, capability, template, target group and difficulty ([`aggregate`], the same file);
+//! - a praxis world state in VIGIL's shape, with the episode's memory VIGIL keeps in its flags ([`world`]);
 //! - the Python semantics those rules lean on ([`python`]: `float()`, `round()`, `==`, `str()`, truthiness).
 //!
-//! It holds no VIGIL text and no world: inputs are JSON values and numbers, outputs are typed. Each rule names the
+//! It holds no VIGIL text and no world of its own: inputs are JSON values, numbers and praxis's world state, outputs
+//! are typed. Each rule names the
 //! file it comes from; where praxis cannot do what VIGIL's Python does, the item says so.
 
 pub mod actions;
@@ -20,6 +22,7 @@ pub mod judge;
 pub mod parser;
 pub mod python;
 pub mod score;
+pub mod world;
 
 pub use actions::{Intent, LookDirection, NavigateMode, ProtocolFailure, ReportStatus, VigilAction, validate};
 pub use judge::{EnvOutcome, Judge, StepJudgement, Verdict, report_outcome};

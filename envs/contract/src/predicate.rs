@@ -231,21 +231,7 @@ mod tests {
     use crate::world_state::ObjectState;
 
     fn obj(category: &str) -> ObjectState {
-        ObjectState {
-            category: category.into(),
-            position: [0.0; 3],
-            is_on: None,
-            is_open: None,
-            inside: None,
-            on: None,
-            distance_m: 3.0,
-            in_view: false,
-            view_point: None,
-            heated: false,
-            cooled: false,
-            sliced: false,
-            cleaned: false,
-        }
+        ObjectState { distance_m: 3.0, ..ObjectState::new(category) }
     }
 
     fn world() -> WorldState {

@@ -58,6 +58,28 @@ pub struct ObjectState {
     pub cleaned: bool,
 }
 
+impl ObjectState {
+    /// An object of `category` at the origin, out of view, in no state: for building world states in tests and
+    /// adapters, the other fields set after.
+    pub fn new(category: impl Into<String>) -> Self {
+        Self {
+            category: category.into(),
+            position: [0.0; 3],
+            is_on: None,
+            is_open: None,
+            inside: None,
+            on: None,
+            distance_m: 0.0,
+            in_view: false,
+            view_point: None,
+            heated: false,
+            cooled: false,
+            sliced: false,
+            cleaned: false,
+        }
+    }
+}
+
 fn is_false(b: &bool) -> bool {
     !*b
 }
