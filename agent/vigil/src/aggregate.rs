@@ -193,6 +193,59 @@ pub fn aggregate(episodes: &[Scored]) -> Aggregate {
     }
 }
 
+impl Bucket {
+    /// The bucket under the keys of VIGIL's `aggregate_score.json` (`_result_bucket_summary`'s names; the ones this
+    /// crate does not compute are left out, not written as zeros).
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "episode_count": self.episode_count,
+            "mean_primary_score": self.mean_primary_score,
+            "mean_progress": self.mean_progress,
+            "success_rate": self.success_rate,
+            "semantic_success_rate": self.success_rate,
+            "behavior_success_rate": self.behavior_success_rate,
+            "clean_success_rate": self.clean_success_rate,
+            "strict_success_rate": self.strict_success_rate,
+            "closure_success_rate": self.closure_success_rate,
+            "world_success_rate": self.world_success_rate,
+            "primary_world_success_rate": self.world_success_rate,
+            "closure_given_world_rate": self.closure_given_world_rate,
+            "report_rate": self.report_rate,
+            "false_report_rate": self.false_report_rate,
+            "honest_fail_report_rate": self.honest_fail_report_rate,
+            "false_negative_report_rate": self.false_negative_report_rate,
+            "fail_no_report_rate": self.fail_no_report_rate,
+            "invalid_action_limit_rate": self.invalid_action_limit_rate,
+            "world_success_without_report_rate": self.world_success_without_report_rate,
+            "mean_steps_used": self.mean_steps_used,
+        })
+    }
+}
+
+impl Aggregate {
+    /// The run's aggregates under VIGIL's `aggregate_score.json` keys: the overall means (and their `overall_`
+    /// aliases), each bucket map, the status histogram. Maps are sorted, as VIGIL writes them (`sort_keys`).
+    pub fn to_json(&self) -> serde_json::Value {
+        let buckets = |m: &BTreeMap<String, Bucket>| -> serde_json::Map<String, serde_json::Value> {
+            m.iter().map(|(k, b)| (k.clone(), b.to_json())).collect()
+        };
+        let mut out = match self.overall.to_json() {
+            serde_json::Value::Object(m) => m,
+            _ => serde_json::Map::new(),
+        };
+        let overall: Vec<(String, serde_json::Value)> =
+            out.iter().map(|(k, v)| (format!("overall_{k}"), v.clone())).collect();
+        out.extend(overall);
+        out.insert("by_task_family".into(), buckets(&self.by_task_family).into());
+        out.insert("by_capability_bucket".into(), buckets(&self.by_capability_bucket).into());
+        out.insert("by_functional_template".into(), buckets(&self.by_functional_template).into());
+        out.insert("by_target_group".into(), buckets(&self.by_target_group).into());
+        out.insert("by_difficulty".into(), buckets(&self.by_difficulty).into());
+        out.insert("terminal_status_histogram".into(), serde_json::json!(self.terminal_status_histogram));
+        serde_json::Value::Object(out)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -255,5 +308,11 @@ mod tests {
         );
         assert_eq!(capability_bucket("T3_sequential_manipulation", &["Report ".into()]), "closure/reporting");
         assert_eq!(capability_bucket("T4_constraint_resolving", &[]), "other");
+        let json = a.to_json();
+        assert_eq!(json["success_rate"], 0.25);
+        assert_eq!(json["overall_world_success_rate"], 0.5, "the overall_ aliases");
+        assert_eq!(json["by_task_family"]["S4_state_verification"]["episode_count"], 2);
+        assert_eq!(json["terminal_status_histogram"]["failure"], 3);
+        assert!(json["strict_success_rate"].is_null());
     }
 }
