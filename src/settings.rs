@@ -1,12 +1,12 @@
-//! Every run setting, declared once: one entry of [`run_settings!`] below gives a setting its config key, its type,
-//! its default, its doc line (the field's doc and the flag's help), its flag (and `--no-` flag), and, for a model
-//! setting, its place in [`ModelSettings`]. From the one table come [`RunConfig`] (the resolved settings, the
-//! `--config` file's keys), its `Default`, [`RunFlags`] (the flags of `praxis run` and `praxis serve`, as the JSON
-//! object of those given), the help text's defaults (read from `RunConfig::default()`, so they cannot drift) and
-//! [`RunConfig::model_settings`]. Resolution (file over defaults, flags over the file, presets) is `config.rs`'s.
-//!
-//! A model setting's default is its library's (`model.FIELD`: [`ModelSettings::default`]), so a library user who
-//! builds a model actor without the CLI gets the same defaults a run does.
+//! Every run setting, declared once: one entry of the table below gives a setting its config key, its type, its
+//! default, its doc line (the field's doc and the flag's help), its home (a run setting, or its field in
+//! [`ModelSettings`]) and its flag (and `--no-` flag). The model settings' entries are praxis-agent's
+//! ([`praxis_agent::model_setting_entries`], which also makes `ModelSettings` and its defaults from them, so a
+//! library user who builds a model actor without the CLI gets the defaults a run does); the run settings' are here.
+//! From the one table come [`RunConfig`] (the resolved settings, the `--config` file's keys), its `Default`,
+//! [`RunFlags`] (the flags of `praxis run` and `praxis serve`, as the JSON object of those given), the help text's
+//! defaults (read from `RunConfig::default()`, so they cannot drift) and [`RunConfig::model_settings`]. Resolution
+//! (file over defaults, flags over the file, presets) is `config.rs`'s.
 
 use std::path::PathBuf;
 
