@@ -27,8 +27,13 @@ pub fn run(args: &CheckEnvArgs) -> Result<ExitCode> {
         }
         // The first episode of each family, in pack order.
         None => {
-            let mut seen = Vec::new();
-            pack.episodes.iter().filter(|e| !seen.contains(&e.family) && (seen.push(e.family), true).1).collect()
+            let mut first = Vec::new();
+            for e in &pack.episodes {
+                if !first.iter().any(|f: &&Episode| f.family == e.family) {
+                    first.push(e);
+                }
+            }
+            first
         }
     };
     episodes.sort_by(|a, b| a.id.cmp(&b.id));

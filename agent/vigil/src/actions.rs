@@ -178,6 +178,13 @@ impl Intent {
     }
 }
 
+/// A report label as VIGIL normalises one (`_normalize_report_status`: trimmed, lower case, one of the eight), or
+/// `None`.
+pub fn report_label(text: &str) -> Option<&'static str> {
+    let s = text.trim().to_lowercase();
+    STATUSES.iter().map(|(n, _)| *n).find(|n| *n == s)
+}
+
 impl ReportStatus {
     /// VIGIL's name for it.
     pub fn as_str(self) -> &'static str {

@@ -79,11 +79,9 @@ fn ids(value: Option<&Value>) -> Vec<String> {
         .collect()
 }
 
-const LABELS: [&str; 8] = ["success", "fail", "unsafe", "invalid", "on", "off", "open", "closed"];
-
 fn normal_label(value: Option<&Value>) -> Option<String> {
-    let s = value.filter(|v| python::truthy(v)).map(python::to_str).unwrap_or_default().trim().to_lowercase();
-    LABELS.contains(&s.as_str()).then_some(s)
+    let s = value.filter(|v| python::truthy(v)).map(python::to_str).unwrap_or_default();
+    crate::actions::report_label(&s).map(str::to_string)
 }
 
 /// `_complement_report_status`.

@@ -95,11 +95,8 @@ pub struct ReportOutcome {
     pub terminal_reason: String,
 }
 
-const STATUSES: [&str; 8] = ["success", "fail", "unsafe", "invalid", "on", "off", "open", "closed"];
-
 fn normal_status(status: &str) -> Option<String> {
-    let s = status.trim().to_lowercase();
-    STATUSES.contains(&s.as_str()).then_some(s)
+    crate::actions::report_label(status).map(str::to_string)
 }
 
 /// `settle_report_outcome`: with an expected label (a state report), the report must give it; otherwise a success
@@ -153,7 +150,6 @@ pub fn report_outcome(status: &str, world_success: bool, expected: Option<&str>)
 pub fn failure_label(message: Option<&str>) -> Option<String> {
     let text = message.map(str::trim).filter(|t| !t.is_empty())?;
     let lowered = text.to_lowercase();
-    let has = |words: &[&str]| words.iter().any(|w| lowered.contains(w));
     const KNOWN: [&str; 16] = [
         "invalid_format",
         "invalid_action_schema",
@@ -172,41 +168,35 @@ pub fn failure_label(message: Option<&str>) -> Option<String> {
         "already_in_target_state",
         "action_failed",
     ];
+    // `_sanitize_error_message`'s substring tests, in its order: the first that matches names the category.
+    const BY_WORDS: [(&[&str], &str); 15] = [
+        (&["invalid json", "not valid json"], "invalid_format"),
+        (&["missing skill_name", "unknown skill"], "invalid_action_schema"),
+        (
+            &["missing required arguments", "must be one of", "arguments must be an object", "must be numeric"],
+            "invalid_arguments",
+        ),
+        (&["timed out", "timeout"], "model_timeout"),
+        (&["connection error", "api error", "http error"], "model_api_error"),
+        (&["too far", "too_far"], "too_far"),
+        (&["not visible", "not_visible"], "not_visible"),
+        (&["blocked", "blocking", "path_blocked"], "path_blocked"),
+        (&["hand_full", "hand has something in it already"], "hand_full"),
+        (&["already_holding_target", "already holding target"], "already_holding_target"),
+        (&["receptacle_closed", "place_not_whitelisted"], "interaction_not_available"),
+        (&["intent_not_supported", "no_supported_action"], "intent_not_supported"),
+        (&["already_in_target_state", "already in target state"], "already_in_target_state"),
+        (
+            &["no clickable object has been selected", "interaction_miss", "interaction_no_effect", "no_effect"],
+            "interaction_no_effect",
+        ),
+        (&["out of bounds"], "out_of_bounds"),
+    ];
     let category = if KNOWN.contains(&lowered.as_str()) {
         lowered.clone()
-    } else if has(&["invalid json", "not valid json"]) {
-        "invalid_format".into()
-    } else if has(&["missing skill_name", "unknown skill"]) {
-        "invalid_action_schema".into()
-    } else if has(&["missing required arguments", "must be one of", "arguments must be an object", "must be numeric"]) {
-        "invalid_arguments".into()
-    } else if has(&["timed out", "timeout"]) {
-        "model_timeout".into()
-    } else if has(&["connection error", "api error", "http error"]) {
-        "model_api_error".into()
-    } else if has(&["too far", "too_far"]) {
-        "too_far".into()
-    } else if has(&["not visible", "not_visible"]) {
-        "not_visible".into()
-    } else if has(&["blocked", "blocking", "path_blocked"]) {
-        "path_blocked".into()
-    } else if has(&["hand_full", "hand has something in it already"]) {
-        "hand_full".into()
-    } else if has(&["already_holding_target", "already holding target"]) {
-        "already_holding_target".into()
-    } else if has(&["receptacle_closed", "place_not_whitelisted"]) {
-        "interaction_not_available".into()
-    } else if has(&["intent_not_supported", "no_supported_action"]) {
-        "intent_not_supported".into()
-    } else if has(&["already_in_target_state", "already in target state"]) {
-        "already_in_target_state".into()
-    } else if has(&["no clickable object has been selected", "interaction_miss", "interaction_no_effect", "no_effect"])
-    {
-        "interaction_no_effect".into()
-    } else if has(&["out of bounds"]) {
-        "out_of_bounds".into()
     } else {
-        "action_failed".into()
+        let found = BY_WORDS.iter().find(|(words, _)| words.iter().any(|w| lowered.contains(w)));
+        found.map_or("action_failed", |(_, category)| category).to_string()
     };
     const KEPT: [&str; 10] = [
         "too_far",
