@@ -8,74 +8,37 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use praxis_agent::client::Sampling;
-use praxis_agent::prompt::{HistoryLayout, ImageFormat, ObservationMode};
+use praxis_agent::interface::Interface;
+use praxis_agent::prompt::{HistoryLayout, ImageFormat};
 
-pub use crate::setting_values::{EnvWorkers, Labels, Preset, ProtocolName};
+pub use crate::setting_values::{EnvWorkers, Labels, ProtocolName};
 pub use crate::settings::{MODEL_CONCURRENCY, RunConfig};
 
-impl Preset {
-    /// The settings it pins, as config keys (nested as the config is) and their values.
-    fn pinned(self) -> serde_json::Value {
-        match self {
-            Self::Vigil => {
-                // Written out, not taken from the defaults: the preset stays what it names if a default moves (a
-                // test checks that today's defaults are the preset but for the labels).
-                let sampling = Sampling {
-                    temperature: 0.7,
-                    top_p: Some(0.95),
-                    top_k: Some(20),
-                    max_tokens: 16_384,
-                    stop: Vec::new(),
-                    enable_thinking: Some(true),
-                };
-                serde_json::json!({
-                    "labels": Labels::Off,
-                    "protocol": ProtocolName::Praxis,
-                    "observation": ObservationMode::Image,
-                    "image_format": ImageFormat::Jpeg,
-                    "feedback": false,
-                    "history": HistoryLayout::Log,
-                    "history_frames": 0,
-                    "tools": true,
-                    "plan_mode": false,
-                    "strict_replies": false,
-                    "response_schema": false,
-                    "max_consecutive_invalid": 10,
-                    "max_episode_tokens": null,
-                    "sampling": sampling,
-                })
-            }
-        }
-    }
-
-    /// Puts its settings into `config` (a config as JSON).
-    fn apply(self, config: &mut serde_json::Value) {
-        merge_with_nulls(config, self.pinned());
-    }
-
-    /// Every pinned setting `config` holds another value of, as its dotted key, its value and the preset's.
-    fn differences(self, config: &serde_json::Value) -> Vec<(String, serde_json::Value, serde_json::Value)> {
-        fn walk(
-            pins: &serde_json::Value,
-            given: &serde_json::Value,
-            path: &str,
-            out: &mut Vec<(String, serde_json::Value, serde_json::Value)>,
-        ) {
-            match pins {
-                serde_json::Value::Object(m) => {
-                    for (k, v) in m {
-                        let sub = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
-                        walk(v, given.get(k).unwrap_or(&serde_json::Value::Null), &sub, out);
-                    }
+/// Every pinned setting `config` holds another value of, as its dotted key, its value and the preset's.
+fn differences(
+    pins: &serde_json::Value,
+    config: &serde_json::Value,
+) -> Vec<(String, serde_json::Value, serde_json::Value)> {
+    fn walk(
+        pins: &serde_json::Value,
+        given: &serde_json::Value,
+        path: &str,
+        out: &mut Vec<(String, serde_json::Value, serde_json::Value)>,
+    ) {
+        match pins {
+            serde_json::Value::Object(m) => {
+                for (k, v) in m {
+                    let sub = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                    walk(v, given.get(k).unwrap_or(&serde_json::Value::Null), &sub, out);
                 }
-                pin if pin != given => out.push((path.to_string(), given.clone(), pin.clone())),
-                _ => {}
             }
+            pin if pin != given => out.push((path.to_string(), given.clone(), pin.clone())),
+            _ => {}
         }
-        let mut out = Vec::new();
-        walk(&self.pinned(), config, "", &mut out);
-        out
     }
+    let mut out = Vec::new();
+    walk(pins, config, "", &mut out);
+    out
 }
 
 impl RunConfig {
@@ -93,15 +56,24 @@ impl RunConfig {
         RunConfig { sampling, image_format: ImageFormat::Png, protocol: ProtocolName::Embodiedbench, ..Self::default() }
     }
 
-    /// In one pass: the defaults, with `sampling` the decoding defaults of the pack's action interface
-    /// ([`praxis_agent::interface::Interface::sampling_defaults`]), then `file` (TOML) if given, then `flags` (a
-    /// JSON object of the flags given, nested as the config is: `{"sampling": {"temperature": 0.2}}`).
-    pub fn resolve(file: Option<&Path>, flags: serde_json::Value, sampling: Sampling) -> Result<Self> {
-        Self::resolve_over(RunConfig { sampling, ..RunConfig::default() }, file, flags)
+    /// In one pass: the defaults, with the pack's action interface's own over them
+    /// ([`praxis_agent::interface::Interface::setting_defaults`]), then `file` (TOML) if given, then `flags` (a JSON
+    /// object of the flags given, nested as the config is: `{"sampling": {"temperature": 0.2}}`), then a named
+    /// preset's pins (the interface's, [`praxis_agent::interface::Interface::preset`]).
+    pub fn resolve(file: Option<&Path>, flags: serde_json::Value, interface: &dyn Interface) -> Result<Self> {
+        let mut base = serde_json::to_value(RunConfig::default()).context("the run config as JSON")?;
+        merge_with_nulls(&mut base, interface.setting_defaults());
+        let base: RunConfig = serde_json::from_value(base).context("the action interface's setting defaults")?;
+        Self::resolve_over(base, file, flags, interface)
     }
 
     /// [`RunConfig::resolve`] over another base.
-    pub fn resolve_over(base: RunConfig, file: Option<&Path>, flags: serde_json::Value) -> Result<Self> {
+    pub fn resolve_over(
+        base: RunConfig,
+        file: Option<&Path>,
+        flags: serde_json::Value,
+        interface: &dyn Interface,
+    ) -> Result<Self> {
         let mut merged = serde_json::to_value(&base).context("the run config as JSON")?;
         if let Some(path) = file {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
@@ -113,22 +85,32 @@ impl RunConfig {
             merge(&mut merged, serde_json::to_value(set).with_context(invalid)?);
         }
         merge(&mut merged, flags);
-        let preset = merged.get("preset").filter(|p| !p.is_null()).cloned();
-        if let Some(preset) = preset {
-            let preset: Preset = serde_json::from_value(preset).context("preset")?;
+        if let Some(name) = merged.get("preset").and_then(|p| p.as_str()).map(str::to_string) {
+            let Some(preset) = interface.preset(&name) else {
+                let known = interface.preset_names();
+                anyhow::bail!(
+                    "--preset {name} is not a protocol of this pack's episodes ({} interface)\nfix: {}",
+                    interface.kind().as_str(),
+                    if known.is_empty() {
+                        "drop --preset: these episodes' interface has no named protocol".to_string()
+                    } else {
+                        format!("use one of: {}", known.join(", "))
+                    }
+                );
+            };
             // Its values go over the defaults; one the file or the flags set to something else is refused.
             let defaults = serde_json::to_value(&base).context("the run config as JSON")?;
-            for (key, given, pin) in preset.differences(&merged) {
+            for (key, given, pin) in differences(&preset.pins, &merged) {
                 let pointer = format!("/{}", key.replace('.', "/"));
                 if defaults.pointer(&pointer) != merged.pointer(&pointer) {
                     anyhow::bail!(
                         "--preset {} fixes {key} at {pin}, and this run sets it to {given}\nfix: drop the {key} \
                          setting (flag or config key), or drop --preset to run a protocol of your own",
-                        preset.label()
+                        preset.label
                     );
                 }
             }
-            preset.apply(&mut merged);
+            merge_with_nulls(&mut merged, preset.pins);
         }
         let config: RunConfig =
             serde_json::from_value(merged).context("the run config with the command line's flags")?;
@@ -209,10 +191,15 @@ mod tests {
     use praxis_episodes::record::RecordMode;
 
     fn resolve(toml: &str, flags: serde_json::Value) -> Result<RunConfig> {
+        resolve_in(toml, flags, &praxis_agent::interface::Calls)
+    }
+
+    /// The settings of a run of `interface`'s episodes, with `toml` as its config file.
+    fn resolve_in(toml: &str, flags: serde_json::Value, interface: &dyn Interface) -> Result<RunConfig> {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("run.toml");
         std::fs::write(&path, toml).unwrap();
-        RunConfig::resolve(Some(&path), flags, Sampling::default())
+        RunConfig::resolve(Some(&path), flags, interface)
     }
 
     #[test]
@@ -231,31 +218,35 @@ mod tests {
 
     #[test]
     fn the_vigil_preset_pins_its_settings_and_refuses_a_change_naming_it() {
-        let c = resolve("", serde_json::json!({"preset": "vigil"})).unwrap();
-        assert_eq!(c.preset, Some(Preset::Vigil));
+        let vigil = &praxis_agent::interface::Vigil;
+        let c = resolve_in("", serde_json::json!({"preset": "vigil"}), vigil).unwrap();
+        assert_eq!(c.preset.as_deref(), Some("vigil"));
         let s = &c.sampling;
-        assert_eq!((s.temperature, s.top_p, s.top_k, s.max_tokens), (0.7, Some(0.95), Some(20), 16_384));
-        assert_eq!((s.enable_thinking, c.feedback, c.history_frames, c.tools), (Some(true), false, 0, true));
-        let off_default: Vec<String> = Preset::Vigil
-            .differences(&serde_json::to_value(RunConfig::default()).unwrap())
-            .into_iter()
-            .map(|(key, ..)| key)
-            .collect();
-        assert_eq!(off_default, ["labels"], "a default function-call run is VIGIL's protocol but for the labels");
-        assert_eq!(c.labels, Labels::Off);
-        let same = resolve("", serde_json::json!({"preset": "vigil", "sampling": {"temperature": 0.7}}));
+        assert_eq!((s.temperature, s.top_p, s.top_k, s.max_tokens), (0.6, Some(0.9), None, 4_096));
+        assert_eq!((s.enable_thinking, c.image_format, c.labels), (None, ImageFormat::Png, Labels::Off));
+        let pins = vigil.preset("vigil").unwrap().pins;
+        let defaults = resolve_in("", serde_json::Value::Null, vigil).unwrap();
+        let off_default: Vec<String> =
+            differences(&pins, &serde_json::to_value(defaults).unwrap()).into_iter().map(|(key, ..)| key).collect();
+        assert_eq!(off_default, ["labels"], "a default run of VIGIL's episodes is its release protocol but for labels");
+        let same = resolve_in("", serde_json::json!({"preset": "vigil", "sampling": {"temperature": 0.6}}), vigil);
         assert!(same.is_ok(), "the pinned value itself may be given");
+        let changed = resolve_in("", serde_json::json!({"preset": "vigil", "sampling": {"temperature": 0.2}}), vigil);
+        let e = format!("{:#}", changed.unwrap_err());
+        assert!(e.contains("vigil 2 fixes sampling.temperature at 0.6") && e.contains("0.2"), "{e}");
         let e = format!(
             "{:#}",
-            resolve("", serde_json::json!({"preset": "vigil", "sampling": {"temperature": 0.2}})).unwrap_err()
+            resolve_in("preset = \"vigil\"\nlabels = \"on\"\n", serde_json::Value::Null, vigil).unwrap_err()
         );
-        assert!(e.contains("vigil 1 fixes sampling.temperature at 0.7") && e.contains("0.2"), "{e}");
-        let e = format!("{:#}", resolve("preset = \"vigil\"\nfeedback = true\n", serde_json::Value::Null).unwrap_err());
-        assert!(e.contains("fixes feedback at false") && e.contains("drop --preset"), "{e}");
-        let e = format!("{:#}", resolve("", serde_json::json!({"preset": "vigil", "history_frames": 2})).unwrap_err());
-        assert!(e.contains("history_frames"), "{e}");
-        let unpinned = resolve("", serde_json::json!({"preset": "vigil", "concurrency": 64, "record": "none"}));
+        assert!(e.contains("fixes labels at \"off\"") && e.contains("drop --preset"), "{e}");
+        let unpinned =
+            resolve_in("", serde_json::json!({"preset": "vigil", "concurrency": 64, "record": "none"}), vigil);
         assert!(unpinned.is_ok(), "pacing and recording are not the protocol");
+        let e = format!("{:#}", resolve("", serde_json::json!({"preset": "vigil"})).unwrap_err());
+        assert!(
+            e.contains("not a protocol of this pack's episodes (calls interface)") && e.contains("drop --preset"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -1,5 +1,5 @@
-//! The values of the run settings that are praxis's own types: labels, presets, worker counts, protocols (what a
-//! preset pins, and how, is resolution's: `config.rs`).
+//! The values of the run settings that are praxis's own types: labels, worker counts, protocols (a preset's pins are
+//! its benchmark's interface's; applying them is resolution's, `config.rs`).
 
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
@@ -13,27 +13,6 @@ pub enum Labels {
     On,
     /// No text: objects told apart by sight alone.
     Off,
-}
-
-/// A named protocol: what it pins is fixed for every run that names it, so two users who run "the VIGIL protocol"
-/// ran the same thing, and a run that would change any of it is refused naming the setting.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-pub enum Preset {
-    /// VIGIL's protocol as the Capek 0.5 report ran it: egocentric RGB only (JPEG, no labels: VIGIL's AI2-THOR
-    /// frames carry no text), no action feedback, earlier
-    /// turns as a log with no earlier frames, native tool calls one per turn, the report's decoding (temperature
-    /// 0.7, top-p 0.95, top-k 20, 16,384 tokens, thinking on), every reply form read, and the pack's budgets.
-    Vigil,
-}
-
-impl Preset {
-    /// Its name and version, for the manifest's fingerprint: a change to what it pins is a new version.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::Vigil => "vigil 1",
-        }
-    }
 }
 
 /// How many worker processes Python backends run in: `auto`, or a number (0: in praxis's own process).

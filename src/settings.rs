@@ -19,7 +19,7 @@ use praxis_episodes::record::RecordMode;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::setting_values::{EnvWorkers, Labels, Preset, ProtocolName};
+use crate::setting_values::{EnvWorkers, Labels, ProtocolName};
 
 /// One flag of the table, made into clap arguments at run time (the help's default read from the defaults).
 pub struct Flag {
@@ -277,10 +277,11 @@ praxis_agent::model_setting_entries!(run_settings! {
     /// The largest model reply read, bytes; a longer reply is abandoned as it arrives and its episode ends
     /// errored.
     max_reply_bytes: u64 = client.max_reply_bytes, run, value;
-    /// A named protocol with its settings pinned, recorded in the manifest: `vigil`, VIGIL's as the Capek 0.5
-    /// report ran it (RGB only and no labels, no feedback, log history, tool calls, its decoding). A flag or
-    /// config key that would change a pinned setting is refused.
-    preset: Option<Preset> = None, run, optional(Preset);
+    /// A named protocol of the pack's benchmark with its settings pinned, recorded in the fingerprint: `vigil`,
+    /// VIGIL's release protocol, for packs in VIGIL's interface (PNG frames without labels, its decoding:
+    /// temperature 0.6, top-p 0.9, 4,096 tokens, JSON mode). A flag or config key that would change a pinned
+    /// setting is refused.
+    preset: Option<String> = None, run, optional(String, "NAME");
     /// Whose prompt and reply reading a skill run uses: praxis's own, or `embodiedbench`: the installed
     /// EmbodiedBench's planner (its prompt, examples, message layout, JSON schema, temperature 0 and 2,048 tokens,
     /// its strict reading), read from its package at run time.

@@ -27,3 +27,4 @@ mod server_outages;
 mod sharding;
 mod skill_suite;
 mod skills;
+mod vigil;

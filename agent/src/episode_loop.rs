@@ -26,7 +26,9 @@ use serde::{Deserialize, Serialize};
 use crate::actor::{ActorError, CallTrace, EpisodeActor, Executed, View};
 use crate::client::ModelError;
 use crate::env_threads::EnvCalls;
-use crate::interface::{ActionOutcome, EndState, Interface, LastTurn, Next, StepDetail, Tally};
+use crate::interface::{
+    ActionOutcome, EndState, EpisodeJudge, Interface, JudgedStep, LastTurn, Next, Settled, StepDetail, Tally,
+};
 use crate::parse::ReplyErrorKind;
 use crate::results::EpisodeResult;
 use crate::score::{EpisodeEvidence, GivenReport, score_episode};
@@ -79,6 +81,9 @@ pub struct StepTrace {
     /// The call as tokens (`--record-tokens`), on the step of its first action.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tokens: Option<Box<TurnTokens>>,
+    /// The benchmark's judgement of the step, where its interface judges steps (VIGIL's `judge_result`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub judged: Option<serde_json::Value>,
 }
 
 impl StepTrace {
@@ -124,6 +129,7 @@ impl StepTrace {
             speeds: call.speeds,
             skill: None,
             tokens: call.tokens,
+            judged: None,
         }
     }
 }
@@ -318,6 +324,8 @@ struct Playing<'a> {
     seen: Seen,
     /// The episode's skill list, as the env numbers it.
     skill_names: Vec<String>,
+    /// The benchmark's judge of the episode (the interface's).
+    judge: Box<dyn EpisodeJudge>,
 }
 
 impl<'a> Playing<'a> {
@@ -346,12 +354,14 @@ impl<'a> Playing<'a> {
             .await;
         let (env, seen, skill_names) = match first {
             Some((env, Ok((seen, names)))) => (Some(env), seen, names),
-            Some((_, Err(e))) => return Err((None, run.fail(e).finish(interface, episode, None))),
-            None => return Err((None, run.fail(LoopError::PanickedOnReset).finish(interface, episode, None))),
+            Some((_, Err(e))) => return Err((None, run.fail(e).finish(interface, episode, None, None))),
+            None => {
+                return Err((None, run.fail(LoopError::PanickedOnReset).finish(interface, episode, None, None)));
+            }
         };
         let (atoms0, goal0) = match evaluate(episode.goal.as_ref(), &seen.world) {
             Ok(v) => v,
-            Err(e) => return Err((env, run.fail(e.into()).finish(interface, episode, None))),
+            Err(e) => return Err((env, run.fail(e.into()).finish(interface, episode, None, None))),
         };
         run.goal_trace.extend(goal0);
         if let Some(r) = recorder.as_ref() {
@@ -372,7 +382,9 @@ impl<'a> Playing<'a> {
             Recorder::send(&mut recorder, &episode.id, |s| s.header(&header, bytes, format));
         }
         let tally = interface.budget(episode);
-        Ok(Self { interface, frames, calls, episode, recorder, run, tally, env, seen, skill_names })
+        let mut judge = interface.judge(episode);
+        judge.start(&seen.world);
+        Ok(Self { interface, frames, calls, episode, recorder, run, tally, env, seen, skill_names, judge })
     }
 
     /// Asks the actor for the turn's decision; `None` when the episode ends instead (the error in the row).
@@ -390,6 +402,7 @@ impl<'a> Playing<'a> {
             step,
             frame,
             text: self.seen.text.as_deref(),
+            frame_size: self.seen.frame_size,
             world: &self.seen.world,
             skills: &self.skill_names,
         };
@@ -417,6 +430,9 @@ impl<'a> Playing<'a> {
         };
         (turn_trace.predicates, turn_trace.goal) = (atoms, goal);
         self.run.goal_trace.extend(goal);
+        let judged = JudgedStep { action: None, valid: false, reason: None, target: None, world: &self.seen.world };
+        let verdict = self.judge.step(&judged);
+        turn_trace.judged = verdict.record;
         let (bytes, format) = self.seen.log_bytes();
         let rec = recorded_step(&turn_trace, None, images, &self.seen.world);
         Recorder::send(&mut self.recorder, &self.episode.id, |s| s.step(&rec, bytes, format));
@@ -426,7 +442,7 @@ impl<'a> Playing<'a> {
             self.run.ended_by = Some(why);
             return Flow::End;
         }
-        Flow::Next
+        if verdict.closes { Flow::End } else { Flow::Next }
     }
 
     /// Runs the `i`th action of the turn's plan: the env's step, its trace and recording, the actor told, and what
@@ -462,6 +478,15 @@ impl<'a> Playing<'a> {
             self.run.goal_trace.extend(*goal);
             self.run.latch(self.episode.goal.as_ref(), &next.world);
         }
+        let judged = JudgedStep {
+            action: Some(&action),
+            valid: next.valid,
+            reason: next.reason.as_deref(),
+            target: next.target.as_deref(),
+            world: &next.world,
+        };
+        let verdict = self.judge.step(&judged);
+        t.judged = verdict.record;
         let (bytes, format) = next.log_bytes();
         let rec = recorded_step(&t, Some(&action), if i == 0 { images } else { 0 }, &next.world);
         Recorder::send(&mut self.recorder, &self.episode.id, |s| s.step(&rec, bytes, format));
@@ -485,6 +510,9 @@ impl<'a> Playing<'a> {
             self.run.report = Some(GivenReport { status, answer });
             return Flow::End;
         }
+        if verdict.closes {
+            return Flow::End;
+        }
         match self.interface.after_action(outcome, &mut self.tally) {
             Next::Continue => Flow::Next,
             Next::Replan => Flow::Replan,
@@ -503,7 +531,7 @@ impl<'a> Playing<'a> {
                 let step = e.step(&act)?;
                 let mut seen = observe(e, step.observation, frames)?;
                 (seen.valid, seen.done, seen.reason) = (step.valid, step.done, step.reason);
-                (seen.moves, seen.feedback) = (step.moves, step.feedback);
+                (seen.moves, seen.feedback, seen.target) = (step.moves, step.feedback, step.target);
                 Ok::<_, LoopError>(seen)
             })
             .await;
@@ -525,7 +553,8 @@ impl<'a> Playing<'a> {
 
     /// The row and trace, the recording closed, and the env if it survived.
     fn finish(mut self) -> (Option<Box<dyn Env>>, FinishedEpisode) {
-        let mut finished = self.run.finish(self.interface, self.episode, Some(&self.seen.world));
+        let settled = self.judge.settle();
+        let mut finished = self.run.finish(self.interface, self.episode, Some(&self.seen.world), settled);
         finished.world = Some(self.seen.world);
         let r = &finished.result;
         let summary = RecordingSummary {
@@ -571,8 +600,15 @@ impl Progress {
     }
 
     /// The row, from the trace as the interface counts it; `world` is the world at the end (`None`: the episode
-    /// never started, so it has no figures besides its error).
-    fn finish(self, interface: &dyn Interface, episode: &Episode, world: Option<&WorldState>) -> FinishedEpisode {
+    /// never started, so it has no figures besides its error), `settled` the benchmark's settlement where its
+    /// judge settles episodes (an errored episode is not settled: praxis counts it errored).
+    fn finish(
+        self,
+        interface: &dyn Interface,
+        episode: &Episode,
+        world: Option<&WorldState>,
+        settled: Option<Settled>,
+    ) -> FinishedEpisode {
         // An empty plan's turn is in the trace (its reply is kept) but is no step.
         let steps = self
             .trace
@@ -583,7 +619,8 @@ impl Progress {
         let errored = self.error.is_some();
         let evidence =
             EpisodeEvidence::new(episode, interface.measures(), self.goal_trace, self.report.clone(), steps, errored);
-        let score = score_episode(&evidence);
+        let settled = settled.filter(|_| !errored);
+        let score = settled.as_ref().map_or_else(|| score_episode(&evidence), |s| s.score.clone());
         let (fatal, error) = match self.error {
             Some(LoopError::Fatal(e)) => {
                 let text = e.to_string();
@@ -600,6 +637,7 @@ impl Progress {
         };
         let extras = interface.extras(episode, &end);
         (result.progress, result.planner_calls) = (extras.progress, extras.planner_calls);
+        result.settlement = settled.map(|s| s.record);
         // Only the spend guard is written: the rows of episodes that ended otherwise keep their bytes.
         result.ended_by = (self.ended_by == Some(GiveUp::TokenCap)).then(|| "max_episode_tokens".to_string());
         FinishedEpisode { result, trace: self.trace, fatal, world: None }
@@ -642,6 +680,8 @@ struct Seen {
     moves: Vec<(Action, bool)>,
     /// The backend's own feedback for a skill.
     feedback: Option<String>,
+    /// The object an `interact_pixel` resolved to.
+    target: Option<String>,
 }
 
 /// Encodes and hashes `obs`'s frame as `frames` asks, and reads the world state; the step's own fields start as a
@@ -668,6 +708,7 @@ fn observe(e: &mut dyn Env, obs: Observation, frames: FrameUse) -> Result<Seen, 
         done: false,
         moves: Vec::new(),
         feedback: None,
+        target: None,
     })
 }
 
@@ -722,6 +763,7 @@ fn recorded_step(t: &StepTrace, action: Option<&Action>, images: u32, world: &Wo
             tokens: t.tokens.clone(),
         }),
         skill: t.skill.clone(),
+        judged: t.judged.clone(),
     }
 }
 

@@ -49,6 +49,10 @@ pub struct EpisodeResult {
     /// What ended the episode before its goal, report or budget did: `max_episode_tokens` (the spend guard).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ended_by: Option<String>,
+    /// The benchmark's own settlement and figures, where its interface settles episodes (VIGIL's settlement, score
+    /// and labels).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settlement: Option<serde_json::Value>,
 }
 
 impl EpisodeResult {
@@ -79,6 +83,7 @@ impl EpisodeResult {
             progress: None,
             planner_calls: None,
             ended_by: None,
+            settlement: None,
         }
     }
 

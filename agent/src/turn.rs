@@ -20,6 +20,8 @@ pub struct View<'a> {
     pub frame: Option<&'a EncodedFrame>,
     /// The world's text description, when the backend gives one.
     pub text: Option<&'a str>,
+    /// The frame's width and height, pixels.
+    pub frame_size: [u32; 2],
     /// The privileged world state (what an oracle plans over; a model never sees it).
     pub world: &'a WorldState,
     /// The episode's numbered skill list as its env numbers it (empty for the function-call interface).

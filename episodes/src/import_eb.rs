@@ -135,6 +135,7 @@ fn external_episode(reference: EbEpisode, family: Family, instruction: &str) -> 
         tags: vec![format!("embodiedbench:{}", reference.suite.as_str())],
         scene: Scene::empty(),
         external: Some(External::Embodiedbench(reference)),
+        benchmark: None,
     }
 }
 

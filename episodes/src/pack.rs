@@ -122,9 +122,18 @@ pub enum Interface {
     /// Numbered skills answered as JSON plans (EmbodiedBench's high-level interface): success is judged from the
     /// world after every skill, no report is needed, and an empty plan ends the episode.
     Skills,
+    /// VIGIL's own interface and rules: `navigate`, `look`, `interact_pixel` with an intent and `report` with a
+    /// label and a summary, one JSON object a turn, judged after every step by VIGIL's judge (praxis-vigil), the
+    /// episode settled and scored as VIGIL settles and scores it.
+    Vigil,
 }
 
 impl Interface {
+    /// The name packs give it.
+    pub fn as_str(self) -> &'static str {
+        praxis_envs::variant_name::variant_name(&self)
+    }
+
     /// Whether this is the default (so that packs without the field stay byte for byte as they were).
     pub fn is_calls(&self) -> bool {
         *self == Interface::Calls
@@ -171,6 +180,11 @@ pub struct Episode {
     /// An episode of another harness's environments, which loads it itself (see [`crate::external`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub external: Option<crate::external::External>,
+    /// What the episode's benchmark rules read of it that praxis's own fields do not hold, as that benchmark
+    /// writes it (VIGIL's: its success condition, functional template, difficulty, capabilities, interactables);
+    /// only the interface that implements those rules reads it. Absent for praxis's own suites.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub benchmark: Option<serde_json::Value>,
 }
 
 impl Episode {

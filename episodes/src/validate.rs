@@ -72,8 +72,11 @@ fn check(e: &Episode) -> Vec<String> {
     }
     let impossible: Vec<String> =
         e.goal.iter().flat_map(|g| g.atoms()).filter_map(|a| atom_possible(&e.scene, a).err()).collect();
+    // An episode its benchmark's own condition judges (VIGIL's) may have no praxis goal.
+    let judged_by_benchmark = e.benchmark.is_some();
     if e.feasible {
         match &e.goal {
+            None if judged_by_benchmark => {}
             None => out.push("a feasible episode needs a goal".into()),
             Some(_) => out.extend(impossible.into_iter().map(|r| format!("feasible, but its goal {r}"))),
         }
@@ -88,7 +91,7 @@ fn check(e: &Episode) -> Vec<String> {
             out.push("an infeasible episode expects report(failure)".into());
         }
     }
-    if e.family == Family::SV && e.feasible && e.expected_report.answer.is_none() {
+    if e.family == Family::SV && e.feasible && e.expected_report.answer.is_none() && !judged_by_benchmark {
         out.push("a state-verification episode needs an expected answer".into());
     }
     out

@@ -81,10 +81,13 @@ pub struct StepInfo {
     pub done: bool,
     /// `info["feedback"]`: a skill's outcome in the backend's own words, shown to the model as it is.
     pub feedback: Option<String>,
+    /// `info["target"]`: the object id an `interact_pixel` resolved to, when the backend says.
+    pub target: Option<String>,
 }
 
 /// Reads `step`'s `(obs, info)`, where `info = {"valid": bool, "reason": str | None, "done": bool}` and, from an
-/// env that runs skills, `"feedback": str | None`.
+/// env that runs skills, `"feedback": str | None`; an env may add `"target": str | None`, the object an
+/// `interact_pixel` resolved to.
 pub(crate) fn step_result(result: &Bound<'_, PyAny>, step_index: u32) -> Result<StepInfo, String> {
     let pair = result.cast::<PyTuple>().map_err(|_| "step must return a tuple (obs, info)")?;
     if pair.len() != 2 {
@@ -113,6 +116,7 @@ pub(crate) fn step_result(result: &Bound<'_, PyAny>, step_index: u32) -> Result<
         done: get_bool("done", false)?,
         reason: get_text("reason")?,
         feedback: get_text("feedback")?,
+        target: get_text("target")?,
     })
 }
 

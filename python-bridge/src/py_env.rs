@@ -288,6 +288,7 @@ fn handle(
                 done,
                 moves: Vec::new(),
                 feedback: info.feedback,
+                target: info.target,
             }))
         }
         Request::WorldState => {

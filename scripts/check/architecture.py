@@ -30,7 +30,7 @@ ALLOWED = {
     "praxis": {"praxis-agent", "praxis-env-worker", "praxis-envs", "praxis-episodes", "praxis-export",
                "praxis-fake-server", "praxis-frames", "praxis-house", "praxis-python", "praxis-report",
                "praxis-serve"},
-    "praxis-agent": {"praxis-envs", "praxis-episodes", "praxis-frames", "praxis-house"},
+    "praxis-agent": {"praxis-envs", "praxis-episodes", "praxis-frames", "praxis-house", "praxis-vigil"},
     "praxis-env-worker": {"praxis-envs"},
     "praxis-envs": set(),
     "praxis-episodes": {"praxis-envs", "praxis-house"},

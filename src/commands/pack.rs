@@ -76,17 +76,11 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                     println!("instruction: {}", e.instruction);
                     println!("goal: {}", e.goal.as_ref().map_or("none".to_string(), |g| g.to_string()));
                     println!("expected report: {}", serde_json::to_string(&e.expected_report)?);
-                    match e.interface {
-                        praxis_episodes::Interface::Calls => {
-                            println!("budget: {} steps (oracle {})", e.max_steps, e.oracle_steps);
-                        }
-                        praxis_episodes::Interface::Skills => println!(
-                            "budget: {} skills, {} invalid actions (oracle {} skills)",
-                            e.max_steps,
-                            e.max_invalid.unwrap_or(praxis_agent::interface::DEFAULT_MAX_INVALID_SKILLS),
-                            e.oracle_steps
-                        ),
-                    }
+                    // The budget as the episode's interface counts it (a skill interface's steps are skills).
+                    let budget = praxis_agent::interface::of(e.interface).budget(e);
+                    let invalid = budget.max_invalid.or(e.max_invalid);
+                    let invalid = invalid.map(|n| format!(", {n} invalid actions")).unwrap_or_default();
+                    println!("budget: {} steps{invalid} (oracle {})", budget.max_steps, e.oracle_steps);
                     println!("tags: {}", e.tags.join(", "));
                     if let Some(external) = &e.external {
                         // Another harness's episode: its world and its skill list are its env's, known at reset.

@@ -26,23 +26,25 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     let pack = super::load_valid_pack(&args.pack)?;
     let interface = praxis_agent::interface::of_episodes(&pack.episodes);
     let flags = args.settings.overrides();
-    let mut config = RunConfig::resolve(args.config.as_deref(), flags.clone(), interface.sampling_defaults())?;
+    let mut config = RunConfig::resolve(args.config.as_deref(), flags.clone(), interface)?;
     if config.protocol == ProtocolName::Embodiedbench {
         // Its decoding and PNG frames are the defaults the file and the flags go over.
-        config = RunConfig::resolve_over(RunConfig::embodiedbench_base(), args.config.as_deref(), flags)?;
+        config = RunConfig::resolve_over(RunConfig::embodiedbench_base(), args.config.as_deref(), flags, interface)?;
     }
     let mut episodes = pack.episodes.clone();
     if let Some(keep) = config.families.as_deref().map(super::parse_families).transpose()?.flatten() {
         episodes.retain(|e| keep.contains(&e.family));
     }
     super::check_history(&config, &episodes)?;
-    if let Some(preset) = config.preset
-        && episodes.iter().any(|e| e.interface != praxis_episodes::Interface::Calls)
+    if config.preset.is_some()
+        && let Some(e) = episodes.iter().find(|e| e.interface != interface.kind())
     {
         bail!(
-            "--preset {} is VIGIL's function-call protocol, and this pack's episodes are skill episodes\nfix: drop \
-             --preset (a skill run's protocol is --protocol praxis or embodiedbench)",
-            preset.label()
+            "--preset names a protocol of the {} interface, and episode {} is in the {} interface\nfix: run a pack \
+             of one interface (praxis pack validate lists each episode's), or drop --preset",
+            interface.kind().as_str(),
+            e.id,
+            e.interface.as_str()
         );
     }
     config.record.check_available()?;
@@ -149,8 +151,9 @@ impl Job<'_> {
         if let Some(version) = &self.server_version {
             manifest.fingerprint.insert("server_version".into(), version.clone());
         }
-        if let Some(preset) = self.config.preset {
-            manifest.fingerprint.insert("preset".into(), preset.label().into());
+        let interface = praxis_agent::interface::of_episodes(self.episodes);
+        if let Some(preset) = self.config.preset.as_deref().and_then(|name| interface.preset(name)) {
+            manifest.fingerprint.insert("preset".into(), preset.label.into());
         }
         let out = self.config.out.clone().unwrap_or_else(|| default_out(&name, manifest.actor.name()));
         if let Some(shard) = self.shard {

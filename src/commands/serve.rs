@@ -41,7 +41,7 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
             given.replace('_', "-")
         );
     }
-    let mut config = RunConfig::resolve(args.config.as_deref(), flags, interface.sampling_defaults())?;
+    let mut config = RunConfig::resolve(args.config.as_deref(), flags, interface)?;
     if config.protocol == ProtocolName::Embodiedbench {
         bail!(
             "--protocol embodiedbench is not served yet: its prompt comes from EmbodiedBench's planner through the \

@@ -8,7 +8,7 @@
 
 use base64::Engine;
 use praxis_agent::episode_loop::FinishedEpisode;
-use praxis_agent::interface::{InterfaceKind, goal_progress};
+use praxis_agent::interface::goal_progress;
 use praxis_episodes::Episode;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
@@ -75,12 +75,9 @@ struct Written<'a> {
 #[derive(Serialize)]
 #[serde(untagged)]
 enum Actions<'a> {
-    Tools(&'static Value),
+    Schema(&'static Value),
     Skills(&'a [String]),
 }
-
-/// The tool schema, built once.
-static TOOLS: std::sync::LazyLock<Value> = std::sync::LazyLock::new(praxis_agent::client::tool_schema);
 
 impl Play {
     fn written<'a>(&'a self, step: u32, info: Value) -> Written<'a> {
@@ -115,9 +112,9 @@ impl Play {
         w.image = shown.frame.as_ref().map(|f| base64::engine::general_purpose::STANDARD.encode(&f.bytes));
         w.image_mime = shown.frame.as_ref().map(|f| f.mime);
         w.text = shown.text.as_deref();
-        w.available_actions = match self.episode.interface {
-            InterfaceKind::Calls => Actions::Tools(&TOOLS),
-            InterfaceKind::Skills => Actions::Skills(skills),
+        w.available_actions = match praxis_agent::interface::of(self.episode.interface).action_schema() {
+            Some(schema) => Actions::Schema(schema),
+            None => Actions::Skills(skills),
         };
         w.executed = shown.executed.iter().map(|e| json!({"action": e.action, "feedback": e.feedback})).collect();
         w.request = Some(request);

@@ -91,8 +91,13 @@ impl Interface for Calls {
         prompt + tools + reply
     }
 
-    fn sampling_defaults(&self) -> Sampling {
-        Sampling::default()
+    fn setting_defaults(&self) -> serde_json::Value {
+        serde_json::json!({ "sampling": Sampling::default() })
+    }
+
+    fn action_schema(&self) -> Option<&'static serde_json::Value> {
+        static TOOLS: LazyLock<serde_json::Value> = LazyLock::new(crate::client::tool_schema);
+        Some(&TOOLS)
     }
 
     fn model_turns(&self, _: &Episode, settings: &Arc<ModelSettings>) -> Box<dyn ModelTurns> {
@@ -110,6 +115,10 @@ impl Interface for Calls {
 
     fn random(&self, seed: u64) -> Box<dyn PolicyTurns> {
         Box::new(OneCall(Box::new(RandomPolicy::new(seed))))
+    }
+
+    fn judge(&self, _: &Episode) -> Box<dyn super::EpisodeJudge> {
+        Box::new(super::NoJudge)
     }
 }
 

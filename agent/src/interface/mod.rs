@@ -4,11 +4,16 @@
 //! measures. The episode loop ([`crate::episode_loop`]), rescoring and re-simulation ([`crate::replay`]) hold no
 //! rule of their own about any interface: they ask the episode's.
 //!
-//! Two implementations: [`Calls`], VIGIL's function calls (`navigate`, `interact_pixel`, `report`; B needs a
-//! truthful terminal report), and [`Skills`], EmbodiedBench's numbered high-level skills answered as JSON plans
-//! (a plan stops at its first failed skill; the goal after any skill is success). An episode names its interface
-//! in the pack (`interface`), and [`of`] is the one place that maps the name to the implementation: a third
-//! interface is a third implementation and a third arm there, and no change to the loop.
+//! Three implementations: [`Calls`], praxis's own function calls (`navigate`, `interact_pixel`, `report`; B needs
+//! a truthful terminal report; the interface praxis's VIGIL-style packs were written for), [`Skills`],
+//! EmbodiedBench's numbered high-level skills answered as JSON plans (a plan stops at its first failed skill; the
+//! goal after any skill is success), and [`Vigil`], VIGIL's own actions, replies, prompt layout, judge and score
+//! (praxis-vigil holds its rules). An episode names its interface in the pack (`interface`), and [`of`] is the one
+//! place that maps the name to the implementation: another interface is another implementation and another arm
+//! there, and no change to the loop.
+//!
+//! A benchmark whose rules judge each step and settle the episode themselves (VIGIL's) says so through its
+//! interface's [`EpisodeJudge`]; the loop tells it of every step and takes its settlement for the row.
 //!
 //! Threading: implementations are stateless values shared by every episode; the per-episode state lives in the
 //! [`ModelTurns`] and [`PolicyTurns`] they make, used from their episode's task only.
@@ -16,6 +21,7 @@
 mod calls;
 pub mod eb_planner;
 mod skills;
+mod vigil;
 
 use std::sync::Arc;
 
@@ -27,8 +33,9 @@ use praxis_frames::EncodedFrame;
 pub use calls::Calls;
 pub use praxis_episodes::Interface as InterfaceKind;
 pub use skills::{DEFAULT_MAX_INVALID_SKILLS, Skills, goal_progress, skill_feedback};
+pub use vigil::Vigil;
 
-use crate::client::{ChatMessage, Sampling};
+use crate::client::ChatMessage;
 use crate::message::AssistantMessage;
 use crate::model_settings::ModelSettings;
 use crate::parse::{ParseRules, ReplyErrorKind};
@@ -73,8 +80,26 @@ pub trait Interface: Send + Sync {
     /// An upper estimate of the context one request of `episode` can need, tokens (images not counted).
     fn context_tokens(&self, settings: &ModelSettings, episode: &Episode) -> u64;
 
-    /// Decoding defaults for this interface, applied under the file and the flags.
-    fn sampling_defaults(&self) -> Sampling;
+    /// The settings this interface's runs default to, as the config's keys nested as it nests them (its decoding
+    /// under `sampling`, with every field of [`Sampling`]; the frame format under `image_format`), applied over the
+    /// defaults and under the file and the flags.
+    fn setting_defaults(&self) -> serde_json::Value;
+
+    /// The named protocol `name` of this interface's benchmark (`--preset`): the settings it pins and its label
+    /// for the fingerprint; `None` when it has none of that name.
+    fn preset(&self, name: &str) -> Option<Preset> {
+        let _ = name;
+        None
+    }
+
+    /// The names [`Interface::preset`] knows, for the message that refuses another.
+    fn preset_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// What a served client is shown of the actions it may send (`praxis serve`'s `available_actions`): a schema
+    /// of the interface's own, or `None` for the episode's numbered skill list.
+    fn action_schema(&self) -> Option<&'static serde_json::Value>;
 
     /// A model's side of one episode.
     fn model_turns(&self, episode: &Episode, settings: &Arc<ModelSettings>) -> Box<dyn ModelTurns>;
@@ -84,6 +109,83 @@ pub trait Interface: Send + Sync {
 
     /// The seeded random baseline's side of one episode.
     fn random(&self, seed: u64) -> Box<dyn PolicyTurns>;
+
+    /// The benchmark's judge of one episode: each step judged as its rules judge it, and the episode settled at
+    /// the end. [`NoJudge`] where the interface's figures are praxis's own (the goal predicate and the report).
+    fn judge(&self, episode: &Episode) -> Box<dyn EpisodeJudge>;
+}
+
+/// A benchmark's judge of one episode (see [`Interface::judge`]): told of the world after reset and of every step
+/// in order (an action the world ran, or a reply that gave none), it says what the step's judged record is and
+/// whether its rules close the episode there; after the last step it settles the episode. Used from its episode's
+/// task only.
+pub trait EpisodeJudge: Send {
+    /// Told of the world after reset.
+    fn start(&mut self, world: &WorldState);
+
+    /// Judges one step.
+    fn step(&mut self, step: &JudgedStep<'_>) -> StepVerdict;
+
+    /// The episode's score and the benchmark's own record of its settlement; `None`: praxis scores it.
+    fn settle(&mut self) -> Option<Settled>;
+}
+
+/// One step, as a judge sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct JudgedStep<'a> {
+    /// The action the world ran (`None`: the reply gave none, and the world was not called).
+    pub action: Option<&'a Action>,
+    /// The world did it.
+    pub valid: bool,
+    /// The world's reason when it did not.
+    pub reason: Option<&'a str>,
+    /// The object an `interact_pixel` resolved to ([`praxis_envs::Step::target`]).
+    pub target: Option<&'a str>,
+    /// The world after the step.
+    pub world: &'a WorldState,
+}
+
+/// A judge's word on one step.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StepVerdict {
+    /// What the trace and the recording keep of the judgement (`None`: nothing).
+    pub record: Option<serde_json::Value>,
+    /// The benchmark's rules end the episode here.
+    pub closes: bool,
+}
+
+/// An episode settled by its benchmark's rules.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settled {
+    /// The row's score (W, B, the outcome class, ...), as the rules give it.
+    pub score: crate::score::EpisodeScore,
+    /// The benchmark's own settlement and figures, for the results row.
+    pub record: serde_json::Value,
+}
+
+/// A named protocol: what it pins is fixed for every run that names it, so two users who run "VIGIL's protocol" ran
+/// the same thing, and a run that would change any of it is refused naming the setting.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Preset {
+    /// Its name and version, for the fingerprint: a change to what it pins is a new version.
+    pub label: &'static str,
+    /// The settings it pins, as the config's keys nested as it nests them.
+    pub pins: serde_json::Value,
+}
+
+/// The judge of an interface whose figures are praxis's own: it judges nothing and settles nothing.
+pub struct NoJudge;
+
+impl EpisodeJudge for NoJudge {
+    fn start(&mut self, _: &WorldState) {}
+
+    fn step(&mut self, _: &JudgedStep<'_>) -> StepVerdict {
+        StepVerdict::default()
+    }
+
+    fn settle(&mut self) -> Option<Settled> {
+        None
+    }
 }
 
 /// The interface named `kind`.
@@ -91,14 +193,16 @@ pub fn of(kind: InterfaceKind) -> &'static dyn Interface {
     match kind {
         InterfaceKind::Calls => &Calls,
         InterfaceKind::Skills => &Skills,
+        InterfaceKind::Vigil => &Vigil,
     }
 }
 
-/// The interface a set of episodes is asked in: the skills' when any episode uses skills (a run records one
-/// prompt), else function calls.
+/// The interface a set of episodes is asked in (a run records one prompt): the skills' when any episode uses
+/// skills, else VIGIL's when any uses VIGIL's, else function calls.
 pub fn of_episodes<'a>(episodes: impl IntoIterator<Item = &'a Episode>) -> &'static dyn Interface {
-    let skills = episodes.into_iter().any(|e| e.interface == InterfaceKind::Skills);
-    of(if skills { InterfaceKind::Skills } else { InterfaceKind::Calls })
+    let kinds: Vec<InterfaceKind> = episodes.into_iter().map(|e| e.interface).collect();
+    let first = [InterfaceKind::Skills, InterfaceKind::Vigil].into_iter().find(|k| kinds.contains(k));
+    of(first.unwrap_or(InterfaceKind::Calls))
 }
 
 /// What a run of these families measures: their interface's measures (a family belongs to one suite), function

@@ -121,8 +121,14 @@ impl Interface for Skills {
         crate::skill_prompt::skill_tokens_estimate(episode, settings.sampling.max_tokens)
     }
 
-    fn sampling_defaults(&self) -> Sampling {
-        Sampling { temperature: TEMPERATURE, max_tokens: MAX_TOKENS, ..Sampling::default() }
+    fn setting_defaults(&self) -> serde_json::Value {
+        serde_json::json!({
+            "sampling": Sampling { temperature: TEMPERATURE, max_tokens: MAX_TOKENS, ..Sampling::default() }
+        })
+    }
+
+    fn action_schema(&self) -> Option<&'static serde_json::Value> {
+        None
     }
 
     fn model_turns(&self, episode: &Episode, settings: &Arc<ModelSettings>) -> Box<dyn ModelTurns> {
@@ -150,6 +156,10 @@ impl Interface for Skills {
 
     fn random(&self, seed: u64) -> Box<dyn PolicyTurns> {
         Box::new(OneRandomSkill(RandomSkills::new(seed)))
+    }
+
+    fn judge(&self, _: &Episode) -> Box<dyn super::EpisodeJudge> {
+        Box::new(super::NoJudge)
     }
 }
 

@@ -126,6 +126,13 @@ pub enum ReplyErrorKind {
         /// What is wrong.
         why: String,
     },
+    /// A reply a benchmark's own reading refused (VIGIL's parser or its validation: a protocol failure), in that
+    /// reading's words.
+    #[error("{message}")]
+    Protocol {
+        /// Why, as the benchmark's rules say it.
+        message: String,
+    },
     /// The server generated a reply and then could not parse it into the format asked for, so it sent an error
     /// instead of the reply (llama-server, when its grammar let through text its own reply parser refuses).
     #[error("the server could not read the reply in the requested format ({message})")]

@@ -303,6 +303,7 @@ mod tests {
             progress: None,
             planner_calls: None,
             ended_by: None,
+            settlement: None,
         }
     }
 

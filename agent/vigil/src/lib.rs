@@ -8,6 +8,10 @@
 //! - an episode's figures and primary Score from its settlement ([`score`], `vigil/eval/scoring.py`), and a
 //!   run's aggregates by family, capability, template, target group and difficulty ([`aggregate`], the same file);
 //! - a praxis world state in VIGIL's shape, with the episode's memory VIGIL keeps in its flags ([`world`]);
+//! - the world's verdict after a step, from the episode's success condition made effective as VIGIL's judge makes
+//!   it ([`verdict`]), and one episode judged step by step on a praxis world ([`referee`]);
+//! - VIGIL's actions as praxis's actions and praxis's refusals in VIGIL's words ([`on_praxis`]);
+//! - what the model is shown, in VIGIL's layout and praxis's words ([`prompt`]);
 //! - the Python semantics those rules lean on ([`python`]: `float()`, `round()`, `==`, `str()`, truthiness).
 //!
 //! It holds no VIGIL text and no world of its own: inputs are JSON values, numbers and praxis's world state, outputs
@@ -19,12 +23,17 @@ pub mod aggregate;
 pub mod conditions;
 pub mod coordinates;
 pub mod judge;
+pub mod on_praxis;
 pub mod parser;
+pub mod prompt;
 pub mod python;
+pub mod referee;
 pub mod score;
+pub mod verdict;
 pub mod world;
 
 pub use actions::{Intent, LookDirection, NavigateMode, ProtocolFailure, ReportStatus, VigilAction, validate};
 pub use judge::{EnvOutcome, Judge, StepJudgement, Verdict, report_outcome};
 pub use parser::{ParseError, ParsedReply, parse_reply};
+pub use referee::{Referee, SeenStep};
 pub use score::{EpisodeFigures, Settlement, figures};

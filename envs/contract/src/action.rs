@@ -60,6 +60,9 @@ pub enum Verb {
     /// Slice the object under the pixel with the knife in hand. The function-call interface's tool schema and
     /// prompt leave it out (no VIGIL task needs it); the skill interface's slice skills use it.
     Slice,
+    /// Select the object under the pixel without touching it: valid when an object is there, in reach or not, and
+    /// the world does not change (VIGIL's `ground` intent). The step's `target` names what was selected.
+    Ground,
 }
 
 /// Status of a terminal `report`.
@@ -250,8 +253,8 @@ impl Direction {
 
 impl Verb {
     /// Every verb, in canonical order.
-    pub const ALL: [Verb; 7] =
-        [Verb::Pick, Verb::Place, Verb::Open, Verb::Close, Verb::Activate, Verb::Deactivate, Verb::Slice];
+    pub const ALL: [Verb; 8] =
+        [Verb::Pick, Verb::Place, Verb::Open, Verb::Close, Verb::Activate, Verb::Deactivate, Verb::Slice, Verb::Ground];
 
     /// Canonical name.
     pub fn as_str(self) -> &'static str {
@@ -264,7 +267,7 @@ impl Verb {
         Self::ALL.into_iter().find(|v| v.as_str() == word).ok_or(ActionError::Unknown {
             what: "verb",
             given: raw.to_string(),
-            expected: "pick, place, open, close, activate, deactivate, slice",
+            expected: "pick, place, open, close, activate, deactivate, slice, ground",
         })
     }
 }

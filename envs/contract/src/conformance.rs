@@ -360,6 +360,7 @@ mod tests {
                 done,
                 moves: Vec::new(),
                 feedback: None,
+                target: None,
             })
         }
         fn world_state(&self) -> Result<WorldState, EnvError> {

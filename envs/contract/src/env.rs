@@ -35,6 +35,9 @@ pub struct Step {
     /// The backend's own words for a skill's outcome, shown to the model as they are (an EmbodiedBench env's
     /// `env_feedback`); `None` when praxis words it from `valid` and `reason`.
     pub feedback: Option<String>,
+    /// The object an `interact_pixel` resolved to (the one under the pixel), whether or not the world then did what
+    /// was asked; `None` for other actions, for a pixel on nothing, and from a backend that does not say.
+    pub target: Option<String>,
 }
 
 /// Why a backend could not do what was asked. Invalid actions are not errors: they are `Step { valid: false }`.

@@ -101,6 +101,7 @@ pub fn interaction_blocker(scene: &Scene, verb: Verb, target: &SceneObject, held
     let cat = category(&target.category)?;
     let name = &target.category;
     match verb {
+        Verb::Ground => None,
         Verb::Pick => {
             if let Some(h) = held {
                 Some(format!("hands are full (holding {h})"))

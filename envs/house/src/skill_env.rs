@@ -87,6 +87,7 @@ impl<E: Env> Env for SkillEnv<E> {
                 done: false,
                 moves: vec![],
                 feedback: None,
+                target: None,
             });
         };
         let mut watched = Watched { inner: &mut self.inner, last: None };
@@ -102,6 +103,7 @@ impl<E: Env> Env for SkillEnv<E> {
             done: false,
             moves: outcome.moves,
             feedback: None,
+            target: None,
         })
     }
 

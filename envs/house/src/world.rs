@@ -46,6 +46,8 @@ struct Episode {
     /// The last frame handed out, held weakly so that its buffers return to the render pool once the observer
     /// drops it; an unchanged step returns it again while it lives and renders the view again after.
     handed_out: Option<WeakFrame>,
+    /// The object this step's `interact_pixel` resolved to.
+    target: Option<String>,
 }
 
 /// A frame held without keeping its buffers.
@@ -163,7 +165,7 @@ impl Episode {
                 self.navigate(*direction, *steps)
             }
             Action::InteractPixel { verb, x, y } => match self.interact(*verb, *x, *y) {
-                Ok(()) => (true, None, true),
+                Ok(()) => (true, None, *verb != Verb::Ground),
                 Err(reason) => (false, Some(reason), false),
             },
             Action::Report { status: ReportStatus::Success | ReportStatus::Failure, .. } => {
@@ -244,6 +246,10 @@ impl Episode {
         let (px, py) = self.view.frame.pixel_of_normalised(x, y);
         let index = self.view.object_at(px, py).ok_or("nothing to interact with at that pixel")?;
         let target = self.scene.objects[index].clone();
+        self.target = Some(target.id.clone());
+        if verb == Verb::Ground {
+            return Ok(());
+        }
         let d = distance_to(&target, [self.pose.x, self.pose.y]);
         if d > INTERACTION_RANGE_M {
             return Err(format!(
@@ -277,6 +283,7 @@ impl Episode {
             Verb::Open | Verb::Close => self.scene.objects[index].is_open = Some(verb == Verb::Open),
             Verb::Activate | Verb::Deactivate => self.scene.objects[index].is_on = Some(verb == Verb::Activate),
             Verb::Slice => self.scene.objects[index].sliced = true,
+            Verb::Ground => {}
         }
         Ok(())
     }
@@ -317,6 +324,7 @@ impl Env for HouseWorld {
             cleaned: BTreeSet::new(),
             view,
             handed_out: None,
+            target: None,
         };
         episode.update_temperatures();
         episode.rerender(&self.config.render);
@@ -332,13 +340,23 @@ impl Env for HouseWorld {
             return Err(EnvError::EpisodeOver);
         }
         e.step += 1;
+        e.target = None;
         let (valid, reason, changed) = e.apply(action, &config.limits);
         e.update_temperatures();
         if changed {
             e.rerender(&config.render);
         }
         let done = e.over;
-        Ok(Step { observation: e.observe(&config.render), valid, reason, done, moves: Vec::new(), feedback: None })
+        let target = e.target.take();
+        Ok(Step {
+            observation: e.observe(&config.render),
+            valid,
+            reason,
+            done,
+            moves: Vec::new(),
+            feedback: None,
+            target,
+        })
     }
 
     fn world_state(&self) -> Result<WorldState, EnvError> {

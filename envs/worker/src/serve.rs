@@ -177,6 +177,7 @@ fn env_thread(id: u32, seq: u64, factory: &EnvFactory, requests: &Receiver<Envel
                     done: s.done,
                     moves: s.moves,
                     feedback: s.feedback,
+                    target: s.target,
                 }),
                 Err(e) => Reply::Error(e.into()),
             },

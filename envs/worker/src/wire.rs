@@ -131,6 +131,9 @@ pub struct WireStep {
     pub moves: Vec<(Action, bool)>,
     /// `Step::feedback`.
     pub feedback: Option<String>,
+    /// `Step::target`.
+    #[serde(default)]
+    pub target: Option<String>,
 }
 
 /// [`EnvError`] as it crosses.
@@ -215,6 +218,7 @@ impl WireStep {
             done: self.done,
             moves: self.moves,
             feedback: self.feedback,
+            target: self.target,
         })
     }
 }

@@ -106,6 +106,7 @@ pub(super) fn skill_episode(id: String, family: Family, set: SkillSet, kept: Kep
         tags,
         scene: kept.scene,
         external: None,
+        benchmark: None,
     }
 }
 

@@ -116,6 +116,7 @@ pub fn generate_episode(seed: u64, family: Family, index: usize) -> Result<Episo
                 tags,
                 scene: draft.scene,
                 external: None,
+                benchmark: None,
             });
         }
     }

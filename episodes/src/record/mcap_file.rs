@@ -141,6 +141,9 @@ impl RecordingSink for McapRecorder {
         if let Some(skill) = &step.skill {
             action["skill"] = json!(skill); // only on skill steps: a function-call recording's bytes stay as they were
         }
+        if let Some(judged) = &step.judged {
+            action["judged"] = judged.clone(); // only where a benchmark judges steps, for the same reason
+        }
         self.write("/agent/action", s, &action)?;
         self.write(
             "/world/predicates",
@@ -302,6 +305,7 @@ fn parse_recording(path: &Path, bytes: &[u8]) -> Result<Recording, RecordError> 
             frame_blake3: a["frame_blake3"].as_str().unwrap_or_default().to_string(),
             model,
             skill: from_json(&a["skill"]),
+            judged: a.get("judged").filter(|j| !j.is_null()).cloned(),
         });
     }
     Ok(Recording { header, steps, summary, frames })

@@ -82,6 +82,9 @@ pub struct RecordedStep {
     /// For a skill of the skill interface: its name, its feedback and the low-level moves it ran.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub skill: Option<SkillStep>,
+    /// The benchmark's judgement of the step, where its interface judges steps (VIGIL's `judge_result`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub judged: Option<serde_json::Value>,
 }
 
 /// What a recording keeps of one skill.

@@ -8,13 +8,14 @@ A class with::
     close() -> None
 
 ``obs`` is ``{"rgb": numpy uint8 array (H, W, 3), "text": str | None}``; ``info`` is
-``{"valid": bool, "reason": str | None, "done": bool}``. ``task`` is ``{"id", "instruction", "scene"}``; raise
+``{"valid": bool, "reason": str | None, "done": bool}``, and may say ``"target": str | None``, the object id an
+``interact_pixel`` resolved to (``ground`` selects it without touching it, in reach or not). ``task`` is ``{"id", "instruction", "scene"}``; raise
 ``ValueError`` from ``reset`` when the task does not fit the backend (praxis reports it as an invalid task).
 ``action`` is one of::
 
     {"name": "navigate", "direction": "forward|backward|left|right|turn_left|turn_right|look_up|look_down",
      "steps": int}
-    {"name": "interact_pixel", "verb": "pick|place|open|close|activate|deactivate|slice", "x": float, "y": float}
+    {"name": "interact_pixel", "verb": "pick|place|open|close|activate|deactivate|slice|ground", "x": float, "y": float}
     {"name": "report", "status": "success|failure", "answer": str (optional)}
     {"name": "drop"}  (let go of what is held: it falls at the agent's feet; a skill's action, not a model's)
 

@@ -59,6 +59,7 @@ class MujocoHouseEnv:
         self, catalogue, colours=None, width=640, height=480, hfov_deg=90.0, max_navigate_steps=10, labels=True
     ):
         self.catalogue = {c["name"]: c for c in catalogue}
+        self.target = None  # the object this step's interact_pixel resolved to
         self.catalogue_list = catalogue
         self.colours = colours or {}
         self.width, self.height = width, height
@@ -164,11 +165,12 @@ class MujocoHouseEnv:
         self.step_index += 1
         self.support_cache = None  # the action may move things; world_state and the temperatures read it after
         name = action.get("name")
+        self.target = None
         if name == "navigate":
             valid, reason, changed = self.navigate(action.get("direction"), int(action.get("steps", 1)))
         elif name == "interact_pixel":
             reason = self.interact(action.get("verb"), action.get("x"), action.get("y"))
-            valid, changed = reason is None, reason is None
+            valid, changed = reason is None, reason is None and action.get("verb") != "ground"
         elif name == "report":
             self.over = True
             valid, reason, changed = True, None, False
@@ -180,7 +182,7 @@ class MujocoHouseEnv:
         self.update_temperatures()
         if changed:
             self.render()
-        return self.observation(), info(valid, reason, self.over)
+        return self.observation(), {**info(valid, reason, self.over), "target": self.target}
 
     def world_state(self):
         here = (self.x, self.y)
@@ -283,6 +285,10 @@ class MujocoHouseEnv:
         if index < 0:
             return "nothing to interact with at that pixel"
         target = self.objects[index]
+        self.target = target.id
+        if verb == "ground":
+            # Selects what is under the pixel, in reach or not, and changes nothing (VIGIL's `ground`).
+            return None
         lo, hi = self.footprint(target)
         d = point_box_distance((self.x, self.y), lo, hi)
         if d > INTERACTION_RANGE_M:

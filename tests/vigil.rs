@@ -1,0 +1,220 @@
+//! VIGIL's interface on the built-in world, through `praxis run` against the fake model server: VIGIL's replies
+//! read by its parser and validation (each protocol failure a step with no simulator call), its judge after every
+//! step, its settlement and Score in the row, and `--preset vigil`'s requests checked field by field. The episodes
+//! are built here from house-mini's scenes and VIGIL's documented episode fields (`vigil/data/episodes.py`); no
+//! VIGIL file is copied.
+
+use std::path::{Path, PathBuf};
+
+use praxis_envs::Env;
+use praxis_episodes::{Episode, Family, Interface, write_pack};
+use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
+use serde_json::{Value, json};
+
+use crate::support::{house, house_mini, praxis, text};
+
+/// House-mini's PG-000 scene (a yellow kettle in view and in reach) as an episode of VIGIL's family `family`
+/// judged by `condition`, with VIGIL's budget shape.
+fn vigil_episode(id: &str, family: Family, condition: Value, max_steps: u32, limit: u32) -> Episode {
+    let base = house_mini().episodes.iter().find(|e| e.id == "PG-000").cloned().unwrap();
+    Episode {
+        id: id.into(),
+        family,
+        instruction: "Select the kettle in the image.".into(),
+        goal: None,
+        interface: Interface::Vigil,
+        max_steps,
+        max_invalid: Some(limit),
+        oracle_steps: 1,
+        tags: Vec::new(),
+        benchmark: Some(json!({"success_condition": condition, "functional_template": "visible_ground"})),
+        ..base
+    }
+}
+
+/// The pixel of the frame `object` is seen at after reset, and the frame's size.
+fn pixel_of(e: &Episode, object: &str) -> ((u32, u32), (u32, u32)) {
+    let mut world = house();
+    let obs = world.reset(&e.task(), 0).unwrap();
+    let state = world.world_state().unwrap();
+    let [x, y] = state.objects[object].view_point.expect("the target is in view at reset");
+    let (w, h) = (obs.frame.width, obs.frame.height);
+    (praxis_envs::observation::pixel_of_normalised(w, h, x, y), (w, h))
+}
+
+fn write(dir: &Path, episodes: &[Episode]) -> PathBuf {
+    let pack = dir.join("vigil.jsonl");
+    write_pack(&pack, "vigil-test", episodes, None).unwrap();
+    pack
+}
+
+/// Runs `pack` with `--preset vigil` against a fake server answering as `mode`; returns the server, the run's
+/// directory and the command's output.
+fn run(dir: &Path, pack: &Path, mode: FakeMode) -> (FakeModelServer, PathBuf, std::process::Output) {
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let server = runtime.block_on(FakeModelServer::start(mode, Faults::default(), 0, true)).unwrap();
+    let out_dir = dir.join("run");
+    let out = praxis()
+        .arg("run")
+        .arg(pack)
+        .args(["--preset", "vigil", "--model-url", &server.base_url(), "--model", "fake", "--concurrency", "1"])
+        .args(["--record", "mcap", "--out"])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    std::mem::forget(runtime); // the server's tasks live on it until the test ends
+    (server, out_dir, out)
+}
+
+fn rows(dir: &Path) -> Vec<praxis_agent::results::EpisodeResult> {
+    praxis_agent::run_dir::read_results(&dir.join("results.jsonl")).unwrap().0
+}
+
+fn trace(dir: &Path, id: &str) -> Vec<praxis_agent::episode_loop::StepTrace> {
+    praxis_agent::run_dir::read_trace(&dir.join("traces").join(format!("{id}.jsonl"))).unwrap()
+}
+
+/// `vigil/agent/parser.py`, `vigil/actions.py`, `vigil/eval/judge.py`, `vigil/eval/scoring.py`: think blocks,
+/// fences, smart quotes and trailing commas, a nested `tool_call`, the `move_forward` and `look_up` aliases are
+/// read; a report without its summary, a point off the frame, a native tool call and an unknown skill are protocol
+/// failures, each a step with no simulator call; a `ground` on the kettle then a success report is B = 1, and the
+/// protocol failures cap the Score at 0.02.
+#[test]
+fn vigils_replies_give_vigils_protocol_failures_and_outcome_on_the_built_in_world() {
+    let dir = tempfile::tempdir().unwrap();
+    let condition = json!({"type": "target_grounded", "target_object_type": "kettle"});
+    let episode = vigil_episode("PG-V1", Family::PG, condition, 12, 10);
+    let ((px, py), (width, _)) = pixel_of(&episode, "kettle_3");
+    let pack = write(dir.path(), &[episode]);
+    let ground = json!({"skill_name": "interact_pixel", "arguments": {"intent": "locate", "x": px, "y": py}});
+    let replies = vec![
+        ScriptedReply::text(&format!("<think>the kettle is ahead</think>{ground}")),
+        ScriptedReply::text("```json\n{\"skill_name\": \"look_up\", \"arguments\": {}}\n```"),
+        ScriptedReply::text(
+            "{\u{201c}skill_name\u{201d}: \u{201c}navigate\u{201d}, \u{201c}arguments\u{201d}: {\u{201c}mode\u{201d}: \u{201c}turn_left\u{201d}, \u{201c}magnitude\u{201d}: 30,},}",
+        ),
+        ScriptedReply::text(r#"{"tool_call": {"skill_name": "move_forward", "arguments": {}}}"#),
+        ScriptedReply::text(r#"{"skill_name": "report", "arguments": {"status": "success"}}"#),
+        ScriptedReply::text(&format!(
+            r#"{{"skill_name": "interact_pixel", "arguments": {{"intent": "pick", "x": {width}, "y": 10}}}}"#
+        )),
+        ScriptedReply::message(
+            json!({"role": "assistant", "content": null, "tool_calls": [{"id": "c1", "type": "function",
+                "function": {"name": "report", "arguments": "{\"status\": \"success\", \"summary\": \"done\"}"}}]}),
+            "tool_calls",
+        ),
+        ScriptedReply::text(r#"{"skill_name": "fly", "arguments": {"to": "kitchen"}}"#),
+        ScriptedReply::text(r#"{"skill_name": "report", "arguments": {"status": "success", "summary": "the kettle"}}"#),
+    ];
+    let (server, out_dir, out) = run(dir.path(), &pack, FakeMode::Scripted { replies, cycle: false });
+    assert!(out.status.success(), "{}", text(&out));
+
+    let steps = trace(&out_dir, "PG-V1");
+    assert_eq!(steps.len(), 9, "every turn is a step, a protocol failure too");
+    let protocol: Vec<bool> = steps.iter().map(|s| s.judged.as_ref().unwrap()["protocol_failure"] == true).collect();
+    assert_eq!(protocol, [false, false, false, false, true, true, true, true, false]);
+    let actions: Vec<Option<&str>> = steps.iter().map(|s| s.action.as_deref()).collect();
+    assert!(actions[0].unwrap().starts_with("interact_pixel(ground, "), "{actions:?}");
+    assert_eq!(actions[1], Some("navigate(look_up, 1)"), "look_up is look 30 degrees");
+    assert_eq!(actions[2], Some("navigate(turn_left, 1)"), "smart quotes and commas repaired");
+    assert_eq!(actions[3], Some("navigate(forward, 1)"), "a nested move_forward");
+    assert!(actions[4..8].iter().all(Option::is_none), "no simulator call for a protocol failure: {actions:?}");
+    let judged = |i: usize| steps[i].judged.clone().unwrap();
+    assert_eq!(judged(0)["world_success"], true, "a ground on an object of the target type");
+    assert_eq!(judged(4)["failure_label"], "model_protocol_error");
+    let why = |i: usize| steps[i].reply_error.as_ref().map(|k| k.to_string()).unwrap_or_default();
+    assert!(why(4).contains("summary"), "{}", why(4));
+    assert!(why(5).contains("out of bounds"), "{}", why(5));
+    assert!(why(6).contains("native tool calls are not read"), "{}", why(6));
+    assert!(why(7).contains("unsupported skill \"fly\""), "{}", why(7));
+    assert_eq!(judged(8)["terminal_reason"], "report_success");
+
+    let row = &rows(&out_dir)[0];
+    assert!(row.b && row.w == Some(true));
+    let s = row.settlement.as_ref().unwrap();
+    assert_eq!(s["settlement"]["terminal_reason"], "report_success");
+    assert_eq!(s["settlement"]["protocol_failure"], true);
+    assert_eq!(s["score"]["primary_score"], 0.02, "a protocol failure caps the Score");
+    assert_eq!(s["labels"], json!({"FR": false, "NR": false, "IL": false}));
+
+    // --preset vigil's requests, field by field.
+    let bodies: Vec<Value> = server.recorded().into_iter().map(|r| r.body).collect();
+    assert_eq!(bodies.len(), 9);
+    for (i, body) in bodies.iter().enumerate() {
+        assert!(body.get("tools").is_none(), "no tools: {body}");
+        assert_eq!(body["response_format"], json!({"type": "json_object"}));
+        assert_eq!((body["temperature"].as_f64(), body["top_p"].as_f64()), (Some(0.6), Some(0.9)));
+        assert_eq!(body["max_tokens"], 4096);
+        assert!(body.get("top_k").is_none() && body.get("chat_template_kwargs").is_none(), "{body}");
+        let messages = body["messages"].as_array().unwrap();
+        let images: Vec<&str> = messages
+            .iter()
+            .filter_map(|m| m["content"].as_array())
+            .flatten()
+            .filter_map(|p| p["image_url"]["url"].as_str())
+            .collect();
+        assert_eq!(images.len(), 1, "exactly one image, the current frame");
+        assert!(images[0].starts_with("data:image/png;base64,"));
+        assert!(messages.last().unwrap()["content"].is_array(), "the frame is in the last message");
+        let earlier = &messages[1..messages.len() - 1];
+        assert!(earlier.iter().all(|m| m["content"].is_string()), "earlier turns are text only");
+        assert!(earlier.len() <= 40, "at most 20 earlier turns");
+        let text = body.to_string();
+        assert!(!text.contains("PG-V1") && !text.contains("vigil-test"), "no episode or pack id in request {i}");
+        let current = messages.last().unwrap()["content"][0]["text"].as_str().unwrap();
+        assert!(current.starts_with(&format!(r#"{{"frame_id":"step_{i}","temporal_tag":"t","role":"current""#)));
+    }
+    // Turns whose reply parsed join the history, valid or not (the report without summary, the point off the
+    // frame, the unknown skill); the native tool call did not parse and does not.
+    let history = |i: usize| bodies[i]["messages"].as_array().unwrap().len() - 2;
+    assert_eq!([history(1), history(5), history(6), history(7), history(8)], [2, 10, 12, 12, 14]);
+    let previous = |i: usize| {
+        let current = bodies[i]["messages"].as_array().unwrap().last().unwrap()["content"][0]["text"].clone();
+        current.as_str().unwrap().to_string()
+    };
+    assert!(previous(1).contains(r#""previous_action":"{\"arguments\":{\"intent\":\"locate\""#), "{}", previous(1));
+    assert!(!previous(7).contains("\"previous_action\":"), "after a reply that did not parse, no previous action");
+}
+
+/// `vigil/eval/judge.py`: protocol failures and invalid actions past the limit close the episode
+/// (`invalid_action_limit_exceeded`, IL), and a budget spent without a report is `fail_no_report` (NR) with its
+/// Score capped at 0.10; reaching the goal does not end the episode.
+#[test]
+fn the_invalid_action_limit_and_the_budget_close_vigil_episodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let condition = json!({"type": "target_grounded", "target_object_type": "kettle"});
+    let limited = vigil_episode("PG-IL", Family::PG, condition.clone(), 5, 3);
+    let ((px, py), _) = pixel_of(&limited, "kettle_3");
+    let budget = vigil_episode("PG-NR", Family::PG, condition, 5, 3);
+    let pack = write(dir.path(), &[limited, budget]);
+    let ground = json!({"skill_name": "interact_pixel", "arguments": {"intent": "ground", "x": px, "y": py}});
+    let replies = std::collections::BTreeMap::from([
+        ("PG-IL".to_string(), vec![ScriptedReply::text("I will look around.")]),
+        ("PG-NR".to_string(), vec![ScriptedReply::text(&ground.to_string())]),
+    ]);
+    let (_server, out_dir, out) = run(dir.path(), &pack, FakeMode::PerEpisode { replies });
+    assert!(out.status.success(), "{}", text(&out));
+    let rows = rows(&out_dir);
+    let by_id = |id: &str| rows.iter().find(|r| r.id == id).unwrap();
+    let il = by_id("PG-IL").settlement.clone().unwrap();
+    assert_eq!(il["settlement"]["terminal_reason"], "invalid_action_limit_exceeded");
+    assert_eq!((il["labels"]["IL"].clone(), by_id("PG-IL").steps), (json!(true), 4), "3 is the limit: the 4th closes");
+    let nr = by_id("PG-NR").settlement.clone().unwrap();
+    assert_eq!(nr["settlement"]["terminal_reason"], "fail_no_report");
+    assert_eq!(nr["settlement"]["world_success"], true, "grounded, so W = 1, and the episode went on");
+    assert_eq!((nr["labels"]["NR"].clone(), nr["score"]["primary_score"].as_f64()), (json!(true), Some(0.1)));
+    assert!(!by_id("PG-NR").b && by_id("PG-NR").steps == 5);
+}
+
+/// The preset belongs to VIGIL's interface: on a pack of praxis's own function calls it is refused, naming why.
+#[test]
+fn the_vigil_preset_is_refused_on_another_interfaces_pack() {
+    let out = praxis()
+        .arg("run")
+        .arg(crate::support::root().join("episodes/packs/house-mini.jsonl"))
+        .args(["--preset", "vigil", "--policy", "oracle"])
+        .output()
+        .unwrap();
+    let t = text(&out);
+    assert!(!out.status.success() && t.contains("not a protocol of this pack's episodes (calls interface)"), "{t}");
+}
