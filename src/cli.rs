@@ -130,7 +130,7 @@ pub enum Command {
         #[arg(long, default_value = "house")]
         env: String,
         /// The pack whose scenes are stepped.
-        #[arg(long, default_value = "episodes/packs/house-mini.jsonl")]
+        #[arg(long, default_value = "episodes/packs/calls-mini.jsonl")]
         pack: PathBuf,
         /// Instead, measure whole model runs against the fake server at these concurrencies (comma-separated).
         #[arg(long)]
@@ -237,8 +237,12 @@ pub enum SummaryFormat {
 /// A generator's suite.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Suite {
-    /// VIGIL's eight families, function calls.
+    /// VIGIL's eight families as VIGIL defines them (its interface, conditions, templates and budgets) on
+    /// praxis's house scenes.
     Vigil,
+    /// praxis's own function-call families (the function-call interface's suite: changes of state, searches,
+    /// questions answered yes or no, infeasible episodes), under VIGIL's family codes.
+    Calls,
     /// EB-ALFRED-like: base, common sense, complex, spatial, visual, long horizon; skills and JSON plans.
     EbAlfred,
     /// EB-Habitat-like: the same six subsets, receptacle-centred rearrangement skills on one house layout.
@@ -253,10 +257,10 @@ pub enum PackCommand {
         /// The pack file to write (`NAME.jsonl`; the manifest goes beside it).
         #[arg(long, short)]
         out: PathBuf,
-        /// Which suite: VIGIL's function-call families, or the EB-ALFRED-like skill suite (its six subsets).
+        /// Which suite: VIGIL's families, praxis's function-call families, or an EmbodiedBench-like skill suite.
         #[arg(long, value_enum, default_value = "vigil")]
         suite: Suite,
-        /// Families, comma-separated codes (PG,DA,VS,SV,AI,SI,SM,CR) or `all` (the VIGIL suite only).
+        /// Families, comma-separated codes (PG,DA,VS,SV,AI,SI,SM,CR) or `all` (the VIGIL and calls suites only).
         #[arg(long, default_value = "all")]
         families: String,
         /// Episodes per family.

@@ -236,9 +236,9 @@ mod tests {
         assert!(e.contains("vigil 2 fixes sampling.temperature at 0.6") && e.contains("0.2"), "{e}");
         let e = format!(
             "{:#}",
-            resolve_in("preset = \"vigil\"\nlabels = \"on\"\n", serde_json::Value::Null, vigil).unwrap_err()
+            resolve_in("preset = \"vigil\"\nimage_format = \"jpeg\"\n", serde_json::Value::Null, vigil).unwrap_err()
         );
-        assert!(e.contains("fixes labels at \"off\"") && e.contains("drop --preset"), "{e}");
+        assert!(e.contains("fixes image_format at \"png\"") && e.contains("drop --preset"), "{e}");
         let unpinned =
             resolve_in("", serde_json::json!({"preset": "vigil", "concurrency": 64, "record": "none"}), vigil);
         assert!(unpinned.is_ok(), "pacing and recording are not the protocol");

@@ -4,7 +4,7 @@ use crate::support::{praxis, root};
 
 #[test]
 fn validate_and_show_the_committed_pack() {
-    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let pack = root().join("episodes/packs/calls-mini.jsonl");
     let out = praxis().args(["pack", "validate"]).arg(&pack).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("200 episodes, valid"));
@@ -19,7 +19,7 @@ fn run_writes_a_run_directory_and_a_table() {
     let out_dir = dir.path().join("run");
     let out = praxis()
         .arg("run")
-        .arg(root().join("episodes/packs/house-mini.jsonl"))
+        .arg(root().join("episodes/packs/calls-mini.jsonl"))
         .args(["--policy", "oracle", "--families", "PG,SV", "--out"])
         .arg(&out_dir)
         .output()
@@ -48,7 +48,7 @@ fn run_writes_a_run_directory_and_a_table() {
 fn a_malformed_pack_runs_nothing_and_names_the_line() {
     let dir = tempfile::tempdir().unwrap();
     let pack = dir.path().join("bad.jsonl");
-    let good = std::fs::read_to_string(root().join("episodes/packs/house-mini.jsonl")).unwrap();
+    let good = std::fs::read_to_string(root().join("episodes/packs/calls-mini.jsonl")).unwrap();
     let first_two: Vec<&str> = good.lines().take(2).collect();
     std::fs::write(&pack, format!("{}\n{}\n{{not json\n", first_two[0], first_two[1])).unwrap();
     let out_dir = dir.path().join("run");
@@ -57,7 +57,7 @@ fn a_malformed_pack_runs_nothing_and_names_the_line() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("bad.jsonl:3:"), "{stderr}");
     assert!(!out_dir.exists(), "nothing ran");
-    let out = praxis().args(["run"]).arg(root().join("episodes/packs/house-mini.jsonl")).output().unwrap();
+    let out = praxis().args(["run"]).arg(root().join("episodes/packs/calls-mini.jsonl")).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("--policy"), "says what is missing");
 }
 
@@ -76,11 +76,11 @@ fn compare_pairs_two_runs_of_a_pack_and_refuses_two_packs() {
         assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
         out_dir
     };
-    let mini = root().join("episodes/packs/house-mini.jsonl");
+    let mini = root().join("episodes/packs/calls-mini.jsonl");
     let (oracle, random) = (run(&mini, "oracle", "oracle"), run(&mini, "random", "random"));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(oracle.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["pack"]["name"], "house-mini", "summary.json names its pack");
+    assert_eq!(summary["pack"]["name"], "calls-mini", "summary.json names its pack");
 
     let table = praxis().arg("compare").arg(&oracle).arg(&random).output().unwrap();
     let text = String::from_utf8_lossy(&table.stdout);
@@ -112,7 +112,7 @@ fn compare_pairs_two_runs_of_a_pack_and_refuses_two_packs() {
 
     let other = dir.path().join("other.jsonl");
     let made = praxis()
-        .args(["pack", "generate", "--families", "PG,SV", "--per-family", "4", "--seed", "7", "--out"])
+        .args(["pack", "generate", "--suite", "calls", "--families", "PG,SV", "--per-family", "4", "--seed", "7", "--out"])
         .arg(&other)
         .output()
         .unwrap();

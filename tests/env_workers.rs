@@ -7,7 +7,7 @@ use std::path::Path;
 use praxis_env_worker::{WorkerCommand, WorkerPool};
 use praxis_envs::{Action, Direction, Env, check_env};
 
-use crate::support::{house_mini, praxis, text};
+use crate::support::{calls_mini, praxis, text};
 
 /// A pool of `n` `praxis env-worker --env house` processes.
 fn house_workers(n: usize) -> std::sync::Arc<WorkerPool> {
@@ -23,7 +23,7 @@ fn house_workers(n: usize) -> std::sync::Arc<WorkerPool> {
 #[test]
 fn an_env_in_a_worker_passes_check_env_and_matches_the_house_in_process() {
     let pool = house_workers(2);
-    let e = &house_mini().episodes[0];
+    let e = &calls_mini().episodes[0];
     let actions: Vec<Action> = (0..6)
         .map(|i| Action::Navigate {
             direction: if i % 2 == 0 { Direction::TurnLeft } else { Direction::Forward },
@@ -107,7 +107,7 @@ mod python {
     fn eight(dir: &Path) -> std::path::PathBuf {
         let pack = dir.join("eight.jsonl");
         let out = praxis()
-            .args(["pack", "generate", "--families", "PG", "--per-family", "8", "--out"])
+            .args(["pack", "generate", "--suite", "calls", "--families", "PG", "--per-family", "8", "--out"])
             .arg(&pack)
             .output()
             .unwrap();
@@ -164,7 +164,7 @@ mod python {
         let args = serde_json::json!({"step_secs": 0.2, "tag": tag}).to_string();
         let mut child = praxis()
             .arg("run")
-            .arg(crate::support::root().join("episodes/packs/house-mini.jsonl"))
+            .arg(crate::support::root().join("episodes/packs/calls-mini.jsonl"))
             .args(["--policy", "random", "--env", "py:praxis_sims.testing:SlowEnv", "--env-args", &args])
             .args(["--env-workers", "2", "--concurrency", "2", "--record", "none", "--out"])
             .arg(dir.path().join("run"))
@@ -190,7 +190,7 @@ mod python {
     #[test]
     fn mujoco_runs_the_same_bytes_in_workers_and_in_process() {
         let dir = tempfile::tempdir().unwrap();
-        let pack = crate::support::root().join("episodes/packs/house-mini.jsonl");
+        let pack = crate::support::root().join("episodes/packs/calls-mini.jsonl");
         for workers in ["0", "2"] {
             let out = praxis()
                 .arg("run")

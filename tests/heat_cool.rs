@@ -1,19 +1,19 @@
 //! Heating and cooling (issue 15's world additions, first part): an item inside a microwave that is on becomes
 //! heated, inside a closed fridge cooled, and it stays so when taken out. The oracle reaches such goals on every
-//! house-mini scene that has the appliance, on the built-in world here and on MuJoCo (tests/python_bridge.rs).
+//! calls-mini scene that has the appliance, on the built-in world here and on MuJoCo (tests/python_bridge.rs).
 
 use praxis_envs::{Env, ExpectedReport, Predicate, ReportStatus, rollout};
 use praxis_episodes::Episode;
 
-use crate::support::{house, house_mini, oracle};
+use crate::support::{house, calls_mini, oracle};
 
-/// Episodes built from house-mini scenes: for each scene with a microwave (a fridge) and a free pickable item,
+/// Episodes built from calls-mini scenes: for each scene with a microwave (a fridge) and a free pickable item,
 /// heat (cool) the item, then put it on a surface of the scene; at most `per_kind` of each.
 pub fn treat_episodes(per_kind: usize) -> Vec<(Episode, Predicate)> {
     let mut out = Vec::new();
     for (appliance, heat) in [("microwave", true), ("fridge", false)] {
         let mut made = 0;
-        for e in &house_mini().episodes {
+        for e in &calls_mini().episodes {
             if made >= per_kind {
                 break;
             }

@@ -10,7 +10,7 @@ use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunError, RunOptions, RunReport};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, Hostile};
 
-use crate::support::{house_envs, house_mini, praxis, root};
+use crate::support::{house_envs, calls_mini, praxis, root};
 
 /// Every file and folder under `dir`, sorted.
 fn tree(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
@@ -31,7 +31,7 @@ fn tree(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
 
 /// A one-episode pack whose episode has the id `id`.
 fn pack_with_id(dir: &std::path::Path, id: &str) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(root().join("episodes/packs/house-mini.jsonl")).unwrap();
+    let text = std::fs::read_to_string(root().join("episodes/packs/calls-mini.jsonl")).unwrap();
     let mut episode: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
     episode["id"] = serde_json::Value::String(id.to_string());
     let path = dir.join("shared.jsonl");
@@ -91,10 +91,10 @@ fn against(kind: Hostile, on_models: bool) -> Result<RunReport, RunError> {
         let mut cc = ClientConfig::new(&server.base_url(), "fake", ServerProfile::Vllm);
         (cc.timeout_secs, cc.max_retries) = (2.0, 0);
         let client = Arc::new(OpenAiClient::new(cc).unwrap());
-        let episodes: Vec<_> = house_mini().episodes.iter().take(3).cloned().collect();
+        let episodes: Vec<_> = calls_mini().episodes.iter().take(3).cloned().collect();
         let settings = ModelSettings { max_consecutive_invalid: 2, ..ModelSettings::default() };
         let manifest = RunManifest::for_model(
-            &house_mini().manifest,
+            &calls_mini().manifest,
             "fake",
             &server.base_url(),
             ServerProfile::Vllm,
@@ -103,7 +103,7 @@ fn against(kind: Hostile, on_models: bool) -> Result<RunReport, RunError> {
         );
         let dir = tempfile::tempdir().unwrap();
         let options = RunOptions { concurrency: 3, stop_after_errored: 0, ..RunOptions::new(house_envs()) };
-        crate::support::run_model(client, "house-mini", &episodes, &manifest, &settings, dir.path(), &options).await
+        crate::support::run_model(client, "calls-mini", &episodes, &manifest, &settings, dir.path(), &options).await
     })
 }
 

@@ -5,7 +5,7 @@ use praxis_envs::{Action, Env, Task, check_env, rollout};
 use praxis_house::{HouseConfig, HouseWorld, generate_scene};
 use sha2::{Digest, Sha256};
 
-use crate::support::{artefacts, house_mini};
+use crate::support::{artefacts, calls_mini};
 
 fn oracle_actions(episode: &praxis_episodes::Episode) -> Vec<Action> {
     let mut world = HouseWorld::new(HouseConfig::default());
@@ -16,7 +16,7 @@ fn oracle_actions(episode: &praxis_episodes::Episode) -> Vec<Action> {
 
 #[test]
 fn passes_check_env_on_one_episode_of_every_family() {
-    let pack = house_mini();
+    let pack = calls_mini();
     for family in praxis_episodes::Family::VIGIL {
         let episode = pack.episodes.iter().find(|e| e.family == family && e.feasible).expect("a feasible episode");
         let mut actions = oracle_actions(episode);
@@ -91,13 +91,13 @@ const GOLDEN_IDS: &str = "2a23b288f34974629ae5ae1b95d9b4de9f0fd425e7c88f808a924b
 /// Writes the frames of a few oracle episodes (an open container, a held object, a switched device) to PNG.
 #[test]
 fn writes_views_for_people() {
-    let pack = house_mini();
+    let pack = calls_mini();
     let dir = artefacts("views");
     let wanted = ["constraint:enclosed", "constraint:hands_full", "sequence:two_switches", "sequence:put_in"];
     let mut expected = std::collections::BTreeSet::new();
     for tag in wanted {
         let episode = pack.episodes.iter().find(|e| e.tags.iter().any(|t| t == tag));
-        let episode = episode.unwrap_or_else(|| panic!("house-mini has an episode tagged {tag}"));
+        let episode = episode.unwrap_or_else(|| panic!("calls-mini has an episode tagged {tag}"));
         let mut world = HouseWorld::new(HouseConfig::default());
         let first = world.reset(&episode.task(), 0).unwrap();
         let mut write = |name: String, png: Vec<u8>| {
@@ -156,7 +156,7 @@ fn words(text: &Option<String>) -> Vec<String> {
 #[test]
 fn labels_off_change_pixels_but_not_the_world_its_description_or_the_oracles_result() {
     let (mut frames_differ, mut episodes) = (0, 0);
-    for e in crate::support::house_mini().episodes.iter().step_by(3) {
+    for e in crate::support::calls_mini().episodes.iter().step_by(3) {
         episodes += 1;
         let (mut on, mut off) = (house_labelled(true), house_labelled(false));
         let (a, b) = (on.reset(&e.task(), 1).unwrap(), off.reset(&e.task(), 1).unwrap());
@@ -167,7 +167,7 @@ fn labels_off_change_pixels_but_not_the_world_its_description_or_the_oracles_res
         let with = rollout(&mut on, &mut crate::support::oracle(e), &e.task(), 1, goal, e.max_steps);
         let without = rollout(&mut off, &mut crate::support::oracle(e), &e.task(), 1, goal, e.max_steps);
         // The same goal and report: the oracle's clicks aim at the nearest visible pixel, which a label can move,
-        // so its path may differ by a step (CR-023 of house-mini: 12 steps with labels, 11 without).
+        // so its path may differ by a step (CR-023 of calls-mini: 12 steps with labels, 11 without).
         assert_eq!((without.goal_trace.last(), &without.report), (with.goal_trace.last(), &with.report), "{}", e.id);
     }
     assert!(frames_differ * 5 >= episodes * 4, "labels show in most first views: {frames_differ} of {episodes}");

@@ -14,18 +14,18 @@ use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, Family};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 
-use crate::support::{house, house_envs, house_mini, praxis, root};
+use crate::support::{house, house_envs, calls_mini, praxis, root};
 
 fn subset(per_family: usize) -> Vec<Episode> {
     let mut out = Vec::new();
     for f in Family::VIGIL {
-        out.extend(house_mini().episodes.iter().filter(|e| e.family == f).take(per_family).cloned());
+        out.extend(calls_mini().episodes.iter().filter(|e| e.family == f).take(per_family).cloned());
     }
     out
 }
 
 fn manifest(episodes: &[Episode], base_url: &str, config: &ModelSettings) -> RunManifest {
-    RunManifest::for_model(&house_mini().manifest, "fake", base_url, ServerProfile::Vllm, config, episodes)
+    RunManifest::for_model(&calls_mini().manifest, "fake", base_url, ServerProfile::Vllm, config, episodes)
 }
 
 fn client(server: &FakeModelServer, profile: ServerProfile) -> Arc<OpenAiClient> {
@@ -65,7 +65,7 @@ async fn oracle_run_with(
     let m = manifest(episodes, "fake", config);
     let report = crate::support::run_model(
         client(&server, ServerProfile::Vllm),
-        "house-mini",
+        "calls-mini",
         episodes,
         &m,
         config,
@@ -85,9 +85,9 @@ fn assert_all_solved(results: &[praxis_agent::results::EpisodeResult], what: &st
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn house_mini_through_http_is_solved_in_every_reply_shape() {
+async fn calls_mini_through_http_is_solved_in_every_reply_shape() {
     let dir = tempfile::tempdir().unwrap();
-    let all = house_mini().episodes.clone();
+    let all = calls_mini().episodes.clone();
     let recorded = RunOptions { record: RecordMode::Mcap, ..options(16) };
     let run_dir = dir.path().join("tool_calls");
     let results =
@@ -152,7 +152,7 @@ async fn request_bodies_carry_exact_frames_and_each_profiles_fields() {
         let m = manifest(&episodes, "fake", &config);
         crate::support::run_model(
             client(&server, profile),
-            "house-mini",
+            "calls-mini",
             &episodes,
             &m,
             &config,
@@ -220,7 +220,7 @@ async fn garbled_replies_are_invalid_steps_never_random_actions() {
     let m = manifest(std::slice::from_ref(&episode), "fake", &config);
     let report = crate::support::run_model(
         client(&server, ServerProfile::Vllm),
-        "house-mini",
+        "calls-mini",
         std::slice::from_ref(&episode),
         &m,
         &config,
@@ -259,7 +259,7 @@ async fn a_refusal_that_retries_cannot_fix_stops_the_run_with_the_fix() {
     let m = manifest(&episodes, "fake", &config);
     let err = crate::support::run_model(
         client(&server, ServerProfile::Vllm),
-        "house-mini",
+        "calls-mini",
         &episodes,
         &m,
         &config,
@@ -290,7 +290,7 @@ fn kill_then_resume_loses_nothing_and_writes_no_secret() {
     let episodes = subset(4);
     let server = runtime
         .block_on(FakeModelServer::start(
-            FakeMode::Oracle { episodes: house_mini().episodes.clone(), shape: ReplyShape::AnswerText },
+            FakeMode::Oracle { episodes: calls_mini().episodes.clone(), shape: ReplyShape::AnswerText },
             Faults { rate: 0.0, latency_ms: 30, stall_ms: 0 },
             0,
             true,
@@ -302,7 +302,7 @@ fn kill_then_resume_loses_nothing_and_writes_no_secret() {
     let run = |extra: &[&str]| {
         let mut cmd = praxis();
         cmd.arg("run")
-            .arg(root().join("episodes/packs/house-mini.jsonl"))
+            .arg(root().join("episodes/packs/calls-mini.jsonl"))
             .args([
                 "--model-url",
                 &server.base_url(),
@@ -360,14 +360,14 @@ fn kill_then_resume_loses_nothing_and_writes_no_secret() {
 #[test]
 fn ctrl_c_stops_the_run_and_resume_finishes_it() {
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let mode = FakeMode::Oracle { episodes: house_mini().episodes.clone(), shape: ReplyShape::Hermes };
+    let mode = FakeMode::Oracle { episodes: calls_mini().episodes.clone(), shape: ReplyShape::Hermes };
     let faults = Faults { rate: 0.0, latency_ms: 30, stall_ms: 0 };
     let server = runtime.block_on(FakeModelServer::start(mode, faults, 0, false)).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let run = |out: &str| {
         let mut cmd = praxis();
         cmd.arg("run")
-            .arg(root().join("episodes/packs/house-mini.jsonl"))
+            .arg(root().join("episodes/packs/calls-mini.jsonl"))
             .args(["--model-url", &server.base_url(), "--model", "fake", "--families", "PG,SV", "--record", "none"])
             .args(["--concurrency", "4", "--out"])
             .arg(dir.path().join(out));
@@ -428,7 +428,7 @@ async fn history_frames_send_the_frames_before_the_last_actions() {
     let m = manifest(std::slice::from_ref(&episode), "fake", &config);
     crate::support::run_model(
         client(&server, ServerProfile::Vllm),
-        "house-mini",
+        "calls-mini",
         std::slice::from_ref(&episode),
         &m,
         &config,
@@ -508,13 +508,13 @@ fn a_servers_own_timings_are_kept_in_usage() {
             false,
         ))
         .unwrap();
-    let episodes: Vec<_> = house_mini().episodes.iter().take(2).cloned().collect();
+    let episodes: Vec<_> = calls_mini().episodes.iter().take(2).cloned().collect();
     let config = ModelSettings::default();
     let dir = tempfile::tempdir().unwrap();
     let m = manifest(&episodes, "fake", &config);
     let client = client(&server, ServerProfile::Llamacpp);
     runtime
-        .block_on(crate::support::run_model(client, "house-mini", &episodes, &m, &config, dir.path(), &options(2)))
+        .block_on(crate::support::run_model(client, "calls-mini", &episodes, &m, &config, dir.path(), &options(2)))
         .unwrap();
     let usage = std::fs::read_to_string(dir.path().join("usage.jsonl")).unwrap();
     let first: serde_json::Value = serde_json::from_str(usage.lines().next().unwrap()).unwrap();

@@ -4,11 +4,11 @@ use praxis_agent::actor::PolicyKind;
 use praxis_agent::score::{Outcome, aggregate};
 use praxis_episodes::record::RecordMode;
 
-use crate::support::{house_envs, house_mini, run_policy};
+use crate::support::{house_envs, calls_mini, run_policy};
 
 #[test]
-fn the_oracle_solves_every_family_of_house_mini() {
-    let pack = house_mini();
+fn the_oracle_solves_every_family_of_calls_mini() {
+    let pack = calls_mini();
     let dir = tempfile::tempdir().unwrap();
     let results = run_policy(PolicyKind::Oracle, &pack.episodes, 2, RecordMode::None, house_envs(), dir.path()).results;
     assert_eq!(results.len(), 200);
@@ -29,11 +29,11 @@ fn the_oracle_solves_every_family_of_house_mini() {
 
 #[test]
 fn the_random_policy_is_near_chance_and_reproducible() {
-    let pack = house_mini();
+    let pack = calls_mini();
     let (two, one) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let a = run_policy(PolicyKind::Random, &pack.episodes, 2, RecordMode::None, house_envs(), two.path()).results;
     let summary = aggregate(&a.iter().map(|r| r.scored()).collect::<Vec<_>>());
-    // The figures of the random baseline on house-mini, the same as before policy runs moved to the runner.
+    // The figures of the random baseline on calls-mini, the same as before policy runs moved to the runner.
     assert_eq!((summary.overall.b.successes, summary.overall.b.n), (14, 200), "random B");
     let some: Vec<_> = pack.episodes.iter().step_by(9).cloned().collect();
     let single = run_policy(PolicyKind::Random, &some, 1, RecordMode::None, house_envs(), one.path()).results;
@@ -56,7 +56,7 @@ fn snapshot(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
 }
 
 fn pack() -> std::path::PathBuf {
-    crate::support::root().join("episodes/packs/house-mini.jsonl")
+    crate::support::root().join("episodes/packs/calls-mini.jsonl")
 }
 
 #[test]

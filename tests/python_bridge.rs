@@ -12,7 +12,7 @@ use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 use praxis_python::{EnvSpec, PyEnv, StartError};
 use serde_json::json;
 
-use crate::support::{artefacts, house_mini, oracle, praxis, run_on_fake};
+use crate::support::{artefacts, calls_mini, oracle, praxis, run_on_fake};
 
 fn mujoco() -> PyEnv {
     PyEnv::start(&EnvSpec::mujoco()).unwrap_or_else(|e| panic!("{e}"))
@@ -23,13 +23,13 @@ fn mujoco_envs() -> EnvFactory {
 }
 
 fn episode(id: &str) -> &'static Episode {
-    house_mini().episodes.iter().find(|e| e.id == id).unwrap()
+    calls_mini().episodes.iter().find(|e| e.id == id).unwrap()
 }
 
 #[test]
 fn the_mujoco_backend_passes_check_env_on_every_family() {
     for family in praxis_episodes::Family::VIGIL {
-        let e = house_mini().episodes.iter().find(|e| e.family == family && e.feasible).unwrap();
+        let e = calls_mini().episodes.iter().find(|e| e.family == family && e.feasible).unwrap();
         // The oracle's actions on MuJoCo itself (its clicks name MuJoCo pixels), without the final report.
         let run = rollout(&mut mujoco(), &mut oracle(e), &e.task(), 3, e.goal.as_ref(), e.max_steps);
         let mut actions: Vec<Action> = run.steps.into_iter().map(|s| s.action).collect();
@@ -43,8 +43,8 @@ fn the_mujoco_backend_passes_check_env_on_every_family() {
 }
 
 #[test]
-fn the_oracle_solves_every_family_of_house_mini_on_mujoco() {
-    let pack = house_mini();
+fn the_oracle_solves_every_family_of_calls_mini_on_mujoco() {
+    let pack = calls_mini();
     let dir = tempfile::tempdir().unwrap();
     let results =
         crate::support::run_policy(PolicyKind::Oracle, &pack.episodes, 2, RecordMode::None, mujoco_envs(), dir.path())
@@ -59,6 +59,20 @@ fn the_oracle_solves_every_family_of_house_mini_on_mujoco() {
         assert_eq!(stats.b.value, 1.0, "{family}");
         assert_eq!(stats.w.as_ref().map(|w| w.value), Some(1.0), "{family}");
     }
+}
+
+/// VIGIL's families on MuJoCo: the VIGIL oracle reaches B = 1 on all of house-mini under VIGIL's judge (a
+/// `ground` resolves its target on MuJoCo too).
+#[test]
+fn the_vigil_oracle_reaches_b_1_on_house_mini_on_mujoco() {
+    let pack = praxis_episodes::read_pack(&crate::support::root().join("episodes/packs/house-mini.jsonl")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let results =
+        crate::support::run_policy(PolicyKind::Oracle, &pack.episodes, 2, RecordMode::None, mujoco_envs(), dir.path())
+            .results;
+    assert_eq!(results.len(), 200);
+    let failed: Vec<&str> = results.iter().filter(|r| !r.b).map(|r| r.id.as_str()).collect();
+    assert!(failed.is_empty(), "B = 0 on MuJoCo: {failed:?}");
 }
 
 #[test]
@@ -82,8 +96,7 @@ fn mujoco_with_labels_off_draws_no_text_and_keeps_the_world() {
         );
     }
     assert_eq!((x.agent, x.held), (y.agent, y.held));
-    // A kettle beside another kettle (a handle and a spout), a drawer beside a cabinet-like fridge (two fronts with
-    // bars, against a door with an upright handle), for a person to look at.
+    // Two of vigil-house's start frames without labels, for a person to look at.
     let vigil = praxis_episodes::read_pack(&crate::support::root().join("episodes/packs/vigil-house.jsonl")).unwrap();
     for id in ["PG-000", "PG-049"] {
         let e = vigil.episodes.iter().find(|e| e.id == id).unwrap();
@@ -93,7 +106,7 @@ fn mujoco_with_labels_off_draws_no_text_and_keeps_the_world() {
 }
 
 #[test]
-fn a_mujoco_frame_of_a_house_mini_scene_renders_to_png() {
+fn a_mujoco_frame_of_a_calls_mini_scene_renders_to_png() {
     let e = episode("AI-000");
     let mut env = mujoco();
     let obs = env.reset(&e.task(), 1).unwrap();
@@ -112,7 +125,7 @@ fn a_mujoco_frame_of_a_house_mini_scene_renders_to_png() {
 #[test]
 fn open_and_close_are_actuated_and_read_back_from_the_joint() {
     // The first episode whose oracle opens something: open it, then close it again at where it now shows.
-    for e in house_mini().episodes.iter().filter(|e| e.feasible) {
+    for e in calls_mini().episodes.iter().filter(|e| e.feasible) {
         let mut env = mujoco();
         let mut oracle = oracle(e);
         env.reset(&e.task(), 1).unwrap();
@@ -143,7 +156,7 @@ fn open_and_close_are_actuated_and_read_back_from_the_joint() {
             return;
         }
     }
-    panic!("no episode of house-mini opens anything");
+    panic!("no episode of calls-mini opens anything");
 }
 
 fn fake_thor(log: &std::path::Path, fail: &[&str]) -> PyEnv {
@@ -262,7 +275,7 @@ fn start_up_failures_are_errors_with_the_fix_never_hangs() {
     let out = praxis()
         .args([
             "run",
-            "episodes/packs/house-mini.jsonl",
+            "episodes/packs/calls-mini.jsonl",
             "--policy",
             "oracle",
             "--env",
@@ -318,7 +331,7 @@ fn a_model_run_on_mujoco_is_recorded_and_resimulated() {
 }
 
 #[test]
-fn skills_reach_every_single_object_goal_of_house_mini_on_mujoco() {
+fn skills_reach_every_single_object_goal_of_calls_mini_on_mujoco() {
     // The same skills as on the built-in world (tests/skills.rs), planned from MuJoCo's own world state and
     // clicking MuJoCo's own pixels.
     let (planned, failures) = crate::skills::reach_single_object_goals(&mut mujoco());

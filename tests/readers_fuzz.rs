@@ -12,7 +12,7 @@ use praxis_agent::actor::PolicyKind;
 use praxis_episodes::record::RecordMode;
 use proptest::prelude::*;
 
-use crate::support::{house_envs, house_mini, root, run_policy};
+use crate::support::{house_envs, calls_mini, root, run_policy};
 
 /// A real file changed the ways files get damaged.
 fn mutated(base: &'static [u8]) -> impl Strategy<Value = Vec<u8>> {
@@ -45,11 +45,11 @@ fn mutated(base: &'static [u8]) -> impl Strategy<Value = Vec<u8>> {
     ]
 }
 
-/// The first 12 episodes of house-mini, as the pack file holds them.
+/// The first 12 episodes of calls-mini, as the pack file holds them.
 fn pack_bytes() -> &'static [u8] {
     static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
     BYTES.get_or_init(|| {
-        let text = std::fs::read_to_string(root().join("episodes/packs/house-mini.jsonl")).unwrap();
+        let text = std::fs::read_to_string(root().join("episodes/packs/calls-mini.jsonl")).unwrap();
         text.lines().step_by(17).take(12).flat_map(|l| format!("{l}\n").into_bytes()).collect()
     })
 }
@@ -59,7 +59,7 @@ fn run_files() -> &'static (Vec<u8>, Vec<u8>) {
     static FILES: OnceLock<(Vec<u8>, Vec<u8>)> = OnceLock::new();
     FILES.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let episodes: Vec<_> = house_mini().episodes.iter().step_by(33).cloned().collect();
+        let episodes: Vec<_> = calls_mini().episodes.iter().step_by(33).cloned().collect();
         run_policy(PolicyKind::Oracle, &episodes, 2, RecordMode::Mcap, house_envs(), dir.path());
         let results = std::fs::read(dir.path().join("results.jsonl")).unwrap();
         let mcap = std::fs::read(dir.path().join("episodes").join(format!("{}.mcap", episodes[1].id))).unwrap();

@@ -255,7 +255,7 @@ fn images_reach_a_real_server_with_a_projector_as_jpeg_and_png_with_earlier_fram
     let (model, mmproj) = vision_model();
     let server = LlamaServer::start_with(model, 8192, 1, &["--mmproj", mmproj.to_str().unwrap()], "vision");
     // The server's own count: one frame in a request adds its image tokens to the prompt.
-    let frame = crate::support::house().reset(&crate::support::house_mini().episodes[0].task(), 1).unwrap().frame;
+    let frame = crate::support::house().reset(&crate::support::calls_mini().episodes[0].task(), 1).unwrap().frame;
     let url = format!(
         "data:image/png;base64,{}",
         base64::Engine::encode(&base64::engine::general_purpose::STANDARD, frame.to_png().unwrap())

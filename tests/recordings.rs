@@ -10,7 +10,7 @@ use praxis_episodes::record::{RecordMode, RecordingSink};
 use praxis_episodes::{McapRecorder, read_recording};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 
-use crate::support::{house, house_envs, house_mini, praxis, project_python, run_on_fake};
+use crate::support::{house, house_envs, calls_mini, praxis, project_python, run_on_fake};
 
 /// Records a few episodes (PNG frames, so they compare exactly) into `dir` and returns their ids.
 fn record(dir: &std::path::Path) -> Vec<String> {
@@ -20,7 +20,7 @@ fn record(dir: &std::path::Path) -> Vec<String> {
 fn record_with(dir: &std::path::Path, log_frames: Option<LogFrames>) -> Vec<String> {
     let episodes: Vec<_> = ["SM-000", "CR-002", "SV-001", "PG-003"]
         .iter()
-        .map(|id| house_mini().episodes.iter().find(|e| &e.id == id).unwrap().clone())
+        .map(|id| calls_mini().episodes.iter().find(|e| &e.id == id).unwrap().clone())
         .collect();
     let runtime = tokio::runtime::Runtime::new().unwrap();
     runtime.block_on(async {
@@ -49,7 +49,7 @@ fn recordings_read_back_with_every_channel_and_exact_frames() {
         let path = dir.path().join("episodes").join(format!("{id}.mcap"));
         let rec = read_recording(&path).unwrap();
         assert_eq!(rec.header.episode.id, id);
-        assert_eq!(rec.header.pack_sha256, house_mini().manifest.sha256);
+        assert_eq!(rec.header.pack_sha256, calls_mini().manifest.sha256);
         assert!(rec.summary.as_ref().is_some_and(|s| s.b), "{id}");
         assert_eq!(rec.frames.len(), rec.steps.len() + 1, "a frame after reset and after every step");
         // Replaying the actions in a fresh world gives exactly the recorded frames.

@@ -7,7 +7,7 @@ use praxis_agent::runner::RunOptions;
 use praxis_episodes::record::RecordMode;
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 
-use crate::support::{house_envs, house_mini, praxis, root, run_on_fake};
+use crate::support::{house_envs, calls_mini, praxis, root, run_on_fake};
 
 /// Entity paths a praxis .rrd must hold (the README and the viewer layout name them).
 const ENTITIES: &[&str] = &[
@@ -52,7 +52,7 @@ fn verify(cli: &Path, rrd: &Path) {
 fn runs_write_rrd_beside_mcap_and_replay_converts_mcap_to_rrd() {
     let episodes: Vec<_> = ["SM-000", "AI-001"]
         .iter()
-        .map(|id| house_mini().episodes.iter().find(|e| &e.id == id).unwrap().clone())
+        .map(|id| calls_mini().episodes.iter().find(|e| &e.id == id).unwrap().clone())
         .collect();
     let dir = tempfile::tempdir().unwrap();
     let runtime = tokio::runtime::Runtime::new().unwrap();
@@ -87,7 +87,7 @@ fn runs_write_rrd_beside_mcap_and_replay_converts_mcap_to_rrd() {
 #[test]
 fn spawn_without_a_viewer_is_only_a_note() {
     let dir = tempfile::tempdir().unwrap();
-    let episodes = vec![house_mini().episodes[0].clone()];
+    let episodes = vec![calls_mini().episodes[0].clone()];
     // A one-episode MCAP from a policy-free model run is enough: reuse the CLI end to end.
     let runtime = tokio::runtime::Runtime::new().unwrap();
     let mcap = runtime.block_on(async {

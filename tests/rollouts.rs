@@ -76,8 +76,8 @@ fn check(file: &Path, format: &str) -> String {
 fn a_growing_conversation_is_captured_in_each_dialect_and_every_layout_rebuilds_from_it() {
     let dir = artefacts("rollouts-chat");
     let small = small_pack(&dir);
-    let mini = root().join("episodes/packs/house-mini.jsonl");
-    // vLLM's run is the whole of house-mini; the other dialects run a small pack.
+    let mini = root().join("episodes/packs/calls-mini.jsonl");
+    // vLLM's run is the whole of calls-mini; the other dialects run a small pack.
     for (profile, pack, episodes) in [("vllm", &mini, 200), ("llamacpp", &small, 4), ("sglang", &small, 4)] {
         let (_rt, server) = fake(pack, FakeTokens::default());
         let run_dir = dir.join(profile);

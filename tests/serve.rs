@@ -3,7 +3,7 @@
 //! tests/openenv_client.py. Episodes played through it score as `praxis run` scores the same actions; sessions
 //! are isolated, refusals keep the session, and what a client left unfinished is written, not lost.
 //!
-//! CI plays all of house-mini with the oracle (64 sessions at once) and a few episodes per subset of the skill
+//! CI plays all of calls-mini with the oracle (64 sessions at once) and a few episodes per subset of the skill
 //! packs; `PRAXIS_SERVE_FULL=1` plays every episode of every pack, with both policies.
 
 use std::io::{BufRead, BufReader};
@@ -150,10 +150,10 @@ fn play(url: &str, plays: &[Value], sessions: usize, dir: &Path) -> (Vec<Value>,
 }
 
 #[test]
-fn the_oracles_actions_through_openenvs_client_reach_b_1_on_house_mini_in_64_sessions_at_once() {
+fn the_oracles_actions_through_openenvs_client_reach_b_1_on_calls_mini_in_64_sessions_at_once() {
     let Some(_) = openenv_python() else { return };
     let dir = artefacts("serve-oracle-house");
-    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let pack = root().join("episodes/packs/calls-mini.jsonl");
     let plays = run_policy(&pack, "oracle", &dir.join("run"));
     let served = Served::start(&pack, &dir.join("served"), &["--reward", "b", "--max-sessions", "64"]);
     let (records, report) = play(&served.url, &plays, 64, &dir);
@@ -168,14 +168,14 @@ fn the_oracles_actions_through_openenvs_client_reach_b_1_on_house_mini_in_64_ses
     // Each play's row is the oracle run's, but for what only the server writes of a model's turns.
     assert_eq!(rows(&dir.join("served")), rows(&dir.join("run")), "the served rows are the run's");
     assert!(printed.contains("| all  |") && printed.contains("200 plays"), "{printed}");
-    eprintln!("64 sessions, oracle on house-mini through OpenEnv's client: {report}");
+    eprintln!("64 sessions, oracle on calls-mini through OpenEnv's client: {report}");
 }
 
 #[test]
 fn random_actions_through_the_server_give_praxis_runs_rows_byte_for_byte_in_both_interfaces() {
     let Some(_) = openenv_python() else { return };
     let dir = artefacts("serve-random");
-    for (pack, per_family) in [("house-mini", 3), ("eb-alf-house", 2), ("eb-hab-house", 2)] {
+    for (pack, per_family) in [("calls-mini", 3), ("eb-alf-house", 2), ("eb-hab-house", 2)] {
         let sub = dir.join(pack);
         let pack = selection(pack, per_family, &sub);
         let plays = run_policy(&pack, "random", &sub.join("run"));
@@ -219,7 +219,7 @@ fn the_skill_oracles_actions_through_the_server_succeed_on_both_skill_packs() {
 fn refusals_keep_the_session_a_vanished_client_is_written_abandoned_and_the_next_session_past_the_cap_is_refused() {
     let Some(_) = openenv_python() else { return };
     let dir = artefacts("serve-faults");
-    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let pack = root().join("episodes/packs/calls-mini.jsonl");
     let served = Served::start(&pack, &dir.join("served"), &["--max-sessions", "3", "--record", "mcap"]);
     let faults = client(&["faults", &served.url, "PG-000"]);
     client(&["capacity", &served.url, "3"]);
@@ -246,7 +246,7 @@ fn refusals_keep_the_session_a_vanished_client_is_written_abandoned_and_the_next
 fn an_idle_session_is_closed_told_why_and_an_oversized_message_closes_only_its_own_session() {
     let Some(_) = openenv_python() else { return };
     let dir = artefacts("serve-limits");
-    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let pack = root().join("episodes/packs/calls-mini.jsonl");
     let limits = ["--idle-timeout-secs", "1", "--max-message-bytes", "65536"];
     let served = Served::start(&pack, &dir.join("served"), &limits);
     let report = client(&["limits", &served.url, "1", "65536"]);
@@ -264,7 +264,7 @@ fn an_idle_session_is_closed_told_why_and_an_oversized_message_closes_only_its_o
 fn sigterm_mid_episode_writes_the_play_abandoned_with_its_recording_closed() {
     let Some(python) = openenv_python() else { return };
     let dir = artefacts("serve-sigterm");
-    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let pack = root().join("episodes/packs/calls-mini.jsonl");
     let served = Served::start(&pack, &dir.join("served"), &["--record", "mcap"]);
     let mut holder = std::process::Command::new(python)
         .arg(root().join("tests/openenv_client.py"))
@@ -295,10 +295,10 @@ fn model_replies_sent_as_messages_score_as_the_same_replies_from_a_model_server(
     use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
     let Some(_) = openenv_python() else { return };
     let dir = artefacts("serve-messages");
-    let full = crate::support::house_mini();
+    let full = crate::support::calls_mini();
     let picked: Vec<_> =
         full.episodes.iter().filter(|e| ["PG-001", "SV-002"].contains(&e.id.as_str())).cloned().collect();
-    let pack = dir.join("house-mini.jsonl");
+    let pack = dir.join("calls-mini.jsonl");
     praxis_episodes::write_pack(&pack, &full.manifest.name, &picked, None).unwrap();
     let call = |name: &str, args: Value| {
         json!({"role": "assistant", "content": null, "tool_calls": [{"id": "c", "type": "function",
@@ -345,7 +345,7 @@ fn model_replies_sent_as_messages_score_as_the_same_replies_from_a_model_server(
 
 #[test]
 fn flags_that_choose_who_acts_are_refused_naming_the_flag() {
-    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let pack = root().join("episodes/packs/calls-mini.jsonl");
     for (flag, value) in [("--policy", "oracle"), ("--model-url", "http://x/v1"), ("--concurrency", "4")] {
         let out = praxis().arg("serve").arg(&pack).args([flag, value]).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
@@ -357,7 +357,7 @@ fn flags_that_choose_who_acts_are_refused_naming_the_flag() {
 #[test]
 fn a_server_that_cannot_start_says_why_before_it_prints_an_address() {
     let dir = artefacts("serve-no-start");
-    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let pack = root().join("episodes/packs/calls-mini.jsonl");
     std::fs::write(dir.join("manifest.json"), "{}").unwrap();
     let out = praxis().arg("serve").arg(&pack).args(["--port", "0", "--out"]).arg(&dir).output().unwrap();
     let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
@@ -371,7 +371,7 @@ fn a_server_that_cannot_start_says_why_before_it_prints_an_address() {
 fn an_env_that_raises_ends_only_its_own_play_and_the_session_plays_on() {
     let Some(_) = openenv_python() else { return };
     let dir = artefacts("serve-env-raises");
-    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let pack = root().join("episodes/packs/calls-mini.jsonl");
     // PG-010 and PG-017 are infeasible and have no goal, so a world without objects (the test double) plays them.
     let args = ["--env", "py:praxis_sims.testing:RaisingEnv", "--env-args", r#"{"on_task": "PG-017"}"#];
     let mut cmd_args = args.to_vec();
@@ -403,9 +403,9 @@ fn the_trainer_example_plays_episodes_with_a_model_server_asked_with_each_turns_
     let Some(_) = openenv_python() else { return };
     use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
     let dir = artefacts("serve-trainer-example");
-    let pack = root().join("episodes/packs/house-mini.jsonl");
+    let pack = root().join("episodes/packs/calls-mini.jsonl");
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let episodes = crate::support::house_mini().episodes.clone();
+    let episodes = crate::support::calls_mini().episodes.clone();
     let mode = FakeMode::Oracle { episodes, shape: ReplyShape::ToolCalls };
     let fake = runtime.block_on(FakeModelServer::start(mode, Faults::default(), 0, true)).unwrap();
     let served = Served::start(&pack, &dir.join("served"), &["--reward", "b"]);

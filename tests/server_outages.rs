@@ -14,12 +14,12 @@ use praxis_agent::runner::{RunError, RunOptions};
 use praxis_episodes::{Episode, Family};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 
-use crate::support::{house_envs, house_mini, praxis, root};
+use crate::support::{house_envs, calls_mini, praxis, root};
 
 fn two_per_family() -> Vec<Episode> {
     let mut out = Vec::new();
     for f in Family::VIGIL {
-        out.extend(house_mini().episodes.iter().filter(|e| e.family == f).take(2).cloned());
+        out.extend(calls_mini().episodes.iter().filter(|e| e.family == f).take(2).cloned());
     }
     out
 }
@@ -34,13 +34,13 @@ fn quick_config(base_url: &str) -> ClientConfig {
 }
 
 async fn oracle_server() -> FakeModelServer {
-    let mode = FakeMode::Oracle { episodes: house_mini().episodes.clone(), shape: ReplyShape::Hermes };
+    let mode = FakeMode::Oracle { episodes: calls_mini().episodes.clone(), shape: ReplyShape::Hermes };
     FakeModelServer::start(mode, Faults::default(), 0, false).await.unwrap()
 }
 
 fn manifest(episodes: &[Episode]) -> RunManifest {
     RunManifest::for_model(
-        &house_mini().manifest,
+        &calls_mini().manifest,
         "fake",
         "fake",
         ServerProfile::Vllm,
@@ -117,7 +117,7 @@ async fn baseline() -> Baseline {
     let server = oracle_server().await;
     let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
     let clean = dir.path().join("clean");
-    crate::support::run_model(healthy, "house-mini", &episodes, &manifest, &config, &clean, &options).await.unwrap();
+    crate::support::run_model(healthy, "calls-mini", &episodes, &manifest, &config, &clean, &options).await.unwrap();
     Baseline { episodes, manifest, config, options, dir }
 }
 
@@ -136,7 +136,7 @@ async fn a_server_that_does_not_answer_stops_the_run_before_anything_is_written(
     let options = RunOptions { concurrency: 4, ..RunOptions::new(house_envs()) };
     let err = crate::support::run_model(
         client,
-        "house-mini",
+        "calls-mini",
         &episodes,
         &manifest(&episodes),
         &ModelSettings::default(),
@@ -166,7 +166,7 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
     });
     // The server still answers its check, so waiting for it would not help: the run stops all the same.
     let waiting = RunOptions { wait_for_server_secs: 600, ..options.clone() };
-    let err = crate::support::run_model(dying, "house-mini", episodes, m, config, &out, &waiting).await.unwrap_err();
+    let err = crate::support::run_model(dying, "calls-mini", episodes, m, config, &out, &waiting).await.unwrap_err();
     let text = err.to_string();
     let RunError::ErroredInARow { in_a_row, done, errored, .. } = err else { panic!("{text}") };
     assert_eq!(in_a_row, 3, "{text}");
@@ -186,7 +186,7 @@ async fn an_outage_mid_run_stops_it_and_retry_errored_completes_it_to_the_same_b
     let server = oracle_server().await;
     let healthy = Arc::new(OpenAiClient::new(quick_config(&server.base_url())).unwrap());
     let retry = RunOptions { retry_errored: true, ..options.clone() };
-    crate::support::run_model(healthy, "house-mini", episodes, m, config, &out, &retry).await.unwrap();
+    crate::support::run_model(healthy, "calls-mini", episodes, m, config, &out, &retry).await.unwrap();
     assert_eq!(
         std::fs::read(out.join("results.jsonl")).unwrap(),
         std::fs::read(clean.join("results.jsonl")).unwrap(),
@@ -212,7 +212,7 @@ async fn wait_for_server_rides_out_a_restart_to_the_same_bytes() {
     });
     let waiting = RunOptions { wait_for_server_secs: 2, ..options.clone() };
     let report =
-        crate::support::run_model(restarted.clone(), "house-mini", episodes, m, config, &out, &waiting).await.unwrap();
+        crate::support::run_model(restarted.clone(), "calls-mini", episodes, m, config, &out, &waiting).await.unwrap();
     assert!(restarted.checks_while_down.load(Ordering::SeqCst) >= 3, "the outage happened and was waited out");
     assert_eq!(report.results.len(), episodes.len());
     assert_eq!(
@@ -238,7 +238,7 @@ fn errored_runs_exit_nonzero_and_say_how_to_continue() {
     let run_as = |model: &str, out: &str, extra: &[&str]| {
         praxis()
             .arg("run")
-            .arg(root().join("episodes/packs/house-mini.jsonl"))
+            .arg(root().join("episodes/packs/calls-mini.jsonl"))
             .args(["--model-url", &server.base_url(), "--model", model, "--families", "SV", "--record", "none"])
             .args(["--max-retries", "0", "--concurrency", "1", "--out"])
             .arg(dir.path().join(out))
@@ -283,7 +283,7 @@ fn a_token_cap_stops_the_run_resumably_and_counts_what_the_directory_already_spe
     let run = |extra: &[&str]| {
         praxis()
             .arg("run")
-            .arg(root().join("episodes/packs/house-mini.jsonl"))
+            .arg(root().join("episodes/packs/calls-mini.jsonl"))
             .args(["--model-url", &server.base_url(), "--model", "fake", "--families", "PG", "--record", "none"])
             .args(["--concurrency", "1", "--out"])
             .arg(&out)
@@ -323,7 +323,7 @@ fn a_token_cap_stops_the_run_resumably_and_counts_what_the_directory_already_spe
     let out = dir.path().join("episode-capped");
     let capped = praxis()
         .arg("run")
-        .arg(root().join("episodes/packs/house-mini.jsonl"))
+        .arg(root().join("episodes/packs/calls-mini.jsonl"))
         .args(["--model-url", &server.base_url(), "--model", "fake", "--families", "PG", "--record", "none"])
         .args(["--max-episode-tokens", "3000", "--out"])
         .arg(&out)

@@ -7,13 +7,13 @@ use std::process::{Child, Command, Stdio};
 use praxis_episodes::shard::Shard;
 use proptest::prelude::*;
 
-use crate::support::{house_mini, praxis, root};
+use crate::support::{calls_mini, praxis, root};
 
 fn pack() -> PathBuf {
-    root().join("episodes/packs/house-mini.jsonl")
+    root().join("episodes/packs/calls-mini.jsonl")
 }
 
-/// `praxis run` of house-mini's PG, SV and AI episodes (75) against the fake server at `url`, into `out`.
+/// `praxis run` of calls-mini's PG, SV and AI episodes (75) against the fake server at `url`, into `out`.
 fn run_cmd(url: &str, out: &Path, extra: &[&str]) -> Command {
     let mut c = praxis();
     c.arg("run").arg(pack()).args([
@@ -37,7 +37,7 @@ fn lines(path: &Path) -> usize {
 #[test]
 fn four_shards_one_killed_and_restarted_merge_to_the_bytes_of_one_run() {
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let episodes = house_mini().episodes.clone();
+    let episodes = calls_mini().episodes.clone();
     let server = runtime
         .block_on(praxis_fake_server::FakeModelServer::start(
             praxis_fake_server::FakeMode::Oracle { episodes, shape: praxis_fake_server::ReplyShape::ToolCalls },
@@ -143,7 +143,7 @@ fn copy_dir(from: &Path, to: &Path) {
 /// Every episode in exactly one shard and sizes within one of each other, for N = 1 to 64.
 #[test]
 fn assignment_is_a_balanced_partition_for_every_count_up_to_64() {
-    let episodes = &house_mini().episodes;
+    let episodes = &calls_mini().episodes;
     for count in 1..=64u32 {
         let shards = praxis_episodes::shard::partition(episodes, count);
         let mut seen = std::collections::BTreeSet::new();
@@ -168,7 +168,7 @@ proptest! {
     /// The same shards whatever the order of the pack's lines.
     #[test]
     fn assignment_is_independent_of_line_order(count in 1u32..=64, seed in any::<u64>()) {
-        let episodes = &house_mini().episodes;
+        let episodes = &calls_mini().episodes;
         let mut shuffled = episodes.clone();
         let mut state = seed | 1;
         for i in (1..shuffled.len()).rev() {

@@ -1,4 +1,4 @@
-//! The skill interface's skills on the built-in world: each feasible house-mini episode whose goal is one
+//! The skill interface's skills on the built-in world: each feasible calls-mini episode whose goal is one
 //! object's state or place, turned into the skills a planner would pick, reaches its goal.
 
 use praxis_envs::{ActionLimits, Env, Predicate, WorldState};
@@ -6,7 +6,7 @@ use praxis_house::Scene;
 use praxis_house::skill_exec::SkillExecutor;
 use praxis_house::skills::{Skill, instance_of};
 
-use crate::support::{house, house_mini};
+use crate::support::{house, calls_mini};
 
 /// The parts of a skill's name for exactly this object (`instance_of` over the episode's scene).
 fn instance(scene: &Scene, id: &str) -> (String, Option<usize>) {
@@ -64,17 +64,17 @@ fn plan(goal: &Predicate, world: &WorldState, scene: &Scene) -> Option<Vec<Skill
 }
 
 #[test]
-fn skills_reach_every_single_object_goal_of_house_mini() {
+fn skills_reach_every_single_object_goal_of_calls_mini() {
     let (planned, failures) = reach_single_object_goals(&mut house());
     assert!(planned >= 85, "{planned} episodes planned");
     assert!(failures.is_empty(), "{} of {planned} failed:\n{}", failures.len(), failures.join("\n"));
 }
 
-/// Runs every feasible house-mini episode with a single-object goal on `world` through skills; the episodes
+/// Runs every feasible calls-mini episode with a single-object goal on `world` through skills; the episodes
 /// planned, and a line per one whose goal was not reached.
 pub fn reach_single_object_goals(world: &mut dyn Env) -> (usize, Vec<String>) {
     let (mut planned, mut failures) = (0, Vec::new());
-    for episode in house_mini().episodes.iter().filter(|e| e.feasible) {
+    for episode in calls_mini().episodes.iter().filter(|e| e.feasible) {
         let Some(goal) = &episode.goal else { continue };
         world.reset(&episode.task(), 0).unwrap();
         let state = world.world_state().unwrap();
@@ -120,7 +120,7 @@ pub fn reach_single_object_goals(world: &mut dyn Env) -> (usize, Vec<String>) {
 
 #[test]
 fn a_skill_that_cannot_be_done_says_why_and_changes_nothing() {
-    let episode = house_mini().episodes.iter().find(|e| e.id == "PG-000").unwrap();
+    let episode = calls_mini().episodes.iter().find(|e| e.id == "PG-000").unwrap();
     let mut world = house();
     world.reset(&episode.task(), 0).unwrap();
     let before = world.world_state().unwrap();
@@ -186,16 +186,16 @@ pub fn skill_oracle_runs(world: &mut dyn Env, episodes: &[praxis_episodes::Episo
 }
 
 #[test]
-fn the_skill_oracle_succeeds_on_every_feasible_house_mini_episode_and_the_heat_and_cool_ones() {
+fn the_skill_oracle_succeeds_on_every_feasible_calls_mini_episode_and_the_heat_and_cool_ones() {
     let episodes = skill_oracle_episodes();
     let failures = skill_oracle_runs(&mut house(), &episodes);
     assert!(failures.is_empty(), "{} of {} failed:\n{}", failures.len(), episodes.len(), failures.join("\n"));
 }
 
-/// Every feasible house-mini episode but distance approach's (its goals ask for less than a metre, and find stops
+/// Every feasible calls-mini episode but distance approach's (its goals ask for less than a metre, and find stops
 /// 1.25 m away: EmbodiedBench's suites have no such goal), and the heat and cool episodes.
 pub fn skill_oracle_episodes() -> Vec<praxis_episodes::Episode> {
-    let mut episodes: Vec<_> = house_mini()
+    let mut episodes: Vec<_> = calls_mini()
         .episodes
         .iter()
         .filter(|e| e.feasible && e.family != praxis_episodes::Family::DA)

@@ -10,10 +10,10 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The committed house-mini pack, read once.
-pub fn house_mini() -> &'static Pack {
+/// The committed calls-mini pack, read once.
+pub fn calls_mini() -> &'static Pack {
     static PACK: OnceLock<Pack> = OnceLock::new();
-    PACK.get_or_init(|| read_pack(&root().join("episodes/packs/house-mini.jsonl")).expect("house-mini reads"))
+    PACK.get_or_init(|| read_pack(&root().join("episodes/packs/calls-mini.jsonl")).expect("calls-mini reads"))
 }
 
 /// Where tests may write files a person can look at afterwards: an empty folder (what an earlier run left is
@@ -57,7 +57,7 @@ pub async fn run_model<C: praxis_agent::client::ModelClient>(
     praxis_agent::runner::run_pack(std::sync::Arc::new(actor), pack, episodes, manifest, dir, options).await
 }
 
-/// Runs `episodes` of house-mini with a built-in policy on `envs` into `dir` (`concurrency` in flight, recording
+/// Runs `episodes` of calls-mini with a built-in policy on `envs` into `dir` (`concurrency` in flight, recording
 /// `record`), as `praxis run --policy` does.
 pub fn run_policy(
     kind: praxis_agent::actor::PolicyKind,
@@ -69,7 +69,7 @@ pub fn run_policy(
 ) -> praxis_agent::runner::RunReport {
     let actor = praxis_agent::actor::PolicyActor::new(kind);
     let mut manifest = praxis_agent::run_dir::RunManifest::new(
-        &house_mini().manifest,
+        &calls_mini().manifest,
         praxis_agent::actor::Actor::manifest(&actor),
         episodes,
     );
@@ -80,7 +80,7 @@ pub fn run_policy(
     runtime
         .block_on(praxis_agent::runner::run_pack(
             std::sync::Arc::new(actor),
-            "house-mini",
+            "calls-mini",
             episodes,
             &manifest,
             dir,
@@ -89,7 +89,7 @@ pub fn run_policy(
         .unwrap()
 }
 
-/// Runs `episodes` of house-mini against a fake model server at `base_url` into `dir`, with `config` and `options`
+/// Runs `episodes` of calls-mini against a fake model server at `base_url` into `dir`, with `config` and `options`
 /// (the manifest names `options.env`'s backend).
 pub async fn run_on_fake(
     base_url: &str,
@@ -100,7 +100,7 @@ pub async fn run_on_fake(
 ) -> praxis_agent::runner::RunReport {
     use praxis_agent::client::{ClientConfig, OpenAiClient, ServerProfile};
     let mut manifest = praxis_agent::run_dir::RunManifest::for_model(
-        &house_mini().manifest,
+        &calls_mini().manifest,
         "fake",
         base_url,
         ServerProfile::Vllm,
@@ -110,7 +110,7 @@ pub async fn run_on_fake(
     manifest.env = options.env.name().to_string();
     let client =
         std::sync::Arc::new(OpenAiClient::new(ClientConfig::new(base_url, "fake", ServerProfile::Vllm)).unwrap());
-    run_model(client, "house-mini", episodes, &manifest, config, dir, options).await.unwrap()
+    run_model(client, "calls-mini", episodes, &manifest, config, dir, options).await.unwrap()
 }
 
 /// The project's Python (the .venv scripts/setup.sh makes, or PRAXIS_VENV).
@@ -129,7 +129,7 @@ pub fn oracle(e: &praxis_episodes::Episode) -> praxis_house::OraclePolicy {
 pub fn small_pack(dir: &std::path::Path) -> PathBuf {
     let pack = dir.join("small.jsonl");
     let out = praxis()
-        .args(["pack", "generate", "--families", "PG,AI", "--per-family", "2", "--out"])
+        .args(["pack", "generate", "--suite", "calls", "--families", "PG,AI", "--per-family", "2", "--out"])
         .arg(&pack)
         .output()
         .unwrap();

@@ -1,7 +1,7 @@
 //! VIGIL's interface on the built-in world, through `praxis run` against the fake model server: VIGIL's replies
 //! read by its parser and validation (each protocol failure a step with no simulator call), its judge after every
 //! step, its settlement and Score in the row, and `--preset vigil`'s requests checked field by field. The episodes
-//! are built here from house-mini's scenes and VIGIL's documented episode fields (`vigil/data/episodes.py`); no
+//! are built here from calls-mini's scenes and VIGIL's documented episode fields (`vigil/data/episodes.py`); no
 //! VIGIL file is copied.
 
 use std::path::{Path, PathBuf};
@@ -11,12 +11,12 @@ use praxis_episodes::{Episode, Family, Interface, write_pack};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 use serde_json::{Value, json};
 
-use crate::support::{house, house_mini, praxis, text};
+use crate::support::{calls_mini, house, praxis, text};
 
-/// House-mini's PG-000 scene (a yellow kettle in view and in reach) as an episode of VIGIL's family `family`
+/// Calls-mini's PG-000 scene (a yellow kettle in view and in reach) as an episode of VIGIL's family `family`
 /// judged by `condition`, with VIGIL's budget shape.
 fn vigil_episode(id: &str, family: Family, condition: Value, max_steps: u32, limit: u32) -> Episode {
-    let base = house_mini().episodes.iter().find(|e| e.id == "PG-000").cloned().unwrap();
+    let base = calls_mini().episodes.iter().find(|e| e.id == "PG-000").cloned().unwrap();
     Episode {
         id: id.into(),
         family,
@@ -211,7 +211,7 @@ fn the_invalid_action_limit_and_the_budget_close_vigil_episodes() {
 fn the_vigil_preset_is_refused_on_another_interfaces_pack() {
     let out = praxis()
         .arg("run")
-        .arg(crate::support::root().join("episodes/packs/house-mini.jsonl"))
+        .arg(crate::support::root().join("episodes/packs/calls-mini.jsonl"))
         .args(["--preset", "vigil", "--policy", "oracle"])
         .output()
         .unwrap();

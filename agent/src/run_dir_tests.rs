@@ -3,11 +3,11 @@
 use crate::actor::ActorManifest;
 use crate::run_dir::{Reuse, RunDir, RunDirError, RunManifest, UsageRow};
 
-use crate::test_fakes::{episode, house_mini};
+use crate::test_fakes::{episode, calls_mini};
 
 fn manifest(policy: &str) -> RunManifest {
     let episodes = vec![episode("PG-000"), episode("PG-001")];
-    RunManifest::new(&house_mini().manifest, ActorManifest::Policy { policy: policy.into() }, &episodes)
+    RunManifest::new(&calls_mini().manifest, ActorManifest::Policy { policy: policy.into() }, &episodes)
 }
 
 fn row(id: &str, errored: bool) -> crate::results::EpisodeResult {

@@ -8,17 +8,17 @@ use praxis_house::HouseConfig;
 use crate::actor::Actor;
 use crate::run_dir::RunManifest;
 use crate::runner::{RunError, RunOptions, run_pack};
-use crate::test_fakes::{Scripted, Turn, fatal, house_mini, report_success, turn_left};
+use crate::test_fakes::{Scripted, Turn, fatal, calls_mini, report_success, turn_left};
 
 fn options(concurrency: usize) -> RunOptions {
     RunOptions { concurrency, ..RunOptions::new(praxis_house::env_factory(HouseConfig::default())) }
 }
 
 fn run(actor: Scripted, ids: &[&str], dir: &std::path::Path, opts: &RunOptions) -> Result<Vec<String>, RunError> {
-    let episodes: Vec<_> = house_mini().episodes.iter().filter(|e| ids.contains(&e.id.as_str())).cloned().collect();
-    let manifest = RunManifest::new(&house_mini().manifest, actor.manifest(), &episodes);
+    let episodes: Vec<_> = calls_mini().episodes.iter().filter(|e| ids.contains(&e.id.as_str())).cloned().collect();
+    let manifest = RunManifest::new(&calls_mini().manifest, actor.manifest(), &episodes);
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let report = runtime.block_on(run_pack(Arc::new(actor), "house-mini", &episodes, &manifest, dir, opts))?;
+    let report = runtime.block_on(run_pack(Arc::new(actor), "calls-mini", &episodes, &manifest, dir, opts))?;
     Ok(report.results.into_iter().map(|r| r.id).collect())
 }
 
@@ -31,18 +31,18 @@ fn results_come_back_in_pack_order_at_any_concurrency_and_a_resume_skips_what_is
     let ids = ["PG-000", "PG-001", "SI-000", "SV-003", "CR-002"];
     let (one, many) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let in_order: Vec<String> =
-        house_mini().episodes.iter().filter(|e| ids.contains(&e.id.as_str())).map(|e| e.id.clone()).collect();
+        calls_mini().episodes.iter().filter(|e| ids.contains(&e.id.as_str())).map(|e| e.id.clone()).collect();
     assert_eq!(run(script(), &ids, one.path(), &options(1)).unwrap(), in_order);
     assert_eq!(run(script(), &ids, many.path(), &options(4)).unwrap(), in_order);
     let bytes = |d: &std::path::Path| std::fs::read(d.join("results.jsonl")).unwrap();
     assert_eq!(bytes(one.path()), bytes(many.path()), "the same bytes whatever the concurrency");
     let again = RunOptions { resume: true, ..options(2) };
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let episodes: Vec<_> = house_mini().episodes.iter().filter(|e| ids.contains(&e.id.as_str())).cloned().collect();
+    let episodes: Vec<_> = calls_mini().episodes.iter().filter(|e| ids.contains(&e.id.as_str())).cloned().collect();
     let actor = script();
-    let manifest = RunManifest::new(&house_mini().manifest, actor.manifest(), &episodes);
+    let manifest = RunManifest::new(&calls_mini().manifest, actor.manifest(), &episodes);
     let report =
-        runtime.block_on(run_pack(Arc::new(actor), "house-mini", &episodes, &manifest, one.path(), &again)).unwrap();
+        runtime.block_on(run_pack(Arc::new(actor), "calls-mini", &episodes, &manifest, one.path(), &again)).unwrap();
     assert_eq!((report.skipped, report.steps), (5, 0), "nothing runs twice");
 }
 
@@ -119,14 +119,14 @@ fn env_pool_caps_the_envs_alive_and_an_env_that_errored_is_replaced() {
         })
     };
     let ids = ["PG-000", "PG-001", "PG-002", "PG-004", "SI-000", "SI-001", "SV-000", "CR-000"];
-    let episodes: Vec<_> = house_mini().episodes.iter().filter(|e| ids.contains(&e.id.as_str())).cloned().collect();
+    let episodes: Vec<_> = calls_mini().episodes.iter().filter(|e| ids.contains(&e.id.as_str())).cloned().collect();
     let actor = script();
-    let manifest = RunManifest::new(&house_mini().manifest, actor.manifest(), &episodes);
+    let manifest = RunManifest::new(&calls_mini().manifest, actor.manifest(), &episodes);
     let dir = tempfile::tempdir().unwrap();
     let opts = RunOptions { concurrency: 6, env_pool: Some(2), ..RunOptions::new(factory) };
     let runtime = tokio::runtime::Runtime::new().unwrap();
     let report =
-        runtime.block_on(run_pack(Arc::new(actor), "house-mini", &episodes, &manifest, dir.path(), &opts)).unwrap();
+        runtime.block_on(run_pack(Arc::new(actor), "calls-mini", &episodes, &manifest, dir.path(), &opts)).unwrap();
     assert_eq!(report.results.len(), 8, "every episode finished");
     for r in &report.results {
         let crashed = r.id == "PG-001";

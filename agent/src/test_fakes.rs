@@ -1,5 +1,5 @@
 //! The in-process fakes the unit tests of the loop, the runner, the run directory and the interfaces share: a
-//! scripted actor, and house-mini's episodes on the built-in world (no HTTP, no model). Each module's tests sit
+//! scripted actor, and calls-mini's episodes on the built-in world (no HTTP, no model). Each module's tests sit
 //! beside it (`episode_loop_tests.rs` beside `episode_loop.rs`, ...).
 
 use std::collections::VecDeque;
@@ -13,17 +13,17 @@ use crate::actor::{Actor, ActorError, ActorManifest, Decision, EpisodeActor, Exe
 use crate::client::ModelError;
 use crate::parse::ReplyErrorKind;
 
-/// The committed house-mini pack.
-pub(crate) fn house_mini() -> &'static Pack {
+/// The committed calls-mini pack.
+pub(crate) fn calls_mini() -> &'static Pack {
     static PACK: OnceLock<Pack> = OnceLock::new();
     PACK.get_or_init(|| {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../episodes/packs/house-mini.jsonl");
-        praxis_episodes::read_pack(&path).expect("house-mini reads")
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../episodes/packs/calls-mini.jsonl");
+        praxis_episodes::read_pack(&path).expect("calls-mini reads")
     })
 }
 
 pub(crate) fn episode(id: &str) -> Episode {
-    house_mini().episodes.iter().find(|e| e.id == id).cloned().expect("episode in house-mini")
+    calls_mini().episodes.iter().find(|e| e.id == id).cloned().expect("episode in calls-mini")
 }
 
 /// One scripted turn.

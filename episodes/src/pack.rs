@@ -217,7 +217,7 @@ impl Episode {
 /// The manifest written beside a pack: what exactly a result ran.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
-    /// Pack name (`house-mini`).
+    /// Pack name (`calls-mini`).
     pub name: String,
     /// Pack format and content version.
     pub version: String,

@@ -33,7 +33,7 @@ ALLOWED = {
     "praxis-agent": {"praxis-envs", "praxis-episodes", "praxis-frames", "praxis-house", "praxis-vigil"},
     "praxis-env-worker": {"praxis-envs"},
     "praxis-envs": set(),
-    "praxis-episodes": {"praxis-envs", "praxis-house"},
+    "praxis-episodes": {"praxis-envs", "praxis-house", "praxis-vigil"},
     "praxis-export": {"praxis-agent", "praxis-envs", "praxis-episodes"},
     "praxis-fake-server": {"praxis-envs", "praxis-episodes", "praxis-house"},
     "praxis-frames": {"praxis-envs"},

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs every frozen pack with two praxis binaries and compares what each run wrote, file by file: the check that a
 # change meant to keep behaviour (a refactor) did. Usage: scripts/check/same-bytes.sh BEFORE AFTER [WORKDIR]
-# Cases: house-mini, eb-alf-house and eb-hab-house with --policy oracle, --policy random and the fake model server
-# (each binary's own `serve-fake`, qwen_xml replies) on the built-in world, and house-mini with the oracle on MuJoCo
+# Cases: calls-mini, eb-alf-house and eb-hab-house with --policy oracle, --policy random and the fake model server
+# (each binary's own `serve-fake`, qwen_xml replies) on the built-in world, and calls-mini with the oracle on MuJoCo
 # (needs a build with --features python and scripts/setup.sh's .venv). Compared: results.jsonl, usage.jsonl,
 # traces/*.jsonl and episodes/*.mcap, byte for byte; a model run's latencies (wall-clock figures, the only thing
 # that differs between two runs of one binary) are set to 0 in traces and usage first (both sides alike, keys in
@@ -13,8 +13,8 @@ before=$(realpath "$1"); after=$(realpath "$2")
 work=${3:-$(mktemp -d)}
 cd "$(dirname "$0")/../.."
 mkdir -p "$work"
-cases="house-mini:oracle house-mini:random house-mini:fake eb-alf-house:oracle eb-alf-house:random eb-alf-house:fake \
-eb-hab-house:oracle eb-hab-house:random eb-hab-house:fake house-mini:oracle:mujoco"
+cases="calls-mini:oracle calls-mini:random calls-mini:fake eb-alf-house:oracle eb-alf-house:random eb-alf-house:fake \
+eb-hab-house:oracle eb-hab-house:random eb-hab-house:fake calls-mini:oracle:mujoco"
 [ -n "${SAME_BYTES_CASES:-}" ] && cases=$SAME_BYTES_CASES
 port=18400
 # Wall-clock figures (latency_ms, latencies_ms, latency_ms_total) set to 0 in OUT's traces and usage: the only

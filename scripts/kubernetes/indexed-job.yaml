@@ -39,7 +39,7 @@ spec:
       containers:
         - name: praxis
           image: registry.example/praxis:latest
-          args: ["run", "/packs/house-mini.jsonl", "--shard", "auto", "--out", "/runs/ckpt-7",
+          args: ["run", "/packs/calls-mini.jsonl", "--shard", "auto", "--out", "/runs/ckpt-7",
                  "--model-url", "http://vllm.inference.svc:8000/v1", "--model", "capek-0.5", "--concurrency", "32"]
           env:
             - name: PRAXIS_NUM_SHARDS

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The server's load figures: house-mini's 200 episodes (the oracle's actions) over 64 OpenEnv sessions at once, about
+# The server's load figures: calls-mini's 200 episodes (the oracle's actions) over 64 OpenEnv sessions at once, about
 # 3 episodes each, against `praxis serve` on the built-in world; beside it, `praxis run --policy oracle` of the same
 # episodes at the same concurrency. Prints the run's steps/s, then the client's step latency p50/p99 and steps/s.
 #   bash scripts/openenv/load.sh [PRAXIS_BINARY]     (default target/release/praxis; build it first)
@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 PRAXIS=${1:-target/release/praxis}
 PY=.venv-openenv/bin/python
-PACK=episodes/packs/house-mini.jsonl
+PACK=episodes/packs/calls-mini.jsonl
 work=$(mktemp -d)
 server=""
 trap '[ -n "$server" ] && kill $server 2>/dev/null; rm -rf "$work"' EXIT

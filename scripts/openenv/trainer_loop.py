@@ -6,7 +6,7 @@ turn (system prompt, instruction, frame as a data URL, history, tool schema or p
 the model server as it is, with the model's name put in; the reply's message goes back as the step, and the
 server reads it exactly as `praxis run` reads a model's reply. Rewards follow `praxis serve --reward`.
 
-    praxis serve episodes/packs/house-mini.jsonl --port 8000 &
+    praxis serve episodes/packs/calls-mini.jsonl --port 8000 &
     python scripts/openenv/trainer_loop.py --env http://127.0.0.1:8000 \
         --model-url http://127.0.0.1:8011/v1 --model Qwen/Qwen2.5-VL-7B-Instruct --episodes 8
 

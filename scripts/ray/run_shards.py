@@ -2,7 +2,7 @@
 Slurm array or a Kubernetes Indexed Job, on a Ray cluster a team already has.
 
     ray start --head --num-cpus=2          # or an existing cluster: RAY_ADDRESS=...
-    python scripts/ray/run_shards.py --pack episodes/packs/house-mini.jsonl --out /shared/runs/ckpt-7 \
+    python scripts/ray/run_shards.py --pack episodes/packs/calls-mini.jsonl --out /shared/runs/ckpt-7 \
         --shards 16 -- --model-url http://vllm:8000/v1 --model capek-0.5 --concurrency 32
 
 Each task runs `praxis run PACK --shard I/N --out OUT ARGS...` (the praxis binary must be on every node's PATH,

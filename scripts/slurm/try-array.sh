@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # praxis's Slurm recipe end to end on a one-node cluster (scripts/slurm/local-cluster.sh): a 4-task array of
-# house-mini against the fake model server, at most 2 tasks at a time, one task cancelled while it runs and
+# calls-mini against the fake model server, at most 2 tasks at a time, one task cancelled while it runs and
 # resubmitted, then `praxis merge`; the merged results must be the bytes of a single-process run.
 # Usage: scripts/slurm/try-array.sh [PRAXIS_BINARY]   (run as root, after `cargo build`)
 set -euo pipefail
@@ -9,12 +9,12 @@ PRAXIS=$(realpath "${1:-target/debug/praxis}")
 work=$(mktemp -d /tmp/praxis-slurm.XXXXXX)
 bash scripts/slurm/local-cluster.sh start
 port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-"$PRAXIS" serve-fake --pack episodes/packs/house-mini.jsonl --port "$port" --latency-ms 20 >"$work/fake.log" 2>&1 &
+"$PRAXIS" serve-fake --pack episodes/packs/calls-mini.jsonl --port "$port" --latency-ms 20 >"$work/fake.log" 2>&1 &
 fake=$!
 trap 'kill $fake 2>/dev/null || true' EXIT
 sleep 1
 url="http://127.0.0.1:$port/v1"
-export PACK=$PWD/episodes/packs/house-mini.jsonl RUN_DIR=$work/run MODEL_URL=$url MODEL=fake PRAXIS CONCURRENCY=8
+export PACK=$PWD/episodes/packs/calls-mini.jsonl RUN_DIR=$work/run MODEL_URL=$url MODEL=fake PRAXIS CONCURRENCY=8
 export PRAXIS_NUM_SHARDS=4
 export PRAXIS_ARGS="--record mcap"
 echo "== single-process run"

@@ -14,6 +14,10 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
             let episodes = match suite {
                 Suite::Vigil => {
                     let families = super::parse_families(&families)?.unwrap_or(praxis_episodes::Family::VIGIL.to_vec());
+                    praxis_episodes::generate::generate_vigil(seed, &families, per_family)?
+                }
+                Suite::Calls => {
+                    let families = super::parse_families(&families)?.unwrap_or(praxis_episodes::Family::VIGIL.to_vec());
                     generate_pack(&GenerateConfig { families, per_family, seed })?
                 }
                 Suite::EbAlfred => praxis_episodes::generate::generate_eb_alfred(seed, per_family)?,

@@ -163,7 +163,11 @@ impl Interface for Vigil {
     }
 
     fn oracle(&self, episode: &Episode) -> Box<dyn PolicyTurns> {
-        Box::new(OneAction(Box::new(episode.oracle())))
+        // VIGIL's oracle on praxis's scenes; an episode without VIGIL's facts has praxis's own.
+        match praxis_episodes::generate::VigilOracle::new(episode) {
+            Some(oracle) => Box::new(OneAction(Box::new(oracle))),
+            None => Box::new(OneAction(Box::new(episode.oracle()))),
+        }
     }
 
     fn random(&self, seed: u64) -> Box<dyn PolicyTurns> {

@@ -1,15 +1,13 @@
 //! The world's verdict after a step, as `vigil/eval/judge.py`'s `judge_step` forms it before its closing rules: the
 //! episode's success condition made effective (`_resolve_dual_success_contract_for_judging`: the semantic condition,
-//! the strict one, SM's receptacle group, SV's expected label), an `object_state` target bound to the first object
+//! the strict one, an explicit dual contract's parts, SM's receptacle group, SV's expected label), an `object_state` target bound to the first object
 //! of its type the agent acted on (`_resolve_bound_success_target_id`) or else required to be unique, the grounding
 //! hits remembered, an interactive `object_state` task credited only after a successful interaction on its target
 //! (`_requires_success_target_interaction`), and the condition evaluated over the world in VIGIL's shape
 //! ([`crate::conditions::evaluate`]). What the judge then does with the verdict (latching `visible`, the report
 //! rule, the limits) is [`crate::judge::Judge`]'s.
 //!
-//! Not done: VIGIL's explicit dual-success contracts (`_resolve_explicit_dual_success_contract`, a condition that
-//! carries its own `semantic_spec` / `strict_spec`) and synthetic bootstrap targets; no episode praxis writes has
-//! either.
+//! Not done: synthetic bootstrap targets (`_requires_explicit_target_binding`), which no episode praxis writes has.
 
 use serde_json::{Map, Value};
 
@@ -80,24 +78,59 @@ impl EpisodeRules {
         Value::Object(normal)
     }
 
-    /// The semantic condition and the strict one (`None`: SM with no receptacle group has no strict verdict).
-    fn contract(&self) -> (Value, Option<Value>) {
-        let semantic = self.effective(&self.success);
-        let strict = if self.task_family == "T3_sequential_manipulation"
-            && Self::kind(&self.success) == "object_at_receptacle"
-        {
-            let group = self.success.get("allowed_receptacle_object_ids");
+    /// The semantic condition, the strict one (`None`: there is none, as for SM with no receptacle group) and
+    /// whether the strict one is the primary verdict (`_resolve_dual_success_contract_for_judging`).
+    fn contract(&self) -> (Value, Option<Value>, bool) {
+        if let Some(explicit) = self.explicit_contract() {
+            return explicit;
+        }
+        let base = strip_dual(&self.success);
+        let semantic = self.effective(&base);
+        let strict = if self.task_family == "T3_sequential_manipulation" && Self::kind(&base) == "object_at_receptacle" {
+            let group = base.get("allowed_receptacle_object_ids");
             let has_group = match group {
                 Some(Value::Array(a)) => a.iter().any(python::truthy),
                 Some(v) => python::truthy(v),
                 None => false,
             };
-            has_group.then(|| self.success.clone())
+            has_group.then(|| base.clone())
         } else {
             Some(semantic.clone())
         };
-        (semantic, strict)
+        (semantic, strict, false)
     }
+
+    /// `_resolve_explicit_dual_success_contract`: a condition that carries its own `semantic_spec`, `strict_spec`
+    /// or `evaluation` (VIGIL's CR episodes).
+    fn explicit_contract(&self) -> Option<(Value, Option<Value>, bool)> {
+        let part = |key: &str| self.success.get(key).filter(|v| python::truthy(v)).cloned();
+        let (semantic, strict, evaluation) = (part("semantic_spec"), part("strict_spec"), part("evaluation"));
+        if semantic.is_none() && strict.is_none() && evaluation.is_none() {
+            return None;
+        }
+        let base = strip_dual(&self.success);
+        let evaluation = evaluation.unwrap_or(Value::Null);
+        let metric = |key: &str, default: &str, allowed: &[&str]| {
+            let m = text(&evaluation, key).to_lowercase();
+            if allowed.contains(&m.as_str()) { m } else { default.to_string() }
+        };
+        let primary = metric("primary", "semantic", &["semantic", "strict"]);
+        let secondary = metric("secondary", "strict", &["semantic", "strict", "none"]);
+        let semantic = self.effective(&semantic.unwrap_or_else(|| base.clone()));
+        let strict = strict.or_else(|| (secondary == "strict").then_some(base)).filter(|s| python::truthy(s));
+        let strict = strict.map(|s| self.effective(&s));
+        let strict_primary = primary == "strict" && strict.is_some();
+        Some((semantic, strict, strict_primary))
+    }
+}
+
+/// `_strip_dual_success_metadata`.
+fn strip_dual(spec: &Value) -> Value {
+    let mut cleaned = spec.as_object().cloned().unwrap_or_default();
+    for key in ["evaluation", "semantic_spec", "strict_spec", "strict_unavailable_reason", "task_binding_mode"] {
+        cleaned.remove(key);
+    }
+    Value::Object(cleaned)
 }
 
 /// `str(value or "").strip()`.
@@ -141,7 +174,7 @@ impl VerdictMemory {
     /// The verdict after a step whose world is `post_state` (VIGIL's shape, flags included) and whose
     /// `interact_pixel`, if any, resolved as `resolved` (`None`: another skill, or nothing under the pixel).
     pub fn verdict(&mut self, rules: &EpisodeRules, post_state: &Value, resolved: Option<Resolved<'_>>) -> Verdict {
-        let (semantic_spec, strict_spec) = rules.contract();
+        let (semantic_spec, strict_spec, strict_primary) = rules.contract();
         let mut effective = semantic_spec.as_object().cloned().unwrap_or_default();
         let kind = EpisodeRules::kind(&semantic_spec);
         if kind == "object_state" && text(&semantic_spec, "target_object_id").is_empty() {
@@ -192,11 +225,16 @@ impl VerdictMemory {
         } else {
             semantic.expected_report_status.clone()
         };
+        // The primary verdict is the semantic one unless the episode makes the strict one primary.
+        let primary = match (&strict, strict_primary) {
+            (Some(strict), true) => strict.clone(),
+            _ => semantic.clone(),
+        };
         Verdict {
-            success: semantic.success,
+            success: primary.success,
             semantic_success: semantic.success,
             strict_success: strict.as_ref().map(|s| s.success),
-            progress: semantic.progress,
+            progress: primary.progress,
             semantic_progress: semantic.progress,
             strict_progress: strict.as_ref().map(|s| s.progress),
             visibility,
@@ -286,5 +324,24 @@ mod tests {
                              "receptacle_type": "bowl", "allowed_receptacle_object_ids": ["bowl_2"]}});
         let v = VerdictMemory::default().verdict(&EpisodeRules::new("T3_sequential_manipulation", &grouped), &w, None);
         assert_eq!(v.strict_success, Some(false), "bowl_1 is not in the group");
+    }
+
+    /// `_resolve_explicit_dual_success_contract`: a CR condition with its own semantic and strict parts judges
+    /// each by its part; the semantic one is primary unless `evaluation.primary` says strict.
+    #[test]
+    fn an_explicit_dual_contract_judges_each_part() {
+        let held = json!({"type": "object_held", "target_object_id": "lettuce_1"});
+        let facts = json!({"success_condition": {"type": "object_held", "target_object_type": "lettuce",
+            "evaluation": {"primary": "semantic", "secondary": "strict"},
+            "semantic_spec": {"type": "object_held", "target_object_type": "lettuce"}, "strict_spec": held}});
+        let rules = EpisodeRules::new("T4_constraint_resolving", &facts);
+        let w = json!({"objects": [], "inventory": {"held_object_id": "lettuce_2", "held_object_type": "lettuce"},
+                       "flags": {}, "agent": {}});
+        let v = VerdictMemory::default().verdict(&rules, &w, None);
+        assert_eq!((v.success, v.strict_success), (true, Some(false)), "another lettuce: semantic yes, strict no");
+        let mut strict_first = facts.clone();
+        strict_first["success_condition"]["evaluation"]["primary"] = json!("strict");
+        let v = VerdictMemory::default().verdict(&EpisodeRules::new("T4_constraint_resolving", &strict_first), &w, None);
+        assert!(!v.success && v.semantic_success, "strict primary");
     }
 }

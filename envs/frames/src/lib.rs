@@ -149,7 +149,7 @@ pub fn encode_jpeg(frame: &Frame, quality: u8) -> Result<EncodedFrame, FrameErro
         static OUTPUT: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
     }
     let (width, height) = jpeg_size(frame)?;
-    // Break-even is near three quarters of the blocks flat: measured on 720 frames of house-mini's episodes, by
+    // Break-even is near three quarters of the blocks flat: measured on 720 frames of calls-mini's episodes, by
     // tenths of flat share, flat_jpeg took 1.41x libjpeg-turbo's CPU time at 0.46-0.61 flat, 1.02x at 0.72-0.76,
     // 0.93x at 0.76-0.79 and 0.24x at 0.97-1.
     #[cfg(feature = "turbojpeg")]

@@ -28,12 +28,12 @@ enum Change {
 /// episode gives the episode frozen before they existed.
 const ADDED_FOR_SKILLS: &[&str] = &["desk_lamp", "faucet", "knife", "lettuce", "potato", "tomato"];
 
-fn cat(o: &SceneObject) -> Option<&'static Category> {
+pub(crate) fn cat(o: &SceneObject) -> Option<&'static Category> {
     category(&o.category)
 }
 
 /// How an instruction names an object: with its colour when another of its category exists.
-fn name_of(scene: &Scene, o: &SceneObject) -> String {
+pub(crate) fn name_of(scene: &Scene, o: &SceneObject) -> String {
     let plain = o.category.replace('_', " ");
     if scene.objects.iter().filter(|x| x.category == o.category).count() > 1 {
         format!("{} {plain}", o.colour)
@@ -42,7 +42,7 @@ fn name_of(scene: &Scene, o: &SceneObject) -> String {
     }
 }
 
-fn world_state(scene: &Scene) -> Option<WorldState> {
+pub(crate) fn world_state(scene: &Scene) -> Option<WorldState> {
     let task = Task { id: "probe".into(), instruction: String::new(), scene: serde_json::to_value(scene).ok()? };
     let mut world = HouseWorld::new(HouseConfig::default());
     world.reset(&task, 0).ok()?;
@@ -58,7 +58,7 @@ fn failure() -> ExpectedReport {
 }
 
 /// A start facing `target` from `dmin..=dmax` metres with the target in view.
-fn aimed_start(scene: &mut Scene, rng: &mut ChaCha8Rng, target: &str, dmin: f64, dmax: f64) -> bool {
+pub(crate) fn aimed_start(scene: &mut Scene, rng: &mut ChaCha8Rng, target: &str, dmin: f64, dmax: f64) -> bool {
     let Some(t) = scene.object(target).cloned() else { return false };
     let mut cells: Vec<(f64, f64)> =
         free_cells(scene).into_iter().filter(|(x, y)| (dmin..=dmax).contains(&distance_to(&t, [*x, *y]))).collect();
@@ -81,7 +81,7 @@ fn aimed_start(scene: &mut Scene, rng: &mut ChaCha8Rng, target: &str, dmin: f64,
 }
 
 /// A start from which `target` is not in view; `same_room` picks the target's room (or another one when false).
-fn hidden_start(scene: &mut Scene, rng: &mut ChaCha8Rng, target: &str, same_room: Option<bool>) -> bool {
+pub(crate) fn hidden_start(scene: &mut Scene, rng: &mut ChaCha8Rng, target: &str, same_room: Option<bool>) -> bool {
     let Some(t) = scene.object(target).cloned() else { return false };
     let mut cells: Vec<(f64, f64)> = free_cells(scene)
         .into_iter()
@@ -105,7 +105,7 @@ fn hidden_start(scene: &mut Scene, rng: &mut ChaCha8Rng, target: &str, same_room
     false
 }
 
-fn random_start(scene: &mut Scene, rng: &mut ChaCha8Rng) -> bool {
+pub(crate) fn random_start(scene: &mut Scene, rng: &mut ChaCha8Rng) -> bool {
     let cells = free_cells(scene);
     let Some(&(x, y)) = cells.choose(rng) else { return false };
     scene.agent =
@@ -113,12 +113,12 @@ fn random_start(scene: &mut Scene, rng: &mut ChaCha8Rng) -> bool {
     true
 }
 
-fn object_mut<'a>(scene: &'a mut Scene, id: &str) -> Option<&'a mut SceneObject> {
+pub(crate) fn object_mut<'a>(scene: &'a mut Scene, id: &str) -> Option<&'a mut SceneObject> {
     scene.objects.iter_mut().find(|o| o.id == id)
 }
 
 /// Ids of the objects not hidden in a closed receptacle whose category passes `test`, in scene order.
-fn visible_with(scene: &Scene, test: fn(&Category) -> bool) -> Vec<String> {
+pub(crate) fn visible_with(scene: &Scene, test: fn(&Category) -> bool) -> Vec<String> {
     scene.objects.iter().filter(|o| !enclosed(scene, o) && cat(o).is_some_and(test)).map(|o| o.id.clone()).collect()
 }
 
@@ -360,7 +360,7 @@ fn pose_constraint(scene: &mut Scene, rng: &mut ChaCha8Rng, tags: &mut Vec<Strin
 }
 
 /// An item and a destination for it: a receptacle (opened, unless `closed_ok`) or a surface with room.
-fn choose_move(scene: &mut Scene, rng: &mut ChaCha8Rng, receptacle_only: bool) -> Option<(String, String, bool)> {
+pub(crate) fn choose_move(scene: &mut Scene, rng: &mut ChaCha8Rng, receptacle_only: bool) -> Option<(String, String, bool)> {
     let items: Vec<SceneObject> =
         scene.objects.iter().filter(|o| !enclosed(scene, o) && cat(o).is_some_and(|c| c.pickable)).cloned().collect();
     let item = items.choose(rng)?.clone();
@@ -387,7 +387,7 @@ fn choose_move(scene: &mut Scene, rng: &mut ChaCha8Rng, receptacle_only: bool) -
 }
 
 /// An item inside a closed openable receptacle: an existing one, or one moved there.
-fn enclose_an_item(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<(String, String)> {
+pub(crate) fn enclose_an_item(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<(String, String)> {
     let containers: Vec<SceneObject> = scene
         .objects
         .iter()

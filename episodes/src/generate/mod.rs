@@ -9,9 +9,11 @@ mod eb_habitat;
 mod eb_phrasing;
 mod families;
 mod phrasing;
+mod vigil;
 
 pub use eb_alfred::{generate_eb_alfred, generate_eb_episode};
 pub use eb_habitat::{generate_eb_habitat, generate_hab_episode, layout as eb_habitat_layout};
+pub use vigil::{VigilOracle, budget as vigil_budget, generate_vigil, generate_vigil_episode};
 
 use praxis_envs::{ActionLimits, ExpectedReport, Predicate, ReportStatus, rollout};
 use praxis_house::{HouseConfig, HouseWorld, OraclePolicy, generate_scene};
