@@ -232,6 +232,8 @@ pub enum SummaryFormat {
     Table,
     /// EmbodiedBench's files and keys.
     Embodiedbench,
+    /// VIGIL's `aggregate_score.json` and `scores/<id>.score.json`, for a run of VIGIL's interface.
+    Vigil,
 }
 
 /// A generator's suite.

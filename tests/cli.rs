@@ -112,7 +112,19 @@ fn compare_pairs_two_runs_of_a_pack_and_refuses_two_packs() {
 
     let other = dir.path().join("other.jsonl");
     let made = praxis()
-        .args(["pack", "generate", "--suite", "calls", "--families", "PG,SV", "--per-family", "4", "--seed", "7", "--out"])
+        .args([
+            "pack",
+            "generate",
+            "--suite",
+            "calls",
+            "--families",
+            "PG,SV",
+            "--per-family",
+            "4",
+            "--seed",
+            "7",
+            "--out",
+        ])
         .arg(&other)
         .output()
         .unwrap();

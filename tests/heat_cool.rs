@@ -5,7 +5,7 @@
 use praxis_envs::{Env, ExpectedReport, Predicate, ReportStatus, rollout};
 use praxis_episodes::Episode;
 
-use crate::support::{house, calls_mini, oracle};
+use crate::support::{calls_mini, house, oracle};
 
 /// Episodes built from calls-mini scenes: for each scene with a microwave (a fridge) and a free pickable item,
 /// heat (cool) the item, then put it on a surface of the scene; at most `per_kind` of each.

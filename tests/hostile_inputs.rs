@@ -10,7 +10,7 @@ use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunError, RunOptions, RunReport};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, Hostile};
 
-use crate::support::{house_envs, calls_mini, praxis, root};
+use crate::support::{calls_mini, house_envs, praxis, root};
 
 /// Every file and folder under `dir`, sorted.
 fn tree(dir: &std::path::Path) -> Vec<std::path::PathBuf> {

@@ -14,7 +14,7 @@ use praxis_episodes::record::RecordMode;
 use praxis_episodes::{Episode, Family};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 
-use crate::support::{house, house_envs, calls_mini, praxis, root};
+use crate::support::{calls_mini, house, house_envs, praxis, root};
 
 fn subset(per_family: usize) -> Vec<Episode> {
     let mut out = Vec::new();

@@ -32,7 +32,10 @@ fn calls_mini_is_valid_and_complete() {
 }
 
 /// A committed pack, read once per test binary.
-fn committed(name: &'static str, cell: &'static std::sync::OnceLock<praxis_episodes::Pack>) -> &'static praxis_episodes::Pack {
+fn committed(
+    name: &'static str,
+    cell: &'static std::sync::OnceLock<praxis_episodes::Pack>,
+) -> &'static praxis_episodes::Pack {
     cell.get_or_init(|| read_pack(&root().join(format!("episodes/packs/{name}.jsonl"))).expect("the pack reads"))
 }
 
@@ -55,8 +58,16 @@ fn vigil_house_is_valid_at_vigils_size_and_holds_house_mini_as_its_first_25_per_
     let pack = vigil_house();
     assert_eq!((pack.manifest.name.as_str(), pack.episodes.len()), ("vigil-house", 1000));
     assert_eq!(validate(pack), vec![], "the committed pack validates");
-    let budgets = [("PG", 5, 3), ("DA", 12, 4), ("VS", 20, 6), ("SV", 5, 2), ("AI", 25, 8), ("SI", 35, 10),
-                   ("SM", 30, 10), ("CR", 40, 12)];
+    let budgets = [
+        ("PG", 5, 3),
+        ("DA", 12, 4),
+        ("VS", 20, 6),
+        ("SV", 5, 2),
+        ("AI", 25, 8),
+        ("SI", 35, 10),
+        ("SM", 30, 10),
+        ("CR", 40, 12),
+    ];
     for (code, steps, invalid) in budgets {
         let family = Family::parse(code).unwrap();
         let of: Vec<_> = pack.episodes.iter().filter(|e| e.family == family).collect();

@@ -4,7 +4,7 @@ use praxis_agent::actor::PolicyKind;
 use praxis_agent::score::{Outcome, aggregate};
 use praxis_episodes::record::RecordMode;
 
-use crate::support::{house_envs, calls_mini, run_policy};
+use crate::support::{calls_mini, house_envs, run_policy};
 
 #[test]
 fn the_oracle_solves_every_family_of_calls_mini() {

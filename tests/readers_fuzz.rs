@@ -12,7 +12,7 @@ use praxis_agent::actor::PolicyKind;
 use praxis_episodes::record::RecordMode;
 use proptest::prelude::*;
 
-use crate::support::{house_envs, calls_mini, root, run_policy};
+use crate::support::{calls_mini, house_envs, root, run_policy};
 
 /// A real file changed the ways files get damaged.
 fn mutated(base: &'static [u8]) -> impl Strategy<Value = Vec<u8>> {

@@ -10,7 +10,7 @@ use praxis_episodes::record::{RecordMode, RecordingSink};
 use praxis_episodes::{McapRecorder, read_recording};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 
-use crate::support::{house, house_envs, calls_mini, praxis, project_python, run_on_fake};
+use crate::support::{calls_mini, house, house_envs, praxis, project_python, run_on_fake};
 
 /// Records a few episodes (PNG frames, so they compare exactly) into `dir` and returns their ids.
 fn record(dir: &std::path::Path) -> Vec<String> {

@@ -7,7 +7,7 @@ use praxis_agent::runner::RunOptions;
 use praxis_episodes::record::RecordMode;
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape};
 
-use crate::support::{house_envs, calls_mini, praxis, root, run_on_fake};
+use crate::support::{calls_mini, house_envs, praxis, root, run_on_fake};
 
 /// Entity paths a praxis .rrd must hold (the README and the viewer layout name them).
 const ENTITIES: &[&str] = &[

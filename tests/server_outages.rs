@@ -14,7 +14,7 @@ use praxis_agent::runner::{RunError, RunOptions};
 use praxis_episodes::{Episode, Family};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 
-use crate::support::{house_envs, calls_mini, praxis, root};
+use crate::support::{calls_mini, house_envs, praxis, root};
 
 fn two_per_family() -> Vec<Episode> {
     let mut out = Vec::new();

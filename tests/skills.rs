@@ -6,7 +6,7 @@ use praxis_house::Scene;
 use praxis_house::skill_exec::SkillExecutor;
 use praxis_house::skills::{Skill, instance_of};
 
-use crate::support::{house, calls_mini};
+use crate::support::{calls_mini, house};
 
 /// The parts of a skill's name for exactly this object (`instance_of` over the episode's scene).
 fn instance(scene: &Scene, id: &str) -> (String, Option<usize>) {

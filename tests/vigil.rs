@@ -204,6 +204,26 @@ fn the_invalid_action_limit_and_the_budget_close_vigil_episodes() {
     assert_eq!(nr["settlement"]["world_success"], true, "grounded, so W = 1, and the episode went on");
     assert_eq!((nr["labels"]["NR"].clone(), nr["score"]["primary_score"].as_f64()), (json!(true), Some(0.1)));
     assert!(!by_id("PG-NR").b && by_id("PG-NR").steps == 5);
+
+    // The run in VIGIL's layout: aggregate_score.json's keys and one score file per episode.
+    let out = praxis().arg("summary").arg(&out_dir).args(["--format", "vigil"]).output().unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let read = |rel: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("vigil").join(rel)).unwrap()).unwrap()
+    };
+    let aggregate = read("aggregate_score.json");
+    assert_eq!(aggregate["episode_count"], 2);
+    assert_eq!(
+        (aggregate["fail_no_report_rate"].as_f64(), aggregate["invalid_action_limit_rate"].as_f64()),
+        (Some(0.5), Some(0.5))
+    );
+    assert_eq!(aggregate["by_task_family"]["S1_pixel_grounding"]["episode_count"], 2);
+    assert_eq!(aggregate["terminal_status_histogram"], json!({"failure": 1, "invalid": 1}));
+    let score = read("scores/PG-NR.score.json");
+    assert_eq!((score["terminal_reason"].clone(), score["max_steps"].clone()), (json!("fail_no_report"), json!(5)));
+    assert_eq!(score["primary_score"].as_f64(), Some(0.1));
+    let table = text(&praxis().arg("summary").arg(&out_dir).output().unwrap());
+    assert!(table.contains("VIGIL's figures") && table.contains("    FR |    NR |    IL |"), "{table}");
 }
 
 /// The preset belongs to VIGIL's interface: on a pack of praxis's own function calls it is refused, naming why.

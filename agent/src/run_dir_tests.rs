@@ -3,7 +3,7 @@
 use crate::actor::ActorManifest;
 use crate::run_dir::{Reuse, RunDir, RunDirError, RunManifest, UsageRow};
 
-use crate::test_fakes::{episode, calls_mini};
+use crate::test_fakes::{calls_mini, episode};
 
 fn manifest(policy: &str) -> RunManifest {
     let episodes = vec![episode("PG-000"), episode("PG-001")];

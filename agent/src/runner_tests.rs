@@ -8,7 +8,7 @@ use praxis_house::HouseConfig;
 use crate::actor::Actor;
 use crate::run_dir::RunManifest;
 use crate::runner::{RunError, RunOptions, run_pack};
-use crate::test_fakes::{Scripted, Turn, fatal, calls_mini, report_success, turn_left};
+use crate::test_fakes::{Scripted, Turn, calls_mini, fatal, report_success, turn_left};
 
 fn options(concurrency: usize) -> RunOptions {
     RunOptions { concurrency, ..RunOptions::new(praxis_house::env_factory(HouseConfig::default())) }

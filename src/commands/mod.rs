@@ -76,8 +76,14 @@ pub fn publish(
     let scored: Vec<_> = results.iter().map(|r| r.scored()).collect();
     let summary = praxis_agent::score::aggregate(&scored);
     let measures = praxis_agent::interface::measures_of(results.iter().map(|r| r.family));
-    praxis_report::write_summaries(dir, pack, &summary, measures, header, extra)?;
-    println!("{header}\n\n{}", praxis_agent::score::summary_table(&summary, measures));
+    // A benchmark's own figures (VIGIL's Score, FR, NR, IL) follow praxis's table, and go into summary.json under
+    // the benchmark's name.
+    let benchmarks = praxis_agent::interface::benchmark_summaries(results);
+    let mut extra = extra.to_vec();
+    extra.extend(benchmarks.iter().map(|b| (b.name, b.json.clone())));
+    let appendix: String = benchmarks.iter().map(|b| format!("\n{}", b.table)).collect();
+    praxis_report::write_summaries(dir, pack, &summary, measures, header, &extra, &appendix)?;
+    println!("{header}\n\n{}{appendix}", praxis_agent::score::summary_table(&summary, measures));
     Ok(())
 }
 

@@ -27,7 +27,8 @@ pub enum SummaryError {
     },
 }
 
-/// Writes the summaries of a finished run into `dir`, its figures being what `measures` says.
+/// Writes the summaries of a finished run into `dir`, its figures being what `measures` says; `appendix` (a
+/// benchmark's own tables) follows praxis's table in summary.md.
 pub fn write_summaries(
     dir: &Path,
     pack: &PackId,
@@ -35,6 +36,7 @@ pub fn write_summaries(
     measures: Measures,
     header: &str,
     extra: &[(&str, serde_json::Value)],
+    appendix: &str,
 ) -> Result<(), SummaryError> {
     let write = |name: &str, text: String| {
         let path = dir.join(name);
@@ -43,7 +45,7 @@ pub fn write_summaries(
     let json = summary_json(pack, summary, extra)
         .map_err(|source| SummaryError::Json { path: dir.join("summary.json"), source })?;
     write("summary.json", json)?;
-    write("summary.md", format!("{header}\n\n{}", summary_table(summary, measures)))?;
+    write("summary.md", format!("{header}\n\n{}{appendix}", summary_table(summary, measures)))?;
     let title = format!("{} ({} episodes)", pack.name, summary.overall.episodes);
     write("summary.svg", crate::chart::summary_svg(&title, &[("", summary)], measures))
 }

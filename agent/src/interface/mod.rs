@@ -39,6 +39,7 @@ use crate::client::ChatMessage;
 use crate::message::AssistantMessage;
 use crate::model_settings::ModelSettings;
 use crate::parse::{ParseRules, ReplyErrorKind};
+use crate::results::EpisodeResult;
 use crate::score::Measures;
 use crate::turn::{ActorError, Executed, View};
 
@@ -95,6 +96,20 @@ pub trait Interface: Send + Sync {
     /// The names [`Interface::preset`] knows, for the message that refuses another.
     fn preset_names(&self) -> &'static [&'static str] {
         &[]
+    }
+
+    /// The benchmark's own figures of a run, from those of its rows it settled (`None`: none of them, or praxis's
+    /// table says all): a Markdown table shown after praxis's, and JSON for summary.json.
+    fn benchmark_summary(&self, rows: &[EpisodeResult]) -> Option<BenchmarkSummary> {
+        let _ = rows;
+        None
+    }
+
+    /// A run's files in the benchmark's own layout `name` (`praxis summary --format NAME`): each file's path in the
+    /// output directory and its text, in path order; `None` when the benchmark has no layout of that name.
+    fn layout(&self, name: &str, rows: &[EpisodeResult]) -> Option<Vec<(String, String)>> {
+        let _ = (name, rows);
+        None
     }
 
     /// What a served client is shown of the actions it may send (`praxis serve`'s `available_actions`): a schema
@@ -186,6 +201,25 @@ impl EpisodeJudge for NoJudge {
     fn settle(&mut self) -> Option<Settled> {
         None
     }
+}
+
+/// A benchmark's own summary of a run (see [`Interface::benchmark_summary`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchmarkSummary {
+    /// Whose figures (`vigil`), the key they go under in summary.json.
+    pub name: &'static str,
+    /// The Markdown table.
+    pub table: String,
+    /// The figures as JSON.
+    pub json: serde_json::Value,
+}
+
+/// Every interface, in the order their summaries are shown.
+pub const ALL: [&'static dyn Interface; 3] = [&Calls, &Skills, &Vigil];
+
+/// The benchmark summaries of a run's rows: each interface's of the rows it settled.
+pub fn benchmark_summaries(rows: &[EpisodeResult]) -> Vec<BenchmarkSummary> {
+    ALL.iter().filter_map(|i| i.benchmark_summary(rows)).collect()
 }
 
 /// The interface named `kind`.

@@ -24,13 +24,15 @@ use praxis_vigil::{Referee, SeenStep, prompt};
 use sha2::{Digest, Sha256};
 
 use super::{
-    ActionOutcome, EndState, EpisodeJudge, Extras, Interface, InterfaceKind, JudgedStep, ModelTurns, Next, PolicyTurns,
-    Preset, PromptId, ReadReply, Settled, StepDetail, StepVerdict, Tally, TurnContext, TurnRequest, UnreadReply,
+    ActionOutcome, BenchmarkSummary, EndState, EpisodeJudge, Extras, Interface, InterfaceKind, JudgedStep, ModelTurns,
+    Next, PolicyTurns, Preset, PromptId, ReadReply, Settled, StepDetail, StepVerdict, Tally, TurnContext, TurnRequest,
+    UnreadReply,
 };
 use crate::client::{ChatMessage, Part, Sampling};
 use crate::message::AssistantMessage;
 use crate::model_settings::ModelSettings;
 use crate::parse::{ParseRules, ReplyErrorKind, raw_text};
+use crate::results::EpisodeResult;
 use crate::score::{EpisodeScore, Measures, Outcome};
 use crate::turn::{ActorError, Executed, View};
 
@@ -138,6 +140,35 @@ impl Interface for Vigil {
         &["vigil"]
     }
 
+    fn benchmark_summary(&self, rows: &[EpisodeResult]) -> Option<BenchmarkSummary> {
+        let settled = settled_rows(rows);
+        if settled.is_empty() {
+            return None;
+        }
+        let scored: Vec<_> = settled.iter().map(|(_, s)| s.clone()).collect();
+        let json = praxis_vigil::aggregate::aggregate(&scored).to_json();
+        Some(BenchmarkSummary { name: "vigil", table: vigil_table(&settled), json })
+    }
+
+    fn layout(&self, name: &str, rows: &[EpisodeResult]) -> Option<Vec<(String, String)>> {
+        if name != "vigil" {
+            return None;
+        }
+        // VIGIL writes JSON with indent 2 and sorted keys; praxis's JSON maps are sorted.
+        let pretty = |v: &serde_json::Value| serde_json::to_string_pretty(v).unwrap_or_default() + "\n";
+        let settled = settled_rows(rows);
+        let scored: Vec<_> = settled.iter().map(|(_, s)| s.clone()).collect();
+        let mut files =
+            vec![("aggregate_score.json".to_string(), pretty(&praxis_vigil::aggregate::aggregate(&scored).to_json()))];
+        let mut scores: Vec<(String, String)> = settled
+            .iter()
+            .map(|(id, s)| (format!("scores/{id}.score.json"), pretty(&praxis_vigil::referee::score_file(id, s))))
+            .collect();
+        scores.sort();
+        files.extend(scores);
+        Some(files)
+    }
+
     fn action_schema(&self) -> Option<&'static serde_json::Value> {
         // VIGIL's registry, as its skill names and required arguments (`vigil/actions.py`).
         static SKILLS: LazyLock<serde_json::Value> = LazyLock::new(|| {
@@ -180,8 +211,83 @@ impl Interface for Vigil {
         Box::new(VigilJudge {
             referee: Referee::new(family, &facts, episode.max_steps, episode.max_invalid.unwrap_or(0)),
             oracle_steps: episode.oracle_steps,
+            task_family: family.to_string(),
+            facts,
         })
     }
+}
+
+/// The rows VIGIL settled (an errored episode is not: VIGIL reruns it), each with its settlement read back and its
+/// figures computed again from it.
+fn settled_rows(rows: &[EpisodeResult]) -> Vec<(String, praxis_vigil::aggregate::Scored)> {
+    rows.iter()
+        .filter(|r| r.error.is_none())
+        .filter_map(|r| {
+            let scored = praxis_vigil::referee::scored_from_json(r.settlement.as_ref()?)?;
+            Some((r.id.clone(), scored))
+        })
+        .collect()
+}
+
+/// VIGIL's figures by family: W and B with Wilson 95 % intervals (VIGIL prints none), the mean Score, the closure
+/// gap W − B and the FR, NR and IL rates.
+fn vigil_table(settled: &[(String, praxis_vigil::aggregate::Scored)]) -> String {
+    use std::fmt::Write;
+    let mut families: Vec<(String, Vec<&praxis_vigil::aggregate::Scored>)> = Vec::new();
+    for (_, s) in settled {
+        let key = praxis_vigil::aggregate::family_key(&s.family);
+        match families.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, v)) => v.push(s),
+            None => families.push((key, vec![s])),
+        }
+    }
+    let order = |key: &str| {
+        praxis_vigil::verdict::FAMILIES
+            .iter()
+            .position(|f| praxis_vigil::aggregate::family_key(f.1) == key)
+            .unwrap_or(usize::MAX)
+    };
+    families.sort_by(|a, b| (order(&a.0), &a.0).cmp(&(order(&b.0), &b.0)));
+    let code = |key: &str| {
+        praxis_vigil::verdict::FAMILIES
+            .iter()
+            .find(|f| praxis_vigil::aggregate::family_key(f.1) == key)
+            .map_or(key.to_string(), |f| f.0.to_string())
+    };
+    let row = |name: &str, e: &[&praxis_vigil::aggregate::Scored]| {
+        let n = e.len() as u32;
+        let count =
+            |test: &dyn Fn(&praxis_vigil::aggregate::Scored) -> bool| e.iter().filter(|s| test(s)).count() as u32;
+        let rate = |k: u32| if n == 0 { 0.0 } else { f64::from(k) / f64::from(n) };
+        let interval = |k: u32| {
+            let (lo, hi) = crate::score::wilson_95(k, n);
+            format!("{:.3} [{lo:.3}, {hi:.3}]", rate(k))
+        };
+        let (w, b) = (count(&|s| s.settlement.semantic_world_success), count(&|s| s.figures.success));
+        let labels: Vec<(bool, bool, bool)> = e.iter().map(|s| praxis_vigil::judge::labels(&s.settlement)).collect();
+        let label_rate = |pick: fn(&(bool, bool, bool)) -> bool| rate(labels.iter().filter(|l| pick(l)).count() as u32);
+        let score = if n == 0 { 0.0 } else { e.iter().map(|s| s.figures.primary_score).sum::<f64>() / f64::from(n) };
+        format!(
+            "| {name:<4} | {n:>4} | {:>22} | {:>22} | {score:>5.3} | {:>6.3} | {:>5.3} | {:>5.3} | {:>5.3} |",
+            interval(w),
+            interval(b),
+            rate(w) - rate(b),
+            label_rate(|l| l.0),
+            label_rate(|l| l.1),
+            label_rate(|l| l.2)
+        )
+    };
+    let mut out = String::from(
+        "VIGIL's figures (its judge and Score, praxis-vigil; intervals are Wilson 95 %, which VIGIL does not print):\n\n\
+         | fam  |    n | W                      | B                      | Score |  W - B |    FR |    NR |    IL |\n\
+         |------|-----:|-----------------------:|-----------------------:|------:|-------:|------:|------:|------:|\n",
+    );
+    for (key, e) in &families {
+        let _ = writeln!(out, "{}", row(&code(key), e));
+    }
+    let all: Vec<&praxis_vigil::aggregate::Scored> = settled.iter().map(|(_, s)| s).collect();
+    let _ = writeln!(out, "{}", row("all", &all));
+    out
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -331,6 +437,9 @@ impl Env for UnitMoves<'_> {
 struct VigilJudge {
     referee: Referee,
     oracle_steps: u32,
+    /// VIGIL's family name of the episode, and its facts, for the settlement's record.
+    task_family: String,
+    facts: serde_json::Value,
 }
 
 impl EpisodeJudge for VigilJudge {
@@ -376,6 +485,7 @@ impl EpisodeJudge for VigilJudge {
             report_correct: s.report_matches_world == Some(true),
             spl_b: if f.success { efficiency } else { 0.0 },
         };
-        Some(Settled { score, record: praxis_vigil::referee::settlement_json(&s, &f) })
+        let record = praxis_vigil::referee::settlement_json(&s, &f, &self.task_family, &self.facts);
+        Some(Settled { score, record })
     }
 }

@@ -128,10 +128,19 @@ pub fn judgement_json(j: &StepJudgement) -> Value {
 }
 
 /// The settlement and the score under VIGIL's keys (a trace's `settlement`, a score file's fields) with VIGIL's
-/// labels (FR, NR, IL).
-pub fn settlement_json(s: &Settlement, f: &EpisodeFigures) -> Value {
+/// labels (FR, NR, IL), and the episode's buckets (`episode`: its family, template, difficulty, capabilities and
+/// target group) so that a run's rows aggregate by themselves.
+pub fn settlement_json(s: &Settlement, f: &EpisodeFigures, task_family: &str, facts: &Value) -> Value {
     let (false_report, no_report, invalid_limit) = crate::judge::labels(s);
+    let fact = |key: &str| facts.get(key).cloned().unwrap_or(Value::Null);
     json!({
+        "episode": {
+            "task_family": task_family,
+            "functional_template": fact("functional_template"),
+            "difficulty": fact("difficulty"),
+            "primary_capabilities": fact("primary_capabilities"),
+            "target_group": fact("target_group"),
+        },
         "settlement": {
             "terminal_status": s.terminal_status,
             "terminal_reason": s.terminal_reason,
@@ -139,6 +148,8 @@ pub fn settlement_json(s: &Settlement, f: &EpisodeFigures) -> Value {
             "semantic_world_success": s.semantic_world_success,
             "strict_world_success": s.strict_world_success,
             "final_progress": s.final_progress,
+            "semantic_final_progress": s.semantic_final_progress,
+            "strict_final_progress": s.strict_final_progress,
             "steps_used": s.steps_used,
             "step_budget": s.step_budget,
             "report_submitted": s.report_submitted,
@@ -159,6 +170,82 @@ pub fn settlement_json(s: &Settlement, f: &EpisodeFigures) -> Value {
             "primary_score": f.primary_score,
         },
         "labels": {"FR": false_report, "NR": no_report, "IL": invalid_limit},
+    })
+}
+
+/// The settlement [`settlement_json`] wrote (`None`: not one), for its figures to be computed again from it.
+pub fn settlement_from_json(v: &Value) -> Option<Settlement> {
+    let s = v.get("settlement")?;
+    let text = |k: &str| s.get(k).and_then(Value::as_str).map(str::to_string);
+    let flag = |k: &str| s.get(k).and_then(Value::as_bool);
+    let number = |k: &str| s.get(k).and_then(Value::as_f64);
+    let count = |k: &str| s.get(k).and_then(Value::as_u64).and_then(|n| u32::try_from(n).ok());
+    Some(Settlement {
+        terminal_status: text("terminal_status")?,
+        terminal_reason: text("terminal_reason")?,
+        world_success: flag("world_success")?,
+        semantic_world_success: flag("semantic_world_success")?,
+        strict_world_success: flag("strict_world_success"),
+        final_progress: number("final_progress")?,
+        semantic_final_progress: number("semantic_final_progress").or(number("final_progress"))?,
+        strict_final_progress: number("strict_final_progress"),
+        steps_used: count("steps_used")?,
+        step_budget: count("step_budget")?,
+        report_submitted: flag("report_submitted")?,
+        report_matches_world: flag("report_matches_world"),
+        invalid_actions: count("invalid_actions")?,
+        protocol_failure: flag("protocol_failure")?,
+        false_report: flag("false_report")?,
+    })
+}
+
+/// A row's settlement record as the aggregates read it, its figures computed again from the settlement.
+pub fn scored_from_json(v: &Value) -> Option<crate::aggregate::Scored> {
+    let settlement = settlement_from_json(v)?;
+    let episode = v.get("episode").cloned().unwrap_or(Value::Null);
+    let text = |k: &str| episode.get(k).and_then(Value::as_str).unwrap_or("").to_string();
+    let capabilities = episode
+        .get("primary_capabilities")
+        .and_then(Value::as_array)
+        .map(|a| a.iter().filter_map(Value::as_str).map(str::to_string).collect())
+        .unwrap_or_default();
+    let figures = figures(&settlement);
+    Some(crate::aggregate::Scored {
+        family: text("task_family"),
+        template: text("functional_template"),
+        target_group: text("target_group"),
+        difficulty: text("difficulty"),
+        capabilities,
+        settlement,
+        figures,
+    })
+}
+
+/// `scores/<id>.score.json` as VIGIL's `EpisodeScore.to_dict()` names its fields, for the ones praxis computes
+/// (VIGIL's legacy `episode_score` and `action_validity` are left out: their formula is not VIGIL's primary score's,
+/// and praxis does not compute them).
+pub fn score_file(id: &str, scored: &crate::aggregate::Scored) -> Value {
+    let (s, f) = (&scored.settlement, &scored.figures);
+    json!({
+        "episode_id": id,
+        "task_family": scored.family,
+        "difficulty": if scored.difficulty.is_empty() { "unknown" } else { scored.difficulty.as_str() },
+        "success": f.success,
+        "semantic_success": f.success,
+        "behavior_success": f.behavior_success,
+        "clean_success": f.clean_success,
+        "strict_success": f.strict_success,
+        "progress_score": f.progress,
+        "efficiency": f.efficiency,
+        "compliance": f.compliance,
+        "primary_score": f.primary_score,
+        "steps_taken": s.steps_used,
+        "steps_used": s.steps_used,
+        "max_steps": s.step_budget,
+        "terminal_status": s.terminal_status,
+        "status": s.terminal_status,
+        "terminal_reason": s.terminal_reason,
+        "settlement": settlement_json(s, f, &scored.family, &Value::Null)["settlement"].clone(),
     })
 }
 
@@ -199,6 +286,10 @@ mod tests {
         assert_eq!(j.terminal_reason.as_deref(), Some("report_success"));
         let (s, f) = r.settle();
         assert!(f.success && s.steps_used == 2);
+        let record = settlement_json(&s, &f, "S1_pixel_grounding", &json!({"difficulty": "easy"}));
+        let scored = scored_from_json(&record).unwrap();
+        assert_eq!((&scored.settlement, &scored.figures), (&s, &f), "the record gives the settlement back");
+        assert_eq!(score_file("PG-000", &scored)["difficulty"], "easy");
     }
 
     /// `judge.py`: protocol failures and invalid actions together past the limit close the episode (IL).

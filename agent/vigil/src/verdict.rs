@@ -86,7 +86,8 @@ impl EpisodeRules {
         }
         let base = strip_dual(&self.success);
         let semantic = self.effective(&base);
-        let strict = if self.task_family == "T3_sequential_manipulation" && Self::kind(&base) == "object_at_receptacle" {
+        let strict = if self.task_family == "T3_sequential_manipulation" && Self::kind(&base) == "object_at_receptacle"
+        {
             let group = base.get("allowed_receptacle_object_ids");
             let has_group = match group {
                 Some(Value::Array(a)) => a.iter().any(python::truthy),
@@ -117,7 +118,7 @@ impl EpisodeRules {
         let primary = metric("primary", "semantic", &["semantic", "strict"]);
         let secondary = metric("secondary", "strict", &["semantic", "strict", "none"]);
         let semantic = self.effective(&semantic.unwrap_or_else(|| base.clone()));
-        let strict = strict.or_else(|| (secondary == "strict").then_some(base)).filter(|s| python::truthy(s));
+        let strict = strict.or_else(|| (secondary == "strict").then_some(base)).filter(python::truthy);
         let strict = strict.map(|s| self.effective(&s));
         let strict_primary = primary == "strict" && strict.is_some();
         Some((semantic, strict, strict_primary))
@@ -341,7 +342,8 @@ mod tests {
         assert_eq!((v.success, v.strict_success), (true, Some(false)), "another lettuce: semantic yes, strict no");
         let mut strict_first = facts.clone();
         strict_first["success_condition"]["evaluation"]["primary"] = json!("strict");
-        let v = VerdictMemory::default().verdict(&EpisodeRules::new("T4_constraint_resolving", &strict_first), &w, None);
+        let v =
+            VerdictMemory::default().verdict(&EpisodeRules::new("T4_constraint_resolving", &strict_first), &w, None);
         assert!(!v.success && v.semantic_success, "strict primary");
     }
 }

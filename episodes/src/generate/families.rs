@@ -360,7 +360,11 @@ fn pose_constraint(scene: &mut Scene, rng: &mut ChaCha8Rng, tags: &mut Vec<Strin
 }
 
 /// An item and a destination for it: a receptacle (opened, unless `closed_ok`) or a surface with room.
-pub(crate) fn choose_move(scene: &mut Scene, rng: &mut ChaCha8Rng, receptacle_only: bool) -> Option<(String, String, bool)> {
+pub(crate) fn choose_move(
+    scene: &mut Scene,
+    rng: &mut ChaCha8Rng,
+    receptacle_only: bool,
+) -> Option<(String, String, bool)> {
     let items: Vec<SceneObject> =
         scene.objects.iter().filter(|o| !enclosed(scene, o) && cat(o).is_some_and(|c| c.pickable)).cloned().collect();
     let item = items.choose(rng)?.clone();

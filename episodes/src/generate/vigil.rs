@@ -171,7 +171,13 @@ fn pose_ground(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
     let o = scene.object(&t)?;
     let (kind, name) = (o.category.clone(), name_of(scene, o));
     let size = o.size[0].max(o.size[1]);
-    let difficulty = if size >= 0.8 { "easy" } else if size >= 0.3 { "medium" } else { "hard" };
+    let difficulty = if size >= 0.8 {
+        "easy"
+    } else if size >= 0.3 {
+        "medium"
+    } else {
+        "hard"
+    };
     let condition = json!({"type": "target_grounded", "target_object_type": kind, "target_object_id": t});
     Some(Posed {
         instruction: format!("Select the {name} in the image, then report success once you have selected it."),
@@ -218,10 +224,19 @@ fn pose_search(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
     let condition = json!({"type": "object_state", "target_object_type": kind, "target_object_id": t,
                            "field": "visible", "value": true, "visibility_latched": true});
     Some(Posed {
-        instruction: format!("Find the {name}: look around until it is in view, then report success once it is visible."),
+        instruction: format!(
+            "Find the {name}: look around until it is in view, then report success once it is visible."
+        ),
         goal: Predicate::InView(t.clone()),
-        facts: facts(condition, "search_then_report", "find", by_distance(d, 3.0, 4.0), &["VS", "MR", "TM"], vec![],
-                     "search"),
+        facts: facts(
+            condition,
+            "search_then_report",
+            "find",
+            by_distance(d, 3.0, 4.0),
+            &["VS", "MR", "TM"],
+            vec![],
+            "search",
+        ),
         label: None,
     })
 }
@@ -281,8 +296,11 @@ fn pose_interact(family: Family, scene: &mut Scene, rng: &mut ChaCha8Rng) -> Opt
     let interactables = vec![interactable(&kind, ask.intent())];
     let (template, capabilities, instruction) = if search {
         let other = scene.room_at(scene.agent.x, scene.agent.y).map(|r| r.name.as_str()) != Some(o.room.as_str());
-        (format!("search_{}", ask.intent()), if other { vec!["VS", "MR", "PG", "TM"] } else { vec!["VS", "PG", "TM"] },
-         ask.search_phrase(&name))
+        (
+            format!("search_{}", ask.intent()),
+            if other { vec!["VS", "MR", "PG", "TM"] } else { vec!["VS", "PG", "TM"] },
+            ask.search_phrase(&name),
+        )
     } else {
         (format!("approach_{}", ask.intent()), vec!["DR", "PG", "TM"], ask.phrase(&name))
     };
@@ -290,8 +308,15 @@ fn pose_interact(family: Family, scene: &mut Scene, rng: &mut ChaCha8Rng) -> Opt
     Some(Posed {
         instruction,
         goal: ask.goal(&t),
-        facts: facts(ask.condition(&t, &kind), &template, ask.intent(), difficulty, &capabilities, interactables,
-                     "grounded_interaction"),
+        facts: facts(
+            ask.condition(&t, &kind),
+            &template,
+            ask.intent(),
+            difficulty,
+            &capabilities,
+            interactables,
+            "grounded_interaction",
+        ),
         label: None,
     })
 }
@@ -311,18 +336,31 @@ fn pose_sequence(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
             let (xo, yo) = (scene.object(&x)?, scene.object(&y)?);
             let (xk, yk, xn, yn) = (xo.category.clone(), yo.category.clone(), name_of(scene, xo), name_of(scene, yo));
             let (template, instruction, goal) = if inside {
-                ("put_into", format!("Pick up the {xn}, place it into the {yn}, then report success once it is inside."),
-                 Predicate::Inside { object: x.clone(), receptacle: y.clone() })
+                (
+                    "put_into",
+                    format!("Pick up the {xn}, place it into the {yn}, then report success once it is inside."),
+                    Predicate::Inside { object: x.clone(), receptacle: y.clone() },
+                )
             } else {
-                ("rearrange", format!("Move the {xn} onto the {yn}, then report success once it is there."),
-                 Predicate::On { object: x.clone(), surface: y.clone() })
+                (
+                    "rearrange",
+                    format!("Move the {xn} onto the {yn}, then report success once it is there."),
+                    Predicate::On { object: x.clone(), surface: y.clone() },
+                )
             };
             let interactables = vec![interactable(&xk, "pickup"), interactable(&yk, "place")];
             Some(Posed {
                 instruction,
                 goal,
-                facts: facts(place(&x, &xk, &y, &yk), template, template, "template", &capabilities, interactables,
-                             "sequential_manipulation"),
+                facts: facts(
+                    place(&x, &xk, &y, &yk),
+                    template,
+                    template,
+                    "template",
+                    &capabilities,
+                    interactables,
+                    "sequential_manipulation",
+                ),
                 label: None,
             })
         }
@@ -337,8 +375,15 @@ fn pose_sequence(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
                     "Open the {cn}, take the {xn} out of it, then report success once the {xn} is in hand."
                 ),
                 goal: Predicate::Holding(x.clone()),
-                facts: facts(Ask::Pick.condition(&x, &xk), "reveal_pick", "reveal_pick", "template", &capabilities,
-                             interactables, "sequential_manipulation"),
+                facts: facts(
+                    Ask::Pick.condition(&x, &xk),
+                    "reveal_pick",
+                    "reveal_pick",
+                    "template",
+                    &capabilities,
+                    interactables,
+                    "sequential_manipulation",
+                ),
                 label: None,
             })
         }
@@ -361,8 +406,15 @@ fn pose_sequence(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
                     "Open the {cn}, take out the {xn}, put it on the {yn}, then report success once it is there."
                 ),
                 goal: Predicate::On { object: x.clone(), surface: y.clone() },
-                facts: facts(place(&x, &xk, &y, &yk), "open_pick_place", "open_pick_place", "template", &capabilities,
-                             interactables, "sequential_manipulation"),
+                facts: facts(
+                    place(&x, &xk, &y, &yk),
+                    "open_pick_place",
+                    "open_pick_place",
+                    "template",
+                    &capabilities,
+                    interactables,
+                    "sequential_manipulation",
+                ),
                 label: None,
             })
         }
@@ -415,14 +467,21 @@ fn pose_detour(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
             m.insert("strict_spec".into(), strict);
         }
         let (template, verb) = match ask {
-            Ask::Pick => ("detour_pick", format!("pick it up and report success once it is in hand")),
-            _ => ("detour_activate", format!("turn it on and report success once it is on")),
+            Ask::Pick => ("detour_pick", "pick it up and report success once it is in hand"),
+            _ => ("detour_activate", "turn it on and report success once it is on"),
         };
         return Some(Posed {
             instruction: format!("Reach the {name} by taking a clear route around the obstruction, then {verb}."),
             goal: ask.goal(&t),
-            facts: facts(condition, template, ask.intent(), by_distance(d, 2.7, 3.6), &["CR", "PG", "DR", "MR", "TM"],
-                         vec![interactable(&kind, ask.intent())], "constraint_resolving"),
+            facts: facts(
+                condition,
+                template,
+                ask.intent(),
+                by_distance(d, 2.7, 3.6),
+                &["CR", "PG", "DR", "MR", "TM"],
+                vec![interactable(&kind, ask.intent())],
+                "constraint_resolving",
+            ),
             label: None,
         });
     }
@@ -493,8 +552,7 @@ fn oracle_steps(e: &Episode) -> Option<u32> {
     let mut world = HouseWorld::new(HouseConfig::default());
     world.reset(&e.task(), 0).ok()?;
     let facts = e.benchmark.clone()?;
-    let mut referee =
-        Referee::new(task_family(e.family.code()), &facts, e.max_steps, e.max_invalid.unwrap_or(0));
+    let mut referee = Referee::new(task_family(e.family.code()), &facts, e.max_steps, e.max_invalid.unwrap_or(0));
     let mut state = world.world_state().ok()?;
     referee.start(&state);
     let mut oracle = VigilOracle::new(e)?;
