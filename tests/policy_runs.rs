@@ -33,8 +33,9 @@ fn the_random_policy_is_near_chance_and_reproducible() {
     let (two, one) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let a = run_policy(PolicyKind::Random, &pack.episodes, 2, RecordMode::None, house_envs(), two.path()).results;
     let summary = aggregate(&a.iter().map(|r| r.scored()).collect::<Vec<_>>());
-    // The figures of the random baseline on calls-mini, the same as before policy runs moved to the runner.
-    assert_eq!((summary.overall.b.successes, summary.overall.b.n), (14, 200), "random B");
+    // The figures of the random baseline on calls-mini (its seeds come from the pack's name: under its earlier name,
+    // house-mini, the same episodes gave 14).
+    assert_eq!((summary.overall.b.successes, summary.overall.b.n), (15, 200), "random B");
     let some: Vec<_> = pack.episodes.iter().step_by(9).cloned().collect();
     let single = run_policy(PolicyKind::Random, &some, 1, RecordMode::None, house_envs(), one.path()).results;
     let expected: Vec<_> = a.iter().step_by(9).cloned().collect();

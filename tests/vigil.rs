@@ -137,6 +137,19 @@ fn vigils_replies_give_vigils_protocol_failures_and_outcome_on_the_built_in_worl
     assert_eq!(s["score"]["primary_score"], 0.02, "a protocol failure caps the Score");
     assert_eq!(s["labels"], json!({"FR": false, "NR": false, "IL": false}));
 
+    // The recording re-simulates to the same judgements and settlement; one whose stored judgement was changed is
+    // refused, naming the step (VIGIL's verify-run rule).
+    let mcap = out_dir.join("episodes").join("PG-V1.mcap");
+    let resim = praxis().args(["replay", "--resim"]).arg(&mcap).output().unwrap();
+    assert!(resim.status.success(), "{}", text(&resim));
+    let mut rec = praxis_episodes::read_recording(&mcap).unwrap();
+    // The preset's world: no labels on the frames.
+    let mut config = praxis_house::HouseConfig::default();
+    config.render.labels = false;
+    rec.steps[0].judged.as_mut().unwrap()["world_success"] = json!(false);
+    let refused = praxis_agent::replay::resimulate(&rec, &mut praxis_house::HouseWorld::new(config)).unwrap_err();
+    assert!(refused.step == 1 && refused.what.contains("judged"), "{refused}");
+
     // --preset vigil's requests, field by field.
     let bodies: Vec<Value> = server.recorded().into_iter().map(|r| r.body).collect();
     assert_eq!(bodies.len(), 9);

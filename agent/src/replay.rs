@@ -34,13 +34,19 @@ pub struct Mismatch {
 }
 
 /// Resets `world` (the backend named in the header: see [`Recording`]'s `header.env`) from the recorded header
-/// and replays the recorded actions, checking every frame hash and goal predicate against the recording. Returns
+/// and replays the recorded actions, checking every frame hash and goal predicate against the recording, and,
+/// where the episode's benchmark judges steps (VIGIL's), every step's judgement and the settlement's W and B
+/// (VIGIL's `verify-run` rule: a recording whose stored judgement disagrees with the evidence is refused). Returns
 /// the number of steps checked.
 pub fn resimulate(rec: &Recording, world: &mut dyn Env) -> Result<u32, Mismatch> {
     let e = &rec.header.episode;
     // The episode replays on the env it ran on: the backend as its interface wraps it.
-    let mut world = crate::interface::of(e.interface).env(Box::new(world), e);
+    let interface = crate::interface::of(e.interface);
+    let mut world = interface.env(Box::new(world), e);
     let obs = world.reset(&e.task(), rec.header.seed).map_err(|x| Mismatch { step: 0, what: x.to_string() })?;
+    let mut judge = interface.judge(e);
+    let mut state = world.world_state().map_err(|x| Mismatch { step: 0, what: x.to_string() })?;
+    judge.start(&state);
     let mut frame = obs.frame.blake3_hex();
     if frame != rec.header.frame_blake3 {
         return Err(Mismatch {
@@ -49,9 +55,11 @@ pub fn resimulate(rec: &Recording, world: &mut dyn Env) -> Result<u32, Mismatch>
         });
     }
     for s in &rec.steps {
+        let mut target = None;
         if let Some(action) = &s.action {
             let step = world.step(action).map_err(|x| Mismatch { step: s.step, what: format!("{action}: {x}") })?;
             frame = step.observation.frame.blake3_hex();
+            target = step.target.clone();
             if step.valid != s.valid {
                 return Err(Mismatch {
                     step: s.step,
@@ -68,7 +76,22 @@ pub fn resimulate(rec: &Recording, world: &mut dyn Env) -> Result<u32, Mismatch>
             };
             return Err(Mismatch { step: s.step, what });
         }
-        let state = world.world_state().map_err(|x| Mismatch { step: s.step, what: x.to_string() })?;
+        state = world.world_state().map_err(|x| Mismatch { step: s.step, what: x.to_string() })?;
+        let judged = crate::interface::JudgedStep {
+            action: s.action.as_ref(),
+            valid: s.valid,
+            reason: s.reason.as_deref(),
+            target: target.as_deref(),
+            world: &state,
+        };
+        let verdict = judge.step(&judged);
+        if verdict.record != s.judged {
+            let show = |v: &Option<serde_json::Value>| v.as_ref().map_or("none".to_string(), |v| v.to_string());
+            return Err(Mismatch {
+                step: s.step,
+                what: format!("judged {} but the recording has {}", show(&verdict.record), show(&s.judged)),
+            });
+        }
         if let Some(goal) = &e.goal {
             for (atom, (name, recorded)) in goal.atoms().iter().zip(&s.predicates) {
                 let now = atom.eval(&state).unwrap_or(false);
@@ -80,6 +103,19 @@ pub fn resimulate(rec: &Recording, world: &mut dyn Env) -> Result<u32, Mismatch>
                 }
             }
         }
+    }
+    if let (Some(settled), Some(summary)) = (judge.settle(), rec.summary.as_ref())
+        && summary.error.is_none()
+        && (settled.score.w != summary.w || settled.score.b != summary.b)
+    {
+        let last = rec.steps.last().map_or(0, |s| s.step);
+        return Err(Mismatch {
+            step: last,
+            what: format!(
+                "the settlement gives W {:?}, B {} but the recording has W {:?}, B {}",
+                settled.score.w, settled.score.b, summary.w, summary.b
+            ),
+        });
     }
     Ok(rec.steps.len() as u32)
 }

@@ -129,7 +129,10 @@ pub fn replay(
     }
     match resimulate(&rec, make_env()?.as_mut()) {
         Ok(n) => {
-            println!("re-simulation matches the recording: {n} steps, every frame hash and predicate");
+            println!(
+                "re-simulation matches the recording: {n} steps, every frame hash and predicate, and every judgement \
+                 where the benchmark judges steps"
+            );
             Ok(ExitCode::SUCCESS)
         }
         Err(m) => {
