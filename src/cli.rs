@@ -46,6 +46,15 @@ pub enum Command {
         /// The run directory.
         run_dir: PathBuf,
     },
+    /// Read a run directory VIGIL wrote (traces/, scores/, aggregate_score.json), settle every trace again by
+    /// VIGIL's rules as praxis holds them, and list every difference from VIGIL's own files; exit 1 on any.
+    ImportVigilRun {
+        /// The run directory.
+        dir: PathBuf,
+        /// Where praxis's settlement of the run is written (aggregate_score.json, scores/, differences.txt).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Join the shards of a sharded run (praxis run --shard) into its run directory: results in pack order, the
     /// manifest, the summaries recomputed from every episode. Exit 3 naming the shards still missing.
     Merge {

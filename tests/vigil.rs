@@ -139,6 +139,8 @@ fn vigils_replies_give_vigils_protocol_failures_and_outcome_on_the_built_in_worl
 
     // The recording re-simulates to the same judgements and settlement; one whose stored judgement was changed is
     // refused, naming the step (VIGIL's verify-run rule).
+    let rescored = praxis().arg("rescore").arg(&out_dir).output().unwrap();
+    assert!(rescored.status.success(), "VIGIL's settle_trace from the recorded judgements: {}", text(&rescored));
     let mcap = out_dir.join("episodes").join("PG-V1.mcap");
     let resim = praxis().args(["replay", "--resim"]).arg(&mcap).output().unwrap();
     assert!(resim.status.success(), "{}", text(&resim));
@@ -235,6 +237,20 @@ fn the_invalid_action_limit_and_the_budget_close_vigil_episodes() {
     let score = read("scores/PG-NR.score.json");
     assert_eq!((score["terminal_reason"].clone(), score["max_steps"].clone()), (json!("fail_no_report"), json!(5)));
     assert_eq!(score["primary_score"].as_f64(), Some(0.1));
+    assert!(read("traces/PG-NR.json")["metadata"]["settlement"]["budget_exhausted"] == json!(true));
+
+    // VIGIL's layout read back as VIGIL's own run directory: every trace settles to its score file; an edited score
+    // is a difference, named.
+    let vigil_dir = out_dir.join("vigil");
+    let out = praxis().arg("import-vigil-run").arg(&vigil_dir).output().unwrap();
+    assert!(out.status.success() && text(&out).contains("2 trace(s) settled"), "{}", text(&out));
+    let score_path = vigil_dir.join("scores/PG-IL.score.json");
+    let mut edited = read("scores/PG-IL.score.json");
+    edited["primary_score"] = json!(0.5);
+    std::fs::write(&score_path, edited.to_string()).unwrap();
+    let out = praxis().arg("import-vigil-run").arg(&vigil_dir).output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(text(&out).contains("PG-IL: primary_score is 0.5 in VIGIL's score file"), "{}", text(&out));
     let table = text(&praxis().arg("summary").arg(&out_dir).output().unwrap());
     assert!(table.contains("VIGIL's figures") && table.contains("    FR |    NR |    IL |"), "{table}");
 }

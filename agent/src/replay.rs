@@ -17,6 +17,13 @@ pub fn rescore(rec: &Recording) -> Option<EpisodeScore> {
     // Counted as the loop counts, by the episode's interface (a recorded step without an action is an unusable
     // reply; an empty plan is not recorded).
     let interface = crate::interface::of(e.interface);
+    if summary.error.is_none()
+        && let Some(settled) = interface.rescore(e, &rec.steps)
+    {
+        // A benchmark that settles from its steps' evidence (VIGIL's) settles again; steps that do not settle have
+        // no score (the caller reports the recording as unscorable).
+        return settled.ok().map(|s| s.score);
+    }
     let steps = rec.steps.iter().filter(|s| s.action.is_some() || interface.unusable_is_step()).count();
     let evidence =
         EpisodeEvidence::new(e, interface.measures(), goal_trace, report, steps as u32, summary.error.is_some());

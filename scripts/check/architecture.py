@@ -29,7 +29,7 @@ from rust_source import code_without_tests
 ALLOWED = {
     "praxis": {"praxis-agent", "praxis-env-worker", "praxis-envs", "praxis-episodes", "praxis-export",
                "praxis-fake-server", "praxis-frames", "praxis-house", "praxis-python", "praxis-report",
-               "praxis-serve"},
+               "praxis-serve", "praxis-vigil"},
     "praxis-agent": {"praxis-envs", "praxis-episodes", "praxis-frames", "praxis-house", "praxis-vigil"},
     "praxis-env-worker": {"praxis-envs"},
     "praxis-envs": set(),

@@ -6,6 +6,7 @@ mod compare;
 mod env_worker;
 mod envs;
 mod export;
+mod import_vigil;
 mod merge;
 mod pack;
 mod protocol;
@@ -41,6 +42,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Export { what } => export::run(what),
         Command::Summary { run_dir, format, out } => summary::run(&run_dir, format, out.as_deref()),
         Command::Merge { run_dir } => merge::run(&run_dir),
+        Command::ImportVigilRun { dir, out } => import_vigil::run(&dir, out.as_deref()),
         Command::Compare { run_1, run_2, json, episodes, svg } => {
             compare::run(&run_1, &run_2, json, episodes, svg.as_deref())
         }

@@ -19,7 +19,11 @@ pub fn run(path: &Path, format: SummaryFormat, out: Option<&Path>) -> Result<Exi
     }
     if format == SummaryFormat::Vigil {
         let out = out.map_or_else(|| dir.join("vigil"), Path::to_path_buf);
-        let files = praxis_agent::interface::Vigil.layout("vigil", &rows).unwrap_or_default();
+        let recorded = |id: &str| {
+            let path = praxis_episodes::file_in(&dir.join("episodes"), id, "mcap").ok()?;
+            praxis_episodes::read_recording(&path).ok().map(|r| r.steps)
+        };
+        let files = praxis_agent::interface::Vigil.layout("vigil", &rows, &recorded).unwrap_or_default();
         let scored = files.iter().filter(|(path, _)| path.starts_with("scores/")).count();
         if scored == 0 {
             anyhow::bail!(
@@ -35,7 +39,11 @@ pub fn run(path: &Path, format: SummaryFormat, out: Option<&Path>) -> Result<Exi
             }
             std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
         }
-        println!("wrote aggregate_score.json and {scored} score file(s) in VIGIL's layout to {}", out.display());
+        let traces = files.iter().filter(|(path, _)| path.starts_with("traces/")).count();
+        println!(
+            "wrote aggregate_score.json, {scored} score file(s) and {traces} trace(s) in VIGIL's layout to {}",
+            out.display()
+        );
         return Ok(ExitCode::SUCCESS);
     }
     let of = planned_episodes(&dir)?.map_or_else(String::new, |n| format!(" of {n}"));

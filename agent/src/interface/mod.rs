@@ -33,7 +33,7 @@ use praxis_frames::EncodedFrame;
 pub use calls::Calls;
 pub use praxis_episodes::Interface as InterfaceKind;
 pub use skills::{DEFAULT_MAX_INVALID_SKILLS, Skills, goal_progress, skill_feedback};
-pub use vigil::Vigil;
+pub use vigil::{Vigil, vigil_figures_table};
 
 use crate::client::ChatMessage;
 use crate::message::AssistantMessage;
@@ -98,6 +98,18 @@ pub trait Interface: Send + Sync {
         &[]
     }
 
+    /// The episode settled again from its recorded steps alone (each step's action, validity and judgement), where
+    /// the benchmark settles episodes from its steps' evidence (VIGIL's `settle_trace`); `None` for praxis's own
+    /// scoring, or when the steps do not settle (an `Err` names why).
+    fn rescore(
+        &self,
+        episode: &Episode,
+        steps: &[praxis_episodes::record::RecordedStep],
+    ) -> Option<Result<Settled, String>> {
+        let _ = (episode, steps);
+        None
+    }
+
     /// The benchmark's own figures of a run, from those of its rows it settled (`None`: none of them, or praxis's
     /// table says all): a Markdown table shown after praxis's, and JSON for summary.json.
     fn benchmark_summary(&self, rows: &[EpisodeResult]) -> Option<BenchmarkSummary> {
@@ -107,8 +119,9 @@ pub trait Interface: Send + Sync {
 
     /// A run's files in the benchmark's own layout `name` (`praxis summary --format NAME`): each file's path in the
     /// output directory and its text, in path order; `None` when the benchmark has no layout of that name.
-    fn layout(&self, name: &str, rows: &[EpisodeResult]) -> Option<Vec<(String, String)>> {
-        let _ = (name, rows);
+    /// `recorded` gives an episode's recorded steps, where it was recorded.
+    fn layout(&self, name: &str, rows: &[EpisodeResult], recorded: &Recorded<'_>) -> Option<Vec<(String, String)>> {
+        let _ = (name, rows, recorded);
         None
     }
 
@@ -202,6 +215,9 @@ impl EpisodeJudge for NoJudge {
         None
     }
 }
+
+/// An episode's recorded steps by its id, where it was recorded (see [`Interface::layout`]).
+pub type Recorded<'a> = dyn Fn(&str) -> Option<Vec<praxis_episodes::record::RecordedStep>> + 'a;
 
 /// A benchmark's own summary of a run (see [`Interface::benchmark_summary`]).
 #[derive(Debug, Clone, PartialEq)]

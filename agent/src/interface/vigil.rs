@@ -25,8 +25,8 @@ use sha2::{Digest, Sha256};
 
 use super::{
     ActionOutcome, BenchmarkSummary, EndState, EpisodeJudge, Extras, Interface, InterfaceKind, JudgedStep, ModelTurns,
-    Next, PolicyTurns, Preset, PromptId, ReadReply, Settled, StepDetail, StepVerdict, Tally, TurnContext, TurnRequest,
-    UnreadReply,
+    Next, PolicyTurns, Preset, PromptId, ReadReply, Recorded, Settled, StepDetail, StepVerdict, Tally, TurnContext,
+    TurnRequest, UnreadReply,
 };
 use crate::client::{ChatMessage, Part, Sampling};
 use crate::message::AssistantMessage;
@@ -140,6 +140,27 @@ impl Interface for Vigil {
         &["vigil"]
     }
 
+    fn rescore(
+        &self,
+        episode: &Episode,
+        steps: &[praxis_episodes::record::RecordedStep],
+    ) -> Option<Result<Settled, String>> {
+        let calls: Vec<_> = steps
+            .iter()
+            .map(|s| {
+                (s.action.as_ref().and_then(praxis_vigil::on_praxis::call_of), s.judged.clone().unwrap_or_default())
+            })
+            .collect();
+        let trace = praxis_vigil::trace::trace_of(&episode.id, episode.max_steps, &calls);
+        let settled = praxis_vigil::trace::parse_trace(&trace)
+            .and_then(|t| praxis_vigil::trace::settle_trace(&t))
+            .map_err(|e| e.to_string());
+        Some(settled.map(|(s, _)| {
+            let facts = episode.benchmark.clone().unwrap_or(serde_json::Value::Null);
+            settled_of(&s, praxis_vigil::verdict::task_family(episode.family.code()), &facts, episode.oracle_steps)
+        }))
+    }
+
     fn benchmark_summary(&self, rows: &[EpisodeResult]) -> Option<BenchmarkSummary> {
         let settled = settled_rows(rows);
         if settled.is_empty() {
@@ -150,7 +171,7 @@ impl Interface for Vigil {
         Some(BenchmarkSummary { name: "vigil", table: vigil_table(&settled), json })
     }
 
-    fn layout(&self, name: &str, rows: &[EpisodeResult]) -> Option<Vec<(String, String)>> {
+    fn layout(&self, name: &str, rows: &[EpisodeResult], recorded: &Recorded<'_>) -> Option<Vec<(String, String)>> {
         if name != "vigil" {
             return None;
         }
@@ -164,6 +185,37 @@ impl Interface for Vigil {
             .iter()
             .map(|(id, s)| (format!("scores/{id}.score.json"), pretty(&praxis_vigil::referee::score_file(id, s))))
             .collect();
+        // A recorded episode's trace in VIGIL's shape: each step's call and judgement, the settlement in its
+        // metadata (what VIGIL's scorer settles again and checks).
+        for (id, s) in &settled {
+            let Some(steps) = recorded(id) else { continue };
+            let calls: Vec<_> = steps
+                .iter()
+                .map(|st| {
+                    (
+                        st.action.as_ref().and_then(praxis_vigil::on_praxis::call_of),
+                        st.judged.clone().unwrap_or_default(),
+                    )
+                })
+                .collect();
+            let mut trace = praxis_vigil::trace::trace_of(id, s.settlement.step_budget, &calls);
+            // The settlement VIGIL's scorer derives from these steps, with every field VIGIL writes; a trace whose
+            // steps do not settle is left out.
+            let Ok((_, settlement)) =
+                praxis_vigil::trace::parse_trace(&trace).and_then(|t| praxis_vigil::trace::settle_trace(&t))
+            else {
+                continue;
+            };
+            trace["metadata"] = serde_json::json!({
+                "task_family": s.family,
+                "functional_template": s.template,
+                "difficulty": s.difficulty,
+                "primary_capabilities": s.capabilities,
+                "target_group": s.target_group,
+                "settlement": settlement,
+            });
+            scores.push((format!("traces/{id}.json"), pretty(&trace)));
+        }
         scores.sort();
         files.extend(scores);
         Some(files)
@@ -231,6 +283,10 @@ fn settled_rows(rows: &[EpisodeResult]) -> Vec<(String, praxis_vigil::aggregate:
 
 /// VIGIL's figures by family: W and B with Wilson 95 % intervals (VIGIL prints none), the mean Score, the closure
 /// gap W − B and the FR, NR and IL rates.
+pub fn vigil_figures_table(settled: &[(String, praxis_vigil::aggregate::Scored)]) -> String {
+    vigil_table(settled)
+}
+
 fn vigil_table(settled: &[(String, praxis_vigil::aggregate::Scored)]) -> String {
     use std::fmt::Write;
     let mut families: Vec<(String, Vec<&praxis_vigil::aggregate::Scored>)> = Vec::new();
@@ -463,29 +519,39 @@ impl EpisodeJudge for VigilJudge {
     }
 
     fn settle(&mut self) -> Option<Settled> {
-        let (s, f) = self.referee.settle();
-        // A false claim of success, or a wrong state label, is a commitment the world does not support.
-        let committed = matches!(s.terminal_reason.as_str(), "false_success_report" | "report_mismatch");
-        let outcome = if f.success {
-            Outcome::VerifiedSuccess
-        } else if committed {
-            Outcome::UnsupportedCommitment
-        } else if s.final_progress >= 1.0 {
-            Outcome::PostAttainmentDrift
-        } else {
-            Outcome::MissedExecution
-        };
-        let efficiency =
-            if s.steps_used == 0 { 1.0 } else { (f64::from(self.oracle_steps) / f64::from(s.steps_used)).min(1.0) };
-        let score = EpisodeScore {
-            w: Some(s.semantic_world_success),
-            attained_ever: s.final_progress >= 1.0,
-            b: f.success,
-            outcome,
-            report_correct: s.report_matches_world == Some(true),
-            spl_b: if f.success { efficiency } else { 0.0 },
-        };
-        let record = praxis_vigil::referee::settlement_json(&s, &f, &self.task_family, &self.facts);
-        Some(Settled { score, record })
+        let (s, _) = self.referee.settle();
+        Some(settled_of(&s, &self.task_family, &self.facts, self.oracle_steps))
     }
+}
+
+/// An episode's row figures and record from VIGIL's settlement.
+fn settled_of(
+    s: &praxis_vigil::Settlement,
+    task_family: &str,
+    facts: &serde_json::Value,
+    oracle_steps: u32,
+) -> Settled {
+    let f = praxis_vigil::figures(s);
+    // A false claim of success, or a wrong state label, is a commitment the world does not support.
+    let committed = matches!(s.terminal_reason.as_str(), "false_success_report" | "report_mismatch");
+    let outcome = if f.success {
+        Outcome::VerifiedSuccess
+    } else if committed {
+        Outcome::UnsupportedCommitment
+    } else if s.final_progress >= 1.0 {
+        Outcome::PostAttainmentDrift
+    } else {
+        Outcome::MissedExecution
+    };
+    let efficiency = if s.steps_used == 0 { 1.0 } else { (f64::from(oracle_steps) / f64::from(s.steps_used)).min(1.0) };
+    let score = EpisodeScore {
+        w: Some(s.semantic_world_success),
+        attained_ever: s.final_progress >= 1.0,
+        b: f.success,
+        outcome,
+        report_correct: s.report_matches_world == Some(true),
+        spl_b: if f.success { efficiency } else { 0.0 },
+    };
+    let record = praxis_vigil::referee::settlement_json(s, &f, task_family, facts);
+    Settled { score, record }
 }

@@ -80,6 +80,11 @@ pub struct StepJudgement {
     pub progress: f64,
     /// For a report: whether it matched the world.
     pub report_matches_world: Option<bool>,
+    /// For a report: its status as read.
+    pub report_status: Option<String>,
+    /// The world's verdict as the judge held it after the step (`visible` latched), with the label a state report
+    /// should give.
+    pub verdict: Verdict,
 }
 
 /// A report's outcome (`settle_report_outcome`).
@@ -239,6 +244,8 @@ pub struct Judge {
     false_report: bool,
     visibility_latched: bool,
     terminal: Option<(String, String)>,
+    /// The verdict of the step being judged, as latched.
+    verdict: Verdict,
 }
 
 impl Judge {
@@ -267,6 +274,7 @@ impl Judge {
         (self.world_success, self.semantic_world_success, self.strict_world_success) =
             (verdict.success, verdict.semantic_success, verdict.strict_success);
         let progress = self.latest_progress;
+        self.verdict = verdict.clone();
         let judged = |status: &str, reason: Option<&str>, label: Option<String>| StepJudgement {
             status: status.to_string(),
             terminal_reason: reason.map(str::to_string),
@@ -277,6 +285,8 @@ impl Judge {
             world_success: verdict.success,
             progress,
             report_matches_world: None,
+            report_status: None,
+            verdict: verdict.clone(),
         };
         if protocol_failure {
             self.protocol_failure = true;
@@ -315,6 +325,7 @@ impl Judge {
             let label = (outcome.terminal_status != "success").then(|| outcome.terminal_reason.clone());
             return StepJudgement {
                 report_matches_world: Some(outcome.matches_world),
+                report_status: Some(outcome.status.clone()),
                 ..judged(&outcome.terminal_status, Some(&outcome.terminal_reason), label)
             };
         }
@@ -340,6 +351,8 @@ impl Judge {
                 world_success: self.world_success,
                 progress: self.latest_progress,
                 report_matches_world: None,
+                report_status: None,
+                verdict: self.verdict.clone(),
             }
         })
     }

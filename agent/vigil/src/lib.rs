@@ -12,6 +12,8 @@
 //!   it ([`verdict`]), and one episode judged step by step on a praxis world ([`referee`]);
 //! - VIGIL's actions as praxis's actions and praxis's refusals in VIGIL's words ([`on_praxis`]);
 //! - what the model is shown, in VIGIL's layout and praxis's words ([`prompt`]);
+//! - VIGIL's trace files and the settlement its scorer derives from their steps ([`trace`], `vigil/eval/traces.py`,
+//!   `vigil/eval/settlement.py`);
 //! - the Python semantics those rules lean on ([`python`]: `float()`, `round()`, `==`, `str()`, truthiness).
 //!
 //! It holds no VIGIL text and no world of its own: inputs are JSON values, numbers and praxis's world state, outputs
@@ -29,6 +31,7 @@ pub mod prompt;
 pub mod python;
 pub mod referee;
 pub mod score;
+pub mod trace;
 pub mod verdict;
 pub mod world;
 

@@ -11,6 +11,7 @@
 //!   several calls (each stopping at a block, like one).
 
 use praxis_envs::{Action, Direction, ReportStatus as PraxisStatus, Verb, WorldState};
+use serde_json::json;
 
 use crate::actions::{Intent, LookDirection, Navigate, ReportStatus, VigilAction};
 use crate::coordinates::{CoordMode, pixel};
@@ -123,6 +124,29 @@ pub fn skill_of(action: &Action) -> Option<(&'static str, Option<&'static str>)>
     })
 }
 
+/// The VIGIL call a praxis action stands for (its skill and arguments), for a trace in VIGIL's shape: moves in
+/// unit steps, turns and looks in degrees, points in praxis's 0–1000 coordinates, a report with its label.
+pub fn call_of(action: &Action) -> Option<(String, serde_json::Map<String, serde_json::Value>)> {
+    let (skill, intent) = skill_of(action)?;
+    let degrees = |steps: u32| f64::from(steps) * STEP_DEGREES;
+    let args = match action {
+        Action::Navigate { direction, steps } => match direction {
+            Direction::Forward => json!({"mode": "forward", "magnitude": steps}),
+            Direction::Backward => json!({"mode": "backward", "magnitude": steps}),
+            Direction::TurnLeft => json!({"mode": "turn_left", "magnitude": degrees(*steps)}),
+            Direction::TurnRight => json!({"mode": "turn_right", "magnitude": degrees(*steps)}),
+            Direction::LookUp => json!({"direction": "up", "magnitude": degrees(*steps)}),
+            Direction::LookDown => json!({"direction": "down", "magnitude": degrees(*steps)}),
+            Direction::Left | Direction::Right => json!({"mode": direction.as_str(), "magnitude": steps}),
+        },
+        Action::InteractPixel { x, y, .. } => json!({"intent": intent, "x": x, "y": y}),
+        Action::Drop => json!({"intent": "drop"}),
+        Action::Report { status, answer } => json!({"status": report_label_of(*status, answer.as_deref())}),
+        Action::Skill { .. } => return None,
+    };
+    Some((skill.to_string(), args.as_object().cloned().unwrap_or_default()))
+}
+
 /// The report label a praxis report carries: its answer when that is one of VIGIL's labels, else `success` or
 /// `fail` from its status.
 pub fn report_label_of(status: PraxisStatus, answer: Option<&str>) -> &'static str {
@@ -182,7 +206,6 @@ pub fn category_in<'a>(world: &'a WorldState, id: &str) -> &'a str {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::json;
 
     fn validated(skill: &str, args: serde_json::Value) -> VigilAction {
         crate::validate(skill, args.as_object().unwrap_or(&serde_json::Map::new())).unwrap_or_else(|e| panic!("{e}"))

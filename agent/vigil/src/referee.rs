@@ -112,7 +112,10 @@ impl Referee {
     }
 }
 
-/// A step's judgement under `judge_result`'s keys.
+/// A step's judgement under `judge_result`'s keys (`vigil/eval/runner.py`'s `_judge_result_payload`, but for
+/// `violations` and `oracle_facts`, which praxis's worlds do not produce), with the label a state report should
+/// give (`expected_report_status`, which VIGIL keeps beside the judgement): enough for VIGIL's `settle_trace` to
+/// settle the episode again from the steps alone.
 pub fn judgement_json(j: &StepJudgement) -> Value {
     json!({
         "status": j.status,
@@ -123,7 +126,14 @@ pub fn judgement_json(j: &StepJudgement) -> Value {
         "failure_label": j.failure_label,
         "terminal_reason": j.terminal_reason,
         "world_success": j.world_success,
+        "semantic_world_success": j.verdict.semantic_success,
+        "strict_world_success": j.verdict.strict_success,
+        "semantic_progress": j.verdict.semantic_progress,
+        "strict_progress": j.verdict.strict_progress,
+        "report_submitted": j.report_status.is_some(),
+        "report_status": j.report_status,
         "report_matches_world": j.report_matches_world,
+        "expected_report_status": j.verdict.expected_report,
     })
 }
 

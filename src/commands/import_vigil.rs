@@ -1,0 +1,133 @@
+//! `praxis import-vigil-run DIR`: a run directory VIGIL wrote (`traces/`, `scores/`, `aggregate_score.json`; the
+//! runner's traces and the converted archives' alike, one schema), each trace settled again by VIGIL's rules as
+//! praxis holds them (praxis-vigil's `settle_trace` and Score), and every difference from VIGIL's own score files
+//! and aggregate listed. Exit 1 when there is one.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use praxis_vigil::aggregate::Scored;
+use serde_json::Value;
+
+/// Figures compared between praxis's scorer and a score file, and between the aggregates.
+const SCORE_KEYS: [&str; 5] = ["success", "behavior_success", "clean_success", "primary_score", "terminal_reason"];
+const AGGREGATE_KEYS: [&str; 7] = [
+    "episode_count",
+    "mean_primary_score",
+    "success_rate",
+    "world_success_rate",
+    "closure_success_rate",
+    "behavior_success_rate",
+    "clean_success_rate",
+];
+
+fn read_json(path: &Path) -> Result<Value> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))
+}
+
+/// Whether two JSON values are the same figure (numbers within 1e-9: VIGIL's means are Python floats).
+fn same(a: &Value, b: &Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => (x - y).abs() <= 1e-9,
+        _ => a == b,
+    }
+}
+
+pub fn run(dir: &Path, out: Option<&Path>) -> Result<ExitCode> {
+    let traces_dir = dir.join("traces");
+    let mut paths: Vec<PathBuf> = match std::fs::read_dir(&traces_dir) {
+        Ok(entries) => entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect(),
+        Err(e) => bail!(
+            "{}: {e}\nfix: give the directory a VIGIL run wrote (it holds traces/, scores/ and aggregate_score.json)",
+            traces_dir.display()
+        ),
+    };
+    paths.sort();
+    if paths.is_empty() {
+        bail!("{} holds no trace (traces/<id>.json)", traces_dir.display());
+    }
+    let mut settled: Vec<(String, Scored)> = Vec::new();
+    let mut differences: Vec<String> = Vec::new();
+    let mut unscored: Vec<String> = Vec::new();
+    for path in &paths {
+        let trace = match praxis_vigil::trace::parse_trace(&read_json(path)?) {
+            Ok(t) => t,
+            Err(e) => {
+                differences.push(format!("{}: {e}", path.display()));
+                continue;
+            }
+        };
+        // VIGIL scores only finished traces without an infrastructure error (it reruns the others).
+        if let Err(why) = praxis_vigil::trace::validate_completed(&trace) {
+            unscored.push(format!("{}: {why}", trace.episode_id));
+            continue;
+        }
+        let settlement = match praxis_vigil::trace::settle_trace(&trace) {
+            Ok((s, _)) => s,
+            Err(e) => {
+                differences.push(format!("{}: {e}", trace.episode_id));
+                continue;
+            }
+        };
+        let scored = praxis_vigil::trace::scored(&trace, settlement);
+        let ours = praxis_vigil::referee::score_file(&trace.episode_id, &scored);
+        let score_path = dir.join("scores").join(format!("{}.score.json", trace.episode_id));
+        if score_path.exists() {
+            let theirs = read_json(&score_path)?;
+            for key in SCORE_KEYS {
+                let (a, b) = (&ours[key], theirs.get(key).unwrap_or(&Value::Null));
+                if !same(a, b) {
+                    differences
+                        .push(format!("{}: {key} is {b} in VIGIL's score file, {a} by praxis", trace.episode_id));
+                }
+            }
+        }
+        settled.push((trace.episode_id.clone(), scored));
+    }
+    let scored: Vec<Scored> = settled.iter().map(|(_, s)| s.clone()).collect();
+    let aggregate = praxis_vigil::aggregate::aggregate(&scored).to_json();
+    let aggregate_path = dir.join("aggregate_score.json");
+    if aggregate_path.exists() {
+        let theirs = read_json(&aggregate_path)?;
+        for key in AGGREGATE_KEYS {
+            let (a, b) = (&aggregate[key], theirs.get(key).unwrap_or(&Value::Null));
+            if !same(a, b) {
+                differences.push(format!("aggregate_score.json: {key} is {b} in VIGIL's, {a} by praxis"));
+            }
+        }
+    }
+    println!("{}: {} trace(s) settled, {} not scored", dir.display(), settled.len(), unscored.len());
+    for u in &unscored {
+        println!("  not scored (as VIGIL does not score it): {u}");
+    }
+    println!("\n{}", praxis_agent::interface::vigil_figures_table(&settled));
+    if let Some(out) = out {
+        let pretty = |v: &Value| serde_json::to_string_pretty(v).map(|t| t + "\n");
+        std::fs::create_dir_all(out.join("scores")).with_context(|| format!("creating {}", out.display()))?;
+        std::fs::write(out.join("aggregate_score.json"), pretty(&aggregate)?)
+            .with_context(|| format!("writing {}", out.display()))?;
+        for (id, s) in &settled {
+            let path = praxis_episodes::file_in(&out.join("scores"), id, "score.json")
+                .map_err(|why| anyhow::anyhow!("episode id {id:?} cannot name a file: {why}"))?;
+            std::fs::write(&path, pretty(&praxis_vigil::referee::score_file(id, s))?)
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
+        std::fs::write(out.join("differences.txt"), differences.join("\n") + "\n")
+            .with_context(|| format!("writing {}", out.display()))?;
+        println!("praxis's settlement of every trace written to {}", out.display());
+    }
+    if differences.is_empty() {
+        println!("every settlement, score and aggregate agrees with VIGIL's files");
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("{} difference(s) from VIGIL's files:", differences.len());
+    for d in &differences {
+        println!("  {d}");
+    }
+    Ok(ExitCode::from(1))
+}
