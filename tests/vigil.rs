@@ -267,3 +267,22 @@ fn the_vigil_preset_is_refused_on_another_interfaces_pack() {
     let t = text(&out);
     assert!(!out.status.success() && t.contains("not a protocol of this pack's episodes (calls interface)"), "{t}");
 }
+
+/// check-env on VIGIL's families: the VIGIL oracle's actions (a `ground` among them) replayed on the built-in world
+/// and on MuJoCo, with the contract's hostile actions, conform.
+#[test]
+fn vigils_episodes_pass_check_env_on_both_backends() {
+    let pack = crate::support::root().join("episodes/packs/house-mini.jsonl");
+    for env in ["house", "mujoco"] {
+        if env == "mujoco" && (!cfg!(feature = "python") || crate::support::project_python().is_none()) {
+            continue;
+        }
+        let out = praxis()
+            .arg("check-env")
+            .arg(&pack)
+            .args(["--env", env, "--episodes", "PG-000,SV-001,CR-002"])
+            .output()
+            .unwrap();
+        assert!(out.status.success() && text(&out).contains("3 of 3 episodes conform"), "{env}: {}", text(&out));
+    }
+}

@@ -66,18 +66,22 @@ pub fn run(args: &CheckEnvArgs) -> Result<ExitCode> {
     Ok(if failed == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
-/// What the check replays: the oracle's actions on this backend (its clicks name this backend's pixels), without
-/// its final report (the check sends its own); for other episodes, the first three skills.
+/// What the check replays: the oracle's actions on this backend (its clicks name this backend's pixels; VIGIL's
+/// oracle for an episode of VIGIL's, which grounds and labels), without its final report (the check sends its own);
+/// for skill episodes, the first three skills.
 fn oracle_actions(
     make: &mut dyn FnMut() -> Result<Box<dyn Env>, praxis_envs::EnvError>,
     episode: &Episode,
 ) -> Result<Vec<Action>, praxis_envs::EnvError> {
-    if episode.interface != Interface::Calls || episode.external.is_some() {
+    if episode.interface == Interface::Skills || episode.external.is_some() {
         return Ok((0..3).map(|id| Action::Skill { id }).collect());
     }
     let mut env = make()?;
-    let mut oracle = episode.oracle();
-    let run = rollout(env.as_mut(), &mut oracle, &episode.task(), SEED, episode.goal.as_ref(), episode.max_steps);
+    let mut oracle: Box<dyn praxis_envs::Policy> = match praxis_episodes::generate::VigilOracle::new(episode) {
+        Some(vigil) => Box::new(vigil),
+        None => Box::new(episode.oracle()),
+    };
+    let run = rollout(env.as_mut(), oracle.as_mut(), &episode.task(), SEED, episode.goal.as_ref(), episode.max_steps);
     let mut actions: Vec<Action> = run.steps.into_iter().map(|s| s.action).collect();
     if matches!(actions.last(), Some(Action::Report { .. })) {
         actions.pop();

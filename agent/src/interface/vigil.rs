@@ -62,7 +62,7 @@ impl Interface for Vigil {
     }
 
     fn env<'a>(&self, env: Box<dyn Env + 'a>, _: &Episode) -> Box<dyn Env + 'a> {
-        Box::new(UnitMoves { inner: env })
+        Box::new(UnitMoves { inner: env, steps: 0 })
     }
 
     fn budget(&self, episode: &Episode) -> Tally {
@@ -453,8 +453,10 @@ impl PolicyTurns for OneAction {
 
 /// A world that caps one navigate call's steps, made to take moves and turns of any length: a longer one runs as
 /// calls of at most the cap, stopping at the first the world refuses (so a move still stops at its first block).
+/// Its observations count its own steps (the contract's step index), not the calls it made.
 struct UnitMoves<'a> {
     inner: Box<dyn Env + 'a>,
+    steps: u32,
 }
 
 impl Env for UnitMoves<'_> {
@@ -463,21 +465,30 @@ impl Env for UnitMoves<'_> {
     }
 
     fn reset(&mut self, task: &praxis_envs::Task, seed: u64) -> Result<Observation, EnvError> {
+        self.steps = 0;
         self.inner.reset(task, seed)
     }
 
     fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
         let cap = praxis_envs::action::MAX_NAVIGATE_STEPS;
-        let Action::Navigate { direction, steps } = *action else { return self.inner.step(action) };
-        let mut left = steps;
-        loop {
-            let chunk = left.min(cap);
-            let step = self.inner.step(&Action::Navigate { direction, steps: chunk })?;
-            left -= chunk;
-            if left == 0 || !step.valid || step.done {
-                return Ok(step);
+        self.steps += 1;
+        let mut step = match *action {
+            // A malformed count goes to the world as it is, which refuses it.
+            Action::Navigate { direction, steps } if steps > cap => {
+                let mut left = steps;
+                loop {
+                    let chunk = left.min(cap);
+                    let step = self.inner.step(&Action::Navigate { direction, steps: chunk })?;
+                    left -= chunk;
+                    if left == 0 || !step.valid || step.done {
+                        break step;
+                    }
+                }
             }
-        }
+            _ => self.inner.step(action)?,
+        };
+        step.observation.step_index = self.steps;
+        Ok(step)
     }
 
     fn world_state(&self) -> Result<WorldState, EnvError> {
