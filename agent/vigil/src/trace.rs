@@ -460,10 +460,13 @@ pub fn scored(trace: &Trace, settlement: Settlement) -> crate::aggregate::Scored
     }
 }
 
+/// One step for [`trace_of`]: its call (skill and arguments; `None`: nothing parsed) and its judgement.
+pub type TraceCall = (Option<(String, Map<String, Value>)>, Value);
+
 /// A trace in VIGIL's shape from each step's call (skill and arguments; `None`: nothing parsed) and its judgement
 /// as [`crate::referee::judgement_json`] records it, for [`settle_trace`] to settle the episode again from the
 /// steps alone.
-pub fn trace_of(episode_id: &str, max_steps: u32, steps: &[(Option<(String, Map<String, Value>)>, Value)]) -> Value {
+pub fn trace_of(episode_id: &str, max_steps: u32, steps: &[TraceCall]) -> Value {
     let rows: Vec<Value> = steps
         .iter()
         .enumerate()
