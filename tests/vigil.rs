@@ -251,6 +251,11 @@ fn the_invalid_action_limit_and_the_budget_close_vigil_episodes() {
     let out = praxis().arg("import-vigil-run").arg(&vigil_dir).output().unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     assert!(text(&out).contains("PG-IL: primary_score is 0.5 in VIGIL's score file"), "{}", text(&out));
+    // A trace that is not one is named, and nothing else is lost.
+    std::fs::write(vigil_dir.join("traces/broken.json"), r#"{"steps": []}"#).unwrap();
+    let out = praxis().arg("import-vigil-run").arg(&vigil_dir).output().unwrap();
+    assert!(text(&out).contains("broken.json: the trace has no episode_id"), "{}", text(&out));
+    assert!(text(&out).contains("2 trace(s) settled"), "{}", text(&out));
     let table = text(&praxis().arg("summary").arg(&out_dir).output().unwrap());
     assert!(table.contains("VIGIL's figures") && table.contains("    FR |    NR |    IL |"), "{table}");
 }

@@ -226,7 +226,15 @@ pub fn read_action(data: &Value, interface: InterfaceKind, skills: &[String]) ->
         ("call", InterfaceKind::Skills) => {
             Err(invalid("this episode takes skills: send {\"plan\": [ids]} or a \"message\"".into()))
         }
-        (_, _) => Err(invalid("this episode takes function calls: send {\"call\": {...}} or a \"message\"".into())),
+        (_, InterfaceKind::Calls) => {
+            Err(invalid("this episode takes function calls: send {\"call\": {...}} or a \"message\"".into()))
+        }
+        // VIGIL's episodes take a model's reply as VIGIL reads it: one JSON object in the message's text.
+        (_, _) => Err(invalid(
+            "this episode takes a model's reply: send {\"message\": {\"content\": ...}}, its content one JSON object \
+             with skill_name and arguments"
+                .into(),
+        )),
     }
 }
 
