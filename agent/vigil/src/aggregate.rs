@@ -30,6 +30,30 @@ pub struct Scored {
     pub figures: EpisodeFigures,
 }
 
+impl Scored {
+    /// An episode whose buckets are in `facts` (`task_family`, `functional_template`, `difficulty`,
+    /// `primary_capabilities`, `target_group`: a trace's metadata, or a row's settlement record), its figures
+    /// computed from `settlement`.
+    pub fn of(facts: &serde_json::Value, settlement: Settlement) -> Self {
+        let text = |k: &str| facts.get(k).filter(|v| !v.is_null()).map(crate::python::to_str).unwrap_or_default();
+        let capabilities = facts
+            .get("primary_capabilities")
+            .and_then(serde_json::Value::as_array)
+            .map(|a| a.iter().map(crate::python::to_str).filter(|c| !c.trim().is_empty()).collect())
+            .unwrap_or_default();
+        let figures = crate::score::figures(&settlement);
+        Self {
+            family: text("task_family"),
+            template: text("functional_template"),
+            target_group: text("target_group"),
+            difficulty: text("difficulty"),
+            capabilities,
+            settlement,
+            figures,
+        }
+    }
+}
+
 /// A bucket's means (`_result_bucket_summary`), each a plain mean over its episodes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bucket {

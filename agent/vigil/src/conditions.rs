@@ -98,7 +98,7 @@ pub fn complement(label: &str) -> &'static str {
 }
 
 /// `_state_report_label_from_oracle`.
-fn state_label(oracle: &Value) -> Option<&'static str> {
+pub(crate) fn state_label(oracle: &Value) -> Option<&'static str> {
     let value = oracle.get("value").is_some_and(python::truthy);
     match text(oracle, "field").as_str() {
         "is_toggled" => Some(if value { "on" } else { "off" }),

@@ -212,23 +212,7 @@ pub fn settlement_from_json(v: &Value) -> Option<Settlement> {
 /// A row's settlement record as the aggregates read it, its figures computed again from the settlement.
 pub fn scored_from_json(v: &Value) -> Option<crate::aggregate::Scored> {
     let settlement = settlement_from_json(v)?;
-    let episode = v.get("episode").cloned().unwrap_or(Value::Null);
-    let text = |k: &str| episode.get(k).and_then(Value::as_str).unwrap_or("").to_string();
-    let capabilities = episode
-        .get("primary_capabilities")
-        .and_then(Value::as_array)
-        .map(|a| a.iter().filter_map(Value::as_str).map(str::to_string).collect())
-        .unwrap_or_default();
-    let figures = figures(&settlement);
-    Some(crate::aggregate::Scored {
-        family: text("task_family"),
-        template: text("functional_template"),
-        target_group: text("target_group"),
-        difficulty: text("difficulty"),
-        capabilities,
-        settlement,
-        figures,
-    })
+    Some(crate::aggregate::Scored::of(v.get("episode").unwrap_or(&Value::Null), settlement))
 }
 
 /// `scores/<id>.score.json` as VIGIL's `EpisodeScore.to_dict()` names its fields, for the ones praxis computes

@@ -441,23 +441,7 @@ fn terminal(trace: &Trace, world_success: bool, report: Option<&TraceStep>) -> T
 /// A settled trace as the aggregates read it: its buckets from the trace's metadata (`task_family`,
 /// `functional_template`, `difficulty`, `primary_capabilities`, `target_group`), its figures from the settlement.
 pub fn scored(trace: &Trace, settlement: Settlement) -> crate::aggregate::Scored {
-    let text = |k: &str| trace.metadata.get(k).filter(|v| !v.is_null()).map(crate::python::to_str).unwrap_or_default();
-    let capabilities = trace
-        .metadata
-        .get("primary_capabilities")
-        .and_then(Value::as_array)
-        .map(|a| a.iter().map(crate::python::to_str).filter(|c| !c.trim().is_empty()).collect())
-        .unwrap_or_default();
-    let figures = crate::score::figures(&settlement);
-    crate::aggregate::Scored {
-        family: text("task_family"),
-        template: text("functional_template"),
-        target_group: text("target_group"),
-        difficulty: text("difficulty"),
-        capabilities,
-        settlement,
-        figures,
-    }
+    crate::aggregate::Scored::of(&Value::Object(trace.metadata.clone()), settlement)
 }
 
 /// One step for [`trace_of`]: its call (skill and arguments; `None`: nothing parsed) and its judgement.

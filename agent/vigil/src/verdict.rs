@@ -71,7 +71,7 @@ impl EpisodeRules {
         }
         if self.task_family == "S4_state_recognition"
             && kind == "report_status"
-            && let Some(label) = spec.get("oracle_condition").and_then(state_label)
+            && let Some(label) = spec.get("oracle_condition").and_then(crate::conditions::state_label)
         {
             normal.insert("expected".into(), Value::String(label.into()));
         }
@@ -137,16 +137,6 @@ fn strip_dual(spec: &Value) -> Value {
 /// `str(value or "").strip()`.
 fn text(map: &Value, key: &str) -> String {
     map.get(key).filter(|v| python::truthy(v)).map(python::to_str).unwrap_or_default().trim().to_string()
-}
-
-/// `_state_report_label_from_oracle`.
-fn state_label(oracle: &Value) -> Option<&'static str> {
-    let value = oracle.get("value").is_some_and(python::truthy);
-    match text(oracle, "field").as_str() {
-        "is_toggled" => Some(if value { "on" } else { "off" }),
-        "is_open" => Some(if value { "open" } else { "closed" }),
-        _ => None,
-    }
 }
 
 /// The object an `interact_pixel` resolved to, with what came of it.
