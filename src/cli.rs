@@ -51,7 +51,8 @@ pub enum Command {
     ImportVigilRun {
         /// The run directory.
         dir: PathBuf,
-        /// Where praxis's settlement of the run is written (aggregate_score.json, scores/, differences.txt).
+        /// A praxis run directory to make of it: results.jsonl and the summaries (for praxis summary and
+        /// compare), and under vigil/ praxis's settlement in VIGIL's layout with the differences found.
         #[arg(long)]
         out: Option<PathBuf>,
     },

@@ -251,6 +251,18 @@ fn the_invalid_action_limit_and_the_budget_close_vigil_episodes() {
     let out = praxis().arg("import-vigil-run").arg(&vigil_dir).output().unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     assert!(text(&out).contains("PG-IL: primary_score is 0.5 in VIGIL's score file"), "{}", text(&out));
+    // As a praxis run directory: its rows give the same W and B, and praxis summary reads it.
+    let imported = dir.path().join("imported");
+    let out = praxis().arg("import-vigil-run").arg(&vigil_dir).arg("--out").arg(&imported).output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "the edited score is still a difference: {}", text(&out));
+    let again = praxis_agent::run_dir::read_results(&imported.join("results.jsonl")).unwrap().0;
+    let wb = |rows: &[praxis_agent::results::EpisodeResult]| {
+        rows.iter().map(|r| (r.id.clone(), r.w, r.b)).collect::<std::collections::BTreeSet<_>>()
+    };
+    assert_eq!(wb(&again), wb(&rows));
+    let summary = praxis().arg("summary").arg(&imported).output().unwrap();
+    assert!(summary.status.success() && text(&summary).contains("VIGIL's figures"), "{}", text(&summary));
+
     // A trace that is not one is named, and nothing else is lost.
     std::fs::write(vigil_dir.join("traces/broken.json"), r#"{"steps": []}"#).unwrap();
     let out = praxis().arg("import-vigil-run").arg(&vigil_dir).output().unwrap();

@@ -35,6 +35,65 @@ fn same(a: &Value, b: &Value) -> bool {
     }
 }
 
+/// praxis's family of VIGIL's `task_family` (its legacy alias too).
+fn family_of(task_family: &str) -> Option<praxis_episodes::Family> {
+    let key = praxis_vigil::aggregate::family_key(task_family);
+    let found = praxis_vigil::verdict::FAMILIES.iter().find(|f| praxis_vigil::aggregate::family_key(f.1) == key)?;
+    praxis_episodes::Family::parse(found.0)
+}
+
+/// `out` as a praxis run directory of the imported run: its results rows (praxis's figures from VIGIL's
+/// settlements, which `praxis summary` and `praxis compare` read), its summaries, and under `vigil/` praxis's
+/// settlement of it in VIGIL's layout with the differences found.
+fn write_run(
+    dir: &Path,
+    out: &Path,
+    settled: &[(String, Scored)],
+    aggregate: &Value,
+    differences: &[String],
+) -> Result<()> {
+    let pretty = |v: &Value| serde_json::to_string_pretty(v).map(|t| t + "\n");
+    let vigil = out.join("vigil");
+    std::fs::create_dir_all(vigil.join("scores")).with_context(|| format!("creating {}", vigil.display()))?;
+    std::fs::write(vigil.join("aggregate_score.json"), pretty(aggregate)?)
+        .with_context(|| format!("writing {}", vigil.display()))?;
+    let mut rows = Vec::new();
+    for (id, s) in settled {
+        let path = praxis_episodes::file_in(&vigil.join("scores"), id, "score.json")
+            .map_err(|why| anyhow::anyhow!("episode id {id:?} cannot name a file: {why}"))?;
+        std::fs::write(&path, pretty(&praxis_vigil::referee::score_file(id, s))?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        match family_of(&s.family) {
+            Some(family) => rows.push(praxis_agent::interface::imported_row(id, family, s)),
+            None => eprintln!("{id}: VIGIL family {:?} is none of VIGIL's eight: left out of the rows", s.family),
+        }
+    }
+    std::fs::write(vigil.join("differences.txt"), differences.join("\n") + "\n")
+        .with_context(|| format!("writing {}", vigil.display()))?;
+    rows.sort_by(|a, b| a.id.cmp(&b.id));
+    let mut lines = String::new();
+    for r in &rows {
+        lines.push_str(&serde_json::to_string(r)?);
+        lines.push('\n');
+    }
+    std::fs::write(out.join("results.jsonl"), lines).with_context(|| format!("writing {}", out.display()))?;
+    let name = dir.file_name().map_or_else(|| "vigil-run".to_string(), |n| n.to_string_lossy().into_owned());
+    let ids: Vec<&str> = rows.iter().map(|r| r.id.as_str()).collect();
+    let pack = praxis_agent::results::PackId {
+        name: format!("vigil:{name}"),
+        sha256: praxis_episodes::pack::sha256_hex(ids.join("\n").as_bytes()),
+    };
+    let header = format!(
+        "# {} ({} episodes imported from VIGIL's run {}; SPL-B needs praxis's oracle and is 0 here)",
+        pack.name,
+        rows.len(),
+        dir.display()
+    );
+    super::publish(out, &pack, &rows, &header, &[])?;
+    println!("a praxis run directory of the imported run written to {}", out.display());
+    Ok(())
+}
+
 pub fn run(dir: &Path, out: Option<&Path>) -> Result<ExitCode> {
     let traces_dir = dir.join("traces");
     let mut paths: Vec<PathBuf> = match std::fs::read_dir(&traces_dir) {
@@ -107,19 +166,7 @@ pub fn run(dir: &Path, out: Option<&Path>) -> Result<ExitCode> {
     }
     println!("\n{}", praxis_agent::interface::vigil_figures_table(&settled));
     if let Some(out) = out {
-        let pretty = |v: &Value| serde_json::to_string_pretty(v).map(|t| t + "\n");
-        std::fs::create_dir_all(out.join("scores")).with_context(|| format!("creating {}", out.display()))?;
-        std::fs::write(out.join("aggregate_score.json"), pretty(&aggregate)?)
-            .with_context(|| format!("writing {}", out.display()))?;
-        for (id, s) in &settled {
-            let path = praxis_episodes::file_in(&out.join("scores"), id, "score.json")
-                .map_err(|why| anyhow::anyhow!("episode id {id:?} cannot name a file: {why}"))?;
-            std::fs::write(&path, pretty(&praxis_vigil::referee::score_file(id, s))?)
-                .with_context(|| format!("writing {}", path.display()))?;
-        }
-        std::fs::write(out.join("differences.txt"), differences.join("\n") + "\n")
-            .with_context(|| format!("writing {}", out.display()))?;
-        println!("praxis's settlement of every trace written to {}", out.display());
+        write_run(dir, out, &settled, &aggregate, &differences)?;
     }
     if differences.is_empty() {
         println!("every settlement, score and aggregate agrees with VIGIL's files");

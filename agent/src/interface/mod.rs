@@ -33,7 +33,7 @@ use praxis_frames::EncodedFrame;
 pub use calls::Calls;
 pub use praxis_episodes::Interface as InterfaceKind;
 pub use skills::{DEFAULT_MAX_INVALID_SKILLS, Skills, goal_progress, skill_feedback};
-pub use vigil::{Vigil, vigil_figures_table};
+pub use vigil::{Vigil, imported_row, vigil_figures_table};
 
 use crate::client::ChatMessage;
 use crate::message::AssistantMessage;

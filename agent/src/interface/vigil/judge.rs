@@ -74,6 +74,52 @@ impl EpisodeJudge for VigilJudge {
     }
 }
 
+/// The results row of an episode VIGIL ran and settled (`praxis import-vigil-run`): its id, praxis's family code,
+/// VIGIL's settlement and buckets. praxis's SPL-B needs praxis's oracle, which VIGIL's episodes have none of: the
+/// row's oracle steps and SPL-B are 0.
+pub fn imported_row(
+    id: &str,
+    family: praxis_episodes::Family,
+    scored: &praxis_vigil::aggregate::Scored,
+) -> crate::results::EpisodeResult {
+    let s = &scored.settlement;
+    let facts = serde_json::json!({
+        "functional_template": scored.template,
+        "difficulty": scored.difficulty,
+        "primary_capabilities": scored.capabilities,
+        "target_group": scored.target_group,
+    });
+    let settled = settled_of(s, &scored.family, &facts, 0);
+    let report = s.report_submitted.then(|| crate::score::GivenReport {
+        status: if s.terminal_status == "success" {
+            praxis_envs::ReportStatus::Success
+        } else {
+            praxis_envs::ReportStatus::Failure
+        },
+        answer: None,
+    });
+    crate::results::EpisodeResult {
+        id: id.to_string(),
+        family,
+        feasible: true,
+        w: settled.score.w,
+        b: settled.score.b,
+        outcome: settled.score.outcome,
+        report_correct: settled.score.report_correct,
+        spl_b: 0.0,
+        steps: s.steps_used,
+        invalid_actions: s.invalid_actions,
+        oracle_steps: 0,
+        attained_ever: settled.score.attained_ever,
+        report,
+        error: None,
+        progress: Some(s.final_progress),
+        planner_calls: None,
+        ended_by: None,
+        settlement: Some(settled.record),
+    }
+}
+
 /// An episode's row figures and record from VIGIL's settlement.
 fn settled_of(
     s: &praxis_vigil::Settlement,

@@ -27,6 +27,7 @@ use praxis_vigil::coordinates::CoordMode;
 use praxis_vigil::prompt;
 use sha2::{Digest, Sha256};
 
+pub use judge::imported_row;
 pub use summary::vigil_figures_table;
 use turns::VigilTurns;
 use unit_moves::UnitMoves;
