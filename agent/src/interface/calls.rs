@@ -4,15 +4,14 @@
 
 use std::sync::{Arc, LazyLock};
 
-use praxis_envs::{Action, ActionLimits, Env, Policy};
+use praxis_envs::{ActionLimits, Env};
 use praxis_episodes::Episode;
-use praxis_episodes::record::SkillStep;
 use praxis_frames::EncodedFrame;
 use praxis_house::RandomPolicy;
 
 use super::{
-    ActionOutcome, EndState, Extras, Interface, InterfaceKind, ModelTurns, Next, PolicyTurns, PromptId, ReadReply,
-    StepDetail, Tally, TurnContext, TurnRequest, UnreadReply,
+    ActionOutcome, Interface, InterfaceKind, ModelTurns, Next, PolicyTurns, PromptId, ReadReply, Tally, TurnContext,
+    TurnRequest, UnreadReply,
 };
 use crate::client::{ChatMessage, Part, Sampling};
 use crate::message::AssistantMessage;
@@ -57,16 +56,8 @@ impl Interface for Calls {
         Next::Continue
     }
 
-    fn skill_step(&self, _: &Action, _: &[String], _: &StepDetail<'_>) -> Option<SkillStep> {
-        None
-    }
-
     fn unusable_is_step(&self) -> bool {
         true
-    }
-
-    fn extras(&self, _: &Episode, _: &EndState<'_>) -> Extras {
-        Extras::default()
     }
 
     fn measures(&self) -> Measures {
@@ -110,11 +101,11 @@ impl Interface for Calls {
     }
 
     fn oracle(&self, episode: &Episode) -> Box<dyn PolicyTurns> {
-        Box::new(OneCall(Box::new(episode.oracle())))
+        Box::new(super::OneAction(Box::new(episode.oracle())))
     }
 
     fn random(&self, seed: u64) -> Box<dyn PolicyTurns> {
-        Box::new(OneCall(Box::new(RandomPolicy::new(seed))))
+        Box::new(super::OneAction(Box::new(RandomPolicy::new(seed))))
     }
 
     fn judge(&self, _: &Episode) -> Box<dyn super::EpisodeJudge> {
@@ -213,14 +204,5 @@ impl ModelTurns for CallTurns {
             valid: done.valid,
             reason: done.reason.map(str::to_string),
         });
-    }
-}
-
-/// A model-free policy choosing one call a turn.
-struct OneCall(Box<dyn Policy>);
-
-impl PolicyTurns for OneCall {
-    fn decide(&mut self, view: &View<'_>) -> Result<Vec<Action>, ActorError> {
-        Ok(vec![self.0.next_action(view.world)])
     }
 }

@@ -62,15 +62,22 @@ pub trait Interface: Send + Sync {
     /// new turn, or the end. Charges an invalid action to `tally`.
     fn after_action(&self, outcome: ActionOutcome, tally: &mut Tally) -> Next;
 
-    /// What the trace and the recording keep of an executed skill (`None` for other actions).
-    fn skill_step(&self, action: &Action, skills: &[String], outcome: &StepDetail<'_>) -> Option<SkillStep>;
+    /// What the trace and the recording keep of an executed skill (`None` for other actions, and in an interface
+    /// without skills).
+    fn skill_step(&self, action: &Action, skills: &[String], outcome: &StepDetail<'_>) -> Option<SkillStep> {
+        let _ = (action, skills, outcome);
+        None
+    }
 
     /// Whether a turn whose reply was unusable counts as a step of the episode's score (a turn that ran an action
     /// always does; an empty plan's never does).
     fn unusable_is_step(&self) -> bool;
 
-    /// Figures the results row carries besides the score, from the end of the episode.
-    fn extras(&self, episode: &Episode, end: &EndState<'_>) -> Extras;
+    /// Figures the results row carries besides the score, from the end of the episode (none by default).
+    fn extras(&self, episode: &Episode, end: &EndState<'_>) -> Extras {
+        let _ = (episode, end);
+        Extras::default()
+    }
 
     /// What an episode's score and its run's summary measure.
     fn measures(&self) -> Measures;
@@ -459,6 +466,15 @@ pub struct UnreadReply {
 pub trait PolicyTurns: Send {
     /// This turn's actions.
     fn decide(&mut self, view: &View<'_>) -> Result<Vec<Action>, ActorError>;
+}
+
+/// A model-free policy choosing one action a turn (the function-call and VIGIL interfaces' policies).
+pub(crate) struct OneAction(pub(crate) Box<dyn praxis_envs::Policy>);
+
+impl PolicyTurns for OneAction {
+    fn decide(&mut self, view: &View<'_>) -> Result<Vec<Action>, ActorError> {
+        Ok(vec![self.0.next_action(view.world)])
+    }
 }
 
 #[cfg(test)]

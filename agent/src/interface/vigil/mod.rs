@@ -19,9 +19,9 @@ mod unit_moves;
 
 use std::sync::{Arc, LazyLock};
 
-use praxis_envs::{Action, Env, Policy};
+use praxis_envs::Env;
 use praxis_episodes::Episode;
-use praxis_episodes::record::{RecordedStep, SkillStep};
+use praxis_episodes::record::RecordedStep;
 use praxis_house::RandomPolicy;
 use praxis_vigil::coordinates::CoordMode;
 use praxis_vigil::prompt;
@@ -33,14 +33,13 @@ use turns::VigilTurns;
 use unit_moves::UnitMoves;
 
 use super::{
-    ActionOutcome, BenchmarkSummary, EndState, EpisodeJudge, Extras, Interface, InterfaceKind, ModelTurns, Next,
-    PolicyTurns, Preset, PromptId, Recorded, Settled, StepDetail, Tally,
+    ActionOutcome, BenchmarkSummary, EpisodeJudge, Interface, InterfaceKind, ModelTurns, Next, PolicyTurns, Preset,
+    PromptId, Recorded, Settled, Tally,
 };
 use crate::client::Sampling;
 use crate::model_settings::ModelSettings;
 use crate::results::EpisodeResult;
 use crate::score::Measures;
-use crate::turn::{ActorError, View};
 
 /// VIGIL's interface (see the module docs).
 pub struct Vigil;
@@ -86,16 +85,8 @@ impl Interface for Vigil {
         if outcome.done { Next::End } else { Next::Continue }
     }
 
-    fn skill_step(&self, _: &Action, _: &[String], _: &StepDetail<'_>) -> Option<SkillStep> {
-        None
-    }
-
     fn unusable_is_step(&self) -> bool {
         true
-    }
-
-    fn extras(&self, _: &Episode, _: &EndState<'_>) -> Extras {
-        Extras::default()
     }
 
     fn measures(&self) -> Measures {
@@ -103,7 +94,8 @@ impl Interface for Vigil {
     }
 
     fn prompt_id(&self) -> PromptId {
-        static SHA: LazyLock<String> = LazyLock::new(|| hex(&Sha256::digest(prompt::policy_text().as_bytes())));
+        static SHA: LazyLock<String> =
+            LazyLock::new(|| praxis_envs::observation::hex(&Sha256::digest(prompt::policy_text().as_bytes())));
         PromptId { version: prompt::PROMPT_VERSION, sha256: SHA.clone() }
     }
 
@@ -178,29 +170,16 @@ impl Interface for Vigil {
     fn oracle(&self, episode: &Episode) -> Box<dyn PolicyTurns> {
         // VIGIL's oracle on praxis's scenes; an episode without VIGIL's facts has praxis's own.
         match praxis_episodes::generate::VigilOracle::new(episode) {
-            Some(oracle) => Box::new(OneAction(Box::new(oracle))),
-            None => Box::new(OneAction(Box::new(episode.oracle()))),
+            Some(oracle) => Box::new(super::OneAction(Box::new(oracle))),
+            None => Box::new(super::OneAction(Box::new(episode.oracle()))),
         }
     }
 
     fn random(&self, seed: u64) -> Box<dyn PolicyTurns> {
-        Box::new(OneAction(Box::new(RandomPolicy::new(seed))))
+        Box::new(super::OneAction(Box::new(RandomPolicy::new(seed))))
     }
 
     fn judge(&self, episode: &Episode) -> Box<dyn EpisodeJudge> {
         Box::new(judge::judge_of(episode))
-    }
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// A model-free policy choosing one action a turn.
-struct OneAction(Box<dyn Policy>);
-
-impl PolicyTurns for OneAction {
-    fn decide(&mut self, view: &View<'_>) -> Result<Vec<Action>, ActorError> {
-        Ok(vec![self.0.next_action(view.world)])
     }
 }
