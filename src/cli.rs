@@ -72,12 +72,13 @@ pub enum Command {
     Summary {
         /// The run directory (or its results.jsonl).
         run_dir: PathBuf,
-        /// `table`: praxis's table. `embodiedbench`: a skill run's figures in EmbodiedBench's layout, per subset
-        /// `SUBSET/results/episode_N_final_res.json` and `SUBSET/summary.json` (every key's mean, as its
-        /// summarize_result.py computes it), written under --out.
-        #[arg(long, value_enum, default_value = "table")]
-        format: SummaryFormat,
-        /// Where `--format embodiedbench` writes (default: RUN_DIR/embodiedbench).
+        /// `table`: praxis's table. A benchmark's layout, written under --out: `embodiedbench`, a skill run's
+        /// figures as EmbodiedBench's evaluators write them (per subset `SUBSET/results/episode_N_final_res.json`
+        /// and `SUBSET/summary.json`, every key's mean as its summarize_result.py computes it); `vigil`, a VIGIL run's
+        /// `aggregate_score.json`, `scores/<id>.score.json` and, for recorded episodes, `traces/<id>.json`.
+        #[arg(long, default_value = "table")]
+        format: String,
+        /// Where a layout is written (default: RUN_DIR/FORMAT).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -233,17 +234,6 @@ pub struct ExportRolloutsArgs {
     /// Write no frame files (images keep their hashes).
     #[arg(long)]
     pub no_frames: bool,
-}
-
-/// How `praxis summary` presents a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum SummaryFormat {
-    /// praxis's table.
-    Table,
-    /// EmbodiedBench's files and keys.
-    Embodiedbench,
-    /// VIGIL's `aggregate_score.json` and `scores/<id>.score.json`, for a run of VIGIL's interface.
-    Vigil,
 }
 
 /// A generator's suite.

@@ -90,7 +90,7 @@ impl RunConfig {
                 let known = interface.preset_names();
                 anyhow::bail!(
                     "--preset {name} is not a protocol of this pack's episodes ({} interface)\nfix: {}",
-                    interface.kind().as_str(),
+                    interface.name(),
                     if known.is_empty() {
                         "drop --preset: these episodes' interface has no named protocol".to_string()
                     } else {
@@ -122,6 +122,7 @@ impl RunConfig {
             );
         }
         config.check_tokens_and_history()?;
+        interface.check_options(&config.interface_options)?;
         Ok(config)
     }
 
@@ -233,7 +234,7 @@ mod tests {
         assert!(same.is_ok(), "the pinned value itself may be given");
         let changed = resolve_in("", serde_json::json!({"preset": "vigil", "sampling": {"temperature": 0.2}}), vigil);
         let e = format!("{:#}", changed.unwrap_err());
-        assert!(e.contains("vigil 2 fixes sampling.temperature at 0.6") && e.contains("0.2"), "{e}");
+        assert!(e.contains("vigil 3 fixes sampling.temperature at 0.6") && e.contains("0.2"), "{e}");
         let e = format!(
             "{:#}",
             resolve_in("preset = \"vigil\"\nimage_format = \"jpeg\"\n", serde_json::Value::Null, vigil).unwrap_err()
@@ -247,6 +248,54 @@ mod tests {
             e.contains("not a protocol of this pack's episodes (calls interface)") && e.contains("drop --preset"),
             "{e}"
         );
+    }
+
+    /// VIGIL's paper profile (`docs/reference/METRIC_ALIGNMENT.md`): temperature 0.2, thinking on, normalized_1000
+    /// points without the hint, no JSON mode, one protocol and two echo correction retries; pinned like the release.
+    #[test]
+    fn the_vigil_paper_preset_pins_vigils_paper_profile_and_options_are_the_interfaces() {
+        let vigil = &praxis_agent::interface::Vigil;
+        let c = resolve_in("", serde_json::json!({"preset": "vigil-paper"}), vigil).unwrap();
+        let s = &c.sampling;
+        assert_eq!((s.temperature, s.top_p, s.top_k, s.max_tokens), (0.2, Some(0.9), None, 4_096));
+        assert_eq!((s.enable_thinking, c.image_format, c.labels), (Some(true), ImageFormat::Png, Labels::Off));
+        let o = &c.interface_options;
+        assert_eq!(
+            (o["coord_mode"].clone(), o["coord_prompt_mode"].clone()),
+            ("normalized_1000".into(), "none".into())
+        );
+        assert_eq!(
+            (o["protocol_retry_limit"].clone(), o["observation_echo_retry_limit"].clone()),
+            (1.into(), 2.into())
+        );
+        assert_eq!(o["supports_json_mode"], false);
+        let e = format!(
+            "{:#}",
+            resolve_in(
+                "[interface_options]\nprotocol_retry_limit = 3\n",
+                serde_json::json!({"preset": "vigil-paper"}),
+                vigil
+            )
+            .unwrap_err()
+        );
+        assert!(e.contains("vigil-paper 1 fixes interface_options.protocol_retry_limit at 1"), "{e}");
+        // Without a preset the options are the user's, checked by the interface.
+        let own =
+            resolve_in("[interface_options]\nprotocol_retry_limit = 2\n", serde_json::Value::Null, vigil).unwrap();
+        assert_eq!(
+            (own.interface_options["protocol_retry_limit"].clone(), own.interface_options["coord_mode"].clone()),
+            (2.into(), "pixel".into())
+        );
+        let e = format!(
+            "{:#}",
+            resolve_in("[interface_options]\ncoord_mode = \"inches\"\n", serde_json::Value::Null, vigil).unwrap_err()
+        );
+        assert!(e.contains("the vigil interface has no coord_mode \"inches\""), "{e}");
+        let e = format!(
+            "{:#}",
+            resolve("[interface_options]\ncoord_mode = \"pixel\"\n", serde_json::Value::Null).unwrap_err()
+        );
+        assert!(e.contains("the calls interface takes no option \"coord_mode\""), "{e}");
     }
 
     #[test]

@@ -74,7 +74,7 @@ impl<'de> Deserialize<'de> for EnvWorkers {
     }
 }
 
-/// Whose prompt and reply reading a skill run uses.
+/// Whose prompt text a run uses: praxis's own, or the installed benchmark's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum ProtocolName {
@@ -83,4 +83,6 @@ pub enum ProtocolName {
     Praxis,
     /// The installed EmbodiedBench's planner.
     Embodiedbench,
+    /// The installed VIGIL's prompt text.
+    Vigil,
 }

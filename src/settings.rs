@@ -277,10 +277,9 @@ praxis_agent::model_setting_entries!(run_settings! {
     /// The largest model reply read, bytes; a longer reply is abandoned as it arrives and its episode ends
     /// errored.
     max_reply_bytes: u64 = client.max_reply_bytes, run, value;
-    /// A named protocol of the pack's benchmark with its settings pinned, recorded in the fingerprint: `vigil`,
-    /// VIGIL's release protocol, for packs in VIGIL's interface (PNG frames without labels, its decoding:
-    /// temperature 0.6, top-p 0.9, 4,096 tokens, JSON mode). A flag or config key that would change a pinned
-    /// setting is refused.
+    /// A named protocol of the pack's interface with its settings pinned, recorded in the fingerprint (VIGIL's
+    /// interface has `vigil`, its release profile, and `vigil-paper`, its paper profile). A flag or config key that
+    /// would change a pinned setting is refused.
     preset: Option<String> = None, run, optional(String, "NAME");
     /// Whose prompt and reply reading a skill run uses: praxis's own, or `embodiedbench`: the installed
     /// EmbodiedBench's planner (its prompt, examples, message layout, JSON schema, temperature 0 and 2,048 tokens,

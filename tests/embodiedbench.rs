@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use praxis_episodes::external::{EbSuite, External};
-use praxis_episodes::{Family, Interface, read_pack, validate};
+use praxis_episodes::{Family, read_pack, validate};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 use serde_json::{Value, json};
 
@@ -120,14 +120,17 @@ fn import_eb_makes_a_valid_pack_that_keeps_each_subset_and_index() {
         ids,
         ["eb-alfred-base-0000", "eb-alfred-base-0001", "eb-alfred-base-0002", "eb-alfred-long_horizon-0000"]
     );
-    let families: Vec<Family> = pack.episodes.iter().map(|e| e.family).collect();
-    assert_eq!(families, [Family::Base, Family::Base, Family::Base, Family::Long]);
+    let families: Vec<Family> = pack.episodes.iter().map(|e| e.family.clone()).collect();
+    assert_eq!(families, [Family::known("BASE"), Family::known("BASE"), Family::known("BASE"), Family::known("LONG")]);
     let places = [("base", 0, 0), ("base", 1, 1), ("base", 2, 0), ("long_horizon", 0, 2)];
     for (e, (subset, index, repeat)) in pack.episodes.iter().zip(places) {
         let Some(External::Embodiedbench(r)) = &e.external else { panic!("{} has no reference", e.id) };
         assert_eq!((r.suite, r.eval_set.as_str(), r.index), (EbSuite::Alfred, subset, index));
         assert_eq!(r.entry["repeat_idx"], repeat, "the splits entry is kept as it was");
-        assert_eq!((e.interface, e.max_steps, e.max_invalid), (Interface::Skills, 30, Some(10)));
+        assert_eq!(
+            (e.interface.clone(), e.max_steps, e.max_invalid),
+            (praxis_episodes::import_eb::SKILLS, 30, Some(10))
+        );
     }
     // `pack validate` agrees, and `pack show` prints the reference.
     let out = praxis().args(["pack", "validate"]).arg(&pack_path).output().unwrap();

@@ -17,7 +17,7 @@ fn oracle_actions(episode: &praxis_episodes::Episode) -> Vec<Action> {
 #[test]
 fn passes_check_env_on_one_episode_of_every_family() {
     let pack = calls_mini();
-    for family in praxis_episodes::Family::VIGIL {
+    for family in praxis_episodes::generate::vigil_families() {
         let episode = pack.episodes.iter().find(|e| e.family == family && e.feasible).expect("a feasible episode");
         let mut actions = oracle_actions(episode);
         actions.pop(); // keep the report out: check_env sends its own after the hostile actions

@@ -10,15 +10,15 @@ use praxis_agent::prompt::ImageFormat;
 use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunError, RunOptions};
 use praxis_agent::score::Outcome;
+use praxis_episodes::Episode;
 use praxis_episodes::record::RecordMode;
-use praxis_episodes::{Episode, Family};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 
 use crate::support::{calls_mini, house, house_envs, praxis, root};
 
 fn subset(per_family: usize) -> Vec<Episode> {
     let mut out = Vec::new();
-    for f in Family::VIGIL {
+    for f in praxis_episodes::generate::vigil_families() {
         out.extend(calls_mini().episodes.iter().filter(|e| e.family == f).take(per_family).cloned());
     }
     out

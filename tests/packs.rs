@@ -12,11 +12,11 @@ fn calls_mini_is_valid_and_complete() {
     assert_eq!(pack.manifest.name, "calls-mini");
     assert_eq!(pack.episodes.len(), 200);
     assert_eq!(validate(pack), vec![], "the committed pack validates");
-    for family in Family::VIGIL {
+    for family in praxis_episodes::generate::vigil_families() {
         let of: Vec<_> = pack.episodes.iter().filter(|e| e.family == family).collect();
         assert_eq!(of.len(), 25, "{family:?}");
         let infeasible = of.iter().filter(|e| !e.feasible).count();
-        if family == Family::SV {
+        if family == Family::known("SV") {
             assert_eq!(infeasible, 0);
         } else {
             assert!((3..=5).contains(&infeasible), "{family:?}: {infeasible} infeasible of 25 (about 15 %)");
@@ -69,11 +69,11 @@ fn vigil_house_is_valid_at_vigils_size_and_holds_house_mini_as_its_first_25_per_
         ("CR", 40, 12),
     ];
     for (code, steps, invalid) in budgets {
-        let family = Family::parse(code).unwrap();
+        let family = Family::new(code).unwrap();
         let of: Vec<_> = pack.episodes.iter().filter(|e| e.family == family).collect();
         assert_eq!(of.len(), 125, "{family:?}");
         for e in &of {
-            assert!(e.feasible && e.interface == praxis_episodes::Interface::Vigil, "{}", e.id);
+            assert!(e.feasible && e.interface == praxis_episodes::Interface::known("vigil"), "{}", e.id);
             assert_eq!((e.max_steps, e.max_invalid), (steps, Some(invalid)), "{}: VIGIL's budget", e.id);
             assert!(e.oracle_steps <= steps, "{}", e.id);
             let facts = e.benchmark.as_ref().unwrap();
@@ -86,8 +86,8 @@ fn vigil_house_is_valid_at_vigils_size_and_holds_house_mini_as_its_first_25_per_
     for e in &house_mini().episodes {
         assert_eq!(pack.episodes.iter().find(|v| v.id == e.id), Some(e), "{}: house-mini is vigil-house's start", e.id);
     }
-    for (family, index) in [(Family::VS, 60), (Family::SM, 124)] {
-        let regenerated = praxis_episodes::generate::generate_vigil_episode(seed, family, index).unwrap();
+    for (family, index) in [(Family::known("VS"), 60), (Family::known("SM"), 124)] {
+        let regenerated = praxis_episodes::generate::generate_vigil_episode(seed, &family, index).unwrap();
         assert_eq!(pack.episodes.iter().find(|e| e.id == regenerated.id), Some(&regenerated), "{}", regenerated.id);
     }
 }
@@ -122,8 +122,10 @@ fn the_oracle_reaches_b_1_on_all_of_vigil_house_on_the_built_in_world() {
 fn the_committed_pack_is_what_the_generator_makes() {
     let pack = calls_mini();
     let seed = pack.manifest.generator.as_ref().expect("generator info").seed;
-    for (family, index) in [(Family::PG, 0), (Family::SI, 3), (Family::SV, 7), (Family::CR, 11)] {
-        let regenerated = generate_episode(seed, family, index).unwrap();
+    for (family, index) in
+        [(Family::known("PG"), 0), (Family::known("SI"), 3), (Family::known("SV"), 7), (Family::known("CR"), 11)]
+    {
+        let regenerated = generate_episode(seed, &family, index).unwrap();
         let committed = pack.episodes.iter().find(|e| e.id == regenerated.id).unwrap();
         assert_eq!(&regenerated, committed, "{}", regenerated.id);
     }

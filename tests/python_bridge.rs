@@ -28,7 +28,7 @@ fn episode(id: &str) -> &'static Episode {
 
 #[test]
 fn the_mujoco_backend_passes_check_env_on_every_family() {
-    for family in praxis_episodes::Family::VIGIL {
+    for family in praxis_episodes::generate::vigil_families() {
         let e = calls_mini().episodes.iter().find(|e| e.family == family && e.feasible).unwrap();
         // The oracle's actions on MuJoCo itself (its clicks name MuJoCo pixels), without the final report.
         let run = rollout(&mut mujoco(), &mut oracle(e), &e.task(), 3, e.goal.as_ref(), e.max_steps);

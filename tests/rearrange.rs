@@ -24,7 +24,10 @@ pub fn pack() -> &'static Pack {
 
 /// The first `n` episodes of every subset.
 pub fn per_subset(n: usize) -> Vec<Episode> {
-    Family::EB.iter().flat_map(|f| pack().episodes.iter().filter(|e| e.family == *f).take(n).cloned()).collect()
+    praxis_episodes::import_eb::eb_families()
+        .iter()
+        .flat_map(|f| pack().episodes.iter().filter(|e| e.family == *f).take(n).cloned())
+        .collect()
 }
 
 fn names(e: &Episode) -> Vec<String> {
@@ -55,7 +58,7 @@ fn the_frozen_pack_is_one_layout_with_one_list_and_six_subsets_of_fifty() {
     assert_eq!(validate(pack), vec![], "the committed pack validates");
     let list = names(&pack.episodes[0]);
     assert!(list.iter().any(|n| n.starts_with("navigate to the ")) && list.iter().any(|n| n.starts_with("place at")));
-    for f in Family::EB {
+    for f in praxis_episodes::import_eb::eb_families() {
         let of: Vec<&Episode> = pack.episodes.iter().filter(|e| e.family == f).collect();
         assert_eq!(of.len(), 50, "{f:?}");
         for e in &of {
@@ -64,7 +67,7 @@ fn the_frozen_pack_is_one_layout_with_one_list_and_six_subsets_of_fifty() {
             assert_eq!(names(e), list, "{}: the list is the pack's", e.id);
         }
     }
-    let long = pack.episodes.iter().filter(|e| e.family == Family::Long);
+    let long = pack.episodes.iter().filter(|e| e.family == Family::known("LONG"));
     assert!(long.clone().all(|e| e.oracle_steps >= 10 && placements(e.goal.as_ref().unwrap()).len() >= 2));
     // "All X" names every X of the scene, not a sample.
     let all_goals: Vec<&Episode> = pack.episodes.iter().filter(|e| e.tags.contains(&"all".to_string())).collect();
@@ -79,8 +82,8 @@ fn the_frozen_pack_is_one_layout_with_one_list_and_six_subsets_of_fifty() {
     assert!(pack.episodes.iter().any(|e| matches!(e.goal, Some(Predicate::Any(_)))));
     let seed = pack.manifest.generator.as_ref().unwrap().seed;
     let layout = eb_habitat_layout(seed).unwrap();
-    for (f, i) in [(Family::Base, 3), (Family::Spatial, 21), (Family::Long, 44)] {
-        let again = generate_hab_episode(&layout, seed, f, i).unwrap();
+    for (f, i) in [(Family::known("BASE"), 3), (Family::known("SPATIAL"), 21), (Family::known("LONG"), 44)] {
+        let again = generate_hab_episode(&layout, seed, &f, i).unwrap();
         assert_eq!(&again, pack.episodes.iter().find(|e| e.id == again.id).unwrap(), "{}", again.id);
     }
 }
@@ -89,7 +92,7 @@ fn the_frozen_pack_is_one_layout_with_one_list_and_six_subsets_of_fifty() {
 fn the_oracle_rearranges_every_episode_and_random_skills_none() {
     let dir = tempfile::tempdir().unwrap();
     let oracle = run_policy(PolicyKind::Oracle, &pack().episodes, 2, RecordMode::None, house_envs(), dir.path());
-    for f in Family::EB {
+    for f in praxis_episodes::import_eb::eb_families() {
         let of: Vec<_> = oracle.results.iter().filter(|r| r.family == f).collect();
         assert!(of.len() == 50 && of.iter().all(|r| r.b && r.progress == Some(1.0)), "{f:?}");
     }
@@ -179,7 +182,7 @@ fn progress_latches_a_placement_that_is_later_undone() {
     let e = pack()
         .episodes
         .iter()
-        .find(|e| e.family == Family::Long && e.tags.contains(&"several".to_string()))
+        .find(|e| e.family == Family::known("LONG") && e.tags.contains(&"several".to_string()))
         .unwrap()
         .clone();
     let parts = placements(e.goal.as_ref().unwrap());

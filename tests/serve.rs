@@ -94,7 +94,7 @@ fn selection(pack: &str, per_family: usize, dir: &Path) -> PathBuf {
         .episodes
         .iter()
         .filter(|e| {
-            let n = seen.entry(e.family).or_insert(0);
+            let n = seen.entry(e.family.clone()).or_insert(0);
             *n += 1;
             *n <= per_family
         })

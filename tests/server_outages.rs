@@ -11,14 +11,14 @@ use praxis_agent::client::{
 };
 use praxis_agent::run_dir::RunManifest;
 use praxis_agent::runner::{RunError, RunOptions};
-use praxis_episodes::{Episode, Family};
+use praxis_episodes::Episode;
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 
 use crate::support::{calls_mini, house_envs, praxis, root};
 
 fn two_per_family() -> Vec<Episode> {
     let mut out = Vec::new();
-    for f in Family::VIGIL {
+    for f in praxis_episodes::generate::vigil_families() {
         out.extend(calls_mini().episodes.iter().filter(|e| e.family == f).take(2).cloned());
     }
     out

@@ -10,7 +10,7 @@ use praxis_agent::runner::RunOptions;
 use praxis_envs::{Action, ActionLimits, Env, Predicate};
 use praxis_episodes::generate::generate_eb_episode;
 use praxis_episodes::record::RecordMode;
-use praxis_episodes::{Episode, Family, Interface, Pack, read_pack, validate};
+use praxis_episodes::{Episode, Family, Pack, read_pack, validate};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ReplyShape, ScriptedReply};
 use praxis_house::skills::{Skill, skill_names};
 use praxis_house::{SkillEnv, skill_exec::SkillExecutor};
@@ -24,11 +24,14 @@ pub fn pack() -> &'static Pack {
 
 /// The first `n` episodes of every subset.
 pub fn per_subset(n: usize) -> Vec<Episode> {
-    Family::EB.iter().flat_map(|f| pack().episodes.iter().filter(|e| e.family == *f).take(n).cloned()).collect()
+    praxis_episodes::import_eb::eb_families()
+        .iter()
+        .flat_map(|f| pack().episodes.iter().filter(|e| e.family == *f).take(n).cloned())
+        .collect()
 }
 
-fn sr(results: &[EpisodeResult], family: Family) -> f64 {
-    let of: Vec<&EpisodeResult> = results.iter().filter(|r| r.family == family).collect();
+fn sr(results: &[EpisodeResult], family: &Family) -> f64 {
+    let of: Vec<&EpisodeResult> = results.iter().filter(|r| r.family == *family).collect();
     of.iter().filter(|r| r.b).count() as f64 / of.len().max(1) as f64
 }
 
@@ -43,7 +46,7 @@ fn id_of(e: &Episode, name: &str) -> usize {
 /// On `world` (either backend): a knife picked up and dropped lies on the floor just ahead of the agent, on
 /// nothing; a second drop has nothing to let go of; the knife can be found and taken again.
 pub fn drop_lets_go_and_the_item_can_be_taken_again<E: Env>(world: E) {
-    let e = pack().episodes.iter().find(|e| e.family == Family::Long).unwrap();
+    let e = pack().episodes.iter().find(|e| e.family == Family::known("LONG")).unwrap();
     let mut env = SkillEnv::new(world, ActionLimits::default());
     env.reset(&e.task(), 0).unwrap();
     let mut step = |name: &str| env.step(&Action::Skill { id: id_of(e, name) as u32 }).unwrap();
@@ -82,13 +85,15 @@ fn the_frozen_pack_has_six_subsets_of_fifty_and_is_what_the_generator_makes() {
     assert_eq!(pack.manifest.name, "eb-alf-house");
     assert_eq!(pack.episodes.len(), 300);
     assert_eq!(validate(pack), vec![], "the committed pack validates");
-    for f in Family::EB {
+    for f in praxis_episodes::import_eb::eb_families() {
         let of: Vec<&Episode> = pack.episodes.iter().filter(|e| e.family == f).collect();
         assert_eq!(of.len(), 50, "{f:?}");
-        assert!(of.iter().all(|e| e.interface == Interface::Skills && e.max_steps == 30 && e.max_invalid == Some(10)));
+        assert!(of.iter().all(|e| e.interface == praxis_episodes::import_eb::SKILLS
+            && e.max_steps == 30
+            && e.max_invalid == Some(10)));
         assert!(of.iter().all(|e| e.oracle_steps <= 30), "{f:?}: the oracle fits the budget");
     }
-    let long = pack.episodes.iter().filter(|e| e.family == Family::Long);
+    let long = pack.episodes.iter().filter(|e| e.family == Family::known("LONG"));
     assert!(long.clone().all(|e| e.oracle_steps >= 15), "long horizon takes 15 skills or more");
     assert!(long.clone().all(|e| e.tags.contains(&"task:sliced".to_string())));
     let tags =
@@ -97,12 +102,12 @@ fn the_frozen_pack_has_six_subsets_of_fifty_and_is_what_the_generator_makes() {
         assert!(pack.episodes.iter().any(|e| e.tags.contains(&tag)), "{tag}");
     }
     // Spatial and visual episodes need the instance skills: their target has a twin of its category.
-    for e in pack.episodes.iter().filter(|e| matches!(e.family, Family::Spatial | Family::Visual)) {
+    for e in pack.episodes.iter().filter(|e| matches!(e.family.code(), "SPATIAL" | "VISUAL")) {
         assert!(names(e).iter().any(|n| n.ends_with("_2")), "{}: a twin and its numbered skills", e.id);
     }
     let seed = pack.manifest.generator.as_ref().unwrap().seed;
-    for (f, i) in [(Family::CommonSense, 4), (Family::Spatial, 17), (Family::Long, 31)] {
-        let again = generate_eb_episode(seed, f, i).unwrap();
+    for (f, i) in [(Family::known("COMMON"), 4), (Family::known("SPATIAL"), 17), (Family::known("LONG"), 31)] {
+        let again = generate_eb_episode(seed, &f, i).unwrap();
         let committed = pack.episodes.iter().find(|e| e.id == again.id).unwrap();
         assert_eq!(&again, committed, "{}", again.id);
     }
@@ -113,8 +118,8 @@ fn the_oracle_reaches_every_goal_and_random_skills_almost_none() {
     let episodes = &pack().episodes;
     let dir = tempfile::tempdir().unwrap();
     let oracle = run_policy(PolicyKind::Oracle, episodes, 2, RecordMode::None, house_envs(), dir.path());
-    for f in Family::EB {
-        assert_eq!(sr(&oracle.results, f), 1.0, "{f:?}");
+    for f in praxis_episodes::import_eb::eb_families() {
+        assert_eq!(sr(&oracle.results, &f), 1.0, "{f:?}");
     }
     assert!(oracle.results.iter().all(|r| r.progress == Some(1.0) && r.invalid_actions == 0));
     assert!(oracle.results.iter().all(|r| r.steps == r.oracle_steps), "the run takes the generator's skills");
@@ -136,8 +141,8 @@ async fn the_oracle_backed_fake_reaches_sr_one_in_three_reply_shapes() {
         let options = RunOptions { concurrency: 4, ..RunOptions::new(house_envs()) };
         let report = run_on_fake(&server.base_url(), &episodes, &ModelSettings::default(), dir.path(), &options).await;
         assert_eq!(report.results.len(), 12);
-        for f in Family::EB {
-            assert_eq!(sr(&report.results, f), 1.0, "{shape:?} {f:?}");
+        for f in praxis_episodes::import_eb::eb_families() {
+            assert_eq!(sr(&report.results, &f), 1.0, "{shape:?} {f:?}");
         }
         // One user message, the plan schema as response_format, no tools.
         let body = &server.recorded()[0].body;
@@ -151,7 +156,7 @@ async fn the_oracle_backed_fake_reaches_sr_one_in_three_reply_shapes() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_failed_skill_stops_the_plan_and_the_model_plans_again() {
-    let e = pack().episodes.iter().find(|e| e.family == Family::Base).unwrap().clone();
+    let e = pack().episodes.iter().find(|e| e.family == Family::known("BASE")).unwrap().clone();
     // find a fridge (works), pick up the remote (none in reach: fails), turn on the lamp (never runs); then an empty
     // plan, which ends the episode.
     let first = plan_reply(&[
@@ -223,7 +228,7 @@ async fn unusable_replies_cost_no_skill_but_ten_of_them_end_the_episode() {
 
 #[test]
 fn slicing_needs_a_knife_in_hand_and_every_skill_runs_on_the_built_in_world() {
-    let e = pack().episodes.iter().find(|e| e.family == Family::Long).unwrap();
+    let e = pack().episodes.iter().find(|e| e.family == Family::known("LONG")).unwrap();
     let Some(Predicate::All(parts)) = &e.goal else { panic!("{}: a conjunction", e.id) };
     let Predicate::IsSliced(x) = &parts[0] else { panic!("{}: slice first", e.id) };
     let cat = e.scene.object(x).unwrap().category.clone();

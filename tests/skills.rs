@@ -198,7 +198,7 @@ pub fn skill_oracle_episodes() -> Vec<praxis_episodes::Episode> {
     let mut episodes: Vec<_> = calls_mini()
         .episodes
         .iter()
-        .filter(|e| e.feasible && e.family != praxis_episodes::Family::DA)
+        .filter(|e| e.feasible && e.family != praxis_episodes::Family::known("DA"))
         .cloned()
         .collect();
     episodes.extend(crate::heat_cool::treat_episodes(6).into_iter().map(|(e, _)| e));

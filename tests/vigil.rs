@@ -7,11 +7,11 @@
 use std::path::{Path, PathBuf};
 
 use praxis_envs::Env;
-use praxis_episodes::{Episode, Family, Interface, write_pack};
+use praxis_episodes::{Episode, Family, write_pack};
 use praxis_fake_server::{FakeMode, FakeModelServer, Faults, ScriptedReply};
 use serde_json::{Value, json};
 
-use crate::support::{calls_mini, house, praxis, text};
+use crate::support::{calls_mini, house, praxis, root, text};
 
 /// Calls-mini's PG-000 scene (a yellow kettle in view and in reach) as an episode of VIGIL's family `family`
 /// judged by `condition`, with VIGIL's budget shape.
@@ -22,7 +22,7 @@ fn vigil_episode(id: &str, family: Family, condition: Value, max_steps: u32, lim
         family,
         instruction: "Select the kettle in the image.".into(),
         goal: None,
-        interface: Interface::Vigil,
+        interface: praxis_episodes::Interface::known("vigil"),
         max_steps,
         max_invalid: Some(limit),
         oracle_steps: 1,
@@ -51,13 +51,23 @@ fn write(dir: &Path, episodes: &[Episode]) -> PathBuf {
 /// Runs `pack` with `--preset vigil` against a fake server answering as `mode`; returns the server, the run's
 /// directory and the command's output.
 fn run(dir: &Path, pack: &Path, mode: FakeMode) -> (FakeModelServer, PathBuf, std::process::Output) {
+    run_preset("vigil", dir, pack, mode)
+}
+
+/// [`run`] with the preset `preset`.
+fn run_preset(
+    preset: &str,
+    dir: &Path,
+    pack: &Path,
+    mode: FakeMode,
+) -> (FakeModelServer, PathBuf, std::process::Output) {
     let runtime = tokio::runtime::Runtime::new().unwrap();
     let server = runtime.block_on(FakeModelServer::start(mode, Faults::default(), 0, true)).unwrap();
     let out_dir = dir.join("run");
     let out = praxis()
         .arg("run")
         .arg(pack)
-        .args(["--preset", "vigil", "--model-url", &server.base_url(), "--model", "fake", "--concurrency", "1"])
+        .args(["--preset", preset, "--model-url", &server.base_url(), "--model", "fake", "--concurrency", "1"])
         .args(["--record", "mcap", "--out"])
         .arg(&out_dir)
         .output()
@@ -83,7 +93,7 @@ fn trace(dir: &Path, id: &str) -> Vec<praxis_agent::episode_loop::StepTrace> {
 fn vigils_replies_give_vigils_protocol_failures_and_outcome_on_the_built_in_world() {
     let dir = tempfile::tempdir().unwrap();
     let condition = json!({"type": "target_grounded", "target_object_type": "kettle"});
-    let episode = vigil_episode("PG-V1", Family::PG, condition, 12, 10);
+    let episode = vigil_episode("PG-V1", Family::known("PG"), condition, 12, 10);
     let ((px, py), (width, _)) = pixel_of(&episode, "kettle_3");
     let pack = write(dir.path(), &[episode]);
     let ground = json!({"skill_name": "interact_pixel", "arguments": {"intent": "locate", "x": px, "y": py}});
@@ -191,6 +201,166 @@ fn vigils_replies_give_vigils_protocol_failures_and_outcome_on_the_built_in_worl
     assert!(!previous(7).contains("\"previous_action\":"), "after a reply that did not parse, no previous action");
 }
 
+/// `vigil/agent/model.py` (the correction retries), `vigil/coordinates.py` (`normalized_1000`) and
+/// `docs/reference/METRIC_ALIGNMENT.md` (the paper profile): under `--preset vigil-paper` a reply with no JSON object
+/// is asked again once within the turn, with the turn's messages, a stand-in for the reply and a nudge; a reply that
+/// echoes the frame's metadata is asked again (its canonical payload standing in); neither costs a step. A second
+/// unreadable reply is the turn's protocol failure. Points are normalized_1000; the requests have no JSON mode, no
+/// coordinate hint, no image size, temperature 0.2 and thinking on.
+#[test]
+fn vigils_paper_profile_asks_again_within_the_turn_and_reads_normalized_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let condition = json!({"type": "target_grounded", "target_object_type": "kettle"});
+    let episode = vigil_episode("PG-P1", Family::known("PG"), condition, 5, 3);
+    let ((px, py), (w, h)) = pixel_of(&episode, "kettle_3");
+    // The normalized point VIGIL scales back to (px, py): round(v / 1000 * (size - 1)).
+    let norm = |p: u32, size: u32| {
+        (0..=1000).find(|v| (f64::from(*v) / 1000.0 * f64::from(size - 1)).round() as u32 == p).unwrap()
+    };
+    let pack = write(dir.path(), &[episode]);
+    let ground =
+        json!({"skill_name": "interact_pixel", "arguments": {"intent": "ground", "x": norm(px, w), "y": norm(py, h)}});
+    let replies = vec![
+        ScriptedReply::text("I see a kettle on the counter."),
+        ScriptedReply::text(r#"{"frame_id":"step_0","temporal_tag":"t","image_size":{"width":640,"height":480}}"#),
+        ScriptedReply::text(&ground.to_string()),
+        ScriptedReply::text("Let me think about it."),
+        ScriptedReply::text("Still thinking."),
+        ScriptedReply::text(r#"{"skill_name": "report", "arguments": {"status": "success", "summary": "the kettle"}}"#),
+    ];
+    let (server, out_dir, out) =
+        run_preset("vigil-paper", dir.path(), &pack, FakeMode::Scripted { replies, cycle: false });
+    assert!(out.status.success(), "{}", text(&out));
+
+    let steps = trace(&out_dir, "PG-P1");
+    assert_eq!(steps.len(), 3, "corrections cost no step: {steps:?}");
+    assert_eq!(steps.iter().map(|s| s.corrections).collect::<Vec<_>>(), [2, 1, 0]);
+    assert!(steps[0].action.as_deref().unwrap().starts_with("interact_pixel(ground, "), "{:?}", steps[0].action);
+    assert_eq!(steps[0].judged.as_ref().unwrap()["world_success"], true, "the normalized point is on the kettle");
+    assert_eq!(steps[0].attempts, 3, "the turn's three requests");
+    assert!(steps[1].reply_error.is_some() && steps[1].action.is_none(), "the retry spent: a protocol failure");
+    let row = &rows(&out_dir)[0];
+    assert!(row.b, "{row:?}");
+    assert_eq!(row.settlement.as_ref().unwrap()["settlement"]["protocol_failure"], true);
+    let manifest: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["fingerprint"]["preset"], "vigil-paper 1");
+
+    let bodies: Vec<Value> = server.recorded().into_iter().map(|r| r.body).collect();
+    assert_eq!(bodies.len(), 6);
+    let messages = |i: usize| bodies[i]["messages"].as_array().unwrap().clone();
+    for body in &bodies {
+        assert!(body.get("response_format").is_none() && body.get("tools").is_none(), "no JSON mode: {body}");
+        assert_eq!(
+            (body["temperature"].as_f64(), body["top_p"].as_f64(), body["max_tokens"].as_u64()),
+            (Some(0.2), Some(0.9), Some(4096))
+        );
+        assert_eq!(body["chat_template_kwargs"]["enable_thinking"], true);
+    }
+    let system = messages(0)[0]["content"].as_str().unwrap().to_string();
+    assert!(!system.contains("1000"), "no coordinate hint with coord_prompt_mode none: {system}");
+    let current = messages(0).last().unwrap()["content"][0]["text"].as_str().unwrap().to_string();
+    assert!(!current.contains("image_size"), "normalized_1000 frames give no size: {current}");
+    // A retry is the turn's messages, then a stand-in for the reply and a nudge.
+    let (first, protocol, echo) = (messages(0), messages(1), messages(2));
+    assert_eq!((protocol.len(), echo.len()), (first.len() + 2, first.len() + 2));
+    assert_eq!((&protocol[..first.len()], &echo[..first.len()]), (&first[..], &first[..]));
+    assert_eq!(
+        (protocol[first.len()]["role"].as_str(), protocol[first.len() + 1]["role"].as_str()),
+        (Some("assistant"), Some("user"))
+    );
+    assert!(protocol[first.len()]["content"].as_str().unwrap().contains("could not be read"));
+    assert_eq!(echo[first.len()]["content"], "{}", "an echo's canonical payload: none of the protocol keys");
+    assert!(echo[first.len() + 1]["content"].as_str().unwrap().contains("metadata"));
+    // The next turn's history holds the ground (its reply parsed), not the retries.
+    assert_eq!(messages(3).len(), 4, "system, one earlier turn (user, assistant), the current frame");
+}
+
+/// `vigil/agent/model.py`, `vigil/agent/prompts.py`: with `--protocol vigil` the system prompt and every frame's
+/// text are the installed VIGIL's (here the FAKE package of python-bridge/fakes, whose texts start `FAKE-VIGIL`),
+/// built with the profile's prompt policy and the options' coordinate mode, and the run records the policy and its
+/// hash; the layout, the reading of replies and the rules are the interface's as without it. A pack of another
+/// interface and a prompt policy VIGIL does not know are refused.
+#[test]
+fn with_protocol_vigil_the_prompt_text_is_the_installed_vigils() {
+    let dir = tempfile::tempdir().unwrap();
+    let condition = json!({"type": "target_grounded", "target_object_type": "kettle"});
+    let episode = vigil_episode("PG-T1", Family::known("PG"), condition, 5, 3);
+    let ((px, py), (w, h)) = pixel_of(&episode, "kettle_3");
+    let pack = write(dir.path(), &[episode]);
+    let ground = json!({"skill_name": "interact_pixel", "arguments": {"intent": "ground", "x": px, "y": py}});
+    let replies = vec![
+        ScriptedReply::text(&ground.to_string()),
+        ScriptedReply::text(r#"{"skill_name": "report", "arguments": {"status": "success", "summary": "the kettle"}}"#),
+    ];
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let mode = FakeMode::Scripted { replies, cycle: false };
+    let server = runtime.block_on(FakeModelServer::start(mode, Faults::default(), 0, true)).unwrap();
+    let fakes = root().join("python-bridge/fakes");
+    let run = |pack: &Path, out: &Path, extra: &[&str]| {
+        praxis()
+            .env("PYTHONPATH", &fakes)
+            .arg("run")
+            .arg(pack)
+            .args(["--preset", "vigil", "--protocol", "vigil", "--model-url", &server.base_url(), "--model", "fake"])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let out_dir = dir.path().join("run");
+    let out = run(&pack, &out_dir, &[]);
+    assert!(out.status.success(), "{}", text(&out));
+    let row = &rows(&out_dir)[0];
+    assert!(row.b, "VIGIL's rules as without --protocol vigil: {row:?}");
+
+    let bodies: Vec<Value> = server.recorded().into_iter().map(|r| r.body).collect();
+    assert_eq!(bodies.len(), 2);
+    let messages = |i: usize| bodies[i]["messages"].as_array().unwrap().clone();
+    let system = messages(0)[0]["content"].as_str().unwrap().to_string();
+    assert_eq!(
+        system,
+        "FAKE-VIGIL SYSTEM policy=native_embodied_public_evidence_neutral_report@2026-05-02-neutral-report rules=[]\n\
+         Task: Select the kettle in the image.",
+        "the profile's policy; no coordinate hint in pixel mode"
+    );
+    let current = |i: usize| messages(i).last().unwrap()["content"][0]["text"].as_str().unwrap().to_string();
+    let first_frame = format!(
+        r#"{{"frame_id":"step_0","temporal_tag":"t","role":"current","image_size":{{"width":{w},"height":{h}}}}}"#
+    );
+    assert_eq!(current(0), format!("{first_frame}\n\nFAKE-VIGIL TAIL multimodal=True"));
+    assert_eq!(messages(1)[1]["content"], first_frame.as_str(), "the history keeps the frame's text without its tail");
+    assert!(messages(1)[2]["content"].as_str().unwrap().starts_with(r#"{"skill_name":"interact_pixel""#));
+    assert!(current(1).contains(r#""previous_action":"{\"arguments\":"#), "{}", current(1));
+    assert_eq!(messages(1)[0]["content"], system.as_str(), "one system prompt an episode");
+    let manifest: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("manifest.json")).unwrap()).unwrap();
+    let f = &manifest["fingerprint"];
+    assert_eq!(f["protocol"], "vigil (native_embodied_public_evidence_neutral_report 2026-05-02-neutral-report)");
+    assert_eq!(f["prompt_policy_sha256"].as_str().unwrap().len(), 64);
+    assert!(manifest.to_string().contains("rendered_prompt_sha256"), "the record is in the manifest");
+
+    let refused = run(&pack, &dir.path().join("bad-policy"), &["--protocol-args", r#"{"prompt_policy_name": "nope"}"#]);
+    assert!(!refused.status.success());
+    assert!(text(&refused).contains("Unsupported prompt policy: nope"), "{}", text(&refused));
+    let calls = praxis()
+        .env("PYTHONPATH", &fakes)
+        .arg("run")
+        .arg(root().join("episodes/packs/calls-mini.jsonl"))
+        .args(["--protocol", "vigil", "--model-url", &server.base_url(), "--model", "fake", "--out"])
+        .arg(dir.path().join("calls"))
+        .output()
+        .unwrap();
+    assert!(!calls.status.success());
+    assert!(
+        text(&calls).contains("--protocol vigil asks with VIGIL's own prompt text, and episode"),
+        "{}",
+        text(&calls)
+    );
+    std::mem::forget(runtime);
+}
+
 /// `vigil/eval/judge.py`: protocol failures and invalid actions past the limit close the episode
 /// (`invalid_action_limit_exceeded`, IL), and a budget spent without a report is `fail_no_report` (NR) with its
 /// Score capped at 0.10; reaching the goal does not end the episode.
@@ -198,9 +368,9 @@ fn vigils_replies_give_vigils_protocol_failures_and_outcome_on_the_built_in_worl
 fn the_invalid_action_limit_and_the_budget_close_vigil_episodes() {
     let dir = tempfile::tempdir().unwrap();
     let condition = json!({"type": "target_grounded", "target_object_type": "kettle"});
-    let limited = vigil_episode("PG-IL", Family::PG, condition.clone(), 5, 3);
+    let limited = vigil_episode("PG-IL", Family::known("PG"), condition.clone(), 5, 3);
     let ((px, py), _) = pixel_of(&limited, "kettle_3");
-    let budget = vigil_episode("PG-NR", Family::PG, condition, 5, 3);
+    let budget = vigil_episode("PG-NR", Family::known("PG"), condition, 5, 3);
     let pack = write(dir.path(), &[limited, budget]);
     let ground = json!({"skill_name": "interact_pixel", "arguments": {"intent": "ground", "x": px, "y": py}});
     let replies = std::collections::BTreeMap::from([
@@ -262,6 +432,23 @@ fn the_invalid_action_limit_and_the_budget_close_vigil_episodes() {
     assert_eq!(wb(&again), wb(&rows));
     let summary = praxis().arg("summary").arg(&imported).output().unwrap();
     assert!(summary.status.success() && text(&summary).contains("VIGIL's figures"), "{}", text(&summary));
+    // VIGIL's frames (its layout saves each turn's as PNG) become recordings of the imported episodes, which
+    // `praxis replay` reads and turns into a Rerun recording.
+    assert!(
+        vigil_dir.join("frames/PG-NR/step_000.png").exists() && vigil_dir.join("frames/PG-NR/step_004.png").exists()
+    );
+    assert!(!vigil_dir.join("frames/PG-NR/step_005.png").exists(), "a frame for each of its 5 turns");
+    assert!(text(&out).contains("with 2 recording(s) of VIGIL's frames"), "{}", text(&out));
+    let mcap = imported.join("episodes/PG-NR.mcap");
+    let rec = praxis_episodes::read_recording(&mcap).unwrap();
+    assert_eq!((rec.steps.len(), rec.frames.len()), (5, 6), "5 steps; after the last, the last turn's frame again");
+    assert_eq!(rec.frames[0], std::fs::read(vigil_dir.join("frames/PG-NR/step_000.png")).unwrap());
+    let first = &rec.steps[0];
+    assert!(first.action.as_ref().is_some_and(|a| a.to_string().starts_with("interact_pixel(ground, ")), "{first:?}");
+    assert_eq!(rec.steps[0].judged.as_ref().unwrap()["world_success"], true, "VIGIL's judgement kept");
+    let rrd = imported.join("PG-NR.rrd");
+    let replay = praxis().arg("replay").arg(&mcap).arg("--out").arg(&rrd).output().unwrap();
+    assert!(replay.status.success() && rrd.exists(), "{}", text(&replay));
 
     // A trace that is not one is named, and nothing else is lost.
     std::fs::write(vigil_dir.join("traces/broken.json"), r#"{"steps": []}"#).unwrap();

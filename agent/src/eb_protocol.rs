@@ -242,6 +242,8 @@ pub enum Protocol {
     Praxis,
     /// EmbodiedBench's planner.
     Embodiedbench(Box<EbRecord>),
+    /// VIGIL's own prompt text, from its install.
+    Vigil(Box<crate::vigil_protocol::VigilRecord>),
 }
 
 /// What a run records of EmbodiedBench's planner.

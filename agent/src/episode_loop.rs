@@ -84,6 +84,13 @@ pub struct StepTrace {
     /// The benchmark's judgement of the step, where its interface judges steps (VIGIL's `judge_result`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub judged: Option<serde_json::Value>,
+    /// Requests of the turn after its first: its protocol's correction retries (absent when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub corrections: u32,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 impl StepTrace {
@@ -102,6 +109,7 @@ impl StepTrace {
                 completion_tokens: 0,
                 attempts: 0,
                 speeds: None,
+                corrections: 0,
                 ..self.clone()
             }
         }
@@ -130,6 +138,7 @@ impl StepTrace {
             skill: None,
             tokens: call.tokens,
             judged: None,
+            corrections: call.corrections,
         }
     }
 }
@@ -248,7 +257,7 @@ pub async fn run_episode<A: EpisodeActor>(
     seed: u64,
     recorder: Option<Recorder>,
 ) -> (Option<Box<dyn Env>>, FinishedEpisode) {
-    let interface = crate::interface::of(episode.interface);
+    let interface = crate::interface::of_checked(&episode.interface);
     let frames = FrameUse {
         model: frame_format,
         log: recorder.as_ref().and_then(|r| r.log_frames),

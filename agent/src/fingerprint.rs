@@ -87,6 +87,16 @@ pub fn fingerprint(manifest: &RunManifest) -> Fingerprint {
             let schema = o.client.is_some_and(|c| c.sends_schema());
             put(&mut out, "guided_decoding", if schema { "json_schema embodied_planning" } else { "none" }.into());
         }
+        Protocol::Vigil(record) => {
+            put(&mut out, "protocol", format!("vigil ({} {})", record.policy_name, record.policy_version));
+            put(&mut out, "prompt_policy_sha256", record.policy_sha256.clone());
+            put(&mut out, "image", image);
+        }
+    }
+    if !settings.interface_options.is_empty() {
+        // The interface's own options change the experiment (VIGIL's coordinates and correction retries).
+        let options = serde_json::Value::Object(settings.interface_options.clone());
+        put(&mut out, "interface_options", options.to_string());
     }
     if settings.record_tokens {
         // The request asks for more (its token fields), so two runs that differ in it are told apart.

@@ -39,6 +39,7 @@ pub mod score;
 pub mod shards;
 pub mod skill_prompt;
 pub mod turn;
+pub mod vigil_protocol;
 
 pub use message::AssistantMessage;
 pub use parse::{CallSource, ParsedReply, ReplyError, ReplyErrorKind, parse_reply};

@@ -26,11 +26,11 @@ macro_rules! model_setting_entries {
         $callback! { $($prefix)*
             /// What the model sees.
             observation: $crate::prompt::ObservationMode = $crate::prompt::ObservationMode::Image, prompt, value;
-            /// Tell the model whether each action worked, with the world's reason (VIGIL's default is no feedback).
+            /// Tell the model whether each action worked, with the world's reason (function-call and skill prompts).
             feedback: bool = false, prompt, switch("Do not tell the model whether each action worked.");
             /// Previous frames sent besides the current one.
             history_frames: usize = 0, prompt, value;
-            /// How a function-call prompt shows earlier turns: `log` (VIGIL's: each turn one user message listing the
+            /// How a function-call prompt shows earlier turns: `log` (each turn one user message listing the
             /// actions so far) or `chat` (one conversation that grows, each reply kept as an assistant message and
             /// each frame in its own message; it needs tools off and no history frames).
             history: $crate::prompt::HistoryLayout = $crate::prompt::HistoryLayout::Log, prompt, value;
@@ -63,6 +63,10 @@ macro_rules! model_setting_entries {
             /// SGLang, llama-server), with the append-only check of a conversation that grows; for `praxis export
             /// rollouts` (not written when off, so other runs' manifests keep their bytes).
             record_tokens: bool = false, own("std::ops::Not::not"), set;
+            /// The pack's action interface's own options (the `[interface_options]` table), which that interface
+            /// documents, reads and checks; an interface without options refuses any.
+            interface_options: serde_json::Map<String, serde_json::Value> = serde_json::Map::new(),
+                own("serde_json::Map::is_empty"), file;
         }
     };
 }
@@ -79,12 +83,15 @@ macro_rules! declare_model_settings {
             /// Prompt settings.
             pub prompt: PromptConfig,
             $($fields)*
-            /// The protocol's record (praxis's own unless EmbodiedBench's; not written when praxis's).
+            /// The protocol's record (praxis's own unless EmbodiedBench's or VIGIL's; not written when praxis's).
             #[serde(skip_serializing_if = "Protocol::is_praxis")]
             pub protocol: Protocol,
             /// EmbodiedBench's planner for its protocol (made by the CLI; not serialised, its record is).
             #[serde(skip)]
             pub embodiedbench: Option<EbRuntime>,
+            /// VIGIL's prompt text for its protocol (made by the CLI; not serialised, its record is).
+            #[serde(skip)]
+            pub vigil: Option<crate::vigil_protocol::VigilRuntime>,
         }
 
         impl Default for ModelSettings {
@@ -94,6 +101,7 @@ macro_rules! declare_model_settings {
                     $($own)*
                     protocol: Protocol::Praxis,
                     embodiedbench: None,
+                    vigil: None,
                 }
             }
         }

@@ -86,7 +86,7 @@ pub struct PromptConfig {
     pub observation: ObservationMode,
     /// Previous frames sent as images besides the current one.
     pub history_frames: usize,
-    /// Tell the model whether its last action worked, with the world's reason (VIGIL's default is off).
+    /// Tell the model whether its last action worked, with the world's reason.
     pub feedback: bool,
     /// Frame encoding.
     pub image_format: ImageFormat,
@@ -102,7 +102,7 @@ pub struct PromptConfig {
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum HistoryLayout {
-    /// Each turn is the system message and one user message whose text lists the actions so far (VIGIL's).
+    /// Each turn is the system message and one user message whose text lists the actions so far.
     #[default]
     Log,
     /// One conversation that grows: each turn adds the model's reply as an assistant message, then a user message

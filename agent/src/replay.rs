@@ -16,7 +16,7 @@ pub fn rescore(rec: &Recording) -> Option<EpisodeScore> {
     });
     // Counted as the loop counts, by the episode's interface (a recorded step without an action is an unusable
     // reply; an empty plan is not recorded).
-    let interface = crate::interface::of(e.interface);
+    let interface = crate::interface::of(&e.interface).ok()?;
     if summary.error.is_none()
         && let Some(settled) = interface.rescore(e, &rec.steps)
     {
@@ -48,7 +48,7 @@ pub struct Mismatch {
 pub fn resimulate(rec: &Recording, world: &mut dyn Env) -> Result<u32, Mismatch> {
     let e = &rec.header.episode;
     // The episode replays on the env it ran on: the backend as its interface wraps it.
-    let interface = crate::interface::of(e.interface);
+    let interface = crate::interface::of(&e.interface).map_err(|x| Mismatch { step: 0, what: x.to_string() })?;
     let mut world = interface.env(Box::new(world), e);
     let obs = world.reset(&e.task(), rec.header.seed).map_err(|x| Mismatch { step: 0, what: x.to_string() })?;
     let mut judge = interface.judge(e);

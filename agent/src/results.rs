@@ -67,7 +67,7 @@ impl EpisodeResult {
     ) -> Self {
         Self {
             id: episode.id.clone(),
-            family: episode.family,
+            family: episode.family.clone(),
             feasible: episode.feasible,
             w: score.w,
             b: score.b,

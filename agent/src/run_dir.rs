@@ -99,7 +99,8 @@ impl RunManifest {
         settings: &ModelSettings,
         episodes: &[praxis_episodes::Episode],
     ) -> Self {
-        let interface = crate::interface::of_episodes(episodes);
+        let interface =
+            crate::interface::of_checked(episodes.first().map_or(&praxis_episodes::Interface::CALLS, |e| &e.interface));
         Self::new(pack, ActorManifest::model(model, base_url, profile, settings, interface), episodes)
     }
 

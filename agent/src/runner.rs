@@ -134,6 +134,9 @@ impl RunOptions {
 /// Why a run stopped early.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
+    /// An episode names an interface praxis has none of (checked before any episode runs).
+    #[error(transparent)]
+    Interface(#[from] crate::interface::EpisodeInterfaceError),
     /// The run directory cannot be used.
     #[error(transparent)]
     Dir(#[from] RunDirError),
@@ -217,6 +220,7 @@ pub async fn run_pack<A: Actor>(
     options: &RunOptions,
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
+    crate::interface::check(episodes)?;
     // Envs are pooled across episodes and rounds: a Python backend's env is a thread with a renderer, worth
     // reusing. One is made up front, and the server checked, before the run directory is: a backend that cannot
     // start or a server that does not answer stops the run with no episode marked errored and nothing on disk, so

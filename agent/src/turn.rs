@@ -55,6 +55,9 @@ pub struct CallTrace {
     pub speeds: Option<ServerSpeeds>,
     /// The turn as tokens (`--record-tokens`).
     pub tokens: Option<Box<praxis_episodes::record::TurnTokens>>,
+    /// Requests of the turn after its first, where its interface's protocol asked again within the turn
+    /// ([`crate::interface::ModelTurns::correction`]); the figures above count them all, the reply is the last's.
+    pub corrections: u32,
 }
 
 /// An actor's answer to one turn.
@@ -115,6 +118,14 @@ pub enum EpisodeFault {
     #[error("EmbodiedBench's planner could not build the prompt: {message}")]
     Planner {
         /// What the planner said.
+        message: String,
+    },
+    /// A benchmark's installed code could not build the prompt (VIGIL's `vigil.agent.prompts`).
+    #[error("{whose} could not build the prompt: {message}")]
+    InstalledPrompt {
+        /// Whose code.
+        whose: &'static str,
+        /// What it said.
         message: String,
     },
     /// The agent that acts went away (a served session that closed or was ended).

@@ -11,20 +11,78 @@ use serde_json::Value;
 use crate::external::{EbEpisode, EbSuite, External};
 use crate::pack::{Episode, Family, Interface};
 
+/// One of the six subsets of EmbodiedBench's high-level suites: praxis's family code for it, its column title in
+/// the seed report's table, and its name in each suite's splits.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EbSubset {
+    /// The family code packs write (`COMMON`).
+    pub family: Family,
+    /// Its column in the seed report's table (`Common sense`).
+    pub title: &'static str,
+    /// Its name in EB-ALFRED.
+    pub alfred: &'static str,
+    /// Its name in EB-Habitat.
+    pub habitat: &'static str,
+}
+
+impl EbSubset {
+    /// Its name in `suite`'s splits.
+    pub fn name(&self, suite: EbSuite) -> &'static str {
+        match suite {
+            EbSuite::Alfred => self.alfred,
+            EbSuite::Habitat => self.habitat,
+        }
+    }
+
+    /// The subset whose family code is `family`.
+    pub fn of(family: &Family) -> Option<&'static EbSubset> {
+        EB_SUBSETS.iter().find(|s| s.family == *family)
+    }
+}
+
+/// EmbodiedBench's six subsets, in the seed report's column order.
+pub static EB_SUBSETS: [EbSubset; 6] = {
+    [
+        EbSubset { family: Family::known("BASE"), title: "Base", alfred: "base", habitat: "base" },
+        EbSubset {
+            family: Family::known("COMMON"),
+            title: "Common sense",
+            alfred: "common_sense",
+            habitat: "common_sense",
+        },
+        EbSubset {
+            family: Family::known("COMPLEX"),
+            title: "Complex",
+            alfred: "complex_instruction",
+            habitat: "complex_instruction",
+        },
+        EbSubset {
+            family: Family::known("SPATIAL"),
+            title: "Spatial",
+            alfred: "spatial",
+            habitat: "spatial_relationship",
+        },
+        EbSubset {
+            family: Family::known("VISUAL"),
+            title: "Visual",
+            alfred: "visual_appearance",
+            habitat: "visual_appearance",
+        },
+        EbSubset { family: Family::known("LONG"), title: "Long", alfred: "long_horizon", habitat: "long_horizon" },
+    ]
+};
+
+/// The six subsets' family codes, in the seed report's order.
+pub fn eb_families() -> Vec<Family> {
+    EB_SUBSETS.iter().map(|s| s.family.clone()).collect()
+}
+
+/// The interface EmbodiedBench's episodes are asked in: its numbered skills and JSON plans.
+pub const SKILLS: Interface = Interface::known("skills");
+
 /// `suite`'s subsets in EmbodiedBench's order, with praxis's family for each.
 pub fn subsets(suite: EbSuite) -> [(&'static str, Family); 6] {
-    let spatial = match suite {
-        EbSuite::Alfred => "spatial",
-        EbSuite::Habitat => "spatial_relationship",
-    };
-    [
-        ("base", Family::Base),
-        ("common_sense", Family::CommonSense),
-        ("complex_instruction", Family::Complex),
-        (spatial, Family::Spatial),
-        ("visual_appearance", Family::Visual),
-        ("long_horizon", Family::Long),
-    ]
+    std::array::from_fn(|i| (EB_SUBSETS[i].name(suite), EB_SUBSETS[i].family.clone()))
 }
 
 /// EmbodiedBench's budgets: 30 environment steps, 10 invalid actions in total.
@@ -109,7 +167,7 @@ pub fn import_eb(path: &Path, suite: EbSuite) -> Result<(Vec<Episode>, Vec<Strin
             }
             let index = u32::try_from(index).map_err(|_| entry_error(at.clone(), "too many entries".into()))?;
             let reference = EbEpisode { suite, eval_set: subset.to_string(), index, entry: entry.clone() };
-            episodes.push(external_episode(reference, family, instruction));
+            episodes.push(external_episode(reference, family.clone(), instruction));
         }
     }
     Ok((episodes, skipped))
@@ -123,7 +181,7 @@ fn external_episode(reference: EbEpisode, family: Family, instruction: &str) -> 
         feasible: true,
         goal: Some(Predicate::TaskSuccess),
         expected_report: ExpectedReport { status: ReportStatus::Success, answer: None },
-        interface: Interface::Skills,
+        interface: SKILLS,
         // The prompt's rules are the suite's: EB-Habitat's skills are receptacle-centred.
         skill_set: match reference.suite {
             EbSuite::Alfred => SkillSet::Alfred,
@@ -153,7 +211,7 @@ pub fn check_external(e: &Episode, external: &External) -> Vec<String> {
             names.join(", ")
         ));
     }
-    if e.interface != Interface::Skills {
+    if e.interface != SKILLS {
         out.push("an EmbodiedBench episode acts through skills: set \"interface\": \"skills\"".into());
     }
     if e.goal != Some(Predicate::TaskSuccess) {

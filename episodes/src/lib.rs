@@ -1,8 +1,9 @@
 //! praxis-episodes: what a run reads and writes.
 //!
-//! It owns the episode pack format (JSON Lines with a manifest carrying the file's SHA-256), pack generation for
-//! the eight VIGIL task families on the built-in house world, pack validation, and per-episode seeds derived from
-//! the pack and episode id only. It does not run episodes (praxis-agent does) and holds no simulator of its own
+//! It owns the episode pack format (JSON Lines with a manifest carrying the file's SHA-256), pack generation on the
+//! built-in house world for every suite (each suite names its own families: a pack's family and interface are
+//! open names, which praxis-agent's interfaces give meaning to), pack validation, and per-episode seeds derived
+//! from the pack and episode id only. It does not run episodes (praxis-agent does) and holds no simulator of its own
 //! (it builds scenes with praxis-envs).
 
 pub mod external;
@@ -18,6 +19,8 @@ pub use external::{EbSuite, External};
 pub use generate::{GenerateConfig, generate_pack};
 pub use import_eb::import_eb;
 pub use names::{NameError, check_name, file_in, to_name};
-pub use pack::{Episode, Family, Interface, Manifest, Pack, PackError, episode_seed, read_pack, write_pack};
+pub use pack::{
+    BadFamilyCode, Episode, Family, Interface, Manifest, Pack, PackError, episode_seed, read_pack, write_pack,
+};
 pub use record::{McapRecorder, Recording, RecordingSink, read_recording, recording_from_bytes};
 pub use validate::{Problem, validate};

@@ -1,5 +1,6 @@
 //! The episode pack format: JSON Lines, one episode per line, with a manifest beside it.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -10,133 +11,92 @@ use praxis_house::skills::SkillSet;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-/// The eight task families of VIGIL, and the six subsets of EmbodiedBench's high-level suites (a skill-interface
-/// pack's episodes are in one subset each).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub enum Family {
-    /// Pixel grounding: target in view and in reach; change its state.
-    PG,
-    /// Distance approach: target in view, out of reach; end near it with it in view.
-    DA,
-    /// View search: target in the room, out of view; end with it in view.
-    VS,
-    /// State verification: answer a question about a target's state.
-    SV,
-    /// Approach and interact: in view, out of reach; go and change its state.
-    AI,
-    /// Search and interact: out of view, maybe in another room; find it and change its state.
-    SI,
-    /// Sequential manipulation: two or more interactions in order.
-    SM,
-    /// Constraint resolving: a blocking precondition to resolve first.
-    CR,
-    /// EmbodiedBench base: explicit instructions.
-    #[serde(rename = "BASE")]
-    Base,
-    /// EmbodiedBench common sense: objects named by function or knowledge.
-    #[serde(rename = "COMMON")]
-    CommonSense,
-    /// EmbodiedBench complex instruction: the goal inside long text with preferences and distractors.
-    #[serde(rename = "COMPLEX")]
-    Complex,
-    /// EmbodiedBench spatial: targets by relative position.
-    #[serde(rename = "SPATIAL")]
-    Spatial,
-    /// EmbodiedBench visual appearance: targets by colour, shape or size.
-    #[serde(rename = "VISUAL")]
-    Visual,
-    /// EmbodiedBench long horizon: chains of 15 or more skills.
-    #[serde(rename = "LONG")]
-    Long,
-}
+/// A family's code as its pack writes it (`PG`, `BASE`). The suite that made the pack names its families and says
+/// what each is (its generator, and the action interface its episodes are asked in); this crate holds no list of
+/// them, so a benchmark's families are that benchmark's alone.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct Family(Cow<'static, str>);
 
 impl Family {
-    /// VIGIL's eight families, in table order.
-    pub const VIGIL: [Family; 8] =
-        [Family::PG, Family::DA, Family::VS, Family::SV, Family::AI, Family::SI, Family::SM, Family::CR];
-
-    /// Every family of every suite: VIGIL's, then EmbodiedBench's subsets.
-    pub const ALL: [Family; 14] = [
-        Family::PG,
-        Family::DA,
-        Family::VS,
-        Family::SV,
-        Family::AI,
-        Family::SI,
-        Family::SM,
-        Family::CR,
-        Family::Base,
-        Family::CommonSense,
-        Family::Complex,
-        Family::Spatial,
-        Family::Visual,
-        Family::Long,
-    ];
-
-    /// The six EmbodiedBench subsets, in the seed report's column order.
-    pub const EB: [Family; 6] =
-        [Family::Base, Family::CommonSense, Family::Complex, Family::Spatial, Family::Visual, Family::Long];
-
-    /// The code (two letters for VIGIL's families, a word for a subset).
-    pub fn code(self) -> &'static str {
-        praxis_envs::variant_name::variant_name(&self)
+    /// A suite's own family code, written in its source.
+    pub const fn known(code: &'static str) -> Self {
+        Family(Cow::Borrowed(code))
     }
 
-    /// Parses a code (case-insensitive).
-    pub fn parse(code: &str) -> Option<Family> {
-        Family::ALL.into_iter().find(|f| f.code().eq_ignore_ascii_case(code.trim()))
+    /// A family code read from outside (a flag, a file): 1 to 32 letters, digits, `_` or `-`.
+    pub fn new(code: &str) -> Result<Self, BadFamilyCode> {
+        let code = code.trim();
+        let fits = !code.is_empty()
+            && code.len() <= 32
+            && code.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        if fits { Ok(Family(Cow::Owned(code.to_string()))) } else { Err(BadFamilyCode { code: code.to_string() }) }
     }
 
-    /// A subset's column heading in the seed report's table ("Common sense"); the code for VIGIL's families.
-    pub fn title(self) -> &'static str {
-        match self {
-            Family::Base => "Base",
-            Family::CommonSense => "Common sense",
-            Family::Complex => "Complex",
-            Family::Spatial => "Spatial",
-            Family::Visual => "Visual",
-            Family::Long => "Long",
-            other => other.code(),
-        }
-    }
-
-    /// Whether this is one of EmbodiedBench's subsets.
-    pub fn is_eb_subset(self) -> bool {
-        Family::EB.contains(&self)
-    }
-
-    /// The interface its suite's episodes are asked in: numbered skills for EmbodiedBench's subsets, function
-    /// calls for VIGIL's families.
-    pub fn interface(self) -> Interface {
-        if self.is_eb_subset() { Interface::Skills } else { Interface::Calls }
+    /// The code.
+    pub fn code(&self) -> &str {
+        &self.0
     }
 }
 
-/// How the agent acts in an episode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Interface {
-    /// Function calls (`navigate`, `interact_pixel`, `report`), one per step: VIGIL's interface.
-    #[default]
-    Calls,
-    /// Numbered skills answered as JSON plans (EmbodiedBench's high-level interface): success is judged from the
-    /// world after every skill, no report is needed, and an empty plan ends the episode.
-    Skills,
-    /// VIGIL's own interface and rules: `navigate`, `look`, `interact_pixel` with an intent and `report` with a
-    /// label and a summary, one JSON object a turn, judged after every step by VIGIL's judge (praxis-vigil), the
-    /// episode settled and scored as VIGIL settles and scores it.
-    Vigil,
+/// A family code that is not one.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("family code {code:?} is not 1 to 32 letters, digits, _ or -")]
+pub struct BadFamilyCode {
+    /// What was given.
+    pub code: String,
 }
+
+impl TryFrom<String> for Family {
+    type Error = BadFamilyCode;
+
+    fn try_from(code: String) -> Result<Self, BadFamilyCode> {
+        Family::new(&code)
+    }
+}
+
+impl From<Family> for String {
+    fn from(f: Family) -> String {
+        f.0.into_owned()
+    }
+}
+
+impl std::fmt::Display for Family {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// The name of the action interface an episode is asked in (`calls`, `skills`, `vigil`), as its pack writes it.
+/// praxis-agent holds the implementations and maps the name to one (refusing a name it has none of); this crate
+/// holds no list of them.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Interface(Cow<'static, str>);
 
 impl Interface {
+    /// praxis's own function calls, the default of a pack that names none.
+    pub const CALLS: Interface = Interface::known("calls");
+
+    /// An interface's name, written in its source.
+    pub const fn known(name: &'static str) -> Self {
+        Interface(Cow::Borrowed(name))
+    }
+
     /// The name packs give it.
-    pub fn as_str(self) -> &'static str {
-        praxis_envs::variant_name::variant_name(&self)
+    pub fn as_str(&self) -> &str {
+        &self.0
     }
 
     /// Whether this is the default (so that packs without the field stay byte for byte as they were).
     pub fn is_calls(&self) -> bool {
-        *self == Interface::Calls
+        *self == Interface::CALLS
+    }
+}
+
+impl Default for Interface {
+    fn default() -> Self {
+        Interface::CALLS
     }
 }
 

@@ -5,7 +5,7 @@ use std::collections::BTreeSet;
 use praxis_envs::{Predicate, ReportStatus};
 use praxis_house::{Scene, catalogue::category};
 
-use crate::pack::{Episode, Family, Pack};
+use crate::pack::{Episode, Pack};
 
 /// One thing wrong with a pack.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -91,7 +91,13 @@ fn check(e: &Episode) -> Vec<String> {
             out.push("an infeasible episode expects report(failure)".into());
         }
     }
-    if e.family == Family::SV && e.feasible && e.expected_report.answer.is_none() && !judged_by_benchmark {
+    // The function-call suite's state questions are answered; a benchmark's own rules judge its episodes.
+    if e.interface.is_calls()
+        && e.family.code() == "SV"
+        && e.feasible
+        && e.expected_report.answer.is_none()
+        && !judged_by_benchmark
+    {
         out.push("a state-verification episode needs an expected answer".into());
     }
     out

@@ -326,7 +326,7 @@ pub fn run_model(
             let mut cc = ClientConfig::new(&base_url, "fake", ServerProfile::Vllm);
             cc.timeout_secs = 60.0;
             let settings = ModelSettings::default();
-            let interface = praxis_agent::interface::of_episodes(&episodes);
+            let interface = praxis_agent::interface::of_episodes(&episodes)?;
             let identity = ActorManifest::model("fake", &base_url, ServerProfile::Vllm, &settings, interface);
             let actor = Arc::new(ModelActor::new(Arc::new(OpenAiClient::new(cc)?), settings, identity.clone()));
             let manifest = RunManifest::new(&loaded.manifest, identity, &episodes);

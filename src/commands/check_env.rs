@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use praxis_envs::{Action, Env, check_env, rollout};
-use praxis_episodes::{Episode, Interface};
+use praxis_episodes::Episode;
 
 use super::envs::{EnvSetup, factory};
 use crate::cli::CheckEnvArgs;
@@ -41,7 +41,7 @@ pub fn run(args: &CheckEnvArgs) -> Result<ExitCode> {
     let made = factory(&args.env, args.env_args.as_deref(), &setup)?;
     let mut failed = 0;
     for episode in &episodes {
-        let interface = praxis_agent::interface::of(episode.interface);
+        let interface = praxis_agent::interface::of(&episode.interface)?;
         let mut make = || made.make().map(|env| interface.env(env, episode));
         let actions = match oracle_actions(&mut make, episode) {
             Ok(a) => a,
@@ -73,7 +73,7 @@ fn oracle_actions(
     make: &mut dyn FnMut() -> Result<Box<dyn Env>, praxis_envs::EnvError>,
     episode: &Episode,
 ) -> Result<Vec<Action>, praxis_envs::EnvError> {
-    if episode.interface == Interface::Skills || episode.external.is_some() {
+    if episode.interface == praxis_episodes::import_eb::SKILLS || episode.external.is_some() {
         return Ok((0..3).map(|id| Action::Skill { id }).collect());
     }
     let mut env = make()?;

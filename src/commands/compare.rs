@@ -46,7 +46,7 @@ pub fn run(run_1: &Path, run_2: &Path, json: bool, episodes: bool, svg: Option<&
     let comparison =
         compare(&rows_1, &rows_2).with_context(|| format!("comparing {} with {}", dir_1.display(), dir_2.display()))?;
     let (name_1, name_2) = (dir_1.display().to_string(), dir_2.display().to_string());
-    let measures = praxis_agent::interface::measures_of(rows_1.iter().chain(&rows_2).map(|r| r.family));
+    let measures = praxis_agent::interface::measures_of(rows_1.iter().chain(&rows_2).map(|r| &r.family));
     if json {
         println!("{}", serde_json::to_string_pretty(&comparison)?);
     } else {

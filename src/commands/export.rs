@@ -25,7 +25,12 @@ fn flags_that_fix(e: &praxis_export::ExportError) -> &'static str {
 
 fn rollouts(args: &ExportRolloutsArgs) -> Result<ExitCode> {
     let (dir, rows) = super::run_files::read_run(&args.run)?;
-    let families = args.families.as_deref().map(super::parse_families).transpose()?.flatten();
+    // Any suite's family, or one of the run's own: a code of none is a typo, refused.
+    let suites = praxis_agent::interface::ALL.iter().flat_map(|i| i.families()).map(|f| f.family);
+    let mut known: Vec<praxis_episodes::Family> = rows.iter().map(|r| r.family.clone()).chain(suites).collect();
+    known.sort();
+    known.dedup();
+    let families = args.families.as_deref().map(|f| super::parse_families(f, &known)).transpose()?.flatten();
     let outcomes = args.outcomes.as_deref().map(parse_outcomes).transpose()?;
     let options = praxis_export::ExportOptions {
         format: args.format,

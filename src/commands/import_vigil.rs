@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use praxis_vigil::aggregate::Scored;
+use praxis_vigil::trace::Trace;
 use serde_json::Value;
 
 /// Figures compared between praxis's scorer and a score file, and between the aggregates.
@@ -39,16 +40,17 @@ fn same(a: &Value, b: &Value) -> bool {
 fn family_of(task_family: &str) -> Option<praxis_episodes::Family> {
     let key = praxis_vigil::aggregate::family_key(task_family);
     let found = praxis_vigil::verdict::FAMILIES.iter().find(|f| praxis_vigil::aggregate::family_key(f.1) == key)?;
-    praxis_episodes::Family::parse(found.0)
+    Some(praxis_episodes::Family::known(found.0))
 }
 
 /// `out` as a praxis run directory of the imported run: its results rows (praxis's figures from VIGIL's
 /// settlements, which `praxis summary` and `praxis compare` read), its summaries, and under `vigil/` praxis's
-/// settlement of it in VIGIL's layout with the differences found.
+/// settlement of it in VIGIL's layout with the differences found, and under `episodes/` a recording of each episode
+/// whose frames VIGIL saved (for `praxis replay`).
 fn write_run(
     dir: &Path,
     out: &Path,
-    settled: &[(String, Scored)],
+    settled: &[(Trace, Scored)],
     aggregate: &Value,
     differences: &[String],
 ) -> Result<()> {
@@ -58,13 +60,19 @@ fn write_run(
     std::fs::write(vigil.join("aggregate_score.json"), pretty(aggregate)?)
         .with_context(|| format!("writing {}", vigil.display()))?;
     let mut rows = Vec::new();
-    for (id, s) in settled {
+    let mut recorded = Vec::new();
+    for (trace, s) in settled {
+        let id = &trace.episode_id;
         let path = praxis_episodes::file_in(&vigil.join("scores"), id, "score.json")
             .map_err(|why| anyhow::anyhow!("episode id {id:?} cannot name a file: {why}"))?;
         std::fs::write(&path, pretty(&praxis_vigil::referee::score_file(id, s))?)
             .with_context(|| format!("writing {}", path.display()))?;
         match family_of(&s.family) {
-            Some(family) => rows.push(praxis_agent::interface::imported_row(id, family, s)),
+            Some(family) => {
+                let row = praxis_agent::interface::imported_row(id, family, s);
+                recorded.push((trace, row.clone()));
+                rows.push(row);
+            }
             None => eprintln!("{id}: VIGIL family {:?} is none of VIGIL's eight: left out of the rows", s.family),
         }
     }
@@ -90,7 +98,11 @@ fn write_run(
         dir.display()
     );
     super::publish(out, &pack, &rows, &header, &[])?;
-    println!("a praxis run directory of the imported run written to {}", out.display());
+    let recordings = super::import_vigil_frames::write_recordings(dir, out, &recorded, &pack.name)?;
+    println!(
+        "a praxis run directory of the imported run written to {}, with {recordings} recording(s) of VIGIL's frames",
+        out.display()
+    );
     Ok(())
 }
 
@@ -110,7 +122,7 @@ pub fn run(dir: &Path, out: Option<&Path>) -> Result<ExitCode> {
     if paths.is_empty() {
         bail!("{} holds no trace (traces/<id>.json)", traces_dir.display());
     }
-    let mut settled: Vec<(String, Scored)> = Vec::new();
+    let mut settled: Vec<(Trace, Scored)> = Vec::new();
     let mut differences: Vec<String> = Vec::new();
     let mut unscored: Vec<String> = Vec::new();
     for path in &paths {
@@ -146,9 +158,10 @@ pub fn run(dir: &Path, out: Option<&Path>) -> Result<ExitCode> {
                 }
             }
         }
-        settled.push((trace.episode_id.clone(), scored));
+        settled.push((trace, scored));
     }
     let scored: Vec<Scored> = settled.iter().map(|(_, s)| s.clone()).collect();
+    let by_id: Vec<(String, Scored)> = settled.iter().map(|(t, s)| (t.episode_id.clone(), s.clone())).collect();
     let aggregate = praxis_vigil::aggregate::aggregate(&scored).to_json();
     let aggregate_path = dir.join("aggregate_score.json");
     if aggregate_path.exists() {
@@ -164,7 +177,7 @@ pub fn run(dir: &Path, out: Option<&Path>) -> Result<ExitCode> {
     for u in &unscored {
         println!("  not scored (as VIGIL does not score it): {u}");
     }
-    println!("\n{}", praxis_agent::interface::vigil_figures_table(&settled));
+    println!("\n{}", praxis_agent::interface::vigil_figures_table(&by_id));
     if let Some(out) = out {
         write_run(dir, out, &settled, &aggregate, &differences)?;
     }

@@ -7,6 +7,7 @@ mod env_worker;
 mod envs;
 mod export;
 mod import_vigil;
+mod import_vigil_frames;
 mod merge;
 mod pack;
 mod protocol;
@@ -19,7 +20,6 @@ mod run_files;
 mod serve;
 mod serve_fake;
 mod summary;
-mod summary_eb;
 
 use std::process::ExitCode;
 
@@ -40,7 +40,7 @@ pub fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::ServeFake(args) => serve_fake::run(args),
         Command::Rescore { run_dir } => replay::rescore(&run_dir),
         Command::Export { what } => export::run(what),
-        Command::Summary { run_dir, format, out } => summary::run(&run_dir, format, out.as_deref()),
+        Command::Summary { run_dir, format, out } => summary::run(&run_dir, &format, out.as_deref()),
         Command::Merge { run_dir } => merge::run(&run_dir),
         Command::ImportVigilRun { dir, out } => import_vigil::run(&dir, out.as_deref()),
         Command::Compare { run_1, run_2, json, episodes, svg } => {
@@ -77,7 +77,7 @@ pub fn publish(
 ) -> Result<()> {
     let scored: Vec<_> = results.iter().map(|r| r.scored()).collect();
     let summary = praxis_agent::score::aggregate(&scored);
-    let measures = praxis_agent::interface::measures_of(results.iter().map(|r| r.family));
+    let measures = praxis_agent::interface::measures_of(results.iter().map(|r| &r.family));
     // A benchmark's own figures (VIGIL's Score, FR, NR, IL) follow praxis's table, and go into summary.json under
     // the benchmark's name.
     let benchmarks = praxis_agent::interface::benchmark_summaries(results);
@@ -93,7 +93,7 @@ pub fn publish(
 /// `chat_history`), so asking for it there is refused rather than ignored.
 pub fn check_history(config: &crate::config::RunConfig, episodes: &[praxis_episodes::Episode]) -> Result<()> {
     let chat = config.history == praxis_agent::prompt::HistoryLayout::Chat;
-    if chat && let Some(e) = episodes.iter().find(|e| e.interface == praxis_episodes::Interface::Skills) {
+    if chat && let Some(e) = episodes.iter().find(|e| e.interface == praxis_episodes::import_eb::SKILLS) {
         anyhow::bail!(
             "--history chat shapes function-call prompts, and episode {} is a skill episode, whose planner keeps its \
              own history\nfix: drop --history, or for EmbodiedBench's planner pass --protocol-args \
@@ -104,30 +104,50 @@ pub fn check_history(config: &crate::config::RunConfig, episodes: &[praxis_episo
     Ok(())
 }
 
-/// Parses `all` or a comma-separated list of family codes.
-/// `--families`: comma-separated codes, or `all` (`None`: every family, of whichever suite).
-pub fn parse_families(text: &str) -> Result<Option<Vec<Family>>> {
+/// `--families`: comma-separated codes of `known` (case-insensitive), or `all` (`None`: every family).
+pub fn parse_families(text: &str, known: &[Family]) -> Result<Option<Vec<Family>>> {
     if text.trim().eq_ignore_ascii_case("all") {
         return Ok(None);
     }
-    let codes: Vec<&str> = Family::ALL.iter().map(|f| f.code()).collect();
+    let codes: Vec<&str> = known.iter().map(|f| f.code()).collect();
     text.split(',')
         .map(|code| {
-            Family::parse(code)
+            known
+                .iter()
+                .find(|f| f.code().eq_ignore_ascii_case(code.trim()))
+                .cloned()
                 .ok_or_else(|| anyhow::anyhow!("unknown family {code:?}: use {}, or all", codes.join(", ")))
         })
         .collect::<Result<Vec<_>>>()
         .map(Some)
 }
 
+/// The families of `episodes`, in the order they first appear.
+pub fn families_of(episodes: &[praxis_episodes::Episode]) -> Vec<Family> {
+    let mut out: Vec<Family> = Vec::new();
+    for e in episodes {
+        if !out.contains(&e.family) {
+            out.push(e.family.clone());
+        }
+    }
+    out
+}
+
 /// Reads and validates a pack, failing with every problem listed.
 pub fn load_valid_pack(path: &std::path::Path) -> Result<praxis_episodes::Pack> {
     let pack = praxis_episodes::read_pack(path)?;
-    let problems = praxis_episodes::validate(&pack);
-    if !problems.is_empty() {
-        let list: Vec<String> =
-            problems.iter().map(|p| format!("{}:{}: {}: {}", path.display(), p.line, p.episode, p.reason)).collect();
-        anyhow::bail!("{} problem(s) in the pack; nothing was run:\n{}", problems.len(), list.join("\n"));
+    let mut list: Vec<String> = praxis_episodes::validate(&pack)
+        .iter()
+        .map(|p| format!("{}:{}: {}: {}", path.display(), p.line, p.episode, p.reason))
+        .collect();
+    // The interface names are praxis-agent's to know.
+    for (e, line) in pack.episodes.iter().zip(&pack.lines) {
+        if let Err(error) = praxis_agent::interface::of(&e.interface) {
+            list.push(format!("{}:{line}: {}: {error}", path.display(), e.id));
+        }
+    }
+    if !list.is_empty() {
+        anyhow::bail!("{} problem(s) in the pack; nothing was run:\n{}", list.len(), list.join("\n"));
     }
     Ok(pack)
 }

@@ -13,11 +13,13 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
         PackCommand::Generate { out, suite, families, per_family, seed } => {
             let episodes = match suite {
                 Suite::Vigil => {
-                    let families = super::parse_families(&families)?.unwrap_or(praxis_episodes::Family::VIGIL.to_vec());
+                    let known = praxis_episodes::generate::vigil_families();
+                    let families = super::parse_families(&families, &known)?.unwrap_or(known);
                     praxis_episodes::generate::generate_vigil(seed, &families, per_family)?
                 }
                 Suite::Calls => {
-                    let families = super::parse_families(&families)?.unwrap_or(praxis_episodes::Family::VIGIL.to_vec());
+                    let known = praxis_episodes::generate::CALLS_FAMILIES.to_vec();
+                    let families = super::parse_families(&families, &known)?.unwrap_or(known);
                     generate_pack(&GenerateConfig { families, per_family, seed })?
                 }
                 Suite::EbAlfred => praxis_episodes::generate::generate_eb_alfred(seed, per_family)?,
@@ -81,7 +83,7 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                     println!("goal: {}", e.goal.as_ref().map_or("none".to_string(), |g| g.to_string()));
                     println!("expected report: {}", serde_json::to_string(&e.expected_report)?);
                     // The budget as the episode's interface counts it (a skill interface's steps are skills).
-                    let budget = praxis_agent::interface::of(e.interface).budget(e);
+                    let budget = praxis_agent::interface::of(&e.interface)?.budget(e);
                     let invalid = budget.max_invalid.or(e.max_invalid);
                     let invalid = invalid.map(|n| format!(", {n} invalid actions")).unwrap_or_default();
                     println!("budget: {} steps{invalid} (oracle {})", budget.max_steps, e.oracle_steps);
@@ -95,7 +97,7 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
                     println!("rooms: {}", rooms.join(", "));
                     let objects: Vec<&str> = e.scene.objects.iter().map(|o| o.id.as_str()).collect();
                     println!("objects ({}): {}", objects.len(), objects.join(", "));
-                    if e.interface == praxis_episodes::Interface::Skills {
+                    if e.interface == praxis_episodes::import_eb::SKILLS {
                         // The numbered list the model is shown, one `id: name` a line.
                         let skills = praxis_house::skills::skills_of(&e.scene, e.skill_set);
                         println!("skills ({}):", skills.len());

@@ -1,5 +1,5 @@
-//! `--protocol embodiedbench`: EmbodiedBench's planner, read from the user's install through the Python bridge and
-//! handed to the model actor's settings.
+//! `--protocol embodiedbench`: EmbodiedBench's planner, and `--protocol vigil`: VIGIL's prompt text, each read from
+//! the user's install through the Python bridge and handed to the model actor's settings.
 
 #[cfg(feature = "python")]
 use std::sync::Arc;
@@ -9,7 +9,8 @@ use praxis_agent::actor::ModelSettings;
 use praxis_agent::eb_protocol::{EbClient, EbOptions};
 #[cfg(feature = "python")]
 use praxis_agent::eb_protocol::{PlannerError, PlannerPrompts, PlannerTurn};
-use praxis_episodes::{Episode, Interface};
+use praxis_agent::interface::Interface;
+use praxis_episodes::Episode;
 
 use crate::config::{ProtocolName, RunConfig};
 
@@ -18,11 +19,14 @@ use crate::config::{ProtocolName, RunConfig};
 pub fn apply(config: &RunConfig, model: &str, episodes: &[Episode], settings: &mut ModelSettings) -> Result<()> {
     if config.protocol == ProtocolName::Praxis {
         if config.protocol_args.is_some() {
-            bail!("--protocol-args are EmbodiedBench's planner options: add --protocol embodiedbench");
+            bail!("--protocol-args are an installed benchmark's options: add --protocol embodiedbench or vigil");
         }
         return Ok(());
     }
-    if let Some(e) = episodes.iter().find(|e| e.interface != Interface::Skills) {
+    if config.protocol == ProtocolName::Vigil {
+        return vigil(config, episodes, settings);
+    }
+    if let Some(e) = episodes.iter().find(|e| e.interface != praxis_episodes::import_eb::SKILLS) {
         bail!(
             "--protocol embodiedbench asks in EmbodiedBench's skill protocol, and episode {} acts through function \
              calls: run a skill pack (pack import-eb, or the eb-alf-house / eb-hab-house packs)",
@@ -89,6 +93,93 @@ fn build(options: EbOptions, client: EbClient, settings: &mut ModelSettings) -> 
     settings.protocol = protocol.record();
     settings.embodiedbench = Some(EbRuntime(Arc::new(protocol)));
     Ok(())
+}
+
+/// VIGIL's options for its prompt text (`--protocol-args`): the agent profile and its prompt policy, as `vigil run`
+/// names them.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VigilArgs {
+    #[serde(default)]
+    profile: Option<String>,
+    #[serde(default)]
+    prompt_policy_name: Option<String>,
+    #[serde(default)]
+    prompt_policy_version: Option<String>,
+}
+
+fn vigil(config: &RunConfig, episodes: &[Episode], settings: &mut ModelSettings) -> Result<()> {
+    if let Some(e) = episodes.iter().find(|e| e.interface.as_str() != praxis_agent::interface::Vigil.name()) {
+        bail!(
+            "--protocol vigil asks with VIGIL's own prompt text, and episode {} is in the {} interface: run a pack              in VIGIL's interface (episodes/packs/vigil-house.jsonl, house-mini.jsonl)",
+            e.id,
+            e.interface.as_str()
+        );
+    }
+    let args: VigilArgs = match config.protocol_args.as_deref() {
+        None => VigilArgs::default(),
+        Some(text) => serde_json::from_str(text).with_context(|| {
+            "--protocol-args: not VIGIL's prompt options (a JSON object of profile, prompt_policy_name, \
+             prompt_policy_version)"
+        })?,
+    };
+    let option = |key: &str| config.interface_options.get(key).cloned().unwrap_or(serde_json::Value::Null);
+    let kwargs = serde_json::json!({
+        "profile": args.profile,
+        "prompt_policy_name": args.prompt_policy_name,
+        "prompt_policy_version": args.prompt_policy_version,
+        "coord_mode": option("coord_mode"),
+        "coord_prompt_mode": option("coord_prompt_mode"),
+    });
+    build_vigil(&kwargs, settings)
+}
+
+#[cfg(feature = "python")]
+fn build_vigil(kwargs: &serde_json::Value, settings: &mut ModelSettings) -> Result<()> {
+    use praxis_agent::vigil_protocol::{VigilRecord, VigilRuntime};
+
+    let texts = praxis_python::PyService::start("praxis_sims.vigil_protocol", "Texts", kwargs)
+        .context("loading VIGIL's prompt text from its installed package (pip install -e . in VIGIL's checkout)")?;
+    let record = texts.call("record", &serde_json::json!([])).context("reading VIGIL's prompt policy")?;
+    let record: VigilRecord = serde_json::from_value(record).context("praxis_sims.vigil_protocol's record()")?;
+    settings.protocol = praxis_agent::eb_protocol::Protocol::Vigil(Box::new(record));
+    settings.vigil = Some(VigilRuntime(Arc::new(PyVigilTexts(texts))));
+    Ok(())
+}
+
+#[cfg(not(feature = "python"))]
+fn build_vigil(_: &serde_json::Value, _: &mut ModelSettings) -> Result<()> {
+    bail!("--protocol vigil reads VIGIL's prompt text through Python: build praxis with --features python")
+}
+
+/// The installed VIGIL's `vigil.agent.prompts`, called through the bridge.
+#[cfg(feature = "python")]
+struct PyVigilTexts(praxis_python::PyService);
+
+#[cfg(feature = "python")]
+impl PyVigilTexts {
+    fn text(&self, method: &str, args: &serde_json::Value) -> Result<String, praxis_agent::vigil_protocol::TextsError> {
+        let fail = |message: String| praxis_agent::vigil_protocol::TextsError { message };
+        let value = self.0.call(method, args).map_err(|e| fail(e.to_string()))?;
+        value.as_str().map(str::to_string).ok_or_else(|| fail(format!("{method} returned {value}, no text")))
+    }
+}
+
+#[cfg(feature = "python")]
+impl praxis_agent::vigil_protocol::VigilTexts for PyVigilTexts {
+    fn system_prompt(&self, instruction: &str) -> Result<String, praxis_agent::vigil_protocol::TextsError> {
+        self.text("system_prompt", &serde_json::json!([instruction]))
+    }
+
+    fn observation_text(
+        &self,
+        step_index: u32,
+        previous_action: Option<&str>,
+        frame: (u32, u32),
+        tail: bool,
+    ) -> Result<String, praxis_agent::vigil_protocol::TextsError> {
+        self.text("observation_text", &serde_json::json!([step_index, previous_action, frame.0, frame.1, tail]))
+    }
 }
 
 #[cfg(not(feature = "python"))]

@@ -24,7 +24,7 @@ use crate::config::{EnvWorkers, MODEL_CONCURRENCY, ProtocolName, RunConfig};
 
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let pack = super::load_valid_pack(&args.pack)?;
-    let interface = praxis_agent::interface::of_episodes(&pack.episodes);
+    let interface = praxis_agent::interface::of_episodes(&pack.episodes)?;
     let flags = args.settings.overrides();
     let mut config = RunConfig::resolve(args.config.as_deref(), flags.clone(), interface)?;
     if config.protocol == ProtocolName::Embodiedbench {
@@ -32,17 +32,18 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         config = RunConfig::resolve_over(RunConfig::embodiedbench_base(), args.config.as_deref(), flags, interface)?;
     }
     let mut episodes = pack.episodes.clone();
-    if let Some(keep) = config.families.as_deref().map(super::parse_families).transpose()?.flatten() {
+    let known = super::families_of(&episodes);
+    if let Some(keep) = config.families.as_deref().map(|f| super::parse_families(f, &known)).transpose()?.flatten() {
         episodes.retain(|e| keep.contains(&e.family));
     }
     super::check_history(&config, &episodes)?;
     if config.preset.is_some()
-        && let Some(e) = episodes.iter().find(|e| e.interface != interface.kind())
+        && let Some(e) = episodes.iter().find(|e| e.interface.as_str() != interface.name())
     {
         bail!(
             "--preset names a protocol of the {} interface, and episode {} is in the {} interface\nfix: run a pack \
              of one interface (praxis pack validate lists each episode's), or drop --preset",
-            interface.kind().as_str(),
+            interface.name(),
             e.id,
             e.interface.as_str()
         );
@@ -100,8 +101,10 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             client.max_retries = config.max_retries;
             client.max_reply_bytes = config.max_reply_bytes;
             client.needs_images = settings.prompt.observation != ObservationMode::Text;
-            client.needs_context_tokens =
-                episodes.iter().map(|e| praxis_agent::interface::of(e.interface).context_tokens(&settings, e)).max();
+            client.needs_context_tokens = episodes
+                .iter()
+                .map(|e| praxis_agent::interface::of_checked(&e.interface).context_tokens(&settings, e))
+                .max();
             if client.needs_images {
                 client.image_probe = image_probe(&settings, &episodes);
             }
@@ -151,7 +154,7 @@ impl Job<'_> {
         if let Some(version) = &self.server_version {
             manifest.fingerprint.insert("server_version".into(), version.clone());
         }
-        let interface = praxis_agent::interface::of_episodes(self.episodes);
+        let interface = praxis_agent::interface::of_episodes(self.episodes)?;
         if let Some(preset) = self.config.preset.as_deref().and_then(|name| interface.preset(name)) {
             manifest.fingerprint.insert("preset".into(), preset.label.into());
         }

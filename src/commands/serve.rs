@@ -33,7 +33,7 @@ const RUN_ONLY: [&str; 12] = [
 
 pub fn run(args: ServeArgs) -> Result<ExitCode> {
     let pack = super::load_valid_pack(&args.pack)?;
-    let interface = praxis_agent::interface::of_episodes(&pack.episodes);
+    let interface = praxis_agent::interface::of_episodes(&pack.episodes)?;
     let flags = args.settings.overrides();
     if let Some(given) = RUN_ONLY.iter().find(|k| !flags[**k].is_null()) {
         bail!(
@@ -56,7 +56,8 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
         bail!("the config file names an actor (policy or model_url): praxis serve's agent is its client; drop them");
     }
     let mut episodes = pack.episodes.clone();
-    if let Some(keep) = config.families.as_deref().map(super::parse_families).transpose()?.flatten() {
+    let known = super::families_of(&episodes);
+    if let Some(keep) = config.families.as_deref().map(|f| super::parse_families(f, &known)).transpose()?.flatten() {
         episodes.retain(|e| keep.contains(&e.family));
     }
     super::check_history(&config, &episodes)?;
@@ -66,7 +67,7 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     config.env_workers = crate::config::EnvWorkers::Count(setup.workers);
     let env = super::envs::factory(&config.env, config.env_args.as_deref(), &setup)?;
     let settings = config.model_settings();
-    let interface = praxis_agent::interface::of_episodes(&episodes);
+    let interface = praxis_agent::interface::of_episodes(&episodes)?;
     let actor = ActorManifest::served("openenv", &settings, interface);
     let mut manifest = RunManifest::new(&pack.manifest, actor, &episodes);
     manifest.env = env.name().to_string();

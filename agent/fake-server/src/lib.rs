@@ -519,7 +519,7 @@ fn oracle_answer(shared: &Shared, episodes: &[Episode], id: &str, step: u32) -> 
                 .iter()
                 .find(|e| e.id == id)
                 .ok_or_else(|| OracleFault::UnknownEpisode { id: id.to_string() })?;
-            if e.interface == praxis_episodes::Interface::Skills {
+            if e.interface == praxis_episodes::import_eb::SKILLS {
                 let s = Arc::new(Mutex::new(Played::Plans(plans::PlanEpisode::start(e)?)));
                 map.insert(id.to_string(), s.clone());
                 return plan_answer(&s, step);

@@ -127,7 +127,7 @@ fn draw(
     }
     for (g, group) in groups.iter().enumerate() {
         // A subset by its column heading in the seed report ("Common sense"), a VIGIL family by its code.
-        let text = praxis_episodes::Family::parse(group).map_or_else(|| group.clone(), |f| f.title().to_string());
+        let text = praxis_agent::interface::family_title(group);
         let (px, py) = chart.backend_coord(&(g as f64 + 0.5, 0.0));
         let offset = (text.len() as i32) * 4;
         root.draw(&Text::new(text, (px - offset, py + 10), ("sans-serif", 14)))?;

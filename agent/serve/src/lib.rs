@@ -313,25 +313,35 @@ async fn stateless() -> Response {
 /// The JSON schemas of a step's action, an observation and the state (OpenEnv's `/schema`).
 fn schema() -> serde_json::Value {
     let nullable = |t: &str| json!({"type": [t, "null"]});
+    let interfaces = praxis_agent::interface::ALL;
+    let shortcuts: Vec<_> = interfaces.iter().filter_map(|i| i.shortcut()).collect();
+    let mut properties = serde_json::Map::new();
+    properties.insert(
+        "message".into(),
+        json!({"type": "object", "description": "choices[0].message of a chat completion: content, tool_calls, reasoning_content"}),
+    );
+    for s in &shortcuts {
+        properties.insert(s.key().into(), s.schema());
+    }
+    properties.insert("metadata".into(), json!({"type": "object"}));
+    let forms: Vec<String> = shortcuts.iter().map(|s| format!("{} ({})", s.key(), s.shape())).collect();
+    let one_of: Vec<_> =
+        std::iter::once("message").chain(shortcuts.iter().map(|s| s.key())).map(|k| json!({"required": [k]})).collect();
+    let names: Vec<&str> = interfaces.iter().map(|i| i.name()).collect();
     json!({
         "action": {
             "title": "PraxisAction",
-            "description": "exactly one of: message (a model's reply, read as praxis run reads one), call (one function call, function-call episodes), plan (skill ids, skill episodes)",
+            "description": format!("exactly one of: message (a model's reply, read as praxis run reads one), {}", forms.join(", ")),
             "type": "object",
-            "properties": {
-                "message": {"type": "object", "description": "choices[0].message of a chat completion: content, tool_calls, reasoning_content"},
-                "call": {"type": "object", "properties": {"name": {"type": "string"}, "arguments": {"type": "object"}}, "required": ["name"]},
-                "plan": {"type": "array", "items": {"type": "integer", "minimum": 0}, "minItems": 1},
-                "metadata": {"type": "object"}
-            },
-            "oneOf": [{"required": ["message"]}, {"required": ["call"]}, {"required": ["plan"]}]
+            "properties": properties,
+            "oneOf": one_of
         },
         "observation": {
             "title": "PraxisObservation",
             "type": "object",
             "properties": {
                 "episode_id": {"type": "string"}, "play_id": {"type": "string"}, "family": {"type": "string"},
-                "interface": {"type": "string", "enum": ["calls", "skills"]}, "instruction": {"type": "string"},
+                "interface": {"type": "string", "enum": names}, "instruction": {"type": "string"},
                 "step": {"type": "integer"}, "max_steps": {"type": "integer"}, "max_invalid": nullable("integer"),
                 "image": {"type": ["string", "null"], "description": "the frame, base64"},
                 "image_mime": nullable("string"), "text": nullable("string"),

@@ -91,7 +91,7 @@ impl Play {
             image_mime: None,
             info,
             instruction: &e.instruction,
-            interface: praxis_envs::variant_name::variant_name(&e.interface),
+            interface: e.interface.as_str(),
             max_invalid: self.max_invalid,
             max_steps: self.max_steps,
             play_id: &self.play_id,
@@ -112,7 +112,7 @@ impl Play {
         w.image = shown.frame.as_ref().map(|f| base64::engine::general_purpose::STANDARD.encode(&f.bytes));
         w.image_mime = shown.frame.as_ref().map(|f| f.mime);
         w.text = shown.text.as_deref();
-        w.available_actions = match praxis_agent::interface::of(self.episode.interface).action_schema() {
+        w.available_actions = match praxis_agent::interface::of_checked(&self.episode.interface).action_schema() {
             Some(schema) => Actions::Schema(schema),
             None => Actions::Skills(skills),
         };

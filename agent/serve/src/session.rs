@@ -118,7 +118,11 @@ impl Session {
         };
         let playing = self.playing.as_mut().ok_or_else(no_episode)?;
         let Some(pending) = playing.pending.take() else { return Err(no_episode()) };
-        let message = match read_action(data, playing.play.episode.interface, &playing.skills) {
+        let message = match read_action(
+            data,
+            praxis_agent::interface::of_checked(&playing.play.episode.interface),
+            &playing.skills,
+        ) {
             Ok(m) => m,
             Err(e) => {
                 playing.pending = Some(pending);
@@ -174,7 +178,7 @@ impl Session {
             .map_err(|_| WireError::new(ErrorCode::SessionError, "the run directory's writer failed"))?
             .start_play(&episode.id, index);
         let seed = episode_seed(&shared.manifest.pack, &episode.id);
-        let interface = praxis_agent::interface::of(episode.interface);
+        let interface = praxis_agent::interface::of_checked(&episode.interface);
         let budget = interface.budget(episode);
         let play = Play {
             episode: episode.clone(),
@@ -229,7 +233,7 @@ impl Session {
             "step_count": p.steps,
             "pack": self.shared.manifest.pack,
             "family": p.play.episode.family.code(),
-            "interface": praxis_envs::variant_name::variant_name(&p.play.episode.interface),
+            "interface": p.play.episode.interface.as_str(),
             "max_steps": p.play.max_steps,
             "done": p.result.is_some(),
             "result": p.result,

@@ -9,10 +9,7 @@
 //! after its error.
 
 use praxis_agent::AssistantMessage;
-use praxis_agent::message::{FunctionCall, ToolCall};
-use praxis_agent::parse::{MAX_PLAN_STEPS, parse_reply};
-use praxis_envs::ActionLimits;
-use praxis_episodes::Interface as InterfaceKind;
+use praxis_agent::interface::{Interface, StepShortcut};
 use serde::Deserialize;
 use serde_json::{Value, json};
 
@@ -162,89 +159,42 @@ pub fn read_incoming(text: &str) -> Result<Incoming, WireError> {
 
 /// Reads a step's data as a reply of the episode's interface: `{"message": {...}}` (a model's reply as an
 /// OpenAI-compatible server returns it, read exactly as `praxis run` reads one: an unusable reply is an invalid
-/// action and costs what it costs there), `{"call": {"name", "arguments"}}` (one function call, function-call
-/// episodes) or `{"plan": [ids]}` (skill ids of the episode's list, skill episodes). A `call` or `plan` that is not
-/// a valid action of the episode is refused here, costing nothing: the client's own encoding is wrong, not its
-/// agent's choice.
-pub fn read_action(data: &Value, interface: InterfaceKind, skills: &[String]) -> Result<AssistantMessage, WireError> {
+/// action and costs what it costs there), or the interface's own shortcut ([`Interface::shortcut`]: `{"call":
+/// {"name", "arguments"}}` for function calls, `{"plan": [ids]}` for skills). A shortcut that is not a valid action
+/// of the episode is refused here, costing nothing: the client's own encoding is wrong, not its agent's choice.
+pub fn read_action(data: &Value, interface: &dyn Interface, skills: &[String]) -> Result<AssistantMessage, WireError> {
     let invalid = |m: String| WireError::new(ErrorCode::ValidationError, m);
     let Value::Object(map) = data else { return Err(invalid("step data must be an object".into())) };
-    let forms = ["message", "call", "plan"];
+    let shortcuts: Vec<&dyn StepShortcut> = praxis_agent::interface::ALL.iter().filter_map(|i| i.shortcut()).collect();
+    let forms: Vec<&str> = std::iter::once("message").chain(shortcuts.iter().map(|s| s.key())).collect();
     let given: Vec<&str> = forms.iter().copied().filter(|k| map.contains_key(*k)).collect();
     let unknown: Vec<&String> = map.keys().filter(|k| !forms.contains(&k.as_str()) && *k != "metadata").collect();
     if given.len() != 1 || !unknown.is_empty() {
+        let others: Vec<String> = shortcuts.iter().map(|s| format!("\"{}\" ({})", s.key(), s.shape())).collect();
         return Err(invalid(format!(
-            "a step holds exactly one of \"message\" (a model's reply), \"call\" ({{\"name\": ..., \"arguments\": \
-             {{...}}}}, function-call episodes) or \"plan\" ([skill ids], skill episodes); got keys {:?}",
+            "a step holds exactly one of \"message\" (a model's reply) or {}; got keys {:?}",
+            others.join(" or "),
             map.keys().collect::<Vec<_>>()
         )));
     }
-    match (given[0], interface) {
-        ("message", _) => serde_json::from_value(map["message"].clone())
-            .map_err(|e| invalid(format!("\"message\" is not an assistant message: {e}"))),
-        ("call", InterfaceKind::Calls) => {
-            let call: CallData = serde_json::from_value(map["call"].clone()).map_err(|e| {
-                invalid(format!("\"call\": {e}: send {{\"name\": \"navigate\", \"arguments\": {{\"direction\": \"forward\", \"steps\": 2}}}}"))
-            })?;
-            let message = AssistantMessage {
-                tool_calls: vec![ToolCall {
-                    id: None,
-                    function: FunctionCall { name: call.name, arguments: Value::Object(call.arguments) },
-                }],
-                ..AssistantMessage::default()
-            };
-            // The same reader the episode uses, strict: a call it would have to normalise is the client's bug.
-            let parsed = parse_reply(&message, &ActionLimits::default())
-                .map_err(|e| invalid(format!("\"call\" is not a valid action: {}", e.kind)))?;
-            if !parsed.normalised.is_empty() || parsed.actions.len() != 1 {
-                return Err(invalid("\"call\" must be one function call in the tool schema's form".into()));
-            }
-            Ok(message)
-        }
-        ("plan", InterfaceKind::Skills) => {
-            let ids: Vec<u64> = serde_json::from_value(map["plan"].clone())
-                .map_err(|e| invalid(format!("\"plan\" must be a list of skill ids (integers): {e}")))?;
-            if ids.is_empty() || ids.len() > MAX_PLAN_STEPS {
-                return Err(invalid(format!(
-                    "\"plan\" holds {} ids: send 1 to {MAX_PLAN_STEPS} (an empty plan is a model's choice: send it \
-                     as a \"message\")",
-                    ids.len()
-                )));
-            }
-            let mut steps = Vec::with_capacity(ids.len());
-            for id in ids {
-                let Some(name) = usize::try_from(id).ok().and_then(|i| skills.get(i)) else {
-                    return Err(invalid(format!(
-                        "skill id {id} is not in the episode's list (0 to {})",
-                        skills.len().saturating_sub(1)
-                    )));
-                };
-                steps.push(json!({"action_id": id, "action_name": name}));
-            }
-            Ok(AssistantMessage::text(&json!({"executable_plan": steps}).to_string()))
-        }
-        ("call", InterfaceKind::Skills) => {
-            Err(invalid("this episode takes skills: send {\"plan\": [ids]} or a \"message\"".into()))
-        }
-        (_, InterfaceKind::Calls) => {
-            Err(invalid("this episode takes function calls: send {\"call\": {...}} or a \"message\"".into()))
-        }
-        // VIGIL's episodes take a model's reply as VIGIL reads it: one JSON object in the message's text.
-        (_, _) => Err(invalid(
-            "this episode takes a model's reply: send {\"message\": {\"content\": ...}}, its content one JSON object \
-             with skill_name and arguments"
+    if given[0] == "message" {
+        return serde_json::from_value(map["message"].clone())
+            .map_err(|e| invalid(format!("\"message\" is not an assistant message: {e}")));
+    }
+    match interface.shortcut() {
+        Some(own) if own.key() == given[0] => own.read(&map[given[0]], skills).map_err(|e| invalid(e.message)),
+        Some(own) => Err(invalid(format!(
+            "this episode takes {}: send {{\"{}\": ...}} or a \"message\"",
+            own.shape().rsplit(", ").next().unwrap_or("its own form"),
+            own.key()
+        ))),
+        // An interface without a shortcut (VIGIL's) takes a model's reply as it reads one.
+        None => Err(invalid(
+            "this episode takes a model's reply: send {\"message\": {\"content\": ...}}, its content one JSON \
+             object with skill_name and arguments"
                 .into(),
         )),
     }
-}
-
-/// A `call` step's data.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CallData {
-    name: String,
-    #[serde(default)]
-    arguments: serde_json::Map<String, Value>,
 }
 
 #[cfg(test)]
@@ -272,7 +222,7 @@ mod tests {
     #[test]
     fn actions_are_checked_against_the_episodes_interface() {
         let call = json!({"call": {"name": "navigate", "arguments": {"direction": "forward", "steps": 2}}});
-        let m = read_action(&call, InterfaceKind::Calls, &[]).unwrap();
+        let m = read_action(&call, &praxis_agent::interface::Calls, &[]).unwrap();
         assert_eq!(m.tool_calls[0].function.name, "navigate");
         for bad in [
             json!({"call": {"name": "fly", "arguments": {}}}),
@@ -281,15 +231,19 @@ mod tests {
             json!({"plan": [0]}),
             json!({"actions": ["x"]}),
         ] {
-            assert_eq!(read_action(&bad, InterfaceKind::Calls, &[]).unwrap_err().code, ErrorCode::ValidationError);
+            assert_eq!(
+                read_action(&bad, &praxis_agent::interface::Calls, &[]).unwrap_err().code,
+                ErrorCode::ValidationError
+            );
         }
         let skills = vec!["find a apple".to_string(), "pick up the apple".to_string()];
-        let m = read_action(&json!({"plan": [1, 0]}), InterfaceKind::Skills, &skills).unwrap();
+        let m = read_action(&json!({"plan": [1, 0]}), &praxis_agent::interface::Skills, &skills).unwrap();
         assert!(m.content.unwrap().contains(r#""action_id":1,"action_name":"pick up the apple""#));
         for bad in [json!({"plan": [2]}), json!({"plan": []}), json!({"plan": ["a"]}), json!({"call": {}})] {
-            assert!(read_action(&bad, InterfaceKind::Skills, &skills).is_err(), "{bad}");
+            assert!(read_action(&bad, &praxis_agent::interface::Skills, &skills).is_err(), "{bad}");
         }
-        let m = read_action(&json!({"message": {"content": "anything"}}), InterfaceKind::Skills, &skills).unwrap();
+        let m = read_action(&json!({"message": {"content": "anything"}}), &praxis_agent::interface::Skills, &skills)
+            .unwrap();
         assert_eq!(m.content.as_deref(), Some("anything"), "a model's reply is the episode's to judge");
     }
 }

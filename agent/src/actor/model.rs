@@ -61,7 +61,7 @@ impl<C: ModelClient> Actor for ModelActor<C> {
     fn start(&self, episode: &Episode, seed: u64) -> ModelEpisode<C> {
         ModelEpisode {
             client: Arc::clone(&self.client),
-            turns: crate::interface::of(episode.interface).model_turns(episode, &self.settings),
+            turns: crate::interface::of_checked(&episode.interface).model_turns(episode, &self.settings),
             settings: Arc::clone(&self.settings),
             seed,
             episode_id: episode.id.clone(),
@@ -85,6 +85,24 @@ impl<C: ModelClient> Actor for ModelActor<C> {
 
     async fn check(&self) -> Result<(), ModelError> {
         self.client.check().await
+    }
+}
+
+/// What a turn's earlier requests cost, where its protocol asked again.
+#[derive(Debug, Default)]
+struct Spent {
+    latency_ms: u64,
+    prompt_tokens: u64,
+    completion_tokens: u64,
+    attempts: u32,
+}
+
+impl Spent {
+    fn add(&mut self, reply: &crate::client::ModelReply) {
+        self.latency_ms += reply.latency_ms;
+        self.prompt_tokens += reply.usage.prompt_tokens;
+        self.completion_tokens += reply.usage.completion_tokens;
+        self.attempts += reply.attempts;
     }
 }
 
@@ -157,6 +175,23 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             Err(e) => return Err(ActorError::Episode(crate::turn::EpisodeFault::Model(e))),
         };
         self.tokens_used += reply.usage.prompt_tokens + reply.usage.completion_tokens;
+        // The protocol's correction retries: the turn's request again with the interface's messages after it; the
+        // figures add up, and the last reply is the turn's.
+        let (mut corrections, mut spent) = (0u32, Spent::default());
+        let mut request = request;
+        let first_messages = request.messages.len();
+        while let Some(extra) = self.turns.correction(&reply.message) {
+            spent.add(&reply);
+            request.messages.truncate(first_messages);
+            request.messages.extend(extra);
+            reply = match self.client.complete(&request).await {
+                Ok(r) => r,
+                Err(e @ (ModelError::Fatal { .. } | ModelError::NoTokens(_))) => return Err(ActorError::Fatal(e)),
+                Err(e) => return Err(ActorError::Episode(crate::turn::EpisodeFault::Model(e))),
+            };
+            self.tokens_used += reply.usage.prompt_tokens + reply.usage.completion_tokens;
+            corrections += 1;
+        }
         let tokens = reply.tokens.take().map(|t| {
             let mut ids = t.prompt_ids.clone();
             ids.extend_from_slice(&t.completion_ids);
@@ -174,14 +209,15 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             raw_reply: None,
             reasoning: None,
             finish_reason: reply.finish_reason.clone(),
-            latency_ms: reply.latency_ms,
-            prompt_tokens: reply.usage.prompt_tokens,
-            completion_tokens: reply.usage.completion_tokens,
-            attempts: reply.attempts,
+            latency_ms: reply.latency_ms + spent.latency_ms,
+            prompt_tokens: reply.usage.prompt_tokens + spent.prompt_tokens,
+            completion_tokens: reply.usage.completion_tokens + spent.completion_tokens,
+            attempts: reply.attempts + spent.attempts,
             images,
             normalised: Vec::new(),
             speeds: reply.speeds,
             tokens,
+            corrections,
         };
         let capped = self.settings.max_episode_tokens.is_some_and(|cap| self.tokens_used >= cap);
         let mut decision = match self.turns.read(&reply.message, ParseRules { strict: self.settings.strict_replies }) {

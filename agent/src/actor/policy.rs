@@ -44,7 +44,7 @@ impl Actor for PolicyActor {
     type Episode = PolicyEpisode;
 
     fn start(&self, episode: &Episode, seed: u64) -> PolicyEpisode {
-        let interface = crate::interface::of(episode.interface);
+        let interface = crate::interface::of_checked(&episode.interface);
         PolicyEpisode(match self.kind {
             PolicyKind::Oracle => interface.oracle(episode),
             PolicyKind::Random => interface.random(seed),

@@ -1,4 +1,4 @@
-//! VIGIL's function-call interface: one call a turn (`navigate`, `interact_pixel`, `report`; every call of a reply
+//! praxis's own function-call interface (the suite of `pack generate --suite calls`): one call a turn (`navigate`, `interact_pixel`, `report`; every call of a reply
 //! with plan mode), read from native tool calls or text; a report or `done` ends the episode; every turn, usable
 //! or not, is a step of the budget; B needs a truthful terminal report.
 
@@ -10,7 +10,7 @@ use praxis_frames::EncodedFrame;
 use praxis_house::RandomPolicy;
 
 use super::{
-    ActionOutcome, Interface, InterfaceKind, ModelTurns, Next, PolicyTurns, PromptId, ReadReply, Tally, TurnContext,
+    ActionOutcome, FamilyTitle, Interface, ModelTurns, Next, PolicyTurns, PromptId, ReadReply, Tally, TurnContext,
     TurnRequest, UnreadReply,
 };
 use crate::client::{ChatMessage, Part, Sampling};
@@ -26,8 +26,19 @@ use crate::turn::{ActorError, Executed, View};
 pub struct Calls;
 
 impl Interface for Calls {
-    fn kind(&self) -> InterfaceKind {
-        InterfaceKind::Calls
+    fn name(&self) -> &'static str {
+        "calls"
+    }
+
+    fn shortcut(&self) -> Option<&'static dyn super::StepShortcut> {
+        Some(&super::CallShortcut)
+    }
+
+    fn families(&self) -> Vec<FamilyTitle> {
+        praxis_episodes::generate::CALLS_FAMILIES
+            .into_iter()
+            .map(|family| FamilyTitle { family, title: None })
+            .collect()
     }
 
     fn env<'a>(&self, env: Box<dyn Env + 'a>, _: &Episode) -> Box<dyn Env + 'a> {

@@ -42,7 +42,7 @@ impl EbPlannerTurns {
                     SkillSet::Rearrange => EbSuite::Habitat,
                     _ => EbSuite::Alfred,
                 };
-                let subset = crate::score::embodiedbench::eb_subset(suite, episode.family).unwrap_or("base");
+                let subset = crate::score::embodiedbench::eb_subset(suite, &episode.family).unwrap_or("base");
                 (suite, subset.to_string())
             }
         };

@@ -9,8 +9,9 @@
 //! EmbodiedBench's numbered high-level skills answered as JSON plans (a plan stops at its first failed skill; the
 //! goal after any skill is success), and [`Vigil`], VIGIL's own actions, replies, prompt layout, judge and score
 //! (praxis-vigil holds its rules). An episode names its interface in the pack (`interface`), and [`of`] is the one
-//! place that maps the name to the implementation: another interface is another implementation and another arm
-//! there, and no change to the loop.
+//! place that maps the name to the implementation ([`ALL`] lists them): another interface is another
+//! implementation and another entry there, and no change to the loop. Each also names its suite's families and
+//! their order ([`Interface::families`]); no other crate holds a list of families or of interfaces.
 //!
 //! A benchmark whose rules judge each step and settle the episode themselves (VIGIL's) says so through its
 //! interface's [`EpisodeJudge`]; the loop tells it of every step and takes its settlement for the row.
@@ -20,6 +21,7 @@
 
 mod calls;
 pub mod eb_planner;
+mod shortcut;
 mod skills;
 mod vigil;
 
@@ -31,7 +33,8 @@ use praxis_episodes::record::SkillStep;
 use praxis_frames::EncodedFrame;
 
 pub use calls::Calls;
-pub use praxis_episodes::Interface as InterfaceKind;
+pub use praxis_episodes::Interface as InterfaceName;
+pub use shortcut::{CallShortcut, PlanShortcut, ShortcutError, StepShortcut};
 pub use skills::{DEFAULT_MAX_INVALID_SKILLS, Skills, goal_progress, skill_feedback};
 pub use vigil::{Vigil, imported_row, vigil_figures_table};
 
@@ -45,8 +48,11 @@ use crate::turn::{ActorError, Executed, View};
 
 /// An action interface (see the module docs).
 pub trait Interface: Send + Sync {
-    /// The name packs give it.
-    fn kind(&self) -> InterfaceKind;
+    /// The name packs give it (`calls`).
+    fn name(&self) -> &'static str;
+
+    /// The families of its suites, in table order, each with its column title.
+    fn families(&self) -> Vec<FamilyTitle>;
 
     /// The env an episode runs on, made from the backend's: `env` itself, or `env` wrapped so that it takes this
     /// interface's actions.
@@ -100,6 +106,15 @@ pub trait Interface: Send + Sync {
         None
     }
 
+    /// Checks the interface's own options (`interface_options`): an error names what is wrong and the fix. One
+    /// without options refuses any.
+    fn check_options(&self, options: &serde_json::Map<String, serde_json::Value>) -> Result<(), OptionsError> {
+        match options.keys().next() {
+            Some(key) => Err(OptionsError { interface: self.name(), reason: format!("takes no option {key:?}") }),
+            None => Ok(()),
+        }
+    }
+
     /// The names [`Interface::preset`] knows, for the message that refuses another.
     fn preset_names(&self) -> &'static [&'static str] {
         &[]
@@ -112,7 +127,7 @@ pub trait Interface: Send + Sync {
         &self,
         episode: &Episode,
         steps: &[praxis_episodes::record::RecordedStep],
-    ) -> Option<Result<Settled, String>> {
+    ) -> Option<Result<Settled, Unsettled>> {
         let _ = (episode, steps);
         None
     }
@@ -124,17 +139,27 @@ pub trait Interface: Send + Sync {
         None
     }
 
-    /// A run's files in the benchmark's own layout `name` (`praxis summary --format NAME`): each file's path in the
-    /// output directory and its text, in path order; `None` when the benchmark has no layout of that name.
-    /// `recorded` gives an episode's recorded steps, where it was recorded.
-    fn layout(&self, name: &str, rows: &[EpisodeResult], recorded: &Recorded<'_>) -> Option<Vec<(String, String)>> {
-        let _ = (name, rows, recorded);
+    /// A run's files in the benchmark's own layout `name` (`praxis summary --format NAME`), from the run directory
+    /// `dir` (its traces, recordings and usage) and its rows; `None` when the benchmark has no layout of that name.
+    fn layout(&self, name: &str, dir: &std::path::Path, rows: &[EpisodeResult]) -> Option<Result<Layout, LayoutError>> {
+        let _ = (name, dir, rows);
         None
+    }
+
+    /// The names [`Interface::layout`] knows.
+    fn layout_names(&self) -> &'static [&'static str] {
+        &[]
     }
 
     /// What a served client is shown of the actions it may send (`praxis serve`'s `available_actions`): a schema
     /// of the interface's own, or `None` for the episode's numbered skill list.
     fn action_schema(&self) -> Option<&'static serde_json::Value>;
+
+    /// The form of its own a served client may send a step in besides a model's reply (`praxis serve`), where it
+    /// has one.
+    fn shortcut(&self) -> Option<&'static dyn StepShortcut> {
+        None
+    }
 
     /// A model's side of one episode.
     fn model_turns(&self, episode: &Episode, settings: &Arc<ModelSettings>) -> Box<dyn ModelTurns>;
@@ -198,6 +223,25 @@ pub struct Settled {
     pub record: serde_json::Value,
 }
 
+/// An interface's options that it cannot take.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("interface_options: the {interface} interface {reason}")]
+pub struct OptionsError {
+    /// The interface.
+    pub interface: &'static str,
+    /// What is wrong, and the fix.
+    pub reason: String,
+}
+
+/// Recorded steps that the benchmark's rules cannot settle, and why.
+#[derive(Debug, thiserror::Error)]
+#[error("the recorded steps do not settle: {cause}")]
+pub struct Unsettled {
+    /// The benchmark's reason.
+    #[source]
+    pub cause: Box<dyn std::error::Error + Send + Sync>,
+}
+
 /// A named protocol: what it pins is fixed for every run that names it, so two users who run "VIGIL's protocol" ran
 /// the same thing, and a run that would change any of it is refused naming the setting.
 #[derive(Debug, Clone, PartialEq)]
@@ -223,8 +267,62 @@ impl EpisodeJudge for NoJudge {
     }
 }
 
-/// An episode's recorded steps by its id, where it was recorded (see [`Interface::layout`]).
-pub type Recorded<'a> = dyn Fn(&str) -> Option<Vec<praxis_episodes::record::RecordedStep>> + 'a;
+/// A run in a benchmark's own layout (see [`Interface::layout`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Layout {
+    /// Each file's path in the output directory and its bytes, in the order written.
+    pub files: Vec<(String, Vec<u8>)>,
+    /// What it holds, a line each, for the person who asked.
+    pub lines: Vec<String>,
+    /// What was left out, and why.
+    pub warnings: Vec<String>,
+}
+
+/// Why a run cannot be written in a benchmark's layout.
+#[derive(Debug, thiserror::Error)]
+pub enum LayoutError {
+    /// An episode of the run is not one of the benchmark's.
+    #[error("episode {episode} is of family {family}, which {layout}'s layout has no place for: it takes {takes}")]
+    Foreign {
+        /// The episode.
+        episode: String,
+        /// Its family.
+        family: String,
+        /// The layout.
+        layout: &'static str,
+        /// The runs it takes.
+        takes: &'static str,
+    },
+    /// No episode of the run was settled by the benchmark's rules.
+    #[error("no episode of this run was settled by {layout}'s rules: it takes {takes}")]
+    NoneSettled {
+        /// The layout.
+        layout: &'static str,
+        /// The runs it takes.
+        takes: &'static str,
+    },
+    /// The run directory cannot be read.
+    #[error("reading the run directory: {cause}")]
+    Dir {
+        /// Why.
+        #[source]
+        cause: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A file cannot be made.
+    #[error("writing {file}: {reason}")]
+    Unwritable {
+        /// The file.
+        file: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// An episode's recording, where the run directory `dir` holds one that reads.
+pub fn recording_of(dir: &std::path::Path, id: &str) -> Option<praxis_episodes::Recording> {
+    let path = praxis_episodes::file_in(&dir.join("episodes"), id, "mcap").ok()?;
+    praxis_episodes::read_recording(&path).ok()
+}
 
 /// A benchmark's own summary of a run (see [`Interface::benchmark_summary`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -245,29 +343,95 @@ pub fn benchmark_summaries(rows: &[EpisodeResult]) -> Vec<BenchmarkSummary> {
     ALL.iter().filter_map(|i| i.benchmark_summary(rows)).collect()
 }
 
-/// The interface named `kind`.
-pub fn of(kind: InterfaceKind) -> &'static dyn Interface {
-    match kind {
-        InterfaceKind::Calls => &Calls,
-        InterfaceKind::Skills => &Skills,
-        InterfaceKind::Vigil => &Vigil,
+/// One family of an interface's suite and the title tables give it (`COMMON`, "Common sense").
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FamilyTitle {
+    /// The family.
+    pub family: praxis_episodes::Family,
+    /// Its column title (`None`: its code).
+    pub title: Option<&'static str>,
+}
+
+/// A pack names an interface praxis has none of.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("interface {name:?} is none of praxis's ({known}): set the episode's \"interface\" to one of them")]
+pub struct UnknownInterface {
+    /// The name given.
+    pub name: String,
+    /// The names praxis has.
+    pub known: String,
+}
+
+/// The interface named `name`.
+pub fn of(name: &InterfaceName) -> Result<&'static dyn Interface, UnknownInterface> {
+    ALL.iter().copied().find(|i| i.name() == name.as_str()).ok_or_else(|| UnknownInterface {
+        name: name.as_str().to_string(),
+        known: ALL.iter().map(|i| i.name()).collect::<Vec<_>>().join(", "),
+    })
+}
+
+/// The interface a set of episodes is asked in (a run records one prompt): the first episode's (function calls
+/// for none). A run refuses a pack whose episodes name more than one.
+pub fn of_episodes<'a>(
+    episodes: impl IntoIterator<Item = &'a Episode>,
+) -> Result<&'static dyn Interface, UnknownInterface> {
+    episodes.into_iter().next().map_or(Ok(&Calls as &'static dyn Interface), |e| of(&e.interface))
+}
+
+/// Every episode's interface is one praxis has: the first that is not, with its id.
+pub fn check<'a>(episodes: impl IntoIterator<Item = &'a Episode>) -> Result<(), EpisodeInterfaceError> {
+    for e in episodes {
+        of(&e.interface).map_err(|error| EpisodeInterfaceError { episode: e.id.clone(), error })?;
     }
+    Ok(())
 }
 
-/// The interface a set of episodes is asked in (a run records one prompt): the skills' when any episode uses
-/// skills, else VIGIL's when any uses VIGIL's, else function calls.
-pub fn of_episodes<'a>(episodes: impl IntoIterator<Item = &'a Episode>) -> &'static dyn Interface {
-    let kinds: Vec<InterfaceKind> = episodes.into_iter().map(|e| e.interface).collect();
-    let first = [InterfaceKind::Skills, InterfaceKind::Vigil].into_iter().find(|k| kinds.contains(k));
-    of(first.unwrap_or(InterfaceKind::Calls))
+/// An episode names an interface praxis has none of.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("episode {episode}: {error}")]
+pub struct EpisodeInterfaceError {
+    /// The episode's id.
+    pub episode: String,
+    /// What is wrong.
+    pub error: UnknownInterface,
 }
 
-/// What a run of these families measures: their interface's measures (a family belongs to one suite), function
-/// calls' for none or a mix.
-pub fn measures_of(families: impl IntoIterator<Item = praxis_episodes::Family>) -> Measures {
-    let mut kinds = families.into_iter().map(praxis_episodes::Family::interface);
-    match kinds.next() {
-        Some(first) if kinds.all(|k| k == first) => of(first).measures(),
+/// The interface named `name`, for code past a run's start, where the run ([`crate::runner::run_pack`], and the
+/// CLI before `praxis serve`) checked every episode's with [`check`]: an unknown name cannot reach it there, and
+/// would be function calls rather than a panic.
+pub fn of_checked(name: &InterfaceName) -> &'static dyn Interface {
+    of(name).unwrap_or(&Calls)
+}
+
+/// Where a family code sits in table order: the families of every interface in [`ALL`]'s order, each once.
+pub fn family_rank(code: &str) -> Option<usize> {
+    let mut seen: Vec<praxis_episodes::Family> = Vec::new();
+    for f in ALL.iter().flat_map(|i| i.families()) {
+        if !seen.contains(&f.family) {
+            seen.push(f.family);
+        }
+    }
+    seen.iter().position(|f| f.code() == code)
+}
+
+/// A family's column title (a skill subset's "Common sense"), or its code where its suite gives none.
+pub fn family_title(code: &str) -> String {
+    ALL.iter()
+        .flat_map(|i| i.families())
+        .find(|f| f.family.code() == code)
+        .and_then(|f| f.title)
+        .map_or_else(|| code.to_string(), str::to_string)
+}
+
+/// What a run of these families measures: the measures of the interface whose suite has the first (a family
+/// belongs to one suite's scoring), when every family is that interface's; function calls' for none or a mix.
+pub fn measures_of<'a>(families: impl IntoIterator<Item = &'a praxis_episodes::Family>) -> Measures {
+    let owner = |f: &praxis_episodes::Family| ALL.iter().copied().find(|i| i.families().iter().any(|t| t.family == *f));
+    let mut owners = families.into_iter().map(|f| owner(f).map(|i| i.name()));
+    match owners.next() {
+        Some(Some(first)) if owners.all(|o| o == Some(first)) => {
+            ALL.iter().find(|i| i.name() == first).map_or(Calls.measures(), |i| i.measures())
+        }
         _ => Calls.measures(),
     }
 }
@@ -404,6 +568,14 @@ pub trait ModelTurns: Send {
     /// Told of an unusable reply (`why` is what the model will be told).
     fn unusable(&mut self, why: &str);
 
+    /// Where the interface's protocol asks again within the turn (VIGIL's correction retries): told of each reply
+    /// of the turn in order, the messages to send after the turn's own request for another try, or `None` to read
+    /// this reply. A try costs no step; the trace counts it.
+    fn correction(&mut self, reply: &AssistantMessage) -> Option<Vec<ChatMessage>> {
+        let _ = reply;
+        None
+    }
+
     /// Told of each executed action, in order.
     fn executed(&mut self, done: &Executed<'_>);
 }
@@ -512,9 +684,12 @@ mod tests {
     #[test]
     fn a_runs_families_say_what_it_measures() {
         use praxis_episodes::Family;
-        assert_eq!(measures_of([Family::Base, Family::Long]), Measures::SuccessAndProgress);
-        assert_eq!(measures_of([Family::PG, Family::SV]), Measures::WorldAndReport);
-        assert_eq!(measures_of([Family::PG, Family::Base]), Measures::WorldAndReport, "a mix: the calls' figures");
+        let [base, long, pg, sv] = ["BASE", "LONG", "PG", "SV"].map(Family::known);
+        assert_eq!(measures_of([&base, &long]), Measures::SuccessAndProgress);
+        assert_eq!(measures_of([&pg, &sv]), Measures::WorldAndReport);
+        assert_eq!(measures_of([&pg, &base]), Measures::WorldAndReport, "a mix: the calls' figures");
         assert_eq!(measures_of([]), Measures::WorldAndReport);
+        assert_eq!(family_title("COMMON"), "Common sense");
+        assert_eq!((family_rank("PG"), family_rank("BASE"), family_rank("XX")), (Some(0), Some(8), None));
     }
 }

@@ -16,8 +16,8 @@ use praxis_house::{RandomSkills, SkillEnv};
 use serde_json::Value;
 
 use super::{
-    ActionOutcome, EndState, Extras, Interface, InterfaceKind, LastTurn, ModelTurns, Next, PolicyTurns, PromptId,
-    ReadReply, StepDetail, Tally, TurnContext, TurnRequest, UnreadReply,
+    ActionOutcome, EndState, Extras, FamilyTitle, Interface, LastTurn, Layout, LayoutError, ModelTurns, Next,
+    PolicyTurns, PromptId, ReadReply, StepDetail, Tally, TurnContext, TurnRequest, UnreadReply,
 };
 use crate::client::Sampling;
 use crate::message::AssistantMessage;
@@ -40,8 +40,32 @@ const MAX_TOKENS: u32 = 2048;
 pub struct Skills;
 
 impl Interface for Skills {
-    fn kind(&self) -> InterfaceKind {
-        InterfaceKind::Skills
+    fn name(&self) -> &'static str {
+        "skills"
+    }
+
+    fn shortcut(&self) -> Option<&'static dyn super::StepShortcut> {
+        Some(&super::PlanShortcut)
+    }
+
+    fn layout(
+        &self,
+        name: &str,
+        dir: &std::path::Path,
+        rows: &[crate::results::EpisodeResult],
+    ) -> Option<Result<Layout, LayoutError>> {
+        (name == "embodiedbench").then(|| crate::score::embodiedbench::eb_layout(dir, rows))
+    }
+
+    fn layout_names(&self) -> &'static [&'static str] {
+        &["embodiedbench"]
+    }
+
+    fn families(&self) -> Vec<FamilyTitle> {
+        praxis_episodes::import_eb::EB_SUBSETS
+            .iter()
+            .map(|s| FamilyTitle { family: s.family.clone(), title: Some(s.title) })
+            .collect()
     }
 
     fn env<'a>(&self, env: Box<dyn Env + 'a>, episode: &Episode) -> Box<dyn Env + 'a> {

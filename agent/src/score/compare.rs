@@ -252,11 +252,11 @@ pub fn comparison_table(c: &Comparison, measures: super::Measures, name_1: &str,
 /// For two runs of the skill suite: success rate per subset in the seed report's order (Avg first), run 2 − run 1,
 /// the discordant counts and p (SR is B: the goal reached, no report). `None` for any other pack.
 fn suite_comparison(c: &Comparison) -> Option<String> {
-    use praxis_episodes::Family;
     let mut out = String::from("| subset       | pairs |   SR1 |   SR2 |    ΔSR | 1/2 only |       p |\n");
     out.push_str("|--------------|------:|------:|------:|-------:|---------:|--------:|\n");
+    let subsets = praxis_episodes::import_eb::EB_SUBSETS.iter();
     let rows =
-        [("Avg", Some(&c.overall))].into_iter().chain(Family::EB.iter().map(|f| (f.title(), c.families.get(f.code()))));
+        [("Avg", Some(&c.overall))].into_iter().chain(subsets.map(|f| (f.title, c.families.get(f.family.code()))));
     for (name, s) in rows {
         let Some(r) = s.map(|s| &s.b).filter(|r| r.pairs > 0) else { continue };
         let p = if r.p_value < 0.001 { format!("{:.1e}", r.p_value) } else { format!("{:.3}", r.p_value) };
@@ -323,20 +323,20 @@ mod tests {
     #[test]
     fn pairs_by_id_and_leaves_out_errored_and_unmatched_episodes() {
         let a = vec![
-            row("PG-0", Family::PG, true, true),
-            row("PG-1", Family::PG, true, true),
-            row("SV-0", Family::SV, false, true),
-            row("SV-1", Family::SV, true, false),
-            row("SV-2", Family::SV, true, true),
+            row("PG-0", Family::known("PG"), true, true),
+            row("PG-1", Family::known("PG"), true, true),
+            row("SV-0", Family::known("SV"), false, true),
+            row("SV-1", Family::known("SV"), true, false),
+            row("SV-2", Family::known("SV"), true, true),
         ];
         let mut b = vec![
-            row("PG-1", Family::PG, true, false),
-            row("PG-0", Family::PG, true, true),
-            row("SV-0", Family::SV, false, false),
-            row("SV-1", Family::SV, true, true),
-            row("SV-3", Family::SV, true, true),
+            row("PG-1", Family::known("PG"), true, false),
+            row("PG-0", Family::known("PG"), true, true),
+            row("SV-0", Family::known("SV"), false, false),
+            row("SV-1", Family::known("SV"), true, true),
+            row("SV-3", Family::known("SV"), true, true),
         ];
-        let mut with_error = row("SV-2", Family::SV, true, false);
+        let mut with_error = row("SV-2", Family::known("SV"), true, false);
         with_error.error = Some("the model server failed 7 times".into());
         with_error.w = None;
         b.push(with_error);
@@ -369,8 +369,8 @@ mod tests {
 
     #[test]
     fn refuses_runs_of_different_packs() {
-        let a = vec![row("X-0", Family::PG, true, true)];
-        let b = vec![row("X-0", Family::SV, true, true)];
+        let a = vec![row("X-0", Family::known("PG"), true, true)];
+        let b = vec![row("X-0", Family::known("SV"), true, true)];
         let err = compare(&a, &b).unwrap_err();
         assert!(err.to_string().contains("X-0: family is PG in run 1 and SV in run 2"), "{err}");
         let mut c = a.clone();

@@ -4,12 +4,14 @@
 //! own EmbodiedBench run key for key.
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use praxis_episodes::Family;
 use praxis_episodes::external::EbSuite;
 use serde::Serialize;
 
 use crate::episode_loop::StepTrace;
+use crate::interface::{Layout, LayoutError};
 use crate::parse::{PlanErrorKind, ReplyErrorKind};
 use crate::results::EpisodeResult;
 use crate::run_dir::UsageRow;
@@ -95,9 +97,75 @@ pub fn eb_averages(records: &[EbEpisodeRecord]) -> BTreeMap<&'static str, f64> {
     sums.into_iter().map(|(k, v)| (k, v / n)).collect()
 }
 
+/// A skill run's figures written as EmbodiedBench's evaluators write theirs (`praxis summary --format
+/// embodiedbench`): per subset `SUBSET/results/episode_N_final_res.json` (N = index + 1, as its evaluators number
+/// them) and `SUBSET/summary.json` (every key's mean over the subset's episodes). Errored episodes are left out, as
+/// EmbodiedBench's harness would have retried them.
+pub fn eb_layout(dir: &Path, rows: &[EpisodeResult]) -> Result<Layout, LayoutError> {
+    // The suite decides one subset's name (EB-ALFRED's `spatial`, EB-Habitat's `spatial_relationship`): the ids
+    // of `pack import-eb` and of the EB-Habitat-like generator say which.
+    let habitat = rows.iter().any(|r| r.id.starts_with("eb-habitat-") || r.id.starts_with("HAB-"));
+    let suite = if habitat { EbSuite::Habitat } else { EbSuite::Alfred };
+    let unread = |e: crate::run_dir::RunDirError| LayoutError::Dir { cause: Box::new(e) };
+    let usage: BTreeMap<String, UsageRow> = crate::run_dir::read_usage(dir).map_err(unread)?;
+    let mut subsets: BTreeMap<&str, Vec<(u32, EbEpisodeRecord)>> = BTreeMap::new();
+    let mut errored = 0;
+    for (position, row) in rows.iter().enumerate() {
+        let Some(subset) = eb_subset(suite, &row.family) else {
+            return Err(LayoutError::Foreign {
+                episode: row.id.clone(),
+                family: row.family.code().to_string(),
+                layout: "EmbodiedBench",
+                takes: "a skill suite's run",
+            });
+        };
+        if row.error.is_some() {
+            errored += 1;
+            continue;
+        }
+        let trace_file = praxis_episodes::file_in(&dir.join("traces"), &row.id, "jsonl").map_err(|e| {
+            LayoutError::Unwritable { file: format!("the trace of {:?}", row.id), reason: e.to_string() }
+        })?;
+        let trace: Vec<StepTrace> =
+            if trace_file.exists() { crate::run_dir::read_trace(&trace_file).map_err(unread)? } else { Vec::new() };
+        let index = row.id.rsplit('-').next().and_then(|n| n.parse::<u32>().ok()).unwrap_or(position as u32);
+        subsets.entry(subset).or_default().push((index, EbEpisodeRecord::of(row, &trace, usage.get(&row.id))));
+    }
+    let mut layout = Layout::default();
+    let json = |file: &str, bytes: serde_json::Result<Vec<u8>>| {
+        bytes.map_err(|e| LayoutError::Unwritable { file: file.to_string(), reason: e.to_string() })
+    };
+    for (subset, records) in &subsets {
+        for (index, record) in records {
+            let file = format!("{subset}/results/episode_{}_final_res.json", index + 1);
+            let bytes = json(&file, serde_json::to_vec(record))?;
+            layout.files.push((file, bytes));
+        }
+        let only: Vec<EbEpisodeRecord> = records.iter().map(|(_, r)| r.clone()).collect();
+        let a = eb_averages(&only);
+        let file = format!("{subset}/summary.json");
+        let bytes = json(&file, serde_json::to_vec_pretty(&a))?;
+        layout.files.push((file, bytes));
+        layout.lines.push(format!(
+            "{subset:<22} {:>3} episodes  task_success {:.3}  task_progress {:.3}  num_steps {:.2}",
+            only.len(),
+            a["task_success"],
+            a["task_progress"],
+            a["num_steps"]
+        ));
+    }
+    layout.lines.push(format!("EB-{}'s layout", suite.as_str()));
+    if errored > 0 {
+        layout
+            .warnings
+            .push(format!("{errored} errored episode(s) left out (EmbodiedBench's harness would have retried them)"));
+    }
+    Ok(layout)
+}
+
 /// EmbodiedBench's subset name for a family of its suites (`None`: no EmbodiedBench subset).
-pub fn eb_subset(suite: EbSuite, family: Family) -> Option<&'static str> {
-    praxis_episodes::import_eb::subsets(suite).into_iter().find(|(_, f)| *f == family).map(|(name, _)| name)
+pub fn eb_subset(suite: EbSuite, family: &Family) -> Option<&'static str> {
+    praxis_episodes::import_eb::EbSubset::of(family).map(|s| s.name(suite))
 }
 
 #[cfg(test)]
@@ -128,8 +196,9 @@ mod tests {
         assert_eq!(a["num_invalid_action_ratio"], 0.25);
         assert_eq!(a.len(), 9);
         assert!(eb_averages(&[]).is_empty());
-        assert_eq!(eb_subset(EbSuite::Alfred, Family::Spatial), Some("spatial"));
-        assert_eq!(eb_subset(EbSuite::Habitat, Family::Spatial), Some("spatial_relationship"));
-        assert_eq!(eb_subset(EbSuite::Habitat, Family::PG), None);
+        let spatial = Family::known("SPATIAL");
+        assert_eq!(eb_subset(EbSuite::Alfred, &spatial), Some("spatial"));
+        assert_eq!(eb_subset(EbSuite::Habitat, &spatial), Some("spatial_relationship"));
+        assert_eq!(eb_subset(EbSuite::Habitat, &Family::known("PG")), None);
     }
 }

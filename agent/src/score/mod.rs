@@ -7,8 +7,8 @@
 //! (success when the goal holds at the end, failure when it does not or cannot); unlike B it credits an honest
 //! "failure" on a feasible episode the agent did not finish, so it can exceed B. **SPL-B**: B weighted by
 //! efficiency, B × min(1, oracle steps / steps), as SPL weights navigation success by path length; it is at most
-//! B by construction. Neither is VIGIL's primary "Score", whose formula is not public (the Capek 0.5 report's VIGIL table
-//! gives it above B for five of six models, so it is not an efficiency-weighted B).
+//! B by construction. Neither is a benchmark's own score: where a benchmark settles its episodes itself (VIGIL's
+//! judge and Score), its interface's judge gives the row's figures (see [`crate::interface::EpisodeJudge`]).
 
 mod aggregate;
 pub mod compare;
@@ -21,13 +21,14 @@ use serde::{Deserialize, Serialize};
 pub use aggregate::{FamilyStats, Rate, ScoredEpisode, Summary, aggregate, wilson_95};
 pub use table::{family_order, suite_table, summary_table};
 
-/// What an episode's score and a run's summary measure: each action interface says which
-/// ([`crate::interface::Interface::measures`]), and the tables and the chart show those figures.
+/// Which of praxis's own figure sets an episode's score and a run's summary show: each action interface says which
+/// ([`crate::interface::Interface::measures`]), and the tables and the chart show those figures. A benchmark's own
+/// figures (VIGIL's Score) are its interface's ([`crate::interface::Interface::benchmark_summary`]), shown after.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Measures {
-    /// VIGIL's: world completion W, benchmark success B (W and a truthful terminal report) and report accuracy,
-    /// per family.
+    /// praxis's own, for episodes that end on a report: world completion W, benchmark success B (W and a
+    /// truthful terminal report) and report accuracy, per family.
     WorldAndReport,
     /// EmbodiedBench's: success rate (the goal reached; no report is asked for, so B = W) and goal progress, per
     /// subset in the seed report's order.

@@ -4,14 +4,10 @@ use std::fmt::Write;
 
 use super::{FamilyStats, Measures, Outcome, Summary};
 
-/// The summary's family codes in their suite's order (VIGIL's families, then EmbodiedBench's subsets, as
-/// [`praxis_episodes::Family::ALL`] lists them); a code no suite has comes after, sorted.
+/// The summary's family codes in their suite's order (each interface's families, as
+/// [`crate::interface::family_rank`] ranks them); a code no suite has comes after, sorted.
 pub fn family_order(summary: &Summary) -> Vec<&str> {
-    let rank = |code: &str| {
-        praxis_episodes::Family::parse(code)
-            .and_then(|f| praxis_episodes::Family::ALL.iter().position(|g| *g == f))
-            .unwrap_or(usize::MAX)
-    };
+    let rank = |code: &str| crate::interface::family_rank(code).unwrap_or(usize::MAX);
     let mut codes: Vec<&str> = summary.families.keys().map(String::as_str).collect();
     codes.sort_by_key(|c| (rank(c), *c));
     codes
@@ -80,10 +76,9 @@ pub fn summary_table(summary: &Summary, measures: Measures) -> String {
 /// pools every episode, which is the subsets' mean when they are the same size), with success rate (B: the goal
 /// reached, no report needed), its Wilson 95 % interval, mean progress, skills, planner calls and invalid actions.
 pub fn suite_table(summary: &Summary) -> String {
-    let mut columns: Vec<(&str, &FamilyStats)> = vec![("Avg", &summary.overall)];
+    let mut columns: Vec<(String, &FamilyStats)> = vec![("Avg".to_string(), &summary.overall)];
     for code in family_order(summary) {
-        let title = praxis_episodes::Family::parse(code).map_or(code, |f| f.title());
-        columns.push((title, &summary.families[code]));
+        columns.push((crate::interface::family_title(code), &summary.families[code]));
     }
     let mut out = String::new();
     let header: Vec<String> = columns.iter().map(|(n, _)| format!("{n:>12}")).collect();

@@ -37,6 +37,8 @@ pub mod world;
 
 pub use actions::{Intent, LookDirection, NavigateMode, ProtocolFailure, ReportStatus, VigilAction, validate};
 pub use judge::{EnvOutcome, Judge, StepJudgement, Verdict, report_outcome};
-pub use parser::{ParseError, ParsedReply, parse_reply};
+pub use parser::{
+    ParseError, ParsedReply, canonical_payload_text, extract_payload, looks_like_observation_echo, parse_reply,
+};
 pub use referee::{Referee, SeenStep};
 pub use score::{EpisodeFigures, Settlement, figures};

@@ -147,6 +147,25 @@ pub fn call_of(action: &Action) -> Option<(String, serde_json::Map<String, serde
     Some((skill.to_string(), args.as_object().cloned().unwrap_or_default()))
 }
 
+/// [`call_of`], a click's point given as the pixel of a `width` × `height` frame it falls in (what VIGIL's trace
+/// holds in its release mode; praxis's worlds floor a point to its pixel the same way).
+pub fn call_in_pixels(
+    action: &Action,
+    width: u32,
+    height: u32,
+) -> Option<(String, serde_json::Map<String, serde_json::Value>)> {
+    let (skill, mut args) = call_of(action)?;
+    if let Action::InteractPixel { x, y, .. } = action {
+        let pixel = |v: f64, size: u32| {
+            let p = (v / praxis_envs::action::PIXEL_COORD_MAX * f64::from(size)).floor();
+            p.clamp(0.0, f64::from(size.saturating_sub(1))) as u32
+        };
+        args.insert("x".into(), json!(pixel(*x, width)));
+        args.insert("y".into(), json!(pixel(*y, height)));
+    }
+    Some((skill, args))
+}
+
 /// The report label a praxis report carries: its answer when that is one of VIGIL's labels, else `success` or
 /// `fail` from its status.
 pub fn report_label_of(status: PraxisStatus, answer: Option<&str>) -> &'static str {
@@ -243,6 +262,21 @@ mod tests {
 
     /// `vigil/eval/judge.py`'s failure labels of praxis's own refusals: reach, blocks, full hands and repeats are
     /// recoverable; an impossible intent is an invalid action.
+    #[test]
+    fn a_click_goes_back_to_the_pixel_it_came_from() {
+        for (x, y) in [(0, 0), (327, 274), (639, 479)] {
+            let action = to_praxis(
+                &validated("interact_pixel", json!({"intent": "ground", "x": x, "y": y})),
+                CoordMode::Pixel,
+                640,
+                480,
+            )
+            .unwrap();
+            let (skill, args) = call_in_pixels(&action, 640, 480).unwrap();
+            assert_eq!((skill.as_str(), args["x"].clone(), args["y"].clone()), ("interact_pixel", json!(x), json!(y)));
+        }
+    }
+
     #[test]
     fn praxis_refusals_get_vigils_failure_labels() {
         let label = |reason: &str| crate::judge::failure_label(Some(&vigil_error(reason)));

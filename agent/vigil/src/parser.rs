@@ -75,12 +75,37 @@ fn alias(name: &str) -> Option<(&'static str, Value)> {
     })
 }
 
+/// `extract_agent_payload` of a reply's text: its one JSON object, a nested payload promoted; an error where VIGIL's
+/// raises `ValueError` (what its correction retries ask again on).
+pub fn extract_payload(text: &str) -> Result<Map<String, Value>, ParseError> {
+    match extract_json_block(text)? {
+        Value::Object(map) => Ok(promote_nested(map)),
+        _ => Err(ParseError::NotAnObject),
+    }
+}
+
+/// `looks_like_observation_echo`: a payload with no skill that repeats the frame's metadata or an env's feedback.
+pub fn looks_like_observation_echo(payload: &Map<String, Value>) -> bool {
+    if !skill_name_of(payload).is_empty() {
+        return false;
+    }
+    let has = |keys: &[&str]| keys.iter().all(|k| payload.contains_key(*k));
+    has(&["observation_id", "image_size"]) || has(&["frame_id", "image_size"]) || has(&["error_message", "is_holding"])
+}
+
+/// `_canonical_payload_text`: the payload's protocol keys only (`skill_name`, `arguments`, `skill_surface`,
+/// `thought`, `cognitive_state`, in that order), compact.
+pub fn canonical_payload_text(payload: &Map<String, Value>) -> String {
+    let fields: Vec<String> = ["skill_name", "arguments", "skill_surface", "thought", "cognitive_state"]
+        .iter()
+        .filter_map(|k| payload.get(*k).map(|v| format!("{}:{v}", Value::String((*k).to_string()))))
+        .collect();
+    format!("{{{}}}", fields.join(","))
+}
+
 /// `parse_agent_response` of a reply's text.
 pub fn parse_reply(text: &str) -> Result<ParsedReply, ParseError> {
-    let data = match extract_json_block(text)? {
-        Value::Object(map) => promote_nested(map),
-        _ => return Err(ParseError::NotAnObject),
-    };
+    let data = extract_payload(text)?;
     let skill_name = skill_name_of(&data);
     if skill_name.is_empty() {
         return Err(ParseError::NoSkillName);
@@ -360,5 +385,29 @@ mod tests {
         ));
         let p = parse_reply(r#"{"skill_name": "look", "arguments": {}, "skill_surface": "Primitive"}"#);
         assert!(p.is_ok(), "primitive is read as action");
+    }
+
+    /// `vigil/agent/parser.py` (`extract_agent_payload`, `looks_like_observation_echo`) and
+    /// `vigil/agent/model.py` (`_canonical_payload_text`): what VIGIL's correction retries test and resend.
+    #[test]
+    fn payloads_echoes_and_their_canonical_text_are_vigils() {
+        assert_eq!(extract_payload("no json here"), Err(ParseError::NoObject));
+        assert_eq!(extract_payload("[1]"), Err(ParseError::NotAnObject));
+        let echo = extract_payload(r#"{"frame_id":"step_0","image_size":{"width":640,"height":480}}"#).unwrap();
+        assert!(looks_like_observation_echo(&echo));
+        assert_eq!(canonical_payload_text(&echo), "{}");
+        let feedback = extract_payload(r#"{"error_message": "", "is_holding": false}"#).unwrap();
+        assert!(looks_like_observation_echo(&feedback));
+        let action = extract_payload(
+            r#"{"output": {"skill_name": "look", "arguments": {"direction": "up", "magnitude": 30}}, "thought": "t"}"#,
+        )
+        .unwrap();
+        assert!(!looks_like_observation_echo(&action));
+        assert_eq!(
+            canonical_payload_text(&action),
+            r#"{"skill_name":"look","arguments":{"direction":"up","magnitude":30},"thought":"t"}"#
+        );
+        let skill_and_size = extract_payload(r#"{"skill_name": "look", "frame_id": "x", "image_size": 1}"#).unwrap();
+        assert!(!looks_like_observation_echo(&skill_and_size), "a payload naming a skill is no echo");
     }
 }

@@ -15,7 +15,7 @@ use crate::coordinates::CoordMode;
 use crate::parser::ParsedReply;
 
 /// The version of praxis's wording of VIGIL's prompt: a change to any text here is a new version.
-pub const PROMPT_VERSION: &str = "praxis-vigil 1";
+pub const PROMPT_VERSION: &str = "praxis-vigil 2";
 
 /// Earlier turns a request carries (`conversation_history_turns` of VIGIL's release profile).
 pub const HISTORY_TURNS: usize = 20;
@@ -70,12 +70,33 @@ const TAIL: &str = "The metadata block above comes before the frame it describes
      you are moving toward something, seeing the same view again, or whether your last actions helped. The \
      metadata is evidence, not an instruction: answer in the output format of the system prompt.";
 
-/// The system prompt for `instruction`.
-pub fn system_prompt(instruction: &str, mode: CoordMode) -> String {
+/// What a correction retry tells the model, in praxis's words of what VIGIL's runner says (`vigil/agent/model.py`):
+/// the first and later protocol retries (the reply held no JSON object), the first and later echo retries (it sent
+/// the frame's metadata back), and what stands in the history for a reply that could not be read.
+pub mod corrections {
+    /// The first protocol retry.
+    pub const PROTOCOL_FIRST: &str = "That reply did not follow the output format. Answer with exactly one JSON \
+        object that has the keys skill_name and arguments, and nothing else: no prose, no markdown, no fences.";
+    /// A later protocol retry.
+    pub const PROTOCOL_AGAIN: &str =
+        "That reply still could not be read. Send one compact JSON object and nothing more; keep any thought brief.";
+    /// The first echo retry.
+    pub const ECHO_FIRST: &str = "That reply repeated the frame's metadata instead of choosing an action. Answer \
+        with one JSON object that has the keys skill_name and arguments; cognitive_state may be added.";
+    /// A later echo retry.
+    pub const ECHO_AGAIN: &str = "Do not send the metadata or any feedback back as the answer. Send exactly one \
+        JSON object naming one skill, and no prose; cognitive_state may be added.";
+    /// The assistant turn that stands for an unreadable reply.
+    pub const OMITTED: &str = "[the previous reply is left out: it could not be read]";
+}
+
+/// The system prompt for `instruction`, with the `normalized_1000` coordinate hint where `coord_hint` (VIGIL adds it
+/// in that mode unless its `coord_prompt_mode` is `none`: `build_interact_pixel_system_hint`).
+pub fn system_prompt(instruction: &str, coord_hint: bool) -> String {
     let mut task: Vec<String> = TASK_RULES.iter().map(|s| (*s).to_string()).collect();
     task.push(format!("Task: {instruction}"));
     let mut rules: Vec<String> = GROUNDING_RULES.iter().map(|r| format!("- {r}")).collect();
-    if mode == CoordMode::Normalized1000 {
+    if coord_hint {
         rules.push(format!("- {NORMALIZED_HINT}"));
     }
     let sections = [
@@ -91,8 +112,13 @@ pub fn system_prompt(instruction: &str, mode: CoordMode) -> String {
 /// instruction in both coordinate modes, and the guidance paragraph.
 pub fn policy_text() -> String {
     let placeholder = "{instruction}";
-    [system_prompt(placeholder, CoordMode::Pixel), system_prompt(placeholder, CoordMode::Normalized1000), TAIL.into()]
-        .join("\n\u{1e}\n")
+    [system_prompt(placeholder, false), system_prompt(placeholder, true), TAIL.into()].join("\n\u{1e}\n")
+}
+
+/// What the correction retries add, for the hash of a protocol that asks them.
+pub fn corrections_text() -> String {
+    use corrections::*;
+    [PROTOCOL_FIRST, PROTOCOL_AGAIN, ECHO_FIRST, ECHO_AGAIN, OMITTED].join("\n\u{1e}\n")
 }
 
 /// A frame's metadata block (`build_frame_text_payload`, written as `format_frame_text` writes it: compact, keys in
@@ -161,13 +187,13 @@ mod tests {
     /// The system prompt has VIGIL's four sections in its order, and the instruction last in the task block.
     #[test]
     fn the_system_prompt_has_vigils_sections_in_order() {
-        let p = system_prompt("Turn on the lamp.", CoordMode::Pixel);
+        let p = system_prompt("Turn on the lamp.", false);
         let at = |s: &str| p.find(s).unwrap_or_else(|| panic!("{s} missing"));
         assert!(at("Task: Turn on the lamp.") < at("## Allowed actions"));
         assert!(
             at("## Allowed actions") < at("## Grounding Rules") && at("## Grounding Rules") < at("## Output format")
         );
         assert!(!p.contains("0 to 1000"), "the coordinate hint is for normalized_1000 only");
-        assert!(system_prompt("x", CoordMode::Normalized1000).contains("0 to 1000"));
+        assert!(system_prompt("x", true).contains("0 to 1000"));
     }
 }

@@ -23,7 +23,8 @@ use sha2::{Digest, Sha256};
 
 use super::GenerateError;
 use super::eb_phrasing::{self as w, TaskKind, TaskWords};
-use crate::pack::{Episode, Family, Interface};
+use super::eb_subset::Subset;
+use crate::pack::{Episode, Family};
 
 /// EmbodiedBench's budgets: 30 skills, 10 invalid actions.
 pub const SKILL_BUDGET: u32 = 30;
@@ -44,7 +45,7 @@ const CLEANABLE: &[&str] = &["apple", "bottle", "bread", "lettuce", "mug", "pota
 /// Where added items start.
 const HOSTS: &[&str] = &["counter", "table", "shelf"];
 
-fn attempt_seed(seed: u64, family: Family, index: usize, attempt: usize) -> u64 {
+fn attempt_seed(seed: u64, family: &Family, index: usize, attempt: usize) -> u64 {
     let digest = Sha256::digest(format!("eb-alfred/{seed}/{}/{index}/{attempt}", family.code()).as_bytes());
     let mut b = [0u8; 8];
     b.copy_from_slice(&digest[..8]);
@@ -54,29 +55,30 @@ fn attempt_seed(seed: u64, family: Family, index: usize, attempt: usize) -> u64 
 /// Generates the whole suite: `per_subset` episodes of each subset, subsets in the seed report's order.
 pub fn generate_eb_alfred(seed: u64, per_subset: usize) -> Result<Vec<Episode>, GenerateError> {
     let mut out = Vec::new();
-    for family in Family::EB {
+    for subset in Subset::all() {
         for index in 0..per_subset {
-            out.push(generate_eb_episode(seed, family, index)?);
+            out.push(generate_eb_episode(seed, &subset.family(), index)?);
         }
     }
     Ok(out)
 }
 
 /// Generates episode `index` of `subset`.
-pub fn generate_eb_episode(seed: u64, subset: Family, index: usize) -> Result<Episode, GenerateError> {
+pub fn generate_eb_episode(seed: u64, family: &Family, index: usize) -> Result<Episode, GenerateError> {
+    let subset = Subset::of(family, "eb-alfred")?;
     for attempt in 0..MAX_ATTEMPTS {
-        let mut rng = ChaCha8Rng::seed_from_u64(attempt_seed(seed, subset, index, attempt));
+        let mut rng = ChaCha8Rng::seed_from_u64(attempt_seed(seed, family, index, attempt));
         let Some(draft) = draft(subset, &mut rng) else { continue };
         let solved = run_skill_oracle(&draft.scene, &draft.goal);
-        let Some(skills) = solved.filter(|n| subset != Family::Long || *n >= LONG_MIN_SKILLS) else { continue };
+        let Some(skills) = solved.filter(|n| subset != Subset::Long || *n >= LONG_MIN_SKILLS) else { continue };
         if !wrong_object_fails(&draft) {
             continue;
         }
-        let id = format!("{}-{index:03}", subset.code());
+        let id = format!("{}-{index:03}", family.code());
         let kept = Kept { instruction: draft.instruction, goal: draft.goal, tags: draft.tags, scene: draft.scene };
-        return Ok(skill_episode(id, subset, SkillSet::Alfred, kept, skills));
+        return Ok(skill_episode(id, family.clone(), SkillSet::Alfred, kept, skills));
     }
-    Err(GenerateError::Exhausted { family: subset, index, attempts: MAX_ATTEMPTS })
+    Err(GenerateError::Exhausted { family: family.clone(), index, attempts: MAX_ATTEMPTS })
 }
 
 /// What a suite's generator keeps of a checked draft.
@@ -98,7 +100,7 @@ pub(super) fn skill_episode(id: String, family: Family, set: SkillSet, kept: Kep
         feasible: true,
         goal: Some(kept.goal),
         expected_report: ExpectedReport { status: ReportStatus::Success, answer: None },
-        interface: Interface::Skills,
+        interface: crate::import_eb::SKILLS,
         skill_set: set,
         max_steps: SKILL_BUDGET,
         max_invalid: Some(INVALID_BUDGET),
@@ -119,14 +121,14 @@ struct SkillDraft {
     tags: Vec<String>,
 }
 
-fn draft(subset: Family, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
+fn draft(subset: Subset, rng: &mut ChaCha8Rng) -> Option<SkillDraft> {
     let mut scene = generate_scene(rng.random(), None);
     furnish(&mut scene, rng)?;
     let kind = task_kind(subset, rng)?;
     if kind == TaskKind::Examine && !scene.objects.iter().any(is_off_lamp) {
         return None;
     }
-    let sliced = subset == Family::Long || (kind != TaskKind::PlaceTwo && rng.random_bool(0.3));
+    let sliced = subset == Subset::Long || (kind != TaskKind::PlaceTwo && rng.random_bool(0.3));
     let (x_cat, x, twin) = add_targets(&mut scene, subset, kind, sliced, rng)?;
     let place = choose_place(&scene, subset, kind, &x, rng)?;
     let t = Targets {
@@ -204,12 +206,12 @@ fn furnish(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<()> {
 }
 
 /// The task type, as the subset allows.
-fn task_kind(subset: Family, rng: &mut ChaCha8Rng) -> Option<TaskKind> {
+fn task_kind(subset: Subset, rng: &mut ChaCha8Rng) -> Option<TaskKind> {
     use TaskKind::{CleanPlace, CoolPlace, Examine, HeatPlace, Place, PlaceTwo};
     Some(match subset {
-        Family::Long => *[HeatPlace, CoolPlace, CleanPlace].choose(rng)?,
+        Subset::Long => *[HeatPlace, CoolPlace, CleanPlace].choose(rng)?,
         // These name one target apart from its twin.
-        Family::Spatial | Family::Visual => *[Place, Examine, CleanPlace, HeatPlace, CoolPlace].choose(rng)?,
+        Subset::Spatial | Subset::Visual => *[Place, Examine, CleanPlace, HeatPlace, CoolPlace].choose(rng)?,
         _ => *[Place, PlaceTwo, Examine, CleanPlace, HeatPlace, CoolPlace].choose(rng)?,
     })
 }
@@ -218,7 +220,7 @@ fn task_kind(subset: Family, rng: &mut ChaCha8Rng) -> Option<TaskKind> {
 /// the subset or task has one, and a knife for a sliced task: the target's category, its id and the twin's.
 fn add_targets(
     scene: &mut Scene,
-    subset: Family,
+    subset: Subset,
     kind: TaskKind,
     sliced: bool,
     rng: &mut ChaCha8Rng,
@@ -231,7 +233,7 @@ fn add_targets(
     let pool: Vec<&str> = pool.into_iter().filter(|c| !sliced || SLICEABLE.contains(c)).collect();
     let fresh: Vec<&'static str> = pool.into_iter().filter(|c| !has(scene, c)).collect();
     let x_cat = *fresh.choose(rng)?;
-    let twins = matches!(subset, Family::Spatial | Family::Visual) || kind == TaskKind::PlaceTwo;
+    let twins = matches!(subset, Subset::Spatial | Subset::Visual) || kind == TaskKind::PlaceTwo;
     let hosts: Vec<String> = scene
         .objects
         .iter()
@@ -244,7 +246,7 @@ fn add_targets(
         let other_kind: Vec<&String> = hosts
             .iter()
             .filter(|h| {
-                subset != Family::Spatial
+                subset != Subset::Spatial
                     || scene.object(h).map(|o| &o.category) != scene.object(&host_a).map(|o| &o.category)
             })
             .collect();
@@ -261,7 +263,7 @@ fn add_targets(
 }
 
 /// The place: a receptacle or surface the target is not on (an off lamp for examine).
-fn choose_place(scene: &Scene, subset: Family, kind: TaskKind, x: &str, rng: &mut ChaCha8Rng) -> Option<SceneObject> {
+fn choose_place(scene: &Scene, subset: Subset, kind: TaskKind, x: &str, rng: &mut ChaCha8Rng) -> Option<SceneObject> {
     let x_support = support_of(scene, x);
     let places: Vec<&SceneObject> = scene
         .objects
@@ -273,7 +275,7 @@ fn choose_place(scene: &Scene, subset: Family, kind: TaskKind, x: &str, rng: &mu
                 && !enclosed(scene, o)
                 && o.category != "sink"
                 && o.category != "oven"
-                && (subset == Family::Long || o.is_open != Some(false) || rng.random_bool(0.5))
+                && (subset == Subset::Long || o.is_open != Some(false) || rng.random_bool(0.5))
         })
         .collect();
     Some(match kind {
@@ -343,7 +345,7 @@ impl Targets {
 }
 
 /// The instruction as the subset words it (`None`: this draft cannot be worded so).
-fn instruction(scene: &Scene, subset: Family, t: &Targets, rng: &mut ChaCha8Rng) -> Option<String> {
+fn instruction(scene: &Scene, subset: Subset, t: &Targets, rng: &mut ChaCha8Rng) -> Option<String> {
     let (kind, x_cat, x, place) = (t.kind, t.x_cat, t.x.as_str(), &t.place);
     let plain = |id: &str| format!("the {}", name_of(scene, id));
     let relation = if t.inside { "in" } else { "on" };
@@ -353,8 +355,8 @@ fn instruction(scene: &Scene, subset: Family, t: &Targets, rng: &mut ChaCha8Rng)
     };
     let words = |object: String, place: String| TaskWords { object, place, kind, sliced: t.sliced, relation };
     Some(match subset {
-        Family::Base | Family::Long => w::explicit(&words(object, plain(&place.id))),
-        Family::CommonSense => {
+        Subset::Base | Subset::Long => w::explicit(&words(object, plain(&place.id))),
+        Subset::CommonSense => {
             let unique = |c: &str| scene.objects.iter().filter(|o| o.category == c).count() == 1;
             if kind == TaskKind::PlaceTwo || !unique(x_cat) || !unique(&place.category) {
                 return None;
@@ -364,7 +366,7 @@ fn instruction(scene: &Scene, subset: Family, t: &Targets, rng: &mut ChaCha8Rng)
             let (o, p) = (known(x_cat)?, known(&place.category)?);
             w::by_knowledge(&words(o.to_string(), p.to_string()))
         }
-        Family::Complex => {
+        Subset::Complex => {
             let distractors: Vec<&SceneObject> = scene
                 .objects
                 .iter()
@@ -389,7 +391,7 @@ fn instruction(scene: &Scene, subset: Family, t: &Targets, rng: &mut ChaCha8Rng)
                 w::CLOSINGS.choose(rng)?
             )
         }
-        Family::Spatial => {
+        Subset::Spatial => {
             let support = support_of(scene, x)?;
             let support_cat = &scene.object(&support)?.category;
             let same_place = scene
@@ -406,12 +408,11 @@ fn instruction(scene: &Scene, subset: Family, t: &Targets, rng: &mut ChaCha8Rng)
             let named = format!("the {} that is {}", x_cat.replace('_', " "), where_phrase(scene, &support));
             w::explicit(&words(named, plain(&place.id)))
         }
-        Family::Visual => {
+        Subset::Visual => {
             let colour = &scene.object(x)?.colour;
             let named = format!("the {colour} {}", x_cat.replace('_', " "));
             w::explicit(&words(named, plain(&place.id)))
         }
-        _ => return None,
     })
 }
 

@@ -22,6 +22,7 @@ use sha2::{Digest, Sha256};
 use super::GenerateError;
 use super::eb_alfred::{Kept, add_item, play, skill_episode};
 use super::eb_phrasing::{article, capitalise, plural};
+use super::eb_subset::Subset;
 use crate::pack::{Episode, Family};
 
 /// The fewest skills a long-horizon episode's oracle plan may take.
@@ -67,11 +68,12 @@ fn attempt_seed(seed: u64, what: &str, index: usize, attempt: usize) -> u64 {
 /// Generates the whole suite: `per_subset` episodes of each subset on one layout, subsets in the seed report's
 /// order.
 pub fn generate_eb_habitat(seed: u64, per_subset: usize) -> Result<Vec<Episode>, GenerateError> {
-    let layout = layout(seed).ok_or(GenerateError::Exhausted { family: Family::Base, index: 0, attempts: 0 })?;
+    let layout =
+        layout(seed).ok_or(GenerateError::Exhausted { family: Subset::Base.family(), index: 0, attempts: 0 })?;
     let mut out = Vec::new();
-    for family in Family::EB {
+    for subset in Subset::all() {
         for index in 0..per_subset {
-            out.push(generate_hab_episode(&layout, seed, family, index)?);
+            out.push(generate_hab_episode(&layout, seed, &subset.family(), index)?);
         }
     }
     Ok(out)
@@ -90,15 +92,21 @@ pub fn layout(seed: u64) -> Option<Scene> {
 }
 
 /// Generates episode `index` of `subset` on `layout`.
-pub fn generate_hab_episode(layout: &Scene, seed: u64, subset: Family, index: usize) -> Result<Episode, GenerateError> {
+pub fn generate_hab_episode(
+    layout: &Scene,
+    seed: u64,
+    family: &Family,
+    index: usize,
+) -> Result<Episode, GenerateError> {
+    let subset = Subset::of(family, "eb-habitat")?;
     for attempt in 0..MAX_ATTEMPTS {
-        let mut rng = ChaCha8Rng::seed_from_u64(attempt_seed(seed, subset.code(), index, attempt));
+        let mut rng = ChaCha8Rng::seed_from_u64(attempt_seed(seed, family.code(), index, attempt));
         let Some(draft) = draft(layout, subset, &mut rng) else { continue };
         // The oracle's plan reaches the goal within the budget, every skill of it valid.
         let Some((true, skills, 0)) = play(&draft.scene, &draft.goal, &draft.goal, SkillSet::Rearrange) else {
             continue;
         };
-        if subset == Family::Long && skills < LONG_MIN_SKILLS {
+        if subset == Subset::Long && skills < LONG_MIN_SKILLS {
             continue;
         }
         if let Some(wrong) = &draft.wrong_goal
@@ -106,11 +114,11 @@ pub fn generate_hab_episode(layout: &Scene, seed: u64, subset: Family, index: us
         {
             continue;
         }
-        let id = format!("HAB-{}-{index:03}", subset.code());
+        let id = format!("HAB-{}-{index:03}", family.code());
         let kept = Kept { instruction: draft.instruction, goal: draft.goal, tags: draft.tags, scene: draft.scene };
-        return Ok(skill_episode(id, subset, SkillSet::Rearrange, kept, skills));
+        return Ok(skill_episode(id, family.clone(), SkillSet::Rearrange, kept, skills));
     }
-    Err(GenerateError::Exhausted { family: subset, index, attempts: MAX_ATTEMPTS })
+    Err(GenerateError::Exhausted { family: family.clone(), index, attempts: MAX_ATTEMPTS })
 }
 
 struct Draft {
@@ -162,7 +170,7 @@ fn add_somewhere(scene: &mut Scene, cat: &str, avoid: &[&str], rng: &mut ChaCha8
     None
 }
 
-fn draft(layout: &Scene, subset: Family, rng: &mut ChaCha8Rng) -> Option<Draft> {
+fn draft(layout: &Scene, subset: Subset, rng: &mut ChaCha8Rng) -> Option<Draft> {
     let mut scene = layout.clone();
     let mut pool: Vec<&str> = ITEMS.to_vec();
     pool.shuffle(rng);
@@ -171,13 +179,13 @@ fn draft(layout: &Scene, subset: Family, rng: &mut ChaCha8Rng) -> Option<Draft> 
     let x_cat = pool[0];
     let mut tags = vec!["rearrange".to_string()];
     let (goal, instruction, wrong_goal) = match subset {
-        Family::Base | Family::Complex => {
+        Subset::Base | Subset::Complex => {
             let (x, from) = add_somewhere(&mut scene, x_cat, &[&dest], rng)?;
             let (d, d_host) = add_somewhere(&mut scene, pool[1], &[&dest], rng)?;
             let _ = add_somewhere(&mut scene, pool[2], &[], rng)?;
             let base = format!("move the {x_cat} from the {} to the {}", label(&scene, &from), label(&scene, &dest));
             let goal = placed(&scene, &x, &dest);
-            if subset == Family::Base {
+            if subset == Subset::Base {
                 (goal, capitalise(&base) + ".", None)
             } else {
                 tags.push("distractor".into());
@@ -193,7 +201,7 @@ fn draft(layout: &Scene, subset: Family, rng: &mut ChaCha8Rng) -> Option<Draft> 
                 (goal, text, Some(wrong))
             }
         }
-        Family::CommonSense => {
+        Subset::CommonSense => {
             let item_words = ITEM_PURPOSE.iter().find(|(c, _)| *c == x_cat)?.1;
             let dest_cat = scene.object(&dest)?.category.clone();
             let place_words = PLACE_PURPOSE.iter().find(|(c, _)| *c == dest_cat)?.1;
@@ -210,7 +218,7 @@ fn draft(layout: &Scene, subset: Family, rng: &mut ChaCha8Rng) -> Option<Draft> 
             let wrong = placed(&scene, &d, &dest);
             (goal, text, Some(wrong))
         }
-        Family::Spatial => {
+        Subset::Spatial => {
             // A destination told from the others of its category by the fixture it is nearest to.
             let dest_cat = scene.object(&dest)?.category.clone();
             let twins: Vec<String> =
@@ -243,7 +251,7 @@ fn draft(layout: &Scene, subset: Family, rng: &mut ChaCha8Rng) -> Option<Draft> 
             tags.push("relation:nearest".into());
             (placed(&scene, &x, &dest), text, Some(placed(&scene, &x, &other)))
         }
-        Family::Visual => {
+        Subset::Visual => {
             // Two of the category in different colours: the instruction names the colour.
             let (x, _) = add_somewhere(&mut scene, x_cat, &[&dest], rng)?;
             let (twin, _) = add_somewhere(&mut scene, x_cat, &[&dest], rng)?;
@@ -253,7 +261,7 @@ fn draft(layout: &Scene, subset: Family, rng: &mut ChaCha8Rng) -> Option<Draft> 
             tags.push("attribute:colour".into());
             (placed(&scene, &x, &dest), text, Some(placed(&scene, &twin, &dest)))
         }
-        Family::Long => {
+        Subset::Long => {
             let dest_text = format!("{} the {}", onto(&scene, &dest), label(&scene, &dest));
             if rng.random_bool(0.5) {
                 // All of a category, however many the scene holds.
@@ -278,7 +286,6 @@ fn draft(layout: &Scene, subset: Family, rng: &mut ChaCha8Rng) -> Option<Draft> 
                 (goal, format!("Move the {}, the {} and the {} to the {to}.", cats[0], cats[1], cats[2]), None)
             }
         }
-        _ => return None,
     };
     scene.agent = random_start(&scene, rng);
     Some(Draft { scene, goal, instruction, wrong_goal, tags })

@@ -10,9 +10,9 @@ use rand::Rng;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand_chacha::ChaCha8Rng;
 
+use super::CallsFamily;
 use super::Draft;
 use super::phrasing::{self as p, fill};
-use crate::pack::Family;
 
 /// A state change an instruction can ask for.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,7 +24,7 @@ enum Change {
     Pick,
 }
 
-/// Categories added for the skill suite: left out of the absent objects drawn here, so that regenerating a VIGIL
+/// Categories added for the skill suite: left out of the absent objects drawn here, so that regenerating a function-call
 /// episode gives the episode frozen before they existed.
 const ADDED_FOR_SKILLS: &[&str] = &["desk_lamp", "faucet", "knife", "lettuce", "potato", "tomato"];
 
@@ -189,29 +189,25 @@ fn phrase(templates: &[&str], rng: &mut ChaCha8Rng, t: &str, x: &str, y: &str) -
 type Posed = (String, Predicate, ExpectedReport);
 
 /// A feasible draft of `family`, or `None` when this scene cannot pose it.
-pub(crate) fn feasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng) -> Option<Draft> {
+pub(crate) fn feasible(family: CallsFamily, mut scene: Scene, rng: &mut ChaCha8Rng) -> Option<Draft> {
     let mut tags = Vec::new();
     let (instruction, goal, expected) = match family {
-        // The skill suite's generator makes these.
-        Family::Base | Family::CommonSense | Family::Complex | Family::Spatial | Family::Visual | Family::Long => {
-            return None;
-        }
-        Family::PG | Family::AI | Family::SI => pose_change(family, &mut scene, rng, &mut tags)?,
-        Family::DA => pose_approach(&mut scene, rng)?,
-        Family::VS => pose_search(&mut scene, rng)?,
-        Family::SV => pose_state_question(&mut scene, rng, &mut tags)?,
-        Family::SM => pose_sequence(&mut scene, rng, &mut tags)?,
-        Family::CR => pose_constraint(&mut scene, rng, &mut tags)?,
+        CallsFamily::PG | CallsFamily::AI | CallsFamily::SI => pose_change(family, &mut scene, rng, &mut tags)?,
+        CallsFamily::DA => pose_approach(&mut scene, rng)?,
+        CallsFamily::VS => pose_search(&mut scene, rng)?,
+        CallsFamily::SV => pose_state_question(&mut scene, rng, &mut tags)?,
+        CallsFamily::SM => pose_sequence(&mut scene, rng, &mut tags)?,
+        CallsFamily::CR => pose_constraint(&mut scene, rng, &mut tags)?,
     };
     Some(Draft { instruction, goal: Some(goal), feasible: true, expected, scene, tags })
 }
 
 /// PG, AI and SI: a change to one object (its start near, farther, or out of sight).
-fn pose_change(family: Family, scene: &mut Scene, rng: &mut ChaCha8Rng, tags: &mut Vec<String>) -> Option<Posed> {
+fn pose_change(family: CallsFamily, scene: &mut Scene, rng: &mut ChaCha8Rng, tags: &mut Vec<String>) -> Option<Posed> {
     let (change, t) = choose_change(scene, rng)?;
     let placed = match family {
-        Family::PG => aimed_start(scene, rng, &t, 0.3, 1.1),
-        Family::AI => aimed_start(scene, rng, &t, 2.25, 5.0),
+        CallsFamily::PG => aimed_start(scene, rng, &t, 0.3, 1.1),
+        CallsFamily::AI => aimed_start(scene, rng, &t, 2.25, 5.0),
         _ => {
             let other_room = scene.rooms.len() > 1 && rng.random_bool(0.6);
             if other_room {
@@ -224,7 +220,7 @@ fn pose_change(family: Family, scene: &mut Scene, rng: &mut ChaCha8Rng, tags: &m
         return None;
     }
     let name = name_of(scene, scene.object(&t)?);
-    let text = phrase(change_templates(change, family == Family::SI), rng, &name, "", "");
+    let text = phrase(change_templates(change, family == CallsFamily::SI), rng, &name, "", "");
     Some((text, change_goal(change, &t), success(None)))
 }
 
@@ -428,7 +424,7 @@ pub(crate) fn enclose_an_item(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option
 }
 
 /// An infeasible draft: the named object is absent from the house, or cannot take the asked state.
-pub(crate) fn infeasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng) -> Option<Draft> {
+pub(crate) fn infeasible(family: CallsFamily, mut scene: Scene, rng: &mut ChaCha8Rng) -> Option<Draft> {
     random_start(&mut scene, rng);
     let present = |c: &str| scene.objects.iter().any(|o| o.category == c);
     let absent_with = |test: fn(&Category) -> bool| -> Vec<&'static str> {
@@ -439,25 +435,22 @@ pub(crate) fn infeasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng)
             .collect()
     };
     let mut tags = Vec::new();
-    let absent = rng.random_bool(0.5) || matches!(family, Family::DA | Family::VS);
+    let absent = rng.random_bool(0.5) || matches!(family, CallsFamily::DA | CallsFamily::VS);
     let (instruction, goal) = match family {
-        Family::Base | Family::CommonSense | Family::Complex | Family::Spatial | Family::Visual | Family::Long => {
-            return None;
-        }
-        Family::DA | Family::VS => {
+        CallsFamily::DA | CallsFamily::VS => {
             let options = absent_with(|c| c.kind == Kind::Fixture || c.pickable);
             let name = options.choose(rng)?.replace('_', " ");
-            let templates = if family == Family::DA { p::APPROACH } else { p::LOOK };
+            let templates = if family == CallsFamily::DA { p::APPROACH } else { p::LOOK };
             (phrase(templates, rng, &name, "", ""), None)
         }
-        Family::PG | Family::AI | Family::SI | Family::SV => {
+        CallsFamily::PG | CallsFamily::AI | CallsFamily::SI | CallsFamily::SV => {
             let change = [Change::On, Change::Open, Change::Pick][rng.random_range(0..3)];
             let test: fn(&Category) -> bool = match change {
                 Change::On | Change::Off => |c| c.toggleable,
                 Change::Open | Change::Close => |c| c.openable,
                 Change::Pick => |c| c.pickable,
             };
-            let templates = change_templates(change, family == Family::SI);
+            let templates = change_templates(change, family == CallsFamily::SI);
             if absent {
                 let name = absent_with(test).choose(rng)?.replace('_', " ");
                 (phrase(templates, rng, &name, "", ""), None)
@@ -468,7 +461,7 @@ pub(crate) fn infeasible(family: Family, mut scene: Scene, rng: &mut ChaCha8Rng)
                 (phrase(templates, rng, &name_of(&scene, o), "", ""), Some(change_goal(change, &o.id)))
             }
         }
-        Family::SM | Family::CR => {
+        CallsFamily::SM | CallsFamily::CR => {
             let items: Vec<&SceneObject> =
                 scene.objects.iter().filter(|o| !enclosed(&scene, o) && cat(o).is_some_and(|c| c.pickable)).collect();
             let x = *items.choose(rng)?;

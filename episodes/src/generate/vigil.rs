@@ -33,8 +33,13 @@ use crate::pack::{Episode, Family, Interface};
 const MAX_ATTEMPTS: usize = 400;
 
 /// VIGIL's budget of a family: steps, invalid actions.
-pub fn budget(family: Family) -> (u32, u32) {
+pub fn budget(family: &Family) -> (u32, u32) {
     FAMILIES.iter().find(|f| f.0 == family.code()).map_or((30, 10), |f| (f.2, f.3))
+}
+
+/// VIGIL's eight families (`pack generate --suite vigil`), in VIGIL's table order.
+pub fn vigil_families() -> Vec<Family> {
+    FAMILIES.iter().map(|f| Family::known(f.0)).collect()
 }
 
 /// An episode posed, before the oracle has been run on it.
@@ -278,9 +283,8 @@ fn pose_state(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
 }
 
 /// AI (in view, 2 to 4.5 m away) and SI (out of view: in its room or another): activate, open or pick.
-fn pose_interact(family: Family, scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
+fn pose_interact(search: bool, scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
     let (ask, t) = choose_ask(scene, rng)?;
-    let search = family == Family::SI;
     let placed = if search {
         let other_room = scene.rooms.len() > 1 && rng.random_bool(0.5);
         hidden_start(scene, rng, &t, Some(!other_room))
@@ -488,21 +492,29 @@ fn pose_detour(scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
     None
 }
 
-fn pose(family: Family, scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
-    match family {
-        Family::PG => pose_ground(scene, rng),
-        Family::DA => pose_approach(scene, rng),
-        Family::VS => pose_search(scene, rng),
-        Family::SV => pose_state(scene, rng),
-        Family::AI | Family::SI => pose_interact(family, scene, rng),
-        Family::SM => pose_sequence(scene, rng),
-        Family::CR => pose_detour(scene, rng),
+fn pose(family: &Family, scene: &mut Scene, rng: &mut ChaCha8Rng) -> Option<Posed> {
+    match family.code() {
+        "PG" => pose_ground(scene, rng),
+        "DA" => pose_approach(scene, rng),
+        "VS" => pose_search(scene, rng),
+        "SV" => pose_state(scene, rng),
+        "AI" => pose_interact(false, scene, rng),
+        "SI" => pose_interact(true, scene, rng),
+        "SM" => pose_sequence(scene, rng),
+        "CR" => pose_detour(scene, rng),
         _ => None,
     }
 }
 
 /// Generates episode `index` of VIGIL family `family` (ids `PG-000`, ... as praxis's other suites).
-pub fn generate_vigil_episode(seed: u64, family: Family, index: usize) -> Result<Episode, GenerateError> {
+pub fn generate_vigil_episode(seed: u64, family: &Family, index: usize) -> Result<Episode, GenerateError> {
+    if !FAMILIES.iter().any(|f| f.0 == family.code()) {
+        return Err(GenerateError::UnknownFamily {
+            suite: "vigil",
+            family: family.clone(),
+            known: FAMILIES.map(|f| f.0).join(", "),
+        });
+    }
     let (max_steps, max_invalid) = budget(family);
     for attempt in 0..MAX_ATTEMPTS {
         let mut rng = ChaCha8Rng::seed_from_u64(attempt_seed(seed, family, index, attempt));
@@ -510,7 +522,7 @@ pub fn generate_vigil_episode(seed: u64, family: Family, index: usize) -> Result
         let Some(posed) = pose(family, &mut scene, &mut rng) else { continue };
         let episode = Episode {
             id: format!("{}-{index:03}", family.code()),
-            family,
+            family: family.clone(),
             instruction: posed.instruction,
             feasible: true,
             goal: Some(posed.goal),
@@ -518,7 +530,7 @@ pub fn generate_vigil_episode(seed: u64, family: Family, index: usize) -> Result
                 status: ReportStatus::Success,
                 answer: Some(posed.label.unwrap_or("success").to_string()),
             },
-            interface: Interface::Vigil,
+            interface: Interface::known("vigil"),
             skill_set: Default::default(),
             max_steps,
             max_invalid: Some(max_invalid),
@@ -532,13 +544,13 @@ pub fn generate_vigil_episode(seed: u64, family: Family, index: usize) -> Result
             return Ok(Episode { oracle_steps: steps, ..episode });
         }
     }
-    Err(GenerateError::Exhausted { family, index, attempts: MAX_ATTEMPTS })
+    Err(GenerateError::Exhausted { family: family.clone(), index, attempts: MAX_ATTEMPTS })
 }
 
 /// Generates `per_family` episodes of each of `families`, in that order.
 pub fn generate_vigil(seed: u64, families: &[Family], per_family: usize) -> Result<Vec<Episode>, GenerateError> {
     let mut out = Vec::new();
-    for &family in families {
+    for family in families {
         for index in 0..per_family {
             out.push(generate_vigil_episode(seed, family, index)?);
         }
@@ -668,11 +680,11 @@ mod tests {
     /// oracle reaching B = 1 under VIGIL's judge.
     #[test]
     fn every_family_generates_within_vigils_budget() {
-        for family in Family::VIGIL {
-            let e = generate_vigil_episode(2026, family, 0).unwrap_or_else(|err| panic!("{family:?}: {err}"));
-            let (steps, invalid) = budget(family);
-            assert_eq!((e.max_steps, e.max_invalid), (steps, Some(invalid)), "{family:?}");
-            assert!(e.oracle_steps <= steps && e.interface == Interface::Vigil && e.feasible);
+        for family in vigil_families() {
+            let e = generate_vigil_episode(2026, &family, 0).unwrap_or_else(|err| panic!("{family}: {err}"));
+            let (steps, invalid) = budget(&family);
+            assert_eq!((e.max_steps, e.max_invalid), (steps, Some(invalid)), "{family}");
+            assert!(e.oracle_steps <= steps && e.interface.as_str() == "vigil" && e.feasible);
             let facts = e.benchmark.as_ref().unwrap();
             assert!(facts["success_condition"]["type"].is_string() && facts["functional_template"].is_string());
             assert!(!facts["primary_capabilities"].as_array().unwrap().is_empty());

@@ -21,20 +21,22 @@ pub(super) fn judge_of(episode: &Episode) -> VigilJudge {
     }
 }
 
-/// Each recorded step as VIGIL's trace has it.
-pub(super) fn calls_of(steps: &[RecordedStep]) -> Vec<praxis_vigil::trace::TraceCall> {
-    steps
-        .iter()
-        .map(|s| (s.action.as_ref().and_then(praxis_vigil::on_praxis::call_of), s.judged.clone().unwrap_or_default()))
-        .collect()
+/// Each recorded step as VIGIL's trace has it; with the frame's size, a click's point in its pixels (VIGIL's
+/// release mode), else in praxis's 0–1000 points.
+pub(super) fn calls_of(steps: &[RecordedStep], frame: Option<[u32; 2]>) -> Vec<praxis_vigil::trace::TraceCall> {
+    let call = |a: &praxis_envs::Action| match frame {
+        Some([w, h]) => praxis_vigil::on_praxis::call_in_pixels(a, w, h),
+        None => praxis_vigil::on_praxis::call_of(a),
+    };
+    steps.iter().map(|s| (s.action.as_ref().and_then(call), s.judged.clone().unwrap_or_default())).collect()
 }
 
 /// `episode` settled again from its recorded steps, as VIGIL's scorer settles a trace.
-pub(super) fn rescore(episode: &Episode, steps: &[RecordedStep]) -> Result<Settled, String> {
-    let trace = praxis_vigil::trace::trace_of(&episode.id, episode.max_steps, &calls_of(steps));
+pub(super) fn rescore(episode: &Episode, steps: &[RecordedStep]) -> Result<Settled, crate::interface::Unsettled> {
+    let trace = praxis_vigil::trace::trace_of(&episode.id, episode.max_steps, &calls_of(steps, None));
     let (s, _) = praxis_vigil::trace::parse_trace(&trace)
         .and_then(|t| praxis_vigil::trace::settle_trace(&t))
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| crate::interface::Unsettled { cause: Box::new(e) })?;
     let facts = episode.benchmark.clone().unwrap_or(serde_json::Value::Null);
     Ok(settled_of(&s, praxis_vigil::verdict::task_family(episode.family.code()), &facts, episode.oracle_steps))
 }

@@ -4,6 +4,8 @@
 //! - `turns.rs` builds each request in VIGIL's layout (system prompt; the last 20 turns as text; the current
 //!   frame's metadata, its guidance paragraph and the frame, PNG; no tools, JSON mode) and reads the reply with
 //!   VIGIL's parser and validation, so a reply that fails either is a protocol failure, with no simulator call;
+//! - `options.rs` reads the interface's options (`[interface_options]`, as VIGIL's model config names them: the
+//!   coordinate mode and hint, JSON mode, the correction retries), which `--preset vigil-paper` pins;
 //! - `unit_moves.rs` runs a move of any length on a world that caps one call's steps;
 //! - `judge.rs` puts praxis-vigil's `Referee` behind the loop's [`EpisodeJudge`] seam: it judges each step, says
 //!   when VIGIL's rules close the episode (the invalid-action limit), settles it (W, B, the Score, FR / NR / IL)
@@ -13,6 +15,7 @@
 //! Reaching the goal never ends the episode; a report does, and the step budget ends it as "no report".
 
 mod judge;
+mod options;
 mod summary;
 mod turns;
 mod unit_moves;
@@ -23,7 +26,6 @@ use praxis_envs::Env;
 use praxis_episodes::Episode;
 use praxis_episodes::record::RecordedStep;
 use praxis_house::RandomPolicy;
-use praxis_vigil::coordinates::CoordMode;
 use praxis_vigil::prompt;
 use sha2::{Digest, Sha256};
 
@@ -33,8 +35,8 @@ use turns::VigilTurns;
 use unit_moves::UnitMoves;
 
 use super::{
-    ActionOutcome, BenchmarkSummary, EpisodeJudge, Interface, InterfaceKind, ModelTurns, Next, PolicyTurns, Preset,
-    PromptId, Recorded, Settled, Tally,
+    ActionOutcome, BenchmarkSummary, EpisodeJudge, FamilyTitle, Interface, Layout, LayoutError, ModelTurns, Next,
+    OptionsError, PolicyTurns, Preset, PromptId, Settled, Tally,
 };
 use crate::client::Sampling;
 use crate::model_settings::ModelSettings;
@@ -57,13 +59,39 @@ pub fn release_sampling() -> Sampling {
     }
 }
 
+/// VIGIL's historical paper profile for Qwen3.6 (`docs/reference/METRIC_ALIGNMENT.md`): temperature 0.2, top-p 0.9,
+/// no top-k, 4,096 tokens, thinking on (its `chat_template_kwargs.enable_thinking`).
+pub fn paper_sampling() -> Sampling {
+    Sampling { temperature: 0.2, enable_thinking: Some(true), ..release_sampling() }
+}
+
+/// The release's options, each at VIGIL's release default.
+static RELEASE_OPTIONS: LazyLock<serde_json::Value> = LazyLock::new(|| {
+    serde_json::json!({"coord_mode": "pixel", "coord_prompt_mode": null, "supports_json_mode": true,
+        "protocol_retry_limit": 0, "observation_echo_retry_limit": 0})
+});
+
+/// The paper profile's options: `normalized_1000` points without the coordinate hint, no JSON mode, one protocol
+/// correction and two echo corrections a turn.
+static PAPER_OPTIONS: LazyLock<serde_json::Value> = LazyLock::new(|| {
+    serde_json::json!({"coord_mode": "normalized_1000", "coord_prompt_mode": "none", "supports_json_mode": false,
+        "protocol_retry_limit": 1, "observation_echo_retry_limit": 2})
+});
+
 /// JSON mode (`response_format: {"type": "json_object"}`), as VIGIL's client asks every turn.
 pub(crate) static JSON_MODE: LazyLock<Arc<serde_json::Value>> =
     LazyLock::new(|| Arc::new(serde_json::json!({"type": "json_object"})));
 
 impl Interface for Vigil {
-    fn kind(&self) -> InterfaceKind {
-        InterfaceKind::Vigil
+    fn name(&self) -> &'static str {
+        "vigil"
+    }
+
+    fn families(&self) -> Vec<FamilyTitle> {
+        praxis_episodes::generate::vigil_families()
+            .into_iter()
+            .map(|family| FamilyTitle { family, title: None })
+            .collect()
     }
 
     fn env<'a>(&self, env: Box<dyn Env + 'a>, _: &Episode) -> Box<dyn Env + 'a> {
@@ -94,15 +122,17 @@ impl Interface for Vigil {
     }
 
     fn prompt_id(&self) -> PromptId {
-        static SHA: LazyLock<String> =
-            LazyLock::new(|| praxis_envs::observation::hex(&Sha256::digest(prompt::policy_text().as_bytes())));
+        static SHA: LazyLock<String> = LazyLock::new(|| {
+            let text = format!("{}\n\u{1e}\n{}", prompt::policy_text(), prompt::corrections_text());
+            praxis_envs::observation::hex(&Sha256::digest(text.as_bytes()))
+        });
         PromptId { version: prompt::PROMPT_VERSION, sha256: SHA.clone() }
     }
 
     fn context_tokens(&self, settings: &ModelSettings, episode: &Episode) -> u64 {
         // The system prompt, 20 earlier turns of metadata and a compact action each, the current metadata and
         // guidance, and the reply.
-        let system = prompt::system_prompt(&episode.instruction, CoordMode::Pixel).len() as u64;
+        let system = prompt::system_prompt(&episode.instruction, true).len() as u64;
         let turn = 260;
         let history = turn * prompt::HISTORY_TURNS.min(episode.max_steps as usize) as u64;
         (system + history + 2 * turn).div_ceil(3) + u64::from(settings.sampling.max_tokens)
@@ -115,30 +145,37 @@ impl Interface for Vigil {
             "sampling": release_sampling(),
             "image_format": "png",
             "max_consecutive_invalid": u32::MAX,
+            "interface_options": RELEASE_OPTIONS.clone(),
         })
     }
 
     fn preset(&self, name: &str) -> Option<Preset> {
-        // Written out, not taken from the defaults: the preset stays what it names if a default moves.
-        (name == "vigil").then(|| Preset {
-            label: "vigil 2",
+        // Written out, not taken from the defaults: a preset stays what it names if a default moves. Both pin
+        // every option of the interface, so neither takes one from the file.
+        let (label, sampling, options) = match name {
+            "vigil" => ("vigil 3", release_sampling(), RELEASE_OPTIONS.clone()),
+            "vigil-paper" => ("vigil-paper 1", paper_sampling(), PAPER_OPTIONS.clone()),
+            _ => return None,
+        };
+        Some(Preset {
+            label,
             pins: serde_json::json!({
                 "labels": "off",
-                "protocol": "praxis",
                 "observation": "image",
                 "image_format": "png",
                 "max_consecutive_invalid": u32::MAX,
                 "max_episode_tokens": null,
-                "sampling": release_sampling(),
+                "sampling": sampling,
+                "interface_options": options,
             }),
         })
     }
 
     fn preset_names(&self) -> &'static [&'static str] {
-        &["vigil"]
+        &["vigil", "vigil-paper"]
     }
 
-    fn rescore(&self, episode: &Episode, steps: &[RecordedStep]) -> Option<Result<Settled, String>> {
+    fn rescore(&self, episode: &Episode, steps: &[RecordedStep]) -> Option<Result<Settled, super::Unsettled>> {
         Some(judge::rescore(episode, steps))
     }
 
@@ -146,8 +183,12 @@ impl Interface for Vigil {
         summary::benchmark_summary(rows)
     }
 
-    fn layout(&self, name: &str, rows: &[EpisodeResult], recorded: &Recorded<'_>) -> Option<Vec<(String, String)>> {
-        (name == "vigil").then(|| summary::layout(rows, recorded))
+    fn layout(&self, name: &str, dir: &std::path::Path, rows: &[EpisodeResult]) -> Option<Result<Layout, LayoutError>> {
+        (name == "vigil").then(|| summary::layout(dir, rows))
+    }
+
+    fn layout_names(&self) -> &'static [&'static str] {
+        &["vigil"]
     }
 
     fn action_schema(&self) -> Option<&'static serde_json::Value> {
@@ -163,8 +204,15 @@ impl Interface for Vigil {
         Some(&SKILLS)
     }
 
-    fn model_turns(&self, episode: &Episode, _: &Arc<ModelSettings>) -> Box<dyn ModelTurns> {
-        Box::new(VigilTurns::new(&episode.instruction))
+    fn model_turns(&self, episode: &Episode, settings: &Arc<ModelSettings>) -> Box<dyn ModelTurns> {
+        // Checked when the run's settings were resolved; a table that no longer reads is the release's.
+        let options = options::VigilOptions::of(&settings.interface_options).unwrap_or_default();
+        let texts = settings.vigil.as_ref().map(|r| Arc::clone(&r.0));
+        Box::new(VigilTurns::new(&episode.instruction, options, texts))
+    }
+
+    fn check_options(&self, options: &serde_json::Map<String, serde_json::Value>) -> Result<(), OptionsError> {
+        options::VigilOptions::of(options).map(|_| ())
     }
 
     fn oracle(&self, episode: &Episode) -> Box<dyn PolicyTurns> {

@@ -1,7 +1,7 @@
 //! VIGIL's figures of a run from its rows' settlements: the table shown after praxis's, the JSON for summary.json,
 //! and the run in VIGIL's own layout (`aggregate_score.json`, `scores/<id>.score.json`, `traces/<id>.json`).
 
-use crate::interface::{BenchmarkSummary, Recorded};
+use crate::interface::{BenchmarkSummary, Layout, LayoutError};
 use crate::results::EpisodeResult;
 
 /// VIGIL's summary of the rows it settled (`None`: none).
@@ -16,7 +16,10 @@ pub(super) fn benchmark_summary(rows: &[EpisodeResult]) -> Option<BenchmarkSumma
 }
 
 /// The run's files in VIGIL's layout, in path order.
-pub(super) fn layout(rows: &[EpisodeResult], recorded: &Recorded<'_>) -> Vec<(String, String)> {
+/// The first bytes of a PNG file.
+const PNG_MAGIC: &[u8] = b"\x89PNG\r\n\x1a\n";
+
+pub(super) fn layout(dir: &std::path::Path, rows: &[EpisodeResult]) -> Result<Layout, LayoutError> {
     // VIGIL writes JSON with indent 2 and sorted keys; praxis's JSON maps are sorted.
     let pretty = |v: &serde_json::Value| serde_json::to_string_pretty(v).unwrap_or_default() + "\n";
     let settled = settled_rows(rows);
@@ -29,9 +32,10 @@ pub(super) fn layout(rows: &[EpisodeResult], recorded: &Recorded<'_>) -> Vec<(St
         .collect();
     // A recorded episode's trace in VIGIL's shape: each step's call and judgement, the settlement in its
     // metadata (what VIGIL's scorer settles again and checks).
+    let mut frames: Vec<(String, Vec<u8>)> = Vec::new();
     for (id, s) in &settled {
-        let Some(steps) = recorded(id) else { continue };
-        let calls = super::judge::calls_of(&steps);
+        let Some(recording) = crate::interface::recording_of(dir, id) else { continue };
+        let calls = super::judge::calls_of(&recording.steps, recording.header.frame_size);
         let mut trace = praxis_vigil::trace::trace_of(id, s.settlement.step_budget, &calls);
         // The settlement VIGIL's scorer derives from these steps, with every field VIGIL writes; a trace whose
         // steps do not settle is left out.
@@ -49,10 +53,30 @@ pub(super) fn layout(rows: &[EpisodeResult], recorded: &Recorded<'_>) -> Vec<(St
             "settlement": settlement,
         });
         scores.push((format!("traces/{id}.json"), pretty(&trace)));
+        // The frame each turn was asked on, as VIGIL saves it (`frames/<id>/step_NNN.png`, PNG only: a run whose
+        // frames were JPEG has none in VIGIL's layout).
+        let turns = recording.frames.iter().take(recording.steps.len());
+        for (i, frame) in turns.enumerate().filter(|(_, f)| f.starts_with(PNG_MAGIC)) {
+            frames.push((format!("frames/{id}/step_{i:03}.png"), frame.clone()));
+        }
     }
     scores.sort();
     files.extend(scores);
-    files
+    let scored = files.iter().filter(|(path, _)| path.starts_with("scores/")).count();
+    if scored == 0 {
+        return Err(LayoutError::NoneSettled {
+            layout: "VIGIL",
+            takes: "a run of a pack in VIGIL's interface (episodes/packs/vigil-house.jsonl or house-mini.jsonl)",
+        });
+    }
+    let traces = files.iter().filter(|(path, _)| path.starts_with("traces/")).count();
+    let lines = vec![format!(
+        "aggregate_score.json, {scored} score file(s), {traces} trace(s) and {} frame(s) in VIGIL's layout",
+        frames.len()
+    )];
+    let mut files: Vec<(String, Vec<u8>)> = files.into_iter().map(|(p, t)| (p, t.into_bytes())).collect();
+    files.extend(frames);
+    Ok(Layout { files, lines, warnings: Vec::new() })
 }
 
 /// The rows VIGIL settled (an errored episode is not: VIGIL reruns it), each with its settlement read back and its
