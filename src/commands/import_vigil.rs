@@ -11,29 +11,9 @@ use praxis_vigil::aggregate::Scored;
 use praxis_vigil::trace::Trace;
 use serde_json::Value;
 
-/// Figures compared between praxis's scorer and a score file, and between the aggregates.
-const SCORE_KEYS: [&str; 5] = ["success", "behavior_success", "clean_success", "primary_score", "terminal_reason"];
-const AGGREGATE_KEYS: [&str; 7] = [
-    "episode_count",
-    "mean_primary_score",
-    "success_rate",
-    "world_success_rate",
-    "closure_success_rate",
-    "behavior_success_rate",
-    "clean_success_rate",
-];
-
 fn read_json(path: &Path) -> Result<Value> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))
-}
-
-/// Whether two JSON values are the same figure (numbers within 1e-9: VIGIL's means are Python floats).
-fn same(a: &Value, b: &Value) -> bool {
-    match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => (x - y).abs() <= 1e-9,
-        _ => a == b,
-    }
 }
 
 /// praxis's family of VIGIL's `task_family` (its legacy alias too).
@@ -150,12 +130,9 @@ pub fn run(dir: &Path, out: Option<&Path>) -> Result<ExitCode> {
         let score_path = dir.join("scores").join(format!("{}.score.json", trace.episode_id));
         if score_path.exists() {
             let theirs = read_json(&score_path)?;
-            for key in SCORE_KEYS {
-                let (a, b) = (&ours[key], theirs.get(key).unwrap_or(&Value::Null));
-                if !same(a, b) {
-                    differences
-                        .push(format!("{}: {key} is {b} in VIGIL's score file, {a} by praxis", trace.episode_id));
-                }
+            for (key, theirs, ours) in praxis_vigil::referee::score_differences(&ours, &theirs) {
+                differences
+                    .push(format!("{}: {key} is {theirs} in VIGIL's score file, {ours} by praxis", trace.episode_id));
             }
         }
         settled.push((trace, scored));
@@ -166,11 +143,8 @@ pub fn run(dir: &Path, out: Option<&Path>) -> Result<ExitCode> {
     let aggregate_path = dir.join("aggregate_score.json");
     if aggregate_path.exists() {
         let theirs = read_json(&aggregate_path)?;
-        for key in AGGREGATE_KEYS {
-            let (a, b) = (&aggregate[key], theirs.get(key).unwrap_or(&Value::Null));
-            if !same(a, b) {
-                differences.push(format!("aggregate_score.json: {key} is {b} in VIGIL's, {a} by praxis"));
-            }
+        for (key, theirs, ours) in praxis_vigil::referee::aggregate_differences(&aggregate, &theirs) {
+            differences.push(format!("aggregate_score.json: {key} is {theirs} in VIGIL's, {ours} by praxis"));
         }
     }
     println!("{}: {} trace(s) settled, {} not scored", dir.display(), settled.len(), unscored.len());

@@ -215,6 +215,48 @@ pub fn scored_from_json(v: &Value) -> Option<crate::aggregate::Scored> {
     Some(crate::aggregate::Scored::of(v.get("episode").unwrap_or(&Value::Null), settlement))
 }
 
+/// The figures of a score file praxis checks against VIGIL's own (`vigil verify-run`'s per-episode comparison).
+const SCORE_KEYS: [&str; 5] = ["success", "behavior_success", "clean_success", "primary_score", "terminal_reason"];
+
+/// The figures of an aggregate praxis checks against VIGIL's own.
+const AGGREGATE_KEYS: [&str; 7] = [
+    "episode_count",
+    "mean_primary_score",
+    "success_rate",
+    "world_success_rate",
+    "closure_success_rate",
+    "behavior_success_rate",
+    "clean_success_rate",
+];
+
+/// Whether two JSON values are the same figure (numbers within 1e-9: VIGIL's means are Python floats).
+fn same(a: &Value, b: &Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => (x - y).abs() <= 1e-9,
+        _ => a == b,
+    }
+}
+
+fn differences(keys: &[&'static str], ours: &Value, theirs: &Value) -> Vec<(&'static str, Value, Value)> {
+    keys.iter()
+        .filter_map(|&key| {
+            let (a, b) = (ours.get(key).unwrap_or(&Value::Null), theirs.get(key).unwrap_or(&Value::Null));
+            (!same(a, b)).then(|| (key, b.clone(), a.clone()))
+        })
+        .collect()
+}
+
+/// Each figure where praxis's score file `ours` and VIGIL's `theirs` differ: its key, VIGIL's value, praxis's.
+pub fn score_differences(ours: &Value, theirs: &Value) -> Vec<(&'static str, Value, Value)> {
+    differences(&SCORE_KEYS, ours, theirs)
+}
+
+/// Each figure where praxis's aggregate `ours` and VIGIL's `aggregate_score.json` differ, as
+/// [`score_differences`].
+pub fn aggregate_differences(ours: &Value, theirs: &Value) -> Vec<(&'static str, Value, Value)> {
+    differences(&AGGREGATE_KEYS, ours, theirs)
+}
+
 /// `scores/<id>.score.json` as VIGIL's `EpisodeScore.to_dict()` names its fields, for the ones praxis computes
 /// (VIGIL's legacy `episode_score` and `action_validity` are left out: their formula is not VIGIL's primary score's,
 /// and praxis does not compute them).

@@ -2,7 +2,7 @@
 metadata as the real one keeps it."""
 
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, Dict
 
 DEFAULT_PROFILE_NAME = "pure_rgb_dialogue_history_baseline"
 
@@ -10,7 +10,7 @@ DEFAULT_PROFILE_NAME = "pure_rgb_dialogue_history_baseline"
 @dataclass(frozen=True)
 class AgentProfile:
     name: str
-    metadata: dict[str, Any] = field(default_factory=dict)
+    metadata: Dict[str, Any] = field(default_factory=dict)
 
 
 _PROFILES = {

@@ -1,7 +1,7 @@
 """FAKE ``vigil.agent.types``: ``AgentObservation`` with the real fields."""
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Dict, Optional
 
 
 @dataclass(frozen=True)
@@ -10,5 +10,5 @@ class AgentObservation:
     step_index: int
     instruction: str
     text: str = ""
-    image_path: str | None = None
-    metadata: dict[str, Any] | None = None
+    image_path: Optional[str] = None
+    metadata: Optional[Dict[str, Any]] = None
