@@ -167,7 +167,7 @@ pub enum Command {
 pub struct CheckEnvArgs {
     /// The pack whose episodes are checked.
     pub pack: PathBuf,
-    /// The backend: house, mujoco, ai2thor or py:package.module:Class.
+    /// The backend: house, mujoco or py:package.module:Class.
     #[arg(long, default_value = "house")]
     pub env: String,
     /// Keyword arguments for a Python backend's constructor, a JSON object.
@@ -280,6 +280,21 @@ pub enum PackCommand {
         /// Which suite the file lists.
         #[arg(long, value_enum)]
         suite: EbSuiteArg,
+        /// The pack file to write (`NAME.jsonl`; the manifest goes beside it).
+        #[arg(long, short)]
+        out: PathBuf,
+    },
+    /// Make a pack of VIGIL's own episodes from a VIGIL checkout: references to each episode's files with their
+    /// SHA-256, in VIGIL's pack order, checked as VIGIL's runner finds them (to run with VIGIL's env, issue 37).
+    ImportVigil {
+        /// The VIGIL checkout (or its data directory).
+        vigil_root: PathBuf,
+        /// VIGIL's pack file (default: its canonical pack, data/benchmark/packs/mixed_mainline_manual_revised_1000_v2.json).
+        #[arg(long)]
+        pack: Option<PathBuf>,
+        /// Only these families (comma-separated codes: PG, DA, VS, SV, AI, SI, SM, CR; or all).
+        #[arg(long, default_value = "all")]
+        families: String,
         /// The pack file to write (`NAME.jsonl`; the manifest goes beside it).
         #[arg(long, short)]
         out: PathBuf,

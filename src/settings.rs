@@ -220,7 +220,7 @@ praxis_agent::model_setting_entries!(run_settings! {
     /// The environment variable holding the API key (unset: PRAXIS_API_KEY, then OPENAI_API_KEY). The key itself
     /// is never written anywhere.
     api_key_env: Option<String> = None, run, file;
-    /// The backend: house (built in), mujoco, ai2thor, or py:package.module:Class (the last three need the
+    /// The backend: house (built in), mujoco, or py:package.module:Class (the last two need the
     /// `python` feature).
     env: String = "house".into(), run, value;
     /// Keyword arguments for a Python backend's constructor, a JSON object (`'{"resolution": 500}'`); they go
@@ -237,7 +237,7 @@ praxis_agent::model_setting_entries!(run_settings! {
     /// computes).
     concurrency: Option<usize> = None, run, optional(usize, alias "workers");
     /// Threads that run the built-in world's steps, first come first served (default: the number of cores).
-    /// Python backends (mujoco, ai2thor, py:) run each env on a thread of its own instead.
+    /// Python backends (mujoco, py:) run each env on a thread of its own instead.
     env_threads: Option<usize> = None, run, optional(usize);
     /// The most simulator envs alive at once (default: one per episode in flight). With a slow or GPU-bound
     /// Python backend, episodes beyond it wait for a free env instead of starting more simulator processes.

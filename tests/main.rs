@@ -28,3 +28,4 @@ mod sharding;
 mod skill_suite;
 mod skills;
 mod vigil;
+mod vigil_pack;

@@ -159,82 +159,6 @@ fn open_and_close_are_actuated_and_read_back_from_the_joint() {
     panic!("no episode of calls-mini opens anything");
 }
 
-fn fake_thor(log: &std::path::Path, fail: &[&str]) -> PyEnv {
-    let mut spec = EnvSpec::parse("ai2thor").unwrap();
-    spec.kwargs = json!({
-        "controller": "praxis_sims.fake_ai2thor:FakeController",
-        "controller_args": {"log_path": log.to_string_lossy(), "fail": fail},
-    });
-    PyEnv::start(&spec).unwrap_or_else(|e| panic!("{e}"))
-}
-
-#[test]
-fn the_ai2thor_adapter_makes_the_exact_controller_calls() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("calls.jsonl");
-    let mut env = fake_thor(&log, &["PutObject"]);
-    let task =
-        Task { id: "t".into(), instruction: "open the fridge".into(), scene: json!({"thor_scene": "FloorPlan1"}) };
-    env.reset(&task, 5).unwrap();
-    let actions = [
-        Action::Navigate { direction: Direction::Forward, steps: 2 },
-        Action::Navigate { direction: Direction::Backward, steps: 1 },
-        Action::Navigate { direction: Direction::Left, steps: 1 },
-        Action::Navigate { direction: Direction::Right, steps: 3 },
-        Action::Navigate { direction: Direction::TurnLeft, steps: 1 },
-        Action::Navigate { direction: Direction::TurnRight, steps: 3 },
-        Action::Navigate { direction: Direction::LookUp, steps: 1 },
-        Action::Navigate { direction: Direction::LookDown, steps: 2 },
-        Action::InteractPixel { verb: Verb::Open, x: 500.0, y: 440.0 },
-        Action::InteractPixel { verb: Verb::Pick, x: 250.0, y: 750.0 },
-        Action::InteractPixel { verb: Verb::Place, x: 1000.0, y: 0.0 },
-        Action::InteractPixel { verb: Verb::Close, x: 500.0, y: 440.0 },
-        Action::InteractPixel { verb: Verb::Activate, x: 120.0, y: 80.0 },
-        Action::InteractPixel { verb: Verb::Deactivate, x: 120.0, y: 80.0 },
-    ];
-    let mut valid = Vec::new();
-    for a in &actions {
-        let s = env.step(a).unwrap();
-        valid.push((s.valid, s.reason.clone()));
-    }
-    let state = env.world_state().unwrap();
-    let report = env.step(&Action::Report { status: praxis_envs::ReportStatus::Success, answer: None }).unwrap();
-    assert!(report.done);
-    drop(env); // close() -> controller.stop()
-    let calls: Vec<serde_json::Value> =
-        std::fs::read_to_string(&log).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    let want = vec![
-        json!({"init": {"width": 640, "height": 480, "renderInstanceSegmentation": true, "gridSize": 0.25}}),
-        json!({"reset": "FloorPlan1"}),
-        json!({"action": "MoveAhead", "moveMagnitude": 0.5}),
-        json!({"action": "MoveBack", "moveMagnitude": 0.25}),
-        json!({"action": "MoveLeft", "moveMagnitude": 0.25}),
-        json!({"action": "MoveRight", "moveMagnitude": 0.75}),
-        json!({"action": "RotateLeft", "degrees": 30.0}),
-        json!({"action": "RotateRight", "degrees": 90.0}),
-        json!({"action": "LookUp", "degrees": 30.0}),
-        json!({"action": "LookDown", "degrees": 60.0}),
-        json!({"action": "OpenObject", "x": 0.5, "y": 0.44}),
-        json!({"action": "PickupObject", "x": 0.25, "y": 0.75}),
-        json!({"action": "PutObject", "x": 1.0, "y": 0.0}),
-        json!({"action": "CloseObject", "x": 0.5, "y": 0.44}),
-        json!({"action": "ToggleObjectOn", "x": 0.12, "y": 0.08}),
-        json!({"action": "ToggleObjectOff", "x": 0.12, "y": 0.08}),
-        json!({"stop": true}),
-    ];
-    assert_eq!(calls, want);
-    // Validity and the reason come from lastActionSuccess / errorMessage.
-    assert_eq!(valid[10], (false, Some("PutObject failed (scripted)".into())));
-    assert!(valid.iter().enumerate().all(|(i, (v, _))| *v == (i != 10)));
-    // Predicates come from the metadata: the fridge was opened then closed, the apple is held, the lamp is off.
-    assert_eq!(state.held.as_deref(), Some("Apple|2"));
-    assert_eq!(state.objects["Fridge|1"].is_open, Some(false));
-    assert_eq!(state.objects["Lamp|3"].is_on, Some(false));
-    assert_eq!(state.objects["Fridge|1"].category, "fridge");
-    // THOR rotation 60 (clockwise from north, after -30 then +90) is praxis yaw 30 (counter-clockwise from east).
-    assert_eq!(state.agent.map(|a| a.yaw_deg), Some(30.0));
-}
-
 #[test]
 fn python_exceptions_become_env_errors_with_the_traceback() {
     let mut env = PyEnv::start(&EnvSpec::parse("py:praxis_sims.testing:RaisingEnv").unwrap()).unwrap();
@@ -395,22 +319,4 @@ fn oracle_succeeds_on_mujoco(episodes: &[Episode]) {
     let failed: Vec<String> = results.iter().filter(|r| !r.b).map(|r| format!("{}: {r:?}", r.id)).collect();
     assert!(failed.is_empty(), "{}", failed.join("\n"));
     assert_eq!(results.len(), episodes.len());
-}
-
-/// The AI2-THOR adapter passes the env contract's check over the fake controller: determinism, resets, hostile
-/// actions and a skill refused as invalid, the report ending the episode.
-#[test]
-fn the_ai2thor_adapter_passes_check_env_over_the_fake_controller() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("calls.jsonl");
-    let task =
-        Task { id: "t".into(), instruction: "open the fridge".into(), scene: json!({"thor_scene": "FloorPlan1"}) };
-    let actions = [
-        Action::Navigate { direction: Direction::Forward, steps: 1 },
-        Action::Navigate { direction: Direction::TurnLeft, steps: 1 },
-        Action::InteractPixel { verb: Verb::Open, x: 500.0, y: 440.0 },
-    ];
-    let mut make = || Ok(Box::new(fake_thor(&log, &[])) as Box<dyn Env>);
-    let report = check_env(&mut make, &task, 5, &actions).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!((report.replayed_steps, report.skill_steps), (3, 1), "{report:?}");
 }

@@ -16,6 +16,29 @@ use serde_json::Value;
 pub enum External {
     /// An EmbodiedBench episode (`--env py:praxis_sims.embodiedbench:EBAlfred` or `:EBHabitat` runs it).
     Embodiedbench(EbEpisode),
+    /// An episode of VIGIL's own, in the user's VIGIL checkout (see [`crate::import_vigil`]).
+    Vigil(VigilEpisode),
+}
+
+/// Where an episode is in a VIGIL checkout, and the hashes of the files it runs from: a run refuses an install
+/// whose files no longer match them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VigilEpisode {
+    /// VIGIL's data directory the pack was imported from (absolute): `episodes/` and `scenes/` are under it.
+    pub data_root: String,
+    /// The VIGIL pack it was taken from (its `pack_id`).
+    pub pack_id: String,
+    /// The episode file, relative to `data_root` (`episodes/<id>/episode.json`).
+    pub episode_file: String,
+    /// The episode file's SHA-256.
+    pub episode_sha256: String,
+    /// For a ProcTHOR episode whose house is a file of its own: that file, relative to `data_root`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub house_file: Option<String>,
+    /// The house file's SHA-256.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub house_sha256: Option<String>,
 }
 
 /// Where an episode is in EmbodiedBench.

@@ -201,7 +201,9 @@ fn external_episode(reference: EbEpisode, family: Family, instruction: &str) -> 
 /// interface, and the backend's verdict as the goal.
 pub fn check_external(e: &Episode, external: &External) -> Vec<String> {
     let mut out = Vec::new();
-    let External::Embodiedbench(r) = external;
+    let External::Embodiedbench(r) = external else {
+        return crate::import_vigil::check_external(e, external);
+    };
     if !subsets(r.suite).iter().any(|(s, _)| *s == r.eval_set) {
         let names: Vec<&str> = subsets(r.suite).iter().map(|(s, _)| *s).collect();
         out.push(format!(

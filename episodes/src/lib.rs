@@ -9,13 +9,14 @@
 pub mod external;
 pub mod generate;
 pub mod import_eb;
+pub mod import_vigil;
 pub mod names;
 pub mod pack;
 pub mod record;
 pub mod shard;
 pub mod validate;
 
-pub use external::{EbSuite, External};
+pub use external::{EbSuite, External, VigilEpisode};
 pub use generate::{GenerateConfig, generate_pack};
 pub use import_eb::import_eb;
 pub use names::{NameError, check_name, file_in, to_name};

@@ -21,8 +21,16 @@ pub struct EnvSpec {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SpecError {
     /// Not one of the known forms.
-    #[error("unknown backend {0:?}: use house, mujoco, ai2thor, or py:package.module:Class")]
+    #[error("unknown backend {0:?}: use house, mujoco, or py:package.module:Class")]
     Unknown(String),
+    /// The AI2-THOR adapter praxis once had, retired.
+    #[error(
+        "the backend ai2thor is retired: its adapter mapped praxis's actions onto AI2-THOR in ways that changed \
+         scores (grid snapping with 30-degree turns, in-view read as visible, no step timeout)\nfix: run AI2-THOR \
+         through EmbodiedBench's EB-ALFRED (the backend py:praxis_sims.embodiedbench:EBAlfred), or a class of your \
+         own that drives your AI2-THOR install (py:your.module:Class; python-bridge/README.md has the contract)"
+    )]
+    Ai2ThorRetired,
 }
 
 impl EnvSpec {
@@ -37,7 +45,7 @@ impl EnvSpec {
         }
         match text {
             "mujoco" => Ok(Self::mujoco()),
-            "ai2thor" => Ok(Self::new("ai2thor", "praxis_sims.ai2thor_adapter", "Ai2ThorEnv")),
+            "ai2thor" => Err(SpecError::Ai2ThorRetired),
             _ => Err(SpecError::Unknown(text.to_string())),
         }
     }
@@ -88,7 +96,7 @@ mod tests {
         assert!(m.env_vars.iter().any(|(k, _)| k == "MUJOCO_GL"), "MUJOCO_GL is set before import");
         assert_eq!(m.kwargs["catalogue"].as_array().map(Vec::len), Some(praxis_house::catalogue::CATALOGUE.len()));
         assert_eq!(m.kwargs["colours"]["yellow"], json!([225, 200, 40]), "the palette goes with the catalogue");
-        assert_eq!(EnvSpec::parse("ai2thor").unwrap().class, "Ai2ThorEnv");
+        assert_eq!(EnvSpec::parse("ai2thor").unwrap_err(), SpecError::Ai2ThorRetired);
     }
 
     #[test]

@@ -60,7 +60,7 @@ impl EnvSetup {
     }
 }
 
-/// The factory for `--env house|mujoco|ai2thor|py:package.module:Class`, with `--env-args` (a JSON object of
+/// The factory for `--env house|mujoco|py:package.module:Class`, with `--env-args` (a JSON object of
 /// constructor keyword arguments, Python backends only), placed as `setup` says.
 pub fn factory(spec: &str, env_args: Option<&str>, setup: &EnvSetup) -> Result<EnvFactory> {
     let made = backend(spec, env_args, setup)?;

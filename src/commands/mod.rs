@@ -104,6 +104,17 @@ pub fn check_history(config: &crate::config::RunConfig, episodes: &[praxis_episo
     Ok(())
 }
 
+/// Every episode of another harness's install is in it as the pack was imported (VIGIL's: the files' SHA-256),
+/// where `--env-args`' `data_root` may name another copy; nothing runs otherwise.
+pub fn check_installs(config: &crate::config::RunConfig, episodes: &[praxis_episodes::Episode]) -> Result<()> {
+    let args: Option<serde_json::Value> = config.env_args.as_deref().and_then(|a| serde_json::from_str(a).ok());
+    let root = args.as_ref().and_then(|a| a.get("data_root")).and_then(|r| r.as_str()).map(std::path::PathBuf::from);
+    for e in episodes {
+        praxis_episodes::import_vigil::check_install(e, root.as_deref())?;
+    }
+    Ok(())
+}
+
 /// `--families`: comma-separated codes of `known` (case-insensitive), or `all` (`None`: every family).
 pub fn parse_families(text: &str, known: &[Family]) -> Result<Option<Vec<Family>>> {
     if text.trim().eq_ignore_ascii_case("all") {

@@ -50,6 +50,30 @@ pub fn run(command: PackCommand) -> Result<ExitCode> {
             println!("wrote {} episodes to {} (sha256 {})", manifest.episodes, out.display(), manifest.sha256);
             Ok(ExitCode::SUCCESS)
         }
+        PackCommand::ImportVigil { vigil_root, pack, families, out } => {
+            let known = praxis_episodes::generate::vigil_families();
+            let families = super::parse_families(&families, &known)?;
+            let episodes =
+                praxis_episodes::import_vigil::import_vigil(&vigil_root, pack.as_deref(), families.as_deref())?;
+            anyhow::ensure!(!episodes.is_empty(), "no episode of VIGIL's pack is of the families asked for");
+            let name =
+                out.file_stem().map(|s| s.to_string_lossy().into_owned()).context("the pack path needs a file name")?;
+            let manifest = write_pack(&out, &name, &episodes, None)?;
+            for (family, n) in &manifest.per_family {
+                println!("  {family}: {n} episodes");
+            }
+            let houses = episodes
+                .iter()
+                .filter(|e| matches!(&e.external, Some(praxis_episodes::External::Vigil(r)) if r.house_file.is_some()))
+                .count();
+            println!(
+                "wrote {} of VIGIL's episodes ({houses} with a ProcTHOR house) to {} (sha256 {})",
+                manifest.episodes,
+                out.display(),
+                manifest.sha256
+            );
+            Ok(ExitCode::SUCCESS)
+        }
         PackCommand::Validate { pack } => {
             let loaded = read_pack(&pack)?;
             let problems = validate(&loaded);

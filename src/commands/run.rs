@@ -37,6 +37,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         episodes.retain(|e| keep.contains(&e.family));
     }
     super::check_history(&config, &episodes)?;
+    super::check_installs(&config, &episodes)?;
     if config.preset.is_some()
         && let Some(e) = episodes.iter().find(|e| e.interface.as_str() != interface.name())
     {

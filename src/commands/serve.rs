@@ -61,6 +61,7 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
         episodes.retain(|e| keep.contains(&e.family));
     }
     super::check_history(&config, &episodes)?;
+    super::check_installs(&config, &episodes)?;
     config.record.check_available()?;
     let log_frames = config.log_frames.as_deref().map(super::run::parse_log_frames).transpose()?;
     let setup = super::envs::EnvSetup::of(&config, args.max_sessions)?;

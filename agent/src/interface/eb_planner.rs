@@ -37,7 +37,8 @@ impl EbPlannerTurns {
     pub fn new(protocol: Arc<EmbodiedBench>, episode: &Episode) -> Self {
         let (suite, subset) = match &episode.external {
             Some(External::Embodiedbench(r)) => (r.suite, r.eval_set.clone()),
-            None => {
+            // A skill episode is praxis's own or EmbodiedBench's (pack validation refuses another harness's).
+            _ => {
                 let suite = match episode.skill_set {
                     SkillSet::Rearrange => EbSuite::Habitat,
                     _ => EbSuite::Alfred,
