@@ -252,6 +252,10 @@ praxis_agent::model_setting_entries!(run_settings! {
     /// Each env worker's memory limit, MiB (its address space): a backend that allocates past it fails its
     /// episode with MemoryError instead of waking the system's OOM killer.
     env_worker_memory_mb: Option<u64> = None, run, optional(u64, "MIB");
+    /// How long one step of an env in a worker may take, seconds: past it praxis kills that worker's process
+    /// group (the simulator's too), the episode ends errored naming the timeout (rerun with --retry-errored), and
+    /// the run goes on. Needs env workers.
+    env_step_timeout_secs: Option<f64> = None, run, optional(f64, "SECS");
     /// The program env workers run as (default: this praxis), e.g. a praxis built against another Python for a
     /// backend that needs it (PYO3_PYTHON=/path/to/python cargo build --features python).
     env_worker_exe: Option<PathBuf> = None, run, optional(PathBuf, "PATH");

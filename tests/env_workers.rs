@@ -16,6 +16,7 @@ fn house_workers(n: usize) -> std::sync::Arc<WorkerPool> {
         args: ["env-worker", "--env", "house"].map(Into::into).to_vec(),
         envs: Vec::new(),
         memory_mb: None,
+        step_timeout: None,
     };
     WorkerPool::new(command, "house", n)
 }
@@ -155,6 +156,62 @@ mod python {
             }
             assert_eq!(alive(&tag), Vec::<u32>::new(), "{mode}: no worker outlives the run");
         }
+    }
+
+    /// A step that never returns is killed after `--env-step-timeout-secs`: that worker's process group goes, the
+    /// episode ends errored naming the timeout, the other seven finish, and `--retry-errored` runs it again.
+    #[test]
+    fn a_step_that_hangs_is_killed_at_its_timeout_and_rerun() {
+        let dir = tempfile::tempdir().unwrap();
+        let pack = eight(dir.path());
+        let tag = format!("hang-{}", std::process::id());
+        let once = dir.path().join("hung-once");
+        let args = serde_json::json!({"mode": "hang", "on_task": "PG-003", "tag": tag, "once_file": once}).to_string();
+        let run = dir.path().join("run");
+        let start = |extra: &[&str]| {
+            praxis()
+                .arg("run")
+                .arg(&pack)
+                .args(["--policy", "random", "--env", "py:praxis_sims.testing:CrashingEnv", "--env-args", &args])
+                .args(["--env-workers", "2", "--concurrency", "2", "--record", "none", "--stop-after-errored", "0"])
+                .args(["--env-step-timeout-secs", "2"])
+                .args(extra)
+                .arg("--out")
+                .arg(&run)
+                .output()
+                .unwrap()
+        };
+        let began = Instant::now();
+        let out = start(&[]);
+        let said = text(&out);
+        assert_eq!(out.status.code(), Some(3), "exits as for errored episodes\n{said}");
+        assert!(began.elapsed() < Duration::from_secs(120), "the hang did not hold the run: {:?}", began.elapsed());
+        let rows = rows(&run);
+        assert_eq!(rows.len(), 8, "every episode has its row\n{said}");
+        let errored: Vec<&serde_json::Value> = rows.iter().filter(|r| r["outcome"] == "errored").collect();
+        assert_eq!(errored.len(), 1, "seven finish\n{said}");
+        let error = errored[0]["error"].as_str().unwrap();
+        assert!(error.contains("a step took longer than 2 s (the step timeout)"), "{error}");
+        assert!(error.contains("hang at step 3 of PG-003"), "its last lines: {error}");
+        assert_eq!(alive(&tag), Vec::<u32>::new(), "no worker outlives the run");
+        let again = start(&["--retry-errored"]);
+        assert!(again.status.success(), "{}", text(&again));
+        let rerun = self::rows(&run);
+        assert!(rerun.iter().all(|r| r["outcome"] != "errored") && rerun.len() == 8, "{rerun:?}");
+    }
+
+    #[test]
+    fn a_step_timeout_without_env_workers_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = praxis()
+            .arg("run")
+            .arg(crate::support::small_pack(dir.path()))
+            .args(["--policy", "random", "--env-step-timeout-secs", "5", "--out"])
+            .arg(dir.path().join("run"))
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        assert!(text(&out).contains("this run has none"), "{}", text(&out));
     }
 
     #[test]

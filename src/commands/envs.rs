@@ -21,11 +21,13 @@ pub struct EnvSetup {
     pub memory_mb: Option<u64>,
     /// `--env-worker-exe`.
     pub exe: Option<PathBuf>,
+    /// `--env-step-timeout-secs`.
+    pub step_timeout: Option<std::time::Duration>,
 }
 
 impl Default for EnvSetup {
     fn default() -> Self {
-        Self { labels: true, workers: 0, python: None, memory_mb: None, exe: None }
+        Self { labels: true, workers: 0, python: None, memory_mb: None, exe: None, step_timeout: None }
     }
 }
 
@@ -50,12 +52,25 @@ impl EnvSetup {
         } else {
             config.env_workers.resolve(envs_in_flight, cores)
         };
+        let step_timeout = match config.env_step_timeout_secs {
+            None => None,
+            Some(secs) if !(secs.is_finite() && secs > 0.0) => {
+                anyhow::bail!("--env-step-timeout-secs {secs}: give a number of seconds above 0")
+            }
+            Some(_) if workers == 0 => anyhow::bail!(
+                "--env-step-timeout-secs kills an env worker whose step does not return, and this run has none (the \
+                 built-in house, or --env-workers 0, runs envs in praxis's own process)\nfix: run a Python backend \
+                 with --env-workers N, or drop --env-step-timeout-secs"
+            ),
+            Some(secs) => Some(std::time::Duration::from_secs_f64(secs)),
+        };
         Ok(Self {
             labels: config.labels == Labels::On,
             workers,
             python: config.env_python.clone(),
             memory_mb: config.env_worker_memory_mb,
             exe: config.env_worker_exe.clone(),
+            step_timeout,
         })
     }
 }
@@ -171,7 +186,13 @@ fn worker_pool(
         None => vec![("PYTHONFAULTHANDLER".into(), "1".into())],
         Some(_) => Vec::new(),
     };
-    let command = praxis_env_worker::WorkerCommand { program, args, envs, memory_mb: setup.memory_mb };
+    let command = praxis_env_worker::WorkerCommand {
+        program,
+        args,
+        envs,
+        memory_mb: setup.memory_mb,
+        step_timeout: setup.step_timeout,
+    };
     Ok(praxis_env_worker::WorkerPool::new(command, name, setup.workers))
 }
 

@@ -32,6 +32,9 @@ pub struct WorkerCommand {
     pub envs: Vec<(OsString, OsString)>,
     /// The memory limit the worker sets itself, MiB, for the cause of a death (its flag is in `args`).
     pub memory_mb: Option<u64>,
+    /// How long one step may take: past it praxis kills the worker's process group (its simulator included), and
+    /// the step, with every other call waiting on the worker, fails naming the timeout. `None`: no limit.
+    pub step_timeout: Option<Duration>,
 }
 
 /// Lines of a worker's output kept for the cause of its death.
@@ -55,6 +58,9 @@ struct Shared {
     tail_done: Mutex<Option<Receiver<()>>>,
     memory_mb: Option<u64>,
     backend: String,
+    step_timeout: Option<Duration>,
+    /// Set when praxis killed the worker for a step past its timeout: what the cause says instead of the signal.
+    timed_out: Mutex<Option<String>>,
 }
 
 /// One worker process.
@@ -97,6 +103,8 @@ impl Worker {
             tail_done: Mutex::new(Some(done_rx)),
             memory_mb: command.memory_mb,
             backend: backend.to_string(),
+            step_timeout: command.step_timeout,
+            timed_out: Mutex::new(None),
         });
         let tail_shared = shared.clone();
         std::thread::Builder::new()
@@ -172,13 +180,41 @@ impl Worker {
             let Some(pending) = pending.as_mut() else { return Err(self.gone()) };
             pending.insert(seq, tx);
         }
+        let timeout = if matches!(request, Request::Step { .. }) { self.shared.step_timeout } else { None };
         // A failed write means the worker is going: the reader thread fails this call with the cause.
         let _ = self.send(seq, request);
-        match rx.recv() {
-            Ok(Ok(reply)) => Ok(reply),
-            Ok(Err(cause)) => Err(EnvError::Backend { backend: self.shared.backend.clone(), message: cause }),
-            Err(_) => Err(self.gone()),
+        let received = match timeout {
+            Some(limit) => match rx.recv_timeout(limit) {
+                Ok(r) => Some(r),
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                    // The reader thread then sees the socket close and fails this call with the cause.
+                    self.kill_for_timeout(limit);
+                    rx.recv().ok()
+                }
+                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => None,
+            },
+            None => rx.recv().ok(),
+        };
+        match received {
+            Some(Ok(reply)) => Ok(reply),
+            Some(Err(cause)) => Err(EnvError::Backend { backend: self.shared.backend.clone(), message: cause }),
+            None => Err(self.gone()),
         }
+    }
+
+    /// Kills the worker's process group for a step that took longer than `limit`, saying so for the cause.
+    fn kill_for_timeout(&self, limit: Duration) {
+        if let Ok(mut note) = self.shared.timed_out.lock() {
+            note.get_or_insert_with(|| {
+                format!(
+                    "a step took longer than {} s (the step timeout): praxis killed the env worker (pid {}) and its \
+                     process group",
+                    limit.as_secs_f64(),
+                    self.shared.pid
+                )
+            });
+        }
+        let _ = rustix::process::kill_process_group(pgid(self.shared.pid), rustix::process::Signal::KILL);
     }
 
     /// Sends `request` without waiting (a close).
@@ -242,7 +278,13 @@ fn read_replies(shared: &Arc<Shared>, mut input: BufReader<UnixStream>) {
             }
         }
     }
-    let cause = died(shared);
+    let mut cause = died(shared);
+    if let Some(note) = shared.timed_out.lock().ok().and_then(|n| n.clone()) {
+        // Its signal is praxis's own SIGKILL, not a crash or the OOM killer: the timeout is the cause.
+        let said =
+            cause.split_once("; its last lines:").map_or(String::new(), |(_, t)| format!("; its last lines:{t}"));
+        cause = format!("{note}{said}");
+    }
     if let Ok(mut c) = shared.cause.lock() {
         *c = Some(cause.clone());
     }

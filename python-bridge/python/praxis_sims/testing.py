@@ -85,11 +85,13 @@ class SceneEnv(NullEnv):
 class CrashingEnv(SceneEnv):
     """Dies at step ``at_step`` of the episode ``on_task``, the way native simulators die: ``segfault`` (a read of
     address 0 through ctypes), ``exit`` (``os._exit(7)``, no clean-up), ``memory`` (allocates until the process's
-    memory limit, so Python raises MemoryError), ``abort`` (``os.abort()``). Every other episode runs as NullEnv."""
+    memory limit, so Python raises MemoryError), ``abort`` (``os.abort()``), ``hang`` (never returns, as a simulator
+    that stopped answering; with ``once_file``, only while that file does not exist yet, which the hang creates, so a
+    rerun goes through). Every other episode runs as NullEnv."""
 
-    def __init__(self, mode="segfault", on_task=None, at_step=3, **kwargs):
+    def __init__(self, mode="segfault", on_task=None, at_step=3, once_file=None, **kwargs):
         super().__init__(**kwargs)
-        self.mode, self.on_task, self.at_step = mode, on_task, at_step
+        self.mode, self.on_task, self.at_step, self.once_file = mode, on_task, at_step, once_file
         self.task, self.steps = None, 0
 
     def reset(self, task, seed):
@@ -99,7 +101,12 @@ class CrashingEnv(SceneEnv):
     def step(self, action):
         self.steps += 1
         if self.task == self.on_task and self.steps == self.at_step:
+            import os
             import sys
+            if self.mode == "hang" and self.once_file is not None:
+                if os.path.exists(self.once_file):
+                    return super().step(action)
+                open(self.once_file, "w").close()
             print(f"CrashingEnv: {self.mode} at step {self.steps} of {self.task}", file=sys.stderr, flush=True)
             if self.mode == "segfault":
                 import ctypes
@@ -110,6 +117,10 @@ class CrashingEnv(SceneEnv):
             elif self.mode == "abort":
                 import os
                 os.abort()
+            elif self.mode == "hang":
+                import time
+                while True:
+                    time.sleep(3600)
             elif self.mode == "memory":
                 hoard = []
                 while True:
