@@ -186,15 +186,6 @@ fn house_file(data: &Path, spec: &Map<String, Value>, file: &str) -> Result<Opti
     })
 }
 
-/// praxis's family code of VIGIL's `task_family` (its legacy alias too); `None` for a family VIGIL has not.
-fn family_of(task_family: &str) -> Option<Family> {
-    let key = praxis_vigil::aggregate::family_key(task_family);
-    praxis_vigil::verdict::FAMILIES
-        .iter()
-        .find(|f| praxis_vigil::aggregate::family_key(f.1) == key || f.0.eq_ignore_ascii_case(task_family))
-        .map(|f| Family::known(f.0))
-}
-
 /// VIGIL's episodes of the pack at `pack` (VIGIL's canonical pack under `root` when `None`), of `families` only when
 /// given, as praxis episodes referring to the checkout, in the pack's order.
 pub fn import_vigil(
@@ -271,7 +262,8 @@ fn episode_of(
         [&task, spec, &hints, row].iter().find_map(|m| m.get(k).filter(|v| !v.is_null()).cloned())
     };
     let task_family = [&task, &hints, spec, row].iter().find_map(|m| text(m, "task_family")).unwrap_or("unknown");
-    let family = family_of(task_family)
+    let family = praxis_vigil::verdict::family_code(task_family)
+        .map(Family::known)
         .ok_or_else(|| bad(format!("task_family {task_family:?} is none of VIGIL's eight families")))?;
     let max_steps = budget.get("max_steps").or_else(|| spec.get("max_steps")).and_then(Value::as_u64).unwrap_or(0);
     if max_steps == 0 || max_steps > u64::from(u32::MAX) {

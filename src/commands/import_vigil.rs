@@ -16,13 +16,6 @@ fn read_json(path: &Path) -> Result<Value> {
     serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))
 }
 
-/// praxis's family of VIGIL's `task_family` (its legacy alias too).
-fn family_of(task_family: &str) -> Option<praxis_episodes::Family> {
-    let key = praxis_vigil::aggregate::family_key(task_family);
-    let found = praxis_vigil::verdict::FAMILIES.iter().find(|f| praxis_vigil::aggregate::family_key(f.1) == key)?;
-    Some(praxis_episodes::Family::known(found.0))
-}
-
 /// `out` as a praxis run directory of the imported run: its results rows (praxis's figures from VIGIL's
 /// settlements, which `praxis summary` and `praxis compare` read), its summaries, and under `vigil/` praxis's
 /// settlement of it in VIGIL's layout with the differences found, and under `episodes/` a recording of each episode
@@ -47,7 +40,7 @@ fn write_run(
             .map_err(|why| anyhow::anyhow!("episode id {id:?} cannot name a file: {why}"))?;
         std::fs::write(&path, pretty(&praxis_vigil::referee::score_file(id, s))?)
             .with_context(|| format!("writing {}", path.display()))?;
-        match family_of(&s.family) {
+        match praxis_vigil::verdict::family_code(&s.family).map(praxis_episodes::Family::known) {
             Some(family) => {
                 let row = praxis_agent::interface::imported_row(id, family, s);
                 recorded.push((trace, row.clone()));

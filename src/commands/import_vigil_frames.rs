@@ -64,9 +64,7 @@ fn header(trace: &Trace, row: &EpisodeResult, pack: &str, first: &[u8], size: Op
         feasible: true,
         goal: None,
         expected_report: praxis_envs::ExpectedReport { status: praxis_envs::ReportStatus::Success, answer: None },
-        interface: praxis_episodes::Interface::known(praxis_agent::interface::Interface::name(
-            &praxis_agent::interface::Vigil,
-        )),
+        interface: praxis_episodes::import_vigil::VIGIL,
         skill_set: Default::default(),
         max_steps: trace.max_steps,
         max_invalid: None,

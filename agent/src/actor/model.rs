@@ -88,6 +88,14 @@ impl<C: ModelClient> Actor for ModelActor<C> {
     }
 }
 
+/// A model call that failed: a refusal no retry can fix stops the run, any other failure ends the episode.
+fn failed_call(e: ModelError) -> ActorError {
+    match e {
+        ModelError::Fatal { .. } | ModelError::NoTokens(_) => ActorError::Fatal(e),
+        e => ActorError::Episode(crate::turn::EpisodeFault::Model(e)),
+    }
+}
+
 /// What a turn's earlier requests cost, where its protocol asked again.
 #[derive(Debug, Default)]
 struct Spent {
@@ -164,7 +172,6 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
         // ends the episode.
         let mut reply = match self.client.complete(&request).await {
             Ok(r) => r,
-            Err(e @ (ModelError::Fatal { .. } | ModelError::NoTokens(_))) => return Err(ActorError::Fatal(e)),
             Err(ModelError::UnreadReply(message)) => {
                 // The model did reply; the server could not parse it: an unusable reply, not a server failure. Its
                 // tokens are not known, so the next turn has nothing to extend.
@@ -172,7 +179,7 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
                 let call = CallTrace { prompt, images, ..CallTrace::default() };
                 return Ok(self.unusable(call, ReplyErrorKind::UnreadByServer { message }, false));
             }
-            Err(e) => return Err(ActorError::Episode(crate::turn::EpisodeFault::Model(e))),
+            Err(e) => return Err(failed_call(e)),
         };
         self.tokens_used += reply.usage.prompt_tokens + reply.usage.completion_tokens;
         // The protocol's correction retries: the turn's request again with the interface's messages after it; the
@@ -184,11 +191,7 @@ impl<C: ModelClient> EpisodeActor for ModelEpisode<C> {
             spent.add(&reply);
             request.messages.truncate(first_messages);
             request.messages.extend(extra);
-            reply = match self.client.complete(&request).await {
-                Ok(r) => r,
-                Err(e @ (ModelError::Fatal { .. } | ModelError::NoTokens(_))) => return Err(ActorError::Fatal(e)),
-                Err(e) => return Err(ActorError::Episode(crate::turn::EpisodeFault::Model(e))),
-            };
+            reply = self.client.complete(&request).await.map_err(failed_call)?;
             self.tokens_used += reply.usage.prompt_tokens + reply.usage.completion_tokens;
             corrections += 1;
         }

@@ -33,6 +33,16 @@ pub fn task_family(code: &str) -> &str {
     FAMILIES.iter().find(|f| f.0 == code).map_or(code, |f| f.1)
 }
 
+/// The praxis family code of VIGIL's `task_family` (its legacy alias, `S4_state_recognition`, too, and the code
+/// itself), the inverse of [`task_family`]; `None` for a family VIGIL has not.
+pub fn family_code(task_family: &str) -> Option<&'static str> {
+    let key = crate::aggregate::family_key(task_family);
+    FAMILIES
+        .iter()
+        .find(|f| crate::aggregate::family_key(f.1) == key || f.0.eq_ignore_ascii_case(task_family))
+        .map(|f| f.0)
+}
+
 /// What the verdict reads of an episode (`EpisodeSpec`: `task_family`, `success_spec`,
 /// `generation_hints.interactables`).
 #[derive(Debug, Clone, PartialEq)]

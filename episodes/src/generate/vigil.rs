@@ -28,7 +28,7 @@ use super::families::{
     aimed_start, cat, choose_move, enclose_an_item, hidden_start, name_of, object_mut, random_start, visible_with,
 };
 use super::{GenerateError, attempt_seed};
-use crate::pack::{Episode, Family, Interface};
+use crate::pack::{Episode, Family};
 
 const MAX_ATTEMPTS: usize = 400;
 
@@ -530,7 +530,7 @@ pub fn generate_vigil_episode(seed: u64, family: &Family, index: usize) -> Resul
                 status: ReportStatus::Success,
                 answer: Some(posed.label.unwrap_or("success").to_string()),
             },
-            interface: Interface::known("vigil"),
+            interface: crate::import_vigil::VIGIL,
             skill_set: Default::default(),
             max_steps,
             max_invalid: Some(max_invalid),
